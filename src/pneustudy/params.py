@@ -1,0 +1,457 @@
+"""Validated, unit-explicit parameter sets with provenance.
+
+A :class:`ParameterSet` bundles five frozen dataclasses (:class:`Geometry`, :class:`Gas`,
+:class:`Rubber`, :class:`Rig`, :class:`Excitation`) whose fields are plain SI floats, plus a
+:class:`Provenance` record for every field: where the value comes from (``paper``,
+``assumed`` or ``calibrated``), a one-line note, and the unit and value it was given in.
+
+Named sets live in ``data/params/NAME.toml``; each entry reads ::
+
+    [geometry]
+    L1 = { value = 23, unit = "mm", provenance = "paper", note = "Table 1" }
+
+Every value is range-checked when a section is built; a bad value raises ``ValueError``
+naming the field (``section.field``), the value and the allowed range.
+
+Examples
+--------
+>>> from pneustudy import params
+>>> p = params.load("baseline")
+>>> round(p.geometry.D1, 3)
+0.08
+>>> p2 = p.with_values({"rig.payload": 30.0, "gas.pressure_abs": 1.6e5})
+>>> p2.rig.payload
+30.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from . import units
+from ._validate import check_range
+
+PROVENANCES = ("paper", "assumed", "calibrated")
+
+#: Folder holding the named parameter sets shipped with the study.
+DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+PARAMS_DIR = DATA_DIR / "params"
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """SI unit, allowed range and description of one parameter field."""
+
+    unit: str
+    lo: float
+    hi: float
+    lo_open: bool
+    hi_open: bool
+    description: str
+    display_unit: str
+
+
+def _spec(unit, lo, hi, desc, *, lo_open=False, hi_open=False, display=None) -> FieldSpec:
+    return FieldSpec(unit, lo, hi, lo_open, hi_open, desc, display or unit)
+
+
+INF = math.inf
+
+#: Field specifications by section; the single source of ranges and units.
+SPECS: dict[str, dict[str, FieldSpec]] = {
+    "geometry": {
+        "L1": _spec("m", 0, 1, "step length of the air chamber", lo_open=True, display="mm"),
+        "L2": _spec("m", 0, 1, "length of the air spring cavity", lo_open=True, display="mm"),
+        "D1": _spec("m", 0, 1, "outer diameter of the rubber connector", lo_open=True, display="mm"),
+        "D2": _spec("m", 0, 1, "inner diameter of the fixed bogie", lo_open=True, display="mm"),
+        "eps2": _spec("-", 0, 1, "d_m / D1, inner/outer connector diameter", lo_open=True, hi_open=True),
+        "lm": _spec("m", 0, 1, "floating displacement inside the chamber", display="mm"),
+    },
+    "gas": {
+        "polytropic_index": _spec("-", 1.0, 1.67, "polytropic index lambda (1 isothermal, 1.4 adiabatic)"),
+        "pressure_abs": _spec("Pa", units.P_ATM, 20e5, "chamber pressure at equilibrium, absolute",
+                              lo_open=True, display="bar"),
+        "p_atm": _spec("Pa", 0.5e5, 1.2e5, "ambient pressure P0, absolute", display="bar"),
+    },
+    "rubber": {
+        "E": _spec("Pa", 0, 1e9, "Young's modulus of the rubber", lo_open=True, display="MPa"),
+        "thickness": _spec("m", 0, 0.05, "rubber wall thickness delta", lo_open=True, display="mm"),
+        "alpha": _spec("-", 0, 2, "fractional order a of the Kelvin-Voigt element", lo_open=True, hi_open=True),
+        "b": _spec("N*s^a/m", 0, INF, "fractional damping coefficient b"),
+        "h0": _spec("m", 0, 1, "activation length of the rubber elastic stiffness", display="mm"),
+    },
+    "rig": {
+        "payload": _spec("kg", 0, 1000, "payload mass m0 on the platform"),
+        "platform_mass": _spec("kg", 0, 1000, "moving mass of the platform itself"),
+        "friction": _spec("-", 0, 1, "friction coefficient f of one linear bearing (Eq 19)"),
+        "support_stiffness": _spec("N/m", 0, INF, "stiffness of a parallel path bogie-platform"),
+        "n_springs": _spec("-", 1, 2, "number of pneumatic springs in parallel (1 or 2)"),
+    },
+    "excitation": {
+        "frequency": _spec("Hz", 0, 1e5, "excitation frequency", lo_open=True),
+        "amplitude": _spec("m", 0, 1, "displacement amplitude of the bogie (0: use peak_velocity)", display="mm"),
+        "peak_velocity": _spec("m/s", 0, 100, "peak bogie velocity (0: use amplitude)"),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where a parameter value comes from.
+
+    Attributes
+    ----------
+    source : {'paper', 'assumed', 'calibrated'}
+    note : str
+        One line: table/equation/section, or how it was chosen or fitted.
+    given_value, given_unit : float, str
+        The value and unit as written in the parameter file.
+    """
+
+    source: str
+    note: str
+    given_value: float
+    given_unit: str
+
+    def __post_init__(self) -> None:
+        if self.source not in PROVENANCES:
+            raise ValueError(f"provenance: {self.source!r} is not allowed; allowed: {', '.join(PROVENANCES)}")
+
+
+class _Section:
+    """Mixin: range-check every field against :data:`SPECS` after construction."""
+
+    _section: str = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            spec = SPECS[self._section][f.name]
+            value = check_range(f"{self._section}.{f.name}", getattr(self, f.name), spec.lo, spec.hi,
+                                lo_open=spec.lo_open, hi_open=spec.hi_open, unit=spec.unit)
+            object.__setattr__(self, f.name, value)
+        self._check_consistency()
+
+    def _check_consistency(self) -> None:  # pragma: no cover - overridden
+        pass
+
+
+@dataclass(frozen=True)
+class Geometry(_Section):
+    """Chamber and connector geometry (Table 1, Eq 1-7), in metres."""
+
+    L1: float = 0.023
+    L2: float = 0.056
+    D1: float = 0.080
+    D2: float = 0.086
+    eps2: float = 0.5
+    lm: float = 0.0
+    _section = "geometry"
+
+    def _check_consistency(self) -> None:
+        if self.lm > self.L1:
+            raise ValueError(f"geometry.lm: {self.lm:g} m exceeds L1 = {self.L1:g} m; allowed [0, L1]")
+
+    @property
+    def dm(self) -> float:
+        """Inner connector diameter d_m = eps2 * D1 (m)."""
+        return self.eps2 * self.D1
+
+    @property
+    def A_ef(self) -> float:
+        """Effective area pi D1^2 / 4 (m^2), Eq 10."""
+        return math.pi * self.D1**2 / 4.0
+
+    @property
+    def eps1(self) -> float:
+        """D1 / D2 (Eq 7)."""
+        return self.D1 / self.D2
+
+    @property
+    def eps3(self) -> float:
+        """L1 / L2 (Eq 7)."""
+        return self.L1 / self.L2
+
+    @property
+    def eps4(self) -> float:
+        """lm / L1 (Eq 7)."""
+        return self.lm / self.L1
+
+
+@dataclass(frozen=True)
+class Gas(_Section):
+    """Polytropic gas (Eq 2, 8-11). Pressures in Pa, absolute."""
+
+    polytropic_index: float = 1.4
+    pressure_abs: float = 1.2e5
+    p_atm: float = units.P_ATM
+    _section = "gas"
+
+    @property
+    def pressure_gauge(self) -> float:
+        """Chamber pressure above ambient (Pa)."""
+        return self.pressure_abs - self.p_atm
+
+
+@dataclass(frozen=True)
+class Rubber(_Section):
+    """Fractional Kelvin-Voigt rubber connector (Eq 12-17, 21)."""
+
+    E: float = 2.0e6
+    thickness: float = 2.0e-3
+    alpha: float = 0.5
+    b: float = 0.0
+    h0: float = 0.0
+    _section = "rubber"
+
+
+@dataclass(frozen=True)
+class Rig(_Section):
+    """Test-rig quantities (Eq 18-25)."""
+
+    payload: float = 10.0
+    platform_mass: float = 0.0
+    friction: float = 0.0
+    support_stiffness: float = 0.0
+    n_springs: float = 1
+    _section = "rig"
+
+    def _check_consistency(self) -> None:
+        if self.n_springs not in (1.0, 2.0):
+            raise ValueError(f"rig.n_springs: {self.n_springs:g} is not allowed; allowed 1 or 2")
+        if self.payload + self.platform_mass <= 0:
+            raise ValueError("rig.payload: moving mass payload + platform_mass must be > 0; allowed (0, 2000] kg")
+
+    @property
+    def moving_mass(self) -> float:
+        """Mass carried by the spring, payload + platform (kg)."""
+        return self.payload + self.platform_mass
+
+
+@dataclass(frozen=True)
+class Excitation(_Section):
+    """Sinusoidal bogie motion, by displacement amplitude or by peak velocity."""
+
+    frequency: float = 20.0
+    amplitude: float = 5e-3
+    peak_velocity: float = 0.0
+    _section = "excitation"
+
+    def _check_consistency(self) -> None:
+        if (self.amplitude > 0) == (self.peak_velocity > 0):
+            raise ValueError(
+                "excitation.amplitude: give exactly one of amplitude > 0 or peak_velocity > 0 "
+                f"(got amplitude={self.amplitude:g} m, peak_velocity={self.peak_velocity:g} m/s)"
+            )
+
+    def amplitude_at(self, frequency_hz: float) -> float:
+        """Displacement amplitude (m) at ``frequency_hz``: fixed, or peak_velocity / omega."""
+        if self.amplitude > 0:
+            return self.amplitude
+        return self.peak_velocity / (2.0 * math.pi * frequency_hz)
+
+
+SECTION_CLASSES: dict[str, type] = {
+    "geometry": Geometry,
+    "gas": Gas,
+    "rubber": Rubber,
+    "rig": Rig,
+    "excitation": Excitation,
+}
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A complete, validated parameter set with the provenance of every value."""
+
+    name: str
+    description: str
+    geometry: Geometry
+    gas: Gas
+    rubber: Rubber
+    rig: Rig
+    excitation: Excitation
+    provenance: Mapping[str, Provenance] = field(default_factory=dict)
+
+    def get(self, key: str) -> float:
+        """Value of ``'section.field'`` in SI."""
+        section, name = _split_key(key)
+        return getattr(getattr(self, section), name)
+
+    def with_values(self, values: Mapping[str, float], *, source: str = "assumed",
+                    note: str = "override") -> "ParameterSet":
+        """Return a copy with ``{'section.field': SI value}`` replaced (validated).
+
+        The provenance of each replaced value becomes ``source`` with ``note``.
+        """
+        by_section: dict[str, dict[str, float]] = {}
+        for key, value in values.items():
+            section, name = _split_key(key)
+            by_section.setdefault(section, {})[name] = value
+        new_sections = {s: dataclasses.replace(getattr(self, s), **kw) for s, kw in by_section.items()}
+        prov = dict(self.provenance)
+        for key, value in values.items():
+            section, name = _split_key(key)
+            unit = SPECS[section][name].unit
+            prov[key] = Provenance(source, note, float(value), unit)
+        return dataclasses.replace(self, provenance=prov, **new_sections)
+
+    def operating_point(self, *, mass_kg: float | None = None, pressure_bar: float | None = None,
+                        eps2: float | None = None) -> "ParameterSet":
+        """Copy at another payload (kg), absolute pressure (bar) and/or eps2."""
+        vals: dict[str, float] = {}
+        if mass_kg is not None:
+            vals["rig.payload"] = check_range("mass_kg", mass_kg, 0, 1000, unit="kg")
+        if pressure_bar is not None:
+            p = check_range("pressure_bar", pressure_bar, self.gas.p_atm / units.BAR, 20,
+                            lo_open=True, unit="bar (absolute)")
+            vals["gas.pressure_abs"] = p * units.BAR
+        if eps2 is not None:
+            vals["geometry.eps2"] = check_range("eps2", eps2, 0, 1, lo_open=True, hi_open=True)
+        return self.with_values(vals, note="operating point") if vals else self
+
+    def table(self) -> "Any":
+        """A :class:`pandas.DataFrame` with value (display unit), unit, provenance and note."""
+        import pandas as pd
+
+        rows = []
+        for section, specs in SPECS.items():
+            for name, spec in specs.items():
+                key = f"{section}.{name}"
+                prov = self.provenance.get(key)
+                value = units.from_si(self.get(key), spec.display_unit)
+                rows.append({
+                    "parameter": key,
+                    "value": value,
+                    "unit": spec.display_unit,
+                    "provenance": prov.source if prov else "assumed",
+                    "note": prov.note if prov else "class default",
+                })
+        return pd.DataFrame(rows)
+
+
+def _split_key(key: str) -> tuple[str, str]:
+    section, _, name = key.partition(".")
+    if section not in SPECS or name not in SPECS[section]:
+        allowed = ", ".join(f"{s}.{n}" for s in SPECS for n in SPECS[s])
+        raise ValueError(f"parameter {key!r}: unknown; allowed: {allowed}")
+    return section, name
+
+
+def from_dict(data: Mapping[str, Any], *, name: str = "custom") -> ParameterSet:
+    """Build a :class:`ParameterSet` from the parsed TOML structure (see module doc).
+
+    Every section of :data:`SPECS` and every field in it must be present, each as a table
+    with ``value``, ``unit``, ``provenance`` and ``note``. Unknown sections or keys raise.
+    """
+    if not isinstance(data, Mapping):
+        raise ValueError("params: top level must be a table")
+    meta = data.get("meta", {})
+    if not isinstance(meta, Mapping):
+        raise ValueError("meta: must be a table")
+    unknown = set(data) - set(SPECS) - {"meta"}
+    if unknown:
+        raise ValueError(f"section {sorted(unknown)[0]!r}: unknown; allowed: meta, {', '.join(SPECS)}")
+    sections: dict[str, Any] = {}
+    prov: dict[str, Provenance] = {}
+    for section, specs in SPECS.items():
+        entries = data.get(section)
+        if not isinstance(entries, Mapping):
+            raise ValueError(f"section {section!r}: missing or not a table; required: {', '.join(SPECS)}")
+        extra = set(entries) - set(specs)
+        if extra:
+            raise ValueError(f"parameter '{section}.{sorted(extra)[0]}': unknown; allowed: "
+                             + ", ".join(f"{section}.{n}" for n in specs))
+        values: dict[str, float] = {}
+        for fname, spec in specs.items():
+            key = f"{section}.{fname}"
+            entry = entries.get(fname)
+            if entry is None:
+                raise ValueError(f"parameter {key!r}: missing; every field of [{section}] is required")
+            if not isinstance(entry, Mapping) or set(entry) - {"value", "unit", "provenance", "note"} \
+                    or "value" not in entry or "provenance" not in entry:
+                raise ValueError(f"parameter {key!r}: must be a table "
+                                 "{ value, unit, provenance, note }")
+            unit = entry.get("unit", spec.unit)
+            try:
+                si_u = units.si_unit(unit)
+            except ValueError:
+                raise ValueError(f"parameter {key!r}: unknown unit {unit!r}; expected a unit of {spec.unit}") from None
+            if si_u != spec.unit:
+                raise ValueError(f"parameter {key!r}: unit {unit!r} is not a unit of {spec.unit}")
+            raw = entry["value"]
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                raise ValueError(f"parameter {key!r}: value must be a number, got {raw!r}")
+            source = entry["provenance"]
+            if source not in PROVENANCES:
+                raise ValueError(f"parameter {key!r}: provenance {source!r} is not allowed; "
+                                 f"allowed: {', '.join(PROVENANCES)}")
+            note = entry.get("note", "")
+            if not isinstance(note, str):
+                raise ValueError(f"parameter {key!r}: note must be a string")
+            values[fname] = units.to_si(raw, unit)
+            prov[key] = Provenance(source, note, float(raw), unit)
+        sections[section] = values
+    built = {}
+    for section, cls in SECTION_CLASSES.items():
+        built[section] = cls(**sections[section])
+    return ParameterSet(name=str(meta.get("name", name)), description=str(meta.get("description", "")),
+                        provenance=prov, **built)
+
+
+def available() -> list[str]:
+    """Names of the parameter sets in ``data/params``."""
+    return sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))
+
+
+def load(name_or_path: str | Path = "baseline") -> ParameterSet:
+    """Load a named set from ``data/params`` or a TOML file path.
+
+    Raises
+    ------
+    ValueError
+        Unknown set name, malformed TOML, or any invalid value (the message names the field).
+    """
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        path = PARAMS_DIR / f"{name_or_path}.toml"
+        if not path.exists():
+            raise ValueError(f"set: unknown parameter set {str(name_or_path)!r}; available: {', '.join(available())}")
+    if not path.exists():
+        raise ValueError(f"params: file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"params: malformed TOML in {path.name}: {exc}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"params: {path.name} is not UTF-8 text") from None
+    return from_dict(data, name=path.stem)
+
+
+def to_toml(pset: ParameterSet, extra_meta: Mapping[str, Any] | None = None) -> str:
+    """Serialise ``pset`` to TOML text in the format read by :func:`load`."""
+    def q(s: str) -> str:
+        return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+    lines = ["[meta]", f"name = {q(pset.name)}", f"description = {q(pset.description)}"]
+    for k, v in (extra_meta or {}).items():
+        if isinstance(v, str):
+            lines.append(f"{k} = {q(v)}")
+        elif isinstance(v, (list, tuple)):
+            lines.append(f"{k} = [" + ", ".join(repr(float(x)) for x in v) + "]")
+        else:
+            lines.append(f"{k} = {float(v)!r}")
+    for section, specs in SPECS.items():
+        lines += ["", f"[{section}]"]
+        for fname, spec in specs.items():
+            key = f"{section}.{fname}"
+            prov = pset.provenance.get(key) or Provenance("assumed", "class default", pset.get(key), spec.unit)
+            unit = spec.display_unit
+            value = units.from_si(pset.get(key), unit)
+            lines.append(f"{fname} = {{ value = {value!r}, unit = {q(unit)}, "
+                         f"provenance = {q(prov.source)}, note = {q(prov.note)} }}")
+    return "\n".join(lines) + "\n"

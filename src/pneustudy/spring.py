@@ -1,0 +1,229 @@
+"""Pneumatic spring physics: chamber volume, gas force and stiffness, rubber stiffness.
+
+Pure functions of the parameter dataclasses, SI units throughout. Equation numbers refer to
+Sun et al., *Materials* 2022, 15, 1121.
+
+Two printed equations are wrong and are corrected here; the printed form stays available
+with ``paper_form=True``:
+
+* **Eq 11** divides by ``4V``. Differentiating Eq 6 gives
+  ``dV/dH = A_ef (1 + eps2 + eps2^2) / 3``, so ``k_g = lambda P A_ef^2 (1+eps2+eps2^2) / (3 V)``.
+* **Eq 17** carries a minus sign: for ``0 < eps2 < 1`` every factor is positive and
+  ``log(1/eps2) > 0``, so the printed ``k_x`` is negative. The integral of Eq 16 is positive.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import units
+from ._validate import check_nonneg, check_positive, check_range
+from .params import Gas, Geometry, ParameterSet, Rubber
+
+ArrayLike = float | np.ndarray
+
+
+def _shape_factor(eps2: float) -> float:
+    """1 + eps2 + eps2^2, the cone's volume factor (Eq 5, 7)."""
+    return 1.0 + eps2 + eps2**2
+
+
+def chamber_volume_const(geom: Geometry) -> float:
+    """Constant part of the chamber volume, Eq 3 (m^3).
+
+    ``V_con = pi/4 (D1^2 L1 + D2^2 L2 - d_m^2 l_m)``.
+    """
+    return math.pi / 4.0 * (geom.D1**2 * geom.L1 + geom.D2**2 * geom.L2 - geom.dm**2 * geom.lm)
+
+
+def chamber_volume_var(geom: Geometry, H: ArrayLike) -> ArrayLike:
+    """Variable (conical) part of the volume, Eq 5 (m^3): ``pi H/12 (D1^2 + D1 d_m + d_m^2)``.
+
+    Linear in the floating height ``H`` (m); negative for ``H < 0`` as Eq 4 states.
+    """
+    return math.pi * np.asarray(H, dtype=float) / 12.0 * (geom.D1**2 + geom.D1 * geom.dm + geom.dm**2)
+
+
+def chamber_volume(geom: Geometry, H: ArrayLike | None = None, *, dimensionless: bool = False) -> ArrayLike:
+    """Total chamber volume, Eq 6 (or its dimensionless form Eq 7), in m^3.
+
+    Parameters
+    ----------
+    geom : Geometry
+    H : float or array, optional
+        Floating height (m); default ``geom.L2`` (the equilibrium height, Eq 20 with
+        ``Xi = X0``).
+    dimensionless : bool
+        Evaluate Eq 7, ``pi D1^2/12 (3 L1 (1 + 1/(eps1^2 eps3) - eps2^2 eps4) + H (1+eps2+eps2^2))``,
+        which equals Eq 6 identically (a test checks it).
+    """
+    H = geom.L2 if H is None else H
+    if dimensionless:
+        e1, e2, e3, e4 = geom.eps1, geom.eps2, geom.eps3, geom.eps4
+        return math.pi * geom.D1**2 / 12.0 * (
+            3.0 * geom.L1 * (1.0 + 1.0 / (e1**2 * e3) - e2**2 * e4) + np.asarray(H, float) * _shape_factor(e2)
+        )
+    return chamber_volume_const(geom) + chamber_volume_var(geom, H)
+
+
+def volume_slope(geom: Geometry) -> float:
+    """``dV/dH = A_ef (1 + eps2 + eps2^2) / 3`` (m^2), the derivative of Eq 6."""
+    return geom.A_ef * _shape_factor(geom.eps2) / 3.0
+
+
+def gas_pressure(geom: Geometry, gas: Gas, H: ArrayLike, H_eq: float | None = None) -> ArrayLike:
+    """Absolute chamber pressure at height ``H`` (Pa) by the polytropic law, Eq 2.
+
+    The chamber is sealed at ``gas.pressure_abs`` when ``H = H_eq`` (default ``L2``):
+    ``P = P_eq (V(H_eq) / V(H))^lambda``.
+    """
+    H_eq = geom.L2 if H_eq is None else H_eq
+    V = chamber_volume(geom, H)
+    if np.any(np.asarray(V) <= 0):
+        raise ValueError("H: chamber volume is non-positive at this floating height")
+    return gas.pressure_abs * (chamber_volume(geom, H_eq) / V) ** gas.polytropic_index
+
+
+def gas_force(geom: Geometry, gas: Gas, H: ArrayLike | None = None, H_eq: float | None = None) -> ArrayLike:
+    """Pneumatic force on the platform, Eq 10: ``(P_g - P0) A_ef`` (N, upwards)."""
+    H = geom.L2 if H is None else H
+    return (gas_pressure(geom, gas, H, H_eq) - gas.p_atm) * geom.A_ef
+
+
+def gas_stiffness(geom: Geometry, gas: Gas, H: ArrayLike | None = None, *, paper_form: bool = False) -> ArrayLike:
+    """Gas stiffness ``k_g = -dF_g/dH`` at the sealed state (N/m), Eq 11.
+
+    Corrected: ``lambda P A_ef^2 (1+eps2+eps2^2) / (3 V)``; ``paper_form=True`` gives the
+    printed ``/(4 V)``. ``P`` is the polytropic pressure at ``H`` (default ``L2``).
+    """
+    H = geom.L2 if H is None else H
+    P = gas_pressure(geom, gas, H)
+    V = chamber_volume(geom, H)
+    denom = 4.0 if paper_form else 3.0
+    return gas.polytropic_index * P * geom.A_ef**2 * _shape_factor(geom.eps2) / (denom * V)
+
+
+def rubber_stiffness(geom: Geometry, rubber: Rubber, H: ArrayLike | None = None, *,
+                     paper_form: bool = False) -> ArrayLike:
+    """Elastic stiffness of the conical rubber connector, Eq 16-17 (N/m).
+
+    ``k_x = E delta pi (1/eps2 - 1) d_m H / ((H^2 + ((D1 - d_m)/2)^2) log(1/eps2))``.
+
+    The printed Eq 17 has a leading minus sign, which makes ``k_x < 0`` for every physical
+    ``eps2``; the default drops it. ``paper_form=True`` keeps it.
+    """
+    H = geom.L2 if H is None else H
+    H = np.asarray(H, dtype=float)
+    e2 = geom.eps2
+    num = rubber.E * rubber.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm * H
+    den = (H**2 + ((geom.D1 - geom.dm) / 2.0) ** 2) * math.log(1.0 / e2)
+    k = num / den
+    out = -k if paper_form else k
+    return float(out) if out.ndim == 0 else out
+
+
+def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayLike:
+    """Elastic rubber force on the platform (N, upwards positive), our reading of Eq 21.
+
+    The connector is slack below the activation length ``h0`` and pulls the platform down
+    with the stiffness of Eq 17 once stretched above it:
+    ``F = -integral_{h0}^{H} k_x(h) dh`` for ``H > h0``, else 0. With
+    ``k_x(h) = C h / (h^2 + c^2)`` the integral is ``C/2 log((H^2 + c^2) / (h0^2 + c^2))``.
+    """
+    H = np.asarray(H, dtype=float)
+    c2 = ((geom.D1 - geom.dm) / 2.0) ** 2
+    C = rubber.E * rubber.thickness * math.pi * (1.0 / geom.eps2 - 1.0) * geom.dm / math.log(1.0 / geom.eps2)
+    F = -0.5 * C * np.log((H**2 + c2) / (rubber.h0**2 + c2))
+    out = np.where(H > rubber.h0, F, 0.0)
+    return float(out) if out.ndim == 0 else out
+
+
+def fractional_kv(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndarray:
+    """Complex dynamic stiffness ``k_x + b (j omega)^a`` of the fractional Kelvin-Voigt element (N/m).
+
+    Eq 12 in the frequency domain; its modulus is Eq 14 and the ratio of its imaginary to
+    real part is Eq 15.
+    """
+    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
+    check_nonneg("b", b)
+    w = np.asarray(omega, dtype=float)
+    if np.any(w < 0):
+        raise ValueError("omega: must be >= 0 rad/s")
+    return kx + b * (1j * w) ** alpha
+
+
+def dynamic_stiffness(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndarray:
+    """Modulus of the fractional Kelvin-Voigt stiffness, Eq 14 (N/m).
+
+    ``sqrt((k_x + b w^a cos(a pi/2))^2 + (b w^a sin(a pi/2))^2)``; ``omega`` in rad/s
+    (the paper calls it "the amplitude", it is the angular frequency).
+    """
+    w = np.asarray(omega, dtype=float)
+    re = kx + b * w**alpha * math.cos(alpha * math.pi / 2)
+    im = b * w**alpha * math.sin(alpha * math.pi / 2)
+    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
+    return np.sqrt(re**2 + im**2)
+
+
+def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndarray:
+    """Loss tangent ``tan(phi)`` of the fractional Kelvin-Voigt element, Eq 15."""
+    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
+    w = np.asarray(omega, dtype=float)
+    im = b * w**alpha * math.sin(alpha * math.pi / 2)
+    re = kx + b * w**alpha * math.cos(alpha * math.pi / 2)
+    return im / re
+
+
+def static_stiffness(p: ParameterSet, *, paper_form: bool = False) -> float:
+    """Total static stiffness ``k = n (k_g + k_x) + k_support`` at equilibrium (N/m), Eq 27.
+
+    ``k_x`` counts only when the connector is active at the equilibrium height
+    (``L2 > h0``, Eq 21).
+    """
+    kg = gas_stiffness(p.geometry, p.gas, paper_form=paper_form)
+    kx = rubber_stiffness(p.geometry, p.rubber, paper_form=paper_form) if p.geometry.L2 > p.rubber.h0 else 0.0
+    return p.rig.n_springs * (kg + kx) + p.rig.support_stiffness
+
+
+def natural_frequency(p: ParameterSet, *, paper_form: bool = False) -> float:
+    """Undamped natural frequency ``f_n = sqrt(k/m)/(2 pi)`` (Hz), Eq 26-27.
+
+    Eq 26 writes ``omega`` but its ``1/(2 pi)`` makes it a frequency in Hz; ``m`` is the
+    moving mass (payload + platform).
+    """
+    return math.sqrt(static_stiffness(p, paper_form=paper_form) / p.rig.moving_mass) / (2.0 * math.pi)
+
+
+def equilibrium_pressure(geom: Geometry, mass_kg: float, *, p_atm: float = units.P_ATM,
+                         n_springs: int = 1, g: float = units.G) -> float:
+    """Absolute pressure (Pa) at which the gas alone carries ``mass_kg``: ``P0 + m g/(n A_ef)``.
+
+    With ``A_ef = 5.03e-3 m^2`` this gives 1.195 bar for 10 kg and 1.975 bar for 50 kg,
+    the two pressures of the experiments (Section 5.2).
+    """
+    m = check_nonneg("mass_kg", mass_kg, unit="kg")
+    check_positive("n_springs", n_springs)
+    return p_atm + m * g / (n_springs * geom.A_ef)
+
+
+def equilibrium_payload(geom: Geometry, pressure_abs: float, *, p_atm: float = units.P_ATM,
+                        n_springs: int = 1, g: float = units.G) -> float:
+    """Mass (kg) that the gas alone carries at absolute pressure ``pressure_abs`` (Pa).
+
+    Inverse of :func:`equilibrium_pressure`; raises if the pressure is below ambient.
+    """
+    p = check_range("pressure_abs", pressure_abs, p_atm, unit="Pa (absolute)")
+    check_positive("n_springs", n_springs)
+    return (p - p_atm) * n_springs * geom.A_ef / g
+
+
+def static_imbalance(p: ParameterSet, g: float = units.G) -> float:
+    """Force (N) that the rig's supports must add to hold the equilibrium at ``H = L2``.
+
+    ``m g - n (F_gas(L2) + F_rubber(L2))``: positive when the spring alone would sink.
+    """
+    geom = p.geometry
+    f_spring = gas_force(geom, p.gas) + rubber_elastic_force(geom, p.rubber, geom.L2)
+    return p.rig.moving_mass * g - p.rig.n_springs * f_spring

@@ -1,0 +1,102 @@
+"""Unit conversion at the edges of the toolbox.
+
+Everything inside :mod:`pneustudy` is SI (m, kg, s, Pa, N). Parameter files, the CLI,
+tables and plots may use engineering units (mm, bar, g/s, MPa); they are converted here and
+only here.
+
+Pressures carry their reference in the name: ``*_abs`` is absolute, ``*_gauge`` is relative
+to the ambient pressure. The paper quotes *absolute* pressures in bar (Section 5.2).
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Standard gravity (m/s^2).
+G = 9.81
+#: Ambient pressure assumed by the study (Pa, absolute); the paper's P0 (Eq 10).
+P_ATM = 1.0e5
+BAR = 1.0e5
+
+# factor to SI for every unit the parameter files may use, grouped by SI dimension
+_FACTORS: dict[str, tuple[str, float]] = {
+    "m": ("m", 1.0),
+    "mm": ("m", 1e-3),
+    "cm": ("m", 1e-2),
+    "um": ("m", 1e-6),
+    "kg": ("kg", 1.0),
+    "g": ("kg", 1e-3),
+    "Pa": ("Pa", 1.0),
+    "kPa": ("Pa", 1e3),
+    "MPa": ("Pa", 1e6),
+    "bar": ("Pa", BAR),
+    "N": ("N", 1.0),
+    "N/m": ("N/m", 1.0),
+    "N/mm": ("N/m", 1e3),
+    "kN/m": ("N/m", 1e3),
+    "N*s^a/m": ("N*s^a/m", 1.0),
+    "N*s/m": ("N*s/m", 1.0),
+    "s": ("s", 1.0),
+    "ms": ("s", 1e-3),
+    "Hz": ("Hz", 1.0),
+    "rad/s": ("rad/s", 1.0),
+    "m/s": ("m/s", 1.0),
+    "mm/s": ("m/s", 1e-3),
+    "m^3": ("m^3", 1.0),
+    "kg/s": ("kg/s", 1.0),
+    "g/s": ("kg/s", 1e-3),
+    "-": ("-", 1.0),
+    "%": ("-", 1e-2),
+}
+
+FREQ_UNITS = {"Hz": 1.0, "rad/s": 1.0 / (2.0 * math.pi), "kHz": 1e3}
+
+
+def si_unit(unit: str) -> str:
+    """Return the SI unit that ``unit`` converts to; raise ``ValueError`` if unknown."""
+    try:
+        return _FACTORS[unit][0]
+    except KeyError:
+        raise ValueError(
+            f"unit: unknown unit {unit!r}; allowed: {', '.join(sorted(_FACTORS))}"
+        ) from None
+
+
+def to_si(value: float, unit: str) -> float:
+    """Convert ``value`` given in ``unit`` to SI.
+
+    Examples
+    --------
+    >>> to_si(23, "mm")
+    0.023
+    >>> to_si(1.2, "bar")
+    120000.0
+    """
+    si_unit(unit)
+    return float(value) * _FACTORS[unit][1]
+
+
+def from_si(value: float, unit: str) -> float:
+    """Convert an SI ``value`` to ``unit`` (inverse of :func:`to_si`)."""
+    si_unit(unit)
+    return float(value) / _FACTORS[unit][1]
+
+
+def hz_from(value: float, unit: str = "Hz") -> float:
+    """Convert a frequency in ``unit`` (``Hz``, ``kHz`` or ``rad/s``) to Hz."""
+    try:
+        return float(value) * FREQ_UNITS[unit]
+    except KeyError:
+        raise ValueError(
+            f"freq unit: unknown frequency unit {unit!r}; allowed: {', '.join(FREQ_UNITS)}"
+        ) from None
+
+
+def bar_abs_to_pa(p_bar_abs: float) -> float:
+    """Absolute pressure in bar to Pa (absolute)."""
+    return float(p_bar_abs) * BAR
+
+
+def pa_to_bar(p_pa: float) -> float:
+    """Pressure in Pa to bar (same reference)."""
+    return float(p_pa) / BAR
