@@ -1,0 +1,116 @@
+"""Argument helpers shared by the CLI commands: value specs, parameter sets, output options."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from .. import units
+from ..io import FORMATS, check_out_path
+
+#: Largest number of grid points a command accepts without ``--yes``.
+MAX_POINTS = 20000
+
+
+def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = math.inf,
+               lo_open: bool = False, unit: str = "") -> np.ndarray:
+    """Parse ``40``, ``3,7,10`` or ``start:stop:step`` (inclusive) into a sorted-as-given array.
+
+    Every value is range-checked; the error names ``option``.
+
+    Examples
+    --------
+    >>> parse_spec("1:3:1", "--freq").tolist()
+    [1.0, 2.0, 3.0]
+    """
+    text = str(text).strip()
+    u = f" {unit}" if unit else ""
+    if not text:
+        raise ValueError(f"{option}: empty value; expected N, N,N,... or start:stop:step")
+    try:
+        if ":" in text:
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if not all(math.isfinite(v) for v in parts):
+                raise ValueError
+            if step <= 0:
+                raise ValueError(f"{option}: step {step:g} must be > 0 in start:stop:step")
+            if stop < start:
+                raise ValueError(f"{option}: range {text!r} is inverted (stop < start); expected start <= stop")
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if n > 10 * MAX_POINTS:
+                raise ValueError(f"{option}: range {text!r} has {n} points; allowed at most {10 * MAX_POINTS}")
+            values = start + step * np.arange(n)
+        else:
+            values = np.array([float(x) for x in text.split(",")])
+    except ValueError as exc:
+        if str(exc).startswith(option):
+            raise
+        raise ValueError(f"{option}: cannot parse {text!r}; expected N, N,N,... or start:stop:step") from None
+    values = np.round(values, 12)
+    for v in values:
+        bad = (not math.isfinite(v)) or (v <= lo if lo_open else v < lo) or v > hi
+        if bad:
+            left = "(" if lo_open else "["
+            raise ValueError(f"{option}: {v:g}{u} is out of range; allowed {left}{lo:g}, {hi:g}]{u}")
+    return values
+
+
+def add_param_source(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--set", default="baseline", metavar="NAME",
+                   help="named parameter set in data/params (default: baseline)")
+    g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+
+
+def load_params(args: argparse.Namespace):
+    from .. import params
+
+    return params.load(args.params) if getattr(args, "params", None) else params.load(args.set)
+
+
+def add_output(p: argparse.ArgumentParser, default: str = "table") -> None:
+    p.add_argument("--format", default=default, choices=FORMATS, help=f"output format (default: {default})")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="write to FILE (atomically) instead of standard output")
+
+
+def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> None:
+    kind = "SPEC" if spec else "KG"
+    p.add_argument("--mass", required=True, metavar=kind, help="payload mass in kg" + (" (SPEC)" if spec else ""))
+    p.add_argument("--pressure", required=True, metavar="SPEC" if spec else "BAR",
+                   help="chamber pressure in bar, ABSOLUTE (the paper's 1.2 and 2.0 bar are absolute)")
+
+
+def add_freq(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--freq", required=True, metavar="SPEC",
+                   help="excitation frequency: 40, 3,7,10 or start:stop:step (inclusive)")
+    p.add_argument("--freq-unit", default="Hz", choices=sorted(units.FREQ_UNITS),
+                   help="unit of --freq (default Hz)")
+    p.add_argument("--yes", action="store_true", help=f"allow grids of more than {MAX_POINTS} points")
+
+
+def freqs_hz(args: argparse.Namespace) -> np.ndarray:
+    f = parse_spec(args.freq, "--freq", lo=0.0, lo_open=True, hi=1e5, unit=args.freq_unit)
+    return np.array([units.hz_from(v, args.freq_unit) for v in f])
+
+
+def masses(args: argparse.Namespace) -> np.ndarray:
+    return parse_spec(args.mass, "--mass", lo=0.0, lo_open=True, hi=1000.0, unit="kg")
+
+
+def pressures(args: argparse.Namespace, p_atm_bar: float) -> np.ndarray:
+    return parse_spec(args.pressure, "--pressure", lo=p_atm_bar, lo_open=True, hi=20.0, unit="bar absolute")
+
+
+def check_grid_size(n: int, args: argparse.Namespace, limit: int = MAX_POINTS) -> None:
+    if n > limit and not getattr(args, "yes", False):
+        raise ValueError(f"grid: {n} points requested; allowed at most {limit} without --yes")
+
+
+def prepare_out(args: argparse.Namespace) -> None:
+    check_out_path(getattr(args, "out", None))

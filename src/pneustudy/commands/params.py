@@ -1,0 +1,28 @@
+"""``pneustudy params show --set NAME``: a parameter set with units and provenance."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import add_output, add_param_source, load_params, prepare_out
+
+NAME = "params"
+HELP = "show a parameter set: value, unit, provenance and note of every parameter"
+TABULAR = True
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("action", choices=["show", "list"], help="show: one set; list: available sets")
+    add_param_source(p)
+    add_output(p)
+
+
+def run(args: argparse.Namespace):
+    from .. import params
+
+    prepare_out(args)
+    if args.action == "list":
+        import pandas as pd
+
+        return pd.DataFrame({"set": params.available()})
+    return load_params(args).table()

@@ -1,0 +1,43 @@
+"""``pneustudy transmissibility``: T(f) at an operating point from the linear or nonlinear model."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import (add_freq, add_operating_point, add_output, add_param_source, check_grid_size,
+                      freqs_hz, load_params, masses, prepare_out, pressures)
+
+NAME = "transmissibility"
+HELP = "vibration transmissibility T in % at one payload and absolute pressure"
+TABULAR = True
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_operating_point(p)
+    add_freq(p)
+    p.add_argument("--model", default="linear", choices=["linear"],
+                   help="linear: exact fractional frequency response of the linearised rig")
+    add_param_source(p)
+    add_output(p)
+
+
+def run(args: argparse.Namespace):
+    import pandas as pd
+
+    prepare_out(args)
+    base = load_params(args)
+    (m,) = masses(args)[:1] if "," not in args.mass and ":" not in args.mass else (None,)
+    if m is None:
+        raise ValueError("--mass: give one payload in kg (use `pneustudy sweep` for grids)")
+    ps = pressures(args, base.gas.p_atm / 1e5)
+    if len(ps) != 1:
+        raise ValueError("--pressure: give one absolute pressure in bar (use `pneustudy sweep` for grids)")
+    f = freqs_hz(args)
+    check_grid_size(len(f), args)
+    p = base.operating_point(mass_kg=float(m), pressure_bar=float(ps[0]))
+    from .. import linear
+
+    T = linear.transmissibility(p, f)
+    return pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
+                         "model": args.model, "T_pct": 100.0 * T})[COLUMNS]

@@ -1,0 +1,86 @@
+"""Output at the edges: deterministic formatting and atomic file writes.
+
+:func:`write_atomic` writes to a temporary file in the destination folder and renames it into
+place, so a failure never leaves a partial or truncated output file. :func:`format_frame`
+renders a DataFrame as an aligned table, CSV or JSON with fixed float formatting, so the same
+command twice gives byte-identical output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+FORMATS = ("table", "csv", "json")
+
+
+def check_out_path(out: str | os.PathLike | None) -> Path | None:
+    """Validate an ``--out`` path *before* any work is done: its folder must exist and be writable."""
+    if out is None:
+        return None
+    path = Path(out)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.exists() and path.is_dir():
+        raise ValueError(f"--out: {str(path)!r} is a directory; give a file path")
+    if not folder.is_dir():
+        raise ValueError(f"--out: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"--out: folder {str(folder)!r} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"--out: file {str(path)!r} is not writable")
+    return path
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float):
+        if math.isnan(v):
+            return None
+        return float(f"{v:.10g}")
+    if hasattr(v, "item"):
+        return _clean(v.item())
+    return v
+
+
+def format_frame(df: Any, fmt: str = "table") -> str:
+    """Render a DataFrame deterministically as ``table``, ``csv`` or ``json``."""
+    if fmt not in FORMATS:
+        raise ValueError(f"--format: {fmt!r} is not allowed; allowed: {', '.join(FORMATS)}")
+    if fmt == "csv":
+        return df.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+    if fmt == "json":
+        records = [{k: _clean(v) for k, v in row.items()} for row in df.to_dict(orient="records")]
+        return json.dumps(records, indent=1) + "\n"
+    return df.to_string(index=False, float_format=lambda x: f"{x:.6g}") + "\n"
+
+
+def emit(result: Any, *, fmt: str = "table", out: str | None = None) -> None:
+    """Print ``result`` (DataFrame or text) or write it atomically to ``out``."""
+    text = result if isinstance(result, str) else format_frame(result, fmt)
+    if out:
+        write_atomic(out, text)
+    else:
+        sys.stdout.write(text)
