@@ -1,0 +1,344 @@
+"""Fractional calculus: Grunwald-Letnikov derivative and rational approximations of s^alpha.
+
+The rubber connector's fractional Kelvin-Voigt element (Eq 12) contains ``b D^a x``. This
+module gives
+
+* :func:`gl_weights` and :func:`gl_derivative`: the Grunwald-Letnikov (GL) derivative of
+  uniformly sampled data, Eq 13, in O(N log N) by FFT convolution (``method="fft"``) with the
+  O(N^2) sum kept as a reference (``method="direct"``);
+* :func:`oustaloup` and :func:`matsuda`: two rational approximations of ``s^alpha`` on a
+  frequency band, returned as :class:`control.TransferFunction`, so that linear models built on
+  them get ``bode_plot``, poles, margins and ``forced_response`` from python-control;
+* :func:`oustaloup_zpk` / :func:`matsuda_zpk`: the same as (zeros, poles, gain) arrays, which a
+  well-conditioned state-space realisation should start from rather than from polynomials;
+* :func:`fractional_response`: the exact ``(j omega)^alpha``.
+
+Orders ``alpha`` with ``|alpha| >= 1`` are split as ``s^alpha = s^k s^(alpha - k)``,
+``k = floor(alpha)``: only the fractional part ``alpha - k`` in ``[0, 1)`` is approximated, the
+integer power is exact. Negative ``alpha`` (fractional integral) is accepted by every function.
+
+Examples
+--------
+>>> import numpy as np
+>>> gl_weights(0.5, 3)
+array([ 1.   , -0.5  , -0.125])
+>>> t = np.arange(0, 1.001, 1e-3)
+>>> d = gl_derivative(t, 1e-3, 0.5)          # D^0.5 t = t^0.5 / Gamma(1.5)
+>>> round(float(d[-1]), 3)
+1.128
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import control
+import numpy as np
+import scipy.fft
+
+from ._validate import check_positive, check_range
+
+__all__ = [
+    "ALPHA_MIN",
+    "ALPHA_MAX",
+    "gl_weights",
+    "gl_derivative",
+    "fractional_response",
+    "oustaloup_zpk",
+    "oustaloup",
+    "matsuda_zpk",
+    "matsuda",
+]
+
+#: Open range of orders accepted by every function: ``(-2, 2)``. ``(0, 2)`` are derivatives
+#: (the rubber model needs ``a`` in ``(0, 2)``), ``(-2, 0)`` fractional integrals.
+ALPHA_MIN, ALPHA_MAX = -2.0, 2.0
+
+
+def _check_alpha(alpha: float) -> float:
+    return check_range("alpha", alpha, ALPHA_MIN, ALPHA_MAX, lo_open=True, hi_open=True)
+
+
+def _check_order(order: int) -> int:
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)):
+        raise ValueError(f"order: expected an integer >= 1, got {order!r}")
+    if order < 1 or order > 50:
+        raise ValueError(f"order: {order} is out of range; allowed [1, 50]")
+    return int(order)
+
+
+def _check_band(w_low: float, w_high: float) -> tuple[float, float]:
+    lo = check_positive("w_low", w_low, unit="rad/s")
+    hi = check_positive("w_high", w_high, unit="rad/s")
+    if not hi > lo:
+        raise ValueError(f"w_high: {hi:g} rad/s must exceed w_low = {lo:g} rad/s; allowed (w_low, inf)")
+    return lo, hi
+
+
+def _split(alpha: float) -> tuple[int, float]:
+    """``alpha = k + r`` with integer ``k = floor(alpha)`` and ``r`` in ``[0, 1)``."""
+    k = math.floor(alpha)
+    return k, alpha - k
+
+
+# --------------------------------------------------------------------------------------------
+# Grunwald-Letnikov
+# --------------------------------------------------------------------------------------------
+
+def gl_weights(alpha: float, n: int) -> np.ndarray:
+    """First ``n`` Grunwald-Letnikov weights ``w_i = (-1)^i binom(alpha, i)``, Eq 13.
+
+    Computed by the stable recurrence ``w_0 = 1``, ``w_i = w_{i-1} (1 - (alpha + 1)/i)``,
+    which never forms a binomial coefficient. They are the Taylor coefficients of
+    ``(1 - z)^alpha``: ``w_1 = -alpha``, and for ``alpha > 0`` their partial sums
+    (the weights of order ``alpha - 1``) tend to 0 like ``n^-alpha / Gamma(1 - alpha)``.
+
+    Parameters
+    ----------
+    alpha : float
+        Order, in ``(-2, 2)``.
+    n : int
+        Number of weights, ``>= 1``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n,)``.
+    """
+    alpha = _check_alpha(alpha)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: expected an integer >= 1, got {n!r}")
+    i = np.arange(1, int(n), dtype=float)
+    w = np.empty(int(n))
+    w[0] = 1.0
+    w[1:] = np.cumprod(1.0 - (alpha + 1.0) / i)
+    return w
+
+
+def gl_derivative(y: np.ndarray, dt: float, alpha: float, *,
+                  method: Literal["fft", "direct"] = "fft") -> np.ndarray:
+    """Grunwald-Letnikov derivative ``D^alpha y`` of uniformly sampled data, Eq 13.
+
+    ``D^alpha y(t_n) ~ dt^-alpha sum_{i=0}^{n} w_i y_{n-i}`` with ``t_n = n dt``, ``y[0]`` at
+    ``t = 0`` and ``y = 0`` before it (the lower terminal of Eq 13 is ``t = 0``). The
+    approximation is first order in ``dt`` for smooth ``y`` with ``y(0) = 0``.
+
+    Parameters
+    ----------
+    y : array_like
+        Samples, shape ``(..., N)``; the derivative is taken along the last axis. Finite.
+    dt : float
+        Sample step (s), ``> 0``.
+    alpha : float
+        Order in ``(-2, 2)``: ``(0, 2)`` derivative, ``0`` identity, ``< 0`` fractional
+        integral of order ``-alpha``.
+    method : {'fft', 'direct'}
+        ``'fft'`` (default): the convolution by real FFT, O(N log N). For ``alpha >= 1`` the
+        first difference of ``y`` is taken exactly first and convolved with the weights of
+        order ``alpha - 1`` (an identity of the truncated sums), which keeps the FFT rounding
+        error proportional to the result rather than to ``max |y|``. ``'direct'``: the O(N^2)
+        sum of Eq 13, the reference.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape as ``y``.
+    """
+    alpha = _check_alpha(alpha)
+    dt = check_positive("dt", dt, unit="s")
+    try:
+        arr = np.asarray(y, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"y: expected an array of real numbers, got {type(y).__name__}") from None
+    if arr.ndim == 0 or arr.shape[-1] < 1:
+        raise ValueError(f"y: needs at least 1 sample along the last axis, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("y: all values must be finite (found NaN or inf)")
+    if method not in ("fft", "direct"):
+        raise ValueError(f"method: {method!r} is not allowed; allowed 'fft', 'direct'")
+    n = arr.shape[-1]
+    scale = dt ** (-alpha)
+    if method == "direct":
+        w = gl_weights(alpha, n)
+        out = np.empty_like(arr)
+        for k in range(n):
+            out[..., k] = arr[..., k::-1] @ w[: k + 1]
+        return out * scale
+    if alpha >= 1.0:
+        # (1 - z)^alpha Y = (1 - z)^(alpha - 1) [(1 - z) Y]: exact first difference first
+        arr = np.diff(arr, axis=-1, prepend=0.0)
+        alpha = alpha - 1.0
+    w = gl_weights(alpha, n)
+    if n < 64:  # the FFT does not pay off for very short records
+        out = np.stack([arr[..., k::-1] @ w[: k + 1] for k in range(n)], axis=-1)
+        return out * scale
+    L = scipy.fft.next_fast_len(2 * n - 1, real=True)
+    conv = scipy.fft.irfft(scipy.fft.rfft(arr, L, axis=-1) * scipy.fft.rfft(w, L), L, axis=-1)
+    return conv[..., :n] * scale
+
+
+# --------------------------------------------------------------------------------------------
+# Frequency domain
+# --------------------------------------------------------------------------------------------
+
+def fractional_response(alpha: float, omega: np.ndarray | float) -> np.ndarray:
+    """Exact frequency response ``(j omega)^alpha`` (principal branch), the Laplace form of Eq 12.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in ``(-2, 2)``.
+    omega : array_like
+        Angular frequency (rad/s), ``>= 0`` (``omega = 0`` needs ``alpha >= 0``).
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        ``omega^alpha exp(j alpha pi / 2)``.
+    """
+    alpha = _check_alpha(alpha)
+    w = np.asarray(omega, dtype=float)
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise ValueError("omega: all values must be finite and >= 0 rad/s; allowed [0, inf)")
+    if alpha < 0 and np.any(w == 0):
+        raise ValueError(f"omega: 0 rad/s is not allowed for alpha = {alpha:g} < 0; allowed (0, inf)")
+    return w**alpha * np.exp(1j * alpha * math.pi / 2.0)
+
+
+def _tf_from_zpk(zeros: np.ndarray, poles: np.ndarray, gain: float, k: int) -> control.TransferFunction:
+    """``gain * s^k * prod(s - z) / prod(s - p)`` as a TransferFunction (real coefficients)."""
+    num = gain * np.real(np.poly(zeros)) if len(zeros) else np.array([gain])
+    den = np.real(np.poly(poles)) if len(poles) else np.array([1.0])
+    if k > 0:
+        num = np.concatenate([num, np.zeros(k)])
+    elif k < 0:
+        den = np.concatenate([den, np.zeros(-k)])
+    return control.TransferFunction(num, den)
+
+
+def oustaloup_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
+                  ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Zeros, poles and gain of the Oustaloup filter for the fractional part of ``alpha``.
+
+    Returns ``(zeros, poles, gain, k)`` such that
+    ``s^alpha ~ s^k * gain * prod(s - zeros) / prod(s - poles)``, ``k = floor(alpha)``;
+    ``zeros``/``poles`` are empty when ``alpha`` is an integer. See :func:`oustaloup`.
+    """
+    alpha = _check_alpha(alpha)
+    w_low, w_high = _check_band(w_low, w_high)
+    order = _check_order(order)
+    k, r = _split(alpha)
+    if r == 0.0:
+        return np.empty(0), np.empty(0), 1.0, k
+    N = order
+    idx = np.arange(-N, N + 1)
+    ratio = w_high / w_low
+    wz = w_low * ratio ** ((idx + N + 0.5 * (1.0 - r)) / (2 * N + 1))
+    wp = w_low * ratio ** ((idx + N + 0.5 * (1.0 + r)) / (2 * N + 1))
+    return -wz, -wp, w_high**r, k
+
+
+def oustaloup(alpha: float, w_low: float, w_high: float, order: int = 5) -> control.TransferFunction:
+    """Oustaloup's recursive filter approximating ``s^alpha`` on ``[w_low, w_high]`` rad/s.
+
+    The standard form (Oustaloup et al., IEEE TCAS-I 47(1), 2000) with **2N+1 zero/pole
+    pairs**, ``N = order``, for the fractional part ``r = alpha - floor(alpha)`` in ``(0, 1)``:
+
+    ``s^r ~ w_h^r prod_{i=-N}^{N} (s + w'_i) / (s + w_i)``, with
+    ``w'_i = w_b (w_h/w_b)^((i + N + (1 - r)/2) / (2N + 1))`` and
+    ``w_i = w_b (w_h/w_b)^((i + N + (1 + r)/2) / (2N + 1))``.
+
+    The integer part is exact: ``s^alpha = s^floor(alpha) s^r``. For integer ``alpha`` the
+    result is exactly ``s^alpha`` (improper for ``alpha = 1``). Measured accuracy for
+    ``r`` in (0, 1), two decades inside each band edge, ``w_high / w_low = 1e6``:
+    below 0.1 dB and 1 degree for ``order >= 5`` (tests/test_fractional.py).
+
+    Parameters
+    ----------
+    alpha : float
+        Order in ``(-2, 2)``; the rubber model uses ``a`` in ``(0, 2)`` (Eq 12).
+    w_low, w_high : float
+        Fitted band (rad/s), ``0 < w_low < w_high``.
+    order : int
+        ``N >= 1``: the filter has ``2N + 1`` zero/pole pairs (all real, negative,
+        interlaced: stable and minimum phase).
+
+    Returns
+    -------
+    control.TransferFunction
+    """
+    z, p, g, k = oustaloup_zpk(alpha, w_low, w_high, order)
+    return _tf_from_zpk(z, p, g, k)
+
+
+def _thiele(x: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Coefficients ``a_i`` of the Thiele continued fraction interpolating ``f`` at ``x``.
+
+    ``R(s) = a_0 + (s - x_0) / (a_1 + (s - x_1) / (a_2 + ...))`` (reciprocal differences).
+    """
+    v = f.astype(float).copy()
+    a = np.empty(len(x))
+    for i in range(len(x)):
+        a[i] = v[i]
+        if i + 1 < len(x):
+            v[i + 1:] = (x[i + 1:] - x[i]) / (v[i + 1:] - a[i])
+    return a
+
+
+def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
+                ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Zeros, poles and gain of the Matsuda approximation; see :func:`matsuda`."""
+    alpha = _check_alpha(alpha)
+    w_low, w_high = _check_band(w_low, w_high)
+    order = _check_order(order)
+    k, r = _split(alpha)
+    if r == 0.0:
+        return np.empty(0), np.empty(0), 1.0, k
+    x = np.geomspace(w_low, w_high, 2 * order + 1)
+    a = _thiele(x, x**r)
+    # evaluate the continued fraction from the bottom as a ratio of polynomials P/Q
+    P, Q = np.array([a[-1]]), np.array([1.0])
+    for i in range(len(x) - 2, -1, -1):
+        # a_i + (s - x_i) / (P/Q) = (a_i P + (s - x_i) Q) / P
+        P, Q = np.polyadd(a[i] * P, np.polymul([1.0, -x[i]], Q)), P
+    zeros, poles = np.roots(P), np.roots(Q)
+    # for 0 < r < 1 the nodes of a Stieltjes function give real, negative, interlaced roots
+    if np.all(np.abs(zeros.imag) <= 1e-9 * np.abs(zeros)) and np.all(np.abs(poles.imag) <= 1e-9 * np.abs(poles)):
+        zeros, poles = np.sort(zeros.real), np.sort(poles.real)
+    gain = P[0] / Q[0]
+    return zeros, poles, float(gain), k
+
+
+def matsuda(alpha: float, w_low: float, w_high: float, order: int = 5) -> control.TransferFunction:
+    """Matsuda's approximation of ``s^alpha``: continued-fraction interpolation of ``omega^r``.
+
+    Matsuda and Fujii (1993): interpolate the gain ``|(j w)^r| = w^r`` of the fractional part
+    ``r = alpha - floor(alpha)`` at ``2N + 1`` logarithmically spaced points
+    ``w_0 = w_low, ..., w_2N = w_high`` by a Thiele continued fraction in the real variable
+    and substitute ``s`` for it. The result is a biproper rational function with ``N``
+    zero/pole pairs (real, negative, interlaced for ``0 < r < 1``), exact at the nodes
+    (as a function of real ``s``). The integer part ``floor(alpha)`` is exact, as in
+    :func:`oustaloup`.
+
+    Accuracy, two decades inside a six-decade band (measured, alpha in (0, 1)): about
+    0.57 dB / 3.6 degrees at ``order = 5`` (5 pairs), 0.08 dB / 0.48 degrees at 8 pairs,
+    0.02 dB / 0.13 degrees at 10 pairs. Per pole pair it is less accurate than Oustaloup's
+    2N+1 pairs at low order, but its phase error does not pile up near the band edges.
+    tests/test_fractional.py checks 0.1 dB and 0.6 degrees for ``order >= 8``.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in ``(-2, 2)``.
+    w_low, w_high : float
+        Interpolation band (rad/s), ``0 < w_low < w_high``.
+    order : int
+        ``N >= 1`` zero/pole pairs (``2N + 1`` nodes).
+
+    Returns
+    -------
+    control.TransferFunction
+    """
+    z, p, g, k = matsuda_zpk(alpha, w_low, w_high, order)
+    return _tf_from_zpk(z, p, g, k)
