@@ -1,2 +1,6 @@
 format: jb-book
 root: intro
+parts:
+  - caption: The model
+    chapters:
+      - file: model

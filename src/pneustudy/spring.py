@@ -184,7 +184,7 @@ def static_stiffness(p: ParameterSet, *, paper_form: bool = False) -> float:
     """
     kg = gas_stiffness(p.geometry, p.gas, paper_form=paper_form)
     kx = rubber_stiffness(p.geometry, p.rubber, paper_form=paper_form) if p.geometry.L2 > p.rubber.h0 else 0.0
-    return p.rig.n_springs * (kg + kx) + p.rig.support_stiffness
+    return float(p.rig.n_springs * (kg + kx) + p.rig.support_stiffness)
 
 
 def natural_frequency(p: ParameterSet, *, paper_form: bool = False) -> float:
@@ -226,4 +226,37 @@ def static_imbalance(p: ParameterSet, g: float = units.G) -> float:
     """
     geom = p.geometry
     f_spring = gas_force(geom, p.gas) + rubber_elastic_force(geom, p.rubber, geom.L2)
-    return p.rig.moving_mass * g - p.rig.n_springs * f_spring
+    return float(p.rig.moving_mass * g - p.rig.n_springs * f_spring)
+
+
+def derived(p: ParameterSet, *, paper_form: bool = False) -> dict[str, float]:
+    """Derived quantities of a parameter set at equilibrium (``H = L2``), SI units.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The spring, rig and operating point.
+    paper_form : bool
+        Use the printed Eq 11 and Eq 17 instead of the corrected forms.
+
+    Returns
+    -------
+    dict
+        ``dm`` (m), ``A_ef`` (m^2), ``eps1..eps4`` (-), ``V_con``, ``V_var``, ``V`` (m^3),
+        ``dV_dH`` (m^2), ``k_g``, ``k_x``, ``k`` (N/m), ``f_n`` (Hz), ``P_eq_gas_only``
+        (Pa absolute: the pressure at which the gas alone carries the moving mass) and
+        ``F_support`` (N: the static force the rig's supports add, :func:`static_imbalance`).
+    """
+    g = p.geometry
+    return {
+        "dm": g.dm, "A_ef": g.A_ef, "eps1": g.eps1, "eps2": g.eps2, "eps3": g.eps3, "eps4": g.eps4,
+        "V_con": chamber_volume_const(g), "V_var": float(chamber_volume_var(g, g.L2)),
+        "V": float(chamber_volume(g)), "dV_dH": volume_slope(g),
+        "k_g": float(gas_stiffness(g, p.gas, paper_form=paper_form)),
+        "k_x": float(rubber_stiffness(g, p.rubber, paper_form=paper_form)),
+        "k": static_stiffness(p, paper_form=paper_form),
+        "f_n": natural_frequency(p) if not paper_form else float("nan"),
+        "P_eq_gas_only": equilibrium_pressure(g, p.rig.moving_mass, p_atm=p.gas.p_atm,
+                                              n_springs=int(p.rig.n_springs)),
+        "F_support": static_imbalance(p),
+    }
