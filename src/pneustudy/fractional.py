@@ -221,9 +221,27 @@ def oustaloup_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
                   ) -> tuple[np.ndarray, np.ndarray, float, int]:
     """Zeros, poles and gain of the Oustaloup filter for the fractional part of ``alpha``.
 
-    Returns ``(zeros, poles, gain, k)`` such that
-    ``s^alpha ~ s^k * gain * prod(s - zeros) / prod(s - poles)``, ``k = floor(alpha)``;
-    ``zeros``/``poles`` are empty when ``alpha`` is an integer. See :func:`oustaloup`.
+    Parameters
+    ----------
+    alpha : float
+        Order in ``(-2, 2)``.
+    w_low, w_high : float
+        Fitted band (rad/s), ``0 < w_low < w_high``.
+    order : int
+        ``N >= 1``; ``2N + 1`` zero/pole pairs.
+
+    Returns
+    -------
+    zeros, poles : numpy.ndarray
+        Real, negative (rad/s); empty when ``alpha`` is an integer.
+    gain : float
+        ``w_high^(alpha - k)``.
+    k : int
+        ``floor(alpha)``: ``s^alpha ~ s^k * gain * prod(s - zeros) / prod(s - poles)``.
+
+    See Also
+    --------
+    oustaloup : the same as a TransferFunction, with the formulas.
     """
     alpha = _check_alpha(alpha)
     w_low, w_high = _check_band(w_low, w_high)
@@ -288,7 +306,30 @@ def _thiele(x: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
                 ) -> tuple[np.ndarray, np.ndarray, float, int]:
-    """Zeros, poles and gain of the Matsuda approximation; see :func:`matsuda`."""
+    """Zeros, poles and gain of the Matsuda approximation.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in ``(-2, 2)``.
+    w_low, w_high : float
+        Interpolation band (rad/s), ``0 < w_low < w_high``.
+    order : int
+        ``N >= 1`` zero/pole pairs (``2N + 1`` nodes).
+
+    Returns
+    -------
+    zeros, poles : numpy.ndarray
+        Real and negative for a fractional part in ``(0, 1)``; empty for integer ``alpha``.
+    gain : float
+        Leading-coefficient ratio.
+    k : int
+        ``floor(alpha)``: ``s^alpha ~ s^k * gain * prod(s - zeros) / prod(s - poles)``.
+
+    See Also
+    --------
+    matsuda : the same as a TransferFunction, with the method.
+    """
     alpha = _check_alpha(alpha)
     w_low, w_high = _check_band(w_low, w_high)
     order = _check_order(order)
