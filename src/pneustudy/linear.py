@@ -1,0 +1,431 @@
+"""Linearised rig around static equilibrium: exact and rational (python-control) models.
+
+The platform of moving mass ``m = p.rig.moving_mass`` rides on the linearised spring
+
+``k_eff(s) = k + b_n s^a``,  ``k = spring.static_stiffness(p) = n (k_g + k_x) + k_support``
+(Eq 11, 17, 27), ``b_n = n b`` and ``a = p.rubber.alpha`` (the fractional Kelvin-Voigt
+element of Eq 12 in the Laplace domain, ``n = p.rig.n_springs``). With base (bogie) motion
+``x_b`` and platform motion ``x``, ``m x'' = k_eff (x_b - x)``, so the transmissibility is
+
+``T(s) = k_eff(s) / (m s^2 + k_eff(s))``,
+
+the same for displacement, velocity and acceleration ratios (Eq 28 uses velocities).
+
+Two representations:
+
+* **exact**: :func:`k_eff`, :func:`transmissibility`, :func:`transmissibility_complex`,
+  :func:`frd` evaluate ``(j omega)^a`` with the true fractional power;
+* **rational**: :func:`tf_model`, :func:`ss_model`, :func:`plant_model` replace ``s^a`` by
+  :func:`pneustudy.fractional.oustaloup` (or ``matsuda``) and give python-control systems
+  (poles, margins, ``bode_plot``, ``forced_response``, LQR design). With the default band
+  (:data:`DEFAULT_BAND`) and ``order = 5`` they agree with the exact response within 1 %
+  over 0.5-200 Hz (tests/test_linear.py; measured below 0.6 %).
+
+Examples
+--------
+>>> from pneustudy import params, linear
+>>> p = params.load("baseline").operating_point(mass_kg=10, pressure_bar=1.2)
+>>> T = linear.transmissibility(p, [40.0, 100.0])
+>>> [round(float(x), 3) for x in T]
+[0.196, 0.13]
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from . import fractional, spring
+from ._validate import check_array, check_positive
+from .params import ParameterSet
+
+__all__ = [
+    "DEFAULT_BAND",
+    "k_eff",
+    "transmissibility_complex",
+    "transmissibility",
+    "frd",
+    "natural_frequency_hz",
+    "crossing_frequency_hz",
+    "plant_model",
+    "ss_model",
+    "tf_model",
+]
+
+#: Default fitted band (rad/s) of the rational approximation of ``s^a``: 2.5 decades below
+#: 0.5 Hz and above 200 Hz. With ``order = 5`` (11 Oustaloup pairs) the complex relative
+#: error of ``s^r`` over 0.5-200 Hz is below 0.5 % for every ``r`` in (0, 1); a narrower band
+#: (2 decades) puts the edge phase error near 1 %, a wider one (3 decades) the ripple.
+DEFAULT_BAND: tuple[float, float] = (2 * math.pi * 0.5 / 10**2.5, 2 * math.pi * 200.0 * 10**2.5)
+
+
+def _coefficients(p: ParameterSet) -> tuple[float, float, float, float]:
+    """``(m, k, b_n, a)`` of the linearised rig (SI)."""
+    if not isinstance(p, ParameterSet):
+        raise ValueError(f"p: expected a ParameterSet, got {type(p).__name__}")
+    return (p.rig.moving_mass, spring.static_stiffness(p), p.rubber.b * p.rig.n_springs, p.rubber.alpha)
+
+
+def _freq(name: str, values) -> np.ndarray:
+    arr = check_array(name, values)
+    if np.any(arr < 0):
+        raise ValueError(f"{name}: {arr[arr < 0][0]:g} is out of range; allowed [0, inf)")
+    return arr
+
+
+def k_eff(p: ParameterSet, omega) -> np.ndarray:
+    """Complex dynamic stiffness ``k + b_n (j omega)^a`` of the rig's spring path (N/m).
+
+    Eq 12 in the frequency domain added to the gas stiffness (Eq 11) and the support path
+    (Eq 27).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    omega : array_like
+        Angular frequency (rad/s), ``>= 0``.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        1-D, one value per frequency.
+    """
+    _, k, b, a = _coefficients(p)
+    w = _freq("omega", omega)
+    return k + b * fractional.fractional_response(a, w)
+
+
+def transmissibility_complex(p: ParameterSet, freq_hz) -> np.ndarray:
+    """Exact complex transmissibility ``T(j w) = k_eff / (k_eff - m w^2)``, ``w = 2 pi f``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    freq_hz : array_like
+        Frequencies (Hz), ``>= 0``.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        Platform motion over base motion (displacement, velocity or acceleration).
+    """
+    m, _, _, _ = _coefficients(p)
+    w = 2 * math.pi * _freq("freq_hz", freq_hz)
+    K = k_eff(p, w)
+    return K / (K - m * w**2)
+
+
+def transmissibility(p: ParameterSet, freq_hz) -> np.ndarray:
+    """Exact transmissibility modulus ``|T(j 2 pi f)|`` (a ratio, not %), Eq 28 for the linear rig.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    freq_hz : array_like
+        Frequencies (Hz), ``>= 0``.
+
+    Returns
+    -------
+    numpy.ndarray
+        1-D, ``|T|`` per frequency; see :func:`transmissibility_complex`.
+    """
+    return np.abs(transmissibility_complex(p, freq_hz))
+
+
+def frd(p: ParameterSet, freq_hz) -> control.FrequencyResponseData:
+    """Exact transmissibility as a :class:`control.FrequencyResponseData` (omega in rad/s).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    freq_hz : array_like
+        Frequencies (Hz), ``>= 0``; stored as ``omega = 2 pi f``.
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        Input ``'x_b'``, output ``'x'``.
+    """
+    f = _freq("freq_hz", freq_hz)
+    return control.FrequencyResponseData(transmissibility_complex(p, f), 2 * math.pi * f,
+                                         inputs="x_b", outputs="x", name="T_exact")
+
+
+def natural_frequency_hz(p: ParameterSet) -> float:
+    """Undamped natural frequency ``sqrt(k/m) / (2 pi)`` (Hz), Eq 26-27 (= ``spring.natural_frequency``).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+
+    Returns
+    -------
+    float
+    """
+    return spring.natural_frequency(p)
+
+
+def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000.0) -> float:
+    """Frequency (Hz) above which ``|T| < 1``: the start of the isolation band.
+
+    Exactly, ``|T| < 1`` iff ``m w^2 > 2 Re k_eff(j w) = 2 (k + b_n w^a cos(a pi/2))``; the
+    root of ``g(w) = m w^2 - 2 Re k_eff`` is found with Brent's method on the exact response.
+    For ``0 < a < 2``, ``g(w) / w^a`` is increasing, so there is at most one crossing.
+    (Without damping it is ``sqrt(2) f_n``.)
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    f_lo, f_hi : float
+        Search bracket (Hz), ``0 < f_lo < f_hi``.
+
+    Raises
+    ------
+    ValueError
+        If ``|T|`` does not cross 1 inside ``[f_lo, f_hi]``.
+    """
+    f_lo = check_positive("f_lo", f_lo, unit="Hz")
+    f_hi = check_positive("f_hi", f_hi, unit="Hz")
+    if not f_hi > f_lo:
+        raise ValueError(f"f_hi: {f_hi:g} Hz must exceed f_lo = {f_lo:g} Hz; allowed (f_lo, inf)")
+    m, _, _, _ = _coefficients(p)
+
+    def g(log_f: float) -> float:
+        w = 2 * math.pi * math.exp(log_f)
+        return float(m * w**2 - 2 * k_eff(p, w)[0].real)
+
+    lo, hi = math.log(f_lo), math.log(f_hi)
+    if g(lo) > 0:
+        raise ValueError(f"f_lo: |T| < 1 already at {f_lo:g} Hz; allowed a lower f_lo")
+    if g(hi) <= 0:
+        raise ValueError(f"f_hi: |T| >= 1 up to {f_hi:g} Hz; allowed a higher f_hi")
+    return math.exp(scipy.optimize.brentq(g, lo, hi, xtol=1e-14, rtol=1e-13))
+
+
+# --------------------------------------------------------------------------------------------
+# rational models
+# --------------------------------------------------------------------------------------------
+
+def _approx_zpk(a: float, order: int, w_low: float | None, w_high: float | None,
+                approx: str) -> tuple[np.ndarray, np.ndarray, float, int]:
+    lo = DEFAULT_BAND[0] if w_low is None else w_low
+    hi = DEFAULT_BAND[1] if w_high is None else w_high
+    if approx == "oustaloup":
+        return fractional.oustaloup_zpk(a, lo, hi, order)
+    if approx == "matsuda":
+        return fractional.matsuda_zpk(a, lo, hi, order)
+    raise ValueError(f"approx: {approx!r} is not allowed; allowed 'oustaloup', 'matsuda'")
+
+
+def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Well-scaled cascade realisation of ``gain prod (s - z_i)/(s - p_i)`` (real roots).
+
+    Section ``i``: ``xi_i' = p_i xi_i + beta_i u_i``, ``y_i = gamma_i xi_i + u_i`` with
+    ``beta_i gamma_i = p_i - z_i`` split symmetrically, ``u_1 = gain * e``, ``u_{i+1} = y_i``.
+    The state matrix is lower triangular with the (real) poles on its diagonal.
+    """
+    n = len(poles)
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[gain]])
+    if np.iscomplexobj(zeros) or np.iscomplexobj(poles):
+        sys = control.ss(control.tf(gain * np.real(np.poly(zeros)), np.real(np.poly(poles))))
+        return sys.A, sys.B, sys.C, sys.D
+    order_idx = np.argsort(poles)[::-1]  # slow sections first
+    z, pl = zeros[order_idx], poles[order_idx]
+    d = pl - z
+    beta = np.sqrt(np.abs(d))
+    gamma = np.sign(d) * beta
+    A = np.zeros((n, n))
+    B = np.zeros((n, 1))
+    C = np.zeros((1, n))
+    # input to section i is gain*e + sum_{j<i} gamma_j xi_j
+    for i in range(n):
+        A[i, i] = pl[i]
+        A[i, :i] = beta[i] * gamma[:i]
+        B[i, 0] = beta[i] * gain
+    C[0, :] = gamma
+    return A, B, C, np.array([[gain]])
+
+
+def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
+                w_high: float | None = None,
+                approx: Literal["oustaloup", "matsuda"] = "oustaloup",
+                balance: bool = False) -> control.StateSpace:
+    """Rational state-space plant with base velocity and actuator force inputs.
+
+    ``m v' = k z + b_n D^a z + F``, ``z' = v_b - v``, with ``D^a z`` replaced by the rational
+    filter (``G(s) z`` for ``a < 1``; ``G(s) z'`` with ``z' = v_b - v`` for ``1 < a < 2``,
+    ``G ~ s^(a-1)``; exactly ``z'`` for ``a = 1``; none for ``b = 0``).
+
+    Inputs ``['v_b', 'F']``: base (bogie) velocity (m/s) and an actuator force on the
+    platform (N, upwards). States ``['z', 'v', 'xi0', ...]``: spring deflection
+    ``z = x_b - x`` (m), platform velocity ``v`` (m/s) and the filter's cascade states
+    (section by section, slowest pole first, scaled so that each section's input and output
+    gains are equal). Outputs ``['v', 'acc', 'z']``: platform velocity (m/s), platform
+    acceleration (m/s^2) and spring deflection (m). ``v / v_b`` is the transmissibility
+    ``T(s)``, as is ``x / x_b``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    order : int
+        Order of the approximation of ``s^(a - floor(a))``
+        (see :func:`pneustudy.fractional.oustaloup`).
+    w_low, w_high : float, optional
+        Fitted band (rad/s); default :data:`DEFAULT_BAND`.
+    approx : {'oustaloup', 'matsuda'}
+    balance : bool
+        Rescale the states by a diagonal similarity of powers of two
+        (:func:`scipy.linalg.matrix_balance`, exact in floating point): ``x = S x_s``.
+        The baseline's ``cond(A)`` drops from about 4e8 to 1e7 (the spread of its poles);
+        the scaled states are named ``'z_s'``, ``'v_s'``, ... and ``S`` is exposed as the
+        attribute ``state_scaling`` of the result.
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    m, k, b, a = _coefficients(p)
+    if b == 0.0:
+        Af, Bf, Cf, Df = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
+        kint = 0
+    else:
+        zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
+        Af, Bf, Cf, Df = _filter_ss(zf, pf, gf)
+    nf = Af.shape[0]
+    n = 2 + nf
+    A = np.zeros((n, n))
+    B = np.zeros((n, 2))
+    # rows: z, v, xi; e = filter input: z (a < 1) or z' = v_b - v (a >= 1)
+    A[0, 1] = -1.0
+    B[0, 0] = 1.0
+    # D^a z = Cf xi + Df e
+    if kint == 0:
+        e_state = np.zeros(n)
+        e_state[0] = 1.0
+        e_in = np.zeros(2)
+    else:
+        e_state = np.zeros(n)
+        e_state[1] = -1.0
+        e_in = np.array([1.0, 0.0])
+    A[2:, :] = Bf @ e_state[None, :]
+    A[2:, 2:] += Af
+    B[2:, :] = Bf @ e_in[None, :]
+    frac_state = np.zeros(n)
+    frac_state[2:] = Cf[0]
+    frac_state += Df[0, 0] * e_state
+    frac_in = Df[0, 0] * e_in
+    acc_state = (b * frac_state) / m
+    acc_state[0] += k / m
+    acc_in = (b * frac_in) / m + np.array([0.0, 1.0 / m])
+    A[1, :] = acc_state
+    B[1, :] = acc_in
+    C = np.zeros((3, n))
+    D = np.zeros((3, 2))
+    C[0, 1] = 1.0
+    C[1, :] = acc_state
+    D[1, :] = acc_in
+    C[2, 0] = 1.0
+    states = ["z", "v"] + [f"xi{i}" for i in range(nf)]
+    scaling = np.ones(n)
+    if balance:
+        _, S = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        scaling = S[0]
+        A = A * (1.0 / scaling)[:, None] * scaling[None, :]
+        B = B / scaling[:, None]
+        C = C * scaling[None, :]
+        states = [f"{name}_s" for name in states]
+    sys = control.ss(A, B, C, D, inputs=["v_b", "F"], outputs=["v", "acc", "z"], states=states,
+                     name="rig_plant")
+    sys.state_scaling = scaling
+    return sys
+
+
+def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
+             w_high: float | None = None,
+             approx: Literal["oustaloup", "matsuda"] = "oustaloup",
+             balance: bool = False) -> control.StateSpace:
+    """Rational transmissibility ``T(s)`` as a SISO :class:`control.StateSpace`.
+
+    The ``v_b -> v`` channel of :func:`plant_model` (same states: ``z``, ``v``, filter
+    cascade). The realisation is minimal for ``b > 0`` (distinct real filter poles and zeros,
+    none shared with the mass) and built section by section instead of from polynomial
+    coefficients, which keeps it well-conditioned for LQR/H-infinity design; ``balance=True``
+    additionally applies the exact diagonal scaling of :func:`plant_model`.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    order : int
+        Order of the approximation of ``s^(a - floor(a))``.
+    w_low, w_high : float, optional
+        Fitted band (rad/s); default :data:`DEFAULT_BAND`.
+    approx : {'oustaloup', 'matsuda'}
+        Rational approximation of the fractional power.
+    balance : bool
+        Apply the exact diagonal state scaling (see :func:`plant_model`).
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``'v_b'``, output ``'v'``.
+    """
+    full = plant_model(p, order=order, w_low=w_low, w_high=w_high, approx=approx, balance=balance)
+    sys = control.ss(full.A, full.B[:, :1], full.C[:1, :], full.D[:1, :1], inputs=["v_b"],
+                     outputs=["v"], states=list(full.state_labels), name="T_ss")
+    sys.state_scaling = full.state_scaling
+    return sys
+
+
+def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
+             w_high: float | None = None,
+             approx: Literal["oustaloup", "matsuda"] = "oustaloup") -> control.TransferFunction:
+    """Rational transmissibility ``T(s) = k_eff(s) / (m s^2 + k_eff(s))`` as a TransferFunction.
+
+    ``s^a`` is replaced by ``s^floor(a) N(s)/D(s)`` (:func:`pneustudy.fractional.oustaloup` with ``2
+    order + 1`` zero/pole pairs, or :func:`pneustudy.fractional.matsuda` with ``order`` pairs), so
+    ``T = (k D + b_n s^floor(a) N) / (m s^2 D + k D + b_n s^floor(a) N)``.
+    With the defaults the modulus agrees with :func:`transmissibility` within 1 % over
+    0.5-200 Hz (measured 0.55 %); ``approx='matsuda'`` needs ``order >= 12`` for that
+    (measured 1.0 % at 10 pairs, 0.33 % at 12).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure) and spring/rubber parameters.
+    order : int
+        Order of the approximation of ``s^(a - floor(a))``.
+    w_low, w_high : float, optional
+        Fitted band (rad/s); default :data:`DEFAULT_BAND`.
+    approx : {'oustaloup', 'matsuda'}
+        Rational approximation of the fractional power.
+
+    Returns
+    -------
+    control.TransferFunction
+        Input ``'x_b'``, output ``'x'``.
+    """
+    m, k, b, a = _coefficients(p)
+    if b == 0.0:
+        return control.tf([k], [m, 0.0, k], inputs="x_b", outputs="x", name="T_tf")
+    zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
+    Nf = gf * np.real(np.poly(zf)) if len(zf) else np.array([gf])
+    Df = np.real(np.poly(pf)) if len(pf) else np.array([1.0])
+    damp = b * np.concatenate([Nf, np.zeros(kint)])
+    num = np.polyadd(k * Df, damp)
+    den = np.polyadd(np.polymul([m, 0.0, 0.0], Df), num)
+    return control.tf(num, den, inputs="x_b", outputs="x", name="T_tf")
