@@ -4,3 +4,6 @@ parts:
   - caption: The model
     chapters:
       - file: model
+  - caption: Reading the paper
+    chapters:
+      - file: errata
