@@ -4,6 +4,7 @@ parts:
   - caption: The model
     chapters:
       - file: model
+      - file: linear
   - caption: Reading the paper
     chapters:
       - file: errata
