@@ -8,7 +8,7 @@ pulls in python-control only when first used::
     T = pneustudy.linear.transmissibility(p, [40.0, 100.0])
 
 Layers, lowest first: ``units``, ``params``, ``spring``, ``fractional``, ``rig``, ``simulate``,
-``linear``, ``metrics``, ``calibrate``, ``active``, then ``studies``, ``plotting`` and ``cli``,
+``linear``, ``calibrate``, ``active``, then ``studies``, ``plotting`` and ``cli``,
 which only the book and the command line call.
 """
 
@@ -19,7 +19,7 @@ import importlib
 __version__ = "0.1.0"
 
 _SUBMODULES = {
-    "units", "params", "spring", "fractional", "rig", "simulate", "linear", "metrics",
+    "units", "params", "spring", "fractional", "rig", "simulate", "linear",
     "calibrate", "active", "studies", "plotting", "paperdata", "io", "cli",
 }
 
