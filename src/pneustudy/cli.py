@@ -21,6 +21,7 @@ from typing import Sequence
 COMMANDS = [
     "params",
     "transmissibility",
+    "sweep",
 ]
 
 

@@ -16,8 +16,9 @@ COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_operating_point(p)
     add_freq(p)
-    p.add_argument("--model", default="linear", choices=["linear"],
-                   help="linear: exact fractional frequency response of the linearised rig")
+    p.add_argument("--model", default="linear", choices=["linear", "nonlinear"],
+                   help="linear: exact fractional frequency response of the linearised rig; "
+                        "nonlinear: time-domain simulation of Eq 18-25 (pneustudy.simulate)")
     add_param_source(p)
     add_output(p)
 
@@ -36,8 +37,13 @@ def run(args: argparse.Namespace):
     f = freqs_hz(args)
     check_grid_size(len(f), args)
     p = base.operating_point(mass_kg=float(m), pressure_bar=float(ps[0]))
-    from .. import linear
+    if args.model == "nonlinear":
+        from .. import simulate
 
-    T = linear.transmissibility(p, f)
+        T = simulate.sweep(f, params=p, progress=True)["T_pct"].to_numpy() / 100.0
+    else:
+        from .. import linear
+
+        T = linear.transmissibility(p, f)
     return pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
                          "model": args.model, "T_pct": 100.0 * T})[COLUMNS]

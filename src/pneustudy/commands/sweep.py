@@ -1,0 +1,77 @@
+"""``pneustudy sweep``: transmissibility over a grid of frequency, payload, pressure and eps2.
+
+One row per run with the columns of ``transmissibility`` plus ``eps2`` and the simulation
+summary (:data:`pneustudy.simulate.SWEEP_COLUMNS`). ``--model nonlinear`` (default) runs the
+time-domain simulator of Eq 18-25; ``--model linear`` the linearised rig's exact frequency
+response. ``--timing`` prints ``sweep: N runs in X.XXX s`` (compute time only) as the last
+line on stderr. python-control is imported only for ``--model linear``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ._common import (add_freq, add_output, add_param_source, check_grid_size, freqs_hz,
+                      load_params, masses, parse_spec, prepare_out, pressures)
+
+NAME = "sweep"
+HELP = "transmissibility T in % over a grid of frequency x payload x absolute pressure x eps2"
+TABULAR = True
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--mass", required=True, metavar="SPEC", help="payload mass in kg: 10, 10,50 or 10:50:10")
+    p.add_argument("--pressure", required=True, metavar="SPEC",
+                   help="chamber pressure in bar, ABSOLUTE: 1.2, 1.2,2 or 1.2:2:0.2")
+    add_freq(p)
+    p.add_argument("--eps2", default=None, metavar="SPEC",
+                   help="d_m/D1 ratio(s) in (0, 1) (default: the parameter set's value)")
+    p.add_argument("--model", default="nonlinear", choices=["linear", "nonlinear"],
+                   help="nonlinear: time-domain simulation (default); linear: exact frequency "
+                        "response of the linearised rig")
+    p.add_argument("--timing", action="store_true",
+                   help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
+    add_param_source(p)
+    add_output(p)
+
+
+def run(args: argparse.Namespace):
+    """Run the sweep and return its table.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of this command.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`.
+    """
+    prepare_out(args)
+    base = load_params(args)
+    f = freqs_hz(args)
+    m = masses(args)
+    ps = pressures(args, base.gas.p_atm / 1e5)
+    e = None if args.eps2 is None else parse_spec(args.eps2, "--eps2", lo=0.0, lo_open=True, hi=0.999999)
+    n = len(f) * len(m) * len(ps) * (1 if e is None else len(e))
+    check_grid_size(n, args)
+    from .. import simulate
+
+    if args.model == "nonlinear":
+        simulate.warm_up()  # start-up (loading the compiled kernel) is not compute time
+    t0 = time.perf_counter()
+    df = simulate.sweep(f, m, ps, e, params=base, model=args.model, progress=True)
+    elapsed = time.perf_counter() - t0
+    if args.timing:  # the table goes to stdout (or --out); nothing follows this on stderr
+        print(f"sweep: {len(df)} runs in {elapsed:.3f} s", file=sys.stderr)
+    return df

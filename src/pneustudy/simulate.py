@@ -1,0 +1,1006 @@
+"""Time-domain simulation of the nonlinear rig (Eq 18-25) and transmissibility sweeps (Eq 28).
+
+* :func:`simulate` - one run: a tidy time-series DataFrame and a summary (Eq 28 ``T`` over a
+  steady-state window, peak velocities and pressure, stroke used).
+* :func:`sweep` - the product of frequencies, payloads, pressures, eps2 and parameter
+  overrides, one summary row per run, on both cores, with a progress bar; any
+  :class:`concurrent.futures.Executor` (a process pool, a dask cluster) can run it.
+* :class:`RigStepper` - the same integrator one step at a time, for closed-loop simulation
+  with a controller written in Python.
+
+The model is :mod:`pneustudy.rig` (its docstring states the coordinates, Eq 21 as read,
+friction and the start modes).
+
+Numerical method
+----------------
+Fixed step ``h``. Mechanics: the trapezoidal rule (Moreau-Jean time stepping with
+``theta = 1/2``) on the smooth forces,
+``X_{n+1} = X_n + h (v_n + v_{n+1})/2`` and
+``m (v_{n+1} - v_n) = h (F_n + F_{n+1})/2 + h F_c + h u_n``,
+solved for ``v_{n+1}`` by a safeguarded Newton iteration (the gas force is nonlinear); the
+stiff implicit part of the fractional term (``n b h^-a w_0 z_{n+1}``, about 1e9 N/m at
+``h = 1e-4`` s for the baseline ``a = 1.45``) is inside that implicit solve, the history is
+explicit. Friction is the impulse ``h F_c`` of the step, set-valued for Coulomb friction:
+if the other forces can be balanced with ``|F_c| <= 2 f m0 g`` at zero sliding velocity the
+platform sticks (its velocity is exactly 0, or exactly the bogie's for relative friction),
+otherwise it slides with ``F_c = -2 f m0 g sign(v)`` (an implicit, Moreau-type treatment:
+no event detection, no chattering). ``friction_model="tanh"`` uses the smoothed force
+implicitly instead.
+
+Fractional term ``D^a z`` (Eq 13): the second-order *weighted shifted Grunwald-Letnikov*
+formula (Tian, Zhou and Deng 2015) with shifts (0, -1),
+``D^a z(t_n) ~ h^-a sum_j w'_j z_{n-j}``, ``w'_j = (1 + a/2) g_j - (a/2) g_{j-1}`` where
+``g_j`` are the GL weights of Eq 13 (recurrence ``g_0 = 1``, ``g_j = g_{j-1}(1 - (a+1)/j)``,
+identical to :func:`pneustudy.fractional.gl_weights`). Plain first-order GL is available as
+``scheme="gl"``: it shifts the phase of the rubber force by ``a omega h / 2`` and needs ten
+times smaller steps for the same T accuracy (measured, see the tests). Both schemes are
+order 2 / order 1 in ``h`` for smooth ``z``; the trapezoidal mechanics is order 2 and
+A-stable; friction switching is order 1 at each stick/slip transition.
+
+The history ``sum_{j>=1} w'_j z_{n+1-j}`` is split into ``K`` exact terms (default 32, the
+last ``K`` samples in a ring) and a tail ``j > K`` in which the weights are replaced by a sum
+of ``L`` decaying exponentials ``w'_j ~ sum_l c_l r_l^j``, each updated recursively
+(``y_l <- r_l y_l + z_{n-K}``): constant cost and memory per step. The exponentials come
+from the exact integral ``g_j = -sin(pi a)/pi int_0^inf e^{-(j-a)s} (1-e^{-s})^a ds``
+(a Beta integral, valid for ``j > a``), discretised by the trapezoidal rule in ``log s``
+with spacing 0.8 over the rates that matter for ``K < j <= N`` (``N`` the number of steps):
+about 25-32 terms. Error bound: the relative error of every tail weight is below
+``weight_tol`` (computed and checked for each (a, K, N), typically 1e-3), so the error of
+the history is at most ``weight_tol * sum_{j>K} |w'_j| * max|z|`` <= about 2e-6 max|z| for
+``a = 1.45``, ``K = 32``, i.e. below 1e-4 of the rubber's fractional force at the
+simulated frequencies. Measured: T within 0.01 % of the full-memory reference
+(:mod:`pneustudy._reference`) on the 125 runs of Simulation 3.
+
+The kernel is compiled by numba (``cache=True``: 2-3 s once per machine, about 0.1 s to load
+afterwards) and releases the GIL, so :func:`sweep` runs on threads without copying data.
+
+Time grid
+---------
+For a sine of frequency ``f``: ``h = 1/(f N)`` with an integer number ``N`` of steps per
+period, ``N = max(STEPS_PER_PERIOD, ceil(1/(f DT_MAX)))`` (``STEPS_PER_PERIOD = 100``,
+``DT_MAX = 1 ms`` so that the rig's own 3-10 Hz dynamics stay resolved at low ``f``);
+halving that step changes T by less than 0.5 % at 3, 7, 10, 40 and 100 Hz (a test checks
+it). A given ``dt`` is rounded to the nearest whole fraction of the period and must not
+exceed a twentieth of it. Duration: 1 s as in the paper, but at least ``MIN_PERIODS = 20``
+periods, rounded up to whole periods.
+
+Steady-state window (Eq 28)
+---------------------------
+``T = RMS(X0') / RMS(Xi')`` over whole periods. The RMS of each period is computed; the
+window starts at the first period after which every period-to-period change of the
+per-period T is below ``tol`` (relative, default 1e-3) and runs to the end. If fewer than
+``MIN_WINDOW = 3`` periods qualify the run is flagged ``settled = False`` and the last
+``MIN_WINDOW`` periods (or the last half of the run, if longer) are used. ``discard=t``
+overrides the automatic choice (seconds, rounded up to whole periods).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import sys
+import time
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from itertools import product
+from typing import Any, Iterable, Literal, Mapping, Sequence
+
+import numpy as np
+
+from . import rig, units
+from ._validate import check_nonneg, check_positive, check_range
+from .params import ParameterSet
+from .rig import RigError, RigModel
+
+__all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
+           "steady_window", "time_grid", "warm_up", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
+           "SUMMARY_COLUMNS", "SWEEP_COLUMNS"]
+
+#: Default number of steps per excitation period (halving it changes T < 0.5 %).
+STEPS_PER_PERIOD = 100
+#: Largest default step (s): resolves the rig's own dynamics at low excitation frequency.
+DT_MAX = 1e-3
+#: Default duration is ``max(1 s, MIN_PERIODS / f)``.
+MIN_PERIODS = 20
+#: With an automatic duration, unsettled runs are re-run with 2x, 4x ... up to 2^AUTO_EXTEND x
+#: the periods.
+AUTO_EXTEND = 3
+#: Fewest periods in a steady-state window.
+MIN_WINDOW = 3
+#: Exact history terms of the fast method.
+MEMORY = 32
+#: Spacing of the exponential sum in ``log s``.
+SOE_DX = 0.8
+
+TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs"]
+SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_source_rms_mps",
+                   "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
+                   "settled", "window_start_s", "window_end_s", "duration_s", "dt_s"]
+SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
+
+_STATUS = {1: "end stop: floating height reached its lower limit",
+           2: "end stop: floating height reached its upper limit",
+           3: "chamber volume non-positive", 4: "non-finite state",
+           5: "implicit step did not converge"}
+
+
+# --------------------------------------------------------------------------------------------
+# weights of the fractional history
+# --------------------------------------------------------------------------------------------
+
+def _gl(alpha: float, n: int) -> np.ndarray:
+    w = np.empty(n)
+    w[0] = 1.0
+    if n > 1:
+        w[1:] = np.cumprod(1.0 - (alpha + 1.0) / np.arange(1, n))
+    return w
+
+
+def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -> np.ndarray:
+    """First ``n`` convolution weights of the discrete ``D^a`` (Eq 13), without ``h^-a``.
+
+    ``scheme="gl"``: Grunwald-Letnikov ``g_j`` (first order; same numbers as
+    :func:`pneustudy.fractional.gl_weights`, computed here so that the simulation path does
+    not import python-control). ``scheme="wsgd"`` (default): weighted shifted GL,
+    ``(1 + a/2) g_j - (a/2) g_{j-1}``, second order.
+    """
+    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
+    if scheme not in ("wsgd", "gl"):
+        raise ValueError(f"scheme: {scheme!r} is not allowed; allowed 'wsgd', 'gl'")
+    g = _gl(alpha, int(n))
+    if scheme == "gl":
+        return g
+    w = (1.0 + alpha / 2.0) * g
+    w[1:] -= (alpha / 2.0) * g[:-1]
+    return w
+
+
+@functools.lru_cache(maxsize=256)
+def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
+             dx: float = SOE_DX) -> tuple[np.ndarray, np.ndarray, float]:
+    """Sum-of-exponentials approximation of the tail weights ``w_j``, ``memory < j <= n_max``.
+
+    Returns ``(r, d, weight_tol)``: rates ``r_l`` in (0, 1), coefficients ``d_l = c_l r_l^(K+1)``
+    (``K = memory``) such that ``w_j ~ sum_l d_l r_l^(j-K-1)``, and the largest relative
+    weight error measured on 400 log-spaced ``j`` in ``(K, n_max]``. See the module doc.
+    """
+    a = float(alpha)
+    K = int(memory)
+    if K < 2:
+        raise ValueError(f"memory: {K} is out of range; allowed [2, inf)")
+    n_max = max(int(n_max), K + 2)
+    C = -math.sin(math.pi * a) / math.pi
+    s_max = 40.0 / (K - a)
+    s_min = 1e-9 ** (1.0 / (1.0 + a)) / n_max
+    x = np.arange(math.log(s_min), math.log(s_max) + dx, dx)
+    s = np.exp(x)
+    r = np.exp(-s)
+    c = C * dx * s * np.exp(a * s) * (-np.expm1(-s)) ** a
+    if scheme == "wsgd":
+        c = c * (1.0 + a / 2.0 - (a / 2.0) * np.exp(s))
+    d = c * r ** (K + 1)
+    j = np.unique(np.round(np.geomspace(K + 1, n_max, 400)).astype(np.int64))
+    w = step_weights(a, int(j[-1]) + 1, scheme)[j]
+    approx = np.exp(np.log(r)[None, :] * (j[:, None] - K - 1)) @ d
+    tol = float(np.max(np.abs(approx - w) / np.abs(w)))
+    r.setflags(write=False)
+    d.setflags(write=False)
+    return r, d, tol
+
+
+@functools.lru_cache(maxsize=256)
+def _exact_weights(alpha: float, memory: int, scheme: str) -> np.ndarray:
+    w = step_weights(alpha, memory + 1, scheme)
+    w.setflags(write=False)
+    return w
+
+
+# --------------------------------------------------------------------------------------------
+# time grid and steady-state window
+# --------------------------------------------------------------------------------------------
+
+def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = None, *,
+              steps_per_period: int | None = None) -> tuple[float, int, int]:
+    """Step, steps per period and number of periods for a sine of ``freq_hz``.
+
+    Returns ``(h, n_per_period, n_periods)``; see the module doc for the defaults. Raises
+    ``ValueError`` for ``duration <= 0``, ``dt <= 0`` or ``dt`` above a twentieth of the period.
+    """
+    f = check_range("freq_hz", freq_hz, 0, 1e5, lo_open=True, unit="Hz")
+    period = 1.0 / f
+    if duration is not None:
+        duration = check_positive("duration", duration, unit="s")
+    if dt is not None:
+        dt = check_positive("dt", dt, unit="s")
+        if dt > period / 20.0 * (1 + 1e-9):
+            raise ValueError(f"dt: {dt:g} s is out of range; allowed (0, {period / 20:g}] s "
+                             f"(a twentieth of the {f:g} Hz period)")
+        nper = max(20, int(round(period / dt)))
+    elif steps_per_period is not None:
+        if int(steps_per_period) < 20:
+            raise ValueError(f"steps_per_period: {steps_per_period} is out of range; allowed [20, inf)")
+        nper = int(steps_per_period)
+    else:
+        nper = max(STEPS_PER_PERIOD, int(math.ceil(period / DT_MAX - 1e-9)))
+    if duration is None:
+        duration = max(1.0, MIN_PERIODS * period)
+    nP = max(1, int(math.ceil(duration / period - 1e-9)))
+    return period / nper, nper, nP
+
+
+def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
+                  min_window: int = MIN_WINDOW) -> tuple[int, bool]:
+    """First block of the steady-state window and whether the run settled.
+
+    ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
+    first block ``k0 >= 1`` from which every change ``|T_k - T_{k-1}| <= tol T_k``; settled
+    if at least ``min_window`` blocks remain. ``discard_blocks`` overrides ``k0``.
+    """
+    T = np.asarray(T_blocks, dtype=float)
+    P = T.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(np.diff(T)) / np.abs(T[1:])
+    bad = ~(rel <= tol)  # NaN counts as bad
+    # k0 = 1 + index of the last bad change + 1
+    idx = np.nonzero(bad)[0]
+    k_auto = 1 if idx.size == 0 else int(idx[-1]) + 2
+    settled = (P - k_auto) >= min_window
+    if discard_blocks is not None:
+        k0 = min(max(0, int(discard_blocks)), P - 1)
+        tail_bad = bad[max(k0 - 1, 0):] if k0 > 0 else bad
+        settled = (P - k0) >= 1 and not bool(np.any(tail_bad))
+        return k0, bool(settled)
+    if not settled:
+        k_auto = max(0, P - max(min_window, P // 2))
+    return k_auto, bool(settled)
+
+
+def _summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,
+               discard: float | None) -> tuple[dict[str, Any], np.ndarray]:
+    ms0, msi = acc[0] / nper, acc[1] / nper
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Tk = np.sqrt(ms0 / msi)
+    block = nper * h
+    db = None if discard is None else int(math.ceil(discard / block - 1e-9))
+    k0, settled = steady_window(Tk, tol, discard_blocks=db)
+    s0, si = float(ms0[k0:].mean()), float(msi[k0:].mean())
+    T = math.sqrt(s0 / si) if si > 0 else math.nan
+    out = {
+        "T_pct": 100.0 * T,
+        "v_source_peak_mps": float(acc[3, k0:].max()),
+        "v_platform_peak_mps": float(acc[2, k0:].max()),
+        "v_source_rms_mps": math.sqrt(si),
+        "v_platform_rms_mps": math.sqrt(s0),
+        "pressure_peak_bar": float(scal[1]) / units.BAR,
+        "pressure_min_bar": float(scal[2]) / units.BAR,
+        "stroke_mm": 1e3 * float(scal[0]),
+        "settled": settled,
+        "window_start_s": k0 * block,
+        "window_end_s": Tk.size * block,
+        "duration_s": Tk.size * block,
+        "dt_s": h,
+    }
+    return out, Tk
+
+
+def _rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
+    return RigError(f"simulate: {_STATUS.get(status, f'status {status}')} at t = {step * h:.6g} s "
+                    f"(step {step}){extra}")
+
+
+# --------------------------------------------------------------------------------------------
+# packing
+# --------------------------------------------------------------------------------------------
+
+def _pack(model: RigModel) -> np.ndarray:
+    return np.array([
+        model.m, model.n, model.L2, model.V_con, model.V_slope, model.P_eq, model.V_eq,
+        model.lam, model.p_atm, model.A_ef, model.C_rub, model.c2_rub, model.h0,
+        model.n * model.b, model.alpha, model.k_support, model.c_inlet, model.F_fric,
+        model.F_pre, model.g, model.H_min, model.H_max,
+        1.0 if model.friction_on == "relative" else 0.0,
+        1.0 if model.friction_model == "tanh" else 0.0, model.v_smooth], dtype=float)
+
+
+_MODEL_KW = ("start", "friction_on", "friction_model", "v_smooth", "inlet_damping", "stroke")
+
+
+def _model_kwargs(opts: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: opts[k] for k in _MODEL_KW if k in opts}
+
+
+@dataclass
+class SimulationResult:
+    """Output of :func:`simulate`.
+
+    Attributes
+    ----------
+    timeseries : pandas.DataFrame
+        Columns ``t`` (s), ``Xi``, ``X0`` (m), ``vi``, ``v0`` (m/s), ``z`` (m), ``F_gas``,
+        ``F_rubber`` (elastic + fractional), ``F_friction`` (N, all ``n`` springs), and
+        ``pressure_abs`` (Pa).
+    summary : dict
+        ``T_pct`` (Eq 28 over the window) and :data:`SUMMARY_COLUMNS` (velocities over the
+        window, pressure and stroke over the whole run), plus the operating point.
+    model : RigModel
+    T_periods : numpy.ndarray
+        Transmissibility of each period (or block), to see the transient.
+    """
+
+    timeseries: Any
+    summary: dict[str, Any]
+    model: RigModel
+    T_periods: np.ndarray = field(repr=False)
+
+    def summary_frame(self):
+        """The summary as a one-row :class:`pandas.DataFrame`."""
+        import pandas as pd
+
+        return pd.DataFrame([self.summary])
+
+
+def _excitation_arrays(excitation: Any, excitation_dt: float | None, dt: float | None,
+                       duration: float | None) -> tuple[np.ndarray, np.ndarray, float, int]:
+    try:
+        xs = np.asarray(excitation, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("excitation: expected a 1-D array of bogie displacements (m)") from None
+    if xs.ndim != 1 or xs.size < 3:
+        raise ValueError(f"excitation: expected a 1-D array of at least 3 samples, got shape {xs.shape}")
+    if not np.all(np.isfinite(xs)):
+        bad = int(np.nonzero(~np.isfinite(xs))[0][0])
+        raise ValueError(f"excitation: sample {bad} is {xs[bad]!r}; all samples must be finite")
+    if excitation_dt is None:
+        raise ValueError("excitation_dt: required with a sampled excitation (sample spacing in s)")
+    es = check_positive("excitation_dt", excitation_dt, unit="s")
+    t_s = es * np.arange(xs.size)
+    h = es if dt is None else check_positive("dt", dt, unit="s")
+    T_end = t_s[-1] if duration is None else min(check_positive("duration", duration, unit="s"), t_s[-1])
+    nsteps = int(math.floor(T_end / h + 1e-9))
+    if nsteps < 2:
+        raise ValueError(f"duration: {T_end:g} s gives fewer than 2 steps of {h:g} s")
+    t = h * np.arange(nsteps + 1)
+    xi = xs if (dt is None and nsteps + 1 == xs.size) else np.interp(t, t_s, xs)
+    xi = xi[: nsteps + 1]
+    vi = np.gradient(xi, h)
+    return np.ascontiguousarray(xi), np.ascontiguousarray(vi), h, nsteps
+
+
+def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | None = None,
+             dt: float | None = None, *, excitation: Sequence[float] | np.ndarray | None = None,
+             excitation_dt: float | None = None, u: Sequence[float] | np.ndarray | None = None,
+             start: Literal["balanced", "settle"] = "balanced",
+             friction_on: Literal["absolute", "relative"] = "absolute",
+             friction_model: Literal["coulomb", "tanh"] = "coulomb", v_smooth: float = 1e-3,
+             inlet_damping: float = 0.0, stroke: float | None = None,
+             initial_displacement: float = 0.0, initial_velocity: float = 0.0,
+             discard: float | None = None, tol: float = 1e-3,
+             steps_per_period: int | None = None, method: Literal["fast", "reference"] = "fast",
+             scheme: Literal["wsgd", "gl"] = "wsgd", memory: int = MEMORY,
+             auto_extend: int = AUTO_EXTEND, timeseries: bool = True) -> SimulationResult:
+    """Simulate the rig of Eq 18-25 driven by the bogie; transmissibility by Eq 28.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure, eps2 ...); see :meth:`ParameterSet.operating_point`.
+    freq_hz : float, optional
+        Sine frequency (Hz), default ``p.excitation.frequency``; the amplitude is
+        ``p.excitation.amplitude_at(freq_hz)`` (by displacement or by peak velocity).
+        ``Xi = A sin(2 pi f t)``.
+    duration : float, optional
+        Seconds; default ``max(1 s, 20 periods)``; rounded up to whole periods.
+    dt : float, optional
+        Step (s); default ``period / max(100, period / 1 ms)``. At most a twentieth of the
+        period.
+    excitation, excitation_dt : array, float, optional
+        Arbitrary sampled bogie displacement ``Xi`` (m) at spacing ``excitation_dt`` (s),
+        instead of the sine (linearly interpolated if ``dt`` differs; velocity by central
+        differences). Blocks for the steady-state test are periods of ``freq_hz`` if given,
+        else a twentieth of the record.
+    u : array, optional
+        Actuator force (N) per step (zero-order hold), length ``nsteps + 1``.
+    start, friction_on, friction_model, v_smooth, inlet_damping, stroke
+        See :meth:`pneustudy.rig.RigModel.from_params`.
+    initial_displacement, initial_velocity : float
+        ``z(0)`` (m) and ``X0'(0)`` (m/s); default at rest in equilibrium.
+    discard : float, optional
+        Seconds of transient to drop (rounded up to whole periods); default automatic.
+    tol : float
+        Period-to-period relative change of T that counts as steady (default 1e-3).
+    steps_per_period : int, optional
+        Override of the default step choice (``>= 20``).
+    method : {'fast', 'reference'}
+        Compiled kernel with the exponential-sum history (default) or the plain numpy
+        full-memory reference (slow: O(N^2)).
+    scheme : {'wsgd', 'gl'}
+        Discrete fractional derivative: second-order weighted shifted GL or first-order GL.
+    memory : int
+        Exact history terms ``K`` of the fast method.
+    auto_extend : int
+        With the automatic duration, a run that has not settled is run again with twice the
+        periods, at most this many times (default 3, i.e. up to 8x); 0 disables.
+    timeseries : bool
+        Build the time-series DataFrame (set False to save memory in long runs).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Bad input (names the argument).
+    pneustudy.rig.RigError
+        End stop, non-positive chamber volume or non-finite state, with the time.
+    """
+    if not isinstance(p, ParameterSet):
+        raise TypeError(f"p: expected a ParameterSet, got {type(p).__name__}")
+    if method not in ("fast", "reference"):
+        raise ValueError(f"method: {method!r} is not allowed; allowed 'fast', 'reference'")
+    tol = check_positive("tol", tol)
+    if discard is not None:
+        discard = check_nonneg("discard", discard, unit="s")
+    x0 = check_range("initial_displacement", initial_displacement, -1, 1, unit="m")
+    v0i = check_range("initial_velocity", initial_velocity, -100, 100, unit="m/s")
+    model = RigModel.from_params(p, start=start, friction_on=friction_on, friction_model=friction_model,
+                                 v_smooth=v_smooth, inlet_damping=inlet_damping, stroke=stroke)
+    if excitation is None:
+        f = p.excitation.frequency if freq_hz is None else freq_hz
+        h, nper, nP = time_grid(f, duration, dt, steps_per_period=steps_per_period)
+        f = float(f)
+        nsteps = nper * nP
+        amp = p.excitation.amplitude_at(f)
+        omega = 2.0 * math.pi * f
+        kind, xi_s, vi_s = 0, None, None
+    else:
+        xi_s, vi_s, h, nsteps = _excitation_arrays(excitation, excitation_dt, dt, duration)
+        f = math.nan if freq_hz is None else check_range("freq_hz", freq_hz, 0, 1e5, lo_open=True)
+        if math.isfinite(f):
+            if h > 1.0 / f / 20.0 * (1 + 1e-9):
+                raise ValueError(f"dt: {h:g} s is out of range; allowed (0, {1 / f / 20:g}] s "
+                                 f"(a twentieth of the {f:g} Hz period)")
+            nper = max(1, int(round(1.0 / (f * h))))
+        else:
+            nper = max(1, nsteps // 20)
+        nP = max(1, nsteps // nper)
+        amp, omega, kind = math.nan, math.nan, 1
+    if u is not None:
+        u = np.asarray(u, dtype=float)
+        if u.shape != (nsteps + 1,):
+            raise ValueError(f"u: expected {nsteps + 1} samples (one per step), got shape {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError("u: all samples must be finite (found NaN or inf)")
+    extend = int(auto_extend) if (duration is None and kind == 0) else 0
+    for attempt in range(extend + 1):
+        ts, acc, scal, t, xi, vi = _simulate_once(
+            model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, method,
+            scheme, memory, timeseries)
+        summary, Tk = _summarize(acc, scal, nper, h, tol, discard)
+        if summary["settled"] or attempt == extend or u is not None:
+            break
+        nP *= 2
+        nsteps = nper * nP
+    geom = p.geometry
+    head = {"freq_hz": f, "mass_kg": p.rig.payload, "pressure_bar": p.gas.pressure_abs / units.BAR,
+            "eps2": geom.eps2, "model": "nonlinear"}
+    summary = {**head, **summary}
+    frame = None
+    if timeseries:
+        import pandas as pd
+
+        frame = pd.DataFrame({"t": t, "Xi": xi, "X0": ts[0], "vi": vi, "v0": ts[1], "z": ts[2],
+                              "F_gas": ts[3], "F_rubber": ts[4], "F_friction": ts[5],
+                              "pressure_abs": ts[6]})
+    return SimulationResult(frame, summary, model, Tk)
+
+
+def _simulate_once(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, method,
+                   scheme, memory, timeseries):
+    alpha = model.alpha
+    t = h * np.arange(nsteps + 1)
+    if kind == 0:
+        xi = amp * np.sin(omega * t)
+        vi = amp * omega * np.cos(omega * t)
+    else:
+        xi, vi = xi_s, vi_s
+    X0init = xi[0] + x0
+    if method == "reference":
+        from ._reference import run_reference
+
+        w = step_weights(alpha, nsteps + 1, scheme)
+        ts, status, step = run_reference(model, h, nsteps, w, xi, vi, u, X0init, v0i)
+        if status != 0:
+            raise _rig_error(status, step, h)
+        acc, scal = _accumulate(ts, xi, vi, nper, nP)
+    else:
+        from . import _kernel
+
+        w_ex = _exact_weights(alpha, memory, scheme)
+        r, d, _ = soe_tail(alpha, memory, nsteps, scheme)
+        ts = np.zeros((7, nsteps + 1 if timeseries else 0))
+        acc = np.zeros((4, nP))
+        scal = np.zeros(3)
+        empty = np.zeros(0)
+        status, step = _kernel.run(
+            _pack(model), h, nsteps, kind, 0.0 if kind else amp, 0.0 if kind else omega,
+            empty if kind == 0 else xi_s, empty if kind == 0 else vi_s,
+            empty if u is None else u, w_ex, np.ascontiguousarray(r), np.ascontiguousarray(d),
+            X0init, v0i, nper, nP, bool(timeseries), ts, acc, scal)
+        if status != 0:
+            raise _rig_error(status, step, h)
+    return ts, acc, scal, t, xi, vi
+
+
+def _accumulate(ts: np.ndarray, xi: np.ndarray, vi: np.ndarray, nper: int,
+                nP: int) -> tuple[np.ndarray, np.ndarray]:
+    v0 = ts[1, : nper * nP].reshape(nP, nper)
+    vb = vi[: nper * nP].reshape(nP, nper)
+    acc = np.stack([(v0**2).sum(1), (vb**2).sum(1), np.abs(v0).max(1), np.abs(vb).max(1)])
+    scal = np.array([np.abs(ts[2]).max(), ts[6].max(), ts[6].min()])
+    return acc, scal
+
+
+# --------------------------------------------------------------------------------------------
+# sweeps
+# --------------------------------------------------------------------------------------------
+
+def warm_up() -> float:
+    """Import and load (or compile, the first time on a machine) the numba kernels.
+
+    Runs a tiny batch so that later calls start at full speed; ``sweep`` does this on its
+    own, call it to keep the one-off cost out of a timing.
+
+    Returns
+    -------
+    float
+        Seconds it took.
+    """
+    t0 = time.perf_counter()
+    p = _baseline()
+    _run_chunk([(p, 50.0, {})], {"duration": 0.02, "auto_extend": 0})
+    return time.perf_counter() - t0
+
+
+@functools.lru_cache(maxsize=1)
+def _baseline() -> ParameterSet:
+    from . import params as _params
+
+    return _params.load("baseline")
+
+
+def _run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[str, Any]
+               ) -> list[dict[str, Any]]:
+    """Run a list of ``(params, freq_hz, label)`` sine runs; top level so that it pickles.
+
+    With an automatic duration, runs that have not settled are run again with twice the
+    number of periods, at most ``auto_extend`` times.
+    """
+    R = len(specs)
+    factor = np.ones(R, dtype=np.int64)
+    results: list[tuple | None] = [None] * R
+    todo = list(range(R))
+    extend = int(opts.get("auto_extend", AUTO_EXTEND)) if opts.get("duration") is None else 0
+    for attempt in range(extend + 1):
+        out = _batch([specs[i] for i in todo], factor[todo], opts)
+        again = []
+        for i, res in zip(todo, out):
+            results[i] = res
+            if res[0] == 0 and not res[1]["settled"] and attempt < extend:
+                again.append(i)
+        if not again:
+            break
+        factor[again] *= 2
+        todo = again
+    rows = []
+    on_error = opts.get("on_error", "raise")
+    for (p, f, label), res in zip(specs, results):
+        head = {"freq_hz": float(f), "mass_kg": p.rig.payload,
+                "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
+                "model": "nonlinear", **label}
+        code, s = res  # type: ignore[misc]
+        if code != 0:
+            err = _rig_error(code, s["step"], s["dt_s"],
+                             f" at {f:g} Hz, {p.rig.payload:g} kg, {p.gas.pressure_abs / units.BAR:g} bar")
+            if on_error == "raise":
+                raise err
+            rows.append({**head, "T_pct": math.nan, "error": str(err)})
+            continue
+        row = {**head, **s}
+        if on_error == "flag":
+            row["error"] = ""
+        rows.append(row)
+    return rows
+
+
+def _batch(specs: Sequence[tuple[ParameterSet, float, dict]], factor: np.ndarray,
+           opts: Mapping[str, Any]) -> list[tuple[int, dict[str, Any]]]:
+    from . import _kernel
+
+    R = len(specs)
+    memory = int(opts.get("memory", MEMORY))
+    scheme = opts.get("scheme", "wsgd")
+    mkw = _model_kwargs(opts)
+    prms = np.zeros((R, _kernel.N_PRM))
+    hs = np.zeros(R)
+    nsteps = np.zeros(R, dtype=np.int64)
+    nper = np.zeros(R, dtype=np.int64)
+    nblk = np.zeros(R, dtype=np.int64)
+    amps = np.zeros(R)
+    omegas = np.zeros(R)
+    w_ex = np.zeros((R, memory + 1))
+    soes = []
+    for i, (p, f, _) in enumerate(specs):
+        model = RigModel.from_params(p, **mkw)
+        h, npp, nP = time_grid(f, opts.get("duration"), opts.get("dt"),
+                               steps_per_period=opts.get("steps_per_period"))
+        nP *= int(factor[i])
+        prms[i] = _pack(model)
+        hs[i], nper[i], nblk[i], nsteps[i] = h, npp, nP, npp * nP
+        amps[i] = p.excitation.amplitude_at(f)
+        omegas[i] = 2.0 * math.pi * f
+        w_ex[i] = _exact_weights(model.alpha, memory, scheme)
+        soes.append(soe_tail(model.alpha, memory, int(nsteps[i]), scheme)[:2])
+    L = max(len(r) for r, _ in soes)
+    soe_r = np.zeros((R, L))
+    soe_d = np.zeros((R, L))
+    for i, (r, d) in enumerate(soes):
+        soe_r[i, : len(r)] = r
+        soe_d[i, : len(d)] = d
+    acc = np.zeros((R, 4, int(nblk.max())))
+    scal = np.zeros((R, 3))
+    status = np.zeros((R, 2), dtype=np.int64)
+    _kernel.run_batch(prms, hs, nsteps, amps, omegas, w_ex, soe_r, soe_d, nper, nblk, acc, scal, status)
+    out = []
+    for i in range(R):
+        if status[i, 0] != 0:
+            out.append((int(status[i, 0]), {"step": int(status[i, 1]), "dt_s": float(hs[i])}))
+            continue
+        s, _ = _summarize(acc[i, :, : nblk[i]], scal[i], int(nper[i]), float(hs[i]),
+                          float(opts.get("tol", 1e-3)), opts.get("discard"))
+        out.append((0, s))
+    return out
+
+
+def _linear_rows(specs: Sequence[tuple[ParameterSet, float, dict]]) -> list[dict[str, Any]]:
+    from . import linear
+
+    rows = []
+    for p, f, label in specs:
+        T = float(np.asarray(linear.transmissibility(p, np.array([f])), dtype=float).ravel()[0])
+        vs = 2.0 * math.pi * f * p.excitation.amplitude_at(f)
+        rows.append({"freq_hz": float(f), "mass_kg": p.rig.payload,
+                     "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
+                     "model": "linear", **label, "T_pct": 100.0 * T,
+                     "v_source_peak_mps": vs, "v_platform_peak_mps": T * vs,
+                     "v_source_rms_mps": vs / math.sqrt(2), "v_platform_rms_mps": T * vs / math.sqrt(2),
+                     "pressure_peak_bar": math.nan, "pressure_min_bar": math.nan,
+                     "stroke_mm": math.nan, "settled": True, "window_start_s": math.nan,
+                     "window_end_s": math.nan, "duration_s": math.nan, "dt_s": math.nan})
+    return rows
+
+
+def _variants(overrides: Mapping[str, Sequence[float]] | Sequence[Mapping[str, float]] | None
+              ) -> list[dict[str, float]]:
+    if overrides is None:
+        return [{}]
+    if isinstance(overrides, Mapping):
+        keys = list(overrides)
+        vals = []
+        for k in keys:
+            v = overrides[k]
+            v = [v] if np.isscalar(v) else list(v)
+            if not v:
+                raise ValueError(f"overrides: {k!r} has no values; the sweep would be empty")
+            vals.append(v)
+        return [dict(zip(keys, combo)) for combo in product(*vals)]
+    out = [dict(o) for o in overrides]
+    if not out:
+        raise ValueError("overrides: empty list; the sweep would be empty")
+    return out
+
+
+def _axis(name: str, values: Any) -> list[float | None]:
+    if values is None:
+        return [None]
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    if arr.ndim != 1:
+        raise ValueError(f"{name}: expected a scalar or 1-D sequence, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError(f"{name}: empty; the sweep needs at least one value")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: all values must be finite (found NaN or inf)")
+    return [float(x) for x in arr]
+
+
+def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[float] | float | None = None,
+          pressure_bar: Iterable[float] | float | None = None, eps2: Iterable[float] | float | None = None,
+          overrides: Mapping[str, Sequence[float]] | Sequence[Mapping[str, float]] | None = None,
+          params: ParameterSet | str = "baseline", duration: float | None = None, *,
+          model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
+          executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
+          on_error: Literal["raise", "flag"] = "raise", **options: Any):
+    """Transmissibility (Eq 28) over the product of operating points, one row per run.
+
+    Parameters
+    ----------
+    freq_hz, mass_kg, pressure_bar, eps2 : float or sequence, optional
+        Axes of the product (Hz, kg payload, bar ABSOLUTE, eps2); ``None`` keeps the value of
+        ``params``. An empty axis raises ``ValueError``.
+    overrides : mapping or sequence of mappings, optional
+        ``{"rubber.b": [10, 50]}`` adds axes of parameter values (SI, ``section.field``);
+        a list of dicts adds one variant per dict (e.g. Monte Carlo samples). Each key becomes
+        a column.
+    params : ParameterSet or str
+        Base set (default ``"baseline"``).
+    duration : float, optional
+        As in :func:`simulate` (default ``max(1 s, 20 periods)``).
+    model : {'nonlinear', 'linear'}
+        Time-domain simulation, or the linearised rig's exact frequency response
+        (:func:`pneustudy.linear.transmissibility`; summary columns derived from T, NaN where
+        they do not apply).
+    progress : bool
+        ``tqdm`` bar on stderr; silent when stderr is not a terminal.
+    executor : concurrent.futures.Executor, optional
+        Runs chunks of runs by ``executor.submit``. Default: a thread pool of ``n_jobs``
+        threads (the compiled kernel releases the GIL, so threads use both cores without
+        copying). For a cluster, pass dask's ``Client(...).get_executor()``: the chunks and
+        the :class:`~pneustudy.params.ParameterSet` objects pickle, and each worker compiles
+        or loads the numba cache once. A ``ProcessPoolExecutor`` works the same way.
+    n_jobs : int
+        Threads of the default executor (default 2, both cores of this machine).
+    chunk_size : int, optional
+        Runs per task (default: about four tasks per job).
+    on_error : {'raise', 'flag'}
+        A run that hits an end stop raises :class:`~pneustudy.rig.RigError` (default), or
+        gives ``T_pct = NaN`` and a message in an ``error`` column.
+    **options
+        ``dt``, ``steps_per_period``, ``tol``, ``discard``, ``start``, ``friction_on``,
+        ``friction_model``, ``v_smooth``, ``inlet_damping``, ``stroke``, ``scheme``,
+        ``memory``, ``auto_extend`` as in :func:`simulate`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`SWEEP_COLUMNS` (plus override columns), in the order of the product
+        (frequency varies fastest... slowest? frequency outermost, then mass, pressure,
+        eps2, overrides), one row per run.
+
+    Examples
+    --------
+    >>> df = sweep([20, 40], [10], [1.2], progress=False)   # doctest: +SKIP
+    """
+    import pandas as pd
+
+    allowed = {"dt", "steps_per_period", "tol", "discard", "start", "friction_on", "friction_model",
+               "v_smooth", "inlet_damping", "stroke", "scheme", "memory", "auto_extend"}
+    unknown = set(options) - allowed
+    if unknown:
+        raise ValueError(f"options: unknown keyword {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(allowed))}")
+    if model not in ("nonlinear", "linear"):
+        raise ValueError(f"model: {model!r} is not allowed; allowed 'nonlinear', 'linear'")
+    if on_error not in ("raise", "flag"):
+        raise ValueError(f"on_error: {on_error!r} is not allowed; allowed 'raise', 'flag'")
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs < 1:
+        raise ValueError(f"n_jobs: expected an integer >= 1, got {n_jobs!r}")
+    if duration is not None:
+        check_positive("duration", duration, unit="s")
+    if isinstance(params, str):
+        from . import params as _params
+
+        base = _params.load(params)
+    elif isinstance(params, ParameterSet):
+        base = params
+    else:
+        raise TypeError(f"params: expected a ParameterSet or a set name, got {type(params).__name__}")
+    fs = _axis("freq_hz", freq_hz)
+    fs = [base.excitation.frequency if f is None else f for f in fs]
+    for f in fs:
+        check_range("freq_hz", f, 0, 1e5, lo_open=True, unit="Hz")
+    ms, ps, es = _axis("mass_kg", mass_kg), _axis("pressure_bar", pressure_bar), _axis("eps2", eps2)
+    variants = _variants(overrides)
+    specs: list[tuple[ParameterSet, float, dict]] = []
+    cache: dict[tuple, ParameterSet] = {}
+    for f, m, pr, e, var in product(fs, ms, ps, es, variants):
+        key = (m, pr, e, tuple(sorted(var.items())))
+        pp = cache.get(key)
+        if pp is None:
+            pp = base.operating_point(mass_kg=m, pressure_bar=pr, eps2=e)
+            if var:
+                pp = pp.with_values(var, note="sweep override")
+            cache[key] = pp
+        specs.append((pp, f, dict(var)))
+    opts = {"duration": duration, "on_error": on_error, **options}
+    if model == "nonlinear":  # validate the grid of every frequency before any work
+        for f in sorted(set(fs)):
+            time_grid(f, duration, options.get("dt"), steps_per_period=options.get("steps_per_period"))
+    R = len(specs)
+    if model == "linear":
+        rows = _linear_rows(specs)
+    else:
+        if chunk_size is None:
+            chunk_size = max(1, math.ceil(R / (4 * max(n_jobs, 1))))
+        chunks = [specs[i:i + chunk_size] for i in range(0, R, chunk_size)]
+        rows = _execute(chunks, opts, executor, n_jobs, progress, R)
+    df = pd.DataFrame(rows)
+    cols = SWEEP_COLUMNS[:5] + [k for k in (variants[0] if variants else {})] + SWEEP_COLUMNS[5:]
+    if on_error == "flag" and "error" in df.columns:
+        cols = cols + ["error"]
+    for c in cols:
+        if c not in df.columns:
+            df[c] = math.nan
+    return df[cols]
+
+
+def _progress_bar(total: int, enabled: bool):
+    if not (enabled and getattr(sys.stderr, "isatty", lambda: False)()):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", file=sys.stderr, leave=False)
+
+
+def _execute(chunks, opts, executor, n_jobs, progress, total) -> list[dict[str, Any]]:
+    bar = _progress_bar(total, progress)
+    results: list[list[dict[str, Any]] | None] = [None] * len(chunks)
+    try:
+        if executor is None and (n_jobs == 1 or len(chunks) == 1):
+            for i, c in enumerate(chunks):
+                results[i] = _run_chunk(c, opts)
+                if bar is not None:
+                    bar.update(len(c))
+        else:
+            own = executor is None
+            ex = ThreadPoolExecutor(max_workers=n_jobs) if own else executor
+            try:
+                futs = {ex.submit(_run_chunk, c, opts): i for i, c in enumerate(chunks)}
+                from concurrent.futures import as_completed
+
+                for fut in as_completed(futs):
+                    i = futs[fut]
+                    results[i] = fut.result()
+                    if bar is not None:
+                        bar.update(len(chunks[i]))
+            finally:
+                if own:
+                    ex.shutdown(wait=True, cancel_futures=True)
+    finally:
+        if bar is not None:
+            bar.close()
+    return [row for chunk in results for row in chunk]  # type: ignore[union-attr]
+
+
+# --------------------------------------------------------------------------------------------
+# closed loop
+# --------------------------------------------------------------------------------------------
+
+class RigStepper:
+    """The rig integrator one step at a time, for closed-loop simulation (active control).
+
+    Same method as :func:`simulate` (trapezoidal mechanics, implicit friction, second-order
+    fractional history with ``memory`` exact terms and an exponential-sum tail valid for
+    ``horizon`` steps): constant cost per :meth:`step` (one compiled call, about 1-2 us) and
+    constant memory, whatever the length of the run.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    dt : float
+        Step (s), e.g. 1e-3 for a 1 kHz loop; the controller's sample time. Keep it well below
+        the period of the highest frequency of interest (the tests use <= period/100 for
+        0.5 % accuracy of T).
+    horizon : int
+        Steps over which the exponential-sum tail is accurate (default 10^7); after it the
+        oldest history decays slightly too fast (harmless: the weights there are ~1e-17).
+    start, friction_on, friction_model, v_smooth, inlet_damping, stroke
+        As :meth:`pneustudy.rig.RigModel.from_params`.
+    initial_displacement, initial_velocity : float
+        ``z(0)`` (m), ``X0'(0)`` (m/s).
+    xi0, vi0 : float
+        Bogie displacement and velocity at ``t = 0``.
+    scheme, memory
+        As :func:`simulate`.
+
+    Examples
+    --------
+    >>> from pneustudy import params
+    >>> st = RigStepper(params.load("baseline"), 1e-3)
+    >>> import math
+    >>> for k in range(1, 1001):                      # 1 s at 1 kHz, 10 Hz bogie motion
+    ...     t = k * 1e-3
+    ...     xi, vi = 1e-3 * math.sin(20 * math.pi * t), 1e-3 * 20 * math.pi * math.cos(20 * math.pi * t)
+    ...     u = -200.0 * st.v0                       # a skyhook damper, 200 N s/m
+    ...     state = st.step(xi, vi, u)
+    >>> round(st.t, 6)
+    1.0
+
+    Notes
+    -----
+    :meth:`step` returns a *reused* array ``[X0, v0, z, F_gas, F_rubber, F_friction,
+    pressure_abs]``; copy it if you keep it. ``u`` is held constant over the step (zero-order
+    hold, as a digital controller does). Raises :class:`~pneustudy.rig.RigError` on an end
+    stop or non-finite state, with the time.
+    """
+
+    STATE_FIELDS = ("X0", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs")
+
+    def __init__(self, p: ParameterSet, dt: float, *, horizon: int = 10**7,
+                 start: Literal["balanced", "settle"] = "balanced",
+                 friction_on: Literal["absolute", "relative"] = "absolute",
+                 friction_model: Literal["coulomb", "tanh"] = "coulomb", v_smooth: float = 1e-3,
+                 inlet_damping: float = 0.0, stroke: float | None = None,
+                 initial_displacement: float = 0.0, initial_velocity: float = 0.0,
+                 xi0: float = 0.0, vi0: float = 0.0, scheme: Literal["wsgd", "gl"] = "wsgd",
+                 memory: int = MEMORY) -> None:
+        from . import _kernel
+
+        self._k = _kernel
+        self.dt = check_positive("dt", dt, unit="s")
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 10:
+            raise ValueError(f"horizon: expected an integer >= 10, got {horizon!r}")
+        self.model = RigModel.from_params(p, start=start, friction_on=friction_on,
+                                          friction_model=friction_model, v_smooth=v_smooth,
+                                          inlet_damping=inlet_damping, stroke=stroke)
+        self._prm = _pack(self.model)
+        self._w = np.array(_exact_weights(self.model.alpha, int(memory), scheme))
+        r, d, self.weight_tol = soe_tail(self.model.alpha, int(memory), int(horizon), scheme)
+        self._r, self._d = np.array(r), np.array(d)
+        self._Bh = self.model.n * self.model.b * self.dt ** (-self.model.alpha)
+        self._init = (check_range("initial_displacement", initial_displacement, -1, 1, unit="m"),
+                      check_range("initial_velocity", initial_velocity, -100, 100, unit="m/s"),
+                      check_range("xi0", xi0, -1, 1, unit="m"), check_range("vi0", vi0, -100, 100, unit="m/s"))
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to ``t = 0`` with the initial state and an empty (resting) history."""
+        z0, v0, xi0, vi0 = self._init
+        K = self._w.size - 1
+        self._zz = np.zeros(2 * K)
+        self._zz[0] = self._zz[K] = z0
+        self._y = np.zeros(self._r.size)
+        m = self.model
+        Fg, Fr, _, P = rig.spring_force_scalar(z0, *m._spring_args())
+        Fs = (Fg + Fr - self._Bh * self._w[0] * z0 - m.k_support * z0 - m.c_inlet * (v0 - vi0)
+              + m.F_pre - m.m * m.g)
+        self._st = np.array([xi0 + z0, v0, Fs, 0.0, 0.0])
+        self._out = np.array([xi0 + z0, v0, z0, Fg, Fr - self._Bh * self._w[0] * z0, 0.0, P])
+        check_state = rig.check_state
+        check_state(m, 0.0, z0, v0)
+
+    def step(self, xi: float, vi: float, u: float = 0.0) -> np.ndarray:
+        """Advance one step to ``t + dt`` where the bogie is at ``xi`` (m) moving at ``vi`` (m/s).
+
+        ``u`` (N) is the actuator force over the step. Returns the reused state array
+        ``[X0, v0, z, F_gas, F_rubber, F_friction, pressure_abs]`` at ``t + dt``.
+        """
+        code = self._k.step(self._prm, self.dt, self._Bh, self._st, self._zz, self._y, self._w,
+                            self._r, self._d, float(xi), float(vi), float(u), self._out)
+        if code != 0:
+            raise _rig_error(int(code), int(self._st[4]) + 1, self.dt)
+        return self._out
+
+    @property
+    def t(self) -> float:
+        """Time of the current state (s)."""
+        return self._st[4] * self.dt
+
+    @property
+    def X0(self) -> float:
+        """Platform displacement (m)."""
+        return float(self._out[0])
+
+    @property
+    def v0(self) -> float:
+        """Platform velocity (m/s)."""
+        return float(self._out[1])
+
+    @property
+    def z(self) -> float:
+        """Deflection ``X0 - Xi`` (m)."""
+        return float(self._out[2])
+
+    @property
+    def state(self) -> dict[str, float]:
+        """The current state as a dict (a copy)."""
+        return dict(zip(self.STATE_FIELDS, map(float, self._out)))
