@@ -94,7 +94,7 @@ from .params import ParameterSet
 from .rig import RigError, RigModel
 
 __all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
-           "steady_window", "time_grid", "warm_up", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
+           "steady_window", "time_grid", "warm_up", "friction_effect", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
            "SUMMARY_COLUMNS", "SWEEP_COLUMNS"]
 
 #: Default number of steps per excitation period (halving it changes T < 0.5 %).
@@ -869,6 +869,45 @@ def _execute(chunks, opts, executor, n_jobs, progress, total) -> list[dict[str, 
         if bar is not None:
             bar.close()
     return [row for chunk in results for row in chunk]  # type: ignore[union-attr]
+
+
+def friction_effect(freq_hz: Iterable[float] | float, mass_kg: Iterable[float] | float | None = None,
+                    pressure_bar: Iterable[float] | float | None = None, *,
+                    params: ParameterSet | str = "baseline", **kwargs: Any):
+    """How much the bearing friction (Eq 19) changes T: the sweep with and without it.
+
+    Parameters
+    ----------
+    freq_hz, mass_kg, pressure_bar : float or sequence
+        Axes as in :func:`sweep`.
+    params : ParameterSet or str
+        Base set; its ``rig.friction`` is the "with friction" case.
+    **kwargs
+        Passed to :func:`sweep` (``progress``, ``n_jobs``, ``friction_model`` ...).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``freq_hz, mass_kg, pressure_bar, friction, T_pct`` (with friction),
+        ``T_pct_frictionless``, ``dT_pct`` (percentage points) and ``dT_rel_pct``
+        (relative change of T, %), plus ``settled`` (both runs settled).
+    """
+    import pandas as pd
+
+    if isinstance(params, str):
+        from . import params as _params
+
+        params = _params.load(params)
+    f = params.rig.friction
+    on = sweep(freq_hz, mass_kg, pressure_bar, params=params, **kwargs)
+    off = sweep(freq_hz, mass_kg, pressure_bar, params=params.with_values({"rig.friction": 0.0}), **kwargs)
+    out = pd.DataFrame({"freq_hz": on["freq_hz"], "mass_kg": on["mass_kg"],
+                        "pressure_bar": on["pressure_bar"], "friction": f, "T_pct": on["T_pct"],
+                        "T_pct_frictionless": off["T_pct"].to_numpy()})
+    out["dT_pct"] = out["T_pct"] - out["T_pct_frictionless"]
+    out["dT_rel_pct"] = 100.0 * out["dT_pct"] / out["T_pct_frictionless"]
+    out["settled"] = on["settled"].to_numpy() & off["settled"].to_numpy()
+    return out
 
 
 # --------------------------------------------------------------------------------------------
