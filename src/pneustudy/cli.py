@@ -22,6 +22,7 @@ COMMANDS = [
     "params",
     "transmissibility",
     "sweep",
+    "table2",
 ]
 
 

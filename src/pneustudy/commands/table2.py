@@ -1,0 +1,31 @@
+"""``pneustudy table2 [--set NAME]``: Table 2 regenerated beside the paper's two columns."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import add_output, prepare_out
+
+NAME = "table2"
+HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
+DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pressure_bar (absolute), "
+               "paper_sim_pct, paper_exp_pct (read from data/paper/table2.csv), model_pct and the "
+               "relative errors err_vs_sim_pct, err_vs_exp_pct = (model - paper)/paper in %. A saved set "
+               "brings its model (recorded in its [meta]); default: the adopted set.")
+TABULAR = True
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--set", default="adopted", metavar="NAME",
+                   help="named parameter set in data/params (default: adopted)")
+    g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+    add_output(p)
+
+
+def run(args: argparse.Namespace):
+    from ..studies import table2
+
+    prepare_out(args)
+    source = args.params if getattr(args, "params", None) else args.set
+    return table2.table2_frame(source)
