@@ -155,6 +155,14 @@ class RigModel:
             Linear damping on ``z'`` standing for Eq 24 (N s/m), default 0.
         stroke : float, optional
             Largest allowed ``|z|`` (m); default: ``0 < H < L1 + L2``.
+        v_smooth : float
+            Velocity scale of the tanh friction (m/s).
+        g : float
+            Gravity (m/s^2).
+
+        Returns
+        -------
+        RigModel
         """
         if start not in STARTS:
             raise ValueError(f"start: {start!r} is not allowed; allowed: {', '.join(STARTS)}")
@@ -208,6 +216,13 @@ def spring_force_scalar(z: float, n: float, L2: float, V_con: float, V_slope: fl
         ``n F_gas(H)`` (Eq 10), ``n F_rub,el(H)`` (Eq 17, 21 as read above), the derivative of
         their sum with respect to ``z`` (``-n (k_g + k_x)``, Eq 11 corrected, Eq 17), and the
         absolute pressure ``P(H)`` (Eq 2). ``P`` is NaN when the volume is non-positive.
+
+    Parameters
+    ----------
+    z : float
+        Deflection ``X0 - Xi`` (m).
+    n, L2, V_con, V_slope, P_eq, V_eq, lam, p_atm, A_ef, C_rub, c2_rub, h0 : float
+        The :class:`RigModel` fields of the same names.
     """
     H = L2 + z
     V = V_con + V_slope * H
@@ -230,6 +245,12 @@ def spring_force(model: RigModel, z: float | np.ndarray) -> tuple[np.ndarray, np
 
     Returns ``(F_gas, F_rub_el, P_abs)`` in N, N, Pa (Eq 2, 10, 21). Raises ``ValueError`` if
     the chamber volume is non-positive anywhere.
+
+    Parameters
+    ----------
+    model : RigModel
+    z : float or array
+        Deflection (m).
     """
     z = np.asarray(z, dtype=float)
     H = model.L2 + z
@@ -249,6 +270,12 @@ def friction_force(model: RigModel, v: float | np.ndarray) -> np.ndarray:
 
     Coulomb: ``-F_fric sign(v)`` (0 at ``v = 0``, where the true force is set-valued and the
     integrator resolves it); tanh: ``-F_fric tanh(v / v_smooth)``.
+
+    Parameters
+    ----------
+    model : RigModel
+    v : float or array
+        Sliding velocity (m/s).
     """
     v = np.asarray(v, dtype=float)
     if model.friction_model == "tanh":
@@ -262,6 +289,7 @@ def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: f
 
     Parameters
     ----------
+    model : RigModel
     z, dz : float or array
         Deflection ``X0 - Xi`` (m) and its rate (m/s).
     v0 : float or array
@@ -304,6 +332,23 @@ def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: f
     ``frac`` is ``D^a z`` at this instant (from the integrator's history). Friction is the
     smooth/sign form of :func:`friction_force`; the integrator's stick-slip treatment is not
     a derivative and lives in :mod:`pneustudy.simulate`.
+
+    Parameters
+    ----------
+    model : RigModel
+    state : array
+        ``[X0, v0]`` (m, m/s).
+    xi, vi : float
+        Bogie displacement (m) and velocity (m/s).
+    frac : float
+        ``D^a z`` (m/s^a).
+    u : float
+        Actuator force (N).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[X0', v0']``.
     """
     X0, v0 = float(state[0]), float(state[1])
     f = forces(model, X0 - xi, v0 - vi, v0, frac, u)
@@ -312,6 +357,12 @@ def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: f
 
 def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
     """Static equilibrium of the rig (no motion, ``D^a z = 0``).
+
+    Parameters
+    ----------
+    model : RigModel
+    tol : float
+        Newton tolerance on ``z`` (m).
 
     Returns
     -------
@@ -350,6 +401,14 @@ def check_state(model: RigModel, t: float, z: float, v: float) -> None:
 
     Non-finite ``z``/``v``, ``H = L2 + z`` outside ``(H_min, H_max)`` (end stop), or a
     non-positive chamber volume.
+
+    Parameters
+    ----------
+    model : RigModel
+    t : float
+        Time (s), for the message.
+    z, v : float
+        Deflection (m) and platform velocity (m/s).
     """
     if not (math.isfinite(z) and math.isfinite(v)):
         raise RigError(f"state: non-finite platform state at t = {t:.6g} s (z = {z!r}, v0 = {v!r})")

@@ -144,6 +144,18 @@ def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -
     :func:`pneustudy.fractional.gl_weights`, computed here so that the simulation path does
     not import python-control). ``scheme="wsgd"`` (default): weighted shifted GL,
     ``(1 + a/2) g_j - (a/2) g_{j-1}``, second order.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in (0, 2).
+    n : int
+        Number of weights.
+    scheme : {'wsgd', 'gl'}
+
+    Returns
+    -------
+    numpy.ndarray
     """
     check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
     if scheme not in ("wsgd", "gl"):
@@ -164,6 +176,18 @@ def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
     Returns ``(r, d, weight_tol)``: rates ``r_l`` in (0, 1), coefficients ``d_l = c_l r_l^(K+1)``
     (``K = memory``) such that ``w_j ~ sum_l d_l r_l^(j-K-1)``, and the largest relative
     weight error measured on 400 log-spaced ``j`` in ``(K, n_max]``. See the module doc.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in (0, 2).
+    memory : int
+        ``K``, the number of exact terms.
+    n_max : int
+        Longest history (steps) to be accurate for.
+    scheme : {'wsgd', 'gl'}
+    dx : float
+        Trapezoidal spacing in ``log s``.
     """
     a = float(alpha)
     K = int(memory)
@@ -206,6 +230,17 @@ def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = 
 
     Returns ``(h, n_per_period, n_periods)``; see the module doc for the defaults. Raises
     ``ValueError`` for ``duration <= 0``, ``dt <= 0`` or ``dt`` above a twentieth of the period.
+
+    Parameters
+    ----------
+    freq_hz : float
+        Excitation frequency (Hz).
+    duration : float, optional
+        Seconds (default ``max(1 s, MIN_PERIODS / f)``).
+    dt : float, optional
+        Step (s), rounded to a whole fraction of the period.
+    steps_per_period : int, optional
+        Alternative to ``dt``.
     """
     f = check_range("freq_hz", freq_hz, 0, 1e5, lo_open=True, unit="Hz")
     period = 1.0 / f
@@ -236,6 +271,22 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
     first block ``k0 >= 1`` from which every change ``|T_k - T_{k-1}| <= tol T_k``; settled
     if at least ``min_window`` blocks remain. ``discard_blocks`` overrides ``k0``.
+
+    Parameters
+    ----------
+    T_blocks : array
+        Per-block transmissibility.
+    tol : float
+        Relative change that counts as steady.
+    discard_blocks : int, optional
+        Manual start of the window.
+    min_window : int
+        Fewest blocks of a settled window.
+
+    Returns
+    -------
+    k0 : int
+    settled : bool
     """
     T = np.asarray(T_blocks, dtype=float)
     P = T.size
@@ -384,7 +435,7 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     Parameters
     ----------
     p : ParameterSet
-        Operating point (payload, pressure, eps2 ...); see :meth:`ParameterSet.operating_point`.
+        Operating point (payload, pressure, eps2 ...); see :meth:`~pneustudy.params.ParameterSet.operating_point`.
     freq_hz : float, optional
         Sine frequency (Hz), default ``p.excitation.frequency``; the amplitude is
         ``p.excitation.amplitude_at(freq_hz)`` (by displacement or by peak velocity).
@@ -763,9 +814,8 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     Returns
     -------
     pandas.DataFrame
-        :data:`SWEEP_COLUMNS` (plus override columns), in the order of the product
-        (frequency varies fastest... slowest? frequency outermost, then mass, pressure,
-        eps2, overrides), one row per run.
+        :data:`SWEEP_COLUMNS` (plus override columns), one row per run in the order of the
+        product: frequency outermost, then mass, pressure, eps2, overrides.
 
     Examples
     --------
@@ -1010,8 +1060,18 @@ class RigStepper:
     def step(self, xi: float, vi: float, u: float = 0.0) -> np.ndarray:
         """Advance one step to ``t + dt`` where the bogie is at ``xi`` (m) moving at ``vi`` (m/s).
 
-        ``u`` (N) is the actuator force over the step. Returns the reused state array
-        ``[X0, v0, z, F_gas, F_rubber, F_friction, pressure_abs]`` at ``t + dt``.
+        Parameters
+        ----------
+        xi, vi : float
+            Bogie displacement (m) and velocity (m/s) at the END of the step.
+        u : float
+            Actuator force (N), held over the step.
+
+        Returns
+        -------
+        numpy.ndarray
+            The reused state array ``[X0, v0, z, F_gas, F_rubber, F_friction,
+            pressure_abs]`` at ``t + dt``.
         """
         code = self._k.step(self._prm, self.dt, self._Bh, self._st, self._zz, self._y, self._w,
                             self._r, self._d, float(xi), float(vi), float(u), self._out)
