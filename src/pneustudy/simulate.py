@@ -969,7 +969,8 @@ class RigStepper:
 
     Same method as :func:`simulate` (trapezoidal mechanics, implicit friction, second-order
     fractional history with ``memory`` exact terms and an exponential-sum tail valid for
-    ``horizon`` steps): constant cost per :meth:`step` (one compiled call, about 1-2 us) and
+    ``horizon`` steps): constant cost per :meth:`step` (one compiled call; about 3 us per
+    step measured for a 1 kHz loop including the Python controller of the example) and
     constant memory, whatever the length of the run.
 
     Parameters
