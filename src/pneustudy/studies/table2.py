@@ -450,7 +450,7 @@ def low_frequency_bound(column: str = "exp", seed: int = 0) -> pd.DataFrame:
             with np.errstate(all="ignore"):
                 e = np.max(np.abs(fun(th) / Tt - 1.0))
             return float(e) if np.isfinite(e) else 1e9
-        de = differential_evolution(obj, box, seed=seed, tol=1e-10, maxiter=2000, popsize=30, polish=False)
+        de = differential_evolution(obj, box, seed=seed, tol=1e-8, maxiter=600, popsize=15, polish=False)
         nm = minimize(obj, de.x, method="Nelder-Mead", options=dict(xatol=1e-10, fatol=1e-12, maxiter=20000))
         th = nm.x if nm.fun <= de.fun else de.x
         T = fun(th)
