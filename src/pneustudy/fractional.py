@@ -31,13 +31,14 @@ array([ 1.   , -0.5  , -0.125])
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
-import scipy.fft
 
 from ._validate import check_positive, check_range
+
+if TYPE_CHECKING:  # python-control is imported lazily: the simulator uses gl_weights alone
+    import control
 
 __all__ = [
     "ALPHA_MIN",
@@ -173,6 +174,8 @@ def gl_derivative(y: np.ndarray, dt: float, alpha: float, *,
     if n < 64:  # the FFT does not pay off for very short records
         out = np.stack([arr[..., k::-1] @ w[: k + 1] for k in range(n)], axis=-1)
         return out * scale
+    import scipy.fft  # lazy: the simulator imports this module for gl_weights only
+
     L = scipy.fft.next_fast_len(2 * n - 1, real=True)
     conv = scipy.fft.irfft(scipy.fft.rfft(arr, L, axis=-1) * scipy.fft.rfft(w, L), L, axis=-1)
     return conv[..., :n] * scale
@@ -208,6 +211,8 @@ def fractional_response(alpha: float, omega: np.ndarray | float) -> np.ndarray:
 
 def _tf_from_zpk(zeros: np.ndarray, poles: np.ndarray, gain: float, k: int) -> control.TransferFunction:
     """``gain * s^k * prod(s - z) / prod(s - p)`` as a TransferFunction (real coefficients)."""
+    import control
+
     num = gain * np.real(np.poly(zeros)) if len(zeros) else np.array([gain])
     den = np.real(np.poly(poles)) if len(poles) else np.array([1.0])
     if k > 0:

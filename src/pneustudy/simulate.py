@@ -91,6 +91,7 @@ import numpy as np
 from . import rig, units
 from ._validate import check_nonneg, check_positive, check_range
 from .params import ParameterSet
+from .fractional import gl_weights
 from .rig import RigError, RigModel
 
 __all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
@@ -129,20 +130,11 @@ _STATUS = {1: "end stop: floating height reached its lower limit",
 # weights of the fractional history
 # --------------------------------------------------------------------------------------------
 
-def _gl(alpha: float, n: int) -> np.ndarray:
-    w = np.empty(n)
-    w[0] = 1.0
-    if n > 1:
-        w[1:] = np.cumprod(1.0 - (alpha + 1.0) / np.arange(1, n))
-    return w
-
-
 def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -> np.ndarray:
     """First ``n`` convolution weights of the discrete ``D^a`` (Eq 13), without ``h^-a``.
 
-    ``scheme="gl"``: Grunwald-Letnikov ``g_j`` (first order; same numbers as
-    :func:`pneustudy.fractional.gl_weights`, computed here so that the simulation path does
-    not import python-control). ``scheme="wsgd"`` (default): weighted shifted GL,
+    ``scheme="gl"``: Grunwald-Letnikov ``g_j`` (first order,
+    :func:`pneustudy.fractional.gl_weights`). ``scheme="wsgd"`` (default): weighted shifted GL,
     ``(1 + a/2) g_j - (a/2) g_{j-1}``, second order.
 
     Parameters
@@ -160,7 +152,7 @@ def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -
     check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
     if scheme not in ("wsgd", "gl"):
         raise ValueError(f"scheme: {scheme!r} is not allowed; allowed 'wsgd', 'gl'")
-    g = _gl(alpha, int(n))
+    g = gl_weights(alpha, int(n))
     if scheme == "gl":
         return g
     w = (1.0 + alpha / 2.0) * g
