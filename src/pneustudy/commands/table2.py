@@ -16,6 +16,13 @@ TABULAR = True
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", default="adopted", metavar="NAME",
                    help="named parameter set in data/params (default: adopted)")
@@ -24,6 +31,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace):
+    """Run the command; returns the regenerated Table 2 for :func:`pneustudy.io.emit`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows.
+    """
     from ..studies import table2
 
     prepare_out(args)
