@@ -13,8 +13,11 @@ import argparse
 import sys
 import time
 
-from ._common import (add_freq, add_output, add_param_source, check_grid_size, freqs_hz,
+from ._common import (MAX_POINTS, add_freq, add_output, add_param_source, check_grid_size, freqs_hz,
                       load_params, masses, parse_spec, prepare_out, pressures)
+
+#: Largest nonlinear sweep accepted without ``--yes``.
+MAX_NONLINEAR_RUNS = 5000
 
 NAME = "sweep"
 HELP = "transmissibility T in % over a grid of frequency x payload x absolute pressure x eps2"
@@ -64,7 +67,8 @@ def run(args: argparse.Namespace):
     ps = pressures(args, base.gas.p_atm / 1e5)
     e = None if args.eps2 is None else parse_spec(args.eps2, "--eps2", lo=0.0, lo_open=True, hi=0.999999)
     n = len(f) * len(m) * len(ps) * (1 if e is None else len(e))
-    check_grid_size(n, args)
+    # a nonlinear run costs about 1-10 ms of compute; 5000 of them is already a minute
+    check_grid_size(n, args, limit=MAX_POINTS if args.model == "linear" else MAX_NONLINEAR_RUNS)
     from .. import simulate
 
     if args.model == "nonlinear":
