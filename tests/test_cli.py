@@ -66,3 +66,12 @@ def test_json_output(capsys):
     assert code == 0
     rows = json.loads(out)
     assert rows[0]["model"] == "linear" and 0 < rows[0]["T_pct"] < 100
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json"])
+def test_nonlinear_sweep_is_byte_identical_twice(tmp_path, fmt, capsys):
+    args = ["sweep", "--freq", "7,40", "--mass", "10,50", "--pressure", "1.2", "--model", "nonlinear", "--format", fmt]
+    a, b = tmp_path / f"a.{fmt}", tmp_path / f"b.{fmt}"
+    assert cli.main(args + ["--out", str(a)]) == 0
+    assert cli.main(args + ["--out", str(b)]) == 0
+    assert a.read_bytes() == b.read_bytes() and len(a.read_bytes()) > 100
