@@ -99,7 +99,7 @@ def test_inconsistency_low_frequency_bound():
 
 
 def test_two_mass_wide_fits_all_rows_but_is_implausible():
-    res = t2.fit_candidate("two_mass", "exp", starts=6, seed=0)
+    res = t2.fit_candidate("two_mass", "exp", starts=4, seed=0)  # as in book/table2.md
     assert res.count_within(20) == 11
     ok, why = t2.plausibility(res)
     assert not ok and any("mount_stiffness" in w for w in why)

@@ -29,7 +29,8 @@ Uncertainty
   correlations are invariant under that diagonal map. A parameter at a bound is flagged:
   its standard error is then a local, one-sided statement.
 * Bootstrap over rows (``bootstrap=B``): the rows are resampled with replacement ``B`` times
-  (seeded) and refitted from the optimum; the 2.5-97.5 % percentiles are reported.
+  (seeded) and refitted from the optimum (at most :data:`BOOT_NFEV` evaluations each); the
+  2.5-97.5 % percentiles are reported.
 
 :func:`save` writes the fitted set to ``data/params/NAME.toml`` with provenance ``calibrated``
 and the fit's residuals in ``[meta]``; :func:`read_meta` reads them back.
@@ -71,6 +72,9 @@ __all__ = [
     "save",
     "read_meta",
 ]
+
+#: Function evaluations allowed to each bootstrap refit (it starts at the optimum).
+BOOT_NFEV = 200
 
 #: Physical bounds (SI) and scaling (``True``: fit ``log10``) of the parameters a fit may free.
 PHYSICAL_BOUNDS: dict[str, tuple[float, float, bool]] = {
@@ -617,7 +621,8 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
             idx = boot_rng.integers(0, n, size=n)
             try:
                 rb = least_squares(lambda uu: residual(uu, idx), np.clip(u, ulo + 1e-9 * span, uhi - 1e-9 * span),
-                                   bounds=(ulo, uhi), method="trf", max_nfev=max_nfev, x_scale="jac")
+                                   bounds=(ulo, uhi), method="trf", max_nfev=min(max_nfev, BOOT_NFEV),
+                                   x_scale="jac")
             except (ValueError, RuntimeError, ArithmeticError):
                 continue
             samples.append({nm: f.to_x(v) for nm, f, v in zip(names, frees, rb.x)})

@@ -89,7 +89,7 @@ BASE_BOUNDS = {"rubber.thickness": (0.5e-3, 10e-3)}
 #: Plausible ranges (SI) of fitted values, with the reason; outside means implausible.
 PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "rubber.alpha": (0.0, 1.0, "a fractional Kelvin-Voigt solid is thermodynamically admissible "
-                     "for 0 < a <= 1 (Bagley and Torvik); a > 1 gives a storage stiffness falling with frequency"),
+                     "for 0 < a <= 1 (Bagley and Torvik), a > 1 gives a storage stiffness falling with frequency"),
     "rubber.b": (0.0, 1e4, "fractional damping of a small rubber cone, b <= 1e4 N s^a/m"),
     "rubber.thickness": (0.5e-3, 10e-3, "rubber wall of a 80 mm connector, 0.5-10 mm"),
     "rig.platform_mass": (0.0, 20.0, "a bench isolation platform with bearings weighs well under 20 kg"),
