@@ -5,6 +5,12 @@ parts:
     chapters:
       - file: model
       - file: linear
+  - caption: Reproducing the paper
+    chapters:
+      - file: sim1
+      - file: sim2
+      - file: sim3
+      - file: experiments
   - caption: Reading the paper
     chapters:
       - file: errata

@@ -1,0 +1,50 @@
+"""``pneustudy reproduce [--out DIR]``: every figure (PNG, SVG) and table (CSV) of the study, with an index."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import add_param_source
+
+NAME = "reproduce"
+HELP = "write every figure (PNG+SVG) and table (CSV) of the study into a folder, with an index"
+DESCRIPTION = (HELP + ". The index (index.csv, index.md) maps each file to the paper's numbering "
+               "(Fig 9-15, Tables 1-2). Files are written atomically; a progress bar shows on a terminal.")
+TABULAR = False
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``pneustudy reproduce``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
+    p.add_argument("--out", dest="out_dir", default="reproduced", metavar="DIR",
+                   help="output folder, created if absent; its parent must exist (default: ./reproduced)")
+    p.add_argument("--quick", action="store_true",
+                   help="fast mode: linear model only, 5 Hz scan steps, 72 dpi PNG (same files)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
+    add_param_source(p)
+
+
+def run(args: argparse.Namespace) -> str:
+    """Validate ``--out`` first, then write the files; return a one-paragraph summary.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options (``out_dir``, ``quick``, ``no_progress``, ``set``/``params``).
+    """
+    from ..studies import reproduce as rep
+    from ._common import load_params
+
+    out = rep.check_out_dir(args.out_dir)
+    pset = load_params(args)
+    index = rep.reproduce(out, pset, quick=args.quick, progress=False if args.no_progress else None)
+    n_fig = int(index["kind"].str.startswith("figure").sum())
+    n_tab = len(index) - n_fig
+    refs = "; ".join(dict.fromkeys(index["paper_ref"]))
+    return (f"wrote {len(index)} files to {out} ({n_fig} figure files, {n_tab} CSV tables) and "
+            f"index.csv, index.md\ncovering: {refs}\n")

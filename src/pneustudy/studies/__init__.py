@@ -1,0 +1,17 @@
+"""The paper's studies: each a function returning tidy :class:`pandas.DataFrame` objects.
+
+This is the top layer of the toolbox, together with :mod:`pneustudy.plotting`; only the book
+and the CLI call it. The package is import-light: import the submodule you need.
+
+Submodules
+----------
+simulations
+    Simulations 1-3 of Section 5.1 (Fig 9-13): eps2 sweep, frequency scan, 125-run grid.
+experiments
+    The experiments of Section 5.2 (Fig 14-15): simulated traces and peak velocities at the
+    four payload/pressure cases, beside the paper's numbers.
+reproduce
+    Writes every figure (PNG, SVG) and table (CSV) of the study into a folder with an index.
+table2
+    Table 2 reconciled and regenerated (the calibration itself is :mod:`pneustudy.calibrate`).
+"""
