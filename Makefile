@@ -8,7 +8,7 @@ MATHJAX := book/_static/mathjax/tex-chtml.js
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 
-.PHONY: setup test unit book bench clean check-book
+.PHONY: setup test unit book bench clean check-book check-book-if-possible
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -21,8 +21,8 @@ setup: $(STAMP)
 $(MATHJAX): $(STAMP)
 	$(PY) -m pneustudy._mathjax book/_static/mathjax
 
-## test: set up, run the whole test suite, then the strict book build
-test: unit book
+## test: set up, run the whole test suite, the strict book build, then the browser check
+test: unit book check-book-if-possible
 
 unit: $(STAMP)
 	$(PY) -m pytest
@@ -30,6 +30,15 @@ unit: $(STAMP)
 ## book: set up and build the HTML book, executing every chapter (a failing cell fails)
 book: $(STAMP) $(MATHJAX)
 	$(VENV)/bin/jupyter-book build --all -W -n --keep-going book/
+
+## check-book: open every built page in headless Chromium (apt-get installs it as root if missing),
+## screenshots in book/_build/screenshots; fails on a missing image, a MathJax error or a traceback
+check-book: book
+	$(PY) tools/check_book.py --install book/_build/html
+
+## check-book-if-possible: as check-book, but skips (with the reason) when no Chromium can be had
+check-book-if-possible: book
+	$(PY) tools/check_book.py --install --if-possible book/_build/html
 
 bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done

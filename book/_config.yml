@@ -22,7 +22,25 @@ html:
   use_edit_page_button: false
 
 sphinx:
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - numpydoc
+  local_extensions:
+    pneustudy_apidoc: _ext
   config:
+    # API reference (book/api.md): autodoc + numpydoc, offline (no intersphinx)
+    autodoc_typehints: none
+    autodoc_member_order: bysource
+    autodoc_default_options: {members: true, ignore-module-all: true}
+    numpydoc_show_class_members: false
+    numpydoc_class_members_toctree: false
+    numpydoc_xref_param_type: false
+    # -n: references to external types cannot resolve without intersphinx
+    nitpick_ignore_regex:
+      - ["py:.*", "(numpy|np|pandas|pd|scipy|control|ct|casadi|ca|matplotlib|plt|numba|typing|argparse|pathlib|os|collections|concurrent|dataclasses)(\\..*)?"]
+      # private modules are not in the reference
+      - ["py:.*", "pneustudy\\._.*"]
+      - ["py:.*", "(ArrayLike|NDArray|Path|Mapping|Sequence|Iterable|Callable|Any|Optional|Union|DataFrame|Series|ndarray|Figure|Axes)"]
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     mathjax_path: mathjax/tex-chtml.js

@@ -5,12 +5,27 @@ parts:
     chapters:
       - file: model
       - file: linear
-  - caption: Reproducing the paper
-    chapters:
-      - file: sim1
-      - file: sim2
-      - file: sim3
-      - file: experiments
   - caption: Reading the paper
     chapters:
       - file: errata
+  - caption: Reference
+    chapters:
+      - file: api
+        sections:
+          - file: api/params
+          - file: api/units
+          - file: api/spring
+          - file: api/fractional
+          - file: api/rig
+          - file: api/simulate
+          - file: api/linear
+          - file: api/calibrate
+          - file: api/studies_table2
+          - file: api/paperdata
+          - file: api/io
+          - file: api/cli
+          - file: api/commands
+          - file: api/commands_params
+          - file: api/commands_transmissibility
+          - file: api/commands_sweep
+          - file: api/commands_table2

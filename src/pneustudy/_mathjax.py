@@ -23,7 +23,18 @@ def source_dir() -> Path:
 
 
 def install(dest: str | Path) -> Path:
-    """Copy ``tex-chtml.js`` and the CHTML fonts and extensions it loads into ``dest``."""
+    """Copy ``tex-chtml.js`` and the CHTML fonts and extensions it loads into ``dest``.
+
+    Parameters
+    ----------
+    dest : str or pathlib.Path
+        Destination folder; replaced whole (written beside it first, then renamed).
+
+    Returns
+    -------
+    pathlib.Path
+        ``dest``.
+    """
     src = source_dir()
     dest = Path(dest)
     tmp = dest.with_name(dest.name + ".tmp")

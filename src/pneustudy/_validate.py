@@ -17,7 +17,15 @@ def _fmt(x: float) -> str:
 
 
 def check_real(name: str, value: Any) -> float:
-    """Return ``value`` as a finite float or raise naming ``name``."""
+    """Return ``value`` as a finite float or raise naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name that starts the error message.
+    value : object
+        The value to check: a real number (``bool`` is refused).
+    """
     if isinstance(value, bool):
         raise TypeError(f"{name}: expected a real number, got bool {value!r}")
     try:
@@ -41,6 +49,19 @@ def check_range(
 ) -> float:
     """Check ``lo <= value <= hi`` (open ends on request) and return it as float.
 
+    Parameters
+    ----------
+    name : str
+        Argument name that starts the error message.
+    value : object
+        The value to check (a finite real number).
+    lo, hi : float
+        Allowed range; infinite by default.
+    lo_open, hi_open : bool
+        Exclude ``lo`` / ``hi`` themselves.
+    unit : str
+        Unit shown after the value and the range in the message.
+
     Examples
     --------
     >>> check_range("mass", 2.0, 0, lo_open=True)
@@ -60,17 +81,49 @@ def check_range(
 
 
 def check_positive(name: str, value: Any, unit: str = "") -> float:
-    """Check ``value > 0``."""
+    """Check ``value > 0``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name that starts the error message.
+    value : object
+        The value to check (a finite real number).
+    unit : str
+        Unit shown in the message.
+    """
     return check_range(name, value, 0.0, lo_open=True, unit=unit)
 
 
 def check_nonneg(name: str, value: Any, unit: str = "") -> float:
-    """Check ``value >= 0``."""
+    """Check ``value >= 0``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name that starts the error message.
+    value : object
+        The value to check (a finite real number).
+    unit : str
+        Unit shown in the message.
+    """
     return check_range(name, value, 0.0, unit=unit)
 
 
 def check_array(name: str, value: Any, *, positive: bool = False, min_len: int = 1) -> np.ndarray:
-    """Return ``value`` as a 1-D finite float array (scalars become length-1)."""
+    """Return ``value`` as a 1-D finite float array (scalars become length-1).
+
+    Parameters
+    ----------
+    name : str
+        Argument name that starts the error message.
+    value : array_like
+        Scalar or 1-D sequence of real numbers.
+    positive : bool
+        Require every element ``> 0``.
+    min_len : int
+        Fewest elements allowed.
+    """
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):

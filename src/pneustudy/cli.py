@@ -23,7 +23,6 @@ COMMANDS = [
     "transmissibility",
     "sweep",
     "table2",
-    "reproduce",
 ]
 
 
@@ -37,6 +36,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``pneustudy`` argument parser with one sub-command per module in :data:`COMMANDS`."""
     parser = _Parser(
         prog="pneustudy",
         description="Pneumatic vibration isolator study (Sun et al., Materials 2022): models, "
@@ -54,7 +54,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``pneustudy`` console script; returns the exit status."""
+    """Entry point of the ``pneustudy`` console script; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 success, 2 bad input, 1 runtime failure, 130 interrupted.
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     try:

@@ -20,7 +20,13 @@ FORMATS = ("table", "csv", "json")
 
 
 def check_out_path(out: str | os.PathLike | None) -> Path | None:
-    """Validate an ``--out`` path *before* any work is done: its folder must exist and be writable."""
+    """Validate an ``--out`` path *before* any work is done: its folder must exist and be writable.
+
+    Parameters
+    ----------
+    out : str, os.PathLike or None
+        The output file; ``None`` means standard output and is returned unchanged.
+    """
     if out is None:
         return None
     path = Path(out)
@@ -37,7 +43,15 @@ def check_out_path(out: str | os.PathLike | None) -> Path | None:
 
 
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file; replaced only once ``data`` is fully written.
+    data : str or bytes
+        Text (written as UTF-8, newlines untranslated) or bytes.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     mode = "wb" if isinstance(data, bytes) else "w"
@@ -66,7 +80,15 @@ def _clean(v: Any) -> Any:
 
 
 def format_frame(df: Any, fmt: str = "table") -> str:
-    """Render a DataFrame deterministically as ``table``, ``csv`` or ``json``."""
+    """Render a DataFrame deterministically as ``table``, ``csv`` or ``json``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The result to render.
+    fmt : {'table', 'csv', 'json'}
+        Output format; floats use 10 significant digits (6 in ``table``).
+    """
     if fmt not in FORMATS:
         raise ValueError(f"--format: {fmt!r} is not allowed; allowed: {', '.join(FORMATS)}")
     if fmt == "csv":
@@ -78,7 +100,17 @@ def format_frame(df: Any, fmt: str = "table") -> str:
 
 
 def emit(result: Any, *, fmt: str = "table", out: str | None = None) -> None:
-    """Print ``result`` (DataFrame or text) or write it atomically to ``out``."""
+    """Print ``result`` (DataFrame or text) or write it atomically to ``out``.
+
+    Parameters
+    ----------
+    result : pandas.DataFrame or str
+        A command's result; a string is written as it is.
+    fmt : {'table', 'csv', 'json'}
+        Format of a DataFrame (see :func:`format_frame`).
+    out : str or None
+        File to write with :func:`write_atomic`; ``None`` prints to standard output.
+    """
     text = result if isinstance(result, str) else format_frame(result, fmt)
     if out:
         write_atomic(out, text)

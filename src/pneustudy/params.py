@@ -45,7 +45,21 @@ PARAMS_DIR = DATA_DIR / "params"
 
 @dataclass(frozen=True)
 class FieldSpec:
-    """SI unit, allowed range and description of one parameter field."""
+    """SI unit, allowed range and description of one parameter field.
+
+    Attributes
+    ----------
+    unit : str
+        SI unit of the stored value.
+    lo, hi : float
+        Allowed range.
+    lo_open, hi_open : bool
+        Whether ``lo`` / ``hi`` themselves are excluded.
+    description : str
+        One line, shown in tables and error messages.
+    display_unit : str
+        Unit used in parameter files and tables (e.g. ``mm`` for ``m``).
+    """
 
     unit: str
     lo: float
@@ -142,7 +156,23 @@ class _Section:
 
 @dataclass(frozen=True)
 class Geometry(_Section):
-    """Chamber and connector geometry (Table 1, Eq 1-7), in metres."""
+    """Chamber and connector geometry (Table 1, Eq 1-7), in metres.
+
+    Attributes
+    ----------
+    L1 : float
+        Step length of the air chamber (m).
+    L2 : float
+        Length of the air spring cavity (m); the equilibrium floating height.
+    D1 : float
+        Outer diameter of the rubber connector (m).
+    D2 : float
+        Inner diameter of the fixed bogie (m).
+    eps2 : float
+        ``d_m / D1``, inner/outer connector diameter ratio, in (0, 1).
+    lm : float
+        Floating displacement inside the chamber (m), in [0, L1].
+    """
 
     L1: float = 0.023
     L2: float = 0.056
@@ -184,7 +214,17 @@ class Geometry(_Section):
 
 @dataclass(frozen=True)
 class Gas(_Section):
-    """Polytropic gas (Eq 2, 8-11). Pressures in Pa, absolute."""
+    """Polytropic gas (Eq 2, 8-11). Pressures in Pa, absolute.
+
+    Attributes
+    ----------
+    polytropic_index : float
+        Polytropic index lambda, in [1, 1.67] (1 isothermal, 1.4 adiabatic air).
+    pressure_abs : float
+        Chamber pressure at equilibrium (Pa, absolute), above ambient.
+    p_atm : float
+        Ambient pressure P0 (Pa, absolute).
+    """
 
     polytropic_index: float = 1.4
     pressure_abs: float = 1.2e5
@@ -199,7 +239,21 @@ class Gas(_Section):
 
 @dataclass(frozen=True)
 class Rubber(_Section):
-    """Fractional Kelvin-Voigt rubber connector (Eq 12-17, 21)."""
+    """Fractional Kelvin-Voigt rubber connector (Eq 12-17, 21).
+
+    Attributes
+    ----------
+    E : float
+        Young's modulus of the rubber (Pa).
+    thickness : float
+        Rubber wall thickness delta (m).
+    alpha : float
+        Fractional order a of the Kelvin-Voigt element, in (0, 2).
+    b : float
+        Fractional damping coefficient b (N s^a / m).
+    h0 : float
+        Activation length of the rubber elastic stiffness (m).
+    """
 
     E: float = 2.0e6
     thickness: float = 2.0e-3
@@ -211,7 +265,21 @@ class Rubber(_Section):
 
 @dataclass(frozen=True)
 class Rig(_Section):
-    """Test-rig quantities (Eq 18-25)."""
+    """Test-rig quantities (Eq 18-25).
+
+    Attributes
+    ----------
+    payload : float
+        Payload mass m0 on the platform (kg).
+    platform_mass : float
+        Moving mass of the platform itself (kg).
+    friction : float
+        Friction coefficient f of one linear bearing (Eq 19).
+    support_stiffness : float
+        Stiffness of a parallel path between bogie and platform (N/m).
+    n_springs : float
+        Number of pneumatic springs in parallel, 1 or 2.
+    """
 
     payload: float = 10.0
     platform_mass: float = 0.0
@@ -234,7 +302,19 @@ class Rig(_Section):
 
 @dataclass(frozen=True)
 class Excitation(_Section):
-    """Sinusoidal bogie motion, by displacement amplitude or by peak velocity."""
+    """Sinusoidal bogie motion, by displacement amplitude or by peak velocity.
+
+    Exactly one of ``amplitude`` and ``peak_velocity`` is positive.
+
+    Attributes
+    ----------
+    frequency : float
+        Excitation frequency (Hz).
+    amplitude : float
+        Displacement amplitude of the bogie (m); 0 to use ``peak_velocity``.
+    peak_velocity : float
+        Peak bogie velocity (m/s); 0 to use ``amplitude``.
+    """
 
     frequency: float = 20.0
     amplitude: float = 5e-3
@@ -249,7 +329,13 @@ class Excitation(_Section):
             )
 
     def amplitude_at(self, frequency_hz: float) -> float:
-        """Displacement amplitude (m) at ``frequency_hz``: fixed, or peak_velocity / omega."""
+        """Displacement amplitude (m) at ``frequency_hz``: fixed, or peak_velocity / omega.
+
+        Parameters
+        ----------
+        frequency_hz : float
+            Excitation frequency (Hz).
+        """
         if self.amplitude > 0:
             return self.amplitude
         return self.peak_velocity / (2.0 * math.pi * frequency_hz)
@@ -266,7 +352,22 @@ SECTION_CLASSES: dict[str, type] = {
 
 @dataclass(frozen=True)
 class ParameterSet:
-    """A complete, validated parameter set with the provenance of every value."""
+    """A complete, validated parameter set with the provenance of every value.
+
+    Attributes
+    ----------
+    name, description : str
+        Set name (the file stem for a loaded set) and one line about it.
+    geometry : Geometry
+    gas : Gas
+    rubber : Rubber
+    rig : Rig
+    excitation : Excitation
+        The five validated sections.
+    provenance : Mapping[str, Provenance]
+        ``'section.field'`` -> where the value comes from; a missing key means the class
+        default (``assumed``).
+    """
 
     name: str
     description: str
@@ -278,7 +379,13 @@ class ParameterSet:
     provenance: Mapping[str, Provenance] = field(default_factory=dict)
 
     def get(self, key: str) -> float:
-        """Value of ``'section.field'`` in SI."""
+        """Value of ``'section.field'`` in SI.
+
+        Parameters
+        ----------
+        key : str
+            ``'section.field'``, e.g. ``'rig.payload'``; ``ValueError`` if unknown.
+        """
         section, name = _split_key(key)
         return getattr(getattr(self, section), name)
 
@@ -287,6 +394,15 @@ class ParameterSet:
         """Return a copy with ``{'section.field': SI value}`` replaced (validated).
 
         The provenance of each replaced value becomes ``source`` with ``note``.
+
+        Parameters
+        ----------
+        values : Mapping[str, float]
+            ``'section.field'`` -> new value in SI.
+        source : {'assumed', 'paper', 'calibrated'}
+            Provenance of the new values.
+        note : str
+            One-line provenance note.
         """
         by_section: dict[str, dict[str, float]] = {}
         for key, value in values.items():
@@ -302,7 +418,17 @@ class ParameterSet:
 
     def operating_point(self, *, mass_kg: float | None = None, pressure_bar: float | None = None,
                         eps2: float | None = None) -> "ParameterSet":
-        """Copy at another payload (kg), absolute pressure (bar) and/or eps2."""
+        """Copy at another payload (kg), absolute pressure (bar) and/or eps2.
+
+        Parameters
+        ----------
+        mass_kg : float, optional
+            Payload (kg), in [0, 1000].
+        pressure_bar : float, optional
+            Chamber pressure (bar, absolute), above ambient and at most 20.
+        eps2 : float, optional
+            Connector diameter ratio, in (0, 1).
+        """
         vals: dict[str, float] = {}
         if mass_kg is not None:
             vals["rig.payload"] = check_range("mass_kg", mass_kg, 0, 1000, unit="kg")
@@ -347,6 +473,13 @@ def from_dict(data: Mapping[str, Any], *, name: str = "custom") -> ParameterSet:
 
     Every section of :data:`SPECS` and every field in it must be present, each as a table
     with ``value``, ``unit``, ``provenance`` and ``note``. Unknown sections or keys raise.
+
+    Parameters
+    ----------
+    data : Mapping
+        The parsed TOML: an optional ``[meta]`` table and one table per section.
+    name : str
+        Set name used when ``[meta]`` has none.
     """
     if not isinstance(data, Mapping):
         raise ValueError("params: top level must be a table")
@@ -411,6 +544,11 @@ def available() -> list[str]:
 def load(name_or_path: str | Path = "baseline") -> ParameterSet:
     """Load a named set from ``data/params`` or a TOML file path.
 
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        A name from :func:`available`, or a path ending in ``.toml``.
+
     Raises
     ------
     ValueError
@@ -433,7 +571,15 @@ def load(name_or_path: str | Path = "baseline") -> ParameterSet:
 
 
 def to_toml(pset: ParameterSet, extra_meta: Mapping[str, Any] | None = None) -> str:
-    """Serialise ``pset`` to TOML text in the format read by :func:`load`."""
+    """Serialise ``pset`` to TOML text in the format read by :func:`load`.
+
+    Parameters
+    ----------
+    pset : ParameterSet
+        The set to write, values in their display units with their provenance.
+    extra_meta : Mapping, optional
+        More ``[meta]`` keys: strings, numbers or lists of numbers.
+    """
     def q(s: str) -> str:
         return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 

@@ -34,6 +34,11 @@ def chamber_volume_const(geom: Geometry) -> float:
     """Constant part of the chamber volume, Eq 3 (m^3).
 
     ``V_con = pi/4 (D1^2 L1 + D2^2 L2 - d_m^2 l_m)``.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
     """
     return math.pi / 4.0 * (geom.D1**2 * geom.L1 + geom.D2**2 * geom.L2 - geom.dm**2 * geom.lm)
 
@@ -42,6 +47,13 @@ def chamber_volume_var(geom: Geometry, H: ArrayLike) -> ArrayLike:
     """Variable (conical) part of the volume, Eq 5 (m^3): ``pi H/12 (D1^2 + D1 d_m + d_m^2)``.
 
     Linear in the floating height ``H`` (m); negative for ``H < 0`` as Eq 4 states.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    H : float or numpy.ndarray
+        Floating height (m).
     """
     return math.pi * np.asarray(H, dtype=float) / 12.0 * (geom.D1**2 + geom.D1 * geom.dm + geom.dm**2)
 
@@ -52,6 +64,7 @@ def chamber_volume(geom: Geometry, H: ArrayLike | None = None, *, dimensionless:
     Parameters
     ----------
     geom : Geometry
+        Chamber and connector geometry.
     H : float or array, optional
         Floating height (m); default ``geom.L2`` (the equilibrium height, Eq 20 with
         ``Xi = X0``).
@@ -69,7 +82,13 @@ def chamber_volume(geom: Geometry, H: ArrayLike | None = None, *, dimensionless:
 
 
 def volume_slope(geom: Geometry) -> float:
-    """``dV/dH = A_ef (1 + eps2 + eps2^2) / 3`` (m^2), the derivative of Eq 6."""
+    """``dV/dH = A_ef (1 + eps2 + eps2^2) / 3`` (m^2), the derivative of Eq 6.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    """
     return geom.A_ef * _shape_factor(geom.eps2) / 3.0
 
 
@@ -78,6 +97,17 @@ def gas_pressure(geom: Geometry, gas: Gas, H: ArrayLike, H_eq: float | None = No
 
     The chamber is sealed at ``gas.pressure_abs`` when ``H = H_eq`` (default ``L2``):
     ``P = P_eq (V(H_eq) / V(H))^lambda``.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    gas : Gas
+        Polytropic index and equilibrium pressure.
+    H : float or numpy.ndarray
+        Floating height (m).
+    H_eq : float, optional
+        Height (m) at which the chamber holds ``gas.pressure_abs``; default ``geom.L2``.
     """
     H_eq = geom.L2 if H_eq is None else H_eq
     V = chamber_volume(geom, H)
@@ -87,7 +117,19 @@ def gas_pressure(geom: Geometry, gas: Gas, H: ArrayLike, H_eq: float | None = No
 
 
 def gas_force(geom: Geometry, gas: Gas, H: ArrayLike | None = None, H_eq: float | None = None) -> ArrayLike:
-    """Pneumatic force on the platform, Eq 10: ``(P_g - P0) A_ef`` (N, upwards)."""
+    """Pneumatic force on the platform, Eq 10: ``(P_g - P0) A_ef`` (N, upwards).
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    gas : Gas
+        Polytropic index and equilibrium pressure.
+    H : float or numpy.ndarray, optional
+        Floating height (m); default ``geom.L2``, the equilibrium height.
+    H_eq : float, optional
+        Height (m) at which the chamber holds ``gas.pressure_abs``; default ``geom.L2``.
+    """
     H = geom.L2 if H is None else H
     return (gas_pressure(geom, gas, H, H_eq) - gas.p_atm) * geom.A_ef
 
@@ -97,6 +139,17 @@ def gas_stiffness(geom: Geometry, gas: Gas, H: ArrayLike | None = None, *, paper
 
     Corrected: ``lambda P A_ef^2 (1+eps2+eps2^2) / (3 V)``; ``paper_form=True`` gives the
     printed ``/(4 V)``. ``P`` is the polytropic pressure at ``H`` (default ``L2``).
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    gas : Gas
+        Polytropic index and equilibrium pressure.
+    H : float or numpy.ndarray, optional
+        Floating height (m); default ``geom.L2``, the equilibrium height.
+    paper_form : bool
+        Use the printed equation (see the module doc) instead of the corrected one.
     """
     H = geom.L2 if H is None else H
     P = gas_pressure(geom, gas, H)
@@ -113,6 +166,17 @@ def rubber_stiffness(geom: Geometry, rubber: Rubber, H: ArrayLike | None = None,
 
     The printed Eq 17 has a leading minus sign, which makes ``k_x < 0`` for every physical
     ``eps2``; the default drops it. ``paper_form=True`` keeps it.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    rubber : Rubber
+        Rubber connector properties.
+    H : float or numpy.ndarray, optional
+        Floating height (m); default ``geom.L2``, the equilibrium height.
+    paper_form : bool
+        Use the printed equation (see the module doc) instead of the corrected one.
     """
     H = geom.L2 if H is None else H
     H = np.asarray(H, dtype=float)
@@ -131,6 +195,15 @@ def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayL
     with the stiffness of Eq 17 once stretched above it:
     ``F = -integral_{h0}^{H} k_x(h) dh`` for ``H > h0``, else 0. With
     ``k_x(h) = C h / (h^2 + c^2)`` the integral is ``C/2 log((H^2 + c^2) / (h0^2 + c^2))``.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    rubber : Rubber
+        Rubber connector properties.
+    H : float or numpy.ndarray
+        Floating height (m).
     """
     H = np.asarray(H, dtype=float)
     c2 = ((geom.D1 - geom.dm) / 2.0) ** 2
@@ -145,6 +218,17 @@ def fractional_kv(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.nda
 
     Eq 12 in the frequency domain; its modulus is Eq 14 and the ratio of its imaginary to
     real part is Eq 15.
+
+    Parameters
+    ----------
+    kx : float
+        Elastic stiffness k_x (N/m).
+    b : float
+        Fractional damping coefficient (N s^a / m), >= 0.
+    alpha : float
+        Fractional order, in (0, 2).
+    omega : float or numpy.ndarray
+        Angular frequency (rad/s), >= 0.
     """
     check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
     check_nonneg("b", b)
@@ -159,6 +243,17 @@ def dynamic_stiffness(kx: float, b: float, alpha: float, omega: ArrayLike) -> np
 
     ``sqrt((k_x + b w^a cos(a pi/2))^2 + (b w^a sin(a pi/2))^2)``; ``omega`` in rad/s
     (the paper calls it "the amplitude", it is the angular frequency).
+
+    Parameters
+    ----------
+    kx : float
+        Elastic stiffness k_x (N/m).
+    b : float
+        Fractional damping coefficient (N s^a / m), >= 0.
+    alpha : float
+        Fractional order, in (0, 2).
+    omega : float or numpy.ndarray
+        Angular frequency (rad/s), >= 0.
     """
     w = np.asarray(omega, dtype=float)
     re = kx + b * w**alpha * math.cos(alpha * math.pi / 2)
@@ -168,7 +263,19 @@ def dynamic_stiffness(kx: float, b: float, alpha: float, omega: ArrayLike) -> np
 
 
 def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndarray:
-    """Loss tangent ``tan(phi)`` of the fractional Kelvin-Voigt element, Eq 15."""
+    """Loss tangent ``tan(phi)`` of the fractional Kelvin-Voigt element, Eq 15.
+
+    Parameters
+    ----------
+    kx : float
+        Elastic stiffness k_x (N/m).
+    b : float
+        Fractional damping coefficient (N s^a / m), >= 0.
+    alpha : float
+        Fractional order, in (0, 2).
+    omega : float or numpy.ndarray
+        Angular frequency (rad/s), >= 0.
+    """
     check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
     w = np.asarray(omega, dtype=float)
     im = b * w**alpha * math.sin(alpha * math.pi / 2)
@@ -181,6 +288,13 @@ def static_stiffness(p: ParameterSet, *, paper_form: bool = False) -> float:
 
     ``k_x`` counts only when the connector is active at the equilibrium height
     (``L2 > h0``, Eq 21).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Spring, rig and operating point.
+    paper_form : bool
+        Use the printed equation (see the module doc) instead of the corrected one.
     """
     kg = gas_stiffness(p.geometry, p.gas, paper_form=paper_form)
     kx = rubber_stiffness(p.geometry, p.rubber, paper_form=paper_form) if p.geometry.L2 > p.rubber.h0 else 0.0
@@ -192,6 +306,13 @@ def natural_frequency(p: ParameterSet, *, paper_form: bool = False) -> float:
 
     Eq 26 writes ``omega`` but its ``1/(2 pi)`` makes it a frequency in Hz; ``m`` is the
     moving mass (payload + platform).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Spring, rig and operating point.
+    paper_form : bool
+        Use the printed equation (see the module doc) instead of the corrected one.
     """
     return math.sqrt(static_stiffness(p, paper_form=paper_form) / p.rig.moving_mass) / (2.0 * math.pi)
 
@@ -202,6 +323,19 @@ def equilibrium_pressure(geom: Geometry, mass_kg: float, *, p_atm: float = units
 
     With ``A_ef = 5.03e-3 m^2`` this gives 1.195 bar for 10 kg and 1.975 bar for 50 kg,
     the two pressures of the experiments (Section 5.2).
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    mass_kg : float
+        Carried mass (kg), >= 0.
+    p_atm : float
+        Ambient pressure (Pa, absolute).
+    n_springs : int
+        Number of springs in parallel.
+    g : float
+        Gravitational acceleration (m/s^2).
     """
     m = check_nonneg("mass_kg", mass_kg, unit="kg")
     check_positive("n_springs", n_springs)
@@ -213,6 +347,19 @@ def equilibrium_payload(geom: Geometry, pressure_abs: float, *, p_atm: float = u
     """Mass (kg) that the gas alone carries at absolute pressure ``pressure_abs`` (Pa).
 
     Inverse of :func:`equilibrium_pressure`; raises if the pressure is below ambient.
+
+    Parameters
+    ----------
+    geom : Geometry
+        Chamber and connector geometry.
+    pressure_abs : float
+        Chamber pressure (Pa, absolute), >= ``p_atm``.
+    p_atm : float
+        Ambient pressure (Pa, absolute).
+    n_springs : int
+        Number of springs in parallel.
+    g : float
+        Gravitational acceleration (m/s^2).
     """
     p = check_range("pressure_abs", pressure_abs, p_atm, unit="Pa (absolute)")
     check_positive("n_springs", n_springs)
@@ -223,6 +370,13 @@ def static_imbalance(p: ParameterSet, g: float = units.G) -> float:
     """Force (N) that the rig's supports must add to hold the equilibrium at ``H = L2``.
 
     ``m g - n (F_gas(L2) + F_rubber(L2))``: positive when the spring alone would sink.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Spring, rig and operating point.
+    g : float
+        Gravitational acceleration (m/s^2).
     """
     geom = p.geometry
     f_spring = gas_force(geom, p.gas) + rubber_elastic_force(geom, p.rubber, geom.L2)

@@ -53,7 +53,13 @@ FREQ_UNITS = {"Hz": 1.0, "rad/s": 1.0 / (2.0 * math.pi), "kHz": 1e3}
 
 
 def si_unit(unit: str) -> str:
-    """Return the SI unit that ``unit`` converts to; raise ``ValueError`` if unknown."""
+    """Return the SI unit that ``unit`` converts to; raise ``ValueError`` if unknown.
+
+    Parameters
+    ----------
+    unit : str
+        A unit the parameter files may use, e.g. ``"mm"``, ``"bar"``, ``"N/mm"``.
+    """
     try:
         return _FACTORS[unit][0]
     except KeyError:
@@ -64,6 +70,13 @@ def si_unit(unit: str) -> str:
 
 def to_si(value: float, unit: str) -> float:
     """Convert ``value`` given in ``unit`` to SI.
+
+    Parameters
+    ----------
+    value : float
+        The number as given.
+    unit : str
+        Its unit (see :func:`si_unit`); ``ValueError`` if unknown.
 
     Examples
     --------
@@ -77,13 +90,29 @@ def to_si(value: float, unit: str) -> float:
 
 
 def from_si(value: float, unit: str) -> float:
-    """Convert an SI ``value`` to ``unit`` (inverse of :func:`to_si`)."""
+    """Convert an SI ``value`` to ``unit`` (inverse of :func:`to_si`).
+
+    Parameters
+    ----------
+    value : float
+        The number in SI.
+    unit : str
+        Target unit (see :func:`si_unit`); ``ValueError`` if unknown.
+    """
     si_unit(unit)
     return float(value) / _FACTORS[unit][1]
 
 
 def hz_from(value: float, unit: str = "Hz") -> float:
-    """Convert a frequency in ``unit`` (``Hz``, ``kHz`` or ``rad/s``) to Hz."""
+    """Convert a frequency in ``unit`` (``Hz``, ``kHz`` or ``rad/s``) to Hz.
+
+    Parameters
+    ----------
+    value : float
+        The frequency as given.
+    unit : {'Hz', 'kHz', 'rad/s'}
+        Its unit; ``ValueError`` if another.
+    """
     try:
         return float(value) * FREQ_UNITS[unit]
     except KeyError:
@@ -93,10 +122,22 @@ def hz_from(value: float, unit: str = "Hz") -> float:
 
 
 def bar_abs_to_pa(p_bar_abs: float) -> float:
-    """Absolute pressure in bar to Pa (absolute)."""
+    """Absolute pressure in bar to Pa (absolute).
+
+    Parameters
+    ----------
+    p_bar_abs : float
+        Absolute pressure (bar).
+    """
     return float(p_bar_abs) * BAR
 
 
 def pa_to_bar(p_pa: float) -> float:
-    """Pressure in Pa to bar (same reference)."""
+    """Pressure in Pa to bar (same reference).
+
+    Parameters
+    ----------
+    p_pa : float
+        Pressure (Pa), absolute or gauge.
+    """
     return float(p_pa) / BAR

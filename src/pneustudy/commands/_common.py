@@ -20,6 +20,19 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
 
     Every value is range-checked; the error names ``option``.
 
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    option : str
+        Option name that starts the error message, e.g. ``"--freq"``.
+    lo, hi : float
+        Allowed range of every value (``hi`` inclusive).
+    lo_open : bool
+        Exclude ``lo`` itself.
+    unit : str
+        Unit shown in the message.
+
     Examples
     --------
     >>> parse_spec("1:3:1", "--freq").tolist()
@@ -61,6 +74,13 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
 
 
 def add_param_source(p: argparse.ArgumentParser) -> None:
+    """Add ``--set NAME`` / ``--params FILE`` (mutually exclusive) to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", default="baseline", metavar="NAME",
                    help="named parameter set in data/params (default: baseline)")
@@ -68,18 +88,43 @@ def add_param_source(p: argparse.ArgumentParser) -> None:
 
 
 def load_params(args: argparse.Namespace):
+    """The :class:`~pneustudy.params.ParameterSet` chosen by ``--params`` or ``--set``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     from .. import params
 
     return params.load(args.params) if getattr(args, "params", None) else params.load(args.set)
 
 
 def add_output(p: argparse.ArgumentParser, default: str = "table") -> None:
+    """Add ``--format`` and ``--out`` to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    default : {'table', 'csv', 'json'}
+        Default of ``--format``.
+    """
     p.add_argument("--format", default=default, choices=FORMATS, help=f"output format (default: {default})")
     p.add_argument("--out", default=None, metavar="FILE",
                    help="write to FILE (atomically) instead of standard output")
 
 
 def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> None:
+    """Add the required ``--mass`` (kg) and ``--pressure`` (bar, absolute) to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    spec : bool
+        Accept value specs (``N``, ``N,N,...``, ``start:stop:step``) instead of one number.
+    """
     kind = "SPEC" if spec else "KG"
     p.add_argument("--mass", required=True, metavar=kind, help="payload mass in kg" + (" (SPEC)" if spec else ""))
     p.add_argument("--pressure", required=True, metavar="SPEC" if spec else "BAR",
@@ -87,6 +132,13 @@ def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> No
 
 
 def add_freq(p: argparse.ArgumentParser) -> None:
+    """Add ``--freq SPEC``, ``--freq-unit`` and ``--yes`` (allow large grids) to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
     p.add_argument("--freq", required=True, metavar="SPEC",
                    help="excitation frequency: 40, 3,7,10 or start:stop:step (inclusive)")
     p.add_argument("--freq-unit", default="Hz", choices=sorted(units.FREQ_UNITS),
@@ -95,22 +147,63 @@ def add_freq(p: argparse.ArgumentParser) -> None:
 
 
 def freqs_hz(args: argparse.Namespace) -> np.ndarray:
+    """The ``--freq`` values in Hz, range-checked, after ``--freq-unit`` conversion.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     f = parse_spec(args.freq, "--freq", lo=0.0, lo_open=True, hi=1e5, unit=args.freq_unit)
     return np.array([units.hz_from(v, args.freq_unit) for v in f])
 
 
 def masses(args: argparse.Namespace) -> np.ndarray:
+    """The ``--mass`` values in kg, each in (0, 1000].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     return parse_spec(args.mass, "--mass", lo=0.0, lo_open=True, hi=1000.0, unit="kg")
 
 
 def pressures(args: argparse.Namespace, p_atm_bar: float) -> np.ndarray:
+    """The ``--pressure`` values in bar (absolute), each in (ambient, 20].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    p_atm_bar : float
+        Ambient pressure (bar, absolute): the exclusive lower bound.
+    """
     return parse_spec(args.pressure, "--pressure", lo=p_atm_bar, lo_open=True, hi=20.0, unit="bar absolute")
 
 
 def check_grid_size(n: int, args: argparse.Namespace, limit: int = MAX_POINTS) -> None:
+    """Refuse a grid of more than ``limit`` points unless ``--yes`` was given.
+
+    Parameters
+    ----------
+    n : int
+        Number of grid points requested.
+    args : argparse.Namespace
+        Parsed command-line arguments (``args.yes``).
+    limit : int
+        Largest grid allowed without ``--yes``.
+    """
     if n > limit and not getattr(args, "yes", False):
         raise ValueError(f"grid: {n} points requested; allowed at most {limit} without --yes")
 
 
 def prepare_out(args: argparse.Namespace) -> None:
+    """Validate ``--out`` before any work (see :func:`pneustudy.io.check_out_path`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     check_out_path(getattr(args, "out", None))

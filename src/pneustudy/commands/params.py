@@ -12,12 +12,26 @@ TABULAR = True
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
     p.add_argument("action", choices=["show", "list"], help="show: one set; list: available sets")
     add_param_source(p)
     add_output(p)
 
 
 def run(args: argparse.Namespace):
+    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     from .. import params
 
     prepare_out(args)

@@ -14,6 +14,13 @@ COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
     add_operating_point(p)
     add_freq(p)
     p.add_argument("--model", default="linear", choices=["linear", "nonlinear"],
@@ -24,6 +31,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace):
+    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
     import pandas as pd
 
     prepare_out(args)

@@ -1,0 +1,38 @@
+"""Sphinx hook for the API reference: module docstrings' numpydoc sections become rubrics.
+
+numpydoc formats the sections (``Examples``, ``Notes`` ...) of functions and classes as
+rubrics, but leaves a module docstring's underlined section titles as real reST sections.
+Several modules with an ``Examples`` section then give duplicate labels (a warning, so the
+strict build fails) and fill the page's table of contents. This hook turns every
+``Title`` / ``-----`` pair of a *module* docstring into ``.. rubric:: Title``.
+"""
+
+from __future__ import annotations
+
+import re
+
+_UNDERLINE = re.compile(r"^\s*([-=~^])\1{2,}\s*$")
+
+
+def _module_sections_to_rubrics(app, what, name, obj, options, lines):
+    if what != "module":
+        return
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        nxt = lines[i + 1] if i + 1 < len(lines) else ""
+        if line.strip() and _UNDERLINE.match(nxt) and len(nxt.strip()) >= len(line.strip()):
+            indent = line[: len(line) - len(line.lstrip())]
+            out += [f"{indent}.. rubric:: {line.strip()}", ""]
+            i += 2
+            continue
+        out.append(line)
+        i += 1
+    lines[:] = out
+
+
+def setup(app):
+    # after numpydoc (priority 500) so its own module handling sees the original text
+    app.connect("autodoc-process-docstring", _module_sections_to_rubrics, priority=600)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
