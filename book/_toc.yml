@@ -5,6 +5,10 @@ parts:
     chapters:
       - file: model
       - file: linear
+  - caption: Reproducing the paper
+    chapters:
+      - file: calibration
+      - file: table2
   - caption: Reading the paper
     chapters:
       - file: errata
