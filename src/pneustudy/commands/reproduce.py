@@ -24,7 +24,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", dest="out_dir", default="reproduced", metavar="DIR",
                    help="output folder, created if absent; its parent must exist (default: ./reproduced)")
     p.add_argument("--quick", action="store_true",
-                   help="fast mode: linear model only, 5 Hz scan steps, 72 dpi PNG (same files)")
+                   help="fast mode: linear model only, fewer eps2 values and trace frequencies, 5 Hz scan steps, "
+                        "72 dpi PNG (same files)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
     add_param_source(p)
 

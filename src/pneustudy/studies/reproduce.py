@@ -6,8 +6,9 @@ and Tables 1-2 as CSV. ``index.csv`` and ``index.md`` map every file to the pape
 (``Fig 9a``, ``Table 2``, ...). Every file is written atomically (temporary file in the
 folder, then rename), so an interrupted run leaves complete files or none.
 
-``quick=True`` is the fast mode for tests: the linear model only, the frequency scan in
-5 Hz steps, 72 dpi PNGs. It writes the same files.
+``quick=True`` is the fast mode for tests: the linear model only, three eps2 values, the
+frequency scan in 5 Hz steps, Fig 11 at 5, 20 and 500 Hz only, no cell values in Fig 13,
+72 dpi PNGs. It writes the same files.
 """
 
 from __future__ import annotations
@@ -102,10 +103,12 @@ def _study(ctx: _Ctx, name: str) -> Any:
     if name not in ctx.studies:
         models = ["linear"] if ctx.quick else None
         if name == "sim1":
-            ctx.studies[name] = _sim.sim1(ctx.params, models=models)
+            eps2 = (0.3, 0.5, 0.7) if ctx.quick else _sim.EPS2_GRID
+            ctx.studies[name] = _sim.sim1(ctx.params, models=models, eps2=eps2)
         elif name == "sim2":
             scan = np.arange(1.0, 101.0, 5.0) if ctx.quick else None
-            ctx.studies[name] = _sim.sim2(ctx.params, models=models, scan_freq_hz=scan)
+            traces = (5.0, 20.0, 500.0) if ctx.quick else None
+            ctx.studies[name] = _sim.sim2(ctx.params, models=models, scan_freq_hz=scan, trace_freq_hz=traces)
         elif name == "sim3":
             ctx.studies[name] = _sim.sim3(ctx.params, model="linear" if ctx.quick else None)
         elif name == "experiments":
@@ -165,7 +168,8 @@ def _fig13(ctx: _Ctx) -> None:
 
     s = _study(ctx, "sim3")
     t100 = float(paperdata.quoted_row("sim3.t_100hz")["value"])
-    ctx.fig("fig13_grid", plotting.fig13_grid(s["grid"], marks=s["marks"], t100_pct=t100), "Fig 13a-b",
+    fig = plotting.fig13_grid(s["grid"], marks=s["marks"], t100_pct=t100, annotate="none" if ctx.quick else "quoted")
+    ctx.fig("fig13_grid", fig, "Fig 13a-b",
             "Simulation 3: peak platform velocity and T over frequency x payload x pressure (125 runs)")
     ctx.csv("fig13_grid.csv", s["grid"], "Fig 13a-b", "data of Fig 13: the 125 runs")
     ctx.csv("sim3_vs_paper.csv", s.comparison, "Section 5.1, simulation 3",
@@ -227,7 +231,7 @@ def reproduce(out: str | os.PathLike, params: str | ParameterSet | None = None, 
     params : str or ParameterSet, optional
         Parameter set (default ``baseline``).
     quick : bool
-        Fast mode (linear model only, 5 Hz scan steps, 72 dpi): the same files, quicker.
+        Fast mode (see the module docstring): the same files, less in them.
     progress : bool, optional
         Show a ``tqdm`` bar on stderr; default only when stderr is a terminal.
 
@@ -260,7 +264,7 @@ def reproduce(out: str | os.PathLike, params: str | ParameterSet | None = None, 
 def _index_md(index: pd.DataFrame, p: ParameterSet, quick: bool) -> str:
     lines = ["# pneustudy: reproduced figures and tables", "",
              "Sun et al., *Materials* 2022, 15, 1121. Parameter set: "
-             f"`{p.name}`" + (" (quick mode: linear model only, 5 Hz scan steps)" if quick else "") + ".", "",
+             f"`{p.name}`" + (" (quick mode: linear model only, fewer eps2 values and trace frequencies, 5 Hz scan steps)" if quick else "") + ".", "",
              "| paper | file | kind | description |", "|---|---|---|---|"]
     for _, r in index.iterrows():
         lines.append(f"| {r['paper_ref']} | [{r['file']}]({r['file']}) | {r['kind']} | {r['description']} |")
