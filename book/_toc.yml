@@ -7,6 +7,10 @@ parts:
       - file: linear
   - caption: Reproducing the paper
     chapters:
+      - file: sim1
+      - file: sim2
+      - file: sim3
+      - file: experiments
       - file: calibration
       - file: table2
   - caption: Reading the paper
@@ -24,7 +28,12 @@ parts:
           - file: api/simulate
           - file: api/linear
           - file: api/calibrate
+          - file: api/studies
+          - file: api/studies_simulations
+          - file: api/studies_experiments
           - file: api/studies_table2
+          - file: api/studies_reproduce
+          - file: api/plotting
           - file: api/paperdata
           - file: api/io
           - file: api/cli
@@ -33,3 +42,4 @@ parts:
           - file: api/commands_transmissibility
           - file: api/commands_sweep
           - file: api/commands_table2
+          - file: api/commands_reproduce

@@ -23,6 +23,7 @@ COMMANDS = [
     "transmissibility",
     "sweep",
     "table2",
+    "reproduce",
 ]
 
 
