@@ -41,67 +41,7 @@ EXCEPTIONS: dict[str, str] = {}
 
 #: Violations present when this test was written, in modules owned by other developers.
 #: Remove entries as they are fixed; a NEW violation fails the test.
-KNOWN: dict[str, set[str]] = {
-    "pneustudy.plotting": {
-        "fig10_vs_eps2(models): not in Parameters",
-        "fig10_vs_eps2(summary): not in Parameters",
-        "parity(model_col): not in Parameters",
-        "save_figure(fig): not in Parameters",
-        "save_figure(kwargs): not in Parameters",
-        "save_figure(path): not in Parameters",
-        "unlabelled_axes(fig): not in Parameters",
-    },
-    "pneustudy.rig": {
-        "RigModel.from_params(g): not in Parameters",
-        "RigModel.from_params(v_smooth): not in Parameters",
-        "check_state(model): not in Parameters",
-        "check_state(t): not in Parameters",
-        "check_state(v): not in Parameters",
-        "check_state(z): not in Parameters",
-        "derivative(frac): not in Parameters",
-        "derivative(model): not in Parameters",
-        "derivative(state): not in Parameters",
-        "derivative(u): not in Parameters",
-        "derivative(vi): not in Parameters",
-        "derivative(xi): not in Parameters",
-        "equilibrium(model): not in Parameters",
-        "equilibrium(tol): not in Parameters",
-        "forces(model): not in Parameters",
-        "friction_force(model): not in Parameters",
-        "friction_force(v): not in Parameters",
-        "spring_force(model): not in Parameters",
-        "spring_force(z): not in Parameters",
-        "spring_force_scalar(A_ef): not in Parameters",
-        "spring_force_scalar(C_rub): not in Parameters",
-        "spring_force_scalar(L2): not in Parameters",
-        "spring_force_scalar(P_eq): not in Parameters",
-        "spring_force_scalar(V_con): not in Parameters",
-        "spring_force_scalar(V_eq): not in Parameters",
-        "spring_force_scalar(V_slope): not in Parameters",
-        "spring_force_scalar(c2_rub): not in Parameters",
-        "spring_force_scalar(h0): not in Parameters",
-        "spring_force_scalar(lam): not in Parameters",
-        "spring_force_scalar(n): not in Parameters",
-        "spring_force_scalar(p_atm): not in Parameters",
-        "spring_force_scalar(z): not in Parameters",
-    },
-    "pneustudy.simulate": {
-        "RigStepper.step(u): not in Parameters",
-        "RigStepper.step(vi): not in Parameters",
-        "RigStepper.step(xi): not in Parameters",
-        "steady_window(T_blocks): not in Parameters",
-        "steady_window(discard_blocks): not in Parameters",
-        "steady_window(min_window): not in Parameters",
-        "steady_window(tol): not in Parameters",
-        "step_weights(alpha): not in Parameters",
-        "step_weights(n): not in Parameters",
-        "step_weights(scheme): not in Parameters",
-        "time_grid(dt): not in Parameters",
-        "time_grid(duration): not in Parameters",
-        "time_grid(freq_hz): not in Parameters",
-        "time_grid(steps_per_period): not in Parameters",
-    },
-}
+KNOWN: dict[str, set[str]] = {}  # empty: every module complied when last checked
 
 
 def public_modules() -> list[str]:
