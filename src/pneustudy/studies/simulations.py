@@ -259,7 +259,7 @@ def run_summary(p: ParameterSet, freq_hz: Sequence[float], *, model: str = "nonl
     Returns
     -------
     DataFrame
-        :data:`SUMMARY_COLUMNS`. ``vi_peak_m_s``/``v0_peak_m_s``: peak ``|velocity|`` of the
+        The columns of ``SUMMARY_COLUMNS``. ``vi_peak_m_s``/``v0_peak_m_s``: peak absolute velocity of the
         source and the platform over the run (nonlinear) or the steady-state amplitudes
         (linear); ``T_pct``: Eq 28 in per cent.
     """
