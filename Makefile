@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
-MATHJAX := book/_static/mathjax/tex-chtml.js
+MATHJAX := book/_mathjax_static/mathjax/tex-chtml.js
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 
@@ -19,7 +19,7 @@ $(STAMP): environment.txt pyproject.toml
 setup: $(STAMP)
 
 $(MATHJAX): $(STAMP)
-	$(PY) -m pneustudy._mathjax book/_static/mathjax
+	$(PY) -m pneustudy._mathjax book/_mathjax_static/mathjax
 
 ## test: set up, run the whole test suite, the strict book build, then the browser check
 test: unit book check-book-if-possible
@@ -44,4 +44,4 @@ bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done
 
 clean:
-	rm -rf book/_build book/_static/mathjax .pytest_cache
+	rm -rf book/_build book/_mathjax_static/mathjax .pytest_cache

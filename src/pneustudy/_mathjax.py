@@ -1,7 +1,9 @@
 """Copy the MathJax 3 build shipped by the ``django-static-mathjax`` wheel into the book.
 
 The built book then renders equations with no network: ``mathjax_path`` in
-``book/_config.yml`` points at ``_static/mathjax/tex-chtml.js``. Run as
+``book/_config.yml`` points at ``_static/mathjax/tex-chtml.js`` (copied from
+``book/_mathjax_static/``: a ``book/_static`` folder would make Jupyter Book load every
+script in it on every page). Run as
 ``python -m pneustudy._mathjax DEST``.
 """
 
@@ -50,4 +52,4 @@ def install(dest: str | Path) -> Path:
 
 
 if __name__ == "__main__":
-    print(install(sys.argv[1] if len(sys.argv) > 1 else "book/_static/mathjax"))
+    print(install(sys.argv[1] if len(sys.argv) > 1 else "book/_mathjax_static/mathjax"))
