@@ -35,4 +35,6 @@ def _module_sections_to_rubrics(app, what, name, obj, options, lines):
 def setup(app):
     # after numpydoc (priority 500) so its own module handling sees the original text
     app.connect("autodoc-process-docstring", _module_sections_to_rubrics, priority=600)
+    # load MathJax on every page: chapter titles with math appear in every page's sidebar
+    app.set_html_assets_policy("always")
     return {"parallel_read_safe": True, "parallel_write_safe": True}
