@@ -43,3 +43,5 @@ parts:
           - file: api/commands_sweep
           - file: api/commands_table2
           - file: api/commands_reproduce
+          - file: api/active
+          - file: api/commands_active

@@ -24,6 +24,7 @@ COMMANDS = [
     "sweep",
     "table2",
     "reproduce",
+    "active",
 ]
 
 

@@ -1,0 +1,55 @@
+"""Active control of the pneumatic spring: actuated plants, controllers, closed-loop evaluation.
+
+The paper stops where its users start: the passive spring amplifies vibration below about
+7 Hz. This package prototypes the active spring so that controllers can be compared on the
+same plant and a user can plug in their own.
+
+Plants (:func:`force_plant`, :func:`valve_plant`)
+    The nonlinear rig (Eq 18-25) with the chamber pressure as a state of the polytropic
+    energy balance, plus a force actuator (voice coil, force and slew limits) or a
+    proportional flow valve (spool lag, flow limit, ISO 6358 capacity from a supply).
+Controllers
+    One interface: ``u = controller(t, meas)`` with ``meas`` a :class:`Measurement`
+    (platform and bogie acceleration, relative displacement, chamber pressure; noisy,
+    sampled at 1 kHz, the command acting one sample later), ``reset()`` before a run; a
+    plain function works too. Built-ins by name with :func:`make_controller`: ``passive``,
+    ``skyhook``, ``pid``, ``lqr`` (+ Kalman filter), ``hinf`` (mixed sensitivity),
+    ``mpc`` (linear MPC as a QP, casadi ``conic``), ``nmpc`` (casadi ``nlpsol``/IPOPT,
+    multiple shooting) and ``ocp`` (the open-loop optimum with the disturbance known: a
+    lower bound, not a causal controller).
+Evaluation
+    :func:`closed_loop` (one run, the trace), :func:`evaluate` (a frequency sweep, the
+    summary table), :func:`closed_loop_poles` and :func:`linear_transmissibility` (the
+    linear closed loop).
+
+Examples
+--------
+>>> from pneustudy import active
+>>> plant = active.force_plant(mass_kg=10, pressure_bar=1.2)
+>>> ctl = active.make_controller("skyhook", plant)
+>>> bool(max(abs(active.closed_loop_poles(plant, ctl))) < 1)
+True
+"""
+
+from __future__ import annotations
+
+from ._controllers import (LQR, LQR_WEIGHTS, Controller, ControllerProtocol, FunctionController,
+                           LinearController, Measurement, ObserverController, Passive, as_controller,
+                           kalman_filter, lqr_gain, pid, skyhook)
+from ._evaluate import (COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, closed_loop_poles, compare,
+                        default_times, evaluate, linear_loop, linear_transmissibility, robustness)
+from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
+                      design_model, force_plant, make_plant, valve_capacity, valve_plant)
+from ._ocp import OpenLoopOCP, ocp_periodic
+from ._registry import CONTROLLERS, make_controller
+
+__all__ = [
+    "ACTUATORS", "COLUMNS", "CONTROLLERS", "EXTRA_COLUMNS", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
+    "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
+    "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
+    "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",
+    "default_times", "ocp_periodic", "robustness",
+    "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
+    "linear_transmissibility", "lqr_gain", "make_controller", "make_plant", "pid", "skyhook",
+    "valve_capacity", "valve_plant",
+]

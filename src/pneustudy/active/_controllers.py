@@ -1,0 +1,621 @@
+"""The controller interface and the classical (linear) controllers (private module).
+
+A controller maps what a real rig measures to the actuator command once per control period:
+
+``u = controller(t, meas)``
+
+with ``meas`` a :class:`Measurement` (platform and bogie acceleration, relative displacement,
+chamber pressure, all noisy and sampled) and ``u`` the force command (N, force actuator) or
+the mass-flow command (kg/s, valve). It may hold state; ``reset()`` is called before each run.
+A plain function ``f(t, meas) -> u`` is accepted too (see :func:`as_controller`).
+
+Every built-in linear controller is a :class:`LinearController`: a discrete state-space system
+from the measurement vector ``y = [a0, ai, z, p - P_eq]`` to ``u``, so that the closed loop on
+the linear model can be formed and its poles checked (:func:`pneustudy.active.closed_loop_poles`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+import scipy.linalg
+
+from .._validate import check_nonneg, check_positive, check_range
+from ._plants import R_AIR, T_SUPPLY, DesignModel, Plant, design_model
+
+
+class Measurement(NamedTuple):
+    """One sample of the rig's sensors (SI, noisy).
+
+    Attributes
+    ----------
+    a0 : float
+        Platform acceleration (m/s^2).
+    ai : float
+        Bogie acceleration (m/s^2).
+    z : float
+        Relative displacement ``X0 - Xi`` (m), 0 at the static equilibrium.
+    p : float
+        Chamber pressure (Pa, absolute).
+    """
+
+    a0: float
+    ai: float
+    z: float
+    p: float
+
+
+@runtime_checkable
+class ControllerProtocol(Protocol):
+    """What :func:`pneustudy.active.closed_loop` needs: ``reset()`` and ``__call__(t, meas)``."""
+
+    def reset(self) -> None:
+        """Forget all internal state before a run."""
+
+    def __call__(self, t: float, meas: Measurement) -> float:  # pragma: no cover - protocol
+        ...
+
+
+class Controller:
+    """Base class of the built-in controllers.
+
+    Subclasses implement ``__call__(t, meas)`` and, when they hold state, :meth:`reset`.
+    The evaluation reads :attr:`name`, :attr:`failures` and :attr:`solve_times` if present.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant the controller was designed for (its actuator fixes the command's unit).
+
+    Attributes
+    ----------
+    name : str
+        Short name shown in results.
+    plant : Plant
+    failures : int
+        Solver failures in the last run (optimisation-based controllers).
+    solve_times : list of float
+        Wall time of each optimisation solve in the last run (s).
+    """
+
+    name = "controller"
+
+    def __init__(self, plant: Plant) -> None:
+        if not isinstance(plant, Plant):
+            raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
+        self.plant = plant
+        self.failures = 0
+        self.solve_times: list[float] = []
+
+    def reset(self) -> None:
+        """Forget the internal state and the statistics of the previous run."""
+        self.failures = 0
+        self.solve_times = []
+
+    def __call__(self, t: float, meas: Measurement) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def linear_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """Discrete ``(A, B, C, D)`` from ``y = [a0, ai, z, p - P_eq]`` to ``u``, or None if nonlinear."""
+        return None
+
+
+class FunctionController(Controller):
+    """Wrap a plain function ``f(t, meas) -> u`` as a controller (no state, no reset).
+
+    Parameters
+    ----------
+    func : callable
+        ``func(t, meas)``; ``meas`` is a :class:`Measurement`.
+    name : str, optional
+        Default: the function's ``__name__``.
+    """
+
+    def __init__(self, func: Callable[[float, Measurement], float], name: str | None = None) -> None:
+        self.func = func
+        self.name = name or getattr(func, "__name__", "function")
+        self.failures = 0
+        self.solve_times = []
+        self.plant = None  # type: ignore[assignment]
+
+    def __call__(self, t: float, meas: Measurement) -> float:
+        return self.func(t, meas)
+
+
+def as_controller(obj: Any, name: str | None = None) -> Any:
+    """Return ``obj`` if it has ``reset`` and is callable, wrap a plain function, else raise.
+
+    Parameters
+    ----------
+    obj : object
+        A controller (``reset()`` and ``__call__(t, meas)``) or a function ``f(t, meas)``.
+    name : str, optional
+        Name for a wrapped function.
+    """
+    if callable(obj) and callable(getattr(obj, "reset", None)):
+        return obj
+    if callable(obj):
+        return FunctionController(obj, name)
+    raise ValueError(f"controller: expected a callable f(t, meas) or an object with reset() and "
+                     f"__call__(t, meas), got {type(obj).__name__}")
+
+
+# -------------------------------------------------------------------------------------------
+# linear controllers
+# -------------------------------------------------------------------------------------------
+
+class LinearController(Controller):
+    """A discrete linear controller ``x+ = A x + B y``, ``u = C x + D y`` on ``y = [a0, ai, z, p - P_eq]``.
+
+    The command is clipped to the actuator limit (what any implementation does before the
+    amplifier); the clipping is the only nonlinearity.
+
+    Parameters
+    ----------
+    plant : Plant
+    A, B, C, D : array_like
+        Controller matrices; ``B`` has 4 columns, ``C`` and ``D`` one row.
+    name : str
+        Name shown in results.
+    clip : bool
+        Clip ``u`` to ``+-plant.limit`` (default True).
+    """
+
+    def __init__(self, plant: Plant, A, B, C, D, name: str = "linear", clip: bool = True) -> None:
+        super().__init__(plant)
+        self.A = np.atleast_2d(np.asarray(A, float))
+        self.B = np.atleast_2d(np.asarray(B, float))
+        self.C = np.atleast_2d(np.asarray(C, float))
+        self.D = np.atleast_2d(np.asarray(D, float))
+        n = self.A.shape[0] if self.A.size else 0
+        if self.B.shape != (n, 4) and n:
+            raise ValueError(f"B: expected shape ({n}, 4), got {self.B.shape}")
+        if self.D.shape != (1, 4):
+            raise ValueError(f"D: expected shape (1, 4), got {self.D.shape}")
+        self.n = n
+        self.name = name
+        self.clip = clip
+        self._x = np.zeros(n)
+        self._y = np.zeros(4)
+        self._c = self.C.reshape(-1)
+        self._d = self.D.reshape(-1)
+
+    def reset(self) -> None:
+        """Zero the controller state."""
+        super().reset()
+        self._x = np.zeros(self.n)
+
+    def __call__(self, t: float, meas: Measurement) -> float:
+        y = self._y
+        y[0] = meas.a0
+        y[1] = meas.ai
+        y[2] = meas.z
+        y[3] = meas.p - self.plant.P_eq
+        if self.n:
+            u = float(self._c @ self._x + self._d @ y)
+            self._x = self.A @ self._x + self.B @ y
+        else:
+            u = float(self._d @ y)
+        if self.clip:
+            lim = self.plant.limit
+            u = -lim if u < -lim else (lim if u > lim else u)
+        return u
+
+    def linear_system(self):
+        """``(A, B, C, D)`` of the controller (without the clipping)."""
+        n = self.n
+        return (self.A.reshape(n, n), self.B.reshape(n, 4), self.C.reshape(1, n), self.D.reshape(1, 4))
+
+
+def _leaky_integrator(Ts: float, leak_hz: float) -> tuple[float, float]:
+    """``v+ = a v + Ts x`` (Euler) with ``a = exp(-2 pi leak_hz Ts)``."""
+    return math.exp(-2 * math.pi * leak_hz * Ts), Ts
+
+
+class Passive(LinearController):
+    """No actuation: ``u = 0`` (the valve stays shut, the voice coil idle): the passive spring.
+
+    Parameters
+    ----------
+    plant : Plant
+    """
+
+    def __init__(self, plant: Plant) -> None:
+        super().__init__(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), np.zeros((1, 4)),
+                         name="passive")
+
+
+def _pressure_servo(plant: Plant, bandwidth_hz: float, zdot_hz: float):
+    """Discrete servo from ``[y, F*]`` to the valve flow command for a force demand ``F*``.
+
+    ``mdot = (V_eq / (lambda R T)) omega_p (P* - P) + (P_eq V_slope / (R T)) z'_f``: a
+    proportional pressure loop of bandwidth ``omega_p`` on the pressure that makes the gas
+    force equal ``F*`` (``P* = P_eq + F* / (n A_ef)``), plus the flow that keeps the
+    pressure constant while the volume changes (it cancels the gas stiffness); ``z'_f`` is
+    the rate of the measured ``z`` through a first-order filter at ``zdot_hz``.
+
+    Returns ``(A, B, C, D)`` with 5 inputs ``[a0, ai, z, dp, F*]``.
+    """
+    Ts = plant.Ts
+    wp = 2 * math.pi * bandwidth_hz
+    kp = plant.V_eq / (plant.lam * R_AIR * T_SUPPLY) * wp
+    kv = plant.P_eq * plant.V_slope / (R_AIR * T_SUPPLY)
+    # filtered derivative: zf+ = a zf + (1-a) z ; z'_f = (z - zf) * (1 - a) / Ts ... use a
+    # first-order "dirty derivative": d = wd (z - zf), zf+ = zf + Ts wd (z - zf) (stable for wd Ts < 2)
+    wd = 2 * math.pi * zdot_hz
+    A = np.array([[1.0 - Ts * wd]])
+    B = np.array([[0.0, 0.0, Ts * wd, 0.0, 0.0]])
+    C = np.array([[-kv * wd]])
+    D = np.array([[0.0, 0.0, kv * wd, -kp, kp / (plant.n * plant.A_ef)]])
+    return A, B, C, D
+
+
+def _compose_force_law(plant: Plant, A1, B1, C1, D1, name: str, servo_hz: float = 25.0,
+                       zdot_hz: float = 80.0) -> LinearController:
+    """A force law ``y -> F*`` directly (force plant) or through the pressure servo (valve)."""
+    if plant.actuator == "force":
+        return LinearController(plant, A1, B1, C1, D1, name=name)
+    As, Bs, Cs, Ds = _pressure_servo(plant, servo_hz, zdot_hz)
+    n1, n2 = A1.shape[0], As.shape[0]
+    # servo input [y, F*], F* = C1 x1 + D1 y
+    Bs_y, Bs_f = Bs[:, :4], Bs[:, 4:5]
+    Ds_y, Ds_f = Ds[:, :4], Ds[:, 4:5]
+    A = np.zeros((n1 + n2, n1 + n2))
+    A[:n1, :n1] = A1
+    A[n1:, :n1] = Bs_f @ C1
+    A[n1:, n1:] = As
+    B = np.vstack([B1, Bs_y + Bs_f @ D1])
+    C = np.hstack([Ds_f @ C1, Cs])
+    D = Ds_y + Ds_f @ D1
+    return LinearController(plant, A, B, C, D, name=name)
+
+
+def skyhook(plant: Plant, c: float | None = None, *, leak_hz: float = 0.3, servo_hz: float = 25.0
+            ) -> LinearController:
+    """Skyhook damping ``F = -c v0`` with ``v0`` the leaky integral of the measured acceleration.
+
+    Karnopp's skyhook: a damper to an inertial reference. The absolute velocity is not
+    measurable, so ``v0`` is integrated from the platform accelerometer with a leak at
+    ``leak_hz`` (a high-pass; 0.3 Hz costs 17 degrees of phase at 1 Hz). For the valve the
+    force demand goes through a pressure servo of bandwidth ``servo_hz``.
+
+    Parameters
+    ----------
+    plant : Plant
+    c : float, optional
+        Skyhook gain (N s/m); default 7000 (force) or 1200 (valve), chosen for a phase
+        margin of about 35 degrees with the one-sample delay (force) or the 5 ms valve lag.
+    leak_hz : float
+        Corner of the integrator leak (Hz).
+    servo_hz : float
+        Valve only: bandwidth of the pressure servo (Hz).
+    """
+    c = (7000.0 if plant.actuator == "force" else 1200.0) if c is None else check_nonneg("c", c, unit="N*s/m")
+    a, b = _leaky_integrator(plant.Ts, check_positive("leak_hz", leak_hz, unit="Hz"))
+    # v+ = a v + Ts a0 ; F = -c (a v + Ts a0) (uses the newest sample)
+    A1 = np.array([[a]])
+    B1 = np.array([[b, 0.0, 0.0, 0.0]])
+    C1 = np.array([[-c * a]])
+    D1 = np.array([[-c * b, 0.0, 0.0, 0.0]])
+    ctl = _compose_force_law(plant, A1, B1, C1, D1, "skyhook", servo_hz)
+    return ctl
+
+
+def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: float | None = None,
+        *, k_comp: float | None = None, leak_hz: float = 0.3, d_hz: float = 60.0,
+        servo_hz: float = 25.0) -> LinearController:
+    """PID on the platform's absolute velocity, plus a partial cancellation of the spring stiffness.
+
+    ``F = -(kp v0 + ki x0 + kd a0_f) + k_comp z_hp``: proportional on velocity (skyhook
+    damping), integral (a "sky spring" to the inertial frame, with ``x0`` the leaky integral
+    of ``v0``), derivative (added inertia, ``a0_f`` the acceleration through a first-order
+    filter at ``d_hz``), and a positive feedback of the high-passed relative displacement
+    that removes part of the spring's stiffness (``k_comp`` below the smallest static
+    stiffness on the operating grid keeps the spring stable).
+
+    Parameters
+    ----------
+    plant : Plant
+    kp, ki, kd : float, optional
+        Gains (N s/m, N/m, kg). Defaults (force): 6000, 2e4, 2.0; (valve): 1000, 4000, 0.
+    k_comp : float, optional
+        Stiffness compensation (N/m); default 0.6 of the plant's static stiffness (force)
+        or 0.5 of its rubber stiffness (valve; the gas stiffness is removed by the servo).
+    leak_hz, d_hz : float
+        Integrator leak and derivative filter corners (Hz).
+    servo_hz : float
+        Valve only: pressure servo bandwidth (Hz).
+    """
+    force = plant.actuator == "force"
+    kp = (6000.0 if force else 1000.0) if kp is None else check_nonneg("kp", kp)
+    ki = (2e4 if force else 4000.0) if ki is None else check_nonneg("ki", ki)
+    kd = (2.0 if force else 0.0) if kd is None else check_nonneg("kd", kd)
+    if k_comp is None:
+        k_comp = 0.6 * plant.k_static if force else 0.8 * plant.k_rubber
+    Ts = plant.Ts
+    a, _ = _leaky_integrator(Ts, leak_hz)
+    ad = math.exp(-2 * math.pi * d_hz * Ts)
+    ah = math.exp(-2 * math.pi * 0.5 * Ts)  # high-pass of z at 0.5 Hz: z_hp = z - zl
+    # states: v (leaky int of a0), x (leaky int of v), af (filtered a0), zl (low-passed z)
+    A1 = np.array([[a, 0, 0, 0], [Ts * a, a, 0, 0], [0, 0, ad, 0], [0, 0, 0, ah]])
+    B1 = np.array([[Ts, 0, 0, 0], [Ts * Ts, 0, 0, 0], [1 - ad, 0, 0, 0], [0, 0, 1 - ah, 0]])
+    # outputs from the updated states (x+ = A x + B y) to use the newest sample
+    Cx = np.array([[-kp, -ki, -kd, -k_comp]])
+    Dx = np.array([[0, 0, k_comp, 0]])
+    C1 = Cx @ A1
+    D1 = Cx @ B1 + Dx
+    return _compose_force_law(plant, A1, B1, C1, D1, "pid", servo_hz)
+
+
+# -------------------------------------------------------------------------------------------
+# LQR + Kalman filter
+# -------------------------------------------------------------------------------------------
+
+def _meas_rows(model: DesignModel, actuator: str) -> tuple[np.ndarray, list[int]]:
+    """Observer output matrix for ``[a0, z, (p)]`` and the indices into ``y = [a0, ai, z, dp]``."""
+    rows = [model.out["a0"], model.out["z"]]
+    idx = [0, 2]
+    if actuator == "valve":
+        rows.append(model.out["p"])
+        idx.append(3)
+    return np.vstack(rows), idx
+
+
+def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac: float = 1e-10,
+                  q_p: float = 1e4) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Stationary Kalman gain (current-estimate form) for the design model, via ``control.dlqe``.
+
+    The measured bogie acceleration is an input of the model; its sensor noise becomes
+    process noise on ``vi``. Other process noise: ``q_v`` on the platform acceleration (model
+    error, friction; (m/s^2)^2 per sample), ``q_frac`` on the filter states, ``q_p`` on the
+    chamber pressure (Pa^2 per sample, valve). Measurement noise from ``plant.sensors``.
+
+    Parameters
+    ----------
+    plant : Plant
+    model : DesignModel
+    q_v, q_frac, q_p : float
+        Process noise intensities.
+
+    Returns
+    -------
+    M : numpy.ndarray
+        Correction gain: ``x_hat = x_pred + M (y - C x_pred)``.
+    C : numpy.ndarray
+        Observer output matrix (rows ``a0, z`` and, for the valve, ``p``).
+    idx : list of int
+        Which entries of ``y = [a0, ai, z, dp]`` these rows are.
+    """
+    import control
+
+    C, idx = _meas_rows(model, plant.actuator)
+    s = plant.sensors
+    rn = [s.acc_noise**2, s.z_noise**2] + ([s.p_noise**2] if plant.actuator == "valve" else [])
+    nx = model.nx
+    Ts = model.Ts
+    qn = np.full(nx, 1e-16)
+    qn[model.index("v0")] = q_v * Ts**2
+    qn[model.index("vi")] = (s.acc_noise * Ts) ** 2 + 1e-12
+    for i, nm in enumerate(model.names):
+        if nm.startswith("xf"):
+            qn[i] = q_frac
+        if nm == "dP":
+            qn[i] = q_p
+    S = _state_scaling(model)
+    Si = 1.0 / S
+    As = model.A * Si[:, None] * S[None, :]
+    Cs = C * S[None, :]
+    _, Ps, _ = control.dlqe(As, np.eye(nx), Cs, np.diag(qn * Si**2), np.diag(rn))
+    P = Ps * S[:, None] * S[None, :]
+    M = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.diag(rn))
+    return M, C, idx
+
+
+def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z: float = 0.0,
+             q_extra: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """LQR gain ``u = -K x`` on the design model with ``control.dlqr``.
+
+    Cost per sample: ``q_v v0^2 + q_a a0^2 + q_z z^2 + r u^2`` (+ ``q_extra`` on named rows of
+    ``model.out``); ``v0`` is the absolute platform velocity.
+
+    Parameters
+    ----------
+    model : DesignModel
+    q_v, r : float
+        Weights on the platform velocity ((m/s)^-2) and the command (N^-2 or (kg/s)^-2).
+    q_a, q_z : float
+        Weights on the platform acceleration and the relative displacement.
+    q_extra : dict, optional
+        ``{output name: weight}``.
+
+    Returns
+    -------
+    K : numpy.ndarray
+        Gain, shape ``(1, nx)``.
+    S : numpy.ndarray
+        Riccati solution (the terminal cost of the MPC).
+    Q : numpy.ndarray
+        State weight used.
+    """
+    import control
+
+    o = model.out
+    Q = q_v * np.outer(o["v0"], o["v0"]) + q_a * np.outer(o["a0"], o["a0"]) + q_z * np.outer(o["z"], o["z"])
+    for k, wgt in (q_extra or {}).items():
+        Q += wgt * np.outer(o[k], o[k])
+    Sc = _state_scaling(model)
+    su = _INPUT_SCALE.get(model.names[model.npx - 1], 1.0)
+    As = model.A / Sc[:, None] * Sc[None, :]
+    Bs = model.B / Sc[:, None] * su
+    Qs = Q * Sc[:, None] * Sc[None, :]
+    Qs += 1e-9 * np.eye(model.nx) * np.trace(Qs) / model.nx
+    Ks, Ss, _ = control.dlqr(As, Bs, Qs, np.array([[r * su * su]]))
+    K = np.asarray(Ks) * su / Sc[None, :]
+    S = np.asarray(Ss) / Sc[:, None] / Sc[None, :]
+    return K, S, Q
+
+
+#: Typical magnitudes of the design states (scaling of the Riccati equations only).
+_SCALE = {"z": 1e-3, "v0": 0.05, "vi": 0.05, "ua": 100.0, "dP": 1e4, "md": 1e-3, "xf": 1e-3}
+#: Command scale by the name of the last physical state (``ua``: N, ``md``: kg/s).
+_INPUT_SCALE = {"ua": 100.0, "md": 1e-3}
+
+
+def _state_scaling(model: DesignModel) -> np.ndarray:
+    """Diagonal scaling ``x = S x_s`` that brings the design states to order one."""
+    su = _INPUT_SCALE.get(model.names[model.npx - 1], 1.0)
+    out = []
+    for nm in model.names:
+        if nm == "uprev":
+            out.append(su)
+        else:
+            out.append(_SCALE["xf"] if nm.startswith("xf") else _SCALE[nm])
+    return np.array(out)
+
+
+class ObserverController(Controller):
+    """State feedback on a Kalman estimate of the design model's state (base of LQR and MPC).
+
+    The estimator runs in current-estimate form: predict with the previous command, correct
+    with the new measurement; the control law then sees ``x_hat``. Subclasses implement
+    :meth:`law`.
+
+    Parameters
+    ----------
+    plant : Plant
+    model : DesignModel
+    kf : dict, optional
+        Keyword arguments of :func:`kalman_filter`.
+    """
+
+    def __init__(self, plant: Plant, model: DesignModel, kf: dict | None = None) -> None:
+        super().__init__(plant)
+        self.model = model
+        self.M, self.Cy, self.yidx = kalman_filter(plant, model, **(kf or {}))
+        self._y = np.zeros(4)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the estimate and the previous command."""
+        super().reset()
+        self.x = np.zeros(self.model.nx)
+        self.u_prev = 0.0
+        self.ai_prev = 0.0
+
+    def estimate(self, meas: Measurement) -> np.ndarray:
+        """Predict with the last command, correct with ``meas``; returns the estimate.
+
+        Parameters
+        ----------
+        meas : Measurement
+        """
+        m = self.model
+        xp = m.A @ self.x + m.B[:, 0] * self.u_prev + m.G[:, 0] * self.ai_prev
+        self.ai_prev = meas.ai
+        y = self._y
+        y[0], y[1], y[2], y[3] = meas.a0, meas.ai, meas.z, meas.p - self.plant.P_eq
+        innov = y[self.yidx] - self.Cy @ xp
+        self.x = xp + self.M @ innov
+        return self.x
+
+    def law(self, x: np.ndarray) -> float:  # pragma: no cover - abstract
+        """Command from the state estimate.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+        """
+        raise NotImplementedError
+
+    def __call__(self, t: float, meas: Measurement) -> float:
+        x = self.estimate(meas)
+        u = self.law(x)
+        lim = self.plant.limit
+        u = -lim if u < -lim else (lim if u > lim else u)
+        self.u_prev = u
+        return u
+
+    def observer_system(self, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C, D)`` of estimator + linear law ``u = -K x_hat`` from ``y = [a0, ai, z, dp]``.
+
+        Realisation state: ``[x_hat_{k-1}, ai_{k-1}]``.
+
+        Parameters
+        ----------
+        K : numpy.ndarray
+            Row gain on the estimate.
+        """
+        m = self.model
+        n = m.nx
+        K = K.reshape(1, n)
+        ImMC = np.eye(n) - self.M @ self.Cy
+        F = np.hstack([ImMC @ (m.A - m.B @ K), ImMC @ m.G])
+        Sel = np.zeros((len(self.yidx), 4))
+        for i, j in enumerate(self.yidx):
+            Sel[i, j] = 1.0
+        Bx = self.M @ Sel
+        A = np.zeros((n + 1, n + 1))
+        A[:n] = F
+        B = np.zeros((n + 1, 4))
+        B[:n] = Bx
+        B[n, 1] = 1.0
+        return A, B, -K @ F, -K @ Bx
+
+
+#: LQR weights by actuator, chosen on the linear closed loop (see the chapter).
+LQR_WEIGHTS = {
+    "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-8),
+    "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e1),
+}
+
+
+class LQR(ObserverController):
+    """LQR with a Kalman filter, fractional rubber by Oustaloup states (``control.dlqr``, ``dlqe``).
+
+    The design model (:func:`pneustudy.active.design_model`) includes the one-sample delay,
+    the actuator lag and the measured bogie acceleration as a held disturbance state, so the
+    gain has a feed-forward part. The cost weights the leaky absolute platform velocity, the
+    platform acceleration and the command.
+
+    Parameters
+    ----------
+    plant : Plant
+    weights : dict, optional
+        ``q_v, q_a, q_z, r`` of :func:`lqr_gain`; default :data:`LQR_WEIGHTS`.
+    order : int
+        Oustaloup order of the design model.
+    kf : dict, optional
+        Keyword arguments of :func:`kalman_filter`.
+    feedforward : bool
+        Keep the LQR gain on the bogie-velocity state (default False, see the code).
+    """
+
+    name = "lqr"
+
+    def __init__(self, plant: Plant, weights: dict | None = None, *, order: int = 2,
+                 kf: dict | None = None, feedforward: bool = False) -> None:
+        model = design_model(plant, order=order)
+        super().__init__(plant, model, kf)
+        self.weights = dict(LQR_WEIGHTS[plant.actuator], **(weights or {}))
+        self.K, self.S, self.Q = lqr_gain(model, **self.weights)
+        self.K = self.K[0]
+        if not feedforward:
+            # the disturbance state vi is uncontrollable; its "optimal" gain is computed for a
+            # bogie velocity that only decays at the leak, i.e. for a different disturbance
+            # than a vibration, and pushes the platform along with the bogie: drop it.
+            self.K[model.index("vi")] = 0.0
+
+    def law(self, x: np.ndarray) -> float:
+        """``u = -K x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+        """
+        return -float(self.K @ x)
+
+    def linear_system(self):
+        """Estimator and gain as one discrete system (clipping ignored)."""
+        return self.observer_system(self.K)

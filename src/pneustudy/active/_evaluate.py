@@ -1,0 +1,436 @@
+"""Closed-loop evaluation on the nonlinear plant, and the linear closed loop (private module)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from .._validate import check_array, check_nonneg, check_positive
+from . import _kernel
+from ._controllers import Measurement, as_controller
+from ._plants import Plant, cascade_filter, design_model
+
+#: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct", "peak_force_n",
+           "peak_stroke_mm", "solve_ms_median"]
+EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "saturated_pct",
+                 "solve_ms_p95", "failures", "violations", "settle_s", "measure_s"]
+
+
+@dataclass(frozen=True)
+class Sine:
+    """Sinusoidal bogie motion starting from rest: ``Xi = X (1 - cos(2 pi f t))``.
+
+    Starting with zero velocity (rather than ``X sin``, whose velocity jumps to ``X omega``
+    at ``t = 0``) gives the estimators, which integrate accelerations, nothing to forget.
+    After the transient the motion is the paper's sinusoid of amplitude ``X`` about a shifted
+    mean; the transmissibility (Eq 28, velocities) is unaffected.
+
+    Attributes
+    ----------
+    freq_hz : float
+        Frequency (Hz), > 0.
+    amplitude : float
+        Displacement amplitude ``X`` (m), default 5 mm (the paper's Section 5.1).
+    """
+
+    freq_hz: float
+    amplitude: float = 5e-3
+
+    def __post_init__(self) -> None:
+        check_positive("freq_hz", self.freq_hz, unit="Hz")
+        check_positive("amplitude", self.amplitude, unit="m")
+
+    @property
+    def omega(self) -> float:
+        """Angular frequency (rad/s)."""
+        return 2 * math.pi * self.freq_hz
+
+    def xi(self, t: np.ndarray) -> np.ndarray:
+        """Bogie displacement (m) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+        """
+        return self.amplitude * (1.0 - np.cos(self.omega * t))
+
+    def vi(self, t: np.ndarray) -> np.ndarray:
+        """Bogie velocity (m/s).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+        """
+        return self.amplitude * self.omega * np.sin(self.omega * t)
+
+    def ai(self, t: np.ndarray) -> np.ndarray:
+        """Bogie acceleration (m/s^2).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+        """
+        return self.amplitude * self.omega**2 * np.cos(self.omega * t)
+
+
+def default_times(freq_hz: float) -> tuple[float, float]:
+    """Settling and measuring time (s) used for a transmissibility point at ``freq_hz``.
+
+    Settling ``max(0.6 s, 3 periods)``; measuring an integer number of periods of at least
+    ``max(0.4 s, 2 periods)``.
+
+    Parameters
+    ----------
+    freq_hz : float
+    """
+    T = 1.0 / freq_hz
+    settle = max(0.6, 3 * T)
+    n = math.ceil(max(0.4, 2 * T) / T - 1e-9)
+    return settle, n * T
+
+
+def _initial_state(plant: Plant, nf: int) -> np.ndarray:
+    x = np.zeros(_kernel.NX0 + nf)
+    x[2] = plant.P_eq
+    return x
+
+
+def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, duration: float | None = None,
+                settle: float | None = None, seed: int = 0, noise: bool = True,
+                name: str | None = None):
+    """Run ``controller`` on the nonlinear plant under ``excitation``; return the trace.
+
+    Every control period ``Ts`` the controller gets the noisy :class:`Measurement` and
+    returns a command, which the actuator receives ``plant.sensors.delay_steps`` periods
+    later (one by default). The plant is integrated by RK4 sub-steps (see ``_kernel``).
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller or callable
+        Anything :func:`as_controller` accepts; ``prepare(excitation)`` is called first if
+        the controller has it (the open-loop OCP does), then ``reset()``.
+    excitation : Sine or float
+        Bogie motion; a float is a frequency (Hz) with the default 5 mm amplitude.
+    duration : float, optional
+        Total simulated time (s); default ``settle`` + the measuring window of
+        :func:`default_times`.
+    settle : float, optional
+        Time (s) excluded from the transmissibility; default from :func:`default_times`.
+    seed : int
+        Seed of the sensor noise.
+    noise : bool
+        Add sensor noise (default True).
+    name : str, optional
+        Controller name in the summary; default its ``name`` attribute.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per sample: ``t`` (s), ``xi`` (m), ``vi`` (m/s), ``z`` (m), ``v0`` (m/s),
+        ``x0`` (m), ``u_cmd`` (N or kg/s), ``force_n`` (actuator force on the platform, N),
+        ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa). ``attrs['summary']`` holds the
+        row of :func:`evaluate` (T_pct over the window after ``settle``, peaks, timings,
+        failures and limit violations).
+    """
+    import pandas as pd
+
+    ctl = as_controller(controller)
+    exc = Sine(float(excitation)) if isinstance(excitation, (int, float)) else excitation
+    if not isinstance(plant, Plant):
+        raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
+    f = exc.freq_hz
+    s_def, m_def = default_times(f)
+    settle = s_def if settle is None else check_nonneg("settle", settle, unit="s")
+    duration = settle + m_def if duration is None else check_positive("duration", duration, unit="s")
+    if duration <= settle:
+        raise ValueError(f"duration: {duration:g} s must exceed settle = {settle:g} s")
+    Ts, nsub, dt = plant.Ts, plant.substeps, plant.dt_sub
+    N = int(round(duration / Ts))
+    Af, Bf, Cf, Df = cascade_filter(plant)
+    prm = plant.kernel_params()
+    th = np.arange(2 * N * nsub + 1) * (dt / 2)
+    vi_half = exc.vi(th)
+    t = np.arange(N + 1) * Ts
+    ai = exc.ai(t)
+    rng = np.random.default_rng(seed)
+    s = plant.sensors
+    if noise:
+        na, nai = rng.normal(0, s.acc_noise, N), rng.normal(0, s.acc_noise, N)
+        nz, npr = rng.normal(0, s.z_noise, N), rng.normal(0, s.p_noise, N)
+    else:
+        na = nai = nz = npr = np.zeros(N)
+    x = _initial_state(plant, len(Cf))
+    # start on the passive steady state's velocity: v0 = vi(0) * 0 (rest); z'(0) = -vi(0)
+    Z, V0, P, UA, MD, U = (np.empty(N + 1) for _ in range(6))
+    Z[0], V0[0], P[0], UA[0], MD[0] = x[0], x[1], x[2], x[4], x[3]
+    U[0] = 0.0
+    queue = [0.0] * s.delay_steps
+    prep = getattr(ctl, "prepare", None)
+    if callable(prep):
+        prep(exc)
+    ctl.reset()
+    a0 = 0.0
+    call_times = np.empty(N)
+    perf = time.perf_counter
+    valve = plant.actuator == "valve"
+    bad = 0
+    for k in range(N):
+        meas = Measurement(a0 + na[k], ai[k] + nai[k], x[0] + nz[k], x[2] + npr[k])
+        t0 = perf()
+        u = ctl(t[k], meas)
+        call_times[k] = perf() - t0
+        try:
+            u = float(u)
+        except (TypeError, ValueError):
+            raise ValueError(f"controller: returned {u!r} at t = {t[k]:g} s; expected a float") from None
+        if not math.isfinite(u):
+            bad += 1
+            u = U[k]
+        U[k + 1] = u
+        if queue:
+            queue.append(u)
+            applied = queue.pop(0)
+        else:
+            applied = u
+        a0 = _kernel.advance(x, prm, Af, Bf, Cf, Df, applied, vi_half, 2 * k * nsub, nsub, dt)
+        Z[k + 1], V0[k + 1], P[k + 1], UA[k + 1], MD[k + 1] = x[0], x[1], x[2], x[4], x[3]
+        if not np.isfinite(x[0]) or abs(x[0]) > 0.9 * plant.L2:
+            raise RuntimeError(f"closed_loop: the platform left the chamber (z = {x[0]:.3g} m) at "
+                               f"t = {t[k + 1]:.3f} s with controller {getattr(ctl, 'name', '?')!r}")
+    xi = exc.xi(t)
+    vi = exc.vi(t)
+    if valve:
+        flow = np.array([_kernel.delivered_flow(prm, P[i], MD[i]) for i in range(N + 1)])
+        V = plant.V_con + plant.V_slope * (plant.L2 + Z)
+        force = plant.n * plant.A_ef * (P - plant.P_eq * (plant.V_eq / V) ** plant.lam)
+    else:
+        flow = np.zeros(N + 1)
+        force = UA
+    df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
+                       "force_n": force, "flow_kg_s": flow, "p_abs": P})
+    i0 = int(round(settle / Ts))
+    w = slice(i0 + 1, N + 1)
+    T = math.sqrt(np.mean(V0[w] ** 2) / np.mean(vi[w] ** 2))
+    st = list(getattr(ctl, "solve_times", []) or [])
+    times = np.array(st) if st else call_times
+    lim = plant.limit
+    sat = np.mean(np.abs(U[w]) >= lim * (1 - 1e-9)) * 100.0
+    viol = int(np.sum(np.abs(Z) > plant.stroke))
+    if valve:
+        viol += int(np.sum((P <= plant.p_atm) | (P >= plant.p_supply)))
+    else:
+        viol += int(np.sum(np.abs(UA) > plant.f_max * (1 + 1e-9)))
+    df.attrs["summary"] = {
+        "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
+        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator,
+        "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
+        "peak_stroke_mm": 1e3 * float(np.max(np.abs(Z[w]))),
+        "solve_ms_median": 1e3 * float(np.median(times)),
+        "rms_force_n": float(np.sqrt(np.mean(force[w] ** 2))),
+        "peak_flow_g_s": 1e3 * float(np.max(np.abs(flow[w]))),
+        "p_min_bar": float(np.min(P[w])) / 1e5, "p_max_bar": float(np.max(P[w])) / 1e5,
+        "saturated_pct": float(sat), "solve_ms_p95": 1e3 * float(np.percentile(times, 95)),
+        "failures": int(getattr(ctl, "failures", 0) or 0) + bad, "violations": viol,
+        "settle_s": settle, "measure_s": duration - settle,
+    }
+    return df
+
+
+def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, amplitude: float = 5e-3,
+             seed: int = 0, noise: bool = True, extra: bool = False, name: str | None = None):
+    """Transmissibility and effort of one controller at each frequency (nonlinear closed loop).
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller or callable
+    freqs_hz : array_like
+        Excitation frequencies (Hz).
+    amplitude : float
+        Bogie displacement amplitude (m).
+    seed : int
+        Noise seed (the same for every frequency).
+    noise : bool
+        Add sensor noise.
+    extra : bool
+        Also return :data:`EXTRA_COLUMNS`.
+    name : str, optional
+        Controller name in the table.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`COLUMNS` (+ :data:`EXTRA_COLUMNS`), one row per frequency.
+    """
+    import pandas as pd
+
+    f = check_array("freqs_hz", freqs_hz, positive=True)
+    rows = [closed_loop(plant, controller, Sine(float(fi), amplitude), seed=seed, noise=noise,
+                        name=name).attrs["summary"] for fi in f]
+    return pd.DataFrame(rows)[COLUMNS + (EXTRA_COLUMNS if extra else [])]
+
+
+# -------------------------------------------------------------------------------------------
+# linear closed loop
+# -------------------------------------------------------------------------------------------
+
+def linear_loop(plant: Plant, controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Discrete closed loop of the linearised plant (truth filter, delay) and a linear controller.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+        Must provide ``linear_system()`` (all built-in causal controllers do; MPC gives its
+        unconstrained law, NMPC a finite-difference linearisation).
+
+    Returns
+    -------
+    A : numpy.ndarray
+        Closed-loop state matrix (its eigenvalues are the closed-loop poles).
+    G : numpy.ndarray
+        Input column of the bogie acceleration (zero-order hold).
+    c_v0, c_vi : numpy.ndarray
+        Output rows of the platform and the bogie velocity.
+    """
+    if plant.sensors.delay_steps not in (0, 1):
+        raise ValueError("plant: the linear loop supports delay_steps 0 or 1")
+    sysc = getattr(controller, "linear_system", None)
+    lin = sysc() if callable(sysc) else None
+    if lin is None:
+        raise ValueError(f"controller: {getattr(controller, 'name', controller)!r} has no linear_system()")
+    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(mat, float)) for mat in lin)
+    nc = Ac.shape[0] if Ac.size else 0
+    Bc = Bc.reshape(nc, 4)
+    Cc = Cc.reshape(1, nc)
+    Dc = Dc.reshape(1, 4)
+    m = design_model(plant, order=plant.truth_order, band=plant.truth_band, leak_hz=1e-3)
+    npl = m.nx  # plant states incl. vi and uprev
+    Cy = np.vstack([m.out["a0"], np.zeros(npl), m.out["z"], m.out["p"]])
+    Dy = np.array([0.0, 1.0, 0.0, 0.0])  # the ai measurement
+    n = npl + nc
+    A = np.zeros((n, n))
+    G = np.zeros(n)
+    # u = Cc xc + Dc (Cy x + Dy ai)
+    Ku = np.hstack([Dc @ Cy, Cc])[0]
+    ku_ai = float((Dc @ Dy)[0])
+    A[:npl, :npl] = m.A
+    A[:npl] += np.outer(m.B[:, 0], Ku)
+    G[:npl] = m.G[:, 0] + m.B[:, 0] * ku_ai
+    if nc:
+        A[npl:, :npl] = Bc @ Cy
+        A[npl:, npl:] = Ac
+        G[npl:] = Bc @ Dy
+    c_v0 = np.zeros(n)
+    c_vi = np.zeros(n)
+    c_v0[:npl] = m.out["v0"]
+    c_vi[:npl] = m.out["vi"]
+    return A, G, c_v0, c_vi
+
+
+def closed_loop_poles(plant: Plant, controller: Any) -> np.ndarray:
+    """Eigenvalues (z-plane) of the linear closed loop; stable iff all ``|p| < 1``.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+    """
+    A = linear_loop(plant, controller)[0]
+    return np.linalg.eigvals(A)
+
+
+def linear_transmissibility(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float) -> np.ndarray:
+    """``|T|`` of the linear closed loop (ratio): ``|H_v0 / H_vi|`` at ``z = exp(j w Ts)``.
+
+    ``H_v0`` and ``H_vi`` are the discrete responses of the platform and the bogie velocity to
+    the bogie acceleration (zero-order hold). Use it to tune; :func:`evaluate` verifies on
+    the nonlinear plant.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+    freqs_hz : array_like
+    """
+    f = check_array("freqs_hz", freqs_hz, positive=True)
+    A, G, c0, ci = linear_loop(plant, controller)
+    n = A.shape[0]
+    out = np.empty(len(f))
+    I = np.eye(n)
+    for i, fi in enumerate(f):
+        zz = np.exp(1j * 2 * math.pi * fi * plant.Ts)
+        x = np.linalg.solve(zz * I - A, G)
+        out[i] = abs((c0 @ x) / (ci @ x))
+    return out
+
+
+def compare(plant: Plant, controllers: Sequence[str] | dict, freqs_hz: Sequence[float], *,
+            seed: int = 0, extra: bool = True, options: dict | None = None):
+    """Evaluate several controllers on one plant: one tidy table.
+
+    Parameters
+    ----------
+    plant : Plant
+    controllers : list of str or dict
+        Built-in names (designed for ``plant`` by :func:`pneustudy.active.make_controller`)
+        or ``{name: controller}``.
+    freqs_hz : array_like
+        Frequencies (Hz).
+    seed : int
+        Noise seed.
+    extra : bool
+        Include :data:`EXTRA_COLUMNS`.
+    options : dict, optional
+        ``{name: keyword arguments}`` for the built-ins.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+
+    from ._registry import make_controller
+
+    opts = options or {}
+    items = controllers.items() if isinstance(controllers, dict) else \
+        ((n, make_controller(n, plant, **opts.get(n, {}))) for n in controllers)
+    return pd.concat([evaluate(plant, c, freqs_hz, seed=seed, extra=extra, name=n) for n, c in items],
+                     ignore_index=True)
+
+
+def robustness(controller: Any, plant: Plant, masses_kg: Sequence[float], pressures_bar: Sequence[float],
+               freqs_hz: Sequence[float], *, seed: int = 0):
+    """Evaluate one controller, designed once, on plants at other payloads and pressures.
+
+    Parameters
+    ----------
+    controller : Controller
+        Designed for ``plant`` and left unchanged.
+    plant : Plant
+        The design plant (actuator, limits, sensors are kept; the operating point changes).
+    masses_kg, pressures_bar : array_like
+        Grid of payloads (kg) and absolute pressures (bar).
+    freqs_hz : array_like
+        Frequencies (Hz).
+    seed : int
+        Noise seed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`COLUMNS` and :data:`EXTRA_COLUMNS`, one row per grid point and frequency.
+    """
+    import pandas as pd
+
+    rows = []
+    for m in check_array("masses_kg", masses_kg, positive=True):
+        for pb in check_array("pressures_bar", pressures_bar, positive=True):
+            rows.append(evaluate(plant.at(float(m), float(pb)), controller, freqs_hz, seed=seed, extra=True))
+    return pd.concat(rows, ignore_index=True)

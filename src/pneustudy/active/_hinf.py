@@ -1,0 +1,190 @@
+"""H-infinity mixed-sensitivity design with python-control ``mixsyn`` (private module)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._controllers import LinearController
+from ._plants import Plant, design_model
+
+#: Default weights by actuator (see :func:`hinf`).
+HINF_WEIGHTS = {
+    "force": dict(M1=2.0, fb_hz=15.0, A1=0.2, flo_hz=0.5, u_max=3.0e4, ft_hz=250.0, M3=1.2),
+    "valve": dict(M1=2.0, fb_hz=5.0, A1=0.3, flo_hz=0.5, u_max=3.0e3, ft_hz=25.0, M3=1.2),
+}
+
+
+def hinf_plant(plant: Plant, *, order: int = 1, leak_hz: float = 0.3):
+    """Continuous SISO design plant ``G(s)``: command to the measured platform velocity.
+
+    The platform velocity as the controller sees it: the leaky integral of the platform
+    accelerometer (corner ``leak_hz``), with the bogie at rest; the one-sample delay plus the
+    zero-order hold (1.5 ``Ts``) as a first-order Pade factor. For the valve the pressure
+    integrator gets a leak (1 rad/s, design model only) because ``hinfsyn`` rejects poles on the
+    imaginary axis.
+
+    Parameters
+    ----------
+    plant : Plant
+    order : int
+        Oustaloup order of the rubber model.
+    leak_hz : float
+        Corner of the velocity leak (Hz).
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    import control
+
+    m = design_model(plant, order=order, band=(1.0, 3.0e3), delay=0)
+    Ac, Bc, _ = m.cont
+    nc = Ac.shape[0]
+    keep = [i for i in range(nc) if m.names[i] != "vi"]
+    A = Ac[np.ix_(keep, keep)].copy()
+    B = Bc[keep].reshape(-1, 1)
+    if plant.actuator == "valve":
+        i = keep.index(m.names.index("dP"))
+        A[i, i] -= 1.0
+    C = m.out["a0"][keep].reshape(1, -1)
+    G_acc = control.ss(A, B, C, 0.0)
+    wl = 2 * math.pi * leak_hz
+    tau = 1.5 * plant.Ts
+    pade = control.tf([-tau / 2, 1.0], [tau / 2, 1.0])
+    return control.ss(G_acc * control.tf([1.0], [1.0, wl]) * pade)
+
+
+def _mixsyn_worker(args, queue):  # pragma: no cover - runs in a child process
+    import warnings
+
+    import control
+
+    warnings.simplefilter("ignore")
+    G, W1, W2, W3 = args
+    try:
+        K, _, info = control.mixsyn(G, W1, W2, W3)
+        queue.put(("ok", (K.A, K.B, K.C, K.D), float(info[0])))
+    except Exception as exc:  # noqa: BLE001 - reported to the parent
+        queue.put(("error", f"{type(exc).__name__}: {exc}", None))
+
+
+def _mixsyn_guarded(G, W1, W2, W3, *, timeout: float):
+    """``control.mixsyn`` in a child process that is killed after ``timeout`` seconds.
+
+    python-control's ``mixsyn`` can spin for many minutes on an ill-posed problem instead
+    of raising; the guard turns that into a ``RuntimeError``.
+    """
+    import multiprocessing as mp
+
+    import control
+
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_mixsyn_worker, args=((G, W1, W2, W3), queue), daemon=True)
+    proc.start()
+    try:
+        status, payload, gamma = queue.get(timeout=timeout)
+    except Exception:  # queue.Empty
+        proc.kill()
+        proc.join(5)
+        raise RuntimeError(f"hinf: mixsyn did not finish within {timeout:g} s (ill-posed weights?)") from None
+    proc.join(5)
+    if status != "ok":
+        raise RuntimeError(f"hinf: mixsyn failed: {payload}")
+    return control.ss(*payload), gamma
+
+
+def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: float = 0.3,
+         timeout: float = 60.0) -> LinearController:
+    """H-infinity mixed-sensitivity velocity feedback (``control.mixsyn``), discretised by Tustin.
+
+    Minimises ``|| [W1 S; W2 K S; W3 T] ||_inf`` for the loop ``u = -K v0`` around
+    :func:`hinf_plant`. Because the closed-loop transmissibility is ``S`` times the passive
+    one (the bogie motion enters the platform velocity at the plant output), the weights say:
+
+    * ``W1 = (s/M1 + w_b) / (s + w_b A1) * (s + w_lo/100) / (s + w_lo)``: ``|S| < 1/|W1|``, i.e.
+      attenuation by ``1/A1`` from ``f_lo`` to ``f_b`` (where the passive spring amplifies)
+      and a sensitivity peak below ``M1``; no demand at DC, where the spring must carry the
+      load and ``G`` has a double zero;
+    * ``W2 = 1/u_max``: ``|K S| < u_max``: force per unit of platform velocity (N s/m),
+      the budget of the actuator; a non-zero constant also keeps ``D12``
+      full rank (a rank-deficient weighting makes ``mixsyn`` hang, a known trap);
+    * ``W3 = (s/w_t + 1/M3) / (1e-3 s/w_t + 1)``: ``|T| < 1/|W3|`` above ``f_t``:
+      roll-off against the delay, the hold and the unmodelled actuator dynamics.
+
+    Parameters
+    ----------
+    plant : Plant
+    weights : dict, optional
+        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3`` of :data:`HINF_WEIGHTS`.
+    order : int
+        Oustaloup order of the design plant.
+    leak_hz : float
+        Velocity leak (Hz), as in :func:`hinf_plant`.
+    timeout : float
+        Seconds after which the synthesis (run in a child process) is abandoned.
+
+    For the valve the force law is designed on the force-actuated plant and realised through
+    the pressure servo of :func:`pneustudy.active.skyhook` (``hinfsyn`` rejects the valve's
+    pressure integrator).
+
+    Returns
+    -------
+    LinearController
+        Named ``'hinf'``; attribute ``gamma`` holds the achieved H-infinity norm and
+        ``K_cont`` the continuous controller.
+    """
+    import control
+
+    w = dict(HINF_WEIGHTS[plant.actuator], **(weights or {}))
+    design_plant = plant
+    if plant.actuator == "valve":
+        # design the force law for an ideal force actuator and realise it through the
+        # pressure servo (hinfsyn rejects the valve's pressure integrator: plant poles and
+        # zeros at s = 0); W3 rolls the loop off below the servo bandwidth
+        from ._plants import make_plant
+
+        design_plant = make_plant("force", plant.mass_kg, plant.pressure_bar, params=plant.params)
+    if not w["u_max"] > 0 or not math.isfinite(w["u_max"]):
+        raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "
+                         "keeps D12 full rank)")
+    for key in ("M1", "A1", "fb_hz", "flo_hz", "ft_hz", "M3"):
+        if not w[key] > 0:
+            raise ValueError(f"weights.{key}: {w[key]!r} must be > 0")
+    G = hinf_plant(design_plant, order=order, leak_hz=leak_hz)
+    # normalise: command by the actuator limit, velocity by 10 mm/s (conditioning of hinfsyn)
+    su, sy = design_plant.limit, 0.01
+    Gn = control.ss(G.A, G.B * su, G.C / sy, G.D * su / sy)
+    wb, wt = 2 * math.pi * w["fb_hz"], 2 * math.pi * w["ft_hz"]
+    wlo = 2 * math.pi * w["flo_hz"]
+    W1 = control.tf([1.0 / w["M1"], wb], [1.0, wb * w["A1"]]) * control.tf([1.0, wlo / 100.0], [1.0, wlo])
+    W2 = control.tf([su / (w["u_max"] * sy)], [1.0])
+    W3 = control.tf([1.0 / wt, 1.0 / w["M3"]], [1e-3 / wt, 1.0])
+    Kn, gamma = _mixsyn_guarded(Gn, W1, W2, W3, timeout=timeout)
+    K = control.ss(Kn.A, Kn.B / sy, Kn.C * su, Kn.D * su / sy)
+    Kd = control.c2d(K, plant.Ts, method="tustin")
+    Ak, Bk, Ck, Dk = (np.asarray(x, float) for x in (Kd.A, Kd.B, Kd.C, Kd.D))
+    nk = Ak.shape[0]
+    a = math.exp(-2 * math.pi * leak_hz * plant.Ts)
+    Ts = plant.Ts
+    # states [v, xK]; v_new = a v + Ts a0; e = -v_new; u = Ck xK + Dk e; xK+ = Ak xK + Bk e
+    A = np.zeros((1 + nk, 1 + nk))
+    B = np.zeros((1 + nk, 4))
+    A[0, 0] = a
+    B[0, 0] = Ts
+    A[1:, 0] = -Bk[:, 0] * a
+    A[1:, 1:] = Ak
+    B[1:, 0] = -Bk[:, 0] * Ts
+    C = np.zeros((1, 1 + nk))
+    C[0, 0] = -Dk[0, 0] * a
+    C[0, 1:] = Ck[0]
+    D = np.zeros((1, 4))
+    D[0, 0] = -Dk[0, 0] * Ts
+    from ._controllers import _compose_force_law
+
+    ctl = _compose_force_law(plant, A, B, C, D, "hinf")
+    ctl.gamma = gamma
+    ctl.K_cont = K
+    return ctl

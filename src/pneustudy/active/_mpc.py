@@ -1,0 +1,265 @@
+"""Linear MPC as a condensed QP solved by a casadi ``conic`` plugin (private module)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ._controllers import ObserverController, lqr_gain
+from ._plants import Plant, design_model
+
+#: casadi ``conic`` plugins that solve this QP (measured: see benchmarks/bench_mpc.py).
+QP_PLUGINS = ("daqp", "osqp", "qpoases")
+
+_PLUGIN_OPTS = {
+    "daqp": {},
+    "qpoases": {"printLevel": "none", "sparse": False},
+    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6, "polish": True,
+                      "max_iter": 20000}, "warm_start_primal": True, "warm_start_dual": True},
+}
+
+#: MPC weights by actuator (same meaning as :func:`pneustudy.active.lqr_gain`).
+MPC_WEIGHTS = {
+    "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-9),
+    "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-2),
+}
+
+
+class LinearMPC(ObserverController):
+    """Receding-horizon control of the linear design model: one QP per sample.
+
+    At each sample, from the Kalman estimate ``x0`` (which includes the bogie velocity and
+    the command already in the pipe) and the measured bogie acceleration ``ai`` (held over
+    the horizon: the feed-forward of the base motion), solve
+
+    ``min_U  sum_{j=1}^{N-1} x_j' Q x_j + x_N' S x_N + r sum u_j^2 + rho e^2 + rho1 e``
+
+    subject to ``x_{j+1} = A x_j + B u_j + G ai``, ``|u_j| <= limit``,
+    ``|u_j - u_{j-1}| <= rate_max Ts`` (force actuator), ``|z_j| <= stroke_frac stroke + e``
+    (soft, ``e >= 0``) at every 5th step, condensed to the ``N + 1`` unknowns ``(U, e)``.
+    ``S`` is the LQR Riccati solution, so without active constraints the MPC is the LQR with
+    the base-motion feed-forward. A failed solve keeps the previous command and is counted
+    in :attr:`failures`.
+
+    Parameters
+    ----------
+    plant : Plant
+    horizon : int
+        ``N >= 1`` steps of ``Ts``.
+    plugin : {'daqp', 'osqp', 'qpoases'}
+        casadi ``conic`` plugin.
+    weights : dict, optional
+        ``q_v, q_a, q_z, r``; default :data:`MPC_WEIGHTS`.
+    stroke_frac : float
+        Fraction of the plant's stroke used as the soft bound, in ``(0, 1]``.
+    order : int
+        Oustaloup order of the design model.
+    kf : dict, optional
+        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
+    feedforward : bool
+        Use the measured bogie acceleration over the horizon (default True).
+    ai_decay : float
+        Predicted bogie acceleration ``ai rho^j`` over the horizon, ``rho`` in ``[0, 1]``
+        (1: held; the default 0.9 trusts it for about 10 ms).
+    """
+
+    name = "mpc"
+
+    def __init__(self, plant: Plant, horizon: int = 30, plugin: str = "daqp", weights: dict | None = None,
+                 *, stroke_frac: float = 0.9, order: int = 2, kf: dict | None = None,
+                 feedforward: bool = True, ai_decay: float = 0.9) -> None:
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
+            raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
+        if horizon > 400:
+            raise ValueError(f"horizon: {horizon} is out of range; allowed 1..400")
+        if plugin not in QP_PLUGINS:
+            raise ValueError(f"plugin: {plugin!r} is not allowed; allowed: {', '.join(QP_PLUGINS)}")
+        if not 0 < stroke_frac <= 1:
+            raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
+        model = design_model(plant, order=order)
+        super().__init__(plant, model, kf)
+        self.horizon = N = int(horizon)
+        self.plugin = plugin
+        self.feedforward = feedforward
+        self.weights = dict(MPC_WEIGHTS[plant.actuator], **(weights or {}))
+        K, S, Q = lqr_gain(model, **self.weights)
+        # terminal cost on the plant states only: the Riccati cost of the bogie velocity
+        # assumes a velocity that only leaks away, not a vibration
+        ivi = model.index("vi")
+        S = S.copy()
+        S[ivi, :] = 0.0
+        S[:, ivi] = 0.0
+        if not 0 <= ai_decay <= 1:
+            raise ValueError(f"ai_decay: {ai_decay!r} is out of range; allowed [0, 1]")
+        self.ai_decay = ai_decay
+        r = self.weights["r"]
+        A, B, G = model.A, model.B[:, 0], model.G[:, 0]
+        n = model.nx
+        # prediction X_j = Phi_j x0 + Gam_j U + Lam_j ai, j = 1..N
+        Phi = np.zeros((N, n, n))
+        Gam = np.zeros((N, n, N))
+        Lam = np.zeros((N, n))
+        Aj = np.eye(n)
+        for j in range(N):
+            Aj = A @ Aj
+            Phi[j] = Aj
+        for j in range(N):
+            prev_G = Gam[j - 1] if j else np.zeros((n, N))
+            prev_L = Lam[j - 1] if j else np.zeros(n)
+            Gam[j] = A @ prev_G
+            Gam[j][:, j] += B
+            Lam[j] = A @ prev_L + G * ai_decay**j
+        W = [Q] * (N - 1) + [S]
+        H = r * np.eye(N)
+        Fx = np.zeros((N, n))
+        Fa = np.zeros(N)
+        for j in range(N):
+            H += Gam[j].T @ W[j] @ Gam[j]
+            Fx += Gam[j].T @ W[j] @ Phi[j]
+            Fa += Gam[j].T @ W[j] @ Lam[j]
+        H = 0.5 * (H + H.T)
+        self._Fx, self._Fa = Fx, Fa
+        # unconstrained law (for the linear analysis): u0 = -kx x0 - ka ai
+        Hinv = np.linalg.inv(H)
+        self.K = (Hinv @ Fx)[0]
+        self.k_ai = float((Hinv @ Fa)[0]) if feedforward else 0.0
+        # decision [U, e]; scale u by the limit for conditioning
+        lim = plant.limit
+        self._su = su = lim
+        nv = N + 1
+        rho = 1e3 * float(np.max(np.abs(np.diag(H)))) * su * su / (plant.stroke**2)
+        Hq = np.zeros((nv, nv))
+        Hq[:N, :N] = 2.0 * H * su * su
+        Hq[N, N] = 2.0 * rho * plant.stroke**2
+        self._g_lin_e = rho * plant.stroke  # linear penalty on e (scaled e = e_m / stroke)
+        rows, lo, hi = [], [], []
+        self._rate = plant.actuator == "force"
+        du = plant.rate_max * plant.Ts / su
+        if self._rate:
+            for j in range(N):
+                a = np.zeros(nv)
+                a[j] = 1.0
+                if j:
+                    a[j - 1] = -1.0
+                rows.append(a)
+                lo.append(-du)
+                hi.append(du)
+        self._n_rate = len(rows)
+        iz = model.index("z")
+        zc = [j for j in range(4, N, 5)] or [N - 1]
+        if (N - 1) not in zc:
+            zc.append(N - 1)
+        self._zc = zc
+        self._zmax = stroke_frac * plant.stroke
+        for j in zc:  # z_j - e <= zmax, z_j + e >= -zmax (e scaled by stroke)
+            gz = Gam[j][iz] * su
+            rows.append(np.concatenate([gz, [-plant.stroke]]))
+            rows.append(np.concatenate([gz, [plant.stroke]]))
+        self._Az = np.array([Phi[j][iz] for j in zc])
+        self._Lz = np.array([Lam[j][iz] for j in zc])
+        self._Aq = np.array(rows)
+        self._lo_rate = np.array(lo)
+        self._hi_rate = np.array(hi)
+        import casadi as ca
+
+        self._ca = ca
+        Hs = ca.DM(Hq)
+        As = ca.DM(self._Aq)
+        self._H = Hs
+        self._A = As
+        opts = dict(_PLUGIN_OPTS[plugin])
+        opts["error_on_fail"] = False
+        self.solver = ca.conic("mpc", plugin, {"h": Hs.sparsity(), "a": As.sparsity()}, opts)
+        self._lbx = np.concatenate([-np.ones(N), [0.0]])
+        self._ubx = np.concatenate([np.ones(N), [np.inf]])
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the estimate, the warm start and the statistics."""
+        super().reset()
+        self._x0 = None
+        self._lam_x = None
+        self._lam_a = None
+        self.qp_times: list[float] = []
+
+    def qp_data(self, x: np.ndarray, ai: float) -> dict:
+        """The QP's changing data at estimate ``x`` and bogie acceleration ``ai``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State estimate.
+        ai : float
+            Measured bogie acceleration (m/s^2).
+        """
+        ai = ai if self.feedforward else 0.0
+        N = self.horizon
+        g = np.empty(N + 1)
+        g[:N] = 2.0 * (self._Fx @ x + self._Fa * ai) * self._su
+        g[N] = self._g_lin_e
+        zfree = self._Az @ x + self._Lz * ai
+        lba, uba = [], []
+        if self._rate:
+            lo = self._lo_rate.copy()
+            hi = self._hi_rate.copy()
+            up = x[self.model.index("uprev")] / self._su if self.model.delay else 0.0
+            lo[0] += up
+            hi[0] += up
+            lba.append(lo)
+            uba.append(hi)
+        zl = np.empty(2 * len(zfree))
+        zu = np.empty(2 * len(zfree))
+        zl[0::2], zu[0::2] = -np.inf, self._zmax - zfree
+        zl[1::2], zu[1::2] = -self._zmax - zfree, np.inf
+        lba.append(zl)
+        uba.append(zu)
+        return {"g": g, "lba": np.concatenate(lba), "uba": np.concatenate(uba)}
+
+    def law(self, x: np.ndarray) -> float:
+        """Solve the QP from the estimate ``x``; return the first command (or the previous one).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+        """
+        d = self.qp_data(x, self._ai_now)
+        args = dict(h=self._H, a=self._A, g=d["g"], lba=d["lba"], uba=d["uba"], lbx=self._lbx,
+                    ubx=self._ubx)
+        if self._x0 is not None:
+            args["x0"] = self._x0
+            args["lam_x0"] = self._lam_x
+            args["lam_a0"] = self._lam_a
+        t0 = time.perf_counter()
+        try:
+            sol = self.solver(**args)
+        except RuntimeError:  # casadi rejects an ill-posed QP (e.g. crossed bounds)
+            self.solve_times.append(time.perf_counter() - t0)
+            self.failures += 1
+            self._x0 = None
+            return self.u_prev
+        dt = time.perf_counter() - t0
+        self.solve_times.append(dt)
+        ok = bool(self.solver.stats().get("success", False))
+        xs = np.asarray(sol["x"]).ravel()
+        if not ok or not np.all(np.isfinite(xs)):
+            self.failures += 1
+            self._x0 = None
+            return self.u_prev
+        N = self.horizon
+        # shift the warm start
+        self._x0 = np.concatenate([xs[1:N], [xs[N - 1]], [xs[N]]])
+        self._lam_x = np.asarray(sol["lam_x"]).ravel()
+        self._lam_a = np.asarray(sol["lam_a"]).ravel()
+        return float(xs[0] * self._su)
+
+    def __call__(self, t: float, meas) -> float:
+        self._ai_now = meas.ai
+        return super().__call__(t, meas)
+
+    def linear_system(self):
+        """The unconstrained MPC law with the Kalman filter, as one discrete system."""
+        A, B, C, D = self.observer_system(self.K)
+        D = D.copy()
+        D[0, 1] += -self.k_ai
+        return A, B, C, D

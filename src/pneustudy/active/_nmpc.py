@@ -1,0 +1,322 @@
+"""Nonlinear MPC: casadi ``nlpsol`` with IPOPT, multiple shooting, warm start (private module)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ._controllers import ObserverController, lqr_gain
+from ._plants import Plant, design_model
+
+NMPC_BAND = (1.0, 2000.0)
+NMPC_WEIGHTS = {
+    "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-8),
+    "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-2),
+}
+
+
+def nmpc_step(plant: Plant, model, ca):
+    """casadi Function ``F(x, u, ai) -> x+``: one sample of the nonlinear design plant.
+
+    States as in ``model`` (:func:`pneustudy.active.design_model` with ``order = 1``). The
+    spring forces are the nonlinear ones of Eq 2, 10, 17, 21 (sealed polytropic chamber for
+    the force plant; the pressure state with the polytropic energy balance for the valve);
+    friction and the valve capacity are left out (nonsmooth). One RK4 step of ``Ts``; the
+    fast current loop of the force actuator is integrated exactly.
+
+    Parameters
+    ----------
+    plant : Plant
+    model : DesignModel
+    ca : module
+        ``casadi``.
+    """
+    nx = model.nx
+    names = model.names
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u")
+    ai = ca.SX.sym("ai")
+    iv, ivi = names.index("v0"), names.index("vi")
+    ixf = [i for i, nm in enumerate(names) if nm.startswith("xf")]
+    Ac = model.cont[0]
+    # filter rows of the continuous model: xf' = Af xf + Bf (v0 - vi)
+    Af = Ac[np.ix_(ixf, ixf)]
+    Bf = Ac[ixf, iv]
+    # a0 linear part of the rubber's fractional damping: -n b (Cf xf + Df w) / m, from model.out
+    a0row = model.out["a0"]
+    cf = a0row[ixf]
+    cw = a0row[iv]  # coefficient of v0 (= - n b Df / m)
+    valve = plant.actuator == "valve"
+    Ts = plant.Ts
+    leak = -Ac[ivi, ivi]
+    m, n, A = plant.m, plant.n, plant.A_ef
+    c2, h0, C = plant.c2_rub, plant.h0, plant.C_rub
+    Fr_eq = -0.5 * C * math.log((plant.L2**2 + c2) / (h0**2 + c2))
+
+    def f(xc, ua_t, md_drive):
+        z = xc[0]
+        v0 = xc[iv]
+        vi = xc[ivi]
+        w = v0 - vi
+        H = plant.L2 + z
+        V = plant.V_con + plant.V_slope * H
+        Fr = -0.5 * C * ca.log((H * H + c2) / (h0 * h0 + c2)) - Fr_eq
+        frac = cw * w + ca.dot(ca.DM(cf), xc[ixf])
+        if valve:
+            dP = xc[names.index("dP")]
+            Fact = n * A * dP
+            Fg = 0.0
+        else:
+            Fg = n * A * plant.P_eq * ((plant.V_eq / V) ** plant.lam - 1.0)
+            Fact = ua_t
+        a0 = (n * Fr + Fg - plant.k_support * z + Fact) / m + frac
+        d = [None] * (nx)
+        d[0] = w
+        d[iv] = a0
+        xf_dot = ca.mtimes(ca.DM(Af), xc[ixf]) + ca.DM(Bf) * w
+        for k, i in enumerate(ixf):
+            d[i] = xf_dot[k]
+        if valve:
+            idp, imd = names.index("dP"), names.index("md")
+            d[idp] = plant.lam / V * (plant.gas_gain * plant.V_eq / plant.lam * xc[imd]
+                                      - (plant.P_eq + xc[idp]) * plant.V_slope * w)
+            d[imd] = (md_drive - xc[imd]) / plant.tau_valve
+        else:
+            d[names.index("ua")] = 0.0
+        d[ivi] = ai - leak * vi
+        if "uprev" in names:
+            d[names.index("uprev")] = 0.0
+        return ca.vertcat(*d)
+
+    up = x[names.index("uprev")] if "uprev" in names else u
+    if valve:
+        ua0 = 0.0
+        k1 = f(x, 0, up)
+        k2 = f(x + Ts / 2 * k1, 0, up)
+        k3 = f(x + Ts / 2 * k2, 0, up)
+        k4 = f(x + Ts * k3, 0, up)
+        xn = x + Ts / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    else:
+        iua = names.index("ua")
+        ua0 = x[iua]
+        tau = plant.tau_force
+
+        def ua_at(t):
+            return up + (ua0 - up) * math.exp(-t / tau)
+
+        k1 = f(x, ua_at(0.0), 0)
+        k2 = f(x + Ts / 2 * k1, ua_at(Ts / 2), 0)
+        k3 = f(x + Ts / 2 * k2, ua_at(Ts / 2), 0)
+        k4 = f(x + Ts * k3, ua_at(Ts), 0)
+        xn = x + Ts / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xn[iua] = ua_at(Ts)
+    if "uprev" in names:
+        xn[names.index("uprev")] = u
+    return ca.Function("F", [x, u, ai], [xn])
+
+
+class NMPC(ObserverController):
+    """Nonlinear MPC on the nonlinear design plant, IPOPT, multiple shooting, warm-started.
+
+    Variables ``X_0..X_N`` and ``U_0..U_{N-1}``; ``X_0`` fixed to the Kalman estimate,
+    ``X_{j+1} = F(X_j, U_j, ai rho^j)`` (:func:`nmpc_step`), ``|U_j| <= limit``,
+    ``|U_j - U_{j-1}| <= rate_max Ts`` (force), ``|z_j| <= stroke_frac stroke``. Cost
+    ``sum q_v v0_j^2 + r U_j^2 + X_N' S X_N`` with ``S`` the LQR Riccati matrix of the
+    linearisation (bogie rows removed). Each solve starts from the previous solution shifted
+    by one sample (primal and dual). A failed solve keeps the previous command and is
+    counted in :attr:`failures`.
+
+    Parameters
+    ----------
+    plant : Plant
+    horizon : int
+        ``N >= 1`` samples.
+    weights : dict, optional
+        ``q_v, q_a, q_z, r``; default :data:`NMPC_WEIGHTS`.
+    ai_decay : float
+        Predicted bogie acceleration ``ai rho^j``.
+    stroke_frac : float
+        Fraction of the stroke used as the bound.
+    max_iter : int
+        IPOPT iteration limit per solve; an iterate that reaches it but satisfies the
+        dynamics is used and counted in ``suboptimal`` (a real-time compromise).
+    kf : dict, optional
+        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
+    """
+
+    name = "nmpc"
+
+    def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *,
+                 ai_decay: float = 0.9, stroke_frac: float = 0.9, max_iter: int = 15,
+                 kf: dict | None = None) -> None:
+        import casadi as ca
+
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
+            raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
+        if not 0 <= ai_decay <= 1:
+            raise ValueError(f"ai_decay: {ai_decay!r} is out of range; allowed [0, 1]")
+        if not 0 < stroke_frac <= 1:
+            raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
+        model = design_model(plant, order=1, band=NMPC_BAND)
+        super().__init__(plant, model, kf)
+        self.horizon = N = int(horizon)
+        self.weights = dict(NMPC_WEIGHTS[plant.actuator], **(weights or {}))
+        K, S, Q = lqr_gain(model, **self.weights)
+        ivi = model.index("vi")
+        S = S.copy()
+        S[ivi, :] = 0.0
+        S[:, ivi] = 0.0
+        self.K_lqr = K[0]
+        F = nmpc_step(plant, model, ca)
+        self.F = F
+        nx = model.nx
+        lim = plant.limit
+        su = lim
+        X = ca.SX.sym("X", nx, N + 1)
+        U = ca.SX.sym("U", N)  # scaled by the limit
+        P = ca.SX.sym("P", nx + 1)
+        x0, ai = P[:nx], P[nx]
+        iv = model.index("v0")
+        r = self.weights["r"]
+        J = 0
+        g = [X[:, 0] - x0]
+        for j in range(N):
+            g.append(X[:, j + 1] - F(X[:, j], U[j] * su, ai * ai_decay**j))
+            J += r * (U[j] * su) ** 2
+            if j >= 1:
+                J += self.weights["q_v"] * X[iv, j] ** 2
+        J += ca.mtimes([X[:, N].T, ca.DM(S), X[:, N]])
+        rate_rows = []
+        if plant.actuator == "force":
+            up = X[model.index("uprev"), 0] / su if "uprev" in model.names else 0
+            rate_rows.append(U[0] - up)
+            for j in range(1, N):
+                rate_rows.append(U[j] - U[j - 1])
+        gg = ca.vertcat(*g, *rate_rows)
+        self._ng_eq = nx * (N + 1)
+        self._n_rate = len(rate_rows)
+        # scale: states by typical magnitudes for IPOPT
+        from ._controllers import _state_scaling
+
+        sc = _state_scaling(model)
+        self._sc = sc
+        w = ca.vertcat(ca.reshape(X, -1, 1), U)
+        nlp = {"x": w, "f": J, "g": gg, "p": P}
+        opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
+                "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
+                "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
+        self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+        nw = nx * (N + 1) + N
+        lbw = -np.inf * np.ones(nw)
+        ubw = np.inf * np.ones(nw)
+        zmax = stroke_frac * plant.stroke
+        for j in range(1, N + 1):
+            lbw[j * nx + 0] = -zmax
+            ubw[j * nx + 0] = zmax
+        lbw[nx * (N + 1):] = -1.0
+        ubw[nx * (N + 1):] = 1.0
+        self._lbw, self._ubw = lbw, ubw
+        du = plant.rate_max * plant.Ts / su
+        self._lbg = np.concatenate([np.zeros(self._ng_eq), -du * np.ones(self._n_rate)])
+        self._ubg = np.concatenate([np.zeros(self._ng_eq), du * np.ones(self._n_rate)])
+        self._nx, self._nw = nx, nw
+        self._ai_now = 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the estimate, the warm start and the statistics."""
+        super().reset()
+        self._w0 = None
+        self._lam_x = None
+        self._lam_g = None
+        self.suboptimal = 0
+
+    def __call__(self, t: float, meas) -> float:
+        self._ai_now = meas.ai
+        return super().__call__(t, meas)
+
+    def law(self, x: np.ndarray) -> float:
+        """Solve the NLP from the estimate ``x``; return the first command (or the previous one).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+        """
+        nx, N = self._nx, self.horizon
+        p = np.concatenate([x, [self._ai_now]])
+        if self._w0 is None:
+            w0 = np.concatenate([np.tile(x, N + 1), np.full(N, self.u_prev / self.plant.limit)])
+            args = dict(x0=w0)
+        else:
+            args = dict(x0=self._w0, lam_x0=self._lam_x, lam_g0=self._lam_g)
+        t0 = time.perf_counter()
+        try:
+            sol = self.solver(p=p, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg, **args)
+        except RuntimeError:  # casadi rejects an ill-posed NLP
+            self.solve_times.append(time.perf_counter() - t0)
+            self.failures += 1
+            self._w0 = None
+            return self.u_prev
+        self.solve_times.append(time.perf_counter() - t0)
+        st = self.solver.stats()
+        status = st.get("return_status", "")
+        ok = bool(st.get("success", False)) or status == "Solved_To_Acceptable_Level"
+        wv = np.asarray(sol["x"]).ravel()
+        if not ok and status == "Maximum_Iterations_Exceeded":
+            # real-time use: keep the last iterate if it satisfies the dynamics
+            gv = np.asarray(sol["g"]).ravel()
+            if np.all(np.isfinite(gv)) and float(np.max(np.abs(gv[: self._ng_eq] / np.tile(self._sc, self.horizon + 1)))) < 1e-3:
+                ok = True
+                self.suboptimal += 1
+        if not ok or not np.all(np.isfinite(wv)):
+            self.failures += 1
+            self._w0 = None
+            return self.u_prev
+        Xs = wv[: nx * (N + 1)].reshape(N + 1, nx)
+        Us = wv[nx * (N + 1):]
+        Xn = np.vstack([Xs[1:], Xs[-1:]])
+        Un = np.concatenate([Us[1:], Us[-1:]])
+        self._w0 = np.concatenate([Xn.ravel(), Un])
+        self._lam_x = np.asarray(sol["lam_x"]).ravel()
+        self._lam_g = np.asarray(sol["lam_g"]).ravel()
+        return float(Us[0] * self.plant.limit)
+
+    def linear_system(self, eps: float | None = None):
+        """Finite-difference linearisation of the NMPC law at rest, with the Kalman filter.
+
+        The law ``u0(x_hat, ai)`` is differentiated by central differences around
+        ``x_hat = 0`` (no constraint active), giving ``u = -K x_hat - k_ai ai``.
+
+        Parameters
+        ----------
+        eps : float, optional
+            Relative step (default 1e-3 of each state's typical magnitude).
+        """
+        nx = self._nx
+        h = (1e-3 if eps is None else eps) * self._sc
+        K = np.zeros(nx)
+        saved = (self._w0, self._lam_x, self._lam_g, self._ai_now, self.u_prev, list(self.solve_times),
+                 self.failures)
+
+        def u_of(xv, ai):
+            self._w0 = None
+            self._ai_now = ai
+            self.u_prev = 0.0
+            return self.law(xv)
+
+        for i in range(nx):
+            e = np.zeros(nx)
+            e[i] = h[i]
+            K[i] = -(u_of(e, 0.0) - u_of(-e, 0.0)) / (2 * h[i])
+        ha = 1e-3
+        k_ai = -(u_of(np.zeros(nx), ha) - u_of(np.zeros(nx), -ha)) / (2 * ha)
+        (self._w0, self._lam_x, self._lam_g, self._ai_now, self.u_prev, self.solve_times,
+         self.failures) = saved
+        A, B, C, D = self.observer_system(K)
+        D = D.copy()
+        D[0, 1] += -k_ai
+        return A, B, C, D

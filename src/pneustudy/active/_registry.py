@@ -1,0 +1,57 @@
+"""Built-in controllers by name (private module)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ._controllers import LQR, Passive, pid, skyhook
+from ._plants import Plant
+
+#: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "ocp")
+
+
+def make_controller(name: str, plant: Plant, **options: Any):
+    """Build a built-in controller designed for ``plant``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`CONTROLLERS`.
+    plant : Plant
+        The design plant (operating point, actuator, limits, sensors).
+    **options
+        Passed to the controller's constructor (e.g. ``c=5000`` for skyhook,
+        ``horizon=30`` for MPC, ``plugin='osqp'``).
+
+    Returns
+    -------
+    Controller
+    """
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller: {name!r} is unknown; allowed: {', '.join(CONTROLLERS)}")
+    if not isinstance(plant, Plant):
+        raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
+    if name == "passive":
+        return Passive(plant, **options)
+    if name == "skyhook":
+        return skyhook(plant, **options)
+    if name == "pid":
+        return pid(plant, **options)
+    if name == "lqr":
+        return LQR(plant, **options)
+    if name == "hinf":
+        from ._hinf import hinf
+
+        return hinf(plant, **options)
+    if name == "mpc":
+        from ._mpc import LinearMPC
+
+        return LinearMPC(plant, **options)
+    if name == "nmpc":
+        from ._nmpc import NMPC
+
+        return NMPC(plant, **options)
+    from ._ocp import OpenLoopOCP
+
+    return OpenLoopOCP(plant, **options)

@@ -1,0 +1,174 @@
+"""Controllers: closed-loop poles on the linear model, improvement over passive, limits, API."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from pneustudy import active
+
+LINEAR = ["passive", "skyhook", "pid", "lqr"]
+
+
+@pytest.fixture(scope="module", params=["force", "valve"])
+def plant(request):
+    return active.make_plant(request.param, 10.0, 1.2)
+
+
+@pytest.mark.parametrize("name", LINEAR + ["mpc"])
+def test_closed_loop_poles_stable(plant, name):
+    ctl = active.make_controller(name, plant)
+    poles = active.closed_loop_poles(plant, ctl)
+    rmax = float(np.max(np.abs(poles)))
+    if name == "passive" and plant.actuator == "valve":
+        # the shut valve conserves the air mass: one eigenvalue at exactly 1 (dP + c z = const)
+        assert rmax < 1.0 + 1e-9
+        assert np.sum(np.abs(poles) > 1 - 1e-9) <= 1
+    else:
+        assert rmax < 1.0
+
+
+@pytest.mark.timeout(120)
+def test_hinf_poles_stable_force():
+    p = active.force_plant()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        ctl = active.make_controller("hinf", p)
+    assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0
+    assert ctl.gamma > 0
+
+
+def test_nmpc_linearisation_stable():
+    p = active.force_plant()
+    ctl = active.make_controller("nmpc", p, horizon=6)
+    assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0
+
+
+@pytest.mark.parametrize("name", ["skyhook", "lqr", "pid"])
+def test_improves_T3_over_passive_force(name):
+    p = active.force_plant()
+    T_pas = active.closed_loop(p, active.Passive(p), 3.0).attrs["summary"]["T_pct"]
+    T = active.closed_loop(p, active.make_controller(name, p), 3.0).attrs["summary"]["T_pct"]
+    assert T < 0.5 * T_pas
+
+
+def test_skyhook_valve_improves_T3():
+    p = active.valve_plant()
+    T_pas = active.closed_loop(p, active.Passive(p), 3.0).attrs["summary"]["T_pct"]
+    T = active.closed_loop(p, active.make_controller("skyhook", p), 3.0).attrs["summary"]["T_pct"]
+    assert T < 0.5 * T_pas
+
+
+@pytest.mark.parametrize("name", ["skyhook", "pid", "lqr", "mpc"])
+def test_limits_respected_nonlinear(plant, name):
+    """A 3 s nonlinear run (the 10 s run is in the chapter/benchmark: it only repeats the period)."""
+    ctl = active.make_controller(name, plant)
+    df = active.closed_loop(plant, ctl, active.Sine(5.0), duration=3.0, settle=1.0)
+    s = df.attrs["summary"]
+    assert s["violations"] == 0
+    assert np.max(np.abs(df.z)) <= plant.stroke
+    if plant.actuator == "force":
+        assert np.max(np.abs(df.force_n)) <= plant.f_max * (1 + 1e-9)
+        rate = np.max(np.abs(np.diff(df.force_n))) / plant.Ts
+        assert rate <= plant.rate_max * (1 + 1e-6)
+    else:
+        assert np.max(np.abs(df.flow_kg_s)) <= plant.mdot_max * (1 + 1e-9)
+        assert df.p_abs.min() > plant.p_atm and df.p_abs.max() < plant.p_supply
+
+
+def test_plain_function_controller():
+    p = active.force_plant()
+    state = {"v": 0.0}
+
+    def my_skyhook(t, meas):
+        state["v"] = 0.999 * state["v"] + p.Ts * meas.a0
+        return -5000.0 * state["v"]
+
+    df = active.closed_loop(p, my_skyhook, 3.0)
+    s = df.attrs["summary"]
+    assert s["controller"] == "my_skyhook"
+    assert s["T_pct"] < 30.0
+
+
+def test_class_controller_reset_called():
+    p = active.force_plant()
+
+    class Counter:
+        name = "counter"
+
+        def __init__(self):
+            self.resets = 0
+            self.calls = 0
+
+        def reset(self):
+            self.resets += 1
+            self.calls = 0
+
+        def __call__(self, t, meas):
+            self.calls += 1
+            return 0.0
+
+    c = Counter()
+    df = active.closed_loop(p, c, 20.0, duration=0.5, settle=0.1)
+    assert c.resets == 1 and c.calls == len(df) - 1
+
+
+def test_bad_inputs():
+    p = active.force_plant()
+    with pytest.raises(ValueError, match="controller"):
+        active.make_controller("fuzzy", p)
+    with pytest.raises(ValueError, match="horizon"):
+        active.make_controller("mpc", p, horizon=0)
+    with pytest.raises(ValueError, match="horizon"):
+        active.make_controller("nmpc", p, horizon=0)
+    with pytest.raises(ValueError, match="plugin"):
+        active.make_controller("mpc", p, plugin="gurobi")
+    with pytest.raises(ValueError, match="controller"):
+        active.as_controller(42)
+    with pytest.raises(ValueError, match="controller"):
+        active.closed_loop(p, lambda t, m: "x", 10.0, duration=0.1, settle=0.0)
+    with pytest.raises(ValueError, match="u_max"):
+        from pneustudy.active._hinf import hinf
+
+        hinf(p, {"u_max": 0.0})
+
+
+def test_mpc_fallback_counted():
+    """A QP that cannot be solved keeps the previous input and is counted."""
+    p = active.force_plant()
+    ctl = active.make_controller("mpc", p, horizon=10)
+    # sabotage: make the rate constraint infeasible for the solver (lower > upper)
+    ctl._lo_rate = ctl._lo_rate + 5.0
+    ctl._hi_rate = ctl._hi_rate - 5.0
+    df = active.closed_loop(p, ctl, 5.0, duration=0.3, settle=0.1)
+    s = df.attrs["summary"]
+    assert s["failures"] == len(df) - 1
+    assert np.all(df.u_cmd == 0.0)
+
+
+@pytest.mark.parametrize("plugin", ["daqp", "osqp", "qpoases"])
+def test_qp_plugins_agree(plugin):
+    p = active.force_plant()
+    ref = active.make_controller("mpc", p, horizon=10, plugin="daqp")
+    ctl = active.make_controller("mpc", p, horizon=10, plugin=plugin)
+    x = np.zeros(ref.model.nx)
+    x[ref.model.index("v0")] = 0.05
+    x[ref.model.index("z")] = 1e-3
+    for c in (ref, ctl):
+        c.reset()
+        c._ai_now = 2.0
+    assert ctl.law(x) == pytest.approx(ref.law(x), rel=1e-2, abs=0.1)
+    assert ctl.failures == 0
+
+
+def test_ocp_lower_bound_below_causal():
+    p = active.force_plant()
+    from pneustudy.active._ocp import ocp_periodic
+
+    for f in (3.0, 40.0):
+        lb = ocp_periodic(p, f)["T_pct"]
+        T = active.closed_loop(p, active.make_controller("pid", p), f).attrs["summary"]["T_pct"]
+        assert lb <= T + 1e-6
+    assert ocp_periodic(p, 3.0)["T_pct"] < 1.0  # 66 N holds the platform still at 3 Hz
