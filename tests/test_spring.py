@@ -112,3 +112,11 @@ def test_gas_stiffness_positive_and_increasing_with_pressure(p1, dp):
 @given(a=st.floats(0.01, 0.99), b=st.floats(0.0, 1e3), w=st.floats(1e-2, 1e4))
 def test_loss_tangent_nonnegative_for_a_below_1(a, b, w):
     assert spring.loss_tangent(1e4, b, a, w) >= 0
+
+
+def test_derived_frame_matches_derived_in_display_units():
+    d = spring.derived(P)
+    f = spring.derived_frame(P).set_index("quantity")
+    assert f.loc["k_g", "value"] == pytest.approx(d["k_g"] / 1e3)
+    assert f.loc["V", "unit"] == "cm^3" and f.loc["V", "value"] == pytest.approx(d["V"] * 1e6)
+    assert set(f.index) == set(d)

@@ -414,3 +414,36 @@ def derived(p: ParameterSet, *, paper_form: bool = False) -> dict[str, float]:
                                               n_springs=int(p.rig.n_springs)),
         "F_support": static_imbalance(p),
     }
+
+
+#: Display unit and factor from SI for each quantity of :func:`derived`.
+_DERIVED_DISPLAY = {
+    "dm": ("mm", 1e3), "A_ef": ("cm^2", 1e4), "eps1": ("-", 1.0), "eps2": ("-", 1.0),
+    "eps3": ("-", 1.0), "eps4": ("-", 1.0), "V_con": ("cm^3", 1e6), "V_var": ("cm^3", 1e6),
+    "V": ("cm^3", 1e6), "dV_dH": ("cm^2", 1e4), "k_g": ("N/mm", 1e-3), "k_x": ("N/mm", 1e-3),
+    "k": ("N/mm", 1e-3), "f_n": ("Hz", 1.0), "P_eq_gas_only": ("bar", 1e-5), "F_support": ("N", 1.0),
+}
+
+
+def derived_frame(p: ParameterSet, *, paper_form: bool = False):
+    """:func:`derived` as a :class:`pandas.DataFrame` in display units (mm, cm^3, N/mm, bar).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The spring, rig and operating point.
+    paper_form : bool
+        Use the printed Eq 11 and Eq 17.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``quantity``, ``value``, ``unit``.
+    """
+    import pandas as pd
+
+    rows = []
+    for key, value in derived(p, paper_form=paper_form).items():
+        unit, factor = _DERIVED_DISPLAY[key]
+        rows.append({"quantity": key, "value": value * factor, "unit": unit})
+    return pd.DataFrame(rows)
