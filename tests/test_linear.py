@@ -200,3 +200,99 @@ def test_bad_inputs_raise_one_line_value_error(call, name):
         call()
     msg = str(exc.value)
     assert msg.startswith(name) and "\n" not in msg
+
+
+# ---------------------------------------------------------------------------- compliant mount
+
+ADOPTED = params.load("adopted")
+
+
+def mounted(mass=10.0, bar=1.2, **values):
+    p = ADOPTED.operating_point(mass_kg=mass, pressure_bar=bar)
+    return p.with_values(values) if values else p
+
+
+def _two_mass_closed_form(p, f):
+    """The formula of the Table 2 study's former private predictor, written out naively."""
+    w = 2 * math.pi * np.asarray(f, float)
+    K = linear.k_eff(p, w)
+    m, kc, zeta = p.rig.payload, p.rig.mount_stiffness, p.rig.mount_damping_ratio
+    Zc = kc + 1j * w * 2 * zeta * math.sqrt(kc * m)
+    Hc = Zc / (Zc - m * w**2)
+    return np.abs(K / (K - p.rig.platform_mass * w**2 - m * w**2 * Hc))
+
+
+def test_adopted_set_has_a_mount():
+    assert ADOPTED.rig.has_mount and ADOPTED.rig.mount_stiffness > 1e5
+    assert not BASE.rig.has_mount and BASE.rig.mount_stiffness == 0
+
+
+@pytest.mark.parametrize("mass, bar", [(10, 1.2), (10, 2.0), (50, 1.2), (50, 2.0)])
+def test_mount_agrees_with_the_two_mass_closed_form(mass, bar):
+    p = mounted(mass, bar)
+    f = np.array([3.0, 7.0, 10.0, 40.0, 100.0])
+    assert linear.transmissibility(p, f) == pytest.approx(_two_mass_closed_form(p, f), rel=1e-12)
+
+
+@pytest.mark.parametrize("mass", [10.0, 50.0])
+def test_stiff_mount_limit_is_the_one_mass_model(mass):
+    p = mounted(mass)
+    rigid = p.with_values({"rig.mount_stiffness": 0.0})
+    stiff = p.with_values({"rig.mount_stiffness": 1e13})
+    f = np.geomspace(0.5, 200, 100)
+    assert linear.transmissibility(stiff, f) == pytest.approx(linear.transmissibility(rigid, f), rel=1e-5)
+    assert linear.natural_frequency_hz(stiff) == pytest.approx(linear.natural_frequency_hz(rigid), rel=1e-6)
+    assert linear.crossing_frequency_hz(stiff) == pytest.approx(linear.crossing_frequency_hz(rigid), rel=1e-5)
+
+
+def test_rigid_mount_is_bit_identical_to_before():
+    p = point(30, 1.6)
+    f = np.geomspace(0.5, 200, 50)
+    w = 2 * math.pi * f
+    m = p.rig.moving_mass
+    K = linear.k_eff(p, w)
+    assert np.array_equal(linear.transmissibility_complex(p, f), K / (K - m * w**2))
+    assert linear.ss_model(p).nstates == 13 and linear.plant_model(p).output_labels == ["v", "acc", "z"]
+
+
+def test_mount_natural_frequency_is_the_lower_undamped_mode():
+    p = mounted(50, 2.0)
+    Mp, m, kc = p.rig.platform_mass, p.rig.payload, p.rig.mount_stiffness
+    k = spring.static_stiffness(p)
+    Mm = np.diag([Mp, m])
+    Kk = np.array([[k + kc, -kc], [-kc, kc]])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(Mm, Kk)).real)
+    assert linear.natural_frequency_hz(p) == pytest.approx(math.sqrt(w2[0]) / (2 * math.pi), rel=1e-10)
+    assert linear.natural_frequency_hz(p) < spring.natural_frequency(p.with_values({"rig.mount_stiffness": 0.0}))
+
+
+@pytest.mark.parametrize("mass, bar", [(10, 1.2), (50, 2.0)])
+def test_mount_crossing_is_where_T_falls_through_one_for_good(mass, bar):
+    p = mounted(mass, bar)
+    fc = linear.crossing_frequency_hz(p)
+    assert linear.transmissibility(p, fc)[0] == pytest.approx(1.0, abs=1e-10)
+    assert fc > linear.natural_frequency_hz(p)
+    assert np.all(linear.transmissibility(p, np.geomspace(1.001 * fc, 1000, 400)) < 1)
+
+
+@pytest.mark.parametrize("mass, bar", [(10, 1.2), (50, 2.0)])
+@pytest.mark.parametrize("kind", ["tf", "ss"])
+def test_mount_rational_matches_exact_within_1_percent(mass, bar, kind):
+    p = mounted(mass, bar)
+    sys = linear.tf_model(p) if kind == "tf" else linear.ss_model(p)
+    exact = linear.transmissibility(p, F_BAND)
+    assert np.max(np.abs(np.abs(_response(sys, F_BAND)) / exact - 1)) < 0.01
+    assert np.all(sys.poles().real < 0)
+
+
+def test_mount_plant_model_states_and_payload_channel():
+    p = mounted(50, 1.2)
+    plant = linear.plant_model(p)
+    assert plant.state_labels[-2:] == ["q", "v_p"] and plant.nstates == 2 + 11 + 2
+    assert plant.output_labels == ["v", "acc", "z", "v_p"]
+    f = np.array([2.0, 9.0, 40.0])
+    H = plant.frequency_response(2 * math.pi * f).complex
+    assert H[0, 0] == pytest.approx(linear.transmissibility_complex(p, f), rel=0.01)
+    assert H[3, 0] == pytest.approx(linear.transmissibility_complex(p, f, "payload"), rel=0.01)
+    with pytest.raises(ValueError, match="^p: rig.platform_mass"):
+        linear.plant_model(p.with_values({"rig.platform_mass": 0.0}))

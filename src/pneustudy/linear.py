@@ -11,6 +11,19 @@ element of Eq 12 in the Laplace domain, ``n = p.rig.n_springs``). With base (bog
 
 the same for displacement, velocity and acceleration ratios (Eq 28 uses velocities).
 
+**Compliant mount.** With ``p.rig.mount_stiffness = k_c > 0`` the payload ``m =
+p.rig.payload`` is a second mass on a mount ``Z_c = k_c + j w c_c``
+(``c_c = 2 zeta_c sqrt(k_c m)``, ``zeta_c = p.rig.mount_damping_ratio``) on the platform of
+mass ``M_p = p.rig.platform_mass``, which rides on the spring and carries the sensor. The
+payload follows the platform through ``H_c = Z_c / (Z_c - m w^2)`` and loads it like a mass
+``m H_c``, so the platform (sensor) transmissibility is
+
+``T = K / (K - M_p w^2 - m w^2 H_c)``,  ``K = k_eff(j w)``,
+
+evaluated as ``K (Z_c - m w^2) / ((K - M_p w^2)(Z_c - m w^2) - m w^2 Z_c)`` (finite at an
+undamped mount's resonance). ``k_c -> inf`` gives back the one-mass model with ``m + M_p``;
+``mount_stiffness = 0`` (the default) *is* the one-mass model, computed exactly as before.
+
 Two representations:
 
 * **exact**: :func:`k_eff`, :func:`transmissibility`, :func:`transmissibility_complex`,
@@ -65,10 +78,31 @@ DEFAULT_BAND: tuple[float, float] = (2 * math.pi * 0.5 / 10**2.5, 2 * math.pi * 
 
 
 def _coefficients(p: ParameterSet) -> tuple[float, float, float, float]:
-    """``(m, k, b_n, a)`` of the linearised rig (SI)."""
+    """``(m, k, b_n, a)`` of the linearised rig (SI); ``m`` is the one-mass moving mass."""
     if not isinstance(p, ParameterSet):
         raise ValueError(f"p: expected a ParameterSet, got {type(p).__name__}")
     return (p.rig.moving_mass, spring.static_stiffness(p), p.rubber.b * p.rig.n_springs, p.rubber.alpha)
+
+
+def _mount(p: ParameterSet) -> tuple[float, float, float, float] | None:
+    """``(M_p, m, k_c, c_c)`` of a compliant mount, or None for the one-mass model."""
+    rig = p.rig
+    if not rig.has_mount:
+        return None
+    return rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
+
+
+def _platform_payload(p: ParameterSet, w: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Complex platform and payload transmissibility at angular frequencies ``w``."""
+    mt = _mount(p)
+    if mt is None:
+        T = K / (K - p.rig.moving_mass * w**2)
+        return T, T
+    Mp, m, kc, cc = mt
+    Zc = kc + 1j * w * cc
+    D = Zc - m * w**2
+    T = K * D / ((K - Mp * w**2) * D - m * w**2 * Zc)
+    return T, T * Zc / D
 
 
 def _freq(name: str, values) -> np.ndarray:
@@ -101,8 +135,12 @@ def k_eff(p: ParameterSet, omega) -> np.ndarray:
     return k + b * fractional.fractional_response(a, w)
 
 
-def transmissibility_complex(p: ParameterSet, freq_hz) -> np.ndarray:
+def transmissibility_complex(p: ParameterSet, freq_hz, output: Literal["platform", "payload"] = "platform"
+                             ) -> np.ndarray:
     """Exact complex transmissibility ``T(j w) = k_eff / (k_eff - m w^2)``, ``w = 2 pi f``.
+
+    With a compliant mount (``p.rig.mount_stiffness > 0``) the platform (sensor) response
+    ``K / (K - M_p w^2 - m w^2 H_c)`` of the module doc, or the payload's ``T H_c``.
 
     Parameters
     ----------
@@ -110,19 +148,28 @@ def transmissibility_complex(p: ParameterSet, freq_hz) -> np.ndarray:
         Operating point (payload, pressure) and spring/rubber parameters.
     freq_hz : array_like
         Frequencies (Hz), ``>= 0``.
+    output : {'platform', 'payload'}
+        Whose motion over the base motion: the platform's (the sensor, Eq 28; default) or the
+        payload's. Identical without a mount.
 
     Returns
     -------
     numpy.ndarray of complex
-        Platform motion over base motion (displacement, velocity or acceleration).
+        Platform (or payload) motion over base motion (displacement, velocity or acceleration).
     """
+    if output not in ("platform", "payload"):
+        raise ValueError(f"output: {output!r} is not allowed; allowed 'platform', 'payload'")
     m, _, _, _ = _coefficients(p)
     w = 2 * math.pi * _freq("freq_hz", freq_hz)
     K = k_eff(p, w)
-    return K / (K - m * w**2)
+    if _mount(p) is None:
+        return K / (K - m * w**2)
+    T, Tp = _platform_payload(p, w, K)
+    return T if output == "platform" else Tp
 
 
-def transmissibility(p: ParameterSet, freq_hz) -> np.ndarray:
+def transmissibility(p: ParameterSet, freq_hz, output: Literal["platform", "payload"] = "platform"
+                     ) -> np.ndarray:
     """Exact transmissibility modulus ``|T(j 2 pi f)|`` (a ratio, not %), Eq 28 for the linear rig.
 
     Parameters
@@ -131,13 +178,16 @@ def transmissibility(p: ParameterSet, freq_hz) -> np.ndarray:
         Operating point (payload, pressure) and spring/rubber parameters.
     freq_hz : array_like
         Frequencies (Hz), ``>= 0``.
+    output : {'platform', 'payload'}
+        The platform's (sensor, default) or the payload's motion; see
+        :func:`transmissibility_complex`.
 
     Returns
     -------
     numpy.ndarray
         1-D, ``|T|`` per frequency; see :func:`transmissibility_complex`.
     """
-    return np.abs(transmissibility_complex(p, freq_hz))
+    return np.abs(transmissibility_complex(p, freq_hz, output))
 
 
 def frd(p: ParameterSet, freq_hz) -> control.FrequencyResponseData:
@@ -163,6 +213,13 @@ def frd(p: ParameterSet, freq_hz) -> control.FrequencyResponseData:
 def natural_frequency_hz(p: ParameterSet) -> float:
     """Undamped natural frequency ``sqrt(k/m) / (2 pi)`` (Hz), Eq 26-27 (= ``spring.natural_frequency``).
 
+    With a compliant mount the rig has two undamped modes, the roots of
+    ``(k - M_p w^2 + k_c)(k_c - m w^2) = k_c^2``; this returns the lower one, the
+    **suspension mode** (platform and payload in phase on the spring, the mode the paper's
+    Eq 26 describes; it tends to ``sqrt(k/(M_p + m))`` as ``k_c -> inf``). The upper one is
+    the mount mode (payload against platform). ``spring.natural_frequency`` keeps the
+    one-mass value.
+
     Parameters
     ----------
     p : ParameterSet
@@ -172,7 +229,18 @@ def natural_frequency_hz(p: ParameterSet) -> float:
     -------
     float
     """
-    return spring.natural_frequency(p)
+    mt = _mount(p) if isinstance(p, ParameterSet) else None
+    if mt is None:
+        return spring.natural_frequency(p)
+    Mp, m, kc, _ = mt
+    k = spring.static_stiffness(p)
+    if Mp <= 0:  # massless platform: the spring and the mount in series carry the payload
+        return math.sqrt(k * kc / (k + kc) / m) / (2 * math.pi)
+    # Mp m w^4 - (Mp kc + m (k + kc)) w^2 + k kc = 0, lower root (stable form)
+    B = Mp * kc + m * (k + kc)
+    disc = math.sqrt(max(B * B - 4.0 * Mp * m * k * kc, 0.0))
+    w2 = 2.0 * k * kc / (B + disc)
+    return math.sqrt(w2) / (2 * math.pi)
 
 
 def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000.0) -> float:
@@ -182,6 +250,11 @@ def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000
     root of ``g(w) = m w^2 - 2 Re k_eff`` is found with Brent's method on the exact response.
     For ``0 < a < 2``, ``g(w) / w^a`` is increasing, so there is at most one crossing.
     (Without damping it is ``sqrt(2) f_n``.)
+
+    With a compliant mount ``|T|`` of the platform may cross 1 more than once (near the mount
+    mode); ``ln |T|`` is then tabulated on 400 log-spaced points of the bracket and the last
+    downward crossing (above which ``|T| < 1`` up to ``f_hi``) is refined with Brent's method
+    on the exact response. It lies above the suspension mode of :func:`natural_frequency_hz`.
 
     Parameters
     ----------
@@ -200,6 +273,8 @@ def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000
     if not f_hi > f_lo:
         raise ValueError(f"f_hi: {f_hi:g} Hz must exceed f_lo = {f_lo:g} Hz; allowed (f_lo, inf)")
     m, _, _, _ = _coefficients(p)
+    if _mount(p) is not None:
+        return _crossing_mount(p, f_lo, f_hi)
 
     def g(log_f: float) -> float:
         w = 2 * math.pi * math.exp(log_f)
@@ -211,6 +286,21 @@ def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000
     if g(hi) <= 0:
         raise ValueError(f"f_hi: |T| >= 1 up to {f_hi:g} Hz; allowed a higher f_hi")
     return math.exp(scipy.optimize.brentq(g, lo, hi, xtol=1e-14, rtol=1e-13))
+
+
+def _crossing_mount(p: ParameterSet, f_lo: float, f_hi: float) -> float:
+    def g(log_f: float) -> float:
+        return float(np.log(transmissibility(p, [math.exp(log_f)])[0]))
+
+    lo, hi = math.log(f_lo), math.log(f_hi)
+    x = np.linspace(lo, hi, 400)
+    y = np.log(transmissibility(p, np.exp(x)))
+    if y[0] < 0 and np.all(y < 0):
+        raise ValueError(f"f_lo: |T| < 1 already at {f_lo:g} Hz; allowed a lower f_lo")
+    if y[-1] >= 0:
+        raise ValueError(f"f_hi: |T| >= 1 up to {f_hi:g} Hz; allowed a higher f_hi")
+    k = int(np.flatnonzero(y >= 0)[-1])
+    return math.exp(scipy.optimize.brentq(g, x[k], x[k + 1], xtol=1e-14, rtol=1e-13))
 
 
 # --------------------------------------------------------------------------------------------
@@ -277,6 +367,13 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     acceleration (m/s^2) and spring deflection (m). ``v / v_b`` is the transmissibility
     ``T(s)``, as is ``x / x_b``.
 
+    With a compliant mount (``p.rig.mount_stiffness > 0``) the platform mass is
+    ``M_p = platform_mass`` (must be > 0) and two states follow the filter's: ``'q'``, the
+    payload displacement relative to the platform (m, 0 at static equilibrium), and
+    ``'v_p'``, the payload velocity (m/s): ``M_p v' = k z + b_n D^a z + k_c q + c_c (v_p - v)
+    + F``, ``q' = v_p - v``, ``m v_p' = -k_c q - c_c (v_p - v)``; a fourth output ``'v_p'``
+    is added. Without a mount the system is exactly the one-mass model above.
+
     Parameters
     ----------
     p : ParameterSet
@@ -299,6 +396,12 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     control.StateSpace
     """
     m, k, b, a = _coefficients(p)
+    mt = _mount(p)
+    if mt is not None:
+        if mt[0] <= 0:
+            raise ValueError("p: rig.platform_mass must be > 0 for a rational model with a compliant mount "
+                             "(rig.mount_stiffness > 0); allowed (0, 1000] kg")
+        m = mt[0]
     if b == 0.0:
         Af, Bf, Cf, Df = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
         kint = 0
@@ -306,7 +409,7 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
         Af, Bf, Cf, Df = _filter_ss(zf, pf, gf)
     nf = Af.shape[0]
-    n = 2 + nf
+    n = 2 + nf + (2 if mt is not None else 0)
     A = np.zeros((n, n))
     B = np.zeros((n, 2))
     # rows: z, v, xi; e = filter input: z (a < 1) or z' = v_b - v (a >= 1)
@@ -321,25 +424,39 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         e_state = np.zeros(n)
         e_state[1] = -1.0
         e_in = np.array([1.0, 0.0])
-    A[2:, :] = Bf @ e_state[None, :]
-    A[2:, 2:] += Af
-    B[2:, :] = Bf @ e_in[None, :]
+    fs = slice(2, 2 + nf)
+    A[fs, :] = Bf @ e_state[None, :]
+    A[fs, fs] += Af
+    B[fs, :] = Bf @ e_in[None, :]
     frac_state = np.zeros(n)
-    frac_state[2:] = Cf[0]
+    frac_state[fs] = Cf[0]
     frac_state += Df[0, 0] * e_state
     frac_in = Df[0, 0] * e_in
     acc_state = (b * frac_state) / m
     acc_state[0] += k / m
     acc_in = (b * frac_in) / m + np.array([0.0, 1.0 / m])
+    outputs = ["v", "acc", "z"]
+    states = ["z", "v"] + [f"xi{i}" for i in range(nf)]
+    if mt is not None:
+        _, mpay, kc, cc = mt
+        iq, ivp = n - 2, n - 1
+        acc_state[iq] += kc / m
+        acc_state[ivp] += cc / m
+        acc_state[1] -= cc / m
+        A[iq, ivp], A[iq, 1] = 1.0, -1.0
+        A[ivp, iq], A[ivp, ivp], A[ivp, 1] = -kc / mpay, -cc / mpay, cc / mpay
+        outputs.append("v_p")
+        states += ["q", "v_p"]
     A[1, :] = acc_state
     B[1, :] = acc_in
-    C = np.zeros((3, n))
-    D = np.zeros((3, 2))
+    C = np.zeros((len(outputs), n))
+    D = np.zeros((len(outputs), 2))
     C[0, 1] = 1.0
     C[1, :] = acc_state
     D[1, :] = acc_in
     C[2, 0] = 1.0
-    states = ["z", "v"] + [f"xi{i}" for i in range(nf)]
+    if mt is not None:
+        C[3, n - 1] = 1.0
     scaling = np.ones(n)
     if balance:
         _, S = scipy.linalg.matrix_balance(A, permute=False, separate=True)
@@ -348,7 +465,7 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         B = B / scaling[:, None]
         C = C * scaling[None, :]
         states = [f"{name}_s" for name in states]
-    sys = control.ss(A, B, C, D, inputs=["v_b", "F"], outputs=["v", "acc", "z"], states=states,
+    sys = control.ss(A, B, C, D, inputs=["v_b", "F"], outputs=outputs, states=states,
                      name="rig_plant")
     sys.state_scaling = scaling
     return sys
@@ -361,7 +478,7 @@ def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     """Rational transmissibility ``T(s)`` as a SISO :class:`control.StateSpace`.
 
     The ``v_b -> v`` channel of :func:`plant_model` (same states: ``z``, ``v``, filter
-    cascade). The realisation is minimal for ``b > 0`` (distinct real filter poles and zeros,
+    cascade, and ``q``, ``v_p`` with a compliant mount). The realisation is minimal for ``b > 0`` (distinct real filter poles and zeros,
     none shared with the mass) and built section by section instead of from polynomial
     coefficients, which keeps it well-conditioned for LQR/H-infinity design; ``balance=True``
     additionally applies the exact diagonal scaling of :func:`plant_model`.
@@ -399,6 +516,8 @@ def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     ``s^a`` is replaced by ``s^floor(a) N(s)/D(s)`` (:func:`pneustudy.fractional.oustaloup` with ``2
     order + 1`` zero/pole pairs, or :func:`pneustudy.fractional.matsuda` with ``order`` pairs), so
     ``T = (k D + b_n s^floor(a) N) / (m s^2 D + k D + b_n s^floor(a) N)``.
+    With a compliant mount, ``T = K (Z_c + m s^2) / ((K + M_p s^2)(Z_c + m s^2) + m s^2 Z_c)``
+    with ``Z_c = k_c + c_c s`` (module doc), multiplied out over ``D``.
     With the defaults the modulus agrees with :func:`transmissibility` within 1 % over
     0.5-200 Hz (measured 0.55 %); ``approx='matsuda'`` needs ``order >= 12`` for that
     (measured 1.0 % at 10 pairs, 0.33 % at 12).
@@ -420,12 +539,24 @@ def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         Input ``'x_b'``, output ``'x'``.
     """
     m, k, b, a = _coefficients(p)
-    if b == 0.0:
+    mt = _mount(p)
+    if b == 0.0 and mt is None:
         return control.tf([k], [m, 0.0, k], inputs="x_b", outputs="x", name="T_tf")
-    zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
-    Nf = gf * np.real(np.poly(zf)) if len(zf) else np.array([gf])
-    Df = np.real(np.poly(pf)) if len(pf) else np.array([1.0])
+    if b == 0.0:
+        Nf, Df, kint = np.array([0.0]), np.array([1.0]), 0
+    else:
+        zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
+        Nf = gf * np.real(np.poly(zf)) if len(zf) else np.array([gf])
+        Df = np.real(np.poly(pf)) if len(pf) else np.array([1.0])
     damp = b * np.concatenate([Nf, np.zeros(kint)])
     num = np.polyadd(k * Df, damp)
-    den = np.polyadd(np.polymul([m, 0.0, 0.0], Df), num)
-    return control.tf(num, den, inputs="x_b", outputs="x", name="T_tf")
+    if mt is None:
+        den = np.polyadd(np.polymul([m, 0.0, 0.0], Df), num)
+        return control.tf(num, den, inputs="x_b", outputs="x", name="T_tf")
+    Mp, mpay, kc, cc = mt
+    Zc = np.array([cc, kc])
+    Dc = np.polyadd([mpay, 0.0, 0.0], Zc)                       # Z_c + m s^2
+    num_t = np.polymul(num, Dc)                                  # K D (Z_c + m s^2)
+    den = np.polyadd(np.polymul(np.polyadd(num, np.polymul([Mp, 0.0, 0.0], Df)), Dc),
+                     np.polymul(np.polymul([mpay, 0.0, 0.0], Zc), Df))
+    return control.tf(num_t, den, inputs="x_b", outputs="x", name="T_tf")

@@ -105,6 +105,10 @@ SPECS: dict[str, dict[str, FieldSpec]] = {
         "friction": _spec("-", 0, 1, "friction coefficient f of one linear bearing (Eq 19)"),
         "support_stiffness": _spec("N/m", 0, INF, "stiffness of a parallel path bogie-platform"),
         "n_springs": _spec("-", 1, 2, "number of pneumatic springs in parallel (1 or 2)"),
+        "mount_stiffness": _spec("N/m", 0, INF, "stiffness of the payload's mount on the platform (0: rigid, "
+                                 "the payload moves with the platform)"),
+        "mount_damping_ratio": _spec("-", 0, 2, "damping ratio of the payload on its mount, "
+                                     "c_c / (2 sqrt(k_c m0))"),
     },
     "excitation": {
         "frequency": _spec("Hz", 0, 1e5, "excitation frequency", lo_open=True),
@@ -279,6 +283,16 @@ class Rig(_Section):
         Stiffness of a parallel path between bogie and platform (N/m).
     n_springs : float
         Number of pneumatic springs in parallel, 1 or 2.
+    mount_stiffness : float
+        Stiffness ``k_c`` of a compliant mount between the payload and the platform (N/m).
+        0 (the default) means a rigid mount: the payload moves with the platform and the rig
+        is the one-mass model of the paper (moving mass ``payload + platform_mass``). With
+        ``k_c > 0`` the payload is a second mass on the mount, the platform (mass
+        ``platform_mass``, carrying the sensor) rides on the spring.
+    mount_damping_ratio : float
+        Damping ratio ``zeta_c`` of the payload on its mount, in [0, 2]; the mount's viscous
+        coefficient is ``c_c = 2 zeta_c sqrt(k_c m0)`` (N s/m) with the payload ``m0``.
+        Ignored for a rigid mount.
     """
 
     payload: float = 10.0
@@ -286,6 +300,8 @@ class Rig(_Section):
     friction: float = 0.0
     support_stiffness: float = 0.0
     n_springs: float = 1
+    mount_stiffness: float = 0.0
+    mount_damping_ratio: float = 0.0
     _section = "rig"
 
     def _check_consistency(self) -> None:
@@ -298,6 +314,19 @@ class Rig(_Section):
     def moving_mass(self) -> float:
         """Mass carried by the spring, payload + platform (kg)."""
         return self.payload + self.platform_mass
+
+    @property
+    def has_mount(self) -> bool:
+        """Whether the payload is a second mass on a compliant mount (``mount_stiffness > 0``
+        and a payload > 0); False means the one-mass model."""
+        return self.mount_stiffness > 0 and self.payload > 0
+
+    @property
+    def mount_damping(self) -> float:
+        """Viscous coefficient of the mount ``c_c = 2 zeta_c sqrt(k_c m0)`` (N s/m); 0 if rigid."""
+        if not self.has_mount:
+            return 0.0
+        return 2.0 * self.mount_damping_ratio * math.sqrt(self.mount_stiffness * self.payload)
 
 
 @dataclass(frozen=True)
