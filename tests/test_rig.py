@@ -86,3 +86,23 @@ def test_guards_name_what_and_when(p):
 def test_bad_model_options(p, kw, needle):
     with pytest.raises(ValueError, match=needle):
         RigModel.from_params(p, **kw)
+
+
+def test_mount_forces_and_derivative():
+    from pneustudy import params, units
+    from pneustudy.rig import RigModel, derivative, equilibrium, forces
+
+    q = params.load("adopted").operating_point(mass_kg=50, pressure_bar=2.0)
+    m = RigModel.from_params(q)
+    assert m.has_mount and m.m_plat == q.rig.platform_mass and m.m == q.rig.moving_mass
+    assert m.c_mount == pytest.approx(2 * q.rig.mount_damping_ratio * np.sqrt(q.rig.mount_stiffness * 50))
+    f = forces(m, 0.0, 0.0, 0.0, 0.0)
+    assert float(f["F_mount"]) == pytest.approx(-50 * units.G)      # the sagged mount passes the weight on
+    assert float(f["total"]) == pytest.approx(0.0, abs=1e-9)
+    d = derivative(m, np.array([0.0, 0.0, m.q_static, 0.0]), 0.0, 0.0, 0.0)
+    assert np.allclose(d, 0.0, atol=1e-9)
+    d = derivative(m, np.array([0.0, 0.0, m.q_static + 1e-4, 0.0]), 0.0, 0.0, 0.0)
+    assert d[1] == pytest.approx(m.k_mount * 1e-4 / m.m_platform) and d[3] == pytest.approx(-m.k_mount * 1e-4 / 50)
+    assert equilibrium(m)["q_mount"] == m.q_static
+    rigid = RigModel.from_params(q.with_values({"rig.mount_stiffness": 0.0}))
+    assert not rigid.has_mount and rigid.m_plat == rigid.m and float(forces(rigid, 0, 0, 0, 0)["F_mount"]) == 0.0

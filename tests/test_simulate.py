@@ -249,3 +249,108 @@ def test_exponential_sum_weights_are_accurate():
 def test_bad_input_raises_value_error_naming_the_argument(p, call, needle):
     with pytest.raises(ValueError, match=needle):
         call(p)
+
+
+# ---------------------------------------------------------------------------- compliant mount
+
+@pytest.fixture(scope="module")
+def pa():
+    """The adopted set: payload on a compliant mount on a 2.2 kg platform."""
+    q = params.load("adopted")
+    assert q.rig.has_mount
+    return q
+
+
+@pytest.mark.parametrize("f, m", [(3.0, 10), (7.0, 10), (10.0, 10), (40.0, 10), (100.0, 10), (40.0, 50), (100.0, 50)])
+def test_mount_halving_the_step_changes_T_below_half_a_percent(pa, f, m):
+    q = pa.operating_point(mass_kg=m, pressure_bar=1.2)
+    a = S.simulate(q, f, timeseries=False).summary
+    _, nper, _ = S.time_grid(f)
+    b = S.simulate(q, f, steps_per_period=2 * nper, timeseries=False).summary
+    assert a["settled"] and b["settled"]
+    assert abs(b["T_pct"] / a["T_pct"] - 1) < 0.005
+    assert abs(b["v_payload_peak_mps"] / a["v_payload_peak_mps"] - 1) < 0.005
+
+
+MOUNT_SUBSET = [(3, 10, 1.2), (7, 10, 1.2), (40, 10, 2.0), (40, 50, 1.2), (100, 50, 2.0), (20, 30, 1.6)]
+
+
+def test_mount_fast_matches_full_memory_reference(pa):
+    for f, m, bar in MOUNT_SUBSET:
+        q = pa.operating_point(mass_kg=m, pressure_bar=bar)
+        dur = 2.0 if f < 10 else 0.5
+        fast = S.simulate(q, f, duration=dur)
+        ref = S.simulate(q, f, duration=dur, method="reference")
+        assert abs(fast.summary["T_pct"] / ref.summary["T_pct"] - 1) < 1e-3, (f, m, bar)
+        assert abs(fast.summary["v_payload_peak_mps"] / ref.summary["v_payload_peak_mps"] - 1) < 1e-3
+        scale = np.max(np.abs(ref.timeseries["vp"]))
+        assert np.max(np.abs(fast.timeseries["vp"] - ref.timeseries["vp"])) < 1e-3 * scale
+
+
+@pytest.mark.parametrize("f", [10.0, 20.0, 40.0, 70.0, 100.0])
+@pytest.mark.parametrize("m", [10.0, 50.0])
+def test_mount_small_amplitude_frictionless_matches_linear_model(pa, f, m):
+    q = pa.operating_point(mass_kg=m, pressure_bar=1.2).with_values(
+        {"rig.friction": 0.0, "excitation.amplitude": 0.2e-3})
+    s = S.simulate(q, f, timeseries=False).summary
+    T_lin = 100 * float(linear.transmissibility(q, [f])[0])
+    assert abs(s["T_pct"] / T_lin - 1) < 0.02
+    # the payload's forced motion above its mount mode is small beside the ringing of the
+    # (10 % damped) mount mode, which the RMS-based window does not wait out: its peak is
+    # compared over the last 10 periods of a 3 s run
+    ts = S.simulate(q, f, duration=3.0).timeseries
+    vp = ts["vp"].to_numpy()[ts["t"].to_numpy() > 3.0 - 10 / f]
+    vp_lin = float(linear.transmissibility(q, [f], "payload")[0]) * 2 * math.pi * f * 0.2e-3
+    assert abs(np.max(np.abs(vp)) / vp_lin - 1) < 0.02
+
+
+def test_mount_payload_decouples_above_its_resonance(pa):
+    # 50 kg on 172 kN/m: mount mode near 9 Hz; at 100 Hz the payload barely moves
+    q = pa.operating_point(mass_kg=50, pressure_bar=1.2)
+    s = S.simulate(q, 100.0, timeseries=False).summary
+    assert s["v_payload_peak_mps"] < 0.2 * s["v_platform_peak_mps"]
+    r = S.simulate(pa.with_values({"rig.mount_stiffness": 0.0}), 100.0, timeseries=False).summary
+    assert r["v_payload_peak_mps"] == r["v_platform_peak_mps"]
+
+
+def test_mount_rests_on_its_static_sag(pa):
+    q = pa.operating_point(mass_kg=50, pressure_bar=2.0).with_values({"excitation.amplitude": 1e-9})
+    r = S.simulate(q, 20.0, duration=0.2)
+    m = r.model
+    assert m.has_mount and m.q_static == pytest.approx(-50 * 9.81 / q.rig.mount_stiffness, rel=1e-3)
+    assert np.allclose(r.timeseries["q"], m.q_static, atol=1e-9)
+    assert np.max(np.abs(r.timeseries["vp"])) < 1e-6
+
+
+def test_mount_sweep_equals_simulate(pa):
+    df = S.sweep([7.0, 100.0], [10.0, 50.0], [1.2], params=pa, progress=False)
+    for _, row in df.iterrows():
+        q = pa.operating_point(mass_kg=row.mass_kg, pressure_bar=row.pressure_bar)
+        s = S.simulate(q, row.freq_hz, timeseries=False).summary
+        assert row.T_pct == pytest.approx(s["T_pct"], rel=1e-12)
+        assert row.v_payload_peak_mps == pytest.approx(s["v_payload_peak_mps"], rel=1e-12)
+    lin = S.sweep([7.0, 100.0], [10.0, 50.0], [1.2], params=pa, model="linear", progress=False)
+    assert lin["v_payload_peak_mps"].notna().all()
+
+
+def test_mount_stepper_reproduces_simulate(pa):
+    q = pa.operating_point(mass_kg=50, pressure_bar=2.0)
+    r = S.simulate(q, 40.0, duration=0.4)
+    ts = r.timeseries
+    st = S.RigStepper(q, r.summary["dt_s"], horizon=len(ts))
+    assert st.state_fields[-2:] == ("q", "vp")
+    v, vp = np.empty(len(ts)), np.empty(len(ts))
+    v[0], vp[0] = st.v0, st.vp
+    xi, vi = ts.Xi.to_numpy(), ts.vi.to_numpy()
+    for k in range(1, len(ts)):
+        out = st.step(xi[k], vi[k])
+        v[k], vp[k] = out[1], out[8]
+    assert np.max(np.abs(v - ts.v0.to_numpy())) < 1e-6 * np.max(np.abs(v))
+    assert np.max(np.abs(vp - ts.vp.to_numpy())) < 1e-6 * np.max(np.abs(vp))
+    st.reset()
+    assert st.state["q"] == pytest.approx(r.model.q_static)
+
+
+def test_mount_on_a_massless_platform_is_refused(pa):
+    with pytest.raises(ValueError, match="^rig.platform_mass"):
+        S.simulate(pa.with_values({"rig.platform_mass": 0.0}), 40.0)

@@ -6,6 +6,11 @@ second-order weighted shifted Grunwald-Letnikov weights, see there), but the fra
 history ``sum_{j=1}^{n+1} w_j z_{n+1-j}`` is one full-length vector dot product per step:
 O(N) work per step, O(N^2) per run, no approximation. It exists to check the fast kernel
 and to time it against (``benchmarks/bench_simulate.py``); it is deliberately simple.
+
+With a compliant mount (``model.has_mount``) the payload's linear trapezoidal step is
+eliminated as in the kernel (:mod:`pneustudy.simulate`, "Compliant mount"): the mount's
+impulse on the platform is affine in the platform's new velocity and enters the same
+scalar solve.
 """
 
 from __future__ import annotations
@@ -28,16 +33,19 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
 
     ``xi, vi`` are the bogie displacement and velocity at the ``nsteps + 1`` sample times,
     ``u`` the actuator force per step (zero-order hold). Returns ``(ts, status, step)`` with
-    ``ts`` of shape (7, nsteps + 1): X0, v0, z, F_gas, F_rubber, F_friction, P.
+    ``ts`` of shape (7, nsteps + 1): X0, v0, z, F_gas, F_rubber, F_friction, P; with a
+    compliant mount (9, nsteps + 1), also the mount deflection q and the payload velocity vp.
     """
     args = model._spring_args()
-    m, Ff = model.m, model.F_fric
+    m, Ff = model.m_plat, model.F_fric
+    mount = model.has_mount
+    m0, kc, cc = model.m0, model.k_mount, model.c_mount
     Bh = model.n * model.b * h ** (-model.alpha)
     w0 = float(w[0])
     relative = model.friction_on == "relative"
     tanh_model = model.friction_model == "tanh"
     const = model.F_pre - m * model.g
-    ts = np.zeros((7, nsteps + 1))
+    ts = np.zeros((9 if mount else 7, nsteps + 1))
     z = np.zeros(nsteps + 1)
 
     def smooth(zv: float, v: float, vi1: float, hist: float):
@@ -64,21 +72,43 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
     st = check(z[0], vn, P)
     if st != OK:
         return ts, st, 0
-    ts[:, 0] = (Xn, vn, z[0], Fg, Frub, 0.0, P)
     hh = 0.5 * h
+    qn, vpn, Fmn = (-m0 * model.g / kc, vn, m0 * model.g) if mount else (0.0, vn, 0.0)
+    ts[:7, 0] = (Xn, vn, z[0], Fg, Frub, 0.0, P)
+    if mount:
+        ts[7:, 0] = (qn, vpn)
     kstat = model.k_support + Bh * w0
+
+    def store(k: int, row: tuple, v1: float) -> None:
+        """Finish the payload's step from the platform's new velocity and record sample k."""
+        nonlocal qn, vpn, Fmn
+        ts[:7, k] = row
+        if mount:
+            r1 = (R0 - m0 * v1) / Mr
+            qn, vpn, Fmn = qn + hh * (rn + r1), v1 + r1, A0 - Cm * r1
+            ts[7:, k] = (qn, vpn)
+
     for n in range(nsteps):
         hist = float(np.dot(w[1:n + 2], z[n::-1]))
         xi1, vi1 = float(xi[n + 1]), float(vi[n + 1])
         un = 0.0 if u is None else float(u[n])
         vref = vi1 if relative else 0.0
         base = Xn + hh * vn - xi1
+        c1 = dm = 0.0
+        if mount:  # payload: m0 (vp1 - vpn) = h/2 (Fm_n + Fm_1) - h m0 g, Fm = -kc q - cc (vp - v)
+            rn = vpn - vn
+            A0 = -kc * (qn + hh * rn)
+            Cm = kc * hh + cc
+            Mr = m0 + hh * Cm
+            R0 = hh * (Fmn + A0) - h * m0 * model.g + m0 * vpn
+            c1 = hh * (-Fmn - A0 + Cm * R0 / Mr)
+            dm = hh * Cm * m0 / Mr
 
         def G(v: float):
             zv = base + hh * v
             Fs, Fg, Frub, dS, P = smooth(zv, v, vi1, hist)
-            g = m * (v - vn) - hh * (Fn + Fs) - h * un
-            dg = m + hh * (hh * (kstat - dS) + model.c_inlet)
+            g = m * (v - vn) - hh * (Fn + Fs) - h * un - c1 + dm * v
+            dg = m + dm + hh * (hh * (kstat - dS) + model.c_inlet)
             return g, dg, Fs, Fg, Frub, P, dS
 
         g, dg, Fs, Fg, Frub, P, dS = G(vref)
@@ -94,7 +124,7 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
                     return ts, st, n + 1
                 Xn, vn, Fn = zv + xi1, v, Fs
                 z[n + 1] = zv
-                ts[:, n + 1] = (Xn, vn, zv, Fg, Frub, Fc, P)
+                store(n + 1, (Xn, vn, zv, Fg, Frub, Fc, P), v)
                 continue
             target = h * Ff if g > 0 else -h * Ff
         v = vn if (tanh_model and Ff > 0) else vref - (g - target) / dg
@@ -136,5 +166,7 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
             return ts, st, n + 1
         Xn, vn, Fn = zv + xi1, v, Fs
         z[n + 1] = zv
-        ts[:, n + 1] = (Xn, vn, zv, Fg, Frub, Fc, P)
+        store(n + 1, (Xn, vn, zv, Fg, Frub, Fc, P), v)
+        if mount and not (math.isfinite(qn) and math.isfinite(vpn)):
+            return ts, NONFINITE, n + 1
     return ts, OK, nsteps

@@ -31,6 +31,20 @@ The platform equation (Eq 18, 25), with ``m = rig.moving_mass`` and ``n = rig.n_
   zero velocity while the other forces stay within ``2 f m0 g``); ``"tanh"`` smooths it as
   ``-2 f m0 g tanh(v / v_smooth)``.
 * ``c_in``: optional linear inlet damping (Eq 24), default 0 as in the paper.
+* **Compliant mount** (``rig.mount_stiffness = k_c > 0``, the study's adopted two-mass
+  model): the payload ``m0`` is a second body on a mount of stiffness ``k_c`` and viscous
+  coefficient ``c_c = 2 zeta_c sqrt(k_c m0)`` on the platform, whose own mass
+  ``M_p = rig.platform_mass`` (> 0) replaces ``m`` in Eq 25, and the sensor is on the
+  platform. With ``q`` the payload displacement relative to the platform, measured from the
+  unloaded mount, and ``v_p`` the payload velocity::
+
+      M_p X0'' = (right-hand side of Eq 25 with M_p g) + k_c q + c_c (v_p - X0')
+      m0 v_p'  = -k_c q - c_c (v_p - X0') - m0 g,        q' = v_p - X0'
+
+  Gravity acts on both bodies; at rest the mount sags ``q = -m0 g / k_c`` and passes the
+  payload's weight to the platform, so ``F_pre`` is the same as for a rigid mount. Friction
+  (Eq 19) is still ``2 f m0 g`` on the platform velocity (the bearings carry the payload's
+  weight through the platform). ``rig.mount_stiffness = 0`` is the one-mass rig above.
 * ``F_pre``: the constant force of the rig's supports that makes ``z = 0`` the static
   equilibrium, ``F_pre = spring.static_imbalance(p)`` (``start="balanced"``, default). With
   ``start="settle"`` ``F_pre = 0`` and the platform is released from rest at ``H = L2``, so the
@@ -76,7 +90,8 @@ class RigModel:
     Attributes
     ----------
     m, m0 : float
-        Moving mass (payload + platform) and payload (kg); ``m0`` enters Eq 19 only.
+        Moving mass (payload + platform) and payload (kg); ``m0`` enters Eq 19 (and is the
+        mounted body with a compliant mount).
     n : float
         Number of springs in parallel.
     L2, A_ef : float
@@ -103,6 +118,11 @@ class RigModel:
         Velocity scale of the tanh friction (m/s).
     start : str
         ``'balanced'`` or ``'settle'``.
+    k_mount, c_mount : float
+        Stiffness (N/m) and viscous coefficient (N s/m) of the payload's mount; ``k_mount = 0``
+        is a rigid mount (one-mass rig).
+    m_platform : float
+        The platform's own mass (kg): the mass of Eq 25 when the mount is compliant.
     """
 
     m: float
@@ -132,6 +152,24 @@ class RigModel:
     friction_model: str = "coulomb"
     v_smooth: float = 1e-3
     start: str = "balanced"
+    k_mount: float = 0.0
+    c_mount: float = 0.0
+    m_platform: float = 0.0
+
+    @property
+    def has_mount(self) -> bool:
+        """Whether the payload rides on a compliant mount (a second degree of freedom)."""
+        return self.k_mount > 0.0
+
+    @property
+    def m_plat(self) -> float:
+        """Mass in the platform equation (kg): ``m_platform`` with a compliant mount, else ``m``."""
+        return self.m_platform if self.has_mount else self.m
+
+    @property
+    def q_static(self) -> float:
+        """Static mount deflection ``-m0 g / k_mount`` (m); 0 for a rigid mount."""
+        return -self.m0 * self.g / self.k_mount if self.has_mount else 0.0
 
     @classmethod
     def from_params(cls, p: ParameterSet, *, start: Literal["balanced", "settle"] = "balanced",
@@ -163,6 +201,12 @@ class RigModel:
         Returns
         -------
         RigModel
+
+        Raises
+        ------
+        ValueError
+            Bad option, or a compliant mount (``rig.mount_stiffness > 0``) on a massless
+            platform (``rig.platform_mass = 0``), which the simulator cannot integrate.
         """
         if start not in STARTS:
             raise ValueError(f"start: {start!r} is not allowed; allowed: {', '.join(STARTS)}")
@@ -182,6 +226,10 @@ class RigModel:
         c2 = ((geom.D1 - geom.dm) / 2.0) ** 2
         C = rub.E * rub.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm / math.log(1.0 / e2)
         F_pre = float(spring.static_imbalance(p, g=g)) if start == "balanced" else 0.0
+        if rig.has_mount and rig.platform_mass <= 0:
+            raise ValueError("rig.platform_mass: must be > 0 with a compliant mount (rig.mount_stiffness > 0) "
+                             "in the simulator; allowed (0, 1000] kg")
+        k_mount = rig.mount_stiffness if rig.has_mount else 0.0
         return cls(
             m=rig.moving_mass, m0=rig.payload, n=float(rig.n_springs), L2=geom.L2, A_ef=geom.A_ef,
             V_con=spring.chamber_volume_const(geom), V_slope=spring.volume_slope(geom),
@@ -189,7 +237,8 @@ class RigModel:
             p_atm=gas.p_atm, C_rub=C, c2_rub=c2, h0=rub.h0, b=rub.b, alpha=rub.alpha,
             k_support=rig.support_stiffness, c_inlet=inlet_damping,
             F_fric=2.0 * rig.friction * rig.payload * g, F_pre=F_pre, g=g, H_min=H_min, H_max=H_max,
-            friction_on=friction_on, friction_model=friction_model, v_smooth=v_smooth, start=start)
+            friction_on=friction_on, friction_model=friction_model, v_smooth=v_smooth, start=start,
+            k_mount=k_mount, c_mount=rig.mount_damping, m_platform=rig.platform_mass)
 
     def as_dict(self) -> dict:
         """The fields as a plain dict."""
@@ -284,7 +333,8 @@ def friction_force(model: RigModel, v: float | np.ndarray) -> np.ndarray:
 
 
 def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: float | np.ndarray,
-           frac: float | np.ndarray, u: float | np.ndarray = 0.0) -> dict[str, np.ndarray]:
+           frac: float | np.ndarray, u: float | np.ndarray = 0.0, q: float | np.ndarray | None = None,
+           dq: float | np.ndarray = 0.0) -> dict[str, np.ndarray]:
     """All forces on the platform (N, up positive), Eq 18-25, except that friction is smooth.
 
     Parameters
@@ -299,14 +349,19 @@ def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: f
         by the integrator.
     u : float or array
         Actuator force (N).
+    q, dq : float or array, optional
+        Mount deflection (m, payload relative to platform from the unloaded mount; default its
+        static sag :attr:`RigModel.q_static`) and its rate ``v_p - X0'`` (m/s); used only with
+        a compliant mount.
 
     Returns
     -------
     dict
         ``F_gas``, ``F_rub_el``, ``F_rub_visc`` (``-n b D^a z``), ``F_rubber`` (their sum),
         ``F_support`` (``-k_s z``), ``F_inlet``, ``F_friction`` (Eq 19 with
-        :func:`friction_force`), ``F_pre``, ``F_weight`` (``-m g``), ``u``, ``total`` and
-        ``pressure_abs``.
+        :func:`friction_force`), ``F_pre``, ``F_weight`` (``-m g``, or ``-M_p g`` with a
+        compliant mount), ``F_mount`` (``k_c q + c_c dq``, 0 for a rigid mount), ``u``,
+        ``total`` and ``pressure_abs``.
     """
     Fg, Fr, P = spring_force(model, z)
     visc = -model.n * model.b * np.asarray(frac, dtype=float)
@@ -316,18 +371,26 @@ def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: f
         "F_support": -model.k_support * np.asarray(z, float),
         "F_inlet": -model.c_inlet * np.asarray(dz, float),
         "F_friction": friction_force(model, slide) if model.F_fric > 0 else np.zeros_like(slide),
-        "F_pre": np.full_like(Fg, model.F_pre), "F_weight": np.full_like(Fg, -model.m * model.g),
+        "F_pre": np.full_like(Fg, model.F_pre), "F_weight": np.full_like(Fg, -model.m_plat * model.g),
         "u": np.asarray(u, dtype=float) + 0.0 * Fg,
     }
+    if model.has_mount:
+        qq = model.q_static if q is None else q
+        out["F_mount"] = model.k_mount * np.asarray(qq, float) + model.c_mount * np.asarray(dq, float) + 0.0 * Fg
+    else:
+        out["F_mount"] = np.zeros_like(Fg)
     out["total"] = sum(out[k] for k in ("F_gas", "F_rubber", "F_support", "F_inlet", "F_friction",
-                                        "F_pre", "F_weight", "u"))
+                                        "F_pre", "F_weight", "F_mount", "u"))
     out["pressure_abs"] = P
     return out
 
 
 def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: float,
                u: float = 0.0) -> np.ndarray:
-    """Time derivative of the platform state ``[X0, v0]`` (Eq 25), given the bogie ``xi, vi``.
+    """Time derivative of the rig state ``[X0, v0]`` (Eq 25), given the bogie ``xi, vi``.
+
+    With a compliant mount the state is ``[X0, v0, q, v_p]`` (mount deflection from the
+    unloaded mount, payload velocity) and the derivative ``[X0', v0', q', v_p']``.
 
     ``frac`` is ``D^a z`` at this instant (from the integrator's history). Friction is the
     smooth/sign form of :func:`friction_force`; the integrator's stick-slip treatment is not
@@ -337,7 +400,7 @@ def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: f
     ----------
     model : RigModel
     state : array
-        ``[X0, v0]`` (m, m/s).
+        ``[X0, v0]`` (m, m/s), or ``[X0, v0, q, v_p]`` with a compliant mount.
     xi, vi : float
         Bogie displacement (m) and velocity (m/s).
     frac : float
@@ -348,11 +411,18 @@ def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: f
     Returns
     -------
     numpy.ndarray
-        ``[X0', v0']``.
+        ``[X0', v0']`` (or ``[X0', v0', q', v_p']``).
     """
     X0, v0 = float(state[0]), float(state[1])
-    f = forces(model, X0 - xi, v0 - vi, v0, frac, u)
-    return np.array([v0, float(f["total"]) / model.m])
+    if not model.has_mount:
+        f = forces(model, X0 - xi, v0 - vi, v0, frac, u)
+        return np.array([v0, float(f["total"]) / model.m])
+    if len(state) != 4:
+        raise ValueError(f"state: expected [X0, v0, q, v_p] with a compliant mount, got {len(state)} values")
+    q, vp = float(state[2]), float(state[3])
+    f = forces(model, X0 - xi, v0 - vi, v0, frac, u, q=q, dq=vp - v0)
+    Fm = float(f["F_mount"])
+    return np.array([v0, float(f["total"]) / model.m_platform, vp - v0, (-Fm - model.m0 * model.g) / model.m0])
 
 
 def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
@@ -369,8 +439,9 @@ def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
     dict
         ``z_eq`` (m, deflection where the net static force vanishes: 0 for a balanced model),
         ``H_eq`` (m), ``pressure_abs`` (Pa) there, ``stiffness`` (N/m, ``n(k_g + k_x) + k_s``
-        at ``z_eq``), ``F_pre`` (N) and ``natural_frequency_hz`` (Eq 26, undamped, elastic
-        stiffness only).
+        at ``z_eq``), ``F_pre`` (N), ``natural_frequency_hz`` (Eq 26, undamped, elastic
+        stiffness only, one-mass ``sqrt(k/m)`` whatever the mount) and ``q_mount`` (m, the
+        mount's static deflection :attr:`RigModel.q_static`, 0 for a rigid mount).
     """
     args = model._spring_args()
 
@@ -393,7 +464,8 @@ def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
     Fg, Fr, dS, P = spring_force_scalar(z, *args)
     k = -dS + model.k_support
     return {"z_eq": z, "H_eq": model.L2 + z, "pressure_abs": P, "stiffness": k,
-            "F_pre": model.F_pre, "natural_frequency_hz": math.sqrt(k / model.m) / (2 * math.pi)}
+            "F_pre": model.F_pre, "natural_frequency_hz": math.sqrt(k / model.m) / (2 * math.pi),
+            "q_mount": model.q_static}
 
 
 def check_state(model: RigModel, t: float, z: float, v: float) -> None:

@@ -27,6 +27,15 @@ otherwise it slides with ``F_c = -2 f m0 g sign(v)`` (an implicit, Moreau-type t
 no event detection, no chattering). ``friction_model="tanh"`` uses the smoothed force
 implicitly instead.
 
+Compliant mount (``rig.mount_stiffness > 0``, see :mod:`pneustudy.rig`): the payload's
+equation is linear, so its trapezoidal step is eliminated exactly: the new relative
+velocity ``r = v_p - v`` is affine in the platform's new velocity, and the mount's impulse on
+the platform becomes an affine term ``c1 - dm v_{n+1}`` of the same scalar Newton solve
+(``dm > 0`` keeps it increasing, and the stick test of the friction includes the mount
+force). Same order and stability as the rigid scheme. Runs with a mount go through a
+separate compiled loop (``_kernel.run_mount``), chosen once per run, so the rigid kernel
+keeps its speed; the reference (:mod:`pneustudy._reference`) follows the same equations.
+
 Fractional term ``D^a z`` (Eq 13): the second-order *weighted shifted Grunwald-Letnikov*
 formula (Tian, Zhou and Deng 2015) with shifts (0, -1),
 ``D^a z(t_n) ~ h^-a sum_j w'_j z_{n-j}``, ``w'_j = (1 + a/2) g_j - (a/2) g_{j-1}`` where
@@ -68,7 +77,10 @@ Steady-state window (Eq 28)
 ---------------------------
 ``T = RMS(X0') / RMS(Xi')`` over whole periods. The RMS of each period is computed; the
 window starts at the first period after which every period-to-period change of the
-per-period T is below ``tol`` (relative, default 1e-3) and runs to the end. If fewer than
+per-period T is below ``tol`` (relative, default 1e-3) and runs to the end. With a compliant
+mount the payload's per-period RMS velocity ratio must have settled too (its lightly damped
+mount mode can ring longer than the platform's transient), so the window starts at the later
+of the two. If fewer than
 ``MIN_WINDOW = 3`` periods qualify the run is flagged ``settled = False`` and the last
 ``MIN_WINDOW`` periods (or the last half of the run, if longer) are used. ``discard=t``
 overrides the automatic choice (seconds, rounded up to whole periods).
@@ -96,7 +108,7 @@ from .rig import RigError, RigModel
 
 __all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
            "steady_window", "time_grid", "warm_up", "friction_effect", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
-           "SUMMARY_COLUMNS", "SWEEP_COLUMNS"]
+           "SUMMARY_COLUMNS", "SWEEP_COLUMNS", "TS_COLUMNS", "TS_MOUNT_COLUMNS"]
 
 #: Default number of steps per excitation period (halving it changes T < 0.5 %).
 STEPS_PER_PERIOD = 100
@@ -115,7 +127,9 @@ MEMORY = 32
 SOE_DX = 0.8
 
 TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs"]
-SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_source_rms_mps",
+#: Extra time-series columns with a compliant mount: mount deflection (m) and payload velocity (m/s).
+TS_MOUNT_COLUMNS = ["q", "vp"]
+SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_payload_peak_mps", "v_source_rms_mps",
                    "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
                    "settled", "window_start_s", "window_end_s", "duration_s", "dt_s"]
 SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
@@ -301,18 +315,23 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
 
 def _summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,
                discard: float | None) -> tuple[dict[str, Any], np.ndarray]:
-    ms0, msi = acc[0] / nper, acc[1] / nper
+    ms0, msi, msp = acc[0] / nper, acc[1] / nper, acc[5] / nper
     with np.errstate(divide="ignore", invalid="ignore"):
         Tk = np.sqrt(ms0 / msi)
+        Tpk = np.sqrt(msp / msi)
     block = nper * h
     db = None if discard is None else int(math.ceil(discard / block - 1e-9))
     k0, settled = steady_window(Tk, tol, discard_blocks=db)
+    if not np.array_equal(Tpk, Tk):  # compliant mount: the payload must have settled too
+        k0p, settled_p = steady_window(Tpk, tol, discard_blocks=db)
+        k0, settled = max(k0, k0p), settled and settled_p
     s0, si = float(ms0[k0:].mean()), float(msi[k0:].mean())
     T = math.sqrt(s0 / si) if si > 0 else math.nan
     out = {
         "T_pct": 100.0 * T,
         "v_source_peak_mps": float(acc[3, k0:].max()),
         "v_platform_peak_mps": float(acc[2, k0:].max()),
+        "v_payload_peak_mps": float(acc[4, k0:].max()),
         "v_source_rms_mps": math.sqrt(si),
         "v_platform_rms_mps": math.sqrt(s0),
         "pressure_peak_bar": float(scal[1]) / units.BAR,
@@ -338,12 +357,13 @@ def _rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
 
 def _pack(model: RigModel) -> np.ndarray:
     return np.array([
-        model.m, model.n, model.L2, model.V_con, model.V_slope, model.P_eq, model.V_eq,
+        model.m_plat, model.n, model.L2, model.V_con, model.V_slope, model.P_eq, model.V_eq,
         model.lam, model.p_atm, model.A_ef, model.C_rub, model.c2_rub, model.h0,
         model.n * model.b, model.alpha, model.k_support, model.c_inlet, model.F_fric,
         model.F_pre, model.g, model.H_min, model.H_max,
         1.0 if model.friction_on == "relative" else 0.0,
-        1.0 if model.friction_model == "tanh" else 0.0, model.v_smooth], dtype=float)
+        1.0 if model.friction_model == "tanh" else 0.0, model.v_smooth,
+        model.m0, model.k_mount, model.c_mount], dtype=float)
 
 
 _MODEL_KW = ("start", "friction_on", "friction_model", "v_smooth", "inlet_damping", "stroke")
@@ -362,10 +382,13 @@ class SimulationResult:
     timeseries : pandas.DataFrame
         Columns ``t`` (s), ``Xi``, ``X0`` (m), ``vi``, ``v0`` (m/s), ``z`` (m), ``F_gas``,
         ``F_rubber`` (elastic + fractional), ``F_friction`` (N, all ``n`` springs), and
-        ``pressure_abs`` (Pa).
+        ``pressure_abs`` (Pa); with a compliant mount also ``q`` (m, payload relative to the
+        platform from the unloaded mount) and ``vp`` (m/s, payload velocity).
     summary : dict
-        ``T_pct`` (Eq 28 over the window) and :data:`SUMMARY_COLUMNS` (velocities over the
-        window, pressure and stroke over the whole run), plus the operating point.
+        ``T_pct`` (Eq 28 over the window, platform velocity: the sensor) and
+        :data:`SUMMARY_COLUMNS` (velocities over the window, pressure and stroke over the
+        whole run; ``v_payload_peak_mps`` equals ``v_platform_peak_mps`` for a rigid mount),
+        plus the operating point.
     model : RigModel
     T_periods : numpy.ndarray
         Transmissibility of each period (or block), to see the transient.
@@ -533,9 +556,11 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     if timeseries:
         import pandas as pd
 
-        frame = pd.DataFrame({"t": t, "Xi": xi, "X0": ts[0], "vi": vi, "v0": ts[1], "z": ts[2],
-                              "F_gas": ts[3], "F_rubber": ts[4], "F_friction": ts[5],
-                              "pressure_abs": ts[6]})
+        cols = {"t": t, "Xi": xi, "X0": ts[0], "vi": vi, "v0": ts[1], "z": ts[2],
+                "F_gas": ts[3], "F_rubber": ts[4], "F_friction": ts[5], "pressure_abs": ts[6]}
+        if model.has_mount:
+            cols.update({"q": ts[7], "vp": ts[8]})
+        frame = pd.DataFrame(cols)
     return SimulationResult(frame, summary, model, Tk)
 
 
@@ -562,17 +587,20 @@ def _simulate_once(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, 
 
         w_ex = _exact_weights(alpha, memory, scheme)
         r, d, _ = soe_tail(alpha, memory, nsteps, scheme)
-        ts = np.zeros((7, nsteps + 1 if timeseries else 0))
-        acc = np.zeros((4, nP))
+        ts = np.zeros((9 if model.has_mount else 7, nsteps + 1 if timeseries else 0))
+        acc = np.zeros((6, nP))
         scal = np.zeros(3)
         empty = np.zeros(0)
-        status, step = _kernel.run(
+        kernel = _kernel.run_mount if model.has_mount else _kernel.run
+        status, step = kernel(
             _pack(model), h, nsteps, kind, 0.0 if kind else amp, 0.0 if kind else omega,
             empty if kind == 0 else xi_s, empty if kind == 0 else vi_s,
             empty if u is None else u, w_ex, np.ascontiguousarray(r), np.ascontiguousarray(d),
             X0init, v0i, nper, nP, bool(timeseries), ts, acc, scal)
         if status != 0:
             raise _rig_error(status, step, h)
+        if not model.has_mount:
+            acc[4], acc[5] = acc[2], acc[0]
     return ts, acc, scal, t, xi, vi
 
 
@@ -580,7 +608,9 @@ def _accumulate(ts: np.ndarray, xi: np.ndarray, vi: np.ndarray, nper: int,
                 nP: int) -> tuple[np.ndarray, np.ndarray]:
     v0 = ts[1, : nper * nP].reshape(nP, nper)
     vb = vi[: nper * nP].reshape(nP, nper)
-    acc = np.stack([(v0**2).sum(1), (vb**2).sum(1), np.abs(v0).max(1), np.abs(vb).max(1)])
+    vp = ts[8, : nper * nP].reshape(nP, nper) if ts.shape[0] > 8 else v0
+    acc = np.stack([(v0**2).sum(1), (vb**2).sum(1), np.abs(v0).max(1), np.abs(vb).max(1), np.abs(vp).max(1),
+                    (vp**2).sum(1)])
     scal = np.array([np.abs(ts[2]).max(), ts[6].max(), ts[6].min()])
     return acc, scal
 
@@ -691,10 +721,13 @@ def _batch(specs: Sequence[tuple[ParameterSet, float, dict]], factor: np.ndarray
     for i, (r, d) in enumerate(soes):
         soe_r[i, : len(r)] = r
         soe_d[i, : len(d)] = d
-    acc = np.zeros((R, 4, int(nblk.max())))
+    acc = np.zeros((R, 6, int(nblk.max())))
     scal = np.zeros((R, 3))
     status = np.zeros((R, 2), dtype=np.int64)
     _kernel.run_batch(prms, hs, nsteps, amps, omegas, w_ex, soe_r, soe_d, nper, nblk, acc, scal, status)
+    rigid = prms[:, _kernel.I_KC] <= 0.0
+    acc[rigid, 4] = acc[rigid, 2]
+    acc[rigid, 5] = acc[rigid, 0]
     out = []
     for i in range(R):
         if status[i, 0] != 0:
@@ -712,11 +745,12 @@ def _linear_rows(specs: Sequence[tuple[ParameterSet, float, dict]]) -> list[dict
     rows = []
     for p, f, label in specs:
         T = float(np.asarray(linear.transmissibility(p, np.array([f])), dtype=float).ravel()[0])
+        Tp = float(np.asarray(linear.transmissibility(p, np.array([f]), "payload"), dtype=float).ravel()[0])
         vs = 2.0 * math.pi * f * p.excitation.amplitude_at(f)
         rows.append({"freq_hz": float(f), "mass_kg": p.rig.payload,
                      "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
                      "model": "linear", **label, "T_pct": 100.0 * T,
-                     "v_source_peak_mps": vs, "v_platform_peak_mps": T * vs,
+                     "v_source_peak_mps": vs, "v_platform_peak_mps": T * vs, "v_payload_peak_mps": Tp * vs,
                      "v_source_rms_mps": vs / math.sqrt(2), "v_platform_rms_mps": T * vs / math.sqrt(2),
                      "pressure_peak_bar": math.nan, "pressure_min_bar": math.nan,
                      "stroke_mm": math.nan, "settled": True, "window_start_s": math.nan,
@@ -1000,12 +1034,16 @@ class RigStepper:
     Notes
     -----
     :meth:`step` returns a *reused* array ``[X0, v0, z, F_gas, F_rubber, F_friction,
-    pressure_abs]``; copy it if you keep it. ``u`` is held constant over the step (zero-order
+    pressure_abs]`` (with a compliant mount also ``q``, the mount deflection from the
+    unloaded mount, and ``vp``, the payload velocity: see :attr:`state_fields`); copy it if
+    you keep it. The payload starts at rest on its static sag. ``u`` is held constant over the step (zero-order
     hold, as a digital controller does). Raises :class:`~pneustudy.rig.RigError` on an end
     stop or non-finite state, with the time.
     """
 
     STATE_FIELDS = ("X0", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs")
+    #: Fields of the step output with a compliant mount.
+    MOUNT_STATE_FIELDS = STATE_FIELDS + ("q", "vp")
 
     def __init__(self, p: ParameterSet, dt: float, *, horizon: int = 10**7,
                  start: Literal["balanced", "settle"] = "balanced",
@@ -1025,6 +1063,7 @@ class RigStepper:
                                           friction_model=friction_model, v_smooth=v_smooth,
                                           inlet_damping=inlet_damping, stroke=stroke)
         self._prm = _pack(self.model)
+        self._kstep = _kernel.step_mount if self.model.has_mount else _kernel.step
         self._w = np.array(_exact_weights(self.model.alpha, int(memory), scheme))
         r, d, self.weight_tol = soe_tail(self.model.alpha, int(memory), int(horizon), scheme)
         self._r, self._d = np.array(r), np.array(d)
@@ -1044,9 +1083,12 @@ class RigStepper:
         m = self.model
         Fg, Fr, _, P = rig.spring_force_scalar(z0, *m._spring_args())
         Fs = (Fg + Fr - self._Bh * self._w[0] * z0 - m.k_support * z0 - m.c_inlet * (v0 - vi0)
-              + m.F_pre - m.m * m.g)
+              + m.F_pre - m.m_plat * m.g)
         self._st = np.array([xi0 + z0, v0, Fs, 0.0, 0.0])
         self._out = np.array([xi0 + z0, v0, z0, Fg, Fr - self._Bh * self._w[0] * z0, 0.0, P])
+        if m.has_mount:
+            self._st = np.concatenate([self._st, [m.q_static, v0, m.m0 * m.g]])
+            self._out = np.concatenate([self._out, [m.q_static, v0]])
         check_state = rig.check_state
         check_state(m, 0.0, z0, v0)
 
@@ -1064,10 +1106,10 @@ class RigStepper:
         -------
         numpy.ndarray
             The reused state array ``[X0, v0, z, F_gas, F_rubber, F_friction,
-            pressure_abs]`` at ``t + dt``.
+            pressure_abs]`` (plus ``q, vp`` with a compliant mount) at ``t + dt``.
         """
-        code = self._k.step(self._prm, self.dt, self._Bh, self._st, self._zz, self._y, self._w,
-                            self._r, self._d, float(xi), float(vi), float(u), self._out)
+        code = self._kstep(self._prm, self.dt, self._Bh, self._st, self._zz, self._y, self._w,
+                           self._r, self._d, float(xi), float(vi), float(u), self._out)
         if code != 0:
             raise _rig_error(int(code), int(self._st[4]) + 1, self.dt)
         return self._out
@@ -1093,6 +1135,16 @@ class RigStepper:
         return float(self._out[2])
 
     @property
+    def state_fields(self) -> tuple[str, ...]:
+        """Names of the entries of :meth:`step`'s output (more with a compliant mount)."""
+        return self.MOUNT_STATE_FIELDS if self.model.has_mount else self.STATE_FIELDS
+
+    @property
+    def vp(self) -> float:
+        """Payload velocity (m/s): the platform's for a rigid mount."""
+        return float(self._out[8]) if self.model.has_mount else float(self._out[1])
+
+    @property
     def state(self) -> dict[str, float]:
         """The current state as a dict (a copy)."""
-        return dict(zip(self.STATE_FIELDS, map(float, self._out)))
+        return dict(zip(self.state_fields, map(float, self._out)))
