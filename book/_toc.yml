@@ -13,6 +13,10 @@ parts:
       - file: experiments
       - file: calibration
       - file: table2
+  - caption: Active control
+    chapters:
+      - file: active
+      - file: own_controller
   - caption: Reading the paper
     chapters:
       - file: errata

@@ -62,7 +62,7 @@ class Controller:
     """Base class of the built-in controllers.
 
     Subclasses implement ``__call__(t, meas)`` and, when they hold state, :meth:`reset`.
-    The evaluation reads :attr:`name`, :attr:`failures` and :attr:`solve_times` if present.
+    The evaluation reads ``name``, ``failures`` and ``solve_times`` if present.
 
     Parameters
     ----------
@@ -529,11 +529,31 @@ class ObserverController(Controller):
         """
         raise NotImplementedError
 
+    def command_bounds(self, meas: Measurement) -> tuple[float, float]:
+        """Deliverable command range: the actuator limit; for the valve also its capacity.
+
+        The valve cannot exhaust more than the ISO 6358 flow to ambient at the measured
+        pressure (nor fill faster than from the supply); commanding more would make the
+        delivered flow asymmetric and let the mean pressure drift. Clipping to what can be
+        delivered keeps the model's record of the applied command true.
+
+        Parameters
+        ----------
+        meas : Measurement
+        """
+        lim = self.plant.limit
+        if self.plant.actuator != "valve":
+            return -lim, lim
+        from ._plants import valve_capacity
+
+        q_in, q_out = valve_capacity(self.plant, meas.p)
+        return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
+
     def __call__(self, t: float, meas: Measurement) -> float:
         x = self.estimate(meas)
+        self._bounds = lo, hi = self.command_bounds(meas)
         u = self.law(x)
-        lim = self.plant.limit
-        u = -lim if u < -lim else (lim if u > lim else u)
+        u = lo if u < lo else (hi if u > hi else u)
         self.u_prev = u
         return u
 
@@ -567,7 +587,7 @@ class ObserverController(Controller):
 #: LQR weights by actuator, chosen on the linear closed loop (see the chapter).
 LQR_WEIGHTS = {
     "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-8),
-    "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e1),
+    "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e1, q_extra={"p": 1e-10}),
 }
 
 
@@ -583,7 +603,7 @@ class LQR(ObserverController):
     ----------
     plant : Plant
     weights : dict, optional
-        ``q_v, q_a, q_z, r`` of :func:`lqr_gain`; default :data:`LQR_WEIGHTS`.
+        ``q_v, q_a, q_z, r`` of :func:`lqr_gain`; default ``LQR_WEIGHTS``.
     order : int
         Oustaloup order of the design model.
     kf : dict, optional

@@ -259,14 +259,14 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
     noise : bool
         Add sensor noise.
     extra : bool
-        Also return :data:`EXTRA_COLUMNS`.
+        Also return ``EXTRA_COLUMNS``.
     name : str, optional
         Controller name in the table.
 
     Returns
     -------
     pandas.DataFrame
-        :data:`COLUMNS` (+ :data:`EXTRA_COLUMNS`), one row per frequency.
+        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency.
     """
     import pandas as pd
 
@@ -386,7 +386,7 @@ def compare(plant: Plant, controllers: Sequence[str] | dict, freqs_hz: Sequence[
     seed : int
         Noise seed.
     extra : bool
-        Include :data:`EXTRA_COLUMNS`.
+        Include ``EXTRA_COLUMNS``.
     options : dict, optional
         ``{name: keyword arguments}`` for the built-ins.
 
@@ -425,7 +425,7 @@ def robustness(controller: Any, plant: Plant, masses_kg: Sequence[float], pressu
     Returns
     -------
     pandas.DataFrame
-        :data:`COLUMNS` and :data:`EXTRA_COLUMNS`, one row per grid point and frequency.
+        ``COLUMNS`` and ``EXTRA_COLUMNS``, one row per grid point and frequency.
     """
     import pandas as pd
 

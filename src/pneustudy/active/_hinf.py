@@ -118,7 +118,7 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     ----------
     plant : Plant
     weights : dict, optional
-        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3`` of :data:`HINF_WEIGHTS`.
+        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3`` of ``HINF_WEIGHTS``.
     order : int
         Oustaloup order of the design plant.
     leak_hz : float

@@ -35,12 +35,13 @@ class LinearMPC(ObserverController):
 
     ``min_U  sum_{j=1}^{N-1} x_j' Q x_j + x_N' S x_N + r sum u_j^2 + rho e^2 + rho1 e``
 
-    subject to ``x_{j+1} = A x_j + B u_j + G ai``, ``|u_j| <= limit``,
+    subject to ``x_{j+1} = A x_j + B u_j + G ai``, ``|u_j| <= limit`` (for the valve: within
+    what it can deliver at the measured pressure),
     ``|u_j - u_{j-1}| <= rate_max Ts`` (force actuator), ``|z_j| <= stroke_frac stroke + e``
     (soft, ``e >= 0``) at every 5th step, condensed to the ``N + 1`` unknowns ``(U, e)``.
     ``S`` is the LQR Riccati solution, so without active constraints the MPC is the LQR with
     the base-motion feed-forward. A failed solve keeps the previous command and is counted
-    in :attr:`failures`.
+    in ``failures``.
 
     Parameters
     ----------
@@ -50,7 +51,7 @@ class LinearMPC(ObserverController):
     plugin : {'daqp', 'osqp', 'qpoases'}
         casadi ``conic`` plugin.
     weights : dict, optional
-        ``q_v, q_a, q_z, r``; default :data:`MPC_WEIGHTS`.
+        ``q_v, q_a, q_z, r``; default ``MPC_WEIGHTS``.
     stroke_frac : float
         Fraction of the plant's stroke used as the soft bound, in ``(0, 1]``.
     order : int
@@ -224,8 +225,13 @@ class LinearMPC(ObserverController):
         x : numpy.ndarray
         """
         d = self.qp_data(x, self._ai_now)
-        args = dict(h=self._H, a=self._A, g=d["g"], lba=d["lba"], uba=d["uba"], lbx=self._lbx,
-                    ubx=self._ubx)
+        lbx, ubx = self._lbx, self._ubx
+        b = getattr(self, "_bounds", None)
+        if b is not None and self.plant.actuator == "valve":
+            lbx, ubx = lbx.copy(), ubx.copy()
+            lbx[: self.horizon] = b[0] / self._su
+            ubx[: self.horizon] = b[1] / self._su
+        args = dict(h=self._H, a=self._A, g=d["g"], lba=d["lba"], uba=d["uba"], lbx=lbx, ubx=ubx)
         if self._x0 is not None:
             args["x0"] = self._x0
             args["lam_x0"] = self._lam_x

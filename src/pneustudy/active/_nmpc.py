@@ -126,7 +126,7 @@ class NMPC(ObserverController):
     ``sum q_v v0_j^2 + r U_j^2 + X_N' S X_N`` with ``S`` the LQR Riccati matrix of the
     linearisation (bogie rows removed). Each solve starts from the previous solution shifted
     by one sample (primal and dual). A failed solve keeps the previous command and is
-    counted in :attr:`failures`.
+    counted in ``failures``.
 
     Parameters
     ----------
@@ -134,7 +134,7 @@ class NMPC(ObserverController):
     horizon : int
         ``N >= 1`` samples.
     weights : dict, optional
-        ``q_v, q_a, q_z, r``; default :data:`NMPC_WEIGHTS`.
+        ``q_v, q_a, q_z, r``; default ``NMPC_WEIGHTS``.
     ai_decay : float
         Predicted bogie acceleration ``ai rho^j``.
     stroke_frac : float
@@ -253,9 +253,15 @@ class NMPC(ObserverController):
             args = dict(x0=w0)
         else:
             args = dict(x0=self._w0, lam_x0=self._lam_x, lam_g0=self._lam_g)
+        lbw, ubw = self._lbw, self._ubw
+        b = getattr(self, "_bounds", None)
+        if b is not None and self.plant.actuator == "valve":
+            lbw, ubw = lbw.copy(), ubw.copy()
+            lbw[nx * (N + 1):] = b[0] / self.plant.limit
+            ubw[nx * (N + 1):] = b[1] / self.plant.limit
         t0 = time.perf_counter()
         try:
-            sol = self.solver(p=p, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg, **args)
+            sol = self.solver(p=p, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg, **args)
         except RuntimeError:  # casadi rejects an ill-posed NLP
             self.solve_times.append(time.perf_counter() - t0)
             self.failures += 1

@@ -146,7 +146,7 @@ class OpenLoopOCP(Controller):
     :func:`pneustudy.active.closed_loop` calls :meth:`prepare` with the excitation before the
     run; the controller then ignores the measurements and plays the optimal periodic command
     (shifted by the loop delay). On the nonlinear plant it lands close to, not exactly on,
-    the linear bound; :attr:`bound_pct` keeps the bound itself.
+    the linear bound; ``bound_pct`` keeps the bound itself.
 
     Parameters
     ----------

@@ -428,7 +428,7 @@ class DesignModel:
     (m/s; integrated from the measured bogie acceleration with a slow leak, which makes the
     absolute velocities observable) and, with a one-sample delay, the previous command
     ``uprev``. ``x+ = A x + B u + G ai`` with ``ai`` the measured bogie acceleration (held
-    over the sample). Output rows ``c`` (``y = c @ x``) are in :attr:`out`.
+    over the sample). Output rows ``c`` (``y = c @ x``) are in ``out``.
 
     Attributes
     ----------

@@ -17,7 +17,7 @@ def make_controller(name: str, plant: Plant, **options: Any):
     Parameters
     ----------
     name : str
-        One of :data:`CONTROLLERS`.
+        One of ``CONTROLLERS``.
     plant : Plant
         The design plant (operating point, actuator, limits, sensors).
     **options

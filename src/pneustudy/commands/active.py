@@ -58,7 +58,7 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        :data:`COLUMNS`, one row per frequency.
+        ``COLUMNS``, one row per frequency.
     """
     prepare_out(args)
     base = load_params(args)
