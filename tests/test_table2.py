@@ -43,13 +43,61 @@ def test_adopted_is_plausible_and_recorded():
     from pneustudy import params
 
     p = params.load("adopted")
-    values = {k: p.get(k) for k in ("rubber.alpha", "rubber.b", "rubber.thickness", "rig.platform_mass")}
-    values.update({k[6:]: v for k, v in meta.items() if k.startswith("extra_")})
-    for key, v in values.items():
+    keys = ("rubber.alpha", "rubber.b", "rubber.thickness", "rig.platform_mass", "rig.mount_stiffness",
+            "rig.mount_damping_ratio")
+    for key in keys:
         lo, hi, _ = t2.PLAUSIBLE[key]
-        assert lo <= v <= hi, key
-    assert p.provenance["rubber.alpha"].source == "calibrated"
+        assert lo <= p.get(key) <= hi, key
+        assert p.provenance[key].source == "calibrated", key
+    assert not [k for k in meta if k.startswith("extra_")]  # the mount is a field, not an extra
+    assert meta["free"].split(", ") == list(t2.CANDIDATES[t2.ADOPTED].free)
     assert len(meta["residual_pct"]) == 11
+    assert np.allclose(meta["model_pct"], t2.table2_frame("adopted")["model_pct"], rtol=1e-6)
+
+
+def test_adopted_table_is_the_linear_model_itself(adopted):
+    from pneustudy import linear, params
+
+    a = params.load("adopted")
+    T = [100 * linear.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
+                                       [r.freq_hz])[0] for r in adopted.itertuples()]
+    assert adopted["model_pct"].to_numpy() == pytest.approx(T, rel=1e-14)
+    lin = t2.table2_frame("adopted", model="linear")
+    assert lin["model_pct"].to_numpy() == pytest.approx(T, rel=1e-14)
+
+
+#: Claims of the chapter about the adopted set simulated nonlinearly.
+NONLINEAR_WITHIN_20_EXP = 10
+NONLINEAR_WITHIN_10_SIM = 8
+
+
+def test_adopted_nonlinear_table_counts_and_closeness(adopted):
+    nl = t2.table2_frame("adopted", model="nonlinear")
+    assert list(nl.columns) == t2.TABLE2_COLUMNS
+    assert int((nl["err_vs_exp_pct"].abs() <= 20).sum()) == NONLINEAR_WITHIN_20_EXP
+    assert int((nl["err_vs_sim_pct"].abs() <= 10).sum()) == NONLINEAR_WITHIN_10_SIM
+    d = (nl["model_pct"] / adopted["model_pct"] - 1).abs() * 100
+    assert 0.5 < d.max() < 2.5                       # the chapter prints it: friction lowers T a little
+    i = int(d.idxmax())
+    assert adopted.loc[i, "mass_kg"] == 50           # "most for 50 kg"
+    from pneustudy import params
+
+    nl0 = t2.table2_frame(params.load("adopted").with_values({"rig.friction": 0.0}), model="nonlinear")
+    assert (nl0["model_pct"] / adopted["model_pct"] - 1).abs().max() < 0.002   # "within 0.2 %"
+    moved = (adopted["err_vs_sim_pct"].abs() > 10) & (nl["err_vs_sim_pct"].abs() <= 10)
+    assert adopted.loc[moved, "freq_hz"].tolist() == [40.0, 10.0]                # "two rows ... move"
+
+
+def test_h0_slack_candidate_cannot_lift_3hz():
+    res = t2.fit_candidate("h0_slack", "exp", starts=2, seed=0)
+    assert res.count_within(20) == 10
+    row3 = res.rows[res.rows["freq_hz"] == 3.0]["err_pct"].iloc[0]
+    assert row3 < -40                                      # still 44 % low
+    assert res.rss >= t2.fit_candidate(t2.ADOPTED, "exp", starts=1).rss - 1e-3
+    prof = t2.h0_profile([0.048, 0.055])
+    e7 = prof.set_index(["h0_mm", "freq_hz"])["err_vs_exp_pct"]
+    assert e7[(55.0, 7.0)] < e7[(48.0, 7.0)] - 15          # slack hits 7 Hz first
+    assert e7[(55.0, 3.0)] < -35                           # ... while 3 Hz stays far off
 
 
 def test_paper_columns_equal_data(adopted):

@@ -86,6 +86,8 @@ PHYSICAL_BOUNDS: dict[str, tuple[float, float, bool]] = {
     "rig.platform_mass": (0.0, 500.0, False),
     "rig.friction": (0.0, 1.0, False),
     "rig.support_stiffness": (1.0, 1e7, True),
+    "rig.mount_stiffness": (1e2, 1e8, True),
+    "rig.mount_damping_ratio": (0.0, 1.0, False),
     "gas.polytropic_index": (1.0, 1.67, False),
     "geometry.eps2": (0.2, 0.9, False),
     "geometry.lm": (0.0, 0.023, False),
@@ -175,7 +177,8 @@ def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd
 
 #: The paper's model linearised: exact fractional frequency response (:mod:`pneustudy.linear`).
 LINEAR = ModelSpec("linear", _predict_linear, {},
-                   "linearised rig, k_eff = n(k_g + k_x) + k_s + n b (j w)^a, mass payload + platform")
+                   "linearised rig, k_eff = n(k_g + k_x) + k_s + n b (j w)^a, mass payload + platform "
+                   "(or the payload on its compliant mount)")
 #: The nonlinear rig of Eq 18-25 integrated in time (:func:`pneustudy.simulate.simulate`); slow.
 NONLINEAR = ModelSpec("nonlinear", _predict_nonlinear, {},
                       "nonlinear rig (Eq 18-25) simulated in time, T by Eq 28")

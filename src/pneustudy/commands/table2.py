@@ -27,6 +27,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--set", default="adopted", metavar="NAME",
                    help="named parameter set in data/params (default: adopted)")
     g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+    p.add_argument("--model", default=None, choices=("linear", "nonlinear"),
+                   help="override the set's model: linear frequency response, or the nonlinear rig simulated "
+                        "in time (40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm; about 1 s)")
     add_output(p)
 
 
@@ -47,4 +50,4 @@ def run(args: argparse.Namespace):
 
     prepare_out(args)
     source = args.params if getattr(args, "params", None) else args.set
-    return table2.table2_frame(source)
+    return table2.table2_frame(source, model=getattr(args, "model", None))

@@ -21,11 +21,14 @@ Candidates (all keep Table 1 geometry and the gas model; all fit the rubber's ``
     A parallel flanking path between bogie and platform: support-spring stiffness
     ``rig.support_stiffness`` and a viscous dashpot ``c_par`` (N s/m) added to ``k_eff``.
 ``two_mass`` / ``two_mass_phys``
-    The payload sits on a compliant mount (stiffness ``k_c``, damping ratio ``zeta_c``) on a
-    platform of mass ``platform_mass``; the sensor is on the platform. Below the mount
-    resonance the payload moves with the platform, above it the platform alone moves, which
-    makes T at 40-100 Hz nearly independent of the payload. ``two_mass`` fits inside the
-    physical bounds, ``two_mass_phys`` inside the plausible ranges (:data:`PLAUSIBLE`).
+    The payload sits on a compliant mount (stiffness ``k_c = rig.mount_stiffness``, damping
+    ratio ``zeta_c = rig.mount_damping_ratio``) on a platform of mass ``platform_mass``; the
+    sensor is on the platform. Below the mount resonance the payload moves with the platform,
+    above it the platform alone moves, which makes T at 40-100 Hz nearly independent of the
+    payload. The model is :mod:`pneustudy.linear` itself (the mount is a field of
+    :class:`~pneustudy.params.Rig`, so the nonlinear simulator runs the same model).
+    ``two_mass`` fits inside the physical bounds, ``two_mass_phys`` inside the plausible
+    ranges (:data:`PLAUSIBLE`).
 ``floor``
     A measurement floor (sensor noise or cross-talk, uncorrelated with the platform motion):
     ``T_meas = sqrt(T^2 + T_fl(f)^2)``, ``T_fl = T_fl40 (f / 40 Hz)^(-beta)``.
@@ -38,9 +41,22 @@ Candidates (all keep Table 1 geometry and the gas model; all fit the rubber's ``
     maxima (1.462, 1.475 m/s).
 ``friction_5mm``
     The same with the printed 5 mm amplitude at every frequency (the other amplitude reading).
+``h0_slack``
+    An amplitude-dependent nonlinearity on top of the adopted set: the rubber's activation
+    length ``h0`` near ``L2`` makes the connector go slack (no elastic force, Eq 21 as read in
+    :mod:`pneustudy.rig`) on large compression strokes, which softens the spring on the
+    large-stroke rows only. Fitted with the nonlinear simulator (:data:`NONLINEAR`), free
+    ``rubber.h0`` and the bearing friction ``rig.friction``; slow (minutes), so
+    :func:`compare` leaves it out unless asked for.
 
 New model ingredients (coupling fraction, floor, parallel dashpot, relative friction) live
-here, not in :mod:`pneustudy.linear`, whose ``T`` is mass and stiffness only.
+here, not in :mod:`pneustudy.linear`, whose ``T`` is mass, stiffness and the payload mount
+only.
+
+The nonlinear Table 2 (:data:`NONLINEAR`, ``table2_frame(..., model="nonlinear")``) drives
+each row as the experiments chapter does: the measured source peak velocity at 40 and
+100 Hz (1.462 and 1.475 m/s, ``data/paper/experiments.csv``), the printed 5 mm amplitude at
+3, 7 and 10 Hz, where the paper quotes no source velocity.
 """
 
 from __future__ import annotations
@@ -59,6 +75,7 @@ from ..params import ParameterSet
 __all__ = [
     "Candidate",
     "CANDIDATES",
+    "NONLINEAR",
     "PLAUSIBLE",
     "TABLE2_COLUMNS",
     "mass_ratio_check",
@@ -66,6 +83,7 @@ __all__ = [
     "low_frequency_bound",
     "fit_candidate",
     "compare",
+    "h0_profile",
     "plausibility",
     "table2_frame",
     "parity_plot",
@@ -95,8 +113,10 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "rig.platform_mass": (0.0, 20.0, "a bench isolation platform with bearings weighs well under 20 kg"),
     "mass_coupling": (0.8, 1.0, "payload plates bolted to the platform move with it (c near 1)"),
     "rig.support_stiffness": (0.0, 2e4, "four soft support springs, below ~20 kN/m in total"),
-    "mount_stiffness": (1e5, 1e9, "payload plates on a mount sagging at most 5 mm under 50 kg"),
-    "mount_damping_ratio": (0.02, 0.5, "a rubber-padded mount: damping ratio 2-50 %"),
+    "rig.mount_stiffness": (1e5, 1e9, "payload plates on a mount sagging at most 5 mm under 50 kg"),
+    "rig.mount_damping_ratio": (0.02, 0.5, "a rubber-padded mount: damping ratio 2-50 %"),
+    "rubber.h0": (0.0, 0.056, "an activation length inside the cavity, 0 <= h0 <= L2"),
+    "rig.friction": (0.0, 0.1, "linear ball bearing friction coefficient 0.002-0.1"),
     "c_par": (0.0, 500.0, "no viscous element is described; a parasitic dashpot below 500 N s/m"),
     "floor_t40": (0.0, 0.25, "accelerometer floor or cross-talk; 25 % is the largest credible"),
     "floor_beta": (0.0, 2.0, "floor falling no faster than 1/f^2 (acceleration-type)"),
@@ -160,24 +180,47 @@ def _predict_mass(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFram
     return T
 
 
-def _predict_two_mass(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """Platform ``M_p`` on the spring, payload ``m`` on a mount ``k_c + j w c_c`` on the platform.
+def _row_excitation(p: ParameterSet, freq_hz: float) -> ParameterSet:
+    """The row's bogie drive: the measured source peak velocity at 40/100 Hz, else 5 mm."""
+    vmax = _measured_vmax()
+    key = float(freq_hz)
+    if key in vmax:
+        return p.with_values({"excitation.amplitude": 0.0, "excitation.peak_velocity": vmax[key]},
+                             source="paper", note="measured source peak velocity (Section 5.2)")
+    return p.with_values({"excitation.amplitude": AMPLITUDE_PRINTED, "excitation.peak_velocity": 0.0},
+                         source="paper", note="printed 5 mm amplitude (Section 5.1)")
 
-    ``T = |K / (K - M_p w^2 - m w^2 H_c)|``, ``H_c = (k_c + j w c_c) / (k_c + j w c_c - m w^2)``,
-    ``c_c = 2 zeta_c sqrt(k_c m)``.
-    """
-    from .. import linear
+
+_VMAX_BY_F: dict[float, float] = {}
+
+
+def _measured_vmax() -> dict[float, float]:
+    if not _VMAX_BY_F:
+        from .. import paperdata
+
+        ex = paperdata.experiments()
+        _VMAX_BY_F.update({float(f): float(v) for f, v in
+                           ex.groupby("freq_hz")["source_peak_velocity_m_s"].first().items()})
+    return _VMAX_BY_F
+
+
+def _predict_nonlinear(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """Eq 28 from the nonlinear simulator, each row driven as :func:`_row_excitation` says."""
+    from .. import simulate
 
     T = np.empty(len(rows))
-    kc = ex["mount_stiffness"]
-    for p, idx, w in _op_groups(pset, rows):
-        K = linear.k_eff(p, w)
-        m = p.rig.payload
-        cc = 2.0 * ex["mount_damping_ratio"] * math.sqrt(kc * m)
-        Zc = kc + 1j * w * cc
-        Hc = Zc / (Zc - m * w**2)
-        T[idx] = np.abs(K / (K - p.rig.platform_mass * w**2 - m * w**2 * Hc))
+    for i, r in enumerate(rows.itertuples(index=False)):
+        p = _row_excitation(pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar)),
+                            float(r.freq_hz))
+        T[i] = simulate.simulate(p, float(r.freq_hz), timeseries=False).summary["T_pct"] / 100.0
     return T
+
+
+#: The nonlinear rig (Eq 18-25, with the payload mount if the set has one) on the Table 2
+#: rows: measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz (module doc).
+NONLINEAR = ModelSpec("nonlinear", _predict_nonlinear, {},
+                      "nonlinear rig simulated in time (Eq 18-25, 28); 40/100 Hz rows driven by the measured "
+                      "source peak velocity, 3/7/10 Hz rows by the printed 5 mm")
 
 
 def _predict_parallel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
@@ -259,6 +302,12 @@ class Candidate:
         Free parameters (ParameterSet keys and model extras).
     bounds : mapping
         Bounds narrower than the physical defaults, ``{key: (lo, hi)}`` (SI).
+    start : mapping
+        Values ``{key: SI value}`` set on the base set before the fit (its start 0).
+    base : str
+        Name of the base set whose other values are kept (``'baseline'`` or ``'adopted'``).
+    slow : bool
+        The model is the nonlinear simulator: :func:`compare` skips it unless named.
     """
 
     key: str
@@ -266,14 +315,17 @@ class Candidate:
     model: ModelSpec
     free: tuple[str, ...]
     bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    start: Mapping[str, float] = field(default_factory=dict)
+    base: str = "baseline"
+    slow: bool = False
 
 
 def _candidates() -> dict[str, Candidate]:
     B = dict(BASE_BOUNDS)
-    two_mass = ModelSpec("two_mass", _predict_two_mass, {
-        "mount_stiffness": Extra(1e6, 1e2, 1e8, "N/m", True, "stiffness of the payload's mount on the platform"),
-        "mount_damping_ratio": Extra(0.05, 0.0, 1.0, "-", False, "damping ratio of the payload on its mount"),
-    }, "payload on a compliant mount on the platform; sensor on the platform")
+    two_mass = ModelSpec("two_mass", _predict_paper, {},
+                         "payload on a compliant mount on the platform (rig.mount_*); sensor on the platform")
+    mount_free = BASE_FREE + ("rig.platform_mass", "rig.mount_stiffness", "rig.mount_damping_ratio")
+    mount_start = {"rig.mount_stiffness": 1e6, "rig.mount_damping_ratio": 0.05}
     return {
         "paper": Candidate(
             "paper", "(a) paper's model, free alpha, b, thickness",
@@ -286,14 +338,12 @@ def _candidates() -> dict[str, Candidate]:
             BASE_FREE + ("rig.platform_mass", "mass_coupling"), B),
         "two_mass": Candidate(
             "two_mass", "(b') payload on a compliant mount, platform mass",
-            two_mass, BASE_FREE + ("rig.platform_mass", "mount_stiffness", "mount_damping_ratio"),
-            {**B, "rig.platform_mass": (0.0, 100.0)}),
+            two_mass, mount_free, {**B, "rig.platform_mass": (0.0, 100.0)}, mount_start),
         "two_mass_phys": Candidate(
             "two_mass_phys", "(b') payload on a compliant mount, plausible bounds",
-            ModelSpec("two_mass_phys", _predict_two_mass, two_mass.extras, two_mass.description),
-            BASE_FREE + ("rig.platform_mass", "mount_stiffness", "mount_damping_ratio"),
+            ModelSpec("two_mass_phys", _predict_paper, {}, two_mass.description), mount_free,
             {**B, "rubber.alpha": (0.05, 1.0), "rig.platform_mass": (0.0, 20.0),
-             "mount_stiffness": (1e5, 1e8), "mount_damping_ratio": (0.02, 0.5)}),
+             "rig.mount_stiffness": (1e5, 1e8), "rig.mount_damping_ratio": (0.02, 0.5)}, mount_start),
         "parallel": Candidate(
             "parallel", "(c) parallel support spring + dashpot",
             ModelSpec("parallel", _predict_parallel, {
@@ -319,6 +369,11 @@ def _candidates() -> dict[str, Candidate]:
                 "friction_rel": Extra(0.005, 0.0, 5.0, "-", False, "bearing friction coefficient on relative velocity"),
             }, "describing function of 2 mu m0 g sign(z'), Y = 5 mm"),
             BASE_FREE + ("friction_rel",), B),
+        "h0_slack": Candidate(
+            "h0_slack", "(g) adopted + rubber slack below h0 near L2, bearing friction (nonlinear)",
+            ModelSpec("h0_slack", _predict_nonlinear, {}, NONLINEAR.description),
+            ("rubber.h0", "rig.friction"), {"rubber.h0": (0.040, 0.056), "rig.friction": (0.0, 0.1)},
+            {"rubber.h0": 0.052}, base="adopted", slow=True),
     }
 
 
@@ -472,7 +527,8 @@ def low_frequency_bound(column: str = "exp", seed: int = 0) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 
 def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, starts: int = 6, seed: int = 0,
-                  base: ParameterSet | str = "baseline", bootstrap: int = 0) -> calibrate.FitResult:
+                  base: ParameterSet | str | None = None, bootstrap: int = 0,
+                  max_nfev: int = 2000) -> calibrate.FitResult:
     """Fit one candidate model to a Table 2 column with :func:`pneustudy.calibrate.fit`.
 
     Parameters
@@ -483,18 +539,24 @@ def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, s
         Fit target (see :func:`pneustudy.calibrate.target_rows`).
     starts, seed : int
         Number of starts and their seed.
-    base : ParameterSet or str
-        Base set (default ``'baseline'``).
+    base : ParameterSet or str, optional
+        Base set (default the candidate's, :attr:`Candidate.base`); the candidate's
+        :attr:`Candidate.start` values are set on it first.
     bootstrap : int
         Bootstrap resamples over rows (0: none).
+    max_nfev : int
+        Function evaluations per start (a nonlinear candidate costs about 0.6 s each).
 
     Returns
     -------
     pneustudy.calibrate.FitResult
     """
     c = _candidate(key)
-    return calibrate.fit(target, list(c.free), c.bounds, c.model, starts=starts, seed=seed, base=base,
-                         bootstrap=bootstrap,
+    b = calibrate._resolve_base(c.base if base is None else base)
+    if c.start:
+        b = b.with_values(dict(c.start), note=f"start of the {c.key} fit")
+    return calibrate.fit(target, list(c.free), c.bounds, c.model, starts=starts, seed=seed, base=b,
+                         bootstrap=bootstrap, max_nfev=max_nfev,
                          note=f"fitted to Table 2 ({c.key} candidate, log-ratio least squares)")
 
 
@@ -519,18 +581,20 @@ def plausibility(result: calibrate.FitResult) -> tuple[bool, list[str]]:
     return (not bad), bad
 
 
-def compare(keys: Sequence[str] | None = None, target: str = "exp", *, starts: int = 6, seed: int = 0
-            ) -> tuple[pd.DataFrame, dict[str, calibrate.FitResult]]:
+def compare(keys: Sequence[str] | None = None, target: str = "exp", *, starts: int = 6, seed: int = 0,
+            max_nfev: int = 2000) -> tuple[pd.DataFrame, dict[str, calibrate.FitResult]]:
     """Fit several candidates to one column and tabulate residuals, AIC/BIC and plausibility.
 
     Parameters
     ----------
     keys : sequence of str, optional
-        Candidate keys (default all of :data:`CANDIDATES`).
+        Candidate keys (default all of :data:`CANDIDATES` except the slow, nonlinear ones).
     target : {'exp', 'sim'}
         Table 2 column fitted.
     starts, seed : int
         Starts per fit and their seed.
+    max_nfev : int
+        Function evaluations per start.
 
     Returns
     -------
@@ -542,13 +606,13 @@ def compare(keys: Sequence[str] | None = None, target: str = "exp", *, starts: i
     """
     from .. import paperdata
 
-    keys = list(CANDIDATES) if keys is None else list(keys)
+    keys = [k for k, c in CANDIDATES.items() if not c.slow] if keys is None else list(keys)
     sim = paperdata.table2()["sim_pct"].to_numpy(float)
     fits: dict[str, calibrate.FitResult] = {}
     rows = []
     for k in keys:
         c = _candidate(k)
-        r = fit_candidate(c, target, starts=starts, seed=seed)
+        r = fit_candidate(c, target, starts=starts, seed=seed, max_nfev=max_nfev)
         fits[c.key] = r
         ok, why = plausibility(r)
         s = r.summary()
@@ -573,7 +637,9 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
     extras = {k[len("extra_"):]: float(v) for k, v in meta.items() if k.startswith("extra_")}
     if mname in CANDIDATES:
         return CANDIDATES[mname].model, extras
-    if mname in ("linear", "nonlinear"):
+    if mname == "nonlinear":
+        return NONLINEAR, extras
+    if mname == "linear":
         return mname, extras
     raise ValueError(f"set {name!r}: [meta] model {mname!r} is unknown; allowed: linear, nonlinear, "
                      + ", ".join(CANDIDATES))
@@ -590,7 +656,10 @@ def table2_frame(pset_or_name: ParameterSet | str = "adopted", model: str | Mode
         set brings its model and extra parameters from its ``[meta]`` (see
         :func:`pneustudy.calibrate.save`); a ParameterSet uses the linear model.
     model : str or ModelSpec, optional
-        Override the model (``'linear'``, ``'nonlinear'``, a candidate key or a ModelSpec).
+        Override the model: ``'linear'`` (:mod:`pneustudy.linear`, which includes the payload
+        mount of a set that has one), ``'nonlinear'`` (:data:`NONLINEAR`: the time-domain rig,
+        40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm; about 1 s), a
+        candidate key or a ModelSpec.
     extras : mapping, optional
         Override the model's extra parameters.
 
@@ -612,6 +681,8 @@ def table2_frame(pset_or_name: ParameterSet | str = "adopted", model: str | Mode
         raise ValueError(f"pset_or_name: expected a ParameterSet or a set name, got {type(pset_or_name).__name__}")
     if model is not None:
         mdl = CANDIDATES[model].model if isinstance(model, str) and model in CANDIDATES else model
+        if isinstance(mdl, str) and mdl == "nonlinear":
+            mdl = NONLINEAR
         if not isinstance(mdl, ModelSpec) or mdl.extras.keys() != dict(ex).keys():
             ex = {k: v for k, v in ex.items() if isinstance(mdl, ModelSpec) and k in mdl.extras}
     ex.update(extras or {})
@@ -674,6 +745,42 @@ def parity_plot(frame: pd.DataFrame, ax: Any = None, *, band_pct: float = 20.0, 
     return ax
 
 
+def h0_profile(h0_m: Sequence[float], pset: ParameterSet | str = "adopted") -> pd.DataFrame:
+    """The nonlinear Table 2 rows for several activation lengths ``h0`` of the rubber.
+
+    Shows how the slack connector (Eq 21 as read) acts on each row: the rows with the largest
+    relative stroke ``|z|`` go slack first.
+
+    Parameters
+    ----------
+    h0_m : sequence of float
+        Activation lengths (m), each in [0, L2].
+    pset : ParameterSet or str
+        Base set (default ``'adopted'``); rows driven as :data:`NONLINEAR`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per ``h0`` and Table 2 row: ``h0_mm, freq_hz, mass_kg, pressure_bar,
+        paper_exp_pct, model_pct, err_vs_exp_pct, stroke_mm`` (largest ``|z|`` of the run).
+    """
+    from .. import paperdata, simulate
+
+    base = calibrate._resolve_base(pset)
+    t2 = paperdata.table2()
+    out = []
+    for h0 in h0_m:
+        p0 = base.with_values({"rubber.h0": float(h0)}, note="h0 profile")
+        for r in t2.itertuples(index=False):
+            p = _row_excitation(p0.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar)),
+                                float(r.freq_hz))
+            s = simulate.simulate(p, float(r.freq_hz), timeseries=False).summary
+            out.append({"h0_mm": 1e3 * float(h0), "freq_hz": r.freq_hz, "mass_kg": r.mass_kg,
+                        "pressure_bar": r.pressure_bar, "paper_exp_pct": r.exp_pct, "model_pct": s["T_pct"],
+                        "err_vs_exp_pct": 100.0 * (s["T_pct"] / r.exp_pct - 1.0), "stroke_mm": s["stroke_mm"]})
+    return pd.DataFrame(out)
+
+
 #: Candidate the study adopts (see the chapter "Reconciling Table 2").
 ADOPTED = "two_mass_phys"
 
@@ -695,7 +802,7 @@ def adopt(name: str = "adopted", *, starts: int = 8, seed: int = 0) -> calibrate
     """
     res = fit_candidate(ADOPTED, "exp", starts=starts, seed=seed)
     calibrate.save(res, name, description=(
-        "adopted for Table 2: payload on a compliant mount on a light platform (two-mass), rubber "
-        "fractional Kelvin-Voigt, fitted within plausible bounds to the 11 experimental rows "
+        "adopted for Table 2: payload on a compliant mount (rig.mount_*) on a light platform (two-mass), "
+        "rubber fractional Kelvin-Voigt, fitted within plausible bounds to the 11 experimental rows "
         "(linear model, log-ratio least squares); see the chapter 'Reconciling Table 2'"))
     return res
