@@ -150,7 +150,9 @@ class LinearController(Controller):
     """A discrete linear controller ``x+ = A x + B y``, ``u = C x + D y`` on ``y = [a0, ai, z, p - P_eq]``.
 
     The command is clipped to the actuator limit (what any implementation does before the
-    amplifier); the clipping is the only nonlinearity.
+    amplifier); the clipping is the only nonlinearity. The pressure channel is tared: the
+    first pressure sample after ``reset()`` (the rig at rest) is the reference, so that a
+    design keeps working when the operator sets another static pressure.
 
     Parameters
     ----------
@@ -183,16 +185,19 @@ class LinearController(Controller):
         self._d = self.D.reshape(-1)
 
     def reset(self) -> None:
-        """Zero the controller state."""
+        """Zero the controller state and forget the pressure tare."""
         super().reset()
         self._x = np.zeros(self.n)
+        self._p0 = None
 
     def __call__(self, t: float, meas: Measurement) -> float:
+        if self._p0 is None:  # tare: the static pressure found at start-up is the reference
+            self._p0 = meas.p
         y = self._y
         y[0] = meas.a0
         y[1] = meas.ai
         y[2] = meas.z
-        y[3] = meas.p - self.plant.P_eq
+        y[3] = meas.p - self._p0
         if self.n:
             u = float(self._c @ self._x + self._d @ y)
             self._x = self.A @ self._x + self.B @ y
@@ -503,6 +508,7 @@ class ObserverController(Controller):
         self.x = np.zeros(self.model.nx)
         self.u_prev = 0.0
         self.ai_prev = 0.0
+        self._p0 = None
 
     def estimate(self, meas: Measurement) -> np.ndarray:
         """Predict with the last command, correct with ``meas``; returns the estimate.
@@ -514,8 +520,10 @@ class ObserverController(Controller):
         m = self.model
         xp = m.A @ self.x + m.B[:, 0] * self.u_prev + m.G[:, 0] * self.ai_prev
         self.ai_prev = meas.ai
+        if self._p0 is None:  # tare: the static pressure found at start-up is the reference
+            self._p0 = meas.p
         y = self._y
-        y[0], y[1], y[2], y[3] = meas.a0, meas.ai, meas.z, meas.p - self.plant.P_eq
+        y[0], y[1], y[2], y[3] = meas.a0, meas.ai, meas.z, meas.p - self._p0
         innov = y[self.yidx] - self.Cy @ xp
         self.x = xp + self.M @ innov
         return self.x
