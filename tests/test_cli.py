@@ -75,3 +75,15 @@ def test_nonlinear_sweep_is_byte_identical_twice(tmp_path, fmt, capsys):
     assert cli.main(args + ["--out", str(a)]) == 0
     assert cli.main(args + ["--out", str(b)]) == 0
     assert a.read_bytes() == b.read_bytes() and len(a.read_bytes()) > 100
+
+
+@pytest.mark.parametrize("command", [None] + cli.COMMANDS)
+def test_help_of_every_command(command, capsys):
+    argv = ["--help"] if command is None else [command, "--help"]
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: pneustudy" in out
+    if command in ("transmissibility", "sweep", "active"):
+        assert "ABSOLUTE" in out  # --help says whether pressure is gauge or absolute

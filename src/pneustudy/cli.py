@@ -48,7 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         mod = importlib.import_module(f"pneustudy.commands.{name}")
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        # argparse %-formats help strings: a literal "%" (as in "T in %") must be doubled
+        p = sub.add_parser(mod.NAME, help=mod.HELP.replace("%", "%%"),
+                           description=getattr(mod, "DESCRIPTION", mod.HELP))
         p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run, _tabular=getattr(mod, "TABULAR", False))
