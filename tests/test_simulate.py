@@ -354,3 +354,43 @@ def test_mount_stepper_reproduces_simulate(pa):
 def test_mount_on_a_massless_platform_is_refused(pa):
     with pytest.raises(ValueError, match="^rig.platform_mass"):
         S.simulate(pa.with_values({"rig.platform_mass": 0.0}), 40.0)
+
+
+# ------------------------------------------------------------------- solver and continuation
+
+@pytest.mark.parametrize("case", ["rigid", "stick-slip", "relative", "mount", "3 Hz"])
+def test_one_correction_step_is_as_exact_as_the_iteration(p, pa, case):
+    # with the whole history exact (memory > steps) the fast kernel and the reference differ
+    # only in the implicit solve: one Newton correction at the extrapolated velocity (with
+    # its curvature bound) against the safeguarded iteration
+    q, f, kw = {
+        "rigid": (p.operating_point(mass_kg=10, pressure_bar=1.2), 40.0, {}),
+        "stick-slip": (p.with_values({"rig.friction": 0.01, "excitation.amplitude": 2e-4}), 10.0, {}),
+        "relative": (p, 40.0, {"friction_on": "relative"}),
+        "mount": (pa.operating_point(mass_kg=50, pressure_bar=2.0), 40.0, {}),
+        "3 Hz": (p.operating_point(mass_kg=30, pressure_bar=1.6), 3.0, {}),
+    }[case]
+    a = S.simulate(q, f, duration=0.3, memory=4000, **kw)
+    b = S.simulate(q, f, duration=0.3, method="reference", **kw)
+    v, w = a.timeseries.v0.to_numpy(), b.timeseries.v0.to_numpy()
+    assert np.max(np.abs(v - w)) < 1e-8 * np.max(np.abs(w))
+    assert np.max(np.abs(a.timeseries.F_friction - b.timeseries.F_friction)) < 1e-6 * a.model.F_fric + 1e-12
+    assert a.summary["T_pct"] == pytest.approx(b.summary["T_pct"], rel=1e-8)
+
+
+def test_continued_run_equals_the_longer_run(p):
+    # an unsettled run is continued, not restarted: same T as a fresh run of the final length
+    q = p.operating_point(mass_kg=50, pressure_bar=2.0)
+    s = S.simulate(q, 20.0, timeseries=False).summary
+    assert s["duration_s"] > 1.0  # this run needs the extension
+    longer = S.simulate(q, 20.0, duration=s["duration_s"], timeseries=False).summary
+    # only the exponential-sum fit differs (made for the longest possible run, 8x, against
+    # this length): both are within their 1e-3 weight tolerance of the exact history
+    assert s["T_pct"] == pytest.approx(longer["T_pct"], rel=5e-5)
+    r = S.simulate(q, 20.0)
+    assert len(r.timeseries) == round(s["duration_s"] / s["dt_s"]) + 1
+    assert r.summary["T_pct"] == s["T_pct"]
+    assert np.all(np.isfinite(r.timeseries.to_numpy()))
+    df = S.sweep([20.0], [50.0], [2.0], params=p, progress=False)
+    assert df.T_pct.iloc[0] == pytest.approx(s["T_pct"], rel=1e-12)
+    assert df.duration_s.iloc[0] == s["duration_s"]

@@ -17,8 +17,17 @@ Fixed step ``h``. Mechanics: the trapezoidal rule (Moreau-Jean time stepping wit
 ``theta = 1/2``) on the smooth forces,
 ``X_{n+1} = X_n + h (v_n + v_{n+1})/2`` and
 ``m (v_{n+1} - v_n) = h (F_n + F_{n+1})/2 + h F_c + h u_n``,
-solved for ``v_{n+1}`` by a safeguarded Newton iteration (the gas force is nonlinear); the
-stiff implicit part of the fractional term (``n b h^-a w_0 z_{n+1}``, about 1e9 N/m at
+solved for ``v_{n+1}`` (the gas force is nonlinear) by one evaluation of the spring forces
+at the linearly extrapolated velocity ``2 v_n - v_{n-1}`` and one Newton correction, the
+smooth force updated to first order in it. The residual is linear in ``v`` up to the term
+``h/2 S(z)`` with ``dz = h/2 dv``, so the error of that single correction is at most
+``(h/2)^3 |S''| dv^2 / (2 G')``; it is bounded with the curvature ``S''`` of the gas and
+rubber forces at every step and the step is accepted only if ten times that bound is below
+``1e-9 (|v| + 1 mm/s)``; otherwise (and at a stick/slip decision closer to its threshold
+than the bound, across the rubber's activation kink, and always for the tanh friction) the
+safeguarded Newton iteration to ``1e-6 (|v| + 1 mm/s)`` is used. Measured: with the full
+history the fast kernel reproduces the reference's velocities to 1e-11 (a test checks
+1e-8). The stiff implicit part of the fractional term (``n b h^-a w_0 z_{n+1}``, about 1e9 N/m at
 ``h = 1e-4`` s for the baseline ``a = 1.45``) is inside that implicit solve, the history is
 explicit. Friction is the impulse ``h F_c`` of the step, set-valued for Coulomb friction:
 if the other forces can be balanced with ``|F_c| <= 2 f m0 g`` at zero sliding velocity the
@@ -32,9 +41,9 @@ equation is linear, so its trapezoidal step is eliminated exactly: the new relat
 velocity ``r = v_p - v`` is affine in the platform's new velocity, and the mount's impulse on
 the platform becomes an affine term ``c1 - dm v_{n+1}`` of the same scalar Newton solve
 (``dm > 0`` keeps it increasing, and the stick test of the friction includes the mount
-force). Same order and stability as the rigid scheme. Runs with a mount go through a
-separate compiled loop (``_kernel.run_mount``), chosen once per run, so the rigid kernel
-keeps its speed; the reference (:mod:`pneustudy._reference`) follows the same equations.
+force). Same order and stability as the rigid scheme. The compiled loop serves both
+(the mount's terms are zero for a rigid mount, one predictable branch per step); the
+reference (:mod:`pneustudy._reference`) follows the same equations.
 
 Fractional term ``D^a z`` (Eq 13): the second-order *weighted shifted Grunwald-Letnikov*
 formula (Tian, Zhou and Deng 2015) with shifts (0, -1),
@@ -52,8 +61,8 @@ of ``L`` decaying exponentials ``w'_j ~ sum_l c_l r_l^j``, each updated recursiv
 (``y_l <- r_l y_l + z_{n-K}``): constant cost and memory per step. The exponentials come
 from the exact integral ``g_j = -sin(pi a)/pi int_0^inf e^{-(j-a)s} (1-e^{-s})^a ds``
 (a Beta integral, valid for ``j > a``), discretised by the trapezoidal rule in ``log s``
-with spacing 0.8 over the rates that matter for ``K < j <= N`` (``N`` the number of steps):
-about 25-32 terms. Error bound: the relative error of every tail weight is below
+with spacing 0.8 over the rates that matter for ``K < j <= N`` (``N`` the number of steps,
+times ``2^auto_extend`` when an unsettled run may be continued): about 25-32 terms. Error bound: the relative error of every tail weight is below
 ``weight_tol`` (computed and checked for each (a, K, N), typically 1e-3), so the error of
 the history is at most ``weight_tol * sum_{j>K} |w'_j| * max|z|`` <= about 2e-6 max|z| for
 ``a = 1.45``, ``K = 32``, i.e. below 1e-4 of the rubber's fractional force at the
@@ -116,8 +125,8 @@ STEPS_PER_PERIOD = 100
 DT_MAX = 1e-3
 #: Default duration is ``max(1 s, MIN_PERIODS / f)``.
 MIN_PERIODS = 20
-#: With an automatic duration, unsettled runs are re-run with 2x, 4x ... up to 2^AUTO_EXTEND x
-#: the periods.
+#: With an automatic duration, unsettled runs are continued (from their state, not from
+#: scratch) to 2x, 4x ... up to 2^AUTO_EXTEND x the periods.
 AUTO_EXTEND = 3
 #: Fewest periods in a steady-state window.
 MIN_WINDOW = 3
@@ -485,8 +494,10 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     memory : int
         Exact history terms ``K`` of the fast method.
     auto_extend : int
-        With the automatic duration, a run that has not settled is run again with twice the
-        periods, at most this many times (default 3, i.e. up to 8x); 0 disables.
+        With the automatic duration, a run that has not settled is continued to twice the
+        periods, at most this many times (default 3, i.e. up to 8x); 0 disables. The
+        continued run is the longer run itself (same state, same history; the exponential
+        sum is fitted for the longest possible run from the start).
     timeseries : bool
         Build the time-series DataFrame (set False to save memory in long runs).
 
@@ -538,16 +549,22 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
             raise ValueError(f"u: expected {nsteps + 1} samples (one per step), got shape {u.shape}")
         if not np.all(np.isfinite(u)):
             raise ValueError("u: all samples must be finite (found NaN or inf)")
-    extend = int(auto_extend) if (duration is None and kind == 0) else 0
-    for attempt in range(extend + 1):
-        ts, acc, scal, t, xi, vi = _simulate_once(
-            model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, method,
-            scheme, memory, timeseries)
-        summary, Tk = _summarize(acc, scal, nper, h, tol, discard)
-        if summary["settled"] or attempt == extend or u is not None:
-            break
-        nP *= 2
-        nsteps = nper * nP
+    extend = int(auto_extend) if (duration is None and kind == 0 and u is None) else 0
+    if method == "fast":
+        ts, acc, scal, Tk, summary, nsteps = _simulate_fast(
+            model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme,
+            memory, timeseries, extend, tol, discard)
+        t = h * np.arange(nsteps + 1)
+        xi, vi = _bogie(kind, amp, omega, t, xi_s, vi_s)
+    else:
+        for attempt in range(extend + 1):
+            ts, acc, scal, t, xi, vi = _simulate_reference(
+                model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme)
+            summary, Tk = _summarize(acc, scal, nper, h, tol, discard)
+            if summary["settled"] or attempt == extend:
+                break
+            nP *= 2
+            nsteps = nper * nP
     geom = p.geometry
     head = {"freq_hz": f, "mass_kg": p.rig.payload, "pressure_bar": p.gas.pressure_abs / units.BAR,
             "eps2": geom.eps2, "model": "nonlinear"}
@@ -564,44 +581,65 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     return SimulationResult(frame, summary, model, Tk)
 
 
-def _simulate_once(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, method,
-                   scheme, memory, timeseries):
-    alpha = model.alpha
-    t = h * np.arange(nsteps + 1)
+def _bogie(kind, amp, omega, t, xi_s, vi_s):
     if kind == 0:
-        xi = amp * np.sin(omega * t)
-        vi = amp * omega * np.cos(omega * t)
-    else:
-        xi, vi = xi_s, vi_s
-    X0init = xi[0] + x0
-    if method == "reference":
-        from ._reference import run_reference
+        return amp * np.sin(omega * t), amp * omega * np.cos(omega * t)
+    return xi_s, vi_s
 
-        w = step_weights(alpha, nsteps + 1, scheme)
-        ts, status, step = run_reference(model, h, nsteps, w, xi, vi, u, X0init, v0i)
-        if status != 0:
-            raise _rig_error(status, step, h)
-        acc, scal = _accumulate(ts, xi, vi, nper, nP)
-    else:
-        from . import _kernel
 
-        w_ex = _exact_weights(alpha, memory, scheme)
-        r, d, _ = soe_tail(alpha, memory, nsteps, scheme)
-        ts = np.zeros((9 if model.has_mount else 7, nsteps + 1 if timeseries else 0))
-        acc = np.zeros((6, nP))
-        scal = np.zeros(3)
-        empty = np.zeros(0)
-        kernel = _kernel.run_mount if model.has_mount else _kernel.run
-        status, step = kernel(
-            _pack(model), h, nsteps, kind, 0.0 if kind else amp, 0.0 if kind else omega,
+def _simulate_reference(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i,
+                        scheme):
+    from ._reference import run_reference
+
+    t = h * np.arange(nsteps + 1)
+    xi, vi = _bogie(kind, amp, omega, t, xi_s, vi_s)
+    w = step_weights(model.alpha, nsteps + 1, scheme)
+    ts, status, step = run_reference(model, h, nsteps, w, xi, vi, u, xi[0] + x0, v0i)
+    if status != 0:
+        raise _rig_error(status, step, h)
+    acc, scal = _accumulate(ts, xi, vi, nper, nP)
+    return ts, acc, scal, t, xi, vi
+
+
+def _simulate_fast(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme,
+                   memory, timeseries, extend, tol, discard):
+    """The compiled kernel; an unsettled run is continued (not restarted) up to ``extend``
+    doublings of its periods. Returns (ts, acc, scal, T_blocks, summary, nsteps)."""
+    from . import _kernel
+
+    w_ex = _exact_weights(model.alpha, memory, scheme)
+    # the exponential sum must hold for the longest run the extension may reach
+    r, d, _ = soe_tail(model.alpha, memory, nsteps << extend, scheme)
+    r, d = np.ascontiguousarray(r), np.ascontiguousarray(d)
+    rows = 9 if model.has_mount else 7
+    ts = np.zeros((rows, nsteps + 1 if timeseries else 0))
+    acc = np.zeros((6, nP << extend))
+    scal = np.zeros(3)
+    state = np.zeros(_kernel.state_size(memory, r.size))
+    empty = np.zeros(0)
+    prm = _pack(model)
+    X0init = (0.0 if kind == 0 else float(xi_s[0])) + x0
+    i0 = 0
+    for attempt in range(extend + 1):
+        status, step = _kernel.run(
+            prm, h, i0, nsteps, kind, 0.0 if kind else amp, 0.0 if kind else omega,
             empty if kind == 0 else xi_s, empty if kind == 0 else vi_s,
-            empty if u is None else u, w_ex, np.ascontiguousarray(r), np.ascontiguousarray(d),
-            X0init, v0i, nper, nP, bool(timeseries), ts, acc, scal)
+            empty if u is None else u, w_ex, r, d, X0init, v0i, nper, nP, bool(timeseries), ts,
+            acc, scal, state)
         if status != 0:
             raise _rig_error(status, step, h)
         if not model.has_mount:
-            acc[4], acc[5] = acc[2], acc[0]
-    return ts, acc, scal, t, xi, vi
+            acc[4, :nP], acc[5, :nP] = acc[2, :nP], acc[0, :nP]
+        summary, Tk = _summarize(acc[:, :nP], scal, nper, h, tol, discard)
+        if summary["settled"] or attempt == extend:
+            break
+        i0, nP = nsteps, 2 * nP
+        nsteps = nper * nP
+        if timeseries:
+            grown = np.zeros((rows, nsteps + 1))
+            grown[:, : i0 + 1] = ts
+            ts = grown
+    return ts, acc[:, :nP], scal, Tk, summary, nsteps
 
 
 def _accumulate(ts: np.ndarray, xi: np.ndarray, vi: np.ndarray, nper: int,
@@ -647,32 +685,17 @@ def _run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[
                ) -> list[dict[str, Any]]:
     """Run a list of ``(params, freq_hz, label)`` sine runs; top level so that it pickles.
 
-    With an automatic duration, runs that have not settled are run again with twice the
-    number of periods, at most ``auto_extend`` times.
+    With an automatic duration, runs that have not settled are continued to twice the number
+    of periods, at most ``auto_extend`` times.
     """
-    R = len(specs)
-    factor = np.ones(R, dtype=np.int64)
-    results: list[tuple | None] = [None] * R
-    todo = list(range(R))
-    extend = int(opts.get("auto_extend", AUTO_EXTEND)) if opts.get("duration") is None else 0
-    for attempt in range(extend + 1):
-        out = _batch([specs[i] for i in todo], factor[todo], opts)
-        again = []
-        for i, res in zip(todo, out):
-            results[i] = res
-            if res[0] == 0 and not res[1]["settled"] and attempt < extend:
-                again.append(i)
-        if not again:
-            break
-        factor[again] *= 2
-        todo = again
+    results = _batch(specs, opts)
     rows = []
     on_error = opts.get("on_error", "raise")
     for (p, f, label), res in zip(specs, results):
         head = {"freq_hz": float(f), "mass_kg": p.rig.payload,
                 "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
                 "model": "nonlinear", **label}
-        code, s = res  # type: ignore[misc]
+        code, s = res
         if code != 0:
             err = _rig_error(code, s["step"], s["dt_s"],
                              f" at {f:g} Hz, {p.rig.payload:g} kg, {p.gas.pressure_abs / units.BAR:g} bar")
@@ -687,13 +710,18 @@ def _run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[
     return rows
 
 
-def _batch(specs: Sequence[tuple[ParameterSet, float, dict]], factor: np.ndarray,
+def _batch(specs: Sequence[tuple[ParameterSet, float, dict]],
            opts: Mapping[str, Any]) -> list[tuple[int, dict[str, Any]]]:
+    """Run a batch in one compiled call per attempt; unsettled runs are continued from their
+    state (the first periods are not simulated again)."""
     from . import _kernel
 
     R = len(specs)
     memory = int(opts.get("memory", MEMORY))
     scheme = opts.get("scheme", "wsgd")
+    extend = int(opts.get("auto_extend", AUTO_EXTEND)) if opts.get("duration") is None else 0
+    tol = float(opts.get("tol", 1e-3))
+    discard = opts.get("discard")
     mkw = _model_kwargs(opts)
     prms = np.zeros((R, _kernel.N_PRM))
     hs = np.zeros(R)
@@ -708,34 +736,48 @@ def _batch(specs: Sequence[tuple[ParameterSet, float, dict]], factor: np.ndarray
         model = RigModel.from_params(p, **mkw)
         h, npp, nP = time_grid(f, opts.get("duration"), opts.get("dt"),
                                steps_per_period=opts.get("steps_per_period"))
-        nP *= int(factor[i])
         prms[i] = _pack(model)
         hs[i], nper[i], nblk[i], nsteps[i] = h, npp, nP, npp * nP
         amps[i] = p.excitation.amplitude_at(f)
         omegas[i] = 2.0 * math.pi * f
         w_ex[i] = _exact_weights(model.alpha, memory, scheme)
-        soes.append(soe_tail(model.alpha, memory, int(nsteps[i]), scheme)[:2])
-    L = max(len(r) for r, _ in soes)
+        soes.append(soe_tail(model.alpha, memory, int(nsteps[i]) << extend, scheme)[:2])
+    Ls = np.array([len(r) for r, _ in soes], dtype=np.int64)
+    L = int(Ls.max())
     soe_r = np.zeros((R, L))
     soe_d = np.zeros((R, L))
     for i, (r, d) in enumerate(soes):
         soe_r[i, : len(r)] = r
         soe_d[i, : len(d)] = d
-    acc = np.zeros((R, 6, int(nblk.max())))
+    acc = np.zeros((R, 6, int(nblk.max()) << extend))
     scal = np.zeros((R, 3))
     status = np.zeros((R, 2), dtype=np.int64)
-    _kernel.run_batch(prms, hs, nsteps, amps, omegas, w_ex, soe_r, soe_d, nper, nblk, acc, scal, status)
+    states = np.zeros((R, _kernel.state_size(memory, L)))
+    i0s = np.zeros(R, dtype=np.int64)
     rigid = prms[:, _kernel.I_KC] <= 0.0
-    acc[rigid, 4] = acc[rigid, 2]
-    acc[rigid, 5] = acc[rigid, 0]
-    out = []
-    for i in range(R):
-        if status[i, 0] != 0:
-            out.append((int(status[i, 0]), {"step": int(status[i, 1]), "dt_s": float(hs[i])}))
-            continue
-        s, _ = _summarize(acc[i, :, : nblk[i]], scal[i], int(nper[i]), float(hs[i]),
-                          float(opts.get("tol", 1e-3)), opts.get("discard"))
-        out.append((0, s))
+    out: list[tuple[int, dict[str, Any]]] = [None] * R  # type: ignore[list-item]
+    todo = np.arange(R, dtype=np.int64)
+    for attempt in range(extend + 1):
+        _kernel.run_batch(todo, prms, hs, i0s, nsteps, amps, omegas, w_ex, soe_r, soe_d, Ls, nper,
+                          nblk, acc, scal, status, states)
+        again = []
+        for i in todo:
+            if status[i, 0] != 0:
+                out[i] = (int(status[i, 0]), {"step": int(status[i, 1]), "dt_s": float(hs[i])})
+                continue
+            a = acc[i, :, : nblk[i]]
+            if rigid[i]:
+                a[4], a[5] = a[2], a[0]
+            s, _ = _summarize(a, scal[i], int(nper[i]), float(hs[i]), tol, discard)
+            out[i] = (0, s)
+            if not s["settled"] and attempt < extend:
+                again.append(i)
+        if not again:
+            break
+        todo = np.array(again, dtype=np.int64)
+        i0s[todo] = nsteps[todo]
+        nblk[todo] *= 2
+        nsteps[todo] = nper[todo] * nblk[todo]
     return out
 
 
@@ -1063,7 +1105,7 @@ class RigStepper:
                                           friction_model=friction_model, v_smooth=v_smooth,
                                           inlet_damping=inlet_damping, stroke=stroke)
         self._prm = _pack(self.model)
-        self._kstep = _kernel.step_mount if self.model.has_mount else _kernel.step
+        self._kstep = _kernel.step  # branches on the mount itself
         self._w = np.array(_exact_weights(self.model.alpha, int(memory), scheme))
         r, d, self.weight_tol = soe_tail(self.model.alpha, int(memory), int(horizon), scheme)
         self._r, self._d = np.array(r), np.array(d)
@@ -1084,10 +1126,11 @@ class RigStepper:
         Fg, Fr, _, P = rig.spring_force_scalar(z0, *m._spring_args())
         Fs = (Fg + Fr - self._Bh * self._w[0] * z0 - m.k_support * z0 - m.c_inlet * (v0 - vi0)
               + m.F_pre - m.m_plat * m.g)
-        self._st = np.array([xi0 + z0, v0, Fs, 0.0, 0.0])
+        # [X, v, Fn, ring position, steps, q, vp, Fm, previous v] (see _kernel.step)
+        self._st = np.array([xi0 + z0, v0, Fs, 0.0, 0.0, m.q_static, v0,
+                             m.m0 * m.g if m.has_mount else 0.0, v0])
         self._out = np.array([xi0 + z0, v0, z0, Fg, Fr - self._Bh * self._w[0] * z0, 0.0, P])
         if m.has_mount:
-            self._st = np.concatenate([self._st, [m.q_static, v0, m.m0 * m.g]])
             self._out = np.concatenate([self._out, [m.q_static, v0]])
         check_state = rig.check_state
         check_state(m, 0.0, z0, v0)
