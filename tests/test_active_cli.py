@@ -19,7 +19,7 @@ def _run(argv):
 
 
 def test_columns_json():
-    rc, out, err = _run(["active", "--controller", "skyhook", "--actuator", "force", "--freq", "3,20",
+    rc, out, err = _run(["active", "--controller", "pid", "--actuator", "force", "--freq", "3,20",
                          "--mass", "10", "--pressure", "1.2", "--format", "json"])
     assert rc == 0, err
     rows = json.loads(out)

@@ -32,7 +32,7 @@ def test_closed_loop_poles_stable(plant, name):
 
 @pytest.mark.timeout(120)
 def test_hinf_poles_stable_force():
-    p = active.force_plant()
+    p = active.force_plant(params="baseline")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         ctl = active.make_controller("hinf", p)
@@ -84,7 +84,7 @@ def test_plain_function_controller():
 
     def my_skyhook(t, meas):
         state["v"] = 0.999 * state["v"] + p.Ts * meas.a0
-        return -5000.0 * state["v"]
+        return -2000.0 * state["v"]  # the adopted rig's light platform caps the gain near 2300
 
     df = active.closed_loop(p, my_skyhook, 3.0)
     s = df.attrs["summary"]

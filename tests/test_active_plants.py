@@ -15,22 +15,65 @@ def fplant():
     return active.force_plant(10.0, 1.2)
 
 
-def test_stiffness_matches_spring_module(fplant):
+@pytest.fixture(scope="module")
+def bplant():
+    return active.force_plant(10.0, 1.2, params="baseline")
+
+
+def test_default_set_is_adopted(fplant):
+    assert fplant.params.name == "adopted"
+    assert fplant.has_mount and fplant.alpha < 1.0
+    assert fplant.m == pytest.approx(fplant.params.rig.platform_mass)
+    assert fplant.m_payload == pytest.approx(10.0)
+    assert fplant.m_total == pytest.approx(fplant.params.rig.moving_mass)
+
+
+def test_stiffness_matches_spring_module(fplant, bplant):
     from pneustudy import spring
 
-    assert fplant.k_static == pytest.approx(spring.static_stiffness(fplant.params), rel=1e-9)
+    for p in (fplant, bplant):
+        assert p.k_static == pytest.approx(spring.static_stiffness(p.params), rel=1e-9)
+
+
+@pytest.mark.parametrize("f", [3.0, 7.0, 10.0, 40.0, 100.0])
+def test_passive_adopted_matches_linear_transmissibility(fplant, f):
+    """Adopted set (alpha ~ 0.91 on z, payload on its compliant mount, platform sensor): the
+    passive nonlinear loop (5 mm) lands within 2 % of linear.transmissibility."""
+    df = active.closed_loop(fplant, active.Passive(fplant), f, noise=False)
+    T = df.attrs["summary"]["T_pct"] / 100
+    T_lin = float(linear.transmissibility(fplant.params, [f])[0])
+    assert T == pytest.approx(T_lin, rel=0.02)
 
 
 @pytest.mark.parametrize("f", [3.0, 10.0, 40.0])
-def test_passive_nonlinear_run_matches_exact_linear_T(fplant, f):
-    """The passive loop (5 mm) lands within 2 % of the exact fractional transmissibility."""
-    df = active.closed_loop(fplant, active.Passive(fplant), f, noise=False)
+def test_passive_baseline_matches_exact_linear_T(bplant, f):
+    """Baseline (rigid, alpha = 1.45): within 2 % of the exact fractional transmissibility."""
+    df = active.closed_loop(bplant, active.Passive(bplant), f, noise=False)
     T = df.attrs["summary"]["T_pct"] / 100
     # linear.transmissibility_complex uses 1.001 m in the denominator; compare with the exact formula
     w = 2 * math.pi * f
-    K = linear.k_eff(fplant.params, [w])[0]
-    T_exact = abs(K / (K - fplant.m * w * w))
+    K = linear.k_eff(bplant.params, [w])[0]
+    T_exact = abs(K / (K - bplant.m * w * w))
     assert T == pytest.approx(T_exact, rel=0.02)
+
+
+@pytest.mark.parametrize("alpha", [0.6, 1.0, 1.45])
+def test_any_alpha_matches_linear(alpha):
+    """alpha < 1 (s^a on z), alpha = 1 (a dashpot), alpha > 1 (s^(a-1) on z') on the adopted rig."""
+    from pneustudy import params
+
+    p = params.load("adopted").with_values({"rubber.alpha": alpha})
+    pl = active.force_plant(params=p)
+    if alpha == 1.0:
+        assert len(active.cascade_filter(pl)[2]) == 0  # no filter states: a dashpot
+    T = active.linear_transmissibility(pl, active.Passive(pl), [3.0, 10.0, 40.0])
+    assert T == pytest.approx(linear.transmissibility(pl.params, [3.0, 10.0, 40.0]), rel=0.02)
+
+
+def test_mount_resonance_in_plant(fplant):
+    """The platform sensor sees the payload's mount anti-resonance (~21 Hz): T there is small."""
+    T = active.linear_transmissibility(fplant, active.Passive(fplant), [fplant.mount_hz, 10.0])
+    assert T[0] < 0.1 < T[1]
 
 
 def test_passive_valve_equals_passive_force():
@@ -41,11 +84,13 @@ def test_passive_valve_equals_passive_force():
     assert a == pytest.approx(b, rel=1e-6)
 
 
-def test_linear_passive_poles_and_T(fplant):
-    ctl = active.Passive(fplant)
-    assert np.max(np.abs(active.closed_loop_poles(fplant, ctl))) < 1.0
-    T = active.linear_transmissibility(fplant, ctl, [3.0, 40.0])
-    assert T == pytest.approx(linear.transmissibility(fplant.params, [3.0, 40.0]), rel=0.03)
+@pytest.mark.parametrize("which", ["fplant", "bplant"])
+def test_linear_passive_poles_and_T(which, request):
+    pl = request.getfixturevalue(which)
+    ctl = active.Passive(pl)
+    assert np.max(np.abs(active.closed_loop_poles(pl, ctl))) < 1.0
+    T = active.linear_transmissibility(pl, ctl, [3.0, 40.0])
+    assert T == pytest.approx(linear.transmissibility(pl.params, [3.0, 40.0]), rel=0.03)
 
 
 def test_valve_capacity_iso6358():
@@ -75,6 +120,10 @@ def test_bad_actuator_and_alpha():
         active.make_plant("hydraulic")
     from pneustudy import params
 
+    for a in (0.0, 2.0, -0.5):
+        with pytest.raises(ValueError, match="alpha"):
+            active.force_plant().with_(alpha=a)
     p = params.load("baseline").with_values({"rubber.alpha": 0.8})
-    with pytest.raises(ValueError, match="alpha"):
-        active.force_plant(params=p)
+    assert active.force_plant(params=p).frac_input == 0  # allowed now: s^a on z
+    with pytest.raises(ValueError, match="params"):
+        active.force_plant(params=42)

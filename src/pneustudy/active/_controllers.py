@@ -39,12 +39,16 @@ class Measurement(NamedTuple):
         Relative displacement ``X0 - Xi`` (m), 0 at the static equilibrium.
     p : float
         Chamber pressure (Pa, absolute).
+    ap : float
+        Payload acceleration (m/s^2), an optional second accelerometer on the payload (with a
+        rigid mount the platform's); no built-in controller uses it. Default nan.
     """
 
     a0: float
     ai: float
     z: float
     p: float
+    ap: float = math.nan
 
 
 @runtime_checkable
@@ -292,12 +296,18 @@ def skyhook(plant: Plant, c: float | None = None, *, leak_hz: float = 0.3, servo
     c : float, optional
         Skyhook gain (N s/m); default 7000 (force) or 1200 (valve), chosen for a phase
         margin of about 35 degrees with the one-sample delay (force) or the 5 ms valve lag.
+        With a compliant payload mount the force loop crosses over on the light platform
+        alone (``plant.m``): the default force gain is then 1500 (gain margin about 1.6; the
+        loop goes unstable near 2300).
     leak_hz : float
         Corner of the integrator leak (Hz).
     servo_hz : float
         Valve only: bandwidth of the pressure servo (Hz).
     """
-    c = (7000.0 if plant.actuator == "force" else 1200.0) if c is None else check_nonneg("c", c, unit="N*s/m")
+    if c is None:
+        c = (1500.0 if plant.has_mount else 7000.0) if plant.actuator == "force" else 1200.0
+    else:
+        c = check_nonneg("c", c, unit="N*s/m")
     a, b = _leaky_integrator(plant.Ts, check_positive("leak_hz", leak_hz, unit="Hz"))
     # v+ = a v + Ts a0 ; F = -c (a v + Ts a0) (uses the newest sample)
     A1 = np.array([[a]])
@@ -324,21 +334,26 @@ def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: floa
     ----------
     plant : Plant
     kp, ki, kd : float, optional
-        Gains (N s/m, N/m, kg). Defaults (force): 6000, 2e4, 2.0; (valve): 1000, 4000, 0.
+        Gains (N s/m, N/m, kg). Defaults (force): 6000, 2e4, 2.0 on a rigid mount, 1800,
+        1.2e4, 0 with a compliant payload mount (the velocity loop then crosses over on the
+        light platform alone and the delay caps ``kp`` near 2300; gain margin about 1.3);
+        (valve): 1000, 4000, 0.
     k_comp : float, optional
-        Stiffness compensation (N/m); default 0.6 of the plant's static stiffness (force)
-        or 0.5 of its rubber stiffness (valve; the gas stiffness is removed by the servo).
+        Stiffness compensation (N/m); default 0.6 (rigid mount) or 0.75 (compliant mount) of
+        the plant's static stiffness (force) or 0.8 of its rubber stiffness (valve; the gas
+        stiffness is removed by the servo).
     leak_hz, d_hz : float
         Integrator leak and derivative filter corners (Hz).
     servo_hz : float
         Valve only: pressure servo bandwidth (Hz).
     """
     force = plant.actuator == "force"
-    kp = (6000.0 if force else 1000.0) if kp is None else check_nonneg("kp", kp)
-    ki = (2e4 if force else 4000.0) if ki is None else check_nonneg("ki", ki)
-    kd = (2.0 if force else 0.0) if kd is None else check_nonneg("kd", kd)
+    light = force and plant.has_mount
+    kp = ((1800.0 if light else 6000.0) if force else 1000.0) if kp is None else check_nonneg("kp", kp)
+    ki = ((1.2e4 if light else 2e4) if force else 4000.0) if ki is None else check_nonneg("ki", ki)
+    kd = ((0.0 if light else 2.0) if force else 0.0) if kd is None else check_nonneg("kd", kd)
     if k_comp is None:
-        k_comp = 0.6 * plant.k_static if force else 0.8 * plant.k_rubber
+        k_comp = (0.75 if light else 0.6) * plant.k_static if force else 0.8 * plant.k_rubber
     Ts = plant.Ts
     a, _ = _leaky_integrator(Ts, leak_hz)
     ad = math.exp(-2 * math.pi * d_hz * Ts)
@@ -402,6 +417,8 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
     Ts = model.Ts
     qn = np.full(nx, 1e-16)
     qn[model.index("v0")] = q_v * Ts**2
+    if "vp" in model.names:  # the payload on its mount: the same model error
+        qn[model.index("vp")] = q_v * Ts**2
     qn[model.index("vi")] = (s.acc_noise * Ts) ** 2 + 1e-12
     for i, nm in enumerate(model.names):
         if nm.startswith("xf"):
@@ -463,7 +480,8 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
 
 
 #: Typical magnitudes of the design states (scaling of the Riccati equations only).
-_SCALE = {"z": 1e-3, "v0": 0.05, "vi": 0.05, "ua": 100.0, "dP": 1e4, "md": 1e-3, "xf": 1e-3}
+_SCALE = {"z": 1e-3, "v0": 0.05, "vi": 0.05, "ua": 100.0, "dP": 1e4, "md": 1e-3, "xf": 1e-3,
+          "q": 1e-4, "vp": 0.05}
 #: Command scale by the name of the last physical state (``ua``: N, ``md``: kg/s).
 _INPUT_SCALE = {"ua": 100.0, "md": 1e-3}
 

@@ -134,7 +134,8 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     pandas.DataFrame
         One row per sample: ``t`` (s), ``xi`` (m), ``vi`` (m/s), ``z`` (m), ``v0`` (m/s),
         ``x0`` (m), ``u_cmd`` (N or kg/s), ``force_n`` (actuator force on the platform, N),
-        ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa). ``attrs['summary']`` holds the
+        ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa), ``vp`` (payload velocity, m/s;
+        equal to ``v0`` with a rigid mount). ``attrs['summary']`` holds the
         row of :func:`evaluate` (T_pct over the window after ``settle``, peaks, timings,
         failures and limit violations).
     """
@@ -163,12 +164,16 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     if noise:
         na, nai = rng.normal(0, s.acc_noise, N), rng.normal(0, s.acc_noise, N)
         nz, npr = rng.normal(0, s.z_noise, N), rng.normal(0, s.p_noise, N)
+        nap = rng.normal(0, s.acc_noise, N)
     else:
-        na = nai = nz = npr = np.zeros(N)
+        na = nai = nz = npr = nap = np.zeros(N)
     x = _initial_state(plant, len(Cf))
     # start on the passive steady state's velocity: v0 = vi(0) * 0 (rest); z'(0) = -vi(0)
-    Z, V0, P, UA, MD, U = (np.empty(N + 1) for _ in range(6))
-    Z[0], V0[0], P[0], UA[0], MD[0] = x[0], x[1], x[2], x[4], x[3]
+    Z, V0, P, UA, MD, U, VP = (np.empty(N + 1) for _ in range(7))
+    Z[0], V0[0], P[0], UA[0], MD[0], VP[0] = x[0], x[1], x[2], x[4], x[3], x[6]
+    mount = plant.has_mount
+    kc, cc, mp = plant.k_mount, plant.c_mount, max(plant.m_payload, 1e-30)
+    ap = 0.0
     U[0] = 0.0
     queue = [0.0] * s.delay_steps
     prep = getattr(ctl, "prepare", None)
@@ -181,7 +186,8 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     valve = plant.actuator == "valve"
     bad = 0
     for k in range(N):
-        meas = Measurement(a0 + na[k], ai[k] + nai[k], x[0] + nz[k], x[2] + npr[k])
+        meas = Measurement(a0 + na[k], ai[k] + nai[k], x[0] + nz[k], x[2] + npr[k],
+                           (ap if mount else a0) + nap[k])
         t0 = perf()
         u = ctl(t[k], meas)
         call_times[k] = perf() - t0
@@ -199,7 +205,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         else:
             applied = u
         a0 = _kernel.advance(x, prm, Af, Bf, Cf, Df, applied, vi_half, 2 * k * nsub, nsub, dt)
-        Z[k + 1], V0[k + 1], P[k + 1], UA[k + 1], MD[k + 1] = x[0], x[1], x[2], x[4], x[3]
+        Z[k + 1], V0[k + 1], P[k + 1], UA[k + 1], MD[k + 1], VP[k + 1] = x[0], x[1], x[2], x[4], x[3], x[6]
+        if mount:
+            ap = -(kc * x[5] + cc * (x[6] - x[1])) / mp
         if not np.isfinite(x[0]) or abs(x[0]) > 0.9 * plant.L2:
             raise RuntimeError(f"closed_loop: the platform left the chamber (z = {x[0]:.3g} m) at "
                                f"t = {t[k + 1]:.3f} s with controller {getattr(ctl, 'name', '?')!r}")
@@ -212,8 +220,10 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     else:
         flow = np.zeros(N + 1)
         force = UA
+    if not mount:
+        VP = V0
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
-                       "force_n": force, "flow_kg_s": flow, "p_abs": P})
+                       "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
     i0 = int(round(settle / Ts))
     w = slice(i0 + 1, N + 1)
     T = math.sqrt(np.mean(V0[w] ** 2) / np.mean(vi[w] ** 2))

@@ -53,7 +53,12 @@ def hinf_plant(plant: Plant, *, order: int = 1, leak_hz: float = 0.3):
     wl = 2 * math.pi * leak_hz
     tau = 1.5 * plant.Ts
     pade = control.tf([-tau / 2, 1.0], [tau / 2, 1.0])
-    return control.ss(G_acc * control.tf([1.0], [1.0, wl]) * pade)
+    G = control.ss(G_acc * control.tf([1.0], [1.0, wl]) * pade)
+    if plant.has_mount:
+        # a balanced realisation: the raw one of the two-mass rig (filter states on z, the
+        # mount's light damping) is badly scaled enough to make slycot's solvers spin
+        G = control.balred(G, G.nstates)
+    return G
 
 
 def _mixsyn_worker(args, queue):  # pragma: no cover - runs in a child process

@@ -3,11 +3,13 @@
 One call advances a :class:`~pneustudy.active.Plant` over one control period by ``nsub``
 classical RK4 sub-steps with the actuator command held (zero-order hold). State layout::
 
-    x = [z, v0, P, md, ua, xf_0 .. xf_{nf-1}]
+    x = [z, v0, P, md, ua, q, vp, xf_0 .. xf_{nf-1}]
 
 ``z = X0 - Xi`` (m), ``v0`` absolute platform velocity (m/s), ``P`` chamber pressure (Pa abs),
-``md`` valve flow state (kg/s), ``ua`` actuator force (N), ``xf`` Oustaloup states of
-``D^(a-1)`` acting on ``z'``. The bogie velocity is supplied at every half sub-step.
+``md`` valve flow state (kg/s), ``ua`` actuator force (N), ``q`` mount deflection from its
+static sag (m) and ``vp`` payload velocity (m/s) (both stay 0 with a rigid mount), ``xf``
+Oustaloup states of ``D^(a-1)`` acting on ``z'`` (``alpha >= 1``) or of ``D^a`` acting on
+``z`` (``alpha < 1``). The bogie velocity is supplied at every half sub-step.
 Packed parameters: see ``Plant.kernel_params``.
 """
 
@@ -20,9 +22,9 @@ from numba import njit
 
 (I_M, I_N, I_L2, I_AEF, I_VCON, I_VSL, I_PEQ, I_VEQ, I_LAM, I_PATM, I_CR, I_C2, I_H0, I_B, I_KS,
  I_FF, I_FPRE, I_G, I_VS, I_FMAX, I_RATE, I_TAUF, I_MMAX, I_TAUV, I_CV, I_BV, I_PS, I_RT, I_RHO,
- I_VALVE) = range(30)
+ I_VALVE, I_MTOT, I_MPAY, I_KC, I_CC, I_FZ) = range(35)
 
-NX0 = 5
+NX0 = 7
 
 
 @njit(cache=True, nogil=True)
@@ -57,12 +59,13 @@ def deriv(x, dx, prm, Af, Bf, Cf, Df, cmd, vi):
     md = x[3]
     ua = x[4]
     zd = v0 - vi
+    e = z if prm[I_FZ] > 0.5 else zd
     H = prm[I_L2] + z
     V = prm[I_VCON] + prm[I_VSL] * H
     nf = Cf.shape[0]
-    y = Df * zd
+    y = Df * e
     for i in range(nf):
-        s = Bf[i] * zd
+        s = Bf[i] * e
         for j in range(i + 1):
             s += Af[i, j] * x[NX0 + j]
         dx[NX0 + i] = s
@@ -75,8 +78,16 @@ def deriv(x, dx, prm, Af, Bf, Cf, Df, cmd, vi):
     Fg = (P - prm[I_PATM]) * prm[I_AEF]
     Ff = -prm[I_FF] * math.tanh(v0 / prm[I_VS])
     n = prm[I_N]
-    F = (n * (Fg + Fr) - n * prm[I_B] * y - prm[I_KS] * z + prm[I_FPRE] - prm[I_M] * prm[I_G]
-         + Ff + ua)
+    Fm = 0.0
+    if prm[I_KC] > 0.0:
+        Fm = prm[I_KC] * x[5] + prm[I_CC] * (x[6] - v0)
+        dx[5] = x[6] - v0
+        dx[6] = -Fm / prm[I_MPAY]
+    else:
+        dx[5] = 0.0
+        dx[6] = 0.0
+    F = (n * (Fg + Fr) - n * prm[I_B] * y - prm[I_KS] * z + prm[I_FPRE] - prm[I_MTOT] * prm[I_G]
+         + Ff + ua + Fm)
     acc = F / prm[I_M]
     dx[0] = zd
     dx[1] = acc

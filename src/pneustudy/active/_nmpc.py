@@ -20,10 +20,12 @@ NMPC_WEIGHTS = {
 def nmpc_step(plant: Plant, model, ca):
     """casadi Function ``F(x, u, ai) -> x+``: one sample of the nonlinear design plant.
 
-    States as in ``model`` (:func:`pneustudy.active.design_model` with ``order = 1``). The
-    spring forces are the nonlinear ones of Eq 2, 10, 17, 21 (sealed polytropic chamber for
-    the force plant; the pressure state with the polytropic energy balance for the valve);
-    friction and the valve capacity are left out (nonsmooth). One RK4 step of ``Ts``; the
+    States as in ``model`` (:func:`pneustudy.active.design_model` with ``order = 1``: a
+    reduced, 3-state Oustaloup filter of the rubber over ``NMPC_BAND``; the compliant mount's
+    two states are kept in full). The spring forces are the nonlinear ones of Eq 2, 10, 17,
+    21 (sealed polytropic chamber for the force plant; the pressure state with the polytropic
+    energy balance for the valve); the fractional damping and the mount are linear; friction
+    and the valve capacity are left out (nonsmooth). One RK4 step of ``Ts``; the
     fast current loop of the force actuator is integrated exactly.
 
     Parameters
@@ -39,53 +41,48 @@ def nmpc_step(plant: Plant, model, ca):
     u = ca.SX.sym("u")
     ai = ca.SX.sym("ai")
     iv, ivi = names.index("v0"), names.index("vi")
-    ixf = [i for i, nm in enumerate(names) if nm.startswith("xf")]
-    Ac = model.cont[0]
-    # filter rows of the continuous model: xf' = Af xf + Bf (v0 - vi)
-    Af = Ac[np.ix_(ixf, ixf)]
-    Bf = Ac[ixf, iv]
-    # a0 linear part of the rubber's fractional damping: -n b (Cf xf + Df w) / m, from model.out
-    a0row = model.out["a0"]
-    cf = a0row[ixf]
-    cw = a0row[iv]  # coefficient of v0 (= - n b Df / m)
+    Ac, _, Gc = model.cont
+    nc = Ac.shape[0]
     valve = plant.actuator == "valve"
+    iact = names.index("dP" if valve else "ua")
     Ts = plant.Ts
-    leak = -Ac[ivi, ivi]
     m, n, A = plant.m, plant.n, plant.A_ef
     c2, h0, C = plant.c2_rub, plant.h0, plant.C_rub
     Fr_eq = -0.5 * C * math.log((plant.L2**2 + c2) / (h0**2 + c2))
+    # the linear platform row without its elastic spring and actuator terms: the fractional
+    # damping (filter states, z' or z) and the mount force, which stay linear
+    k_lin = plant.k_rubber + plant.k_support + (0.0 if valve else plant.k_gas)
+    a0_rest = np.array(Ac[iv], float)
+    a0_rest[0] += k_lin / m
+    a0_rest[iact] = 0.0
+    lin_rows = [i for i in range(nc) if i not in (iv, iact) and names[i] not in ("md",)]
 
     def f(xc, ua_t, md_drive):
         z = xc[0]
         v0 = xc[iv]
-        vi = xc[ivi]
-        w = v0 - vi
+        w = v0 - xc[ivi]
         H = plant.L2 + z
         V = plant.V_con + plant.V_slope * H
         Fr = -0.5 * C * ca.log((H * H + c2) / (h0 * h0 + c2)) - Fr_eq
-        frac = cw * w + ca.dot(ca.DM(cf), xc[ixf])
+        xs = xc[:nc]
         if valve:
-            dP = xc[names.index("dP")]
-            Fact = n * A * dP
+            Fact = n * A * xc[iact]
             Fg = 0.0
         else:
             Fg = n * A * plant.P_eq * ((plant.V_eq / V) ** plant.lam - 1.0)
             Fact = ua_t
-        a0 = (n * Fr + Fg - plant.k_support * z + Fact) / m + frac
-        d = [None] * (nx)
-        d[0] = w
+        a0 = (n * Fr + Fg - plant.k_support * z + Fact) / m + ca.dot(ca.DM(a0_rest), xs)
+        d = [None] * nx
+        for i in lin_rows:  # z, mount, filter states, bogie velocity: linear
+            d[i] = ca.dot(ca.DM(Ac[i]), xs) + (ai if Gc[i] else 0.0)
         d[iv] = a0
-        xf_dot = ca.mtimes(ca.DM(Af), xc[ixf]) + ca.DM(Bf) * w
-        for k, i in enumerate(ixf):
-            d[i] = xf_dot[k]
         if valve:
-            idp, imd = names.index("dP"), names.index("md")
-            d[idp] = plant.lam / V * (plant.gas_gain * plant.V_eq / plant.lam * xc[imd]
-                                      - (plant.P_eq + xc[idp]) * plant.V_slope * w)
+            imd = names.index("md")
+            d[iact] = plant.lam / V * (plant.gas_gain * plant.V_eq / plant.lam * xc[imd]
+                                       - (plant.P_eq + xc[iact]) * plant.V_slope * w)
             d[imd] = (md_drive - xc[imd]) / plant.tau_valve
         else:
-            d[names.index("ua")] = 0.0
-        d[ivi] = ai - leak * vi
+            d[iact] = 0.0
         if "uprev" in names:
             d[names.index("uprev")] = 0.0
         return ca.vertcat(*d)

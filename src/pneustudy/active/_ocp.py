@@ -11,11 +11,13 @@ from ._plants import Plant
 
 
 def _response(plant: Plant, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact linear responses at ``omega``: ``X0 = (k_eff Xi + H_act U) / (m s^2 + k_eff)``.
+    """Exact linear responses at ``omega``: ``X0 = (k_eff Xi + H_act U) / (m s^2 + M_c + k_eff)``.
 
     Returns ``(k_eff, H_act, D)`` with the true fractional power ``(j w)^a`` (no rational
     approximation). ``H_act`` is the actuator force per command: ``1/(tau s + 1)`` (force) or
     ``n A_ef lambda R T / (V s (tau_v s + 1))`` (valve: pressure integrates the flow).
+    ``M_c = m0 s^2 Z_c / (Z_c + m0 s^2)`` is the payload seen through a compliant mount
+    ``Z_c = k_c + c_c s`` (0 for a rigid mount, whose payload is in ``m``).
     """
     s = 1j * omega
     k = plant.k_gas + plant.k_rubber + plant.k_support
@@ -24,7 +26,11 @@ def _response(plant: Plant, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
         H = 1.0 / (plant.tau_force * s + 1.0)
     else:
         H = plant.n * plant.A_ef * plant.gas_gain / (s * (plant.tau_valve * s + 1.0))
-    return keff, H, plant.m * s * s + keff
+    D = plant.m * s * s + keff
+    if plant.has_mount:
+        Zc = plant.k_mount + plant.c_mount * s
+        D = D + plant.m_payload * s * s * Zc / (Zc + plant.m_payload * s * s)
+    return keff, H, D
 
 
 def ocp_periodic(plant: Plant, freq_hz: float, amplitude: float = 5e-3, *, harmonics: int = 15,

@@ -3,7 +3,7 @@
 Both plants are the nonlinear rig of Eq 18-25 with an actuator added, resolved into SI numbers
 from a :class:`~pneustudy.params.ParameterSet` at a payload and an absolute pressure:
 
-``m X0'' = n [(P - P0) A_ef + F_rub,el(H)] - n b D^a z - k_s z + F_pre - m g + F_c + u``
+``m X0'' = n [(P - P0) A_ef + F_rub,el(H)] - n b D^a z - k_s z + F_pre - m g + F_c + u + F_m``
 
 with ``z = X0 - Xi``, ``H = L2 + z``, ``V(H) = V_con + V_slope H`` (Eq 3-6) and the chamber
 pressure ``P`` a state of the polytropic energy balance
@@ -22,10 +22,19 @@ spring). The actuator is either
   critical ratio ``b_valve``) from the supply ``p_supply`` into the chamber or from the
   chamber to the ambient exhaust; ``u = 0``.
 
-The fractional term ``b D^a z = b D^(a-1) z'`` (``1 < a < 2``) is realised by Oustaloup
-states (:func:`pneustudy.fractional.oustaloup_zpk`) on ``z'``: a wide, high-order band for the
-"truth" plant that closed-loop evaluation integrates, and a narrow, low-order one for the
-controller design models.
+With a compliant payload mount (``rig.mount_stiffness = k_c > 0``, the adopted set) ``m`` is
+the platform's own mass ``M_p`` (it carries the sensors, the spring and the actuator) and the
+payload ``m0`` is a second body on the mount: ``F_m = k_c q + c_c (v_p - X0')`` with ``q``
+the mount deflection from its static sag and ``v_p`` the payload velocity,
+``m0 v_p' = -F_m``; gravity on the payload is carried statically through the mount, so
+``F_pre`` and the ``m g`` term use the whole moving mass. ``k_c = 0`` is the rigid one-mass rig.
+
+The fractional term ``b D^a z`` (``0 < a < 2``) is realised by Oustaloup states
+(:func:`pneustudy.fractional.oustaloup_zpk`): for ``1 < a < 2`` as ``b D^(a-1) z'`` (the
+filter of ``s^(a-1)`` driven by ``z'``), for ``0 < a < 1`` as ``b D^a z`` (the filter of
+``s^a`` driven by ``z``), and ``a = 1`` is a plain dashpot ``b z'`` (no filter states). A
+wide, high-order band is used for the "truth" plant that closed-loop evaluation integrates,
+a narrow, low-order one for the controller design models.
 """
 
 from __future__ import annotations
@@ -49,6 +58,8 @@ T_SUPPLY = 293.15
 RHO_ANR = 1.185
 
 ACTUATORS = ("force", "valve")
+#: Parameter set the plants start from when none is given: the passive set the study adopted.
+DEFAULT_PARAMS = "adopted"
 
 
 @dataclass(frozen=True)
@@ -102,7 +113,8 @@ class Plant:
     params : ParameterSet
         The operating point (payload and pressure already set).
     m, n : float
-        Moving mass (kg) and number of springs.
+        Mass in the platform equation (kg): the moving mass ``payload + platform_mass`` for a
+        rigid mount, the platform's own mass with a compliant one; number of springs.
     L2, A_ef, V_con, V_slope : float
         Equilibrium height (m), effective area (m^2), volume law ``V = V_con + V_slope H``.
     P_eq, V_eq, lam, p_atm : float
@@ -110,7 +122,7 @@ class Plant:
     C_rub, c2_rub, h0 : float
         Rubber elastic stiffness ``k_x(h) = C_rub h / (h^2 + c2_rub)`` above ``h0`` (Eq 17, 21).
     b, alpha : float
-        Fractional Kelvin-Voigt coefficient (per spring) and order (Eq 12).
+        Fractional Kelvin-Voigt coefficient (per spring) and order (Eq 12), ``0 < alpha < 2``.
     k_support, F_fric, F_pre, g : float
         Support stiffness (N/m), Coulomb friction limit ``2 f m0 g`` (N, Eq 19), preload that
         balances the static load (N), gravity (m/s^2).
@@ -127,6 +139,9 @@ class Plant:
         Noise and timing of the measurement.
     truth_order, truth_band : int, tuple of float
         Oustaloup order and band (rad/s) of the fractional term in the evaluated plant.
+    m_payload, k_mount, c_mount : float
+        Compliant mount: payload mass (kg), mount stiffness (N/m) and viscous coefficient
+        (N s/m); ``k_mount = 0`` (default) is a rigid mount and ``m_payload`` is then 0.
     """
 
     actuator: str
@@ -163,6 +178,9 @@ class Plant:
     sensors: Sensors = field(default_factory=Sensors)
     truth_order: int = 5
     truth_band: tuple[float, float] = (2 * math.pi * 0.005, 4.0e4)
+    m_payload: float = 0.0
+    k_mount: float = 0.0
+    c_mount: float = 0.0
 
     def __post_init__(self) -> None:
         if self.actuator not in ACTUATORS:
@@ -176,9 +194,13 @@ class Plant:
         check_range("b_valve", self.b_valve, 0, 1, hi_open=True)
         check_range("p_supply", self.p_supply, self.P_eq, 1e7, lo_open=True, unit="Pa (absolute)")
         check_range("stroke", self.stroke, 0, self.L2, lo_open=True, hi_open=True, unit="m")
-        if not 1.0 < self.alpha < 2.0:
-            raise ValueError(f"alpha: {self.alpha:g} is out of range for the active plants; allowed (1, 2) "
-                             "(the rubber term is realised as D^(a-1) of z')")
+        if not 0.0 < self.alpha < 2.0:
+            raise ValueError(f"alpha: {self.alpha:g} is out of range for the active plants; allowed (0, 2)")
+        check_range("k_mount", self.k_mount, 0, 1e10, unit="N/m")
+        check_range("c_mount", self.c_mount, 0, 1e8, unit="N*s/m")
+        if self.k_mount > 0 and not self.m_payload > 0:
+            raise ValueError(f"m_payload: {self.m_payload:g} kg is out of range with a compliant mount; "
+                             "allowed (0, 1000] kg")
         if not isinstance(self.sensors, Sensors):
             raise ValueError("sensors: expected a Sensors instance")
         if isinstance(self.truth_order, bool) or self.truth_order not in range(1, 13):
@@ -203,6 +225,21 @@ class Plant:
     def dt_sub(self) -> float:
         """Integration sub-step (s)."""
         return self.Ts / self.substeps
+
+    @property
+    def has_mount(self) -> bool:
+        """Whether the payload rides on a compliant mount (a second body, ``k_mount > 0``)."""
+        return self.k_mount > 0.0
+
+    @property
+    def m_total(self) -> float:
+        """Whole moving mass carried by the spring, platform + payload (kg)."""
+        return self.m + self.m_payload
+
+    @property
+    def frac_input(self) -> int:
+        """Derivative of ``z`` that drives the rubber filter: 0 (``z``, ``alpha < 1``) or 1 (``z'``)."""
+        return 0 if self.alpha < 1.0 else 1
 
     @property
     def k_gas(self) -> float:
@@ -236,6 +273,11 @@ class Plant:
         return self.params.rig.payload
 
     @property
+    def mount_hz(self) -> float:
+        """Natural frequency of the payload on its mount with the platform held (Hz); nan if rigid."""
+        return math.sqrt(self.k_mount / self.m_payload) / (2 * math.pi) if self.has_mount else math.nan
+
+    @property
     def pressure_bar(self) -> float:
         """Equilibrium chamber pressure (bar, absolute)."""
         return self.P_eq / units.BAR
@@ -263,7 +305,7 @@ class Plant:
 
     # ---------------------------------------------------------------------------------------
     def truth_filter(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """Zeros, poles and gain of the evaluated plant's approximation of ``s^(a - 1)``.
+        """Zeros, poles and gain of the evaluated plant's filter (``s^(a-1)`` on ``z'`` or ``s^a`` on ``z``).
 
         Returns
         -------
@@ -281,6 +323,8 @@ class Plant:
             self.F_fric, self.F_pre, self.g, self.v_smooth, self.f_max, self.rate_max,
             self.tau_force, self.mdot_max, self.tau_valve, self.C_valve, self.b_valve,
             self.p_supply, R_AIR * T_SUPPLY, RHO_ANR, 1.0 if self.actuator == "valve" else 0.0,
+            self.m_total, self.m_payload, self.k_mount, self.c_mount,
+            1.0 if self.frac_input == 0 else 0.0,
         ])
 
     def describe(self) -> dict[str, float | str]:
@@ -288,7 +332,8 @@ class Plant:
         return {
             "actuator": self.actuator, "mass_kg": self.mass_kg, "pressure_bar": self.pressure_bar,
             "k_gas_N_per_m": self.k_gas, "k_rubber_N_per_m": self.k_rubber,
-            "f_n_Hz": math.sqrt(self.k_static / self.m) / (2 * math.pi),
+            "f_n_Hz": math.sqrt(self.k_static / self.m_total) / (2 * math.pi),
+            "mount_Hz": self.mount_hz,
             "limit": self.limit, "stroke_m": self.stroke, "Ts_s": self.Ts,
         }
 
@@ -299,17 +344,19 @@ _ACTUATOR_FIELDS = ("f_max", "rate_max", "tau_force", "mdot_max", "tau_valve", "
 
 
 def _filter_zpk(alpha: float, order: int, band: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, float]:
-    if not 1.0 < alpha < 2.0:
-        # the plants are written for the study's 1 < a < 2 (D^a z = D^(a-1) z'); a <= 1 would
-        # put the filter on z instead
-        raise ValueError(f"alpha: {alpha:g} is out of range for the active plants; allowed (1, 2)")
+    """Oustaloup zpk of ``s^(a-1)`` (``1 <= a < 2``, driven by ``z'``) or ``s^a`` (``a < 1``, on ``z``).
+
+    ``a = 1`` gives no zeros or poles and gain 1: a dashpot on ``z'``.
+    """
+    if not 0.0 < alpha < 2.0:
+        raise ValueError(f"alpha: {alpha:g} is out of range for the active plants; allowed (0, 2)")
     z, p, g, k = fractional.oustaloup_zpk(alpha, band[0], band[1], order)
-    assert k == 1
-    return np.real(z), np.real(p), float(g)
+    assert k == (0 if alpha < 1.0 else 1)
+    return np.real(np.asarray(z, complex)), np.real(np.asarray(p, complex)), float(g)
 
 
 def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, pressure_bar: float = 1.2,
-               *, params: ParameterSet | None = None, **limits) -> Plant:
+               *, params: ParameterSet | str | None = None, **limits) -> Plant:
     """Build the actuated rig at a payload and absolute pressure from a parameter set.
 
     Parameters
@@ -319,8 +366,10 @@ def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, press
         Payload (kg), ``(0, 1000]``.
     pressure_bar : float
         Equilibrium chamber pressure (bar, absolute), above ambient.
-    params : ParameterSet, optional
-        Default ``params.load("baseline")`` (the study's adopted passive parameters).
+    params : ParameterSet or str, optional
+        A parameter set or the name of one in ``data/params``; default ``"adopted"``, the
+        passive set the study adopted (two-mass rig, ``alpha ~ 0.91``); ``"baseline"`` is the
+        rigid one-mass set with ``alpha = 1.45``.
     **limits
         Any :class:`Plant` actuator field: ``f_max``, ``rate_max``, ``tau_force``,
         ``mdot_max``, ``tau_valve``, ``C_valve``, ``b_valve``, ``p_supply``, ``stroke``,
@@ -336,22 +385,37 @@ def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, press
     if bad:
         raise ValueError(f"{sorted(bad)[0]}: unknown plant option; allowed: {', '.join(_ACTUATOR_FIELDS)}")
     check_range("mass_kg", mass_kg, 0, 1000, lo_open=True, unit="kg")
-    base = _params.load("baseline") if params is None else params
+    if params is None:
+        params = DEFAULT_PARAMS
+    if isinstance(params, str):
+        base = _params.load(params)
+    elif isinstance(params, ParameterSet):
+        base = params
+    else:
+        raise ValueError(f"params: expected a ParameterSet or a set name, got {type(params).__name__}")
     p = base.operating_point(mass_kg=mass_kg, pressure_bar=pressure_bar)
     geom, gas, rub, rig = p.geometry, p.gas, p.rubber, p.rig
     e2 = geom.eps2
     C = rub.E * rub.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm / math.log(1.0 / e2)
+    if rig.has_mount:
+        if not rig.platform_mass > 0:
+            raise ValueError("params: rig.platform_mass must be > 0 with a compliant mount "
+                             "(rig.mount_stiffness > 0); allowed (0, 1000] kg")
+        m_spring = rig.platform_mass
+        mount = dict(m_payload=rig.payload, k_mount=rig.mount_stiffness, c_mount=rig.mount_damping)
+    else:
+        m_spring, mount = rig.moving_mass, {}
     return Plant(
-        actuator=actuator, params=p, m=rig.moving_mass, n=float(rig.n_springs), L2=geom.L2,
+        actuator=actuator, params=p, m=m_spring, n=float(rig.n_springs), L2=geom.L2,
         A_ef=geom.A_ef, V_con=spring.chamber_volume_const(geom), V_slope=spring.volume_slope(geom),
         P_eq=gas.pressure_abs, V_eq=float(spring.chamber_volume(geom)), lam=gas.polytropic_index,
         p_atm=gas.p_atm, C_rub=C, c2_rub=((geom.D1 - geom.dm) / 2.0) ** 2, h0=rub.h0, b=rub.b,
         alpha=rub.alpha, k_support=rig.support_stiffness,
         F_fric=2.0 * rig.friction * rig.payload * units.G, F_pre=float(spring.static_imbalance(p)),
-        g=units.G, **limits)
+        g=units.G, **mount, **limits)
 
 
-def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | None = None,
+def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,
                 **limits) -> Plant:
     """The rig with a force actuator (voice coil) in parallel with the spring; see :func:`make_plant`.
 
@@ -359,15 +423,15 @@ def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: Par
     ----------
     mass_kg, pressure_bar : float
         Payload (kg) and absolute pressure (bar).
-    params : ParameterSet, optional
-        Default: the baseline set.
+    params : ParameterSet or str, optional
+        Default ``"adopted"`` (see :func:`make_plant`).
     **limits
         Plant fields, e.g. ``f_max=100.0`` (N), ``rate_max=5e4`` (N/s).
     """
     return make_plant("force", mass_kg, pressure_bar, params=params, **limits)
 
 
-def valve_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | None = None,
+def valve_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,
                 **limits) -> Plant:
     """The rig with a proportional flow valve on the chamber; see :func:`make_plant`.
 
@@ -375,8 +439,8 @@ def valve_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: Par
     ----------
     mass_kg, pressure_bar : float
         Payload (kg) and absolute pressure (bar).
-    params : ParameterSet, optional
-        Default: the baseline set.
+    params : ParameterSet or str, optional
+        Default ``"adopted"`` (see :func:`make_plant`).
     **limits
         Plant fields, e.g. ``mdot_max=3e-3`` (kg/s), ``tau_valve=5e-3`` (s).
     """
@@ -423,12 +487,13 @@ class DesignModel:
     """Discrete-time linear model of a plant for controller design, with the loop's delay.
 
     States (``names``): relative displacement ``z = X0 - Xi`` (m), absolute platform velocity
-    ``v0`` (m/s), the fractional filter states ``xf*``, the actuator state(s) (``ua``, N, for
-    the force plant; ``dP``, Pa, and ``md``, kg/s, for the valve), the bogie velocity ``vi``
-    (m/s; integrated from the measured bogie acceleration with a slow leak, which makes the
-    absolute velocities observable) and, with a one-sample delay, the previous command
-    ``uprev``. ``x+ = A x + B u + G ai`` with ``ai`` the measured bogie acceleration (held
-    over the sample). Output rows ``c`` (``y = c @ x``) are in ``out``.
+    ``v0`` (m/s), with a compliant mount the mount deflection ``q`` (m) and the payload
+    velocity ``vp`` (m/s), the fractional filter states ``xf*``, the actuator state(s)
+    (``ua``, N, for the force plant; ``dP``, Pa, and ``md``, kg/s, for the valve), the bogie
+    velocity ``vi`` (m/s; integrated from the measured bogie acceleration with a slow leak,
+    which makes the absolute velocities observable) and, with a one-sample delay, the
+    previous command ``uprev``. ``x+ = A x + B u + G ai`` with ``ai`` the measured bogie
+    acceleration (held over the sample). Output rows ``c`` (``y = c @ x``) are in ``out``.
 
     Attributes
     ----------
@@ -438,7 +503,9 @@ class DesignModel:
         State names.
     out : dict of str to numpy.ndarray
         Output rows: ``'a0'`` (m/s^2), ``'z'`` (m), ``'p'`` (Pa, deviation from ``P_eq``),
-        ``'v0'``, ``'vi'``, ``'w'`` (``z'``, m/s), ``'force'`` (actuator force on the platform, N).
+        ``'v0'``, ``'vi'``, ``'w'`` (``z'``, m/s), ``'force'`` (actuator force on the platform,
+        N) and, with a compliant mount, ``'vp'`` (payload velocity) and ``'ap'`` (payload
+        acceleration).
     Ts : float
         Sample period (s).
     delay : int
@@ -446,7 +513,7 @@ class DesignModel:
     cont : tuple of numpy.ndarray
         Continuous ``(Ac, Bc, Gc)`` of the states before ``uprev``.
     npx : int
-        Number of physical plant states (before ``vi``).
+        Number of physical plant states (before ``vi``); the last one is the actuator's.
     """
 
     A: np.ndarray
@@ -470,6 +537,7 @@ class DesignModel:
         Parameters
         ----------
         name : str
+            A state name from ``names``.
         """
         return self.names.index(name)
 
@@ -478,25 +546,30 @@ def design_model(plant: Plant, *, order: int = 2, band: tuple[float, float] = (1
                  delay: int | None = None, leak_hz: float = 0.1) -> DesignModel:
     """Linearise the plant at equilibrium and discretise it (ZOH) for controller design.
 
-    Continuous model (states ``[z, v0, xf..., actuator, vi]``, input ``u`` applied to the
-    actuator, measured bogie acceleration ``ai``)::
+    Continuous model (states ``[z, v0, (q, vp), xf..., actuator, vi]``, input ``u`` applied
+    to the actuator, measured bogie acceleration ``ai``)::
 
-        a0  = (-k z - n b (C_f xf + D_f (v0 - vi)) + F_act) / m     F_act = ua  or  n A_ef dP
-        z'  = v0 - vi,  v0' = a0,  xf' = A_f xf + B_f (v0 - vi)      (Oustaloup of s^(a-1))
+        a0  = (-k z - n b (C_f xf + D_f e) + F_act + F_m) / m       F_act = ua  or  n A_ef dP
+        z'  = v0 - vi,  v0' = a0,  xf' = A_f xf + B_f e
+        e   = z' (Oustaloup of s^(a-1), 1 <= a < 2)  or  z (Oustaloup of s^a, a < 1)
+        F_m = k_c q + c_c (vp - v0),  q' = vp - v0,  vp' = -F_m / m0  (compliant mount only)
         ua' = (u - ua) / tau_force                                   (force)
         dP' = (lambda / V_eq)(R T md - P_eq V_slope (v0 - vi)),  md' = (u - md) / tau_valve
         vi' = ai - 2 pi leak_hz vi
 
-    with ``k = k_gas + k_rubber + k_support`` for the force plant (sealed chamber) and
-    ``k = k_rubber + k_support`` for the valve (the gas term is the ``dP`` state). The leak
-    on ``vi`` stands for the high-pass that any integration of a real accelerometer needs.
-    With ``delay = 1`` the state ``uprev`` holds the command that acts during the sample.
+    with ``m`` the mass in the platform equation (:class:`Plant`), ``k = k_gas + k_rubber +
+    k_support`` for the force plant (sealed chamber) and ``k = k_rubber + k_support`` for the
+    valve (the gas term is the ``dP`` state). The leak on ``vi`` stands for the high-pass that
+    any integration of a real accelerometer needs. With ``delay = 1`` the state ``uprev``
+    holds the command that acts during the sample.
 
     Parameters
     ----------
     plant : Plant
+        The actuated plant.
     order : int
-        Oustaloup order of the design model (``2 order + 1`` filter states).
+        Oustaloup order of the design model (``2 order + 1`` filter states; none for
+        ``alpha = 1``).
     band : tuple of float
         Oustaloup band (rad/s).
     delay : int, optional
@@ -517,26 +590,40 @@ def design_model(plant: Plant, *, order: int = 2, band: tuple[float, float] = (1
     Af, Bf, Cf, Df = _cascade(zf, pf, gf)
     nf = len(pf)
     valve = plant.actuator == "valve"
+    mount = plant.has_mount
     k = plant.k_rubber + plant.k_support + (0.0 if valve else plant.k_gas)
     nb = plant.n * plant.b
-    na = 2 if valve else 1
-    npx = 2 + nf + na
-    nc = npx + 1  # + vi
-    iv, ia, ivi = 1, 2 + nf, npx
+    m = plant.m
+    names = ["z", "v0"] + (["q", "vp"] if mount else []) + [f"xf{i}" for i in range(nf)]
+    names += ["dP", "md"] if valve else ["ua"]
+    npx = len(names)
+    names += ["vi"]
+    nc = npx + 1
+    iz, iv, ivi = 0, 1, npx
+    ixf = [names.index(f"xf{i}") for i in range(nf)]
+    ia = names.index("dP" if valve else "ua")
     Ac = np.zeros((nc, nc))
     Bc = np.zeros(nc)
     Gc = np.zeros(nc)
-    rel = np.zeros(nc)  # z' = v0 - vi
-    rel[iv], rel[ivi] = 1.0, -1.0
-    a0 = np.zeros(nc)
-    a0[0] = -k / plant.m
-    a0 += -nb * Df / plant.m * rel
-    a0[2:2 + nf] = -nb * Cf / plant.m
-    a0[ia] = plant.n * plant.A_ef / plant.m if valve else 1.0 / plant.m
-    Ac[0] = rel
+    unit = np.eye(nc)
+    rel = unit[iv] - unit[ivi]  # z' = v0 - vi
+    e = rel if plant.frac_input == 1 else unit[iz]
+    fm = np.zeros(nc)  # mount force on the platform
+    if mount:
+        iq, ivp = names.index("q"), names.index("vp")
+        fm = plant.k_mount * unit[iq] + plant.c_mount * (unit[ivp] - unit[iv])
+    a0 = -k / m * unit[iz] - nb * Df / m * e + fm / m
+    for j, i in enumerate(ixf):
+        a0[i] += -nb * Cf[j] / m
+    a0[ia] += plant.n * plant.A_ef / m if valve else 1.0 / m
+    Ac[iz] = rel
     Ac[iv] = a0
-    Ac[2:2 + nf, 2:2 + nf] = Af
-    Ac[2:2 + nf] += np.outer(Bf, rel)
+    for j, i in enumerate(ixf):
+        Ac[i, ixf] = Af[j]
+        Ac[i] += Bf[j] * e
+    if mount:
+        Ac[iq] = unit[ivp] - unit[iv]
+        Ac[ivp] = -fm / plant.m_payload
     if valve:
         Ac[ia, ia + 1] = plant.gas_gain
         Ac[ia] += -plant.lam * plant.P_eq * plant.V_slope / plant.V_eq * rel
@@ -564,7 +651,6 @@ def design_model(plant: Plant, *, order: int = 2, band: tuple[float, float] = (1
         B[nc, 0] = 1.0
     else:
         B[:nc, 0] = Bd
-    names = ["z", "v0"] + [f"xf{i}" for i in range(nf)] + (["dP", "md"] if valve else ["ua"]) + ["vi"]
     names += ["uprev"] if delay else []
 
     def row(vec):
@@ -572,13 +658,15 @@ def design_model(plant: Plant, *, order: int = 2, band: tuple[float, float] = (1
         r[:nc] = vec
         return r
 
-    unit = np.eye(nc)
-    out = {"a0": row(a0), "z": row(unit[0]), "v0": row(unit[iv]), "vi": row(unit[ivi]), "w": row(rel)}
+    out = {"a0": row(a0), "z": row(unit[iz]), "v0": row(unit[iv]), "vi": row(unit[ivi]), "w": row(rel)}
+    if mount:
+        out["vp"] = row(unit[ivp])
+        out["ap"] = row(-fm / plant.m_payload)
     if valve:
         out["p"] = row(unit[ia])
         out["force"] = row(plant.n * plant.A_ef * unit[ia])
     else:  # sealed chamber: dP = -(k_gas / (n A_ef)) z
-        out["p"] = row(-plant.k_gas / (plant.n * plant.A_ef) * unit[0])
+        out["p"] = row(-plant.k_gas / (plant.n * plant.A_ef) * unit[iz])
         out["force"] = row(unit[ia])
     return DesignModel(A=A, B=B, G=G, names=tuple(names), out=out, Ts=Ts, delay=delay,
                        cont=(Ac, Bc, Gc), npx=npx)
@@ -608,7 +696,7 @@ def _cascade(zeros: np.ndarray, poles: np.ndarray, gain: float
 
 def cascade_filter(plant: Plant, *, order: int | None = None, band: tuple[float, float] | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Continuous ``(A, B, C, D)`` of the Oustaloup filter for ``s^(a-1)`` used in the plant.
+    """Continuous ``(A, B, C, D)`` of the plant's Oustaloup filter (``s^(a-1)`` on ``z'``, ``s^a`` on ``z``).
 
     Parameters
     ----------

@@ -44,6 +44,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="valve flow limit in g/s (default 3)")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
     add_param_source(p)
+    for action in p._actions:  # the active plants start from the study's adopted set
+        if action.dest == "set":
+            action.default = "adopted"
+            action.help = "named parameter set in data/params (default: adopted)"
     add_output(p)
 
 
