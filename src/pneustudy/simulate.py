@@ -658,7 +658,7 @@ def _accumulate(ts: np.ndarray, xi: np.ndarray, vi: np.ndarray, nper: int,
 # --------------------------------------------------------------------------------------------
 
 def warm_up() -> float:
-    """Import and load (or compile, the first time on a machine) the numba kernels.
+    """Import pandas and load (or compile, the first time on a machine) the numba kernels.
 
     Runs a tiny batch so that later calls start at full speed; ``sweep`` does this on its
     own, call it to keep the one-off cost out of a timing.
@@ -669,6 +669,8 @@ def warm_up() -> float:
         Seconds it took.
     """
     t0 = time.perf_counter()
+    import pandas  # noqa: F401  (start-up: every sweep and simulate builds a DataFrame)
+
     p = _baseline()
     _run_chunk([(p, 50.0, {})], {"duration": 0.02, "auto_extend": 0})
     return time.perf_counter() - t0
@@ -939,8 +941,17 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     else:
         if chunk_size is None:
             chunk_size = max(1, math.ceil(R / (4 * max(n_jobs, 1))))
-        chunks = [specs[i:i + chunk_size] for i in range(0, R, chunk_size)]
-        rows = _execute(chunks, opts, executor, n_jobs, progress, R)
+        # longest runs first (their steps, before any extension), so that the last tasks to
+        # finish are short ones and the workers end together; rows go back to product order
+        steps = {f: math.prod(time_grid(f, duration, options.get("dt"),
+                                        steps_per_period=options.get("steps_per_period"))[1:])
+                 for f in set(fs)}
+        order = sorted(range(R), key=lambda i: -steps[specs[i][1]])
+        chunks = [[specs[j] for j in order[i:i + chunk_size]] for i in range(0, R, chunk_size)]
+        done = _execute(chunks, opts, executor, n_jobs, progress, R)
+        rows = [None] * R
+        for j, row in zip(order, done):
+            rows[j] = row
     df = pd.DataFrame(rows)
     cols = SWEEP_COLUMNS[:5] + [k for k in (variants[0] if variants else {})] + SWEEP_COLUMNS[5:]
     if on_error == "flag" and "error" in df.columns:
