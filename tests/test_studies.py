@@ -2,7 +2,8 @@
 
 Each test states the claim its chapter makes, in the chapter's words, with the chapter's
 tolerance; if the numbers move so that a chapter's sentence stops being true, a test fails.
-Parameter set: baseline (the chapters' PARAM_SET).
+Parameter set: adopted (the chapters' PARAM_SET); baseline where a chapter shows it as a
+contrast.
 """
 
 from __future__ import annotations
@@ -20,24 +21,27 @@ NONLINEAR = "nonlinear" in sims.available_models()
 needs_nl = pytest.mark.skipif(not NONLINEAR, reason="pneustudy.simulate not importable")
 
 
+PARAM_SET = "adopted"
+
+
 @pytest.fixture(scope="module")
 def s1():
-    return sims.sim1("baseline")
+    return sims.sim1(PARAM_SET)
 
 
 @pytest.fixture(scope="module")
 def s2():
-    return sims.sim2("baseline")
+    return sims.sim2(PARAM_SET)
 
 
 @pytest.fixture(scope="module")
 def s3():
-    return sims.sim3("baseline")
+    return sims.sim3(PARAM_SET)
 
 
 @pytest.fixture(scope="module")
 def ex():
-    return exps.experiments("baseline")
+    return exps.experiments(PARAM_SET)
 
 
 # ------------------------------------------------------------------------------ settings
@@ -79,24 +83,44 @@ def test_sim1_source_velocity_is_2pi_f_A_not_the_papers(s1):
     assert c.ratio == pytest.approx(0.54, abs=0.01)  # chapter: "0.54 times the paper's 1.154 m/s"
 
 
-def test_sim1_T_below_10pct_and_spread_below_1p5_points(s1):
+def test_sim1_T_below_10pct_only_up_to_07_and_spread_below_2_points(s1):
+    bound = paperdata.quoted("sim1.t_max") * 100
     for m, d in s1["summary"].groupby("model"):
-        assert d["T_pct"].max() < paperdata.quoted("sim1.t_max") * 100   # "below 10 % holds"
-        assert d["T_pct"].max() - d["T_pct"].min() < 1.5                 # "less than 1.5 points"
+        d = d.sort_values("eps2")
+        # chapter: "below 10 % holds up to eps2 = 0.7 and fails from 0.8 on"
+        assert d[d["eps2"] <= 0.7]["T_pct"].max() < bound <= d[d["eps2"] >= 0.8]["T_pct"].min()
+        assert d["T_pct"].max() - d["T_pct"].min() < 2.0                 # "less than 2 points"
 
 
-def test_sim1_best_eps2_is_the_grid_edge_not_05_06(s1):
+def test_sim1_best_eps2_is_the_lower_grid_edge_not_05_06(s1):
     for m in set(s1["summary"]["model"]):
-        assert s1.claim("sim1.eps2_best_t", m).ours == max(sims.EPS2_GRID)
-        assert s1.claim("sim1.eps2_best_velocity", m).ours == max(sims.EPS2_GRID)
+        assert s1.claim("sim1.eps2_best_t", m).ours == min(sims.EPS2_GRID)
+        assert s1.claim("sim1.eps2_best_velocity", m).ours == min(sims.EPS2_GRID)
         d = s1["summary"][s1["summary"]["model"] == m].sort_values("eps2")
-        assert np.all(np.diff(d["T_pct"]) < 0), f"{m}: T not monotonically falling in eps2"
-        assert np.all(np.diff(d["v0_peak_m_s"]) < 0), f"{m}: peak velocity not monotonically falling"
+        assert np.all(np.diff(d["T_pct"]) > 0), f"{m}: T not monotonically rising in eps2"
+        assert np.all(np.diff(d["v0_peak_m_s"]) > 0), f"{m}: peak velocity not monotonically rising"
+
+
+def test_sim1_trend_sign_follows_the_fractional_order():
+    # chapter: a = 0.91 < 1 gives a positive storage term and T rising with eps2; the
+    # baseline's a = 1.45 > 1 a negative one, larger than the static stiffness, and T falling
+    from pneustudy import linear, spring
+
+    for name, rising in (("adopted", True), ("baseline", False)):
+        p = sims.load_params(name).operating_point(mass_kg=30, pressure_bar=1.6)
+        a, b, w = p.rubber.alpha, p.rubber.b, 2 * math.pi * 20
+        storage = b * w**a * math.cos(a * math.pi / 2)
+        assert (storage > 0) == rising and (a < 1) == rising
+        if not rising:
+            assert -storage > spring.static_stiffness(p.operating_point(eps2=0.9))
+        T = sims.sim1(name, models=["linear"])["summary"].sort_values("eps2")["T_pct"].to_numpy()
+        assert np.all(np.diff(T) > 0) if rising else np.all(np.diff(T) < 0)
+        assert linear.natural_frequency_hz(p) > 0
 
 
 def test_sim1_excitation_reading_changes_T_little():
-    a = sims.sim1("baseline", models=["linear"])["summary"]["T_pct"].to_numpy()
-    b = sims.sim1("baseline", models=["linear"], excitation="peak_velocity")["summary"]["T_pct"].to_numpy()
+    a = sims.sim1(PARAM_SET, models=["linear"])["summary"]["T_pct"].to_numpy()
+    b = sims.sim1(PARAM_SET, models=["linear"], excitation="peak_velocity")["summary"]["T_pct"].to_numpy()
     assert np.allclose(a, b)  # linear: exactly independent of amplitude
 
 
@@ -117,12 +141,26 @@ def test_sim2_T_at_20hz_about_1p6_times_papers(s2):
         assert c.difference > 2.0
 
 
-def test_sim2_velocity_beyond_20hz_has_papers_order_but_grows(s2):
+def test_sim2_velocity_beyond_20hz_is_3p5_times_papers_and_grows(s2):
     for m in set(s2["scan"]["model"]):
         c = s2.claim("sim2.stable_velocity", m)
-        assert abs(c.ratio - 1) <= 0.3  # "has the paper's order, around 0.1 m/s"
+        assert 3.0 <= c.ratio <= 4.0  # "3.5 times the paper's around 0.1 m/s"
         d = s2["scan"][(s2["scan"]["model"] == m) & (s2["scan"]["freq_hz"] > 20)]
         assert d["v0_peak_m_s"].iloc[-1] > 2 * d["v0_peak_m_s"].iloc[0]  # "not flat: it grows"
+    # "the paper's own Table 2 ... would mean 0.28 and 0.37 m/s, not 0.1 m/s"
+    t = paperdata.table2().query("mass_kg == 10 and pressure_bar == 1.2").set_index("freq_hz")["sim_pct"]
+    A = paperdata.quoted("sim2.amplitude")
+    assert 2 * math.pi * 40 * A * t.loc[40.0] / 100 > 2.5 * paperdata.quoted("sim2.stable_velocity")
+
+
+def test_sim2_notch_at_the_mount_mode_then_a_hump(s2):
+    lin = s2["scan"][s2["scan"]["model"] == "linear"].set_index("freq_hz")["T_pct"]
+    p = sims.load_params(PARAM_SET).operating_point(mass_kg=30)
+    f_mount = math.sqrt(p.rig.mount_stiffness / 30) / (2 * math.pi)
+    assert abs(lin.idxmin() - f_mount) <= 1.0 and lin.min() < 3.0      # "a notch of 2.1 % at 12 Hz"
+    hump = lin[lin.index > lin.idxmin()]
+    assert 40 <= hump.idxmax() <= 55 and hump.max() > 20              # "rises to 25.6 % at 48 Hz"
+    assert lin.loc[100.0] < hump.max() / 1.8                          # "before it falls again"
 
 
 def test_sim2_isolates_already_at_5hz(s2):
@@ -140,7 +178,15 @@ def test_sim2_models_agree_above_10hz(s2):
     lin = sc[sc["model"] == "linear"].set_index("freq_hz")["T_pct"]
     nl = sc[sc["model"] == "nonlinear"].set_index("freq_hz")["T_pct"]
     dev = (nl / lin - 1).abs()
-    assert dev[dev.index > 10].max() < 0.02
+    assert dev[dev.index > 10].max() < 0.02                              # "within 2 % above 10 Hz"
+    assert dev.max() > 0.02                                              # "a few per cent lower" below
+    f = float(dev.idxmax())
+    assert f < 10
+    # "the frictionless simulator follows the linear model within 0.2 %"
+    p = sims.excite(sims.load_params(PARAM_SET).with_values({"rig.friction": 0.0})).operating_point(
+        mass_kg=30, pressure_bar=1.6, eps2=0.5)
+    nf = sims.run_summary(p, [f, 5.0], model="nonlinear")["T_pct"].to_numpy()
+    assert np.all(np.abs(nf / lin.loc[[f, 5.0]].to_numpy() - 1) < 0.002)
 
 
 # ------------------------------------------------------------------------------ sim3 (Fig 13)
@@ -149,24 +195,28 @@ def test_sim3_quoted_points(s3):
     m = s3.settings["model"]
     lo, hi = s3.claim("sim3.v_low_20hz", m), s3.claim("sim3.v_high_20hz", m)
     assert (lo.paper, hi.paper) == (0.117, 2.458)
-    assert 0.5 <= lo.ratio <= 1.0          # "0.74 times the paper's 0.117 m/s"
-    assert hi.paper / hi.ours >= 10        # "15 times less"
+    assert 0.3 <= lo.ratio <= 0.5          # "0.39 times the paper's 0.117 m/s"
+    assert hi.paper / hi.ours >= 50        # "110 times less"
 
 
-def test_sim3_pressure_hardly_matters_payload_does(s3):
+def test_sim3_pressure_matters_little_payload_more(s3):
     g20 = s3["grid"][np.isclose(s3["grid"]["freq_hz"], 20)]
     by_p = g20.groupby("mass_kg")["v0_peak_m_s"].agg(lambda v: (v.max() - v.min()) / v.mean())
     by_m = g20.groupby("pressure_bar")["v0_peak_m_s"].agg(lambda v: v.max() / v.min())
-    assert by_p.max() < 0.05
-    assert by_m.min() > 3
+    assert by_p.max() < 0.08               # "at most 6.9 %"
+    assert by_m.min() > 3                  # "a factor 3.3"
 
 
-def test_sim3_100hz_papers_11p5_near_our_10kg_cases_only(s3):
+def test_sim3_100hz_papers_11p5_for_every_case_payload_independent(s3):
     g = s3["grid"][np.isclose(s3["grid"]["freq_hz"], 100)]
-    t10 = g[g["mass_kg"] == 10]["T_pct"]
-    assert abs(t10.mean() - 11.5) < 2.5
-    assert g[g["mass_kg"] > 10]["T_pct"].max() < 11.5 * 0.7
-    assert s3.claim("sim3.t_100hz", s3.settings["model"]).ours < 11.5 / 2
+    assert g["T_pct"].between(11.5, 11.5 * 1.2).all()                 # "spans only 11.7-13.5 %"
+    c = s3.claim("sim3.t_100hz", s3.settings["model"])
+    assert 1.0 <= c.ratio <= 1.15                                     # "1.08 times the paper's"
+    r = g.groupby("mass_kg")["T_pct"].mean()
+    assert r.loc[10.0] / r.loc[50.0] < 1.25                           # "nearly independent of the payload"
+    gb = sims.sim3("baseline", model="linear")["grid"]                # the chapter's contrast
+    rb = gb[np.isclose(gb["freq_hz"], 100)].groupby("mass_kg")["T_pct"].mean()
+    assert rb.loc[10.0] / rb.loc[50.0] > 4
 
 
 @needs_nl
@@ -174,12 +224,16 @@ def test_sim3_settle_start_unbalanced_case_hits_end_stop():
     from pneustudy import simulate
     from pneustudy.rig import RigError
 
-    p = sims.excite(sims.load_params("baseline")).operating_point(mass_kg=10, pressure_bar=2.0, eps2=0.5)
+    base = sims.excite(sims.load_params(PARAM_SET))
+    p = base.operating_point(mass_kg=10, pressure_bar=2.0, eps2=0.5)
     with pytest.raises(RigError, match="upper"):
         simulate.simulate(p, freq_hz=20.0, duration=1.0, start="settle")
-    p = sims.excite(sims.load_params("baseline")).operating_point(mass_kg=20, pressure_bar=1.4, eps2=0.5)
+    p = base.operating_point(mass_kg=50, pressure_bar=1.2, eps2=0.5)
+    with pytest.raises(RigError, match="lower"):
+        simulate.simulate(p, freq_hz=20.0, duration=1.0, start="settle")
+    p = base.operating_point(mass_kg=20, pressure_bar=1.4, eps2=0.5)
     r = simulate.simulate(p, freq_hz=20.0, duration=1.0, start="settle")
-    assert r.summary["v_platform_peak_mps"] == pytest.approx(0.117, rel=0.15)  # "close to the paper's"
+    assert r.summary["v_platform_peak_mps"] / 0.117 == pytest.approx(0.56, abs=0.05)  # "0.56 times the paper's"
 
 
 # ------------------------------------------------------------------------------ experiments (Fig 14-15)
@@ -191,13 +245,17 @@ def test_experiment_cases_and_source_peaks(ex):
     assert np.allclose(pk["vi_peak_m_s"], pk["paper_source_peak_m_s"])
 
 
-def test_experiment_platform_peaks_light_close_heavy_far(ex):
+def test_experiment_platform_peaks_payload_independent_like_the_papers(ex):
     pk = ex["peaks"]
     r = pk["v0_peak_m_s"] / pk["paper_platform_peak_m_s"]
     light = r[pk["mass_kg"] == 10]
     heavy = r[pk["mass_kg"] == 50]
-    assert light.between(0.6, 1.0).all()   # "0.65-0.87 times the paper's"
-    assert heavy.between(0.1, 0.3).all()   # "only 0.17-0.21 times"
+    assert light.between(0.75, 0.92).all()   # "0.79-0.89 times the paper's"
+    assert heavy.between(0.75, 0.92).all()   # "for the 50 kg cases 0.78-0.87 times"
+    assert (pk["T_pct"] / pk["paper_t_pct"] - 1).abs().max() < 0.10   # "our T within 10 % of its quoted T"
+    b = exps.experiments("baseline", models=["linear"])["peaks"]      # the chapter's contrast
+    rb = b["v0_peak_m_s"] / b["paper_platform_peak_m_s"]
+    assert rb[b["mass_kg"] == 50].between(0.1, 0.3).all()            # "only 0.17-0.21 times"
 
 
 def test_paper_peak_ratio_exceeds_quoted_T():
@@ -207,9 +265,8 @@ def test_paper_peak_ratio_exceeds_quoted_T():
 
 
 def test_table2_frame_columns_and_paper_columns_exact():
-    t2 = exps.table2("baseline")
-    if t2 is None:
-        t2 = exps.table2_fallback("baseline", models=["linear"])
+    t2 = exps.table2(PARAM_SET, model="nonlinear")
+    assert int((t2["err_vs_exp_pct"].abs() <= 20).sum()) == 10   # printed by the chapter
     for c in exps.TABLE2_COLUMNS:
         assert c in t2.columns
     paper = paperdata.table2()
@@ -222,7 +279,7 @@ def test_table2_frame_columns_and_paper_columns_exact():
 def test_every_figure_has_labelled_axes_with_units(s1, s2, s3, ex):
     import matplotlib.pyplot as plt
 
-    t2 = exps.table2_fallback("baseline", models=["linear"])
+    t2 = exps.table2(PARAM_SET)
     figs = [plotting.fig9_traces(s1["traces"]), plotting.fig10_vs_eps2(s1["summary"]),
             plotting.fig11_traces(s2["traces"]), plotting.fig12_frequency(s2["scan"]),
             plotting.fig13_grid(s3["grid"], marks=s3["marks"], t100_pct=11.5),

@@ -73,17 +73,19 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
     return values
 
 
-def add_param_source(p: argparse.ArgumentParser) -> None:
+def add_param_source(p: argparse.ArgumentParser, default: str = "baseline") -> None:
     """Add ``--set NAME`` / ``--params FILE`` (mutually exclusive) to ``p``.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's sub-parser.
+    default : str
+        Default of ``--set``.
     """
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", default="baseline", metavar="NAME",
-                   help="named parameter set in data/params (default: baseline)")
+    g.add_argument("--set", default=default, metavar="NAME",
+                   help=f"named parameter set in data/params (default: {default})")
     g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
 
 

@@ -38,7 +38,7 @@ import pandas as pd
 from .. import linear, paperdata, params as _params
 from ..params import ParameterSet
 
-__all__ = ["Study", "MODELS", "EXCITATIONS", "EPS2_GRID", "available_models", "load_params",
+__all__ = ["Study", "MODELS", "EXCITATIONS", "EPS2_GRID", "DEFAULT_SET", "available_models", "load_params",
            "excite", "run_summary", "run_traces", "sim1", "sim2", "sim3", "crossing_from_scan",
            "paper_settings"]
 
@@ -119,8 +119,13 @@ def available_models() -> tuple[str, ...]:
     return MODELS
 
 
+#: The parameter set the studies use by default: the study's adopted set (chapter
+#: "Reconciling Table 2": payload on a compliant mount on a light platform).
+DEFAULT_SET = "adopted"
+
+
 def load_params(params: str | ParameterSet | None = None) -> ParameterSet:
-    """A parameter set by name (``data/params/NAME.toml``), path, or as given; default ``baseline``.
+    """A parameter set by name (``data/params/NAME.toml``), path, or as given; default :data:`DEFAULT_SET`.
 
     Parameters
     ----------
@@ -128,7 +133,7 @@ def load_params(params: str | ParameterSet | None = None) -> ParameterSet:
         Set name, TOML path or a :class:`~pneustudy.params.ParameterSet`.
     """
     if params is None:
-        return _params.load("baseline")
+        return _params.load(DEFAULT_SET)
     if isinstance(params, ParameterSet):
         return params
     return _params.load(params)
@@ -394,7 +399,7 @@ def sim1(params: str | ParameterSet | None = None, *, eps2: Sequence[float] = EP
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default ``baseline``); payload, pressure, eps2 and excitation are
+        Parameter set (default :data:`DEFAULT_SET`, ``adopted``); payload, pressure, eps2 and excitation are
         replaced by the paper's settings.
     eps2 : sequence of float
         Connector ratios to sweep (default :data:`EPS2_GRID`; the paper's is not given).
@@ -491,7 +496,7 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default ``baseline``).
+        Parameter set (default :data:`DEFAULT_SET`, ``adopted``).
     models : sequence of str, optional
         Default: every available model.
     excitation : {'amplitude', 'peak_velocity'}
@@ -578,7 +583,7 @@ def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default ``baseline``).
+        Parameter set (default :data:`DEFAULT_SET`, ``adopted``).
     model : {'nonlinear', 'linear'}, optional
         Default: the nonlinear simulator when available. The linear grid is always added
         as frame ``grid_linear``.

@@ -540,8 +540,8 @@ def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, s
     starts, seed : int
         Number of starts and their seed.
     base : ParameterSet or str, optional
-        Base set (default the candidate's, :attr:`Candidate.base`); the candidate's
-        :attr:`Candidate.start` values are set on it first.
+        Base set (default the candidate's ``Candidate.base``); the candidate's
+        ``Candidate.start`` values are set on it first.
     bootstrap : int
         Bootstrap resamples over rows (0: none).
     max_nfev : int
