@@ -9,10 +9,22 @@ import numpy as np
 from ._controllers import LinearController
 from ._plants import Plant, design_model
 
-#: Default weights by actuator (see :func:`hinf`).
+#: Default weights by actuator (see :func:`hinf`), rigid mount (the baseline set).
 HINF_WEIGHTS = {
-    "force": dict(M1=2.0, fb_hz=15.0, A1=0.2, flo_hz=0.5, u_max=3.0e4, ft_hz=250.0, M3=1.2),
-    "valve": dict(M1=2.0, fb_hz=5.0, A1=0.3, flo_hz=0.5, u_max=3.0e3, ft_hz=25.0, M3=1.2),
+    "force": dict(M1=2.0, fb_hz=15.0, A1=0.2, flo_hz=0.5, u_max=3.0e4, ft_hz=250.0, M3=1.2,
+                  fu_hz=0.0, u_hf=1.0, eps=0.0),
+    "valve": dict(M1=2.0, fb_hz=5.0, A1=0.3, flo_hz=0.5, u_max=3.0e3, ft_hz=25.0, M3=1.2,
+                  fu_hz=0.0, u_hf=1.0, eps=0.0),
+}
+#: Default weights with a compliant payload mount (the adopted set): the light platform and
+#: the delay cap the crossover near 100 Hz, the 5 mm bogie motion caps the force per unit of
+#: platform velocity above ~40 Hz (W2 rises there), and the design plant is shifted left by
+#: ``eps`` rad/s (its accelerometer double zero near s = 0 and the lightly damped mount
+#: otherwise leave mixsyn with gamma ~ 2.4 and a useless, low-gain controller).
+HINF_WEIGHTS_MOUNT = {
+    "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=1.5, u_max=2.5e3, ft_hz=120.0, M3=1.5,
+                  fu_hz=40.0, u_hf=100.0, eps=20.0),
+    "valve": HINF_WEIGHTS["valve"],
 }
 
 
@@ -116,14 +128,21 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     * ``W2 = 1/u_max``: ``|K S| < u_max``: force per unit of platform velocity (N s/m),
       the budget of the actuator; a non-zero constant also keeps ``D12``
       full rank (a rank-deficient weighting makes ``mixsyn`` hang, a known trap);
+      with ``fu_hz > 0`` it rises by ``u_hf`` from ``fu_hz``: above there the 5 mm bogie
+      motion is so fast that 100 N buys ever less velocity feedback;
     * ``W3 = (s/w_t + 1/M3) / (1e-3 s/w_t + 1)``: ``|T| < 1/|W3|`` above ``f_t``:
-      roll-off against the delay, the hold and the unmodelled actuator dynamics.
+      roll-off against the delay, the hold and the unmodelled actuator dynamics;
+    * ``eps`` (rad/s): the design plant's ``A`` is shifted to ``A - eps I`` (no plant pole or
+      zero near the imaginary axis); the controller is then checked on the unshifted loop.
+
+    Defaults: ``HINF_WEIGHTS`` on a rigid mount, ``HINF_WEIGHTS_MOUNT`` with a compliant one.
 
     Parameters
     ----------
     plant : Plant
     weights : dict, optional
-        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3`` of ``HINF_WEIGHTS``.
+        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3, fu_hz, u_hf, eps`` of the
+        defaults.
     order : int
         Oustaloup order of the design plant.
     leak_hz : float
@@ -143,7 +162,8 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     """
     import control
 
-    w = dict(HINF_WEIGHTS[plant.actuator], **(weights or {}))
+    table = HINF_WEIGHTS_MOUNT if plant.has_mount else HINF_WEIGHTS
+    w = dict(table[plant.actuator], **(weights or {}))
     design_plant = plant
     if plant.actuator == "valve":
         # design the force law for an ideal force actuator and realise it through the
@@ -158,14 +178,23 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     for key in ("M1", "A1", "fb_hz", "flo_hz", "ft_hz", "M3"):
         if not w[key] > 0:
             raise ValueError(f"weights.{key}: {w[key]!r} must be > 0")
+    for key in ("fu_hz", "eps"):
+        if not w[key] >= 0:
+            raise ValueError(f"weights.{key}: {w[key]!r} must be >= 0")
+    if not w["u_hf"] >= 1:
+        raise ValueError(f"weights.u_hf: {w['u_hf']!r} must be >= 1")
     G = hinf_plant(design_plant, order=order, leak_hz=leak_hz)
     # normalise: command by the actuator limit, velocity by 10 mm/s (conditioning of hinfsyn)
     su, sy = design_plant.limit, 0.01
-    Gn = control.ss(G.A, G.B * su, G.C / sy, G.D * su / sy)
+    Ash = G.A - w["eps"] * np.eye(G.nstates)  # epsilon shift of the design plant (0: none)
+    Gn = control.ss(Ash, G.B * su, G.C / sy, G.D * su / sy)
     wb, wt = 2 * math.pi * w["fb_hz"], 2 * math.pi * w["ft_hz"]
     wlo = 2 * math.pi * w["flo_hz"]
     W1 = control.tf([1.0 / w["M1"], wb], [1.0, wb * w["A1"]]) * control.tf([1.0, wlo / 100.0], [1.0, wlo])
     W2 = control.tf([su / (w["u_max"] * sy)], [1.0])
+    if w["fu_hz"] > 0 and w["u_hf"] > 1:  # rises from fu_hz by u_hf: the force budget falls
+        wu = 2 * math.pi * w["fu_hz"]
+        W2 = W2 * control.tf([1.0 / wu, 1.0], [1.0 / (wu * w["u_hf"]), 1.0])
     W3 = control.tf([1.0 / wt, 1.0 / w["M3"]], [1e-3 / wt, 1.0])
     Kn, gamma = _mixsyn_guarded(Gn, W1, W2, W3, timeout=timeout)
     K = control.ss(Kn.A, Kn.B / sy, Kn.C * su, Kn.D * su / sy)
