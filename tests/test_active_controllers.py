@@ -172,3 +172,43 @@ def test_ocp_lower_bound_below_causal():
         T = active.closed_loop(p, active.make_controller("pid", p), f).attrs["summary"]["T_pct"]
         assert lb <= T + 1e-6
     assert ocp_periodic(p, 3.0)["T_pct"] < 1.0  # 66 N holds the platform still at 3 Hz
+
+
+def test_adopted_force_pid_meets_issue_targets():
+    """Adopted set, 100 N, 10 kg / 1.2 bar: PID T(3) <= 10 %, <= 30 % at 1-10 Hz, 20/40 Hz
+    no more than 1 point above passive (nonlinear, noisy, delayed loop)."""
+    p = active.force_plant()
+    f = [1.0, 3.0, 10.0, 20.0, 40.0]
+    pas = active.evaluate(p, active.Passive(p), f).T_pct.to_numpy()
+    T = active.evaluate(p, active.make_controller("pid", p), f).T_pct.to_numpy()
+    assert T[1] <= 10.0
+    assert np.all(T[:3] <= 30.0)
+    assert np.all(T[3:] <= pas[3:] + 1.0)
+
+
+def test_adopted_pid_robust_corners():
+    """The PID designed at 10 kg / 1.2 bar, at the grid corners: T(3) <= 25 %, T(1) <= 40 %."""
+    p = active.force_plant()
+    ctl = active.make_controller("pid", p)
+    df = active.robustness(ctl, p, [10.0, 50.0], [1.2, 2.0], [1.0, 3.0])
+    assert df[df.freq_hz == 3.0].T_pct.max() <= 25.0
+    assert df[df.freq_hz == 1.0].T_pct.max() <= 40.0
+
+
+def test_adopted_valve_mpc_T3():
+    """Adopted set, +-3 g/s valve: the linear MPC reaches T(3 Hz) <= 15 %."""
+    p = active.valve_plant()
+    s = active.closed_loop(p, active.make_controller("mpc", p), 3.0).attrs["summary"]
+    assert s["T_pct"] <= 15.0 and s["violations"] == 0
+
+
+@pytest.mark.timeout(120)
+def test_hinf_adopted_beats_skyhook_at_3hz():
+    """The mixed-sensitivity design on the two-mass rig beats skyhook at 3 Hz (linear loop)."""
+    p = active.force_plant()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        h = active.make_controller("hinf", p)
+    sky = active.make_controller("skyhook", p)
+    assert active.linear_transmissibility(p, h, [3.0])[0] < active.linear_transmissibility(p, sky, [3.0])[0]
+    assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.001  # a very slow pole at 1.0001
