@@ -56,7 +56,7 @@ CASES: list[tuple[list[str], str]] = [
     (OK_T + ["--format", "xml"], "--format"),
     (OK_T + ["--set", "no-such-set"], "set"),
     (OK_T + ["--params", "/nonexistent/x.toml"], "params"),
-    (OK_T + ["--set", "adopted", "--params", "x.toml"], "--params"),
+    (OK_T + ["--set", "baseline", "--params", "x.toml"], "--params"),
     (["transmissibility", "--pressure", "1.2", "--freq", "40"], "--mass"),
     (["transmissibility", "--mass", "10", "--freq", "40"], "--pressure"),
     (["transmissibility", "--mass", "10", "--pressure", "1.2"], "--freq"),

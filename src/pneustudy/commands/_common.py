@@ -73,7 +73,7 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
     return values
 
 
-def add_param_source(p: argparse.ArgumentParser, default: str = "baseline") -> None:
+def add_param_source(p: argparse.ArgumentParser, default: str = "adopted") -> None:
     """Add ``--set NAME`` / ``--params FILE`` (mutually exclusive) to ``p``.
 
     Parameters
@@ -81,7 +81,7 @@ def add_param_source(p: argparse.ArgumentParser, default: str = "baseline") -> N
     p : argparse.ArgumentParser
         The command's sub-parser.
     default : str
-        Default of ``--set``.
+        Default of ``--set``: the study's adopted set (see the chapter "Reconciling Table 2").
     """
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", default=default, metavar="NAME",
