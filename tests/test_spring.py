@@ -65,9 +65,11 @@ def test_rubber_elastic_force_integrates_stiffness():
 def test_fractional_kv_eq14_eq15():
     w = np.logspace(0, 3, 5)
     for a in (0.3, 1.0, 1.45):
-        k = spring.fractional_kv(1e4, 50.0, a, w)
-        assert np.allclose(np.abs(k), spring.dynamic_stiffness(1e4, 50.0, a, w))
-        assert np.allclose(k.imag / k.real, spring.loss_tangent(1e4, 50.0, a, w))
+        # Eq 14 and Eq 15 as printed
+        re = 1e4 + 50.0 * w**a * math.cos(a * math.pi / 2)
+        im = 50.0 * w**a * math.sin(a * math.pi / 2)
+        assert np.allclose(spring.dynamic_stiffness(1e4, 50.0, a, w), np.sqrt(re**2 + im**2), rtol=1e-13)
+        assert np.allclose(spring.loss_tangent(1e4, 50.0, a, w), im / re, rtol=1e-12)
     # a = 1: viscous, loss tangent = b w / kx
     assert spring.loss_tangent(1e4, 50.0, 1.0, 10.0) == pytest.approx(50 * 10 / 1e4)
 

@@ -255,11 +255,7 @@ def dynamic_stiffness(kx: float, b: float, alpha: float, omega: ArrayLike) -> np
     omega : float or numpy.ndarray
         Angular frequency (rad/s), >= 0.
     """
-    w = np.asarray(omega, dtype=float)
-    re = kx + b * w**alpha * math.cos(alpha * math.pi / 2)
-    im = b * w**alpha * math.sin(alpha * math.pi / 2)
-    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
-    return np.sqrt(re**2 + im**2)
+    return np.abs(fractional_kv(kx, b, alpha, omega))
 
 
 def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndarray:
@@ -276,11 +272,8 @@ def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndar
     omega : float or numpy.ndarray
         Angular frequency (rad/s), >= 0.
     """
-    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
-    w = np.asarray(omega, dtype=float)
-    im = b * w**alpha * math.sin(alpha * math.pi / 2)
-    re = kx + b * w**alpha * math.cos(alpha * math.pi / 2)
-    return im / re
+    k = fractional_kv(kx, b, alpha, omega)
+    return k.imag / k.real
 
 
 def static_stiffness(p: ParameterSet, *, paper_form: bool = False) -> float:
