@@ -87,3 +87,16 @@ def test_help_of_every_command(command, capsys):
     assert "usage: pneustudy" in out
     if command in ("transmissibility", "sweep", "active"):
         assert "ABSOLUTE" in out  # --help says whether pressure is gauge or absolute
+
+
+def test_atomic_write_keeps_normal_permissions(tmp_path):
+    from pneustudy import io
+
+    out = io.write_atomic(tmp_path / "x.txt", "hello\n")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (out.stat().st_mode & 0o777) == (0o666 & ~umask)
+    assert out.read_text() == "hello\n" and [p.name for p in tmp_path.iterdir()] == ["x.txt"]
+    with pytest.raises(TypeError):
+        io.write_atomic(tmp_path / "y.txt", 42)
+    assert [p.name for p in tmp_path.iterdir()] == ["x.txt"]  # the failed write left nothing behind

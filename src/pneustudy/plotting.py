@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -456,23 +455,12 @@ def save_figure(fig: Figure, path: str | os.PathLike, **kwargs) -> Path:
     -------
     pathlib.Path
     """
+    from .io import atomic_path
+
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=folder)
-    os.close(fd)
     fmt = path.suffix.lstrip(".").lower()
     meta = {"Date": None} if fmt == "svg" else ({"Software": None} if fmt == "png" else None)
     kwargs.setdefault("dpi", 120)
-    try:
+    with atomic_path(path, suffix=".tmp" + path.suffix) as tmp:
         fig.savefig(tmp, format=fmt, metadata=meta, **kwargs)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
     return path
