@@ -211,4 +211,20 @@ def test_hinf_adopted_beats_skyhook_at_3hz():
         h = active.make_controller("hinf", p)
     sky = active.make_controller("skyhook", p)
     assert active.linear_transmissibility(p, h, [3.0])[0] < active.linear_transmissibility(p, sky, [3.0])[0]
-    assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.001  # a very slow pole at 1.0001
+    # strictly stable on the unshifted adopted linear model (was 1.0001 with the 20 rad/s shift)
+    assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.0 - 1e-6
+    assert h.pole_radius < 1.0 - 1e-6
+
+
+@pytest.mark.timeout(120)
+def test_hinf_unverified_shift_rejected():
+    """A shift whose loop is unstable on the real plant is not accepted: the weights that gave
+    |p| = 1.0001 (flo_hz 1.5, eps 20) fall back to a smaller shift that is verified stable."""
+    from pneustudy.active._hinf import hinf
+
+    p = active.force_plant()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        h = hinf(p, {"flo_hz": 1.5, "eps": 20.0})
+    assert h.eps < 20.0
+    assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.0 - 1e-6

@@ -20,10 +20,15 @@ HINF_WEIGHTS = {
 #: the delay cap the crossover near 100 Hz, the 5 mm bogie motion caps the force per unit of
 #: platform velocity above ~40 Hz (W2 rises there), and the design plant is shifted left by
 #: ``eps`` rad/s (its accelerometer double zero near s = 0 and the lightly damped mount
-#: otherwise leave mixsyn with gamma ~ 2.4 and a useless, low-gain controller).
+#: otherwise leave mixsyn with gamma ~ 2.4 and a useless, low-gain controller). The shift is
+#: not free: on the unshifted plant a slow pair near 0.6 Hz leaves the unit circle when W1
+#: asks for attenuation from below ~2.5 Hz (``flo_hz`` 1.5 gave ``|p| = 1.0001``), hence
+#: ``flo_hz = 3`` and the verified fallback over smaller shifts in :func:`hinf`.
+#: Stability margin required of the closed loop on the unshifted linear model.
+POLE_MARGIN = 1e-6
 HINF_WEIGHTS_MOUNT = {
-    "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=1.5, u_max=2.5e3, ft_hz=120.0, M3=1.5,
-                  fu_hz=40.0, u_hf=100.0, eps=20.0),
+    "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=3.0, u_max=2.5e3, ft_hz=120.0, M3=1.5,
+                  fu_hz=40.0, u_hf=100.0, eps=40.0),
     "valve": HINF_WEIGHTS["valve"],
 }
 
@@ -71,6 +76,38 @@ def hinf_plant(plant: Plant, *, order: int = 1, leak_hz: float = 0.3):
         # mount's light damping) is badly scaled enough to make slycot's solvers spin
         G = control.balred(G, G.nstates)
     return G
+
+
+def _residualise_fast(K, w_cut: float):
+    """Residualise the modes of ``K`` faster than ``w_cut`` rad/s (their DC gain stays).
+
+    The roll-off weight ``W3`` leaves a controller pole near ``-1000 w_t``; Tustin maps it to
+    ``z = -0.999999``, a pole on the stability margin that does nothing below Nyquist.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Continuous controller.
+    w_cut : float
+        Modes with ``|s| >= w_cut`` are replaced by their static gain.
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    import control
+    from scipy.linalg import schur, solve_sylvester
+
+    A, B, C, D = (np.asarray(x, float) for x in (K.A, K.B, K.C, K.D))
+    T, Z, n_slow = schur(A, output="real", sort=lambda re, im: abs(complex(re, im)) < w_cut)
+    if n_slow == A.shape[0]:
+        return K
+    Bt, Ct = Z.T @ B, C @ Z
+    A11, A12, A22 = T[:n_slow, :n_slow], T[:n_slow, n_slow:], T[n_slow:, n_slow:]
+    X = solve_sylvester(A11, -A22, -A12)  # block-diagonalise: slow | fast
+    B1, B2 = Bt[:n_slow] - X @ Bt[n_slow:], Bt[n_slow:]
+    C1, C2 = Ct[:, :n_slow], Ct[:, :n_slow] @ X + Ct[:, n_slow:]
+    return control.ss(A11, B1, C1, D - C2 @ np.linalg.solve(A22, B2))
 
 
 def _mixsyn_worker(args, queue):  # pragma: no cover - runs in a child process
@@ -133,7 +170,10 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     * ``W3 = (s/w_t + 1/M3) / (1e-3 s/w_t + 1)``: ``|T| < 1/|W3|`` above ``f_t``:
       roll-off against the delay, the hold and the unmodelled actuator dynamics;
     * ``eps`` (rad/s): the design plant's ``A`` is shifted to ``A - eps I`` (no plant pole or
-      zero near the imaginary axis); the controller is then checked on the unshifted loop.
+      zero near the imaginary axis); the controller is then checked on the unshifted loop
+      (``max |p| < 1 - POLE_MARGIN``) and, if that fails, redesigned with ``eps/2``,
+      ``eps/4`` and no shift before giving up with a ``RuntimeError``. Controller modes
+      faster than 10x Nyquist (the ``W3`` pole) are residualised before Tustin.
 
     Defaults: ``HINF_WEIGHTS`` on a rigid mount, ``HINF_WEIGHTS_MOUNT`` with a compliant one.
 
@@ -157,8 +197,9 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     Returns
     -------
     LinearController
-        Named ``'hinf'``; attribute ``gamma`` holds the achieved H-infinity norm and
-        ``K_cont`` the continuous controller.
+        Named ``'hinf'``; attribute ``gamma`` holds the achieved H-infinity norm,
+        ``K_cont`` the continuous controller, ``eps`` the shift accepted and
+        ``pole_radius`` the largest closed-loop pole modulus on the linear model.
     """
     import control
 
@@ -184,9 +225,57 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     if not w["u_hf"] >= 1:
         raise ValueError(f"weights.u_hf: {w['u_hf']!r} must be >= 1")
     G = hinf_plant(design_plant, order=order, leak_hz=leak_hz)
+    if w["eps"] > 0:
+        # the shift is verified: the controller must stabilise the unshifted linear loop with
+        # margin; otherwise halve the shift (eps, eps/2, eps/4, then none)
+        candidates = [w["eps"], w["eps"] / 2, w["eps"] / 4, 0.0]
+    else:
+        candidates = [0.0]
+    from ._evaluate import closed_loop_poles
+
+    tried = []
+    for eps in candidates:
+        ctl = _synthesise(plant, design_plant, G, w, eps, leak_hz=leak_hz, timeout=timeout)
+        rmax = float(np.max(np.abs(closed_loop_poles(plant, ctl))))
+        tried.append(f"eps={eps:g}: max|p|={rmax:.7f}")
+        if rmax < 1.0 - POLE_MARGIN or len(candidates) == 1:
+            ctl.eps = eps
+            ctl.pole_radius = rmax
+            return ctl
+    raise RuntimeError("hinf: no shift of the design plant gives a stable loop on the plant ("
+                       + "; ".join(tried) + "); change the weights")
+
+
+def _synthesise(plant: Plant, design_plant: Plant, G, w: dict, eps: float, *, leak_hz: float,
+                timeout: float) -> LinearController:
+    """One mixsyn synthesis on ``G`` shifted by ``eps``, discretised and composed for ``plant``.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant the controller runs on.
+    design_plant : Plant
+        The plant ``G`` was built from (the force-actuated twin for the valve).
+    G : control.StateSpace
+        :func:`hinf_plant` of ``design_plant``.
+    w : dict
+        Complete weights (see :func:`hinf`).
+    eps : float
+        Shift of the design plant (rad/s).
+    leak_hz : float
+        Velocity leak (Hz).
+    timeout : float
+        Seconds allowed for ``mixsyn``.
+
+    Returns
+    -------
+    LinearController
+    """
+    import control
+
     # normalise: command by the actuator limit, velocity by 10 mm/s (conditioning of hinfsyn)
     su, sy = design_plant.limit, 0.01
-    Ash = G.A - w["eps"] * np.eye(G.nstates)  # epsilon shift of the design plant (0: none)
+    Ash = G.A - eps * np.eye(G.nstates)  # epsilon shift of the design plant (0: none)
     Gn = control.ss(Ash, G.B * su, G.C / sy, G.D * su / sy)
     wb, wt = 2 * math.pi * w["fb_hz"], 2 * math.pi * w["ft_hz"]
     wlo = 2 * math.pi * w["flo_hz"]
@@ -198,6 +287,7 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     W3 = control.tf([1.0 / wt, 1.0 / w["M3"]], [1e-3 / wt, 1.0])
     Kn, gamma = _mixsyn_guarded(Gn, W1, W2, W3, timeout=timeout)
     K = control.ss(Kn.A, Kn.B / sy, Kn.C * su, Kn.D * su / sy)
+    K = _residualise_fast(K, 10 * math.pi / plant.Ts)  # 10x Nyquist: invisible to the loop
     Kd = control.c2d(K, plant.Ts, method="tustin")
     Ak, Bk, Ck, Dk = (np.asarray(x, float) for x in (Kd.A, Kd.B, Kd.C, Kd.D))
     nk = Ak.shape[0]
