@@ -228,3 +228,29 @@ def test_hinf_unverified_shift_rejected():
         h = hinf(p, {"flo_hz": 1.5, "eps": 20.0})
     assert h.eps < 20.0
     assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.0 - 1e-6
+
+
+def test_valve_lqr_10s_no_limit_violations():
+    """Adopted set: 10 s nonlinear runs of the valve LQR at 1-100 Hz stay inside the stroke and
+    the pressure range (at 100 Hz the unguarded law sank the platform 19.8 mm and the chamber
+    below ambient)."""
+    p = active.valve_plant()
+    ctl = active.make_controller("lqr", p)
+    T = {}
+    for f in (1.0, 3.0, 10.0, 40.0, 100.0):
+        df = active.closed_loop(p, ctl, f, duration=10.0)
+        s = df.attrs["summary"]
+        assert s["violations"] == 0, f
+        assert np.max(np.abs(df.z)) < p.stroke, f
+        assert df.p_abs.min() > p.p_atm and df.p_abs.max() < p.p_supply, f
+        T[f] = s["T_pct"]
+    assert T[3.0] < 100.0  # the guard does not cost the 3 Hz improvement (passive ~150 %)
+    assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0 - 1e-6
+
+
+def test_valve_lqr_guard_is_what_keeps_limits():
+    """Without the guard the 100 Hz run violates the limits (so the test above can fail)."""
+    p = active.valve_plant()
+    ctl = active.make_controller("lqr", p, guard=None)
+    s = active.closed_loop(p, ctl, 100.0, duration=3.0).attrs["summary"]
+    assert s["violations"] > 0

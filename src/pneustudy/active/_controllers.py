@@ -436,11 +436,13 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
 
 
 def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z: float = 0.0,
-             q_extra: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             q_extra: dict | None = None, r_du: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LQR gain ``u = -K x`` on the design model with ``control.dlqr``.
 
-    Cost per sample: ``q_v v0^2 + q_a a0^2 + q_z z^2 + r u^2`` (+ ``q_extra`` on named rows of
-    ``model.out``); ``v0`` is the absolute platform velocity.
+    Cost per sample: ``q_v v0^2 + q_a a0^2 + q_z z^2 + r u^2 + r_du (u - u_prev)^2``
+    (+ ``q_extra`` on named rows of ``model.out``); ``v0`` is the absolute platform velocity.
+    The rate term (a cross weight ``N`` in ``dlqr``) needs the delay state ``uprev``; it
+    detunes the law at high frequency, where a saturated command only does harm.
 
     Parameters
     ----------
@@ -451,6 +453,8 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
         Weights on the platform acceleration and the relative displacement.
     q_extra : dict, optional
         ``{output name: weight}``.
+    r_du : float
+        Weight on the command change per sample (same units as ``r``).
 
     Returns
     -------
@@ -473,7 +477,17 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
     Bs = model.B / Sc[:, None] * su
     Qs = Q * Sc[:, None] * Sc[None, :]
     Qs += 1e-9 * np.eye(model.nx) * np.trace(Qs) / model.nx
-    Ks, Ss, _ = control.dlqr(As, Bs, Qs, np.array([[r * su * su]]))
+    Rs = np.array([[r * su * su]])
+    Ns = np.zeros((model.nx, 1))
+    if r_du > 0:
+        if "uprev" not in model.names:
+            raise ValueError("r_du: the design model has no 'uprev' state (delay 0)")
+        iu = model.index("uprev")
+        wd = r_du * su * su
+        Qs[iu, iu] += wd
+        Rs[0, 0] += wd
+        Ns[iu, 0] = -wd
+    Ks, Ss, _ = control.dlqr(As, Bs, Qs, Rs, Ns)
     K = np.asarray(Ks) * su / Sc[None, :]
     S = np.asarray(Ss) / Sc[:, None] / Sc[None, :]
     return K, S, Q
@@ -617,6 +631,11 @@ LQR_WEIGHTS = {
 }
 
 
+#: Valve LQR limit guard (see :meth:`LQR.command_bounds`): exhaust closed 0.1 bar above
+#: ambient (ramp 0.15 bar), exhaust/fill closed 5 mm before either end stop (ramp 4 mm).
+LQR_VALVE_GUARD = dict(p_margin=1.0e4, p_width=1.5e4, z_margin=5.0e-3, z_width=4.0e-3)
+
+
 class LQR(ObserverController):
     """LQR with a Kalman filter, fractional rubber by Oustaloup states (``control.dlqr``, ``dlqe``).
 
@@ -636,14 +655,20 @@ class LQR(ObserverController):
         Keyword arguments of :func:`kalman_filter`.
     feedforward : bool
         Keep the LQR gain on the bogie-velocity state (default False, see the code).
+    guard : dict or None
+        Valve only: limit guard of :meth:`command_bounds`, keys ``p_margin``, ``p_width``
+        (Pa), ``z_margin``, ``z_width`` (m); ``None`` switches it off. Default
+        ``LQR_VALVE_GUARD``.
     """
 
     name = "lqr"
 
     def __init__(self, plant: Plant, weights: dict | None = None, *, order: int = 2,
-                 kf: dict | None = None, feedforward: bool = False) -> None:
+                 kf: dict | None = None, feedforward: bool = False,
+                 guard: dict | None = LQR_VALVE_GUARD) -> None:
         model = design_model(plant, order=order)
         super().__init__(plant, model, kf)
+        self.guard = None if guard is None else dict(LQR_VALVE_GUARD, **guard)
         self.weights = dict(LQR_WEIGHTS[plant.actuator], **(weights or {}))
         self.K, self.S, self.Q = lqr_gain(model, **self.weights)
         self.K = self.K[0]
@@ -652,6 +677,32 @@ class LQR(ObserverController):
             # bogie velocity that only decays at the leak, i.e. for a different disturbance
             # than a vibration, and pushes the platform along with the bogie: drop it.
             self.K[model.index("vi")] = 0.0
+
+    def command_bounds(self, meas: Measurement) -> tuple[float, float]:
+        """The valve's deliverable range, closed towards a limit as the rig approaches it.
+
+        At high frequency (100 Hz, 5 mm bogie) the high-gain law saturates the valve almost
+        all the time, its effective gain collapses and the chamber loses air through the
+        asymmetric, pressure-dependent flow: the platform sank by 20 mm and the pressure fell
+        below ambient. The guard scales the exhaust side to zero as the measured pressure
+        falls to ``p_atm + p_margin`` (linear over ``p_width``) or the stroke reaches
+        ``-(stroke - z_margin)`` (over ``z_width``), and the filling side likewise towards
+        ``+(stroke - z_margin)``. Inside the guard band nothing changes (the linear design
+        and its poles are unaffected).
+
+        Parameters
+        ----------
+        meas : Measurement
+        """
+        lo, hi = super().command_bounds(meas)
+        g = self.guard
+        if self.plant.actuator != "valve" or g is None:
+            return lo, hi
+        zc = self.plant.stroke - g["z_margin"]
+        g_out = min(1.0, max(0.0, (meas.p - self.plant.p_atm - g["p_margin"]) / g["p_width"]))
+        g_out = min(g_out, max(0.0, (meas.z + zc) / g["z_width"]))
+        g_in = min(1.0, max(0.0, (zc - meas.z) / g["z_width"]))
+        return lo * g_out, hi * g_in
 
     def law(self, x: np.ndarray) -> float:
         """``u = -K x``.
