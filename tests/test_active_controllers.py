@@ -254,3 +254,37 @@ def test_valve_lqr_guard_is_what_keeps_limits():
     ctl = active.make_controller("lqr", p, guard=None)
     s = active.closed_loop(p, ctl, 100.0, duration=3.0).attrs["summary"]
     assert s["violations"] > 0
+
+
+def test_nmpc_failed_solve_follows_shifted_plan():
+    """A failed NMPC solve is counted and falls back to the next command of the last plan."""
+    p = active.force_plant()
+    ctl = active.make_controller("nmpc", p, horizon=6)
+    ctl.reset()
+    x = np.zeros(ctl.model.nx)
+    x[ctl.model.index("v0")] = 0.05
+    ctl._ai_now = 0.0
+    u0 = ctl.law(x)
+    plan = list(ctl._plan)
+    assert ctl.failures == 0 and len(plan) == 5 and u0 != 0.0
+
+    def broken(**kwargs):
+        raise RuntimeError("sabotaged")
+
+    ctl.solver = broken
+    assert ctl.law(x) == pytest.approx(plan[0])
+    assert ctl.law(x) == pytest.approx(plan[1])
+    assert ctl.failures == 2
+
+
+@pytest.mark.parametrize("actuator", ["force", "valve"])
+def test_nmpc_40hz_few_fallbacks_no_violations(actuator):
+    """1 s at 40 Hz (the hardest of 3/10/40 Hz for IPOPT; the 10 s runs are in the chapter's
+    closing note): no limit violation and fallbacks on under 10 % of the steps (the unscaled
+    problem with hard stroke bounds fell back on ~25 % (force) and ~35 % (valve))."""
+    p = active.make_plant(actuator, 10.0, 1.2)
+    ctl = active.make_controller("nmpc", p)
+    df = active.closed_loop(p, ctl, 40.0, duration=1.0, settle=0.2)
+    s = df.attrs["summary"]
+    assert s["violations"] == 0
+    assert s["failures"] < 0.10 * (len(df) - 1)

@@ -147,13 +147,15 @@ class NMPC(ObserverController):
 
     def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *,
                  ai_decay: float = 0.9, stroke_frac: float = 0.9, max_iter: int = 15,
-                 kf: dict | None = None) -> None:
+                 kf: dict | None = None, slack_weight: float = 1e3) -> None:
         import casadi as ca
 
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
         if not 0 <= ai_decay <= 1:
             raise ValueError(f"ai_decay: {ai_decay!r} is out of range; allowed [0, 1]")
+        if not slack_weight > 0:
+            raise ValueError(f"slack_weight: {slack_weight!r} is out of range; allowed > 0")
         if not 0 < stroke_frac <= 1:
             raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
         model = design_model(plant, order=1, band=NMPC_BAND)
@@ -171,35 +173,57 @@ class NMPC(ObserverController):
         nx = model.nx
         lim = plant.limit
         su = lim
-        X = ca.SX.sym("X", nx, N + 1)
+        # decision variables scaled to order one (states by their typical magnitudes, the
+        # command by the limit, the dynamics residuals by the state scale): the raw problem
+        # mixes 1e-3 m with 1e4 Pa and took IPOPT past its iteration limit
+        from ._controllers import _state_scaling
+
+        sc = _state_scaling(model)
+        self._sc = sc
+        scd = ca.DM(sc)
+        Xs = ca.SX.sym("X", nx, N + 1)
+        X = ca.diag(scd) @ Xs
         U = ca.SX.sym("U", N)  # scaled by the limit
+        Ez = ca.SX.sym("Ez", N)  # stroke slack (fraction of the stroke), penalised
         P = ca.SX.sym("P", nx + 1)
         x0, ai = P[:nx], P[nx]
         iv = model.index("v0")
         r = self.weights["r"]
         J = 0
-        g = [X[:, 0] - x0]
+        g = [(X[:, 0] - x0) / scd]
+        zmax = stroke_frac * plant.stroke
+        stroke_rows = []
         for j in range(N):
-            g.append(X[:, j + 1] - F(X[:, j], U[j] * su, ai * ai_decay**j))
+            g.append((X[:, j + 1] - F(X[:, j], U[j] * su, ai * ai_decay**j)) / scd)
             J += r * (U[j] * su) ** 2
             if j >= 1:
                 J += self.weights["q_v"] * X[iv, j] ** 2
+            # soft stroke bound: |z| <= zmax (1 + slack), slack >= 0 at a steep price
+            stroke_rows.append(X[0, j + 1] / zmax - Ez[j])
+            stroke_rows.append(X[0, j + 1] / zmax + Ez[j])
         J += ca.mtimes([X[:, N].T, ca.DM(S), X[:, N]])
+        # price of the slack: a unit of slack costs 1e3 times the q_v cost of 1 m/s
+        J += slack_weight * self.weights["q_v"] * (ca.sumsqr(Ez) + ca.sum1(Ez))
         rate_rows = []
         if plant.actuator == "force":
             up = X[model.index("uprev"), 0] / su if "uprev" in model.names else 0
             rate_rows.append(U[0] - up)
             for j in range(1, N):
                 rate_rows.append(U[j] - U[j - 1])
-        gg = ca.vertcat(*g, *rate_rows)
+        gg = ca.vertcat(*g, *stroke_rows, *rate_rows)
         self._ng_eq = nx * (N + 1)
+        self._n_stroke = len(stroke_rows)
         self._n_rate = len(rate_rows)
-        # scale: states by typical magnitudes for IPOPT
-        from ._controllers import _state_scaling
-
-        sc = _state_scaling(model)
-        self._sc = sc
-        w = ca.vertcat(ca.reshape(X, -1, 1), U)
+        w = ca.vertcat(ca.reshape(Xs, -1, 1), U, Ez)
+        # forward simulation of a command sequence: the warm start's states are made to
+        # satisfy the dynamics from the new estimate (a shifted plan alone does not)
+        xr = ca.SX.sym("xr", nx)
+        Ur = ca.SX.sym("Ur", N)
+        ar = ca.SX.sym("ar")
+        cols = [xr]
+        for j in range(N):
+            cols.append(F(cols[-1], Ur[j] * su, ar * ai_decay**j))
+        self._rollout = ca.Function("rollout", [xr, Ur, ar], [ca.horzcat(*cols)])
         nlp = {"x": w, "f": J, "g": gg, "p": P}
         opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
                 "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
@@ -207,19 +231,19 @@ class NMPC(ObserverController):
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
         self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
-        nw = nx * (N + 1) + N
+        nw = nx * (N + 1) + 2 * N
         lbw = -np.inf * np.ones(nw)
         ubw = np.inf * np.ones(nw)
-        zmax = stroke_frac * plant.stroke
-        for j in range(1, N + 1):
-            lbw[j * nx + 0] = -zmax
-            ubw[j * nx + 0] = zmax
-        lbw[nx * (N + 1):] = -1.0
-        ubw[nx * (N + 1):] = 1.0
+        iu = nx * (N + 1)
+        lbw[iu:iu + N] = -1.0
+        ubw[iu:iu + N] = 1.0
+        lbw[iu + N:] = 0.0
         self._lbw, self._ubw = lbw, ubw
         du = plant.rate_max * plant.Ts / su
-        self._lbg = np.concatenate([np.zeros(self._ng_eq), -du * np.ones(self._n_rate)])
-        self._ubg = np.concatenate([np.zeros(self._ng_eq), du * np.ones(self._n_rate)])
+        lbs = np.tile([-np.inf, -1.0], N)
+        ubs = np.tile([1.0, np.inf], N)
+        self._lbg = np.concatenate([np.zeros(self._ng_eq), lbs, -du * np.ones(self._n_rate)])
+        self._ubg = np.concatenate([np.zeros(self._ng_eq), ubs, du * np.ones(self._n_rate)])
         self._nx, self._nw = nx, nw
         self._ai_now = 0.0
         self.reset()
@@ -230,6 +254,7 @@ class NMPC(ObserverController):
         self._w0 = None
         self._lam_x = None
         self._lam_g = None
+        self._plan = []
         self.suboptimal = 0
 
     def __call__(self, t: float, meas) -> float:
@@ -237,56 +262,91 @@ class NMPC(ObserverController):
         return super().__call__(t, meas)
 
     def law(self, x: np.ndarray) -> float:
-        """Solve the NLP from the estimate ``x``; return the first command (or the previous one).
+        """Solve the NLP from the estimate ``x``; return the first command.
+
+        A failed solve (counted in ``failures``) falls back to the next command of the last
+        successful plan, shifted by one sample per failure (the previous input once the plan
+        is used up); the warm start is shifted along with it instead of being dropped.
 
         Parameters
         ----------
         x : numpy.ndarray
         """
         nx, N = self._nx, self.horizon
+        iu = nx * (N + 1)
         p = np.concatenate([x, [self._ai_now]])
         if self._w0 is None:
-            w0 = np.concatenate([np.tile(x, N + 1), np.full(N, self.u_prev / self.plant.limit)])
+            w0 = np.concatenate([np.tile(x / self._sc, N + 1),
+                                 np.full(N, self.u_prev / self.plant.limit), np.zeros(N)])
             args = dict(x0=w0)
         else:
-            args = dict(x0=self._w0, lam_x0=self._lam_x, lam_g0=self._lam_g)
+            w0 = self._w0.copy()
+            # states of the warm start: the shifted plan simulated from the new estimate
+            Xr = np.asarray(self._rollout(x, w0[iu:iu + N], self._ai_now))
+            if np.all(np.isfinite(Xr)):
+                w0[:iu] = (Xr / self._sc[:, None]).T.ravel()
+            else:
+                w0[:nx] = x / self._sc
+            args = dict(x0=w0, lam_x0=self._lam_x, lam_g0=self._lam_g)
         lbw, ubw = self._lbw, self._ubw
         b = getattr(self, "_bounds", None)
         if b is not None and self.plant.actuator == "valve":
             lbw, ubw = lbw.copy(), ubw.copy()
-            lbw[nx * (N + 1):] = b[0] / self.plant.limit
-            ubw[nx * (N + 1):] = b[1] / self.plant.limit
+            lbw[iu:iu + N] = b[0] / self.plant.limit
+            ubw[iu:iu + N] = b[1] / self.plant.limit
         t0 = time.perf_counter()
         try:
             sol = self.solver(p=p, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg, **args)
         except RuntimeError:  # casadi rejects an ill-posed NLP
             self.solve_times.append(time.perf_counter() - t0)
-            self.failures += 1
-            self._w0 = None
-            return self.u_prev
+            return self._fallback()
         self.solve_times.append(time.perf_counter() - t0)
         st = self.solver.stats()
         status = st.get("return_status", "")
         ok = bool(st.get("success", False)) or status == "Solved_To_Acceptable_Level"
         wv = np.asarray(sol["x"]).ravel()
         if not ok and status == "Maximum_Iterations_Exceeded":
-            # real-time use: keep the last iterate if it satisfies the dynamics
+            # real-time use: keep the last iterate if it satisfies the (scaled) dynamics
             gv = np.asarray(sol["g"]).ravel()
-            if np.all(np.isfinite(gv)) and float(np.max(np.abs(gv[: self._ng_eq] / np.tile(self._sc, self.horizon + 1)))) < 1e-3:
+            if np.all(np.isfinite(gv)) and float(np.max(np.abs(gv[: self._ng_eq]))) < 1e-3:
                 ok = True
                 self.suboptimal += 1
         if not ok or not np.all(np.isfinite(wv)):
-            self.failures += 1
-            self._w0 = None
-            return self.u_prev
-        Xs = wv[: nx * (N + 1)].reshape(N + 1, nx)
-        Us = wv[nx * (N + 1):]
-        Xn = np.vstack([Xs[1:], Xs[-1:]])
-        Un = np.concatenate([Us[1:], Us[-1:]])
-        self._w0 = np.concatenate([Xn.ravel(), Un])
+            return self._fallback()
+        lo, hi = lbw[iu:iu + N], ubw[iu:iu + N]
+        Us = np.clip(wv[iu:iu + N], lo, hi)
+        self._plan = list(Us[1:] * self.plant.limit)
+        self._w0 = self._shift(wv)
         self._lam_x = np.asarray(sol["lam_x"]).ravel()
         self._lam_g = np.asarray(sol["lam_g"]).ravel()
         return float(Us[0] * self.plant.limit)
+
+    def _shift(self, wv: np.ndarray) -> np.ndarray:
+        """The primal vector shifted by one sample (last node and command repeated).
+
+        Parameters
+        ----------
+        wv : numpy.ndarray
+            Scaled primal vector ``[X, U, slack]``.
+        """
+        nx, N = self._nx, self.horizon
+        iu = nx * (N + 1)
+        Xs = wv[:iu].reshape(N + 1, nx)
+        Us = wv[iu:iu + N]
+        Es = wv[iu + N:]
+        return np.concatenate([np.vstack([Xs[1:], Xs[-1:]]).ravel(),
+                               np.concatenate([Us[1:], Us[-1:]]),
+                               np.concatenate([Es[1:], Es[-1:]])])
+
+    def _fallback(self) -> float:
+        """Count a failure; the next command of the last plan (else the previous input)."""
+        self.failures += 1
+        if self._w0 is not None:
+            self._w0 = self._shift(self._w0)
+        if self._plan:
+            return float(self._plan.pop(0))
+        self._w0 = None
+        return self.u_prev
 
     def linear_system(self, eps: float | None = None):
         """Finite-difference linearisation of the NMPC law at rest, with the Kalman filter.
@@ -303,10 +363,11 @@ class NMPC(ObserverController):
         h = (1e-3 if eps is None else eps) * self._sc
         K = np.zeros(nx)
         saved = (self._w0, self._lam_x, self._lam_g, self._ai_now, self.u_prev, list(self.solve_times),
-                 self.failures)
+                 self.failures, list(self._plan))
 
         def u_of(xv, ai):
             self._w0 = None
+            self._plan = []
             self._ai_now = ai
             self.u_prev = 0.0
             return self.law(xv)
@@ -318,7 +379,7 @@ class NMPC(ObserverController):
         ha = 1e-3
         k_ai = -(u_of(np.zeros(nx), ha) - u_of(np.zeros(nx), -ha)) / (2 * ha)
         (self._w0, self._lam_x, self._lam_g, self._ai_now, self.u_prev, self.solve_times,
-         self.failures) = saved
+         self.failures, self._plan) = saved
         A, B, C, D = self.observer_system(K)
         D = D.copy()
         D[0, 1] += -k_ai
