@@ -214,6 +214,8 @@ def test_hinf_adopted_beats_skyhook_at_3hz():
     # strictly stable on the unshifted adopted linear model (was 1.0001 with the 20 rad/s shift)
     assert np.max(np.abs(active.closed_loop_poles(p, h))) < 1.0 - 1e-6
     assert h.pole_radius < 1.0 - 1e-6
+    # and no worse than passive (~105 %) at 1 Hz: W1 from 3 Hz, eps 40 gave a stable loop at 236 %
+    assert active.linear_transmissibility(p, h, [1.0])[0] < 1.0
 
 
 @pytest.mark.timeout(120)

@@ -22,13 +22,14 @@ HINF_WEIGHTS = {
 #: ``eps`` rad/s (its accelerometer double zero near s = 0 and the lightly damped mount
 #: otherwise leave mixsyn with gamma ~ 2.4 and a useless, low-gain controller). The shift is
 #: not free: on the unshifted plant a slow pair near 0.6 Hz leaves the unit circle when W1
-#: asks for attenuation from below ~2.5 Hz (``flo_hz`` 1.5 gave ``|p| = 1.0001``), hence
-#: ``flo_hz = 3`` and the verified fallback over smaller shifts in :func:`hinf`.
+#: asks for attenuation from too low a frequency (``flo_hz`` 1.5 gave ``|p| = 1.0001``; with
+#: 2.0 the pair sits at 0.99998), hence ``flo_hz = 2`` and the verified fallback over smaller
+#: shifts in :func:`hinf`.
 #: Stability margin required of the closed loop on the unshifted linear model.
 POLE_MARGIN = 1e-6
 HINF_WEIGHTS_MOUNT = {
-    "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=3.0, u_max=2.5e3, ft_hz=120.0, M3=1.5,
-                  fu_hz=40.0, u_hf=100.0, eps=40.0),
+    "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=2.0, u_max=2.5e3, ft_hz=120.0, M3=1.5,
+                  fu_hz=40.0, u_hf=100.0, eps=20.0),
     "valve": HINF_WEIGHTS["valve"],
 }
 
