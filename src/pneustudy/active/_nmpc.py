@@ -119,7 +119,8 @@ class NMPC(ObserverController):
 
     Variables ``X_0..X_N`` and ``U_0..U_{N-1}``; ``X_0`` fixed to the Kalman estimate,
     ``X_{j+1} = F(X_j, U_j, ai rho^j)`` (:func:`nmpc_step`), ``|U_j| <= limit``,
-    ``|U_j - U_{j-1}| <= rate_max Ts`` (force), ``|z_j| <= stroke_frac stroke``. Cost
+    ``|U_j - U_{j-1}| <= rate_max Ts`` (force), ``|z_j| <= stroke_frac stroke`` and (valve)
+    ``p_j >= p_atm + 5 kPa``, the last two soft (a slack priced by ``slack_weight``). Cost
     ``sum q_v v0_j^2 + r U_j^2 + X_N' S X_N`` with ``S`` the LQR Riccati matrix of the
     linearisation (bogie rows removed). Each solve starts from the previous solution shifted
     by one sample (primal and dual). A failed solve keeps the previous command and is
@@ -141,6 +142,8 @@ class NMPC(ObserverController):
         dynamics is used and counted in ``suboptimal`` (a real-time compromise).
     kf : dict, optional
         Keyword arguments of :func:`pneustudy.active.kalman_filter`.
+    slack_weight : float
+        Price of the stroke/pressure slack, relative to ``q_v``.
     """
 
     name = "nmpc"
@@ -192,6 +195,9 @@ class NMPC(ObserverController):
         J = 0
         g = [(X[:, 0] - x0) / scd]
         zmax = stroke_frac * plant.stroke
+        valve = plant.actuator == "valve"
+        idp = model.index("dP") if valve else None
+        p_margin = 5.0e3  # Pa above ambient
         stroke_rows = []
         for j in range(N):
             g.append((X[:, j + 1] - F(X[:, j], U[j] * su, ai * ai_decay**j)) / scd)
@@ -201,6 +207,8 @@ class NMPC(ObserverController):
             # soft stroke bound: |z| <= zmax (1 + slack), slack >= 0 at a steep price
             stroke_rows.append(X[0, j + 1] / zmax - Ez[j])
             stroke_rows.append(X[0, j + 1] / zmax + Ez[j])
+            if valve:  # soft floor on the chamber pressure: p >= p_atm + p_margin (same slack)
+                stroke_rows.append((plant.P_eq + X[idp, j + 1] - plant.p_atm) / p_margin + Ez[j])
         J += ca.mtimes([X[:, N].T, ca.DM(S), X[:, N]])
         # price of the slack: a unit of slack costs 1e3 times the q_v cost of 1 m/s
         J += slack_weight * self.weights["q_v"] * (ca.sumsqr(Ez) + ca.sum1(Ez))
@@ -240,8 +248,8 @@ class NMPC(ObserverController):
         lbw[iu + N:] = 0.0
         self._lbw, self._ubw = lbw, ubw
         du = plant.rate_max * plant.Ts / su
-        lbs = np.tile([-np.inf, -1.0], N)
-        ubs = np.tile([1.0, np.inf], N)
+        lbs = np.tile([-np.inf, -1.0] + ([1.0] if valve else []), N)
+        ubs = np.tile([1.0, np.inf] + ([np.inf] if valve else []), N)
         self._lbg = np.concatenate([np.zeros(self._ng_eq), lbs, -du * np.ones(self._n_rate)])
         self._ubg = np.concatenate([np.zeros(self._ng_eq), ubs, du * np.ones(self._n_rate)])
         self._nx, self._nw = nx, nw
