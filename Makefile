@@ -6,7 +6,10 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 MATHJAX := book/_mathjax_static/mathjax/tex-chtml.js
 export PYTHONHASHSEED := 0
-export MPLBACKEND := Agg
+# No global MPLBACKEND: exported, it reaches the Jupyter kernel of `make book` and turns the
+# inline backend off (cells run, no figure is saved). Only the unit suite is headless (Agg);
+# tests/conftest.py sets Agg too, for a bare `pytest`.
+unexport MPLBACKEND
 
 .PHONY: setup test unit book bench clean check-book check-book-if-possible
 
@@ -25,7 +28,7 @@ $(MATHJAX): $(STAMP)
 test: unit book check-book-if-possible
 
 unit: $(STAMP)
-	$(PY) -m pytest
+	MPLBACKEND=Agg $(PY) -m pytest
 
 ## book: set up and build the HTML book, executing every chapter (a failing cell fails)
 book: $(STAMP) $(MATHJAX)

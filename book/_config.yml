@@ -41,6 +41,8 @@ sphinx:
       # private modules are not in the reference
       - ["py:.*", "pneustudy\\._.*"]
       - ["py:.*", "(ArrayLike|NDArray|Path|Mapping|Sequence|Iterable|Callable|Any|Optional|Union|DataFrame|Series|ndarray|Figure|Axes)"]
+    # text/markdown outputs (display(Markdown(...))) parsed as MyST, so their $...$ math renders
+    nb_render_markdown_format: myst
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     mathjax_path: mathjax/tex-chtml.js

@@ -180,6 +180,10 @@ def test_every_public_module_in_api_reference():
     assert not unlisted, f"book/_toc.yml does not list: {', '.join('api/' + u for u in unlisted)}"
     gone = sorted(listed - set(public_modules()))
     assert not gone, f"book/api.md documents modules that do not exist: {', '.join(gone)}"
+    # the index page links every module page, so a reader finds it from api.md too
+    index = API_MD.read_text(encoding="utf-8")
+    unlinked = [p.stem for p in pages[1:] if not re.search(rf"\]\(api/{re.escape(p.stem)}\.md\)", index)]
+    assert not unlinked, f"book/api.md does not link: {', '.join('api/' + u + '.md' for u in unlinked)}"
 
 
 def test_checker_catches_an_undocumented_parameter(tmp_path, monkeypatch):

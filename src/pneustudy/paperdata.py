@@ -33,7 +33,8 @@ import pandas as pd
 from . import units
 from .params import DATA_DIR
 
-#: Folder holding the paper's numbers.
+#: Folder holding the paper's numbers (``data/paper`` of the repository).
+#: :meta hide-value:
 PAPER_DIR = DATA_DIR / "paper"
 
 _LONG = ["key", "value", "unit", "source", "note"]

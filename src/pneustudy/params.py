@@ -38,8 +38,11 @@ from ._validate import check_range
 
 PROVENANCES = ("paper", "assumed", "calibrated")
 
-#: Folder holding the named parameter sets shipped with the study.
+#: Folder holding the study's data (``data/`` of the repository, found from this file).
+#: :meta hide-value:
 DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+#: Folder holding the named parameter sets shipped with the study (``data/params``).
+#: :meta hide-value:
 PARAMS_DIR = DATA_DIR / "params"
 
 
