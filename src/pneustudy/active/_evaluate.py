@@ -195,9 +195,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
             u = float(u)
         except (TypeError, ValueError):
             raise ValueError(f"controller: returned {u!r} at t = {t[k]:g} s; expected a float") from None
-        if not math.isfinite(u):
-            bad += 1
-            u = U[k]
+        if not math.isfinite(u):  # an error, not a command: holding or zeroing it would hide it
+            raise RuntimeError(f"controller {getattr(ctl, 'name', '?')!r} returned {u!r} at "
+                               f"t = {t[k]:g} s; expected a finite command")
         U[k + 1] = u
         if queue:
             queue.append(u)

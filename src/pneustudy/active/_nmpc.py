@@ -233,6 +233,7 @@ class NMPC(ObserverController):
             cols.append(F(cols[-1], Ur[j] * su, ar * ai_decay**j))
         self._rollout = ca.Function("rollout", [xr, Ur, ar], [ca.horzcat(*cols)])
         nlp = {"x": w, "f": J, "g": gg, "p": P}
+        self.nlp = nlp  # the NLP itself (the real-time iteration in _rti solves it too)
         opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
                 "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
                 "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,

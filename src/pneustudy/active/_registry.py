@@ -8,7 +8,7 @@ from ._controllers import LQR, Passive, pid, skyhook
 from ._plants import Plant
 
 #: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "ocp")
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "rti", "ocp")
 
 
 def make_controller(name: str, plant: Plant, **options: Any):
@@ -52,6 +52,10 @@ def make_controller(name: str, plant: Plant, **options: Any):
         from ._nmpc import NMPC
 
         return NMPC(plant, **options)
+    if name == "rti":
+        from ._rti import RTI
+
+        return RTI(plant, **options)
     from ._ocp import OpenLoopOCP
 
     return OpenLoopOCP(plant, **options)

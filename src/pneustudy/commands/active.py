@@ -2,12 +2,22 @@
 
 Runs the chosen controller on the nonlinear rig with a force actuator or a proportional
 valve, with sensor noise and a one-sample delay at 1 kHz, and reports T at each frequency
-with the actuator effort, the stroke and the median computation time per step.
+with the actuator effort and the stroke; ``--timing`` adds the median and 99th percentile of
+the controller's computation time per step (wall clock, so these two columns differ from
+run to run; without them the CSV/JSON output is byte-identical for the same command).
+
+Ctrl-C stops the run (also inside an IPOPT solve, which would otherwise swallow it) with
+exit status 130 and no output file.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import signal
+import time
+
+import numpy as np
 
 from ._common import (add_freq, add_operating_point, add_output, add_param_source, check_grid_size,
                       freqs_hz, load_params, masses, prepare_out, pressures)
@@ -16,11 +26,21 @@ NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
 TABULAR = True
 COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct", "peak_force_n",
-           "peak_stroke_mm", "solve_ms_median"]
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "ocp")
+           "peak_stroke_mm"]
+#: Columns added by ``--timing`` (ms per control step; wall clock, not reproducible).
+TIMING_COLUMNS = ["solve_ms_median", "solve_ms_p99"]
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "rti", "ocp")
+#: Controllers that take ``--horizon``.
+HORIZON_CONTROLLERS = ("mpc", "nmpc", "rti")
 
-#: Most frequencies one call accepts (each is a closed-loop simulation of about 1-4 s).
+#: Most frequencies one call accepts (each is a closed-loop simulation of about 1-10 s).
 MAX_FREQS = 200
+#: Lowest excitation frequency (Hz): a run lasts about 5 periods (10 s at 0.5 Hz, about
+#: 10^4 control steps; an NMPC step costs milliseconds), lower ones would take minutes.
+F_MIN_HZ = 0.5
+#: Fewest control samples per excitation period: the highest frequency is ``fs / 5`` (200 Hz
+#: at 1 kHz); closer to Nyquist the one-sample delay alone is more than 70 degrees.
+MIN_SAMPLES_PER_PERIOD = 5
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -37,18 +57,108 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
     add_operating_point(p)
     add_freq(p)
-    p.add_argument("--horizon", type=int, default=None, help="MPC/NMPC horizon in samples (>= 1)")
+    p.add_argument("--horizon", type=int, default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
     p.add_argument("--f-max", type=float, default=None, metavar="N",
-                   help="force actuator limit in N (default 100)")
+                   help="force actuator limit in N (default 100; --actuator force only)")
     p.add_argument("--mdot-max", type=float, default=None, metavar="G_PER_S",
-                   help="valve flow limit in g/s (default 3)")
+                   help="valve flow limit in g/s (default 3; --actuator valve only)")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+    p.add_argument("--timing", action="store_true",
+                   help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
+                        "clock, so these columns differ from run to run)")
     add_param_source(p)
     for action in p._actions:  # the active plants start from the study's adopted set
         if action.dest == "set":
             action.default = "adopted"
             action.help = "named parameter set in data/params (default: adopted)"
     add_output(p)
+
+
+class _Interrupt:
+    """SIGINT during the run: remember it, raise KeyboardInterrupt at the next control step.
+
+    IPOPT checks for interrupts itself and ends its solve with ``User_Requested_Stop``; the
+    NMPC takes that for a failed solve and carries on, so the signal would be lost. The
+    handler records it and :class:`_Timed` raises after the controller call returns.
+    """
+
+    def __init__(self) -> None:
+        self.hit = False
+        self._old = None
+
+    def _handler(self, signum, frame) -> None:
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> "_Interrupt":
+        try:
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        except ValueError:  # not the main thread: leave the handler alone
+            self._old = None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+class _Timed:
+    """Wrap a controller: time each call, keep the times of each run, honour a pending Ctrl-C.
+
+    Parameters
+    ----------
+    ctl : controller
+    interrupt : _Interrupt
+    """
+
+    def __init__(self, ctl, interrupt: _Interrupt) -> None:
+        self.ctl = ctl
+        self.name = getattr(ctl, "name", "controller")
+        self.interrupt = interrupt
+        self.times: list[float] = []
+        prep = getattr(ctl, "prepare", None)
+        if callable(prep):
+            self.prepare = prep
+
+    def reset(self) -> None:
+        self.ctl.reset()
+        self.times = []
+
+    def __call__(self, t, meas):
+        t0 = time.perf_counter()
+        u = self.ctl(t, meas)
+        self.times.append(time.perf_counter() - t0)
+        if self.interrupt.hit:
+            raise KeyboardInterrupt
+        return u
+
+    @property
+    def failures(self) -> int:
+        return int(getattr(self.ctl, "failures", 0) or 0)
+
+    @property
+    def solve_times(self) -> list[float]:
+        """The controller's own solve times if it keeps them, else the call times."""
+        return list(getattr(self.ctl, "solve_times", []) or []) or list(self.times)
+
+
+def check_freqs(f: np.ndarray, Ts: float) -> None:
+    """Refuse frequencies the 1 kHz loop cannot represent or that would take minutes.
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        Frequencies (Hz).
+    Ts : float
+        Control period (s).
+    """
+    hi = 1.0 / (MIN_SAMPLES_PER_PERIOD * Ts)
+    for v in f:
+        if not F_MIN_HZ <= v <= hi:
+            raise ValueError(
+                f"--freq: {v:g} Hz is out of range; allowed [{F_MIN_HZ:g}, {hi:g}] Hz (at least "
+                f"{MIN_SAMPLES_PER_PERIOD} samples per period of the {1 / Ts:g} Hz loop; below "
+                f"{F_MIN_HZ:g} Hz a run would take minutes)")
 
 
 def run(args: argparse.Namespace):
@@ -62,8 +172,10 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS``, one row per frequency.
+        ``COLUMNS`` (+ ``TIMING_COLUMNS`` with ``--timing``), one row per frequency.
     """
+    import pandas as pd
+
     prepare_out(args)
     base = load_params(args)
     if "," in args.mass or ":" in args.mass:
@@ -76,23 +188,41 @@ def run(args: argparse.Namespace):
     check_grid_size(len(f), args, limit=MAX_FREQS)
     limits = {}
     if args.f_max is not None:
-        if not args.f_max > 0:
+        if args.actuator != "force":
+            raise ValueError(f"--f-max: only for --actuator force, not {args.actuator}")
+        if not (args.f_max > 0 and args.f_max <= 1e5):
             raise ValueError(f"--f-max: {args.f_max:g} N is out of range; allowed (0, 1e5] N")
         limits["f_max"] = args.f_max
     if args.mdot_max is not None:
-        if not args.mdot_max > 0:
+        if args.actuator != "valve":
+            raise ValueError(f"--mdot-max: only for --actuator valve, not {args.actuator}")
+        if not (args.mdot_max > 0 and args.mdot_max <= 1000):
             raise ValueError(f"--mdot-max: {args.mdot_max:g} g/s is out of range; allowed (0, 1000] g/s")
         limits["mdot_max"] = args.mdot_max * 1e-3
     opts = {}
     if args.horizon is not None:
-        if args.controller not in ("mpc", "nmpc"):
-            raise ValueError(f"--horizon: only for --controller mpc or nmpc, not {args.controller}")
+        if args.controller not in HORIZON_CONTROLLERS:
+            raise ValueError(f"--horizon: only for --controller {', '.join(HORIZON_CONTROLLERS)}, "
+                             f"not {args.controller}")
         if args.horizon < 1:
             raise ValueError(f"--horizon: {args.horizon} is out of range; allowed an integer >= 1")
         opts["horizon"] = args.horizon
     from .. import active
 
     plant = active.make_plant(args.actuator, float(m), float(ps[0]), params=base, **limits)
+    check_freqs(f, plant.Ts)
     ctl = active.make_controller(args.controller, plant, **opts)
-    df = active.evaluate(plant, ctl, f, seed=args.seed)
-    return df[COLUMNS]
+    rows = []
+    with _Interrupt() as intr:
+        timed = _Timed(ctl, intr)
+        for fi in f:
+            trace = active.closed_loop(plant, timed, active.Sine(float(fi)), seed=args.seed)
+            row = dict(trace.attrs["summary"])
+            if not math.isfinite(row["T_pct"]):
+                raise RuntimeError(f"controller {args.controller!r}: T is not finite at {fi:g} Hz")
+            st = np.asarray(timed.solve_times, float) * 1e3
+            row["solve_ms_median"] = float(np.median(st))
+            row["solve_ms_p99"] = float(np.percentile(st, 99))
+            rows.append(row)
+    cols = COLUMNS + (TIMING_COLUMNS if args.timing else [])
+    return pd.DataFrame(rows)[cols]
