@@ -40,6 +40,7 @@ parts:
           - file: api/plotting
           - file: api/paperdata
           - file: api/io
+          - file: api/chapter
           - file: api/cli
           - file: api/commands
           - file: api/commands_params
