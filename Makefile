@@ -48,3 +48,15 @@ bench: $(STAMP)
 
 clean:
 	rm -rf book/_build book/_mathjax_static/mathjax .pytest_cache
+
+.PHONY: chapter lab
+## chapter: rerun one chapter alone, e.g. `make chapter CH=sim1 SET=baseline` (or PARAMS=file.toml, OUT=dir);
+## writes OUT/CH.html (with figures) and OUT/CH.ipynb, default OUT=chapter-CH; the book's build is untouched
+chapter: $(STAMP) $(MATHJAX)
+	@test -n "$(CH)" || { echo "make chapter: give CH=NAME (one of: $$($(PY) -c 'from pneustudy import chapter; print(" ".join(chapter.chapters()))'))" >&2; exit 2; }
+	env -u MPLBACKEND $(VENV)/bin/pneustudy chapter run $(CH) $(if $(SET),--set $(SET)) $(if $(PARAMS),--params $(PARAMS)) $(if $(OUT),--out $(OUT))
+
+## lab: install the optional JupyterLab extra (environment-lab.txt) and open chapter CH as a notebook
+lab: $(STAMP)
+	$(PY) -m pip install --disable-pip-version-check -q -r environment-lab.txt
+	env -u MPLBACKEND $(VENV)/bin/pneustudy chapter open $(or $(CH),intro) $(if $(SET),--set $(SET)) $(if $(PARAMS),--params $(PARAMS))

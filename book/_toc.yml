@@ -50,3 +50,4 @@ parts:
           - file: api/commands_reproduce
           - file: api/active
           - file: api/commands_active
+          - file: api/commands_chapter

@@ -82,7 +82,7 @@ def ran_with(chosen: str, book_default: str) -> str:
     lines = [
         ":::{important}",
         f"**This is a rerun, not the study's result.** This chapter ran with the parameter set "
-        f"`{new.name}` (file `{path.resolve()}`){': ' + new.description if new.description else ''}. "
+        f"`{new.name}` (file `{path.resolve()}`){': ' + new.description.rstrip('. ') if new.description else ''}. "
         f"Provenance of its values: {summary}. The book runs this chapter with the set `{book_default}`.",
         "",
     ]
@@ -94,3 +94,263 @@ def ran_with(chosen: str, book_default: str) -> str:
         lines.append(f"Every value equals the book's set `{book_default}`.")
     lines.append(":::")
     return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------------------------
+# the runner: `pneustudy chapter run NAME [--set S | --params FILE] [--out DIR]`
+
+#: The book's sources (chapters are ``book/NAME.md``, MyST notebooks).
+BOOK_DIR = Path(__file__).resolve().parents[2] / "book"
+
+_PARAM_SET_CALL = r"param_set\(\s*[\"']([^\"']+)[\"']\s*\)"
+
+
+class ChapterError(RuntimeError):
+    """A chapter's cell raised while it ran (exit status 1 from the CLI)."""
+
+
+def chapters() -> list[str]:
+    """Names of the book's chapters, in the order of ``book/_toc.yml`` (the API pages excluded).
+
+    Returns
+    -------
+    list of str
+        E.g. ``['intro', 'model', 'linear', 'sim1', ...]``.
+    """
+    import re
+
+    toc = (BOOK_DIR / "_toc.yml").read_text(encoding="utf-8")
+    names = re.findall(r"^\s*(?:root|-\s*file)\s*:\s*([\w./-]+?)(?:\.md)?\s*$", toc, re.M)
+    return [n for n in names if not n.startswith("api") and (BOOK_DIR / f"{n}.md").exists()]
+
+
+def chapter_source(name: str) -> Path:
+    """The MyST file of chapter ``name``; ``ValueError`` listing the chapters if unknown.
+
+    Parameters
+    ----------
+    name : str
+        A name from :func:`chapters`.
+
+    Returns
+    -------
+    pathlib.Path
+        ``book/NAME.md``.
+    """
+    names = chapters()
+    if name not in names:
+        shown = name if len(name) <= 40 else name[:37] + "..."
+        raise ValueError(f"chapter: unknown chapter {shown!r}; available: {', '.join(names)}")
+    return BOOK_DIR / f"{name}.md"
+
+
+def book_set(name: str) -> str | None:
+    """The set the book runs chapter ``name`` with (its :func:`param_set` argument), or None
+    when the chapter takes no parameter set.
+
+    Parameters
+    ----------
+    name : str
+        A name from :func:`chapters`.
+
+    Returns
+    -------
+    str or None
+        The set name.
+    """
+    import re
+
+    found = re.findall(_PARAM_SET_CALL, chapter_source(name).read_text(encoding="utf-8"))
+    return found[0] if found else None
+
+
+def resolve_params(name: str, params: str | os.PathLike | None) -> tuple[str | None, str | None]:
+    """Validate the rerun's set *before anything runs*; return ``(set, book's set)``.
+
+    Parameters
+    ----------
+    name : str
+        The chapter.
+    params : str, os.PathLike or None
+        A set name or a TOML path; None runs the book's own set.
+
+    Returns
+    -------
+    tuple
+        The set as passed to the kernel (name, or absolute path of a file) and the book's set.
+
+    Raises
+    ------
+    ValueError
+        Unknown chapter, a chapter that takes no set, or a set that fails validation.
+    """
+    from . import params as _params
+
+    default = book_set(name)
+    if params is None:
+        return None, default
+    if default is None:
+        takes = [c for c in chapters() if book_set(c)]
+        raise ValueError(f"chapter: {name!r} takes no parameter set (no --set/--params); chapters that do: "
+                         f"{', '.join(takes)}")
+    text = str(params)
+    chosen = str(Path(text).resolve()) if Path(text).suffix == ".toml" or os.sep in text else text
+    _params.load(chosen)  # raises ValueError naming the field
+    return chosen, default
+
+
+def _inject(nb, statement: str) -> None:
+    """Put ``statement`` right below the chapter's title (its first ``# `` heading)."""
+    import nbformat
+
+    for cell in nb.cells:
+        if cell.cell_type != "markdown":
+            continue
+        lines = cell.source.splitlines()
+        for i, line in enumerate(lines):
+            if line.startswith("# "):
+                cell.source = "\n".join(lines[: i + 1] + ["", statement] + lines[i + 1:])
+                return
+        break
+    nb.cells.insert(0, nbformat.v4.new_markdown_cell(statement))
+
+
+def kernel_env(chosen: str | None) -> dict[str, str]:
+    """The environment of a rerun's kernel: this process's, without ``MPLBACKEND`` (which
+    would silence inline figures), with :data:`ENV_VAR` set to the rerun's set.
+
+    Parameters
+    ----------
+    chosen : str or None
+        The rerun's set; None runs the book's own.
+
+    Returns
+    -------
+    dict
+        Environment variables.
+    """
+    env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", ENV_VAR)}
+    env.setdefault("PYTHONHASHSEED", "0")
+    if chosen:
+        env[ENV_VAR] = chosen
+    return env
+
+
+def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError
+
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3", allow_errors=False,
+                            resources={"metadata": {"path": str(BOOK_DIR)}})
+    try:
+        client.execute(env=env)
+    except (CellExecutionError, CellTimeoutError) as exc:
+        n = 0
+        for cell in nb.cells:
+            if cell.cell_type != "code":
+                continue
+            n += 1
+            errs = [o for o in cell.get("outputs", []) if o.get("output_type") == "error"]
+            if errs:
+                first = next((ln for ln in cell.source.splitlines() if ln.strip()), "")[:60]
+                evalue = " ".join(str(errs[0].get("evalue", "")).split())[:200]
+                raise ChapterError(f"chapter {name}: code cell {n} ({first!r}) raised "
+                                   f"{errs[0].get('ename', 'Error')}: {evalue}") from None
+        raise ChapterError(f"chapter {name}: " + " ".join(str(exc).split())[:200]) from None
+
+
+def _render(name: str, nb, work: Path, dest: Path) -> None:
+    """Build the executed notebook as a one-page book with the book's theme (no execution)."""
+    import shutil
+    import subprocess
+    import sys
+
+    import nbformat
+    import yaml
+
+    src = work / "src"
+    src.mkdir()
+    nbformat.write(nb, src / f"{name}.ipynb")
+    cfg = yaml.safe_load((BOOK_DIR / "_config.yml").read_text(encoding="utf-8"))
+    cfg["execute"] = {"execute_notebooks": "off"}
+    cfg["only_build_toc_files"] = True
+    sph = cfg.setdefault("sphinx", {})
+    sph.pop("local_extensions", None)
+    sph["extra_extensions"] = [e for e in sph.get("extra_extensions", []) if e not in ("sphinx.ext.autodoc", "numpydoc")]
+    sph["config"] = {k: v for k, v in sph.get("config", {}).items() if not k.startswith(("autodoc_", "numpydoc_"))}
+    (src / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    (src / "_toc.yml").write_text(f"format: jb-book\nroot: {name}\n", encoding="utf-8")
+    mj = BOOK_DIR / "_mathjax_static"
+    if (mj / "mathjax" / "tex-chtml.js").exists():
+        shutil.copytree(mj, src / "_mathjax_static")
+    else:
+        from . import _mathjax
+
+        _mathjax.install(src / "_mathjax_static" / "mathjax")
+    env = {k: v for k, v in os.environ.items() if k != ENV_VAR}
+    cmd = [sys.executable, "-c", "from jupyter_book.cli.main import main; main()", "build",
+           "--keep-going", "--path-output", str(work), str(src)]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        tail = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "WARNING" in ln or "ERROR" in ln]
+        raise ChapterError(f"chapter {name}: the HTML build failed: {(tail or ['see jupyter-book'])[0][:200]}")
+    shutil.copytree(work / "_build" / "html", dest, dirs_exist_ok=True)
+
+
+def run(name: str, params: str | os.PathLike | None = None, out: str | os.PathLike | None = None, *,
+        timeout: int = 600) -> dict:
+    """Execute one chapter alone (with another parameter set) and write its page and notebook.
+
+    Everything is validated first (chapter name, parameter set, output folder); then the
+    chapter runs in a fresh kernel whose environment carries the set (:data:`ENV_VAR`) and no
+    ``MPLBACKEND``; the executed notebook is built into an HTML page with the book's theme and
+    figures. ``out`` is replaced whole, atomically, only when everything succeeded. The book's
+    own build (``book/_build``) is not touched.
+
+    Parameters
+    ----------
+    name : str
+        A chapter from :func:`chapters`.
+    params : str, os.PathLike or None
+        A set name in ``data/params`` or a TOML file; None runs the book's own set.
+    out : str, os.PathLike or None
+        Output folder; default ``./chapter-NAME``.
+    timeout : int
+        Longest time one cell may take (s).
+
+    Returns
+    -------
+    dict
+        ``out`` (folder), ``html`` (``out/NAME.html``), ``notebook`` (``out/NAME.ipynb``),
+        ``set`` (the set it ran with), ``execute_s`` and ``render_s`` (wall-clock seconds).
+
+    Raises
+    ------
+    ValueError
+        Bad input, before anything runs.
+    ChapterError
+        A cell raised; the message names the cell and the error.
+    """
+    import tempfile
+    import time
+
+    import jupytext
+    import nbformat
+
+    from .io import check_out_dir, staged_dir
+
+    src = chapter_source(name)
+    chosen, default = resolve_params(name, params)
+    dest = check_out_dir(out if out is not None else f"chapter-{name}")
+    nb = jupytext.read(src, fmt="md:myst")
+    if chosen:
+        _inject(nb, ran_with(chosen, default))
+    t0 = time.perf_counter()
+    _execute(name, nb, kernel_env(chosen), timeout)
+    t1 = time.perf_counter()
+    with staged_dir(dest) as stage, tempfile.TemporaryDirectory(prefix="pneustudy-chapter-") as work:
+        _render(name, nb, Path(work), stage)
+        nbformat.write(nb, stage / f"{name}.ipynb")
+    t2 = time.perf_counter()
+    return {"out": dest, "html": dest / f"{name}.html", "notebook": dest / f"{name}.ipynb",
+            "set": chosen or default, "execute_s": t1 - t0, "render_s": t2 - t1}

@@ -25,6 +25,7 @@ COMMANDS = [
     "table2",
     "reproduce",
     "active",
+    "chapter",
 ]
 
 

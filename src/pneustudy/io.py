@@ -9,9 +9,11 @@ command twice gives byte-identical output.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -144,3 +146,114 @@ def emit(result: Any, *, fmt: str = "table", out: str | None = None) -> None:
         write_atomic(out, text)
     else:
         sys.stdout.write(text)
+
+
+#: File a folder written by :func:`staged_dir` carries, so that a later run may replace it.
+DIR_MARKER = ".pneustudy-output"
+
+
+def check_out_dir(out: str | os.PathLike | None, option: str = "--out") -> Path:
+    """Validate an output *folder* before any work is done (nothing is created).
+
+    The folder may be absent (its parent must exist and be writable), empty, or a folder an
+    earlier run wrote (it holds :data:`DIR_MARKER`); any other existing folder is refused,
+    because :func:`staged_dir` replaces the folder whole.
+
+    Parameters
+    ----------
+    out : str, os.PathLike or None
+        The folder.
+    option : str
+        Option named in the messages.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+    """
+    if out is None or str(out).strip() == "":
+        raise ValueError(f"{option}: empty path; give a folder")
+    path = Path(out)
+    try:
+        exists = path.exists() or path.is_symlink()
+    except OSError as exc:
+        raise ValueError(f"{option}: {_short(str(path))}: {exc.strerror or exc}") from None
+    if exists:
+        if not path.is_dir():
+            raise ValueError(f"{option}: {_short(str(path))} exists and is not a folder; give a folder")
+        if path.is_symlink():
+            raise ValueError(f"{option}: {_short(str(path))} is a symbolic link; give the folder itself")
+        if any(path.iterdir()) and not (path / DIR_MARKER).exists():
+            raise ValueError(f"{option}: folder {_short(str(path))} is not empty and was not written by "
+                             "pneustudy; give a new or empty folder")
+        parent = path.parent
+    else:
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise ValueError(f"{option}: parent folder {_short(str(parent))} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{option}: parent folder {_short(str(parent))} is not writable")
+    return path
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically with ``renameat2(RENAME_EXCHANGE)`` (Linux); False if unavailable."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    AT_FDCWD, RENAME_EXCHANGE = -100, 2
+    rc = fn(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
+    return rc == 0
+
+
+@contextlib.contextmanager
+def staged_dir(dest: str | os.PathLike, option: str = "--out") -> Iterator[Path]:
+    """Yield an empty temporary folder beside ``dest``; on success it replaces ``dest`` whole.
+
+    ``dest`` is validated by :func:`check_out_dir` first. The temporary folder is swapped in
+    atomically where the system allows it (``renameat2``), else by two renames; an error or
+    Ctrl-C while writing removes the temporary folder and leaves ``dest`` as it was.
+
+    Parameters
+    ----------
+    dest : str or os.PathLike
+        The output folder.
+    option : str
+        Option named in validation messages.
+
+    Yields
+    ------
+    pathlib.Path
+        Where to write.
+    """
+    dest = check_out_dir(dest, option)
+    parent = dest.parent if str(dest.parent) else Path(".")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".partial", dir=parent))
+    try:
+        yield tmp
+        (tmp / DIR_MARKER).write_text("written by pneustudy; a later run replaces this folder whole\n",
+                                      encoding="utf-8")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
+        if dest.exists():
+            if not _exchange(tmp, dest):
+                old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".old", dir=parent))
+                os.rmdir(old)
+                os.rename(dest, old)
+                os.rename(tmp, dest)
+                tmp = old
+            shutil.rmtree(tmp, ignore_errors=True)  # the previous contents
+        else:
+            os.rename(tmp, dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _short(text: str, n: int = 80) -> str:
+    """``repr`` of ``text`` cut to at most ``n`` characters (an ellipsis marks the cut)."""
+    r = repr(text)
+    return r if len(r) <= n else r[: n - 4] + "...'"
