@@ -32,6 +32,7 @@ parts:
           - file: api/simulate
           - file: api/linear
           - file: api/calibrate
+          - file: api/design
           - file: api/studies
           - file: api/studies_simulations
           - file: api/studies_experiments
@@ -51,3 +52,4 @@ parts:
           - file: api/active
           - file: api/commands_active
           - file: api/commands_chapter
+          - file: api/commands_design

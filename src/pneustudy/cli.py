@@ -26,6 +26,7 @@ COMMANDS = [
     "reproduce",
     "active",
     "chapter",
+    "design",
 ]
 
 

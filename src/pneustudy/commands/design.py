@@ -1,0 +1,117 @@
+"""``pneustudy design``: the spring that minimises the band-averaged transmissibility, per payload.
+
+One row per payload: the band-averaged T of the paper's spring and of the optimum (exact
+linear model, mean of T on a log-spaced grid over ``--band``), the optimum's T from the
+nonlinear simulator on the same grid, its geometry and pressure, and whether every constraint
+holds (:mod:`pneustudy.design`; constraints from ``data/design/constraints.toml`` or
+``--constraints FILE``). Constraints that no design can meet: exit status 1 and one line
+naming the constraint and by how much it must be relaxed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ._common import add_output, add_param_source, load_params, masses, prepare_out
+
+NAME = "design"
+HELP = "optimal spring geometry and pressure per payload (casadi/IPOPT), checked by the nonlinear simulator"
+TABULAR = True
+COLUMNS = ["mass_kg", "band_T_paper_pct", "band_T_opt_pct", "band_T_opt_nonlinear_pct", "D1_mm", "D2_mm",
+           "L1_mm", "L2_mm", "eps2", "lm_mm", "pressure_bar", "constraints_ok"]
+DETAIL_COLUMNS = ["improvement", "support_share", "binding"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--mass", required=True, metavar="SPEC", help="payload(s) in kg: 10, 10,50 or 10:50:10")
+    p.add_argument("--band", default="5:100", metavar="LO:HI",
+                   help="frequency band in Hz over which T is averaged (default 5:100; within 0.5-200)")
+    p.add_argument("--constraints", default=None, metavar="FILE",
+                   help="constraints TOML (default data/design/constraints.toml)")
+    p.add_argument("--stroke", default=None, type=float, metavar="MM",
+                   help="override the static-stroke limit (mm) for the payload change")
+    p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload (default 6)")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
+    p.add_argument("--details", action="store_true",
+                   help="add the columns improvement, support_share and binding (the active constraints)")
+    add_param_source(p)
+    add_output(p)
+
+
+def parse_band(text: str) -> tuple[float, float]:
+    """Parse ``LO:HI`` (Hz) and check ``0.5 <= LO < HI <= 200``.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    parts = str(text).strip().split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        lo, hi = (float(x) for x in parts)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"--band: cannot parse {text!r}; expected LO:HI in Hz, e.g. 5:100") from None
+    for v in (lo, hi):
+        if not 0.5 <= v <= 200.0:
+            raise ValueError(f"--band: {v:g} Hz is out of range; allowed [0.5, 200] Hz")
+    if not hi > lo:
+        raise ValueError(f"--band: {text!r} is empty; need LO < HI within [0.5, 200] Hz")
+    return lo, hi
+
+
+def run(args: argparse.Namespace):
+    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
+    import pandas as pd
+
+    prepare_out(args)
+    band = parse_band(args.band)
+    ms = masses(args)
+    if len(ms) > 50:
+        raise ValueError(f"--mass: {len(ms)} payloads; allowed at most 50")
+    if args.starts < 1 or args.starts > 100:
+        raise ValueError(f"--starts: {args.starts} is out of range; allowed [1, 100]")
+    base = load_params(args)
+    from .. import design
+
+    over = {}
+    if args.stroke is not None:
+        if not (math.isfinite(args.stroke) and args.stroke > 0):
+            raise ValueError(f"--stroke: {args.stroke:g} mm is out of range; allowed (0, inf) mm")
+        over["stroke"] = args.stroke * 1e-3
+    cons = design.load_constraints(args.constraints, **over)
+    results = [design.optimise(float(m), band, base=base, cons=cons, starts=args.starts) for m in ms]
+    if args.no_check:
+        nl = [math.nan] * len(results)
+    else:
+        chk = design.confirm(results, progress=True)
+        nl = list(chk["band_T_opt_nonlinear"])
+    rows = []
+    for r, tn in zip(results, nl):
+        d = r.design
+        rows.append({"mass_kg": r.mass_kg, "band_T_paper_pct": 100 * r.band_T_paper, "band_T_opt_pct": 100 * r.band_T,
+                     "band_T_opt_nonlinear_pct": 100 * tn, "D1_mm": 1e3 * d["D1"], "D2_mm": 1e3 * d["D2"],
+                     "L1_mm": 1e3 * d["L1"], "L2_mm": 1e3 * d["L2"], "eps2": d["eps2"], "lm_mm": 1e3 * d["lm"],
+                     "pressure_bar": 1e-5 * d["pressure_abs"], "constraints_ok": r.constraints_ok,
+                     "improvement": r.improvement, "support_share": r.support_share,
+                     "binding": "; ".join(r.binding)})
+    cols = COLUMNS + (DETAIL_COLUMNS if args.details else [])
+    return pd.DataFrame(rows)[cols]
