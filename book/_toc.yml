@@ -31,12 +31,14 @@ parts:
           - file: api/rig
           - file: api/simulate
           - file: api/linear
+          - file: api/mechanisms
           - file: api/calibrate
           - file: api/design
           - file: api/studies
           - file: api/studies_simulations
           - file: api/studies_experiments
           - file: api/studies_table2
+          - file: api/studies_friction
           - file: api/studies_reproduce
           - file: api/plotting
           - file: api/paperdata

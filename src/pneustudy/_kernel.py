@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
-# indices into the packed parameter vector (see simulate._pack)
+# indices into the packed parameter vector (see _packing.pack_rig)
 I_M, I_N, I_L2, I_VCON, I_VSL, I_PEQ, I_VEQ, I_LAM, I_PATM, I_AEF = range(10)
 I_CR, I_C2, I_H0, I_NB, I_ALPHA, I_KS, I_CIN, I_FF, I_FPRE, I_G = range(10, 20)
 I_HMIN, I_HMAX, I_FON, I_FMOD, I_VS = range(20, 25)

@@ -65,6 +65,7 @@ __all__ = [
     "LINEAR",
     "NONLINEAR",
     "PHYSICAL_BOUNDS",
+    "resolve_base",
     "target_rows",
     "predict_pct",
     "fit",
@@ -194,7 +195,18 @@ def _resolve_model(model: str | ModelSpec) -> ModelSpec:
     return _MODELS[model]
 
 
-def _resolve_base(base: ParameterSet | str) -> ParameterSet:
+def resolve_base(base: ParameterSet | str) -> ParameterSet:
+    """A parameter set, or the set of that name in ``data/params``.
+
+    Parameters
+    ----------
+    base : ParameterSet or str
+        A set or its name.
+
+    Returns
+    -------
+    ParameterSet
+    """
     if isinstance(base, ParameterSet):
         return base
     if not isinstance(base, str):
@@ -275,7 +287,7 @@ def predict_pct(pset: ParameterSet | str, rows: pd.DataFrame, model: str | Model
     """
     spec = _resolve_model(model)
     ex = _extras_values(spec, extras)
-    return 100.0 * np.asarray(spec.predict(_resolve_base(pset), ex, rows), float)
+    return 100.0 * np.asarray(spec.predict(resolve_base(pset), ex, rows), float)
 
 
 def _extras_values(spec: ModelSpec, extras: Mapping[str, float] | None) -> dict[str, float]:
@@ -530,7 +542,7 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
         ``starts < 1``.
     """
     spec = _resolve_model(model)
-    base_p = _resolve_base(base)
+    base_p = resolve_base(base)
     rows = target_rows(target, column)
     frees = _parse_free(spec, free, bounds)
     fixed = _extras_values(spec, extras)

@@ -11,7 +11,11 @@ module gives
   them get ``bode_plot``, poles, margins and ``forced_response`` from python-control;
 * :func:`oustaloup_zpk` / :func:`matsuda_zpk`: the same as (zeros, poles, gain) arrays, which a
   well-conditioned state-space realisation should start from rather than from polynomials;
-* :func:`fractional_response`: the exact ``(j omega)^alpha``.
+* :func:`fractional_response`: the exact ``(j omega)^alpha``;
+* :func:`step_weights`, :func:`exact_weights` and :func:`soe_tail`: the discrete ``D^a`` of
+  the time-stepping kernels (first-order GL or second-order weighted shifted GL) and the
+  sum-of-exponentials fit of its long history (the method is described in
+  :mod:`pneustudy.simulate`).
 
 Orders ``alpha`` with ``|alpha| >= 1`` are split as ``s^alpha = s^k s^(alpha - k)``,
 ``k = floor(alpha)``: only the fractional part ``alpha - k`` in ``[0, 1)`` is approximated, the
@@ -30,6 +34,7 @@ array([ 1.   , -0.5  , -0.125])
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING, Literal
 
@@ -50,6 +55,10 @@ __all__ = [
     "oustaloup",
     "matsuda_zpk",
     "matsuda",
+    "SOE_DX",
+    "step_weights",
+    "soe_tail",
+    "exact_weights",
 ]
 
 #: Open range of orders accepted by every function: ``(-2, 2)``. ``(0, 2)`` are derivatives
@@ -388,3 +397,108 @@ def matsuda(alpha: float, w_low: float, w_high: float, order: int = 5) -> contro
     """
     z, p, g, k = matsuda_zpk(alpha, w_low, w_high, order)
     return _tf_from_zpk(z, p, g, k)
+
+
+# --------------------------------------------------------------------------------------------
+# discrete history of the time-stepping kernels (pneustudy.simulate, RigStepper)
+# --------------------------------------------------------------------------------------------
+
+#: Spacing of the exponential sum of :func:`soe_tail` in ``log s``.
+SOE_DX = 0.8
+
+
+def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -> np.ndarray:
+    """First ``n`` convolution weights of the discrete ``D^a`` (Eq 13), without ``h^-a``.
+
+    ``scheme="gl"``: Grunwald-Letnikov ``g_j`` (first order,
+    :func:`pneustudy.fractional.gl_weights`). ``scheme="wsgd"`` (default): weighted shifted GL,
+    ``(1 + a/2) g_j - (a/2) g_{j-1}``, second order.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in (0, 2).
+    n : int
+        Number of weights.
+    scheme : {'wsgd', 'gl'}
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
+    if scheme not in ("wsgd", "gl"):
+        raise ValueError(f"scheme: {scheme!r} is not allowed; allowed 'wsgd', 'gl'")
+    g = gl_weights(alpha, int(n))
+    if scheme == "gl":
+        return g
+    w = (1.0 + alpha / 2.0) * g
+    w[1:] -= (alpha / 2.0) * g[:-1]
+    return w
+
+
+@functools.lru_cache(maxsize=256)
+def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
+             dx: float = SOE_DX) -> tuple[np.ndarray, np.ndarray, float]:
+    """Sum-of-exponentials approximation of the tail weights ``w_j``, ``memory < j <= n_max``.
+
+    Returns ``(r, d, weight_tol)``: rates ``r_l`` in (0, 1), coefficients ``d_l = c_l r_l^(K+1)``
+    (``K = memory``) such that ``w_j ~ sum_l d_l r_l^(j-K-1)``, and the largest relative
+    weight error measured on 400 log-spaced ``j`` in ``(K, n_max]``. See :mod:`pneustudy.simulate` (Fractional term).
+
+    Parameters
+    ----------
+    alpha : float
+        Order in (0, 2).
+    memory : int
+        ``K``, the number of exact terms.
+    n_max : int
+        Longest history (steps) to be accurate for.
+    scheme : {'wsgd', 'gl'}
+    dx : float
+        Trapezoidal spacing in ``log s``.
+    """
+    a = float(alpha)
+    K = int(memory)
+    if K < 2:
+        raise ValueError(f"memory: {K} is out of range; allowed [2, inf)")
+    n_max = max(int(n_max), K + 2)
+    C = -math.sin(math.pi * a) / math.pi
+    s_max = 40.0 / (K - a)
+    s_min = 1e-9 ** (1.0 / (1.0 + a)) / n_max
+    x = np.arange(math.log(s_min), math.log(s_max) + dx, dx)
+    s = np.exp(x)
+    r = np.exp(-s)
+    c = C * dx * s * np.exp(a * s) * (-np.expm1(-s)) ** a
+    if scheme == "wsgd":
+        c = c * (1.0 + a / 2.0 - (a / 2.0) * np.exp(s))
+    d = c * r ** (K + 1)
+    j = np.unique(np.round(np.geomspace(K + 1, n_max, 400)).astype(np.int64))
+    w = step_weights(a, int(j[-1]) + 1, scheme)[j]
+    approx = np.exp(np.log(r)[None, :] * (j[:, None] - K - 1)) @ d
+    tol = float(np.max(np.abs(approx - w) / np.abs(w)))
+    r.setflags(write=False)
+    d.setflags(write=False)
+    return r, d, tol
+
+
+@functools.lru_cache(maxsize=256)
+def exact_weights(alpha: float, memory: int, scheme: str = "wsgd") -> np.ndarray:
+    """The first ``memory + 1`` weights of :func:`step_weights`, cached and read-only.
+
+    Parameters
+    ----------
+    alpha : float
+        Order in (0, 2).
+    memory : int
+        ``K``, the number of exact history terms.
+    scheme : {'wsgd', 'gl'}
+
+    Returns
+    -------
+    numpy.ndarray
+        Read-only array of ``memory + 1`` weights.
+    """
+    w = step_weights(alpha, memory + 1, scheme)
+    w.setflags(write=False)
+    return w

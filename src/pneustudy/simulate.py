@@ -97,43 +97,32 @@ overrides the automatic choice (seconds, rounded up to whole periods).
 
 from __future__ import annotations
 
-import functools
 import math
-import os
-import sys
 import time
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from itertools import product
 from typing import Any, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from . import rig, units
+from . import units
+from ._batch import baseline as _baseline_set, linear_rows, run_chunk
+from ._executor import execute
+from ._grid import (  # noqa: F401  (MIN_WINDOW, STATUS, SOE_DX: re-exported names)
+                    AUTO_EXTEND, DT_MAX, MEMORY, MIN_PERIODS, MIN_WINDOW, STATUS, STEPS_PER_PERIOD, rig_error,
+                    steady_window, summarize, time_grid)
+from ._packing import pack_rig
+from ._reference import run_reference
+from ._stepper import RigStepper
 from ._validate import check_nonneg, check_positive, check_range
+from .fractional import SOE_DX, exact_weights, soe_tail, step_weights
 from .params import ParameterSet
-from .fractional import gl_weights
-from .rig import RigError, RigModel
+from .rig import RigModel
 
 __all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
-           "steady_window", "time_grid", "warm_up", "friction_effect", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
+           "steady_window", "time_grid", "warm_up", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
            "SUMMARY_COLUMNS", "SWEEP_COLUMNS", "TS_COLUMNS", "TS_MOUNT_COLUMNS"]
-
-#: Default number of steps per excitation period (halving it changes T < 0.5 %).
-STEPS_PER_PERIOD = 100
-#: Largest default step (s): resolves the rig's own dynamics at low excitation frequency.
-DT_MAX = 1e-3
-#: Default duration is ``max(1 s, MIN_PERIODS / f)``.
-MIN_PERIODS = 20
-#: With an automatic duration, unsettled runs are continued (from their state, not from
-#: scratch) to 2x, 4x ... up to 2^AUTO_EXTEND x the periods.
-AUTO_EXTEND = 3
-#: Fewest periods in a steady-state window.
-MIN_WINDOW = 3
-#: Exact history terms of the fast method.
-MEMORY = 32
-#: Spacing of the exponential sum in ``log s``.
-SOE_DX = 0.8
 
 TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs"]
 #: Extra time-series columns with a compliant mount: mount deflection (m) and payload velocity (m/s).
@@ -142,244 +131,6 @@ SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_payload_peak_m
                    "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
                    "settled", "window_start_s", "window_end_s", "duration_s", "dt_s"]
 SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
-
-_STATUS = {1: "end stop: floating height reached its lower limit",
-           2: "end stop: floating height reached its upper limit",
-           3: "chamber volume non-positive", 4: "non-finite state",
-           5: "implicit step did not converge"}
-
-
-# --------------------------------------------------------------------------------------------
-# weights of the fractional history
-# --------------------------------------------------------------------------------------------
-
-def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -> np.ndarray:
-    """First ``n`` convolution weights of the discrete ``D^a`` (Eq 13), without ``h^-a``.
-
-    ``scheme="gl"``: Grunwald-Letnikov ``g_j`` (first order,
-    :func:`pneustudy.fractional.gl_weights`). ``scheme="wsgd"`` (default): weighted shifted GL,
-    ``(1 + a/2) g_j - (a/2) g_{j-1}``, second order.
-
-    Parameters
-    ----------
-    alpha : float
-        Order in (0, 2).
-    n : int
-        Number of weights.
-    scheme : {'wsgd', 'gl'}
-
-    Returns
-    -------
-    numpy.ndarray
-    """
-    check_range("alpha", alpha, 0, 2, lo_open=True, hi_open=True)
-    if scheme not in ("wsgd", "gl"):
-        raise ValueError(f"scheme: {scheme!r} is not allowed; allowed 'wsgd', 'gl'")
-    g = gl_weights(alpha, int(n))
-    if scheme == "gl":
-        return g
-    w = (1.0 + alpha / 2.0) * g
-    w[1:] -= (alpha / 2.0) * g[:-1]
-    return w
-
-
-@functools.lru_cache(maxsize=256)
-def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
-             dx: float = SOE_DX) -> tuple[np.ndarray, np.ndarray, float]:
-    """Sum-of-exponentials approximation of the tail weights ``w_j``, ``memory < j <= n_max``.
-
-    Returns ``(r, d, weight_tol)``: rates ``r_l`` in (0, 1), coefficients ``d_l = c_l r_l^(K+1)``
-    (``K = memory``) such that ``w_j ~ sum_l d_l r_l^(j-K-1)``, and the largest relative
-    weight error measured on 400 log-spaced ``j`` in ``(K, n_max]``. See the module doc.
-
-    Parameters
-    ----------
-    alpha : float
-        Order in (0, 2).
-    memory : int
-        ``K``, the number of exact terms.
-    n_max : int
-        Longest history (steps) to be accurate for.
-    scheme : {'wsgd', 'gl'}
-    dx : float
-        Trapezoidal spacing in ``log s``.
-    """
-    a = float(alpha)
-    K = int(memory)
-    if K < 2:
-        raise ValueError(f"memory: {K} is out of range; allowed [2, inf)")
-    n_max = max(int(n_max), K + 2)
-    C = -math.sin(math.pi * a) / math.pi
-    s_max = 40.0 / (K - a)
-    s_min = 1e-9 ** (1.0 / (1.0 + a)) / n_max
-    x = np.arange(math.log(s_min), math.log(s_max) + dx, dx)
-    s = np.exp(x)
-    r = np.exp(-s)
-    c = C * dx * s * np.exp(a * s) * (-np.expm1(-s)) ** a
-    if scheme == "wsgd":
-        c = c * (1.0 + a / 2.0 - (a / 2.0) * np.exp(s))
-    d = c * r ** (K + 1)
-    j = np.unique(np.round(np.geomspace(K + 1, n_max, 400)).astype(np.int64))
-    w = step_weights(a, int(j[-1]) + 1, scheme)[j]
-    approx = np.exp(np.log(r)[None, :] * (j[:, None] - K - 1)) @ d
-    tol = float(np.max(np.abs(approx - w) / np.abs(w)))
-    r.setflags(write=False)
-    d.setflags(write=False)
-    return r, d, tol
-
-
-@functools.lru_cache(maxsize=256)
-def _exact_weights(alpha: float, memory: int, scheme: str) -> np.ndarray:
-    w = step_weights(alpha, memory + 1, scheme)
-    w.setflags(write=False)
-    return w
-
-
-# --------------------------------------------------------------------------------------------
-# time grid and steady-state window
-# --------------------------------------------------------------------------------------------
-
-def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = None, *,
-              steps_per_period: int | None = None) -> tuple[float, int, int]:
-    """Step, steps per period and number of periods for a sine of ``freq_hz``.
-
-    Returns ``(h, n_per_period, n_periods)``; see the module doc for the defaults. Raises
-    ``ValueError`` for ``duration <= 0``, ``dt <= 0`` or ``dt`` above a twentieth of the period.
-
-    Parameters
-    ----------
-    freq_hz : float
-        Excitation frequency (Hz).
-    duration : float, optional
-        Seconds (default ``max(1 s, MIN_PERIODS / f)``).
-    dt : float, optional
-        Step (s), rounded to a whole fraction of the period.
-    steps_per_period : int, optional
-        Alternative to ``dt``.
-    """
-    f = check_range("freq_hz", freq_hz, 0, 1e5, lo_open=True, unit="Hz")
-    period = 1.0 / f
-    if duration is not None:
-        duration = check_positive("duration", duration, unit="s")
-    if dt is not None:
-        dt = check_positive("dt", dt, unit="s")
-        if dt > period / 20.0 * (1 + 1e-9):
-            raise ValueError(f"dt: {dt:g} s is out of range; allowed (0, {period / 20:g}] s "
-                             f"(a twentieth of the {f:g} Hz period)")
-        nper = max(20, int(round(period / dt)))
-    elif steps_per_period is not None:
-        if int(steps_per_period) < 20:
-            raise ValueError(f"steps_per_period: {steps_per_period} is out of range; allowed [20, inf)")
-        nper = int(steps_per_period)
-    else:
-        nper = max(STEPS_PER_PERIOD, int(math.ceil(period / DT_MAX - 1e-9)))
-    if duration is None:
-        duration = max(1.0, MIN_PERIODS * period)
-    nP = max(1, int(math.ceil(duration / period - 1e-9)))
-    return period / nper, nper, nP
-
-
-def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
-                  min_window: int = MIN_WINDOW) -> tuple[int, bool]:
-    """First block of the steady-state window and whether the run settled.
-
-    ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
-    first block ``k0 >= 1`` from which every change ``|T_k - T_{k-1}| <= tol T_k``; settled
-    if at least ``min_window`` blocks remain. ``discard_blocks`` overrides ``k0``.
-
-    Parameters
-    ----------
-    T_blocks : array
-        Per-block transmissibility.
-    tol : float
-        Relative change that counts as steady.
-    discard_blocks : int, optional
-        Manual start of the window.
-    min_window : int
-        Fewest blocks of a settled window.
-
-    Returns
-    -------
-    k0 : int
-    settled : bool
-    """
-    T = np.asarray(T_blocks, dtype=float)
-    P = T.size
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.abs(np.diff(T)) / np.abs(T[1:])
-    bad = ~(rel <= tol)  # NaN counts as bad
-    # k0 = 1 + index of the last bad change + 1
-    idx = np.nonzero(bad)[0]
-    k_auto = 1 if idx.size == 0 else int(idx[-1]) + 2
-    settled = (P - k_auto) >= min_window
-    if discard_blocks is not None:
-        k0 = min(max(0, int(discard_blocks)), P - 1)
-        tail_bad = bad[max(k0 - 1, 0):] if k0 > 0 else bad
-        settled = (P - k0) >= 1 and not bool(np.any(tail_bad))
-        return k0, bool(settled)
-    if not settled:
-        k_auto = max(0, P - max(min_window, P // 2))
-    return k_auto, bool(settled)
-
-
-def _summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,
-               discard: float | None) -> tuple[dict[str, Any], np.ndarray]:
-    ms0, msi, msp = acc[0] / nper, acc[1] / nper, acc[5] / nper
-    with np.errstate(divide="ignore", invalid="ignore"):
-        Tk = np.sqrt(ms0 / msi)
-        Tpk = np.sqrt(msp / msi)
-    block = nper * h
-    db = None if discard is None else int(math.ceil(discard / block - 1e-9))
-    k0, settled = steady_window(Tk, tol, discard_blocks=db)
-    if not np.array_equal(Tpk, Tk):  # compliant mount: the payload must have settled too
-        k0p, settled_p = steady_window(Tpk, tol, discard_blocks=db)
-        k0, settled = max(k0, k0p), settled and settled_p
-    s0, si = float(ms0[k0:].mean()), float(msi[k0:].mean())
-    T = math.sqrt(s0 / si) if si > 0 else math.nan
-    out = {
-        "T_pct": 100.0 * T,
-        "v_source_peak_mps": float(acc[3, k0:].max()),
-        "v_platform_peak_mps": float(acc[2, k0:].max()),
-        "v_payload_peak_mps": float(acc[4, k0:].max()),
-        "v_source_rms_mps": math.sqrt(si),
-        "v_platform_rms_mps": math.sqrt(s0),
-        "pressure_peak_bar": float(scal[1]) / units.BAR,
-        "pressure_min_bar": float(scal[2]) / units.BAR,
-        "stroke_mm": 1e3 * float(scal[0]),
-        "settled": settled,
-        "window_start_s": k0 * block,
-        "window_end_s": Tk.size * block,
-        "duration_s": Tk.size * block,
-        "dt_s": h,
-    }
-    return out, Tk
-
-
-def _rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
-    return RigError(f"simulate: {_STATUS.get(status, f'status {status}')} at t = {step * h:.6g} s "
-                    f"(step {step}){extra}")
-
-
-# --------------------------------------------------------------------------------------------
-# packing
-# --------------------------------------------------------------------------------------------
-
-def _pack(model: RigModel) -> np.ndarray:
-    return np.array([
-        model.m_plat, model.n, model.L2, model.V_con, model.V_slope, model.P_eq, model.V_eq,
-        model.lam, model.p_atm, model.A_ef, model.C_rub, model.c2_rub, model.h0,
-        model.n * model.b, model.alpha, model.k_support, model.c_inlet, model.F_fric,
-        model.F_pre, model.g, model.H_min, model.H_max,
-        1.0 if model.friction_on == "relative" else 0.0,
-        1.0 if model.friction_model == "tanh" else 0.0, model.v_smooth,
-        model.m0, model.k_mount, model.c_mount], dtype=float)
-
-
-_MODEL_KW = ("start", "friction_on", "friction_model", "v_smooth", "inlet_damping", "stroke")
-
-
-def _model_kwargs(opts: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: opts[k] for k in _MODEL_KW if k in opts}
 
 
 @dataclass
@@ -560,7 +311,7 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
         for attempt in range(extend + 1):
             ts, acc, scal, t, xi, vi = _simulate_reference(
                 model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme)
-            summary, Tk = _summarize(acc, scal, nper, h, tol, discard)
+            summary, Tk = summarize(acc, scal, nper, h, tol, discard)
             if summary["settled"] or attempt == extend:
                 break
             nP *= 2
@@ -589,14 +340,12 @@ def _bogie(kind, amp, omega, t, xi_s, vi_s):
 
 def _simulate_reference(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i,
                         scheme):
-    from ._reference import run_reference
-
     t = h * np.arange(nsteps + 1)
     xi, vi = _bogie(kind, amp, omega, t, xi_s, vi_s)
     w = step_weights(model.alpha, nsteps + 1, scheme)
     ts, status, step = run_reference(model, h, nsteps, w, xi, vi, u, xi[0] + x0, v0i)
     if status != 0:
-        raise _rig_error(status, step, h)
+        raise rig_error(status, step, h)
     acc, scal = _accumulate(ts, xi, vi, nper, nP)
     return ts, acc, scal, t, xi, vi
 
@@ -607,7 +356,7 @@ def _simulate_fast(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, 
     doublings of its periods. Returns (ts, acc, scal, T_blocks, summary, nsteps)."""
     from . import _kernel
 
-    w_ex = _exact_weights(model.alpha, memory, scheme)
+    w_ex = exact_weights(model.alpha, memory, scheme)
     # the exponential sum must hold for the longest run the extension may reach
     r, d, _ = soe_tail(model.alpha, memory, nsteps << extend, scheme)
     r, d = np.ascontiguousarray(r), np.ascontiguousarray(d)
@@ -617,7 +366,7 @@ def _simulate_fast(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, 
     scal = np.zeros(3)
     state = np.zeros(_kernel.state_size(memory, r.size))
     empty = np.zeros(0)
-    prm = _pack(model)
+    prm = pack_rig(model)
     X0init = (0.0 if kind == 0 else float(xi_s[0])) + x0
     i0 = 0
     for attempt in range(extend + 1):
@@ -627,10 +376,10 @@ def _simulate_fast(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, 
             empty if u is None else u, w_ex, r, d, X0init, v0i, nper, nP, bool(timeseries), ts,
             acc, scal, state)
         if status != 0:
-            raise _rig_error(status, step, h)
+            raise rig_error(status, step, h)
         if not model.has_mount:
             acc[4, :nP], acc[5, :nP] = acc[2, :nP], acc[0, :nP]
-        summary, Tk = _summarize(acc[:, :nP], scal, nper, h, tol, discard)
+        summary, Tk = summarize(acc[:, :nP], scal, nper, h, tol, discard)
         if summary["settled"] or attempt == extend:
             break
         i0, nP = nsteps, 2 * nP
@@ -652,7 +401,6 @@ def _accumulate(ts: np.ndarray, xi: np.ndarray, vi: np.ndarray, nper: int,
     scal = np.array([np.abs(ts[2]).max(), ts[6].max(), ts[6].min()])
     return acc, scal
 
-
 # --------------------------------------------------------------------------------------------
 # sweeps
 # --------------------------------------------------------------------------------------------
@@ -671,136 +419,9 @@ def warm_up() -> float:
     t0 = time.perf_counter()
     import pandas  # noqa: F401  (start-up: every sweep and simulate builds a DataFrame)
 
-    p = _baseline()
-    _run_chunk([(p, 50.0, {})], {"duration": 0.02, "auto_extend": 0})
+    p = _baseline_set()
+    run_chunk([(p, 50.0, {})], {"duration": 0.02, "auto_extend": 0})
     return time.perf_counter() - t0
-
-
-@functools.lru_cache(maxsize=1)
-def _baseline() -> ParameterSet:
-    from . import params as _params
-
-    return _params.load("baseline")
-
-
-def _run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[str, Any]
-               ) -> list[dict[str, Any]]:
-    """Run a list of ``(params, freq_hz, label)`` sine runs; top level so that it pickles.
-
-    With an automatic duration, runs that have not settled are continued to twice the number
-    of periods, at most ``auto_extend`` times.
-    """
-    results = _batch(specs, opts)
-    rows = []
-    on_error = opts.get("on_error", "raise")
-    for (p, f, label), res in zip(specs, results):
-        head = {"freq_hz": float(f), "mass_kg": p.rig.payload,
-                "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
-                "model": "nonlinear", **label}
-        code, s = res
-        if code != 0:
-            err = _rig_error(code, s["step"], s["dt_s"],
-                             f" at {f:g} Hz, {p.rig.payload:g} kg, {p.gas.pressure_abs / units.BAR:g} bar")
-            if on_error == "raise":
-                raise err
-            rows.append({**head, "T_pct": math.nan, "error": str(err)})
-            continue
-        row = {**head, **s}
-        if on_error == "flag":
-            row["error"] = ""
-        rows.append(row)
-    return rows
-
-
-def _batch(specs: Sequence[tuple[ParameterSet, float, dict]],
-           opts: Mapping[str, Any]) -> list[tuple[int, dict[str, Any]]]:
-    """Run a batch in one compiled call per attempt; unsettled runs are continued from their
-    state (the first periods are not simulated again)."""
-    from . import _kernel
-
-    R = len(specs)
-    memory = int(opts.get("memory", MEMORY))
-    scheme = opts.get("scheme", "wsgd")
-    extend = int(opts.get("auto_extend", AUTO_EXTEND)) if opts.get("duration") is None else 0
-    tol = float(opts.get("tol", 1e-3))
-    discard = opts.get("discard")
-    mkw = _model_kwargs(opts)
-    prms = np.zeros((R, _kernel.N_PRM))
-    hs = np.zeros(R)
-    nsteps = np.zeros(R, dtype=np.int64)
-    nper = np.zeros(R, dtype=np.int64)
-    nblk = np.zeros(R, dtype=np.int64)
-    amps = np.zeros(R)
-    omegas = np.zeros(R)
-    w_ex = np.zeros((R, memory + 1))
-    soes = []
-    for i, (p, f, _) in enumerate(specs):
-        model = RigModel.from_params(p, **mkw)
-        h, npp, nP = time_grid(f, opts.get("duration"), opts.get("dt"),
-                               steps_per_period=opts.get("steps_per_period"))
-        prms[i] = _pack(model)
-        hs[i], nper[i], nblk[i], nsteps[i] = h, npp, nP, npp * nP
-        amps[i] = p.excitation.amplitude_at(f)
-        omegas[i] = 2.0 * math.pi * f
-        w_ex[i] = _exact_weights(model.alpha, memory, scheme)
-        soes.append(soe_tail(model.alpha, memory, int(nsteps[i]) << extend, scheme)[:2])
-    Ls = np.array([len(r) for r, _ in soes], dtype=np.int64)
-    L = int(Ls.max())
-    soe_r = np.zeros((R, L))
-    soe_d = np.zeros((R, L))
-    for i, (r, d) in enumerate(soes):
-        soe_r[i, : len(r)] = r
-        soe_d[i, : len(d)] = d
-    acc = np.zeros((R, 6, int(nblk.max()) << extend))
-    scal = np.zeros((R, 3))
-    status = np.zeros((R, 2), dtype=np.int64)
-    states = np.zeros((R, _kernel.state_size(memory, L)))
-    i0s = np.zeros(R, dtype=np.int64)
-    rigid = prms[:, _kernel.I_KC] <= 0.0
-    out: list[tuple[int, dict[str, Any]]] = [None] * R  # type: ignore[list-item]
-    todo = np.arange(R, dtype=np.int64)
-    for attempt in range(extend + 1):
-        _kernel.run_batch(todo, prms, hs, i0s, nsteps, amps, omegas, w_ex, soe_r, soe_d, Ls, nper,
-                          nblk, acc, scal, status, states)
-        again = []
-        for i in todo:
-            if status[i, 0] != 0:
-                out[i] = (int(status[i, 0]), {"step": int(status[i, 1]), "dt_s": float(hs[i])})
-                continue
-            a = acc[i, :, : nblk[i]]
-            if rigid[i]:
-                a[4], a[5] = a[2], a[0]
-            s, _ = _summarize(a, scal[i], int(nper[i]), float(hs[i]), tol, discard)
-            out[i] = (0, s)
-            if not s["settled"] and attempt < extend:
-                again.append(i)
-        if not again:
-            break
-        todo = np.array(again, dtype=np.int64)
-        i0s[todo] = nsteps[todo]
-        nblk[todo] *= 2
-        nsteps[todo] = nper[todo] * nblk[todo]
-    return out
-
-
-def _linear_rows(specs: Sequence[tuple[ParameterSet, float, dict]]) -> list[dict[str, Any]]:
-    from . import linear
-
-    rows = []
-    for p, f, label in specs:
-        T = float(np.asarray(linear.transmissibility(p, np.array([f])), dtype=float).ravel()[0])
-        Tp = float(np.asarray(linear.transmissibility(p, np.array([f]), "payload"), dtype=float).ravel()[0])
-        vs = 2.0 * math.pi * f * p.excitation.amplitude_at(f)
-        rows.append({"freq_hz": float(f), "mass_kg": p.rig.payload,
-                     "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
-                     "model": "linear", **label, "T_pct": 100.0 * T,
-                     "v_source_peak_mps": vs, "v_platform_peak_mps": T * vs, "v_payload_peak_mps": Tp * vs,
-                     "v_source_rms_mps": vs / math.sqrt(2), "v_platform_rms_mps": T * vs / math.sqrt(2),
-                     "pressure_peak_bar": math.nan, "pressure_min_bar": math.nan,
-                     "stroke_mm": math.nan, "settled": True, "window_start_s": math.nan,
-                     "window_end_s": math.nan, "duration_s": math.nan, "dt_s": math.nan})
-    return rows
-
 
 def _variants(overrides: Mapping[str, Sequence[float]] | Sequence[Mapping[str, float]] | None
               ) -> list[dict[str, float]]:
@@ -937,7 +558,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
             time_grid(f, duration, options.get("dt"), steps_per_period=options.get("steps_per_period"))
     R = len(specs)
     if model == "linear":
-        rows = _linear_rows(specs)
+        rows = linear_rows(specs)
     else:
         if chunk_size is None:
             chunk_size = max(1, math.ceil(R / (4 * max(n_jobs, 1))))
@@ -948,7 +569,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
                  for f in set(fs)}
         order = sorted(range(R), key=lambda i: -steps[specs[i][1]])
         chunks = [[specs[j] for j in order[i:i + chunk_size]] for i in range(0, R, chunk_size)]
-        done = _execute(chunks, opts, executor, n_jobs, progress, R)
+        done = execute(chunks, opts, executor, n_jobs, progress, R)
         rows = [None] * R
         for j, row in zip(order, done):
             rows[j] = row
@@ -962,243 +583,11 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     return df[cols]
 
 
-def _progress_bar(total: int, enabled: bool):
-    if not (enabled and getattr(sys.stderr, "isatty", lambda: False)()):
-        return None
-    from tqdm import tqdm
+def __getattr__(name: str):
+    # compatibility: the friction study moved to pneustudy.studies.friction (a higher layer,
+    # imported only when asked for)
+    if name == "friction_effect":
+        from .studies.friction import friction_effect
 
-    return tqdm(total=total, unit="run", file=sys.stderr, leave=False)
-
-
-def _execute(chunks, opts, executor, n_jobs, progress, total) -> list[dict[str, Any]]:
-    bar = _progress_bar(total, progress)
-    results: list[list[dict[str, Any]] | None] = [None] * len(chunks)
-    try:
-        if executor is None and (n_jobs == 1 or len(chunks) == 1):
-            for i, c in enumerate(chunks):
-                results[i] = _run_chunk(c, opts)
-                if bar is not None:
-                    bar.update(len(c))
-        else:
-            own = executor is None
-            ex = ThreadPoolExecutor(max_workers=n_jobs) if own else executor
-            try:
-                futs = {ex.submit(_run_chunk, c, opts): i for i, c in enumerate(chunks)}
-                from concurrent.futures import as_completed
-
-                for fut in as_completed(futs):
-                    i = futs[fut]
-                    results[i] = fut.result()
-                    if bar is not None:
-                        bar.update(len(chunks[i]))
-            finally:
-                if own:
-                    ex.shutdown(wait=True, cancel_futures=True)
-    finally:
-        if bar is not None:
-            bar.close()
-    return [row for chunk in results for row in chunk]  # type: ignore[union-attr]
-
-
-def friction_effect(freq_hz: Iterable[float] | float, mass_kg: Iterable[float] | float | None = None,
-                    pressure_bar: Iterable[float] | float | None = None, *,
-                    params: ParameterSet | str = "baseline", **kwargs: Any):
-    """How much the bearing friction (Eq 19) changes T: the sweep with and without it.
-
-    Parameters
-    ----------
-    freq_hz, mass_kg, pressure_bar : float or sequence
-        Axes as in :func:`sweep`.
-    params : ParameterSet or str
-        Base set; its ``rig.friction`` is the "with friction" case.
-    **kwargs
-        Passed to :func:`sweep` (``progress``, ``n_jobs``, ``friction_model`` ...).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``freq_hz, mass_kg, pressure_bar, friction, T_pct`` (with friction),
-        ``T_pct_frictionless``, ``dT_pct`` (percentage points) and ``dT_rel_pct``
-        (relative change of T, %), plus ``settled`` (both runs settled).
-    """
-    import pandas as pd
-
-    if isinstance(params, str):
-        from . import params as _params
-
-        params = _params.load(params)
-    f = params.rig.friction
-    on = sweep(freq_hz, mass_kg, pressure_bar, params=params, **kwargs)
-    off = sweep(freq_hz, mass_kg, pressure_bar, params=params.with_values({"rig.friction": 0.0}), **kwargs)
-    out = pd.DataFrame({"freq_hz": on["freq_hz"], "mass_kg": on["mass_kg"],
-                        "pressure_bar": on["pressure_bar"], "friction": f, "T_pct": on["T_pct"],
-                        "T_pct_frictionless": off["T_pct"].to_numpy()})
-    out["dT_pct"] = out["T_pct"] - out["T_pct_frictionless"]
-    out["dT_rel_pct"] = 100.0 * out["dT_pct"] / out["T_pct_frictionless"]
-    out["settled"] = on["settled"].to_numpy() & off["settled"].to_numpy()
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# closed loop
-# --------------------------------------------------------------------------------------------
-
-class RigStepper:
-    """The rig integrator one step at a time, for closed-loop simulation (active control).
-
-    Same method as :func:`simulate` (trapezoidal mechanics, implicit friction, second-order
-    fractional history with ``memory`` exact terms and an exponential-sum tail valid for
-    ``horizon`` steps): constant cost per :meth:`step` (one compiled call; about 3 us per
-    step measured for a 1 kHz loop including the Python controller of the example) and
-    constant memory, whatever the length of the run.
-
-    Parameters
-    ----------
-    p : ParameterSet
-    dt : float
-        Step (s), e.g. 1e-3 for a 1 kHz loop; the controller's sample time. Keep it well below
-        the period of the highest frequency of interest (the tests use <= period/100 for
-        0.5 % accuracy of T).
-    horizon : int
-        Steps over which the exponential-sum tail is accurate (default 10^7); after it the
-        oldest history decays slightly too fast (harmless: the weights there are ~1e-17).
-    start, friction_on, friction_model, v_smooth, inlet_damping, stroke
-        As :meth:`pneustudy.rig.RigModel.from_params`.
-    initial_displacement, initial_velocity : float
-        ``z(0)`` (m), ``X0'(0)`` (m/s).
-    xi0, vi0 : float
-        Bogie displacement and velocity at ``t = 0``.
-    scheme, memory
-        As :func:`simulate`.
-
-    Examples
-    --------
-    >>> from pneustudy import params
-    >>> st = RigStepper(params.load("baseline"), 1e-3)
-    >>> import math
-    >>> for k in range(1, 1001):                      # 1 s at 1 kHz, 10 Hz bogie motion
-    ...     t = k * 1e-3
-    ...     xi, vi = 1e-3 * math.sin(20 * math.pi * t), 1e-3 * 20 * math.pi * math.cos(20 * math.pi * t)
-    ...     u = -200.0 * st.v0                       # a skyhook damper, 200 N s/m
-    ...     state = st.step(xi, vi, u)
-    >>> round(st.t, 6)
-    1.0
-
-    Notes
-    -----
-    :meth:`step` returns a *reused* array ``[X0, v0, z, F_gas, F_rubber, F_friction,
-    pressure_abs]`` (with a compliant mount also ``q``, the mount deflection from the
-    unloaded mount, and ``vp``, the payload velocity: see :attr:`state_fields`); copy it if
-    you keep it. The payload starts at rest on its static sag. ``u`` is held constant over the step (zero-order
-    hold, as a digital controller does). Raises :class:`~pneustudy.rig.RigError` on an end
-    stop or non-finite state, with the time.
-    """
-
-    STATE_FIELDS = ("X0", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs")
-    #: Fields of the step output with a compliant mount.
-    MOUNT_STATE_FIELDS = STATE_FIELDS + ("q", "vp")
-
-    def __init__(self, p: ParameterSet, dt: float, *, horizon: int = 10**7,
-                 start: Literal["balanced", "settle"] = "balanced",
-                 friction_on: Literal["absolute", "relative"] = "absolute",
-                 friction_model: Literal["coulomb", "tanh"] = "coulomb", v_smooth: float = 1e-3,
-                 inlet_damping: float = 0.0, stroke: float | None = None,
-                 initial_displacement: float = 0.0, initial_velocity: float = 0.0,
-                 xi0: float = 0.0, vi0: float = 0.0, scheme: Literal["wsgd", "gl"] = "wsgd",
-                 memory: int = MEMORY) -> None:
-        from . import _kernel
-
-        self._k = _kernel
-        self.dt = check_positive("dt", dt, unit="s")
-        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 10:
-            raise ValueError(f"horizon: expected an integer >= 10, got {horizon!r}")
-        self.model = RigModel.from_params(p, start=start, friction_on=friction_on,
-                                          friction_model=friction_model, v_smooth=v_smooth,
-                                          inlet_damping=inlet_damping, stroke=stroke)
-        self._prm = _pack(self.model)
-        self._kstep = _kernel.step  # branches on the mount itself
-        self._w = np.array(_exact_weights(self.model.alpha, int(memory), scheme))
-        r, d, self.weight_tol = soe_tail(self.model.alpha, int(memory), int(horizon), scheme)
-        self._r, self._d = np.array(r), np.array(d)
-        self._Bh = self.model.n * self.model.b * self.dt ** (-self.model.alpha)
-        self._init = (check_range("initial_displacement", initial_displacement, -1, 1, unit="m"),
-                      check_range("initial_velocity", initial_velocity, -100, 100, unit="m/s"),
-                      check_range("xi0", xi0, -1, 1, unit="m"), check_range("vi0", vi0, -100, 100, unit="m/s"))
-        self.reset()
-
-    def reset(self) -> None:
-        """Back to ``t = 0`` with the initial state and an empty (resting) history."""
-        z0, v0, xi0, vi0 = self._init
-        K = self._w.size - 1
-        self._zz = np.zeros(2 * K)
-        self._zz[0] = self._zz[K] = z0
-        self._y = np.zeros(self._r.size)
-        m = self.model
-        Fg, Fr, _, P = rig.spring_force_scalar(z0, *m._spring_args())
-        Fs = (Fg + Fr - self._Bh * self._w[0] * z0 - m.k_support * z0 - m.c_inlet * (v0 - vi0)
-              + m.F_pre - m.m_plat * m.g)
-        # [X, v, Fn, ring position, steps, q, vp, Fm, previous v] (see _kernel.step)
-        self._st = np.array([xi0 + z0, v0, Fs, 0.0, 0.0, m.q_static, v0,
-                             m.m0 * m.g if m.has_mount else 0.0, v0])
-        self._out = np.array([xi0 + z0, v0, z0, Fg, Fr - self._Bh * self._w[0] * z0, 0.0, P])
-        if m.has_mount:
-            self._out = np.concatenate([self._out, [m.q_static, v0]])
-        check_state = rig.check_state
-        check_state(m, 0.0, z0, v0)
-
-    def step(self, xi: float, vi: float, u: float = 0.0) -> np.ndarray:
-        """Advance one step to ``t + dt`` where the bogie is at ``xi`` (m) moving at ``vi`` (m/s).
-
-        Parameters
-        ----------
-        xi, vi : float
-            Bogie displacement (m) and velocity (m/s) at the END of the step.
-        u : float
-            Actuator force (N), held over the step.
-
-        Returns
-        -------
-        numpy.ndarray
-            The reused state array ``[X0, v0, z, F_gas, F_rubber, F_friction,
-            pressure_abs]`` (plus ``q, vp`` with a compliant mount) at ``t + dt``.
-        """
-        code = self._kstep(self._prm, self.dt, self._Bh, self._st, self._zz, self._y, self._w,
-                           self._r, self._d, float(xi), float(vi), float(u), self._out)
-        if code != 0:
-            raise _rig_error(int(code), int(self._st[4]) + 1, self.dt)
-        return self._out
-
-    @property
-    def t(self) -> float:
-        """Time of the current state (s)."""
-        return self._st[4] * self.dt
-
-    @property
-    def X0(self) -> float:
-        """Platform displacement (m)."""
-        return float(self._out[0])
-
-    @property
-    def v0(self) -> float:
-        """Platform velocity (m/s)."""
-        return float(self._out[1])
-
-    @property
-    def z(self) -> float:
-        """Deflection ``X0 - Xi`` (m)."""
-        return float(self._out[2])
-
-    @property
-    def state_fields(self) -> tuple[str, ...]:
-        """Names of the entries of :meth:`step`'s output (more with a compliant mount)."""
-        return self.MOUNT_STATE_FIELDS if self.model.has_mount else self.STATE_FIELDS
-
-    @property
-    def vp(self) -> float:
-        """Payload velocity (m/s): the platform's for a rigid mount."""
-        return float(self._out[8]) if self.model.has_mount else float(self._out[1])
-
-    @property
-    def state(self) -> dict[str, float]:
-        """The current state as a dict (a copy)."""
-        return dict(zip(self.state_fields, map(float, self._out)))
+        return friction_effect
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,196 @@
+"""Time grid, steady-state window, run summary and status messages of the rig simulator; private.
+
+Shared by :func:`pneustudy.simulate.simulate`, the batch runner (:mod:`pneustudy._batch`) and
+:class:`pneustudy.simulate.RigStepper`; the method is described in :mod:`pneustudy.simulate`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from . import units
+from ._validate import check_positive, check_range
+from .rig import RigError
+
+STEPS_PER_PERIOD = 100
+#: Largest default step (s): resolves the rig's own dynamics at low excitation frequency.
+DT_MAX = 1e-3
+#: Default duration is ``max(1 s, MIN_PERIODS / f)``.
+MIN_PERIODS = 20
+#: With an automatic duration, unsettled runs are continued (from their state, not from
+#: scratch) to 2x, 4x ... up to 2^AUTO_EXTEND x the periods.
+AUTO_EXTEND = 3
+#: Fewest periods in a steady-state window.
+MIN_WINDOW = 3
+#: Exact history terms of the fast method.
+MEMORY = 32
+
+#: Kernel status codes and what they mean.
+STATUS = {1: "end stop: floating height reached its lower limit",
+           2: "end stop: floating height reached its upper limit",
+           3: "chamber volume non-positive", 4: "non-finite state",
+           5: "implicit step did not converge"}
+
+
+def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = None, *,
+              steps_per_period: int | None = None) -> tuple[float, int, int]:
+    """Step, steps per period and number of periods for a sine of ``freq_hz``.
+
+    Returns ``(h, n_per_period, n_periods)``; see :mod:`pneustudy.simulate` (Time grid) for the defaults. Raises
+    ``ValueError`` for ``duration <= 0``, ``dt <= 0`` or ``dt`` above a twentieth of the period.
+
+    Parameters
+    ----------
+    freq_hz : float
+        Excitation frequency (Hz).
+    duration : float, optional
+        Seconds (default ``max(1 s, MIN_PERIODS / f)``).
+    dt : float, optional
+        Step (s), rounded to a whole fraction of the period.
+    steps_per_period : int, optional
+        Alternative to ``dt``.
+    """
+    f = check_range("freq_hz", freq_hz, 0, 1e5, lo_open=True, unit="Hz")
+    period = 1.0 / f
+    if duration is not None:
+        duration = check_positive("duration", duration, unit="s")
+    if dt is not None:
+        dt = check_positive("dt", dt, unit="s")
+        if dt > period / 20.0 * (1 + 1e-9):
+            raise ValueError(f"dt: {dt:g} s is out of range; allowed (0, {period / 20:g}] s "
+                             f"(a twentieth of the {f:g} Hz period)")
+        nper = max(20, int(round(period / dt)))
+    elif steps_per_period is not None:
+        if int(steps_per_period) < 20:
+            raise ValueError(f"steps_per_period: {steps_per_period} is out of range; allowed [20, inf)")
+        nper = int(steps_per_period)
+    else:
+        nper = max(STEPS_PER_PERIOD, int(math.ceil(period / DT_MAX - 1e-9)))
+    if duration is None:
+        duration = max(1.0, MIN_PERIODS * period)
+    nP = max(1, int(math.ceil(duration / period - 1e-9)))
+    return period / nper, nper, nP
+
+
+def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
+                  min_window: int = MIN_WINDOW) -> tuple[int, bool]:
+    """First block of the steady-state window and whether the run settled.
+
+    ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
+    first block ``k0 >= 1`` from which every change ``|T_k - T_{k-1}| <= tol T_k``; settled
+    if at least ``min_window`` blocks remain. ``discard_blocks`` overrides ``k0``.
+
+    Parameters
+    ----------
+    T_blocks : array
+        Per-block transmissibility.
+    tol : float
+        Relative change that counts as steady.
+    discard_blocks : int, optional
+        Manual start of the window.
+    min_window : int
+        Fewest blocks of a settled window.
+
+    Returns
+    -------
+    k0 : int
+    settled : bool
+    """
+    T = np.asarray(T_blocks, dtype=float)
+    P = T.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(np.diff(T)) / np.abs(T[1:])
+    bad = ~(rel <= tol)  # NaN counts as bad
+    # k0 = 1 + index of the last bad change + 1
+    idx = np.nonzero(bad)[0]
+    k_auto = 1 if idx.size == 0 else int(idx[-1]) + 2
+    settled = (P - k_auto) >= min_window
+    if discard_blocks is not None:
+        k0 = min(max(0, int(discard_blocks)), P - 1)
+        tail_bad = bad[max(k0 - 1, 0):] if k0 > 0 else bad
+        settled = (P - k0) >= 1 and not bool(np.any(tail_bad))
+        return k0, bool(settled)
+    if not settled:
+        k_auto = max(0, P - max(min_window, P // 2))
+    return k_auto, bool(settled)
+
+
+def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,
+               discard: float | None) -> tuple[dict[str, Any], np.ndarray]:
+    """Eq 28 over the steady-state window and the run's peaks, from the kernels' accumulators.
+
+    Parameters
+    ----------
+    acc : numpy.ndarray
+        Per-block sums, shape (6, blocks): platform and bogie squared velocity, their peaks,
+        payload peak and squared velocity.
+    scal : numpy.ndarray
+        Largest ``|z|``, largest and smallest chamber pressure (Pa).
+    nper : int
+        Steps per block.
+    h : float
+        Step (s).
+    tol : float
+        Steady-state tolerance (:func:`steady_window`).
+    discard : float or None
+        Manual transient to drop (s).
+
+    Returns
+    -------
+    (dict, numpy.ndarray)
+        The summary and the per-block transmissibility.
+    """
+    ms0, msi, msp = acc[0] / nper, acc[1] / nper, acc[5] / nper
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Tk = np.sqrt(ms0 / msi)
+        Tpk = np.sqrt(msp / msi)
+    block = nper * h
+    db = None if discard is None else int(math.ceil(discard / block - 1e-9))
+    k0, settled = steady_window(Tk, tol, discard_blocks=db)
+    if not np.array_equal(Tpk, Tk):  # compliant mount: the payload must have settled too
+        k0p, settled_p = steady_window(Tpk, tol, discard_blocks=db)
+        k0, settled = max(k0, k0p), settled and settled_p
+    s0, si = float(ms0[k0:].mean()), float(msi[k0:].mean())
+    T = math.sqrt(s0 / si) if si > 0 else math.nan
+    out = {
+        "T_pct": 100.0 * T,
+        "v_source_peak_mps": float(acc[3, k0:].max()),
+        "v_platform_peak_mps": float(acc[2, k0:].max()),
+        "v_payload_peak_mps": float(acc[4, k0:].max()),
+        "v_source_rms_mps": math.sqrt(si),
+        "v_platform_rms_mps": math.sqrt(s0),
+        "pressure_peak_bar": float(scal[1]) / units.BAR,
+        "pressure_min_bar": float(scal[2]) / units.BAR,
+        "stroke_mm": 1e3 * float(scal[0]),
+        "settled": settled,
+        "window_start_s": k0 * block,
+        "window_end_s": Tk.size * block,
+        "duration_s": Tk.size * block,
+        "dt_s": h,
+    }
+    return out, Tk
+
+
+def rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
+    """The :class:`~pneustudy.rig.RigError` for a kernel status code, with the time.
+
+    Parameters
+    ----------
+    status : int
+        Kernel status (:data:`STATUS`).
+    step : int
+        Failing step.
+    h : float
+        Step (s).
+    extra : str
+        Appended to the message (the operating point).
+
+    Returns
+    -------
+    pneustudy.rig.RigError
+    """
+    return RigError(f"simulate: {STATUS.get(status, f'status {status}')} at t = {step * h:.6g} s "
+                    f"(step {step}){extra}")

@@ -1,0 +1,86 @@
+"""Table 2 study: the table regenerated for any parameter set and model; private.
+
+Re-exported by :mod:`pneustudy.studies.table2`.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import pandas as pd
+
+from .. import calibrate, paperdata
+from ..calibrate import ModelSpec
+from ..params import ParameterSet
+from ._t2_candidates import CANDIDATES, NONLINEAR
+
+
+#: Columns of the regenerated Table 2.
+TABLE2_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "paper_sim_pct", "paper_exp_pct", "model_pct",
+                  "err_vs_sim_pct", "err_vs_exp_pct"]
+
+
+def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
+    """Model and extras recorded in a saved set's ``[meta]`` (plain linear when none)."""
+    meta = calibrate.read_meta(name)
+    mname = meta.get("model", "linear")
+    extras = {k[len("extra_"):]: float(v) for k, v in meta.items() if k.startswith("extra_")}
+    if mname in CANDIDATES:
+        return CANDIDATES[mname].model, extras
+    if mname == "nonlinear":
+        return NONLINEAR, extras
+    if mname == "linear":
+        return mname, extras
+    raise ValueError(f"set {name!r}: [meta] model {mname!r} is unknown; allowed: linear, nonlinear, "
+                     + ", ".join(CANDIDATES))
+
+
+def table2_frame(pset_or_name: ParameterSet | str = "adopted", model: str | ModelSpec | None = None,
+                 extras: Mapping[str, float] | None = None) -> pd.DataFrame:
+    """Table 2 regenerated: the paper's two columns beside the model, with relative errors.
+
+    Parameters
+    ----------
+    pset_or_name : ParameterSet or str
+        A parameter set, or the name of one in ``data/params`` (default ``'adopted'``). A saved
+        set brings its model and extra parameters from its ``[meta]`` (see
+        :func:`pneustudy.calibrate.save`); a ParameterSet uses the linear model.
+    model : str or ModelSpec, optional
+        Override the model: ``'linear'`` (:mod:`pneustudy.linear`, which includes the payload
+        mount of a set that has one), ``'nonlinear'`` (:data:`NONLINEAR`: the time-domain rig,
+        40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm; about 1 s), a
+        candidate key or a ModelSpec.
+    extras : mapping, optional
+        Override the model's extra parameters.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`TABLE2_COLUMNS`, the 11 rows in the paper's order; ``paper_*`` columns are
+        :func:`pneustudy.paperdata.table2` exactly; ``err = (model - paper)/paper`` in %.
+    """
+    ex: dict[str, float] = {}
+    if isinstance(pset_or_name, str):
+        pset = calibrate.resolve_base(pset_or_name)
+        mdl, ex = _model_of(pset_or_name)
+    elif isinstance(pset_or_name, ParameterSet):
+        pset, mdl = pset_or_name, "linear"
+    else:
+        raise ValueError(f"pset_or_name: expected a ParameterSet or a set name, got {type(pset_or_name).__name__}")
+    if model is not None:
+        mdl = CANDIDATES[model].model if isinstance(model, str) and model in CANDIDATES else model
+        if isinstance(mdl, str) and mdl == "nonlinear":
+            mdl = NONLINEAR
+        if not isinstance(mdl, ModelSpec) or mdl.extras.keys() != dict(ex).keys():
+            ex = {k: v for k, v in ex.items() if isinstance(mdl, ModelSpec) and k in mdl.extras}
+    ex.update(extras or {})
+    t2 = paperdata.table2()
+    rows = t2[["freq_hz", "mass_kg", "pressure_bar"]]
+    T = calibrate.predict_pct(pset, rows, mdl, ex)
+    out = pd.DataFrame({
+        "freq_hz": t2["freq_hz"], "mass_kg": t2["mass_kg"], "pressure_bar": t2["pressure_bar"],
+        "paper_sim_pct": t2["sim_pct"], "paper_exp_pct": t2["exp_pct"], "model_pct": T,
+    })
+    out["err_vs_sim_pct"] = 100.0 * (out["model_pct"] - out["paper_sim_pct"]) / out["paper_sim_pct"]
+    out["err_vs_exp_pct"] = 100.0 * (out["model_pct"] - out["paper_exp_pct"]) / out["paper_exp_pct"]
+    return out[TABLE2_COLUMNS].reset_index(drop=True)
