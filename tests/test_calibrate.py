@@ -25,7 +25,7 @@ def _synthetic() -> pd.DataFrame:
 
 def test_recovers_known_parameters():
     rows = _synthetic()
-    res = calibrate.fit(rows, list(TRUE), starts=3, seed=1)
+    res = calibrate.fit(rows, list(TRUE), starts=3, seed=1, base="baseline")
     for key, v in TRUE.items():
         assert res.values[key] == pytest.approx(v, rel=1e-4), key
     assert res.rss < 1e-12
@@ -36,13 +36,13 @@ def test_recovery_with_noise_is_within_stated_uncertainty():
     rows = _synthetic()
     rng = np.random.default_rng(3)
     rows["target_pct"] *= np.exp(rng.normal(0.0, 0.02, len(rows)))
-    res = calibrate.fit(rows, list(TRUE), starts=3, seed=0)
+    res = calibrate.fit(rows, list(TRUE), starts=3, seed=0, base="baseline")
     for key, v in TRUE.items():
         assert abs(res.values[key] - v) < 4 * res.stderr[key], (key, res.values[key], res.stderr[key])
 
 
 def test_result_statistics_are_consistent():
-    res = calibrate.fit("exp", ["rubber.alpha", "rubber.b"], starts=2, seed=0, bootstrap=5)
+    res = calibrate.fit("exp", ["rubber.alpha", "rubber.b"], starts=2, seed=0, bootstrap=5, base="baseline")
     n, k = res.n, res.k
     assert (n, k) == (11, 2)
     assert res.rss == pytest.approx(float(np.sum(res.rows["log_resid"] ** 2)))
@@ -56,12 +56,12 @@ def test_result_statistics_are_consistent():
     err = 100 * (res.rows["model_pct"] / res.rows["target_pct"] - 1)
     assert np.allclose(err, res.rows["err_pct"])
     # starts are deterministic
-    again = calibrate.fit("exp", ["rubber.alpha", "rubber.b"], starts=2, seed=0)
+    again = calibrate.fit("exp", ["rubber.alpha", "rubber.b"], starts=2, seed=0, base="baseline")
     assert again.values == res.values
 
 
 def test_save_round_trip(tmp_path, monkeypatch):
-    res = calibrate.fit(_synthetic(), list(TRUE), starts=1)
+    res = calibrate.fit(_synthetic(), list(TRUE), starts=1, base="baseline")
     monkeypatch.setattr(params, "PARAMS_DIR", tmp_path)
     path = calibrate.save(res, "synthetic_fit", note="test fit")
     assert path == tmp_path / "synthetic_fit.toml"
@@ -94,7 +94,7 @@ def test_bad_input_raises_one_line(kwargs, match):
 
 
 def test_save_rejects_bad_names():
-    res = calibrate.fit(_synthetic(), ["rubber.alpha"], starts=1)
+    res = calibrate.fit(_synthetic(), ["rubber.alpha"], starts=1, base="baseline")
     for bad in ("baseline", "../x", "", "1abc"):
         with pytest.raises(ValueError, match="name"):
             calibrate.save(res, bad)

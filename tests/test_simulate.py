@@ -56,7 +56,7 @@ def test_fast_matches_full_memory_reference_on_sim3_subset(p):
 
 
 def test_sweep_equals_simulate(p):
-    df = S.sweep([20.0, 100.0], [10.0, 50.0], [1.2], progress=False)
+    df = S.sweep([20.0, 100.0], [10.0, 50.0], [1.2], params=p, progress=False)
     assert list(df.columns[:6]) == ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"]
     for col in S.SUMMARY_COLUMNS:
         assert col in df.columns

@@ -195,13 +195,13 @@ def _resolve_model(model: str | ModelSpec) -> ModelSpec:
     return _MODELS[model]
 
 
-def resolve_base(base: ParameterSet | str) -> ParameterSet:
+def resolve_base(base: ParameterSet | str | None) -> ParameterSet:
     """A parameter set, or the set of that name in ``data/params``.
 
     Parameters
     ----------
-    base : ParameterSet or str
-        A set or its name.
+    base : ParameterSet or str or None
+        A set or its name; None is :data:`pneustudy.params.DEFAULT_SET`.
 
     Returns
     -------
@@ -209,6 +209,8 @@ def resolve_base(base: ParameterSet | str) -> ParameterSet:
     """
     if isinstance(base, ParameterSet):
         return base
+    if base is None:
+        return _params.load()
     if not isinstance(base, str):
         raise ValueError(f"base: expected a ParameterSet or a set name, got {type(base).__name__}")
     return _params.load(base)
@@ -498,7 +500,7 @@ def _aic(n: int, k: int, rss: float) -> tuple[float, float, float]:
 
 def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha", "rubber.b", "rubber.thickness"),
         bounds: Mapping[str, tuple[float, float]] | None = None, model: str | ModelSpec = "linear", *,
-        starts: int = 8, seed: int = 0, base: ParameterSet | str = "baseline",
+        starts: int = 8, seed: int = 0, base: ParameterSet | str | None = None,
         extras: Mapping[str, float] | None = None, column: str | None = None, bootstrap: int = 0,
         note: str | None = None, max_nfev: int = 2000) -> FitResult:
     """Fit free parameters to a Table 2 target by least squares on the log ratio.
@@ -519,7 +521,7 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
     seed : int
         Seed of the start draws and of the bootstrap.
     base : ParameterSet or str
-        Set whose non-free values are kept (default ``'baseline'``).
+        Set whose non-free values are kept (default :data:`pneustudy.params.DEFAULT_SET`).
     extras : mapping, optional
         Fixed values of model extras that are not free.
     column : str, optional

@@ -38,6 +38,12 @@ from ._validate import check_range
 
 PROVENANCES = ("paper", "assumed", "calibrated")
 
+#: The default parameter set of the whole toolbox: :func:`load`, :func:`pneustudy.simulate.sweep`,
+#: :func:`pneustudy.calibrate.fit`, the active plants, the studies and the CLI start from it when
+#: no set is given. ``adopted`` is the model the chapter "Reconciling Table 2" adopts (payload on a
+#: compliant mount); ``baseline`` (the paper's one-mass model) is always named explicitly.
+DEFAULT_SET = "adopted"
+
 #: Folder holding the study's data (``data/`` of the repository, found from this file).
 #: :meta hide-value:
 DATA_DIR = Path(__file__).resolve().parents[2] / "data"
@@ -573,19 +579,22 @@ def available() -> list[str]:
     return sorted(p.stem for p in PARAMS_DIR.glob("*.toml"))
 
 
-def load(name_or_path: str | Path = "baseline") -> ParameterSet:
+def load(name_or_path: str | Path | None = None) -> ParameterSet:
     """Load a named set from ``data/params`` or a TOML file path.
 
     Parameters
     ----------
-    name_or_path : str or pathlib.Path
-        A name from :func:`available`, or a path ending in ``.toml``.
+    name_or_path : str or pathlib.Path, optional
+        A name from :func:`available`, or a path ending in ``.toml``; default
+        :data:`DEFAULT_SET`.
 
     Raises
     ------
     ValueError
         Unknown set name, malformed TOML, or any invalid value (the message names the field).
     """
+    if name_or_path is None:
+        name_or_path = DEFAULT_SET
     path = Path(name_or_path)
     if path.suffix != ".toml":
         path = PARAMS_DIR / f"{name_or_path}.toml"

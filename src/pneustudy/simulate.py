@@ -106,7 +106,7 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from . import units
+from . import params as _params, units
 from ._batch import baseline as _baseline_set, linear_rows, run_chunk
 from ._executor import execute
 from ._grid import (  # noqa: F401  (MIN_WINDOW, STATUS, SOE_DX: re-exported names)
@@ -459,7 +459,7 @@ def _axis(name: str, values: Any) -> list[float | None]:
 def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[float] | float | None = None,
           pressure_bar: Iterable[float] | float | None = None, eps2: Iterable[float] | float | None = None,
           overrides: Mapping[str, Sequence[float]] | Sequence[Mapping[str, float]] | None = None,
-          params: ParameterSet | str = "baseline", duration: float | None = None, *,
+          params: ParameterSet | str | None = None, duration: float | None = None, *,
           model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
           executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
           on_error: Literal["raise", "flag"] = "raise", **options: Any):
@@ -475,7 +475,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         a list of dicts adds one variant per dict (e.g. Monte Carlo samples). Each key becomes
         a column.
     params : ParameterSet or str
-        Base set (default ``"baseline"``).
+        Base set (default :data:`pneustudy.params.DEFAULT_SET`).
     duration : float, optional
         As in :func:`simulate` (default ``max(1 s, 20 periods)``).
     model : {'nonlinear', 'linear'}
@@ -527,9 +527,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         raise ValueError(f"n_jobs: expected an integer >= 1, got {n_jobs!r}")
     if duration is not None:
         check_positive("duration", duration, unit="s")
-    if isinstance(params, str):
-        from . import params as _params
-
+    if params is None or isinstance(params, str):
         base = _params.load(params)
     elif isinstance(params, ParameterSet):
         base = params

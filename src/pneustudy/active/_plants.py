@@ -58,8 +58,8 @@ T_SUPPLY = 293.15
 RHO_ANR = 1.185
 
 ACTUATORS = ("force", "valve")
-#: Parameter set the plants start from when none is given: the passive set the study adopted.
-DEFAULT_PARAMS = "adopted"
+#: Parameter set the plants start from when none is given (:data:`pneustudy.params.DEFAULT_SET`).
+DEFAULT_PARAMS = _params.DEFAULT_SET
 
 
 @dataclass(frozen=True)
@@ -367,8 +367,8 @@ def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, press
     pressure_bar : float
         Equilibrium chamber pressure (bar, absolute), above ambient.
     params : ParameterSet or str, optional
-        A parameter set or the name of one in ``data/params``; default ``"adopted"``, the
-        passive set the study adopted (two-mass rig, ``alpha ~ 0.91``); ``"baseline"`` is the
+        A parameter set or the name of one in ``data/params``; default :data:`pneustudy.params.DEFAULT_SET`
+        (``"adopted"``), the passive set the study adopted (two-mass rig, ``alpha ~ 0.91``); ``"baseline"`` is the
         rigid one-mass set with ``alpha = 1.45``.
     **limits
         Any :class:`Plant` actuator field: ``f_max``, ``rate_max``, ``tau_force``,
@@ -424,7 +424,7 @@ def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: Par
     mass_kg, pressure_bar : float
         Payload (kg) and absolute pressure (bar).
     params : ParameterSet or str, optional
-        Default ``"adopted"`` (see :func:`make_plant`).
+        Default :data:`pneustudy.params.DEFAULT_SET` (see :func:`make_plant`).
     **limits
         Plant fields, e.g. ``f_max=100.0`` (N), ``rate_max=5e4`` (N/s).
     """
@@ -440,7 +440,7 @@ def valve_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: Par
     mass_kg, pressure_bar : float
         Payload (kg) and absolute pressure (bar).
     params : ParameterSet or str, optional
-        Default ``"adopted"`` (see :func:`make_plant`).
+        Default :data:`pneustudy.params.DEFAULT_SET` (see :func:`make_plant`).
     **limits
         Plant fields, e.g. ``mdot_max=3e-3`` (kg/s), ``tau_valve=5e-3`` (s).
     """

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .. import units
+from .. import params as _params, units
 from ..io import FORMATS, check_out_path
 
 #: Largest number of grid points a command accepts without ``--yes``.
@@ -73,16 +73,18 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
     return values
 
 
-def add_param_source(p: argparse.ArgumentParser, default: str = "adopted") -> None:
+def add_param_source(p: argparse.ArgumentParser, default: str | None = None) -> None:
     """Add ``--set NAME`` / ``--params FILE`` (mutually exclusive) to ``p``.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's sub-parser.
-    default : str
-        Default of ``--set``: the study's adopted set (see the chapter "Reconciling Table 2").
+    default : str, optional
+        Default of ``--set``; default :data:`pneustudy.params.DEFAULT_SET`.
     """
+    if default is None:
+        default = _params.DEFAULT_SET
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", default=default, metavar="NAME",
                    help=f"named parameter set in data/params (default: {default})")

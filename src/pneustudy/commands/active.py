@@ -67,10 +67,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")
     add_param_source(p)
-    for action in p._actions:  # the active plants start from the study's adopted set
-        if action.dest == "set":
-            action.default = "adopted"
-            action.help = "named parameter set in data/params (default: adopted)"
     add_output(p)
 
 

@@ -27,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="fast mode: linear model only, fewer eps2 values and trace frequencies, 5 Hz scan steps, "
                         "72 dpi PNG (same files)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
-    add_param_source(p, default="adopted")
+    add_param_source(p)
 
 
 def run(args: argparse.Namespace) -> str:

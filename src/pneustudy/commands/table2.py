@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_output, prepare_out
+from ._common import add_output, add_param_source, prepare_out
 
 NAME = "table2"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
@@ -23,10 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The command's sub-parser.
     """
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", default="adopted", metavar="NAME",
-                   help="named parameter set in data/params (default: adopted)")
-    g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+    add_param_source(p)
     p.add_argument("--model", default=None, choices=("linear", "nonlinear"),
                    help="override the set's model: linear frequency response, or the nonlinear rig simulated "
                         "in time (40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm; about 1 s)")

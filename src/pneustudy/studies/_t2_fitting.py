@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from .. import calibrate, paperdata, simulate
+from .. import calibrate, paperdata, params as _params, simulate
 from ..params import ParameterSet
 from ._t2_candidates import CANDIDATES, PLAUSIBLE, Candidate, candidate, row_excitation
 
@@ -113,7 +113,7 @@ def compare(keys: Sequence[str] | None = None, target: str = "exp", *, starts: i
     return df, fits
 
 
-def h0_profile(h0_m: Sequence[float], pset: ParameterSet | str = "adopted") -> pd.DataFrame:
+def h0_profile(h0_m: Sequence[float], pset: ParameterSet | str = _params.DEFAULT_SET) -> pd.DataFrame:
     """The nonlinear Table 2 rows for several activation lengths ``h0`` of the rubber.
 
     Shows how the slack connector (Eq 21 as read) acts on each row: the rows with the largest

@@ -9,7 +9,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from .. import calibrate, paperdata
+from .. import calibrate, paperdata, params as _params
 from ..calibrate import ModelSpec
 from ..params import ParameterSet
 from ._t2_candidates import CANDIDATES, NONLINEAR
@@ -35,7 +35,7 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
                      + ", ".join(CANDIDATES))
 
 
-def table2_frame(pset_or_name: ParameterSet | str = "adopted", model: str | ModelSpec | None = None,
+def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: str | ModelSpec | None = None,
                  extras: Mapping[str, float] | None = None) -> pd.DataFrame:
     """Table 2 regenerated: the paper's two columns beside the model, with relative errors.
 

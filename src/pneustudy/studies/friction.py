@@ -14,15 +14,16 @@ __all__ = ["friction_effect"]
 
 def friction_effect(freq_hz: Iterable[float] | float, mass_kg: Iterable[float] | float | None = None,
                     pressure_bar: Iterable[float] | float | None = None, *,
-                    params: ParameterSet | str = "baseline", **kwargs: Any):
+                    params: ParameterSet | str | None = None, **kwargs: Any):
     """How much the bearing friction (Eq 19) changes T: the sweep with and without it.
 
     Parameters
     ----------
     freq_hz, mass_kg, pressure_bar : float or sequence
         Axes as in :func:`pneustudy.simulate.sweep`.
-    params : ParameterSet or str
-        Base set; its ``rig.friction`` is the "with friction" case.
+    params : ParameterSet or str, optional
+        Base set (default :data:`pneustudy.params.DEFAULT_SET`); its ``rig.friction`` is the
+        "with friction" case.
     **kwargs
         Passed to :func:`pneustudy.simulate.sweep` (``progress``, ``n_jobs``, ``friction_model`` ...).
 
@@ -33,7 +34,7 @@ def friction_effect(freq_hz: Iterable[float] | float, mass_kg: Iterable[float] |
         ``T_pct_frictionless``, ``dT_pct`` (percentage points) and ``dT_rel_pct``
         (relative change of T, %), plus ``settled`` (both runs settled).
     """
-    if isinstance(params, str):
+    if params is None or isinstance(params, str):
         params = _params.load(params)
     f = params.rig.friction
     on = simulate.sweep(freq_hz, mass_kg, pressure_bar, params=params, **kwargs)

@@ -121,7 +121,7 @@ def available_models() -> tuple[str, ...]:
 
 #: The parameter set the studies use by default: the study's adopted set (chapter
 #: "Reconciling Table 2": payload on a compliant mount on a light platform).
-DEFAULT_SET = "adopted"
+DEFAULT_SET = _params.DEFAULT_SET
 
 
 def load_params(params: str | ParameterSet | None = None) -> ParameterSet:
