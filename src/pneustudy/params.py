@@ -30,6 +30,7 @@ import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -44,9 +45,21 @@ PROVENANCES = ("paper", "assumed", "calibrated")
 #: compliant mount); ``baseline`` (the paper's one-mass model) is always named explicitly.
 DEFAULT_SET = "adopted"
 
-#: Folder holding the study's data (``data/`` of the repository, found from this file).
+
+
+def _data_dir() -> Path:
+    """The study's data folder: the package resource ``pneustudy/data`` of an installed wheel
+    (``setup.py`` copies ``data/`` into it), else ``data/`` of the source tree (editable install)."""
+    packaged = resources.files("pneustudy") / "data"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[2] / "data"
+
+
+#: Folder holding the study's data: inside the installed package (:mod:`importlib.resources`),
+#: or ``data/`` of the repository for an editable install.
 #: :meta hide-value:
-DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+DATA_DIR = _data_dir()
 #: Folder holding the named parameter sets shipped with the study (``data/params``).
 #: :meta hide-value:
 PARAMS_DIR = DATA_DIR / "params"
