@@ -7,7 +7,9 @@ higher layer at import time, or a new hard-coded default set name, fails here.
 from __future__ import annotations
 
 import argparse
+import ast
 import inspect
+from pathlib import Path
 
 from pneustudy import calibrate, cli, params, simulate
 from pneustudy.active import _plants
@@ -32,3 +34,89 @@ def test_one_default_parameter_set_everywhere():
                 assert action.default == params.DEFAULT_SET, name
                 seen += 1
     assert seen >= 4  # params, transmissibility, sweep, table2, reproduce, active ...
+
+
+# --------------------------------------------------------------------------------------------
+# the import graph
+# --------------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1] / "src" / "pneustudy"
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for f in ROOT.rglob("*.py"):
+        parts = list(f.relative_to(ROOT.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = f
+    return out
+
+
+def _imports(mods: dict[str, Path]):
+    """``{module: {imported pneustudy module}}`` over every import statement (also inside
+    functions), and the private names imported from other modules."""
+    edges: dict[str, set[str]] = {}
+    private = []
+    for mod, f in mods.items():
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        pkg = mod if f.name == "__init__.py" else mod.rpartition(".")[0]
+        out = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                if not target.startswith("pneustudy"):
+                    continue
+                for a in node.names:
+                    full = f"{target}.{a.name}"
+                    if full in mods:
+                        out.add(full)
+                        continue
+                    out.add(target)
+                    if a.name.startswith("_") and not a.name.startswith("__"):
+                        private.append(f"{mod} imports {target}.{a.name}")
+            elif isinstance(node, ast.Import):
+                out |= {a.name for a in node.names if a.name.startswith("pneustudy")}
+        out.discard(mod)
+        edges[mod] = {m for m in out if m in mods}
+    return edges, private
+
+
+def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    found, color = [], {}
+
+    def dfs(u, stack):
+        color[u] = 1
+        stack.append(u)
+        for v in sorted(edges.get(u, ())):
+            # a package's __init__ importing its own submodules is not a cycle of concepts
+            if color.get(v) == 1 and not (u.startswith(v + ".") or v.startswith(u + ".")):
+                found.append(stack[stack.index(v):] + [v])
+            elif not color.get(v):
+                dfs(v, stack)
+        stack.pop()
+        color[u] = 2
+
+    for u in sorted(edges):
+        if not color.get(u):
+            dfs(u, [])
+    return found
+
+
+def test_no_import_cycles_even_through_function_level_imports():
+    edges, _ = _imports(_modules())
+    assert "pneustudy.active._linear_loop" in edges["pneustudy.active._hinf"]
+    assert not _cycles(edges), _cycles(edges)
+
+
+def test_no_module_imports_a_private_name_of_another():
+    _, private = _imports(_modules())
+    assert not private, "\n".join(private)
+
+
+def test_cycle_finder_finds_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]

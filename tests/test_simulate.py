@@ -75,7 +75,9 @@ def test_small_amplitude_frictionless_matches_linear_model(p, f):
 
 
 def test_friction_effect_is_reported(p):
-    fe = S.friction_effect([10.0, 40.0], 10.0, 1.2, params=p, progress=False)
+    from pneustudy.studies.friction import friction_effect
+
+    fe = friction_effect([10.0, 40.0], 10.0, 1.2, params=p, progress=False)
     assert set(fe.columns) >= {"T_pct", "T_pct_frictionless", "dT_pct", "dT_rel_pct"}
     assert np.allclose(fe.dT_pct, fe.T_pct - fe.T_pct_frictionless)
     assert (fe.dT_pct.abs() > 0).all()  # friction does something measurable ...

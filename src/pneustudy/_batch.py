@@ -8,7 +8,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from . import units
+from . import linear, params as _params, units
 from ._grid import AUTO_EXTEND, MEMORY, rig_error, summarize, time_grid
 from ._packing import model_kwargs, pack_rig
 from .fractional import exact_weights, soe_tail
@@ -24,8 +24,6 @@ def baseline() -> ParameterSet:
     -------
     pneustudy.params.ParameterSet
     """
-    from . import params as _params
-
     return _params.load("baseline")
 
 
@@ -87,7 +85,7 @@ def batch(specs: Sequence[tuple[ParameterSet, float, dict]],
     list of (int, dict)
         Status code (0 = ok) and the summary (or the failing step) of each run.
     """
-    from . import _kernel
+    from . import _kernel  # numba: compiling/loading the kernels costs seconds, only when running
 
     R = len(specs)
     memory = int(opts.get("memory", MEMORY))
@@ -166,8 +164,6 @@ def linear_rows(specs: Sequence[tuple[ParameterSet, float, dict]]) -> list[dict[
     -------
     list of dict
     """
-    from . import linear
-
     rows = []
     for p, f, label in specs:
         T = float(np.asarray(linear.transmissibility(p, np.array([f])), dtype=float).ravel()[0])

@@ -78,7 +78,7 @@ class RigStepper:
                  initial_displacement: float = 0.0, initial_velocity: float = 0.0,
                  xi0: float = 0.0, vi0: float = 0.0, scheme: Literal["wsgd", "gl"] = "wsgd",
                  memory: int = MEMORY) -> None:
-        from . import _kernel
+        from . import _kernel  # numba: compiling/loading the kernels costs seconds, only when running
 
         self._k = _kernel
         self.dt = check_positive("dt", dt, unit="s")

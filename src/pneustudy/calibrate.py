@@ -54,7 +54,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from . import params as _params
+from . import linear, paperdata, params as _params, simulate
+from .io import write_atomic
 from ._validate import check_range
 from .params import ParameterSet
 
@@ -155,8 +156,6 @@ def _groups(rows: pd.DataFrame):
 
 
 def _predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    from . import linear
-
     f = rows["freq_hz"].to_numpy(float)
     T = np.empty(len(rows))
     for (m, pb), idx in _groups(rows).items():
@@ -166,8 +165,6 @@ def _predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.Da
 
 
 def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    from . import simulate
-
     T = np.empty(len(rows))
     for i, r in enumerate(rows.itertuples(index=False)):
         p = pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar))
@@ -242,8 +239,6 @@ def target_rows(target: str | pd.DataFrame = "exp", column: str | None = None) -
     if isinstance(target, str):
         if target not in ("exp", "sim"):
             raise ValueError(f"target: {target!r} is not allowed; allowed: 'exp', 'sim' or a DataFrame")
-        from . import paperdata
-
         t2 = paperdata.table2()
         df = t2[["freq_hz", "mass_kg", "pressure_bar"]].copy()
         df["target_pct"] = t2[f"{target}_pct"].to_numpy(float)
@@ -569,7 +564,7 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
             r = np.log(T / yy)
         return np.where(np.isfinite(r), r, 50.0)
 
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # scipy.optimize: about 0.3 s of start-up, only when fitting
 
     rng = np.random.default_rng(seed)
     u0s = []
@@ -701,8 +696,6 @@ def save(result: FitResult, name: str, note: str | None = None, description: str
     pathlib.Path
         The file written (atomically).
     """
-    from .io import write_atomic
-
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise ValueError(f"name: {name!r} is not allowed; allowed: a letter then letters, digits, '_' or '-'")
     if name == "baseline":

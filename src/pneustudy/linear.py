@@ -46,16 +46,16 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 
 from . import fractional, spring
 from ._validate import check_array, check_positive
 from .params import ParameterSet
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "DEFAULT_BAND",
@@ -205,6 +205,8 @@ def frd(p: ParameterSet, freq_hz) -> control.FrequencyResponseData:
     control.FrequencyResponseData
         Input ``'x_b'``, output ``'x'``.
     """
+    import control  # heavy (about 1 s of start-up): only the python-control models need it
+
     f = _freq("freq_hz", freq_hz)
     return control.FrequencyResponseData(transmissibility_complex(p, f), 2 * math.pi * f,
                                          inputs="x_b", outputs="x", name="T_exact")
@@ -272,6 +274,8 @@ def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000
     f_hi = check_positive("f_hi", f_hi, unit="Hz")
     if not f_hi > f_lo:
         raise ValueError(f"f_hi: {f_hi:g} Hz must exceed f_lo = {f_lo:g} Hz; allowed (f_lo, inf)")
+    from scipy.optimize import brentq  # scipy.optimize: about 0.3 s of start-up, only here
+
     m, _, _, _ = _coefficients(p)
     if _mount(p) is not None:
         return _crossing_mount(p, f_lo, f_hi)
@@ -285,10 +289,12 @@ def crossing_frequency_hz(p: ParameterSet, f_lo: float = 0.1, f_hi: float = 1000
         raise ValueError(f"f_lo: |T| < 1 already at {f_lo:g} Hz; allowed a lower f_lo")
     if g(hi) <= 0:
         raise ValueError(f"f_hi: |T| >= 1 up to {f_hi:g} Hz; allowed a higher f_hi")
-    return math.exp(scipy.optimize.brentq(g, lo, hi, xtol=1e-14, rtol=1e-13))
+    return math.exp(brentq(g, lo, hi, xtol=1e-14, rtol=1e-13))
 
 
 def _crossing_mount(p: ParameterSet, f_lo: float, f_hi: float) -> float:
+    from scipy.optimize import brentq
+
     def g(log_f: float) -> float:
         return float(np.log(transmissibility(p, [math.exp(log_f)])[0]))
 
@@ -300,7 +306,7 @@ def _crossing_mount(p: ParameterSet, f_lo: float, f_hi: float) -> float:
     if y[-1] >= 0:
         raise ValueError(f"f_hi: |T| >= 1 up to {f_hi:g} Hz; allowed a higher f_hi")
     k = int(np.flatnonzero(y >= 0)[-1])
-    return math.exp(scipy.optimize.brentq(g, x[k], x[k + 1], xtol=1e-14, rtol=1e-13))
+    return math.exp(brentq(g, x[k], x[k + 1], xtol=1e-14, rtol=1e-13))
 
 
 # --------------------------------------------------------------------------------------------
@@ -330,6 +336,8 @@ def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
     if n == 0:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[gain]])
     if np.iscomplexobj(zeros) or np.iscomplexobj(poles):
+        import control  # heavy: only for complex roots (not produced by the built-in approximations)
+
         sys = control.ss(control.tf(gain * np.real(np.poly(zeros)), np.real(np.poly(poles))))
         return sys.A, sys.B, sys.C, sys.D
     order_idx = np.argsort(poles)[::-1]  # slow sections first
@@ -395,6 +403,8 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     -------
     control.StateSpace
     """
+    import control  # heavy (about 1 s of start-up): only the python-control models need it
+
     m, k, b, a = _coefficients(p)
     mt = _mount(p)
     if mt is not None:
@@ -459,7 +469,9 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         C[3, n - 1] = 1.0
     scaling = np.ones(n)
     if balance:
-        _, S = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        from scipy.linalg import matrix_balance  # scipy.linalg: 0.1-0.3 s of start-up, only with balance=True
+
+        _, S = matrix_balance(A, permute=False, separate=True)
         scaling = S[0]
         A = A * (1.0 / scaling)[:, None] * scaling[None, :]
         B = B / scaling[:, None]
@@ -501,6 +513,8 @@ def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     control.StateSpace
         Input ``'v_b'``, output ``'v'``.
     """
+    import control  # heavy (about 1 s of start-up): only the python-control models need it
+
     full = plant_model(p, order=order, w_low=w_low, w_high=w_high, approx=approx, balance=balance)
     sys = control.ss(full.A, full.B[:, :1], full.C[:1, :], full.D[:1, :1], inputs=["v_b"],
                      outputs=["v"], states=list(full.state_labels), name="T_ss")
@@ -538,6 +552,8 @@ def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     control.TransferFunction
         Input ``'x_b'``, output ``'x'``.
     """
+    import control  # heavy (about 1 s of start-up): only the python-control models need it
+
     m, k, b, a = _coefficients(p)
     mt = _mount(p)
     if b == 0.0 and mt is None:

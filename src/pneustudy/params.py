@@ -56,7 +56,7 @@ def _data_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "data"
 
 
-#: Folder holding the study's data: inside the installed package (:mod:`importlib.resources`),
+#: Folder holding the study's data: inside the installed package (found with ``importlib.resources``),
 #: or ``data/`` of the repository for an editable install.
 #: :meta hide-value:
 DATA_DIR = _data_dir()

@@ -354,7 +354,7 @@ def _simulate_fast(model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, 
                    memory, timeseries, extend, tol, discard):
     """The compiled kernel; an unsettled run is continued (not restarted) up to ``extend``
     doublings of its periods. Returns (ts, acc, scal, T_blocks, summary, nsteps)."""
-    from . import _kernel
+    from . import _kernel  # numba: compiling/loading the kernels costs seconds, only when running
 
     w_ex = exact_weights(model.alpha, memory, scheme)
     # the exponential sum must hold for the longest run the extension may reach
@@ -579,13 +579,3 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         if c not in df.columns:
             df[c] = math.nan
     return df[cols]
-
-
-def __getattr__(name: str):
-    # compatibility: the friction study moved to pneustudy.studies.friction (a higher layer,
-    # imported only when asked for)
-    if name == "friction_effect":
-        from .studies.friction import friction_effect
-
-        return friction_effect
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -36,8 +36,8 @@ from __future__ import annotations
 from ._controllers import (LQR, LQR_WEIGHTS, Controller, ControllerProtocol, FunctionController,
                            LinearController, Measurement, ObserverController, Passive, as_controller,
                            kalman_filter, lqr_gain, pid, skyhook)
-from ._evaluate import (COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, closed_loop_poles, compare,
-                        default_times, evaluate, linear_loop, linear_transmissibility, robustness)
+from ._evaluate import COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, compare, default_times, evaluate, robustness
+from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
 from ._ocp import OpenLoopOCP, ocp_periodic

@@ -23,7 +23,7 @@ import numpy as np
 import scipy.linalg
 
 from .._validate import check_nonneg, check_positive, check_range
-from ._plants import R_AIR, T_SUPPLY, DesignModel, Plant, design_model
+from ._plants import R_AIR, T_SUPPLY, DesignModel, Plant, design_model, valve_capacity
 
 
 class Measurement(NamedTuple):
@@ -261,7 +261,7 @@ def _pressure_servo(plant: Plant, bandwidth_hz: float, zdot_hz: float):
     return A, B, C, D
 
 
-def _compose_force_law(plant: Plant, A1, B1, C1, D1, name: str, servo_hz: float = 25.0,
+def compose_force_law(plant: Plant, A1, B1, C1, D1, name: str, servo_hz: float = 25.0,
                        zdot_hz: float = 80.0) -> LinearController:
     """A force law ``y -> F*`` directly (force plant) or through the pressure servo (valve)."""
     if plant.actuator == "force":
@@ -314,7 +314,7 @@ def skyhook(plant: Plant, c: float | None = None, *, leak_hz: float = 0.3, servo
     B1 = np.array([[b, 0.0, 0.0, 0.0]])
     C1 = np.array([[-c * a]])
     D1 = np.array([[-c * b, 0.0, 0.0, 0.0]])
-    ctl = _compose_force_law(plant, A1, B1, C1, D1, "skyhook", servo_hz)
+    ctl = compose_force_law(plant, A1, B1, C1, D1, "skyhook", servo_hz)
     return ctl
 
 
@@ -366,7 +366,7 @@ def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: floa
     Dx = np.array([[0, 0, k_comp, 0]])
     C1 = Cx @ A1
     D1 = Cx @ B1 + Dx
-    return _compose_force_law(plant, A1, B1, C1, D1, "pid", servo_hz)
+    return compose_force_law(plant, A1, B1, C1, D1, "pid", servo_hz)
 
 
 # -------------------------------------------------------------------------------------------
@@ -425,7 +425,7 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
             qn[i] = q_frac
         if nm == "dP":
             qn[i] = q_p
-    S = _state_scaling(model)
+    S = state_scaling(model)
     Si = 1.0 / S
     As = model.A * Si[:, None] * S[None, :]
     Cs = C * S[None, :]
@@ -471,7 +471,7 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
     Q = q_v * np.outer(o["v0"], o["v0"]) + q_a * np.outer(o["a0"], o["a0"]) + q_z * np.outer(o["z"], o["z"])
     for k, wgt in (q_extra or {}).items():
         Q += wgt * np.outer(o[k], o[k])
-    Sc = _state_scaling(model)
+    Sc = state_scaling(model)
     su = _INPUT_SCALE.get(model.names[model.npx - 1], 1.0)
     As = model.A / Sc[:, None] * Sc[None, :]
     Bs = model.B / Sc[:, None] * su
@@ -500,7 +500,7 @@ _SCALE = {"z": 1e-3, "v0": 0.05, "vi": 0.05, "ua": 100.0, "dP": 1e4, "md": 1e-3,
 _INPUT_SCALE = {"ua": 100.0, "md": 1e-3}
 
 
-def _state_scaling(model: DesignModel) -> np.ndarray:
+def state_scaling(model: DesignModel) -> np.ndarray:
     """Diagonal scaling ``x = S x_s`` that brings the design states to order one."""
     su = _INPUT_SCALE.get(model.names[model.npx - 1], 1.0)
     out = []
@@ -584,8 +584,6 @@ class ObserverController(Controller):
         lim = self.plant.limit
         if self.plant.actuator != "valve":
             return -lim, lim
-        from ._plants import valve_capacity
-
         q_in, q_out = valve_capacity(self.plant, meas.p)
         return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
 
@@ -716,3 +714,8 @@ class LQR(ObserverController):
     def linear_system(self):
         """Estimator and gain as one discrete system (clipping ignored)."""
         return self.observer_system(self.K)
+
+
+# the former private names (kept for code written against them)
+_compose_force_law = compose_force_law
+_state_scaling = state_scaling

@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import schur, solve_sylvester
 
-from ._controllers import LinearController
-from ._plants import Plant, design_model
+from ._controllers import LinearController, compose_force_law
+from ._linear_loop import closed_loop_poles
+from ._plants import Plant, design_model, make_plant
 
 #: Default weights by actuator (see :func:`hinf`), rigid mount (the baseline set).
 HINF_WEIGHTS = {
@@ -96,8 +98,7 @@ def _residualise_fast(K, w_cut: float):
     -------
     control.StateSpace
     """
-    import control
-    from scipy.linalg import schur, solve_sylvester
+    import control  # heavy (about 1 s): only when an H-infinity controller is designed
 
     A, B, C, D = (np.asarray(x, float) for x in (K.A, K.B, K.C, K.D))
     T, Z, n_slow = schur(A, output="real", sort=lambda re, im: abs(complex(re, im)) < w_cut)
@@ -211,8 +212,6 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
         # design the force law for an ideal force actuator and realise it through the
         # pressure servo (hinfsyn rejects the valve's pressure integrator: plant poles and
         # zeros at s = 0); W3 rolls the loop off below the servo bandwidth
-        from ._plants import make_plant
-
         design_plant = make_plant("force", plant.mass_kg, plant.pressure_bar, params=plant.params)
     if not w["u_max"] > 0 or not math.isfinite(w["u_max"]):
         raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "
@@ -232,7 +231,6 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
         candidates = [w["eps"], w["eps"] / 2, w["eps"] / 4, 0.0]
     else:
         candidates = [0.0]
-    from ._evaluate import closed_loop_poles
 
     tried = []
     for eps in candidates:
@@ -307,9 +305,7 @@ def _synthesise(plant: Plant, design_plant: Plant, G, w: dict, eps: float, *, le
     C[0, 1:] = Ck[0]
     D = np.zeros((1, 4))
     D[0, 0] = -Dk[0, 0] * Ts
-    from ._controllers import _compose_force_law
-
-    ctl = _compose_force_law(plant, A, B, C, D, "hinf")
+    ctl = compose_force_law(plant, A, B, C, D, "hinf")
     ctl.gamma = gamma
     ctl.K_cont = K
     return ctl

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from ._controllers import ObserverController, lqr_gain
+from ._controllers import ObserverController, lqr_gain, state_scaling
 from ._plants import Plant, design_model
 
 NMPC_BAND = (1.0, 2000.0)
@@ -179,9 +179,7 @@ class NMPC(ObserverController):
         # decision variables scaled to order one (states by their typical magnitudes, the
         # command by the limit, the dynamics residuals by the state scale): the raw problem
         # mixes 1e-3 m with 1e4 Pa and took IPOPT past its iteration limit
-        from ._controllers import _state_scaling
-
-        sc = _state_scaling(model)
+        sc = state_scaling(model)
         self._sc = sc
         scd = ca.DM(sc)
         Xs = ca.SX.sym("X", nx, N + 1)

@@ -5,7 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 from ._controllers import LQR, Passive, pid, skyhook
+from ._hinf import hinf
+from ._mpc import LinearMPC
+from ._nmpc import NMPC
+from ._ocp import OpenLoopOCP
 from ._plants import Plant
+from ._rti import RTI
 
 #: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
 CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "rti", "ocp")
@@ -41,21 +46,11 @@ def make_controller(name: str, plant: Plant, **options: Any):
     if name == "lqr":
         return LQR(plant, **options)
     if name == "hinf":
-        from ._hinf import hinf
-
         return hinf(plant, **options)
     if name == "mpc":
-        from ._mpc import LinearMPC
-
         return LinearMPC(plant, **options)
     if name == "nmpc":
-        from ._nmpc import NMPC
-
         return NMPC(plant, **options)
     if name == "rti":
-        from ._rti import RTI
-
         return RTI(plant, **options)
-    from ._ocp import OpenLoopOCP
-
     return OpenLoopOCP(plant, **options)

@@ -20,8 +20,9 @@ import pandas as pd
 
 from .. import paperdata
 from ..params import ParameterSet
-from .simulations import (SUMMARY_COLUMNS, Study, _frame, _keys, _models, _row, _Timer, excite, load_params,
-                          run_summary, run_traces)
+from ._common import Timer, comparison_frame, comparison_row, run_keys
+from .table2 import table2_frame
+from .simulations import SUMMARY_COLUMNS, Study, excite, load_params, resolve_models, run_summary, run_traces
 
 __all__ = ["EXCITATIONS", "TABLE2_COLUMNS", "experiments", "table2", "case_label"]
 
@@ -70,10 +71,10 @@ def experiments(params: str | ParameterSet | None = None, *, models: Sequence[st
     """
     if excitation not in EXCITATIONS:
         raise ValueError(f"excitation: {excitation!r} is not allowed; allowed: {', '.join(EXCITATIONS)}")
-    models = _models(models)
+    models = resolve_models(models)
     base = load_params(params)
     paper = paperdata.experiments()
-    timer = _Timer()
+    timer = Timer()
     traces, rows, comp = [], [], []
     for _, case in paper.iterrows():
         f, mk, pb = float(case["freq_hz"]), float(case["mass_kg"]), float(case["pressure_bar"])
@@ -86,7 +87,7 @@ def experiments(params: str | ParameterSet | None = None, *, models: Sequence[st
             if j == 0:
                 tr, summ = timer(m, lambda: run_traces(p, f, model=m, duration=duration))
                 traces.append(tr.assign(freq_hz=f, mass_kg=mk, pressure_bar=pb, model=m))
-                row = {"freq_hz": f, **_keys(p, m, excitation), **summ}
+                row = {"freq_hz": f, **run_keys(p, m, excitation), **summ}
             else:
                 row = timer(m, lambda: run_summary(p, [f], model=m, duration=duration)).iloc[0].to_dict()
                 row["excitation"] = excitation
@@ -96,17 +97,17 @@ def experiments(params: str | ParameterSet | None = None, *, models: Sequence[st
                         "paper_t_pct": float(case["t_quoted_pct"])})
             rows.append(row)
             key = f"exp.{f:g}hz.{mk:g}kg.{pb:g}bar"
-            comp.append(_row(f"{key}.source", f"peak source velocity, {f:g} Hz, {case_label(mk, pb)}", "m/s",
+            comp.append(comparison_row(f"{key}.source", f"peak source velocity, {f:g} Hz, {case_label(mk, pb)}", "m/s",
                              row["paper_source_peak_m_s"], row["vi_peak_m_s"], m, case["figure"]))
-            comp.append(_row(f"{key}.platform", f"peak platform velocity, {f:g} Hz, {case_label(mk, pb)}", "m/s",
+            comp.append(comparison_row(f"{key}.platform", f"peak platform velocity, {f:g} Hz, {case_label(mk, pb)}", "m/s",
                              row["paper_platform_peak_m_s"], row["v0_peak_m_s"], m, case["figure"]))
-            comp.append(_row(f"{key}.t", f"T, {f:g} Hz, {case_label(mk, pb)}", "%",
+            comp.append(comparison_row(f"{key}.t", f"T, {f:g} Hz, {case_label(mk, pb)}", "%",
                              row["paper_t_pct"], row["T_pct"], m, "paper: the experimental T quoted beside Fig 14/15"))
     cols = SUMMARY_COLUMNS + ["case", "figure", "paper_source_peak_m_s", "paper_platform_peak_m_s", "paper_t_pct"]
     peaks = pd.DataFrame(rows)[cols]
     peaks["paper_peak_ratio_pct"] = 100.0 * peaks["paper_platform_peak_m_s"] / peaks["paper_source_peak_m_s"]
     return Study("experiments", {"traces": pd.concat(traces, ignore_index=True), "peaks": peaks, "paper": paper},
-                 _frame(comp), settings={"params": base.name, "excitation": excitation}, timings=timer.t)
+                 comparison_frame(comp), settings={"params": base.name, "excitation": excitation}, timings=timer.t)
 
 
 #: Columns of the regenerated Table 2 (issue 4, item 2).
@@ -129,6 +130,4 @@ def table2(params: str | ParameterSet | None = None, **kwargs: Any) -> pd.DataFr
     DataFrame
         :data:`TABLE2_COLUMNS`, the 11 rows in the paper's order.
     """
-    from .table2 import table2_frame
-
     return table2_frame(**kwargs) if params is None else table2_frame(params, **kwargs)

@@ -30,17 +30,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from .. import linear, paperdata, params as _params
 from ..params import ParameterSet
+from ._common import Timer as _Timer, comparison_frame as _frame, comparison_row as _row, run_keys as _keys
 
 __all__ = ["Study", "MODELS", "EXCITATIONS", "EPS2_GRID", "DEFAULT_SET", "available_models", "load_params",
            "excite", "run_summary", "run_traces", "sim1", "sim2", "sim3", "crossing_from_scan",
-           "paper_settings"]
+           "paper_settings", "resolve_models"]
 
 #: Models a study can run, in the order the figures draw them.
 MODELS = ("nonlinear", "linear")
@@ -204,11 +205,6 @@ def _source_peak(p: ParameterSet, freq_hz: np.ndarray) -> np.ndarray:
     return np.full_like(f, ex.peak_velocity)
 
 
-def _keys(p: ParameterSet, model: str, excitation: str) -> dict[str, Any]:
-    return {"mass_kg": p.rig.payload, "pressure_bar": p.gas.pressure_abs / 1e5, "eps2": p.geometry.eps2,
-            "model": model, "excitation": excitation}
-
-
 def _excitation_name(p: ParameterSet) -> str:
     return "amplitude" if p.excitation.amplitude > 0 else "peak_velocity"
 
@@ -350,7 +346,18 @@ def _skey(summ: Mapping[str, Any], stem: str) -> str:
     return c
 
 
-def _models(models: Sequence[str] | None) -> list[str]:
+def resolve_models(models: Sequence[str] | None) -> list[str]:
+    """The models to run: all available ones (None) or the given ones, checked.
+
+    Parameters
+    ----------
+    models : sequence of str or None
+        Keys of :data:`MODELS`.
+
+    Returns
+    -------
+    list of str
+    """
     av = available_models()
     if models is None:
         return list(av)
@@ -361,31 +368,6 @@ def _models(models: Sequence[str] | None) -> list[str]:
     if missing:
         raise ValueError(f"models: {missing[0]!r} is not available (pneustudy.simulate does not import)")
     return list(models)
-
-
-def _row(key: str, quantity: str, unit: str, paper: float, ours: float, model: str, note: str = "") -> dict:
-    return {"key": key, "quantity": quantity, "unit": unit, "paper": float(paper), "ours": float(ours),
-            "difference": float(ours) - float(paper),
-            "ratio": float(ours) / float(paper) if paper else math.nan, "model": model, "note": note}
-
-
-def _frame(rows: list[dict]) -> pd.DataFrame:
-    return pd.DataFrame(rows, columns=["key", "quantity", "unit", "paper", "ours", "difference", "ratio",
-                                       "model", "note"])
-
-
-class _Timer:
-    def __init__(self) -> None:
-        import time
-
-        self._time = time.perf_counter
-        self.t = {}
-
-    def __call__(self, name: str, fn: Callable[[], Any]) -> Any:
-        t0 = self._time()
-        out = fn()
-        self.t[name] = self.t.get(name, 0.0) + self._time() - t0
-        return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -422,7 +404,7 @@ def sim1(params: str | ParameterSet | None = None, *, eps2: Sequence[float] = EP
         ``sim1.eps2_best_velocity``, ``sim1.eps2_best_t``.
     """
     s = paper_settings("sim1")
-    models = _models(models)
+    models = resolve_models(models)
     trace_model = trace_model or models[0]
     base = excite(load_params(params), excitation)
     timer = _Timer()
@@ -520,7 +502,7 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
         ``sim2.stable_velocity``, ``sim2.t_20hz``, ``sim2.no_effect_freq``.
     """
     s = paper_settings("sim2")
-    models = _models(models)
+    models = resolve_models(models)
     base = excite(load_params(params), excitation)
     p = base.operating_point(mass_kg=s["payload"], pressure_bar=s["pressure"] / 1e5, eps2=s["eps2"])
     if scan_freq_hz is None:
@@ -604,7 +586,7 @@ def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
     """
     s = paper_settings("sim3")
     model = model or available_models()[0]
-    _models([model])
+    resolve_models([model])
     base = excite(load_params(params), excitation).operating_point(eps2=s["eps2"])
     freqs = _grid(s, "freq")
     masses = _grid(s, "mass")

@@ -1,0 +1,108 @@
+"""The linear closed loop: a plant's linear design model with a linear controller (private module).
+
+:func:`linear_loop` builds the discrete closed loop of the linearised plant (truth filter,
+delay) and a controller's ``linear_system()``; :func:`closed_loop_poles` and
+:func:`linear_transmissibility` analyse it. Controller design (H-infinity's verification)
+uses these; the nonlinear evaluation is :mod:`pneustudy.active._evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from .._validate import check_array
+from ._plants import Plant, design_model
+
+
+def linear_loop(plant: Plant, controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Discrete closed loop of the linearised plant (truth filter, delay) and a linear controller.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+        Must provide ``linear_system()`` (all built-in causal controllers do; MPC gives its
+        unconstrained law, NMPC a finite-difference linearisation).
+
+    Returns
+    -------
+    A : numpy.ndarray
+        Closed-loop state matrix (its eigenvalues are the closed-loop poles).
+    G : numpy.ndarray
+        Input column of the bogie acceleration (zero-order hold).
+    c_v0, c_vi : numpy.ndarray
+        Output rows of the platform and the bogie velocity.
+    """
+    if plant.sensors.delay_steps not in (0, 1):
+        raise ValueError("plant: the linear loop supports delay_steps 0 or 1")
+    sysc = getattr(controller, "linear_system", None)
+    lin = sysc() if callable(sysc) else None
+    if lin is None:
+        raise ValueError(f"controller: {getattr(controller, 'name', controller)!r} has no linear_system()")
+    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(mat, float)) for mat in lin)
+    nc = Ac.shape[0] if Ac.size else 0
+    Bc = Bc.reshape(nc, 4)
+    Cc = Cc.reshape(1, nc)
+    Dc = Dc.reshape(1, 4)
+    m = design_model(plant, order=plant.truth_order, band=plant.truth_band, leak_hz=1e-3)
+    npl = m.nx  # plant states incl. vi and uprev
+    Cy = np.vstack([m.out["a0"], np.zeros(npl), m.out["z"], m.out["p"]])
+    Dy = np.array([0.0, 1.0, 0.0, 0.0])  # the ai measurement
+    n = npl + nc
+    A = np.zeros((n, n))
+    G = np.zeros(n)
+    # u = Cc xc + Dc (Cy x + Dy ai)
+    Ku = np.hstack([Dc @ Cy, Cc])[0]
+    ku_ai = float((Dc @ Dy)[0])
+    A[:npl, :npl] = m.A
+    A[:npl] += np.outer(m.B[:, 0], Ku)
+    G[:npl] = m.G[:, 0] + m.B[:, 0] * ku_ai
+    if nc:
+        A[npl:, :npl] = Bc @ Cy
+        A[npl:, npl:] = Ac
+        G[npl:] = Bc @ Dy
+    c_v0 = np.zeros(n)
+    c_vi = np.zeros(n)
+    c_v0[:npl] = m.out["v0"]
+    c_vi[:npl] = m.out["vi"]
+    return A, G, c_v0, c_vi
+
+
+def closed_loop_poles(plant: Plant, controller: Any) -> np.ndarray:
+    """Eigenvalues (z-plane) of the linear closed loop; stable iff all ``|p| < 1``.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+    """
+    A = linear_loop(plant, controller)[0]
+    return np.linalg.eigvals(A)
+
+
+def linear_transmissibility(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float) -> np.ndarray:
+    """``|T|`` of the linear closed loop (ratio): ``|H_v0 / H_vi|`` at ``z = exp(j w Ts)``.
+
+    ``H_v0`` and ``H_vi`` are the discrete responses of the platform and the bogie velocity to
+    the bogie acceleration (zero-order hold). Use it to tune; :func:`evaluate` verifies on
+    the nonlinear plant.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+    freqs_hz : array_like
+    """
+    f = check_array("freqs_hz", freqs_hz, positive=True)
+    A, G, c0, ci = linear_loop(plant, controller)
+    n = A.shape[0]
+    out = np.empty(len(f))
+    I = np.eye(n)
+    for i, fi in enumerate(f):
+        zz = np.exp(1j * 2 * math.pi * fi * plant.Ts)
+        x = np.linalg.solve(zz * I - A, G)
+        out[i] = abs((c0 @ x) / (ci @ x))
+    return out
