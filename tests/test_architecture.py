@@ -29,6 +29,8 @@ def test_one_default_parameter_set_everywhere():
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     seen = 0
     for name, p in sub.choices.items():
+        if name == "chapter":  # --set overrides the set each chapter names for itself (no default)
+            continue
         for action in p._actions:
             if action.dest == "set":
                 assert action.default == params.DEFAULT_SET, name
