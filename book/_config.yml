@@ -46,7 +46,8 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     mathjax_path: mathjax/tex-chtml.js
-    html_static_path: ["_mathjax_static"]  # copied to _static/; not book/_static, whose every .js Jupyter Book loads on each page
+    html_static_path: ["_mathjax_static", "_css"]  # copied to _static/; not book/_static, whose every .js Jupyter Book loads on each page
+    html_css_files: ["pneustudy.css"]
     html_theme_options:
       use_download_button: false
       use_repository_button: false

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
+import json
+import os
+import re
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -186,8 +190,13 @@ def test_browser_has_no_network(tmp_path):
     cdn = page('<span class="math notranslate nohighlight">\\(x\\)</span>',
                '<script src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>')
     html = write_site(tmp_path, {"cdn.html": cdn})
-    dom, _ = cb.run_chromium(CHROMIUM, html / "cdn.html", tmp_path / "cdn.png", budget_ms=3000)
+    b = cb.Browser(CHROMIUM)
+    try:
+        dom, measured, _ = b.open((html / "cdn.html").as_uri(), tmp_path / "cdn.png", timeout=60)
+    finally:
+        b.close()
     assert any("not rendered" in p for p in cb.dom_check(dom))
+    assert (tmp_path / "cdn.png").stat().st_size > 500
 
 
 def test_chromium_lookup_honours_env(monkeypatch, tmp_path):
@@ -197,3 +206,242 @@ def test_chromium_lookup_honours_env(monkeypatch, tmp_path):
     monkeypatch.setenv("CHROMIUM", str(fake))
     assert cb.find_chromium() == str(fake)
     assert shutil.which("definitely-not-a-browser") is None
+
+
+# ------------------------------------------------------------------ a real built page, mutated
+FIXTURE_PAGE = '''---
+jupytext:
+  text_representation:
+    extension: .md
+    format_name: myst
+kernelspec:
+  display_name: Python 3
+  language: python
+  name: python3
+---
+
+# Fixture page
+
+Prose with math $x^2 + 1$.
+
+```{code-cell} ipython3
+import matplotlib.pyplot as plt
+fig, ax = plt.subplots(figsize=(3, 2))
+ax.plot([0, 1], [0, 1])
+ax.set(xlabel="x (m)", ylabel="y (m)");
+```
+
+```{code-cell} ipython3
+from IPython.display import Markdown, display
+display(Markdown("The ratio $T$ is 5 %."))
+```
+
+```{code-cell} ipython3
+import pandas as pd
+pd.DataFrame({"a (mm)": [1.0, 2.0], "b (bar)": [1.2, 2.0]})
+```
+'''
+
+FIXTURE_CONFIG = """title: check-book fixture
+execute:
+  execute_notebooks: force
+  allow_errors: false
+parse:
+  myst_enable_extensions: [dollarmath]
+html:
+  use_issues_button: false
+sphinx:
+  config:
+    nb_render_markdown_format: myst
+    mathjax_path: mathjax/tex-chtml.js
+    html_static_path: ["_mathjax_static"]
+"""
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """A one-page Jupyter Book built like the real one (figure, computed math, a table): ~10 s."""
+    jb = Path(sys.executable).parent / "jupyter-book"
+    if not jb.is_file():
+        pytest.skip("jupyter-book is not installed in this environment")
+    from pneustudy import _mathjax
+
+    src = tmp_path_factory.mktemp("fixture-book")
+    (src / "_config.yml").write_text(FIXTURE_CONFIG)
+    (src / "_toc.yml").write_text("format: jb-book\nroot: page\n")
+    (src / "page.md").write_text(FIXTURE_PAGE)
+    _mathjax.install(src / "_mathjax_static" / "mathjax")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}  # the kernel draws inline
+    r = subprocess.run([str(jb), "build", "-W", "-q", str(src)], env=env, capture_output=True, text=True,
+                       timeout=240)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return src / "_build"
+
+
+def mutated(built: Path, tmp_path: Path, edit_html=None, edit_nb=None) -> Path:
+    """Copy of the built site with page.html (and its notebook) edited; returns the html folder."""
+    dst = tmp_path / "_build"
+    shutil.copytree(built / "html", dst / "html")
+    shutil.copytree(built / "jupyter_execute", dst / "jupyter_execute")
+    if edit_html:
+        f = dst / "html" / "page.html"
+        f.write_text(edit_html(f.read_text(encoding="utf-8")), encoding="utf-8")
+    if edit_nb:
+        f = dst / "jupyter_execute" / "page.ipynb"
+        nb = json.loads(f.read_text(encoding="utf-8"))
+        edit_nb(nb)
+        f.write_text(json.dumps(nb), encoding="utf-8")
+    return dst / "html"
+
+
+def static(html: Path) -> list[str]:
+    return cb.static_check(html / "page.html", html_dir=html)[0]
+
+
+def test_fixture_page_passes(built):
+    html = built / "html"
+    assert static(html) == []
+    nb = json.loads((built / "jupyter_execute" / "page.ipynb").read_text())
+    assert any("image/png" in o.get("data", {}) for c in nb["cells"] for o in c.get("outputs", []))
+
+
+def test_blank_figure_fails(built, tmp_path):
+    """The figure cell's image gone from the page (as with MPLBACKEND=Agg) or from the notebook."""
+    no_img = lambda h: re.sub(r"<img [^>]*_images/[^>]*>", "", h, count=1)  # noqa: E731
+    html = mutated(built, tmp_path / "a", edit_html=no_img)
+    probs = static(html)
+    assert any("figure missing: code cell 1" in p and "shows no image" in p for p in probs), probs
+    assert any("1 image output(s) in page.ipynb, the page shows 0" in p for p in probs), probs
+
+    def no_png(nb):
+        for c in nb["cells"]:
+            c["outputs"] = [o for o in c.get("outputs", []) if "image/png" not in o.get("data", {})]
+
+    html = mutated(built, tmp_path / "b", edit_html=no_img, edit_nb=no_png)
+    assert any("produced no image when executed" in p for p in static(html)), static(html)
+
+
+def test_raw_tex_fails(built, tmp_path):
+    """The computed paragraph's math left as CommonMark text: '$T$' on the page."""
+    def raw(h):
+        return re.sub(r'<span class="math notranslate nohighlight">\\\(T\\\)</span>', "$T$", h)
+
+    html = mutated(built, tmp_path, edit_html=raw)
+    assert "$T$" in (html / "page.html").read_text()
+    assert any(p.startswith("raw TeX left in the prose") and "$T$" in p for p in static(html)), static(html)
+    frac = mutated(built, tmp_path / "f", edit_html=lambda h: h.replace("Prose with math", "Prose with \\frac{a}{b} math"))
+    assert any("raw TeX" in p for p in static(frac))
+
+
+def test_machine_path_fails(built, tmp_path):
+    def add_path(h):
+        return h.replace("Prose with math", "Data in /tmp/pytest-of-u/data/paper and PosixPath('/home/u/x') math")
+
+    probs = static(mutated(built, tmp_path, edit_html=add_path))
+    assert any(p.startswith("machine path shown") and "/tmp/pytest-of-u/data/paper" in p for p in probs), probs
+    root = str(cb.ROOT)
+    probs = static(mutated(built, tmp_path / "r", edit_html=lambda h: h.replace("Prose with", f"Built in {root}/book")))
+    assert any(p.startswith("machine path shown") for p in probs), probs
+
+
+def test_python_repr_fails(built, tmp_path):
+    for i, dump in enumerate(["a    True\nb    False\ndtype: bool", "{'freq_hz': 3.0, 'mass_kg': 10.0}",
+                              "&lt;pneustudy.params.Params object at 0x7f3a2c&gt;", "chapter computation time: 4.2 s",
+                              "100%|##########| 11/11 [00:03&lt;00:00,  3.1it/s]", "EXIT: Optimal Solution Found."]):
+        def add(h, dump=dump):
+            return h.replace("<pre><span></span>The ratio", f"<pre><span></span>{dump}\nThe ratio", 1) \
+                if "<pre><span></span>The ratio" in h else \
+                h.replace('<div class="cell_output docutils container">',
+                          f'<div class="cell_output docutils container"><div class="output stream"><pre>{dump}</pre></div>', 1)
+
+        probs = static(mutated(built, tmp_path / str(i), edit_html=add))
+        assert any(p.startswith("output cell shows") for p in probs), (dump, probs)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium binary (make check-book installs it as root)")
+@pytest.mark.timeout(240)
+def test_browser_on_mutated_pages(built, tmp_path, capsys):
+    """The browser passes the built page and fails a cut table, a wrapped label, raw TeX, a broken image."""
+    wide = "<tr>" + "".join(f"<th>column number {i} (unit)</th>" for i in range(30)) + "</tr>"
+    label = "<tr><th>" + " ".join(["a very long row label"] * 12) + "</th><td>1</td><td>2</td><td>3</td>" * 6 + "</tr>"
+
+    def widen(h):
+        return h.replace("<thead>", "<thead>" + wide, 1)
+
+    def wrap(h):
+        return h.replace("<tbody>", "<tbody>" + label, 1)
+
+    def tex(h):
+        return re.sub(r'<span class="math notranslate nohighlight">\\\(T\\\)</span>', "$T$", h)
+
+    def broken(h):
+        return re.sub(r'(<img [^>]*src=")_images/[^"]*(")', r"\1_images/not-a-png.png\2", h, count=1)
+
+    def long(h):
+        return h.replace("<p>Prose with math", "".join(f"<p>Paragraph {i}.</p>" for i in range(150)) + "<p>Prose with math", 1)
+
+    results = {}
+    for name, edit in [("good", long), ("wide", widen), ("wrap", wrap), ("tex", tex), ("broken", broken)]:
+        html = mutated(built, tmp_path / name, edit_html=edit)
+        if name == "broken":
+            (html / "_images" / "not-a-png.png").write_bytes(b"not an image")
+        shots = tmp_path / name / "shots"
+        rc = cb.main([str(html), "--screenshots", str(shots), "--toc", str(tmp_path / "none.yml"), "--jobs", "1"])
+        out, err = capsys.readouterr()
+        results[name] = (rc, out + err)
+        if name == "good":
+            assert rc == 0, out + err
+            shot = shots / "page.png"
+            assert shot.is_file() and shot.stat().st_size > 5000
+            import struct
+            w, h = struct.unpack(">II", shot.read_bytes()[16:24])
+            assert w == cb.WIDTH and h > 1600 + 150 * 20, (w, h)  # the whole page, not the window
+    assert results["wide"][0] == 1 and "table cut off at the right edge" in results["wide"][1], results["wide"][1]
+    assert "columns hidden" in results["wide"][1]
+    assert results["wrap"][0] == 1 and "table cell wrapped over" in results["wrap"][1], results["wrap"][1]
+    assert results["tex"][0] == 1 and "raw TeX left in the prose" in results["tex"][1], results["tex"][1]
+    assert results["broken"][0] == 1 and "does not load in the browser" in results["broken"][1], results["broken"][1]
+
+
+def test_a_page_that_times_out_is_retried_once(tmp_path, monkeypatch):
+    html = write_site(tmp_path, {"p.html": page("<p>fine</p>")})
+    calls = []
+
+    class FakeBrowser:
+        def __init__(self, chromium):
+            pass
+
+        def alive(self):
+            return True
+
+        def close(self):
+            pass
+
+        def open(self, url, shot, timeout=30.0):
+            calls.append(url)
+            if len(calls) == 1 or fail_always:
+                raise TimeoutError("the page did not finish loading within 30 s")
+            shot.write_bytes(PNG)
+            return page("<p>fine</p>"), {"height": 100}, []
+
+    monkeypatch.setattr(cb, "Browser", FakeBrowser)
+    fail_always = False
+    pool = cb.BrowserPool("chromium")
+    res = cb.check_page(html, html / "p.html", tmp_path, pool)
+    assert res.problems == [] and len(calls) == 2 and any("retry" in n for n in res.notes)
+    fail_always = True
+    calls.clear()
+    res = cb.check_page(html, html / "p.html", tmp_path, pool)
+    assert len(calls) == 2 and res.problems == ["browser: the page did not finish loading within 30 s (after a retry)"]
+
+
+def test_known_problems_are_reported_not_failed(tmp_path, capsys):
+    html = write_site(tmp_path, {"broken.html": BROKEN, "good.html": page("<p>fine</p>")})
+    known = tmp_path / "known.txt"
+    known.write_text("# comment\nbroken.html: missing image  # owned elsewhere\ngood.html: table cut off\n")
+    assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 0
+    out = capsys.readouterr().out
+    assert "~ known: missing image: _images/missing.png" in out
+    assert "known problem no longer found, delete it from known.txt: good.html: table cut off" in out
+    known.write_text("broken.html: math\n")
+    assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 1

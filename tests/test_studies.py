@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from pneustudy import paperdata, plotting
@@ -284,13 +285,46 @@ def test_every_figure_has_labelled_axes_with_units(s1, s2, s3, ex):
             plotting.fig11_traces(s2["traces"]), plotting.fig12_frequency(s2["scan"]),
             plotting.fig13_grid(s3["grid"], marks=s3["marks"], t100_pct=11.5),
             plotting.fig_experiment_traces(ex["traces"], 40.0, paper=ex["paper"]),
-            plotting.fig_experiment_traces(ex["traces"], 100.0), plotting.parity(t2)]
+            plotting.fig_experiment_traces(ex["traces"], 100.0), plotting.parity(t2),
+            plotting.paper_vs_ours(s2.comparison), plotting.paper_vs_ours(ex.comparison),
+            plotting.residual_heatmap(pd.DataFrame({"a": [10.0, -30.0], "b": [150.0, 5.0]},
+                                                   index=["40 Hz 10 kg 1.2 bar", "3 Hz 10 kg 1.2 bar"]))]
     try:
         for f in figs:
             assert plotting.unlabelled_axes(f) == []
     finally:
         for f in figs:
             plt.close(f)
+
+
+def test_fig11_shares_one_axis_and_magnifies_a_small_platform(s2):
+    """Source and platform on one scale per panel (no twin axes that make them look alike)."""
+    import matplotlib.pyplot as plt
+
+    fig = plotting.fig11_traces(s2["traces"])
+    try:
+        panels = [ax for ax in fig.axes if ax.get_visible()]
+        assert len(panels) == len(set(s2["traces"]["freq_hz"]))
+        for ax in panels:
+            labels = [ln.get_label() for ln in ax.get_lines()]
+            src = next(ln for ln in ax.get_lines() if ln.get_label() == "source")
+            plat = [ln for ln in ax.get_lines() if ln.get_label().startswith("platform, ")]
+            ratio = max(np.abs(ln.get_ydata()).max() for ln in plat) / np.abs(src.get_ydata()).max()
+            assert any(lab.startswith("platform x ") for lab in labels) == (ratio < 0.08), (labels, ratio)
+    finally:
+        plt.close(fig)
+
+
+def test_paper_vs_ours_has_one_row_per_quantity(s2):
+    import matplotlib.pyplot as plt
+
+    fig = plotting.paper_vs_ours(s2.comparison)
+    try:
+        ax = fig.axes[0]
+        ok = s2.comparison[(s2.comparison["ours"] / s2.comparison["paper"]) > 0]
+        assert len(ax.get_yticks()) == ok["quantity"].nunique()
+    finally:
+        plt.close(fig)
 
 
 def test_unlabelled_axes_catches_a_missing_unit():

@@ -1,23 +1,38 @@
-"""Check the built book in a real browser: every chapter opened in headless Chromium.
+"""Check the built book as its reader sees it: every page opened in headless Chromium.
 
 Usage::
 
     python tools/check_book.py [HTML_DIR] [--screenshots DIR] [--jobs N] [--install] [--if-possible]
 
 ``HTML_DIR`` is the built site (default ``book/_build/html``; a ``--path-output`` folder of
-``jupyter-book build`` is accepted too). For every page built from the table of contents
-(``genindex``, ``search`` and ``py-modindex`` are skipped) it
+``jupyter-book build`` is accepted too). Every page built from the table of contents
+(``genindex``, ``search`` and ``py-modindex`` are skipped) fails when
 
-* checks in Python, from the HTML file, that every ``<img src>`` exists on disk relative to
-  the page (a remote image counts as missing: the book must work offline), that the MathJax
-  script is a local file, and that no output cell holds a Python traceback (myst-nb's
-  ``output traceback`` block, ``Traceback (most recent call last)``, or an ``...Error:``
-  line on stderr);
-* opens the page in headless Chromium with the network off (every host name resolves to
-  nothing), lets MathJax run (``--virtual-time-budget``), saves a 1280x1600 screenshot
-  under ``DIR`` (default ``<HTML_DIR>/../screenshots``, i.e. ``book/_build/screenshots``) and
-  inspects the rendered DOM: a MathJax error (``mjx-merror``, "Math input error") or a
-  math element that MathJax did not render (raw TeX left) fails the page.
+* **a figure is missing**: an ``<img>`` whose file does not exist (a remote image counts as
+  missing: the book must work offline) or that the browser cannot decode; a code cell whose
+  executed notebook (``<HTML_DIR>/../jupyter_execute/PAGE.ipynb``) holds an image output
+  that the page does not show; a code cell that calls ``plotting.*`` or ``plt.*`` and
+  produced no image at all (the signature of ``MPLBACKEND=Agg`` in the kernel);
+* **raw TeX is left in the prose**: a MathJax error, a math element MathJax did not render,
+  or ``$...$``, ``$$``, ``\\(``, ``\\frac``, ``\\varepsilon`` ... in the rendered text
+  outside code;
+* **a machine path is shown**: ``/tmp/``, ``/home/``, ``/root/``, ``/work/``, ``/Users/``,
+  ``/mnt/`` or the folder the book was built in, in the text or a link of any page (the API
+  pages included);
+* **a table is cut off**: wider than the column that holds it (its right-hand columns are
+  hidden behind a scroll bar or run past the text), or a cell wrapped over more than
+  four lines;
+* **an output cell shows a dump**: a Python repr (``dtype: bool``, a printed ``{'...': ...}``
+  dict, ``<... object at 0x...>``), a timing line ("computation time"), a solver log or a
+  progress bar; or a Python traceback / an ``...Error:`` line on stderr.
+
+The static part reads the HTML file (and the executed notebook); the browser part opens the
+page with the network off (every host name resolves to nothing) in one headless Chromium per
+job, driven over the DevTools protocol (``--remote-debugging-pipe``): it waits for the load
+event, for MathJax's typesetting and for every image, measures the layout at 1280 px, and
+saves a screenshot of the **whole** page under ``DIR`` (default ``<HTML_DIR>/../screenshots``).
+A page that does not finish within ``--page-timeout`` seconds is retried once in a fresh tab
+(a fresh browser if it died); only a second timeout fails it.
 
 Chromium: ``--chromium PATH``, else ``$CHROMIUM``, else ``chromium``/``chromium-browser``/
 ``google-chrome`` on ``PATH``. With ``--install`` a missing Chromium is installed with
@@ -30,12 +45,17 @@ or no browser.
 from __future__ import annotations
 
 import argparse
+import base64
+import fcntl
+import json
 import os
+import queue
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -49,13 +69,47 @@ CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrom
 CHROMIUM_FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--disable-extensions", "--hide-scrollbars", "--mute-audio",
+    "--disable-extensions", "--hide-scrollbars", "--mute-audio", "--disable-dev-shm-usage",
+    "--allow-file-access-from-files",
     # network off: every host name fails to resolve, so a page that needs the internet breaks
     "--host-resolver-rules=MAP * ~NOTFOUND",
 ]
+#: Width of the browser window (px): a laptop screen, the width the book is read at.
+WIDTH = 1280
+#: Tallest screenshot taken (px); longer pages are cut there (and say so).
+MAX_SHOT_PX = 60000
+
 TRACEBACK_RE = re.compile(r"Traceback \(most recent call last\)")
 ERROR_LINE_RE = re.compile(r"^\s*([A-Za-z_][\w.]*(Error|Exception)|KeyboardInterrupt)\b(:|$)", re.M)
-RAW_TEX_RE = re.compile(r"(\$\$|\\\(|\\\[|\\begin\{)")
+#: A code cell that makes a figure.
+FIG_CALL_RE = re.compile(r"(?<![\w.])(plotting|plt)\.[A-Za-z_]\w*\s*\(")
+#: Image MIME types of notebook outputs.
+IMAGE_MIME = ("image/png", "image/svg+xml", "image/jpeg", "image/gif")
+_TEX_WORDS = ("frac|dfrac|tfrac|sqrt|varepsilon|epsilon|alpha|beta|gamma|Gamma|delta|Delta|zeta|eta|"
+              "theta|lambda|mu|nu|xi|pi|rho|sigma|tau|phi|varphi|chi|psi|omega|Omega|text|mathrm|mathbf|"
+              "mathcal|operatorname|left|right|cdot|times|approx|leq?|geq?|neq|infty|partial|dot|ddot|"
+              "hat|bar|tilde|sum|int|ln|log|exp|quad|qquad|begin|end|textrm|tfrac")
+#: Raw TeX left in rendered prose: display/inline delimiters, a TeX command, a $...$ pair.
+RAW_TEX_RE = re.compile(
+    r"\$\$|\\\(|\\\[|\\(?:" + _TEX_WORDS + r")(?![A-Za-z])"
+    r"|(?<![\w$\\])\$(?=[^\s$])[^$\n]{1,200}?(?<=[^\s$\\])\$(?![\w$])")
+#: A path of the machine the book was built on.
+PATH_RE = re.compile(r"(?<![\w.~/-])/(?:tmp|home|root|work|Users|mnt|private/var|var/folders)/[^\s\"'<>]*")
+#: Dumps in output cells: Python reprs, timing lines, solver logs, progress bars.
+DUMP_PATTERNS = [
+    (re.compile(r"\bdtype: \w+"), "a pandas Series repr"),
+    (re.compile(r"<[\w.]+ object at 0x[0-9a-fA-F]+>"), "an object repr"),
+    (re.compile(r"\{\s*(?:'[^'\n]{1,80}'|\"[^\"\n]{1,80}\"|\d+(?:\.\d+)?)\s*:\s*[^\n]"), "a printed dict"),
+    (re.compile(r"\b(?:computation|compute|wall[- ]clock|elapsed|run)[ -]?time\b|\btimings? \(s\)", re.I),
+     "a timing line"),
+    (re.compile(r"This is Ipopt|EXIT: (?:Optimal|Solved|Maximum)|Number of Iterations\.{3}|iter\s+objective\s+inf_pr"),
+     "a solver log"),
+    (re.compile(r"\d+%\|[^|\n]{0,100}\||\d+(?:\.\d+)?\s?it/s\]"), "a progress bar"),
+]
+#: Most lines a table cell may wrap over.
+MAX_CELL_LINES = 4
+#: Problems the book is known to have, one ``PAGE: problem prefix`` a line (see the file).
+KNOWN_FILE = Path(__file__).with_name("check_book_known.txt")
 
 
 @dataclass
@@ -69,7 +123,7 @@ class PageResult:
     seconds: float = 0.0
 
 
-# --------------------------------------------------------------------------- static checks
+# --------------------------------------------------------------------------- helpers
 def _soup(html: str):
     from bs4 import BeautifulSoup
 
@@ -91,8 +145,159 @@ def _local_target(page: Path, src: str) -> Path | None:
     return (page.parent / unquote(parts.path)).resolve()
 
 
-def static_check(page: Path, html: str | None = None) -> tuple[list[str], list[str]]:
-    """Problems and notes found in the built HTML of ``page`` without a browser."""
+def _short(text: str, m: re.Match, before: int = 30, after: int = 50) -> str:
+    s = text[max(0, m.start() - before):m.end() + after]
+    return " ".join(s.split())
+
+
+def _body(soup):
+    return soup.select_one("article, main, [role=main]") or soup
+
+
+def _prose_text(soup, drop_math: bool) -> str:
+    """Rendered text of the page's article without code, scripts and rendered math."""
+    body = _body(soup)
+    sel = ("pre, code, kbd, samp, script, style, .highlight, mjx-container, mjx-assistive-mml, .MathJax, "
+           ".onlyprint, [data-check-hidden]")
+    if drop_math:
+        sel += ", .math"
+    for tag in body.select(sel):
+        tag.decompose()
+    return body.get_text(" ")
+
+
+def raw_tex_problems(soup, drop_math: bool) -> list[str]:
+    """Raw TeX in the page's prose (``soup`` is modified)."""
+    text = _prose_text(soup, drop_math)
+    hits = list(RAW_TEX_RE.finditer(text))
+    if not hits:
+        return []
+    return [f"raw TeX left in the prose ({len(hits)} place(s)): {_short(text, hits[0])!r}"]
+
+
+def machine_path_problems(soup, roots: list[str]) -> list[str]:
+    """Paths of the build machine in the page's text or links."""
+    for tag in soup.select("script, style, [data-check-hidden]"):
+        tag.decompose()
+    text = soup.get_text(" ")
+    found = [m.group(0) for m in PATH_RE.finditer(text)]
+    found += [r for r in roots if r and r in text and not any(r in f for f in found)]
+    for tag in soup.find_all(["img", "a", "link", "source", "iframe"]):
+        for attr in ("src", "href"):
+            v = (tag.get(attr) or "").strip()
+            if v.startswith("file:") or PATH_RE.match(v) or any(r and v.startswith(r) for r in roots):
+                found.append(v)
+    if not found:
+        return []
+    uniq = sorted(set(found), key=found.index)
+    return [f"machine path shown in the page ({len(found)} place(s)): {', '.join(repr(f[:80]) for f in uniq[:3])}"]
+
+
+def dump_problems(soup) -> list[str]:
+    """Reprs, timing lines, solver logs and progress bars in output cells."""
+    problems = []
+    for out in soup.select(".cell_output"):
+        text = out.get_text("\n")
+        for rx, what in DUMP_PATTERNS:
+            m = rx.search(text)
+            if m:
+                problems.append(f"output cell shows {what}: {_short(text, m, 20, 40)!r}")
+    return sorted(set(problems), key=problems.index)
+
+
+# --------------------------------------------------------------------------- figures
+def notebook_for(html_dir: Path, page: Path) -> Path | None:
+    """Executed notebook of ``page`` (``<html>/../jupyter_execute/REL.ipynb``), if any."""
+    rel = page.relative_to(html_dir).with_suffix(".ipynb")
+    nb = html_dir.parent / "jupyter_execute" / rel
+    return nb if nb.is_file() else None
+
+
+def _executed(nb_path: Path) -> dict:
+    """The executed notebook of a page.
+
+    ``jupyter_execute/PAGE.ipynb`` holds the outputs when the book was executed in this build;
+    when the build took the notebook from the Jupyter cache (``execute_notebooks: cache``) that
+    file has no outputs, and the executed notebook is looked up in ``_build/.jupyter_cache``.
+    """
+    nb = json.loads(nb_path.read_text(encoding="utf-8"))
+    if any(c.get("outputs") for c in nb.get("cells", [])):
+        return nb
+    cache_dir = nb_path.parent.parent / ".jupyter_cache"
+    if not cache_dir.is_dir():
+        return nb
+    try:
+        import nbformat
+        from jupyter_cache import get_cache
+    except ImportError:  # pragma: no cover - both come with jupyter-book
+        return nb
+    try:
+        cache = get_cache(str(cache_dir))
+        rec = cache.match_cache_notebook(nbformat.reads(json.dumps(nb), as_version=4))
+        return json.loads(nbformat.writes(cache.get_cache_bundle(rec.pk).nb))
+    except Exception:  # noqa: BLE001 - not in the cache: compare with what there is
+        return nb
+
+
+def _nb_cells(nb_path: Path) -> list[dict]:
+    nb = _executed(nb_path)
+    cells = []
+    for c in nb.get("cells", []):
+        if c.get("cell_type") != "code":
+            continue
+        tags = set(c.get("metadata", {}).get("tags", []))
+        if "remove-cell" in tags:
+            continue
+        src = c.get("source", "")
+        src = "".join(src) if isinstance(src, list) else src
+        images = sum(1 for o in c.get("outputs", []) if any(m in o.get("data", {}) for m in IMAGE_MIME))
+        cells.append({"source": src, "images": images, "hide_output": "remove-output" in tags})
+    return cells
+
+
+def _first_line(src: str) -> str:
+    return next((ln.strip() for ln in src.splitlines() if FIG_CALL_RE.search(ln)), src.strip()[:60])[:70]
+
+
+def figure_problems(soup, nb_path: Path | None) -> list[str]:
+    """Figure cells without an image on the page (compared with the executed notebook)."""
+    problems = []
+    html_cells = [c for c in soup.select("div.cell") if "cell" in _classes(c)]
+    page_cells = []
+    for c in html_cells:
+        inp = c.select_one(".cell_input")
+        out = c.select_one(".cell_output")
+        page_cells.append({"source": inp.get_text() if inp else "",
+                           "images": len(out.find_all("img")) if out else 0})
+    for i, c in enumerate(page_cells, 1):
+        if FIG_CALL_RE.search(c["source"]) and c["images"] == 0:
+            problems.append(f"figure missing: code cell {i} ({_first_line(c['source'])!r}) shows no image")
+    if nb_path is None:
+        return problems
+    nb_cells = _nb_cells(nb_path)
+    if len(nb_cells) != len(page_cells):
+        problems.append(f"page shows {len(page_cells)} code cells, its notebook {nb_path.name} has {len(nb_cells)}")
+        return problems
+    for i, (n, c) in enumerate(zip(nb_cells, page_cells), 1):
+        if n["hide_output"]:
+            continue
+        if FIG_CALL_RE.search(n["source"]) and n["images"] == 0:
+            problems.append(f"figure missing: code cell {i} ({_first_line(n['source'])!r}) produced no image "
+                            "when executed (is MPLBACKEND=Agg set for the kernel?)")
+        elif n["images"] > c["images"]:
+            problems.append(f"figure missing: code cell {i} has {n['images']} image output(s) in "
+                            f"{nb_path.name}, the page shows {c['images']}")
+    return sorted(set(problems), key=problems.index)
+
+
+# --------------------------------------------------------------------------- static checks
+def static_check(page: Path, html: str | None = None, *, html_dir: Path | None = None,
+                 roots: list[str] | None = None) -> tuple[list[str], list[str]]:
+    """Problems and notes found in the built HTML of ``page`` (and its notebook) without a browser.
+
+    ``html_dir`` (the site's root) locates the executed notebook; ``roots`` are extra path
+    prefixes that must not appear (default: the repository and the site's folder).
+    """
     html = page.read_text(encoding="utf-8", errors="replace") if html is None else html
     soup = _soup(html)
     problems: list[str] = []
@@ -107,7 +312,7 @@ def static_check(page: Path, html: str | None = None) -> tuple[list[str], list[s
             continue
         target = _local_target(page, src)
         if target is not None and not target.is_file():
-            problems.append(f"missing image: {src} (no file {target})")
+            problems.append(f"missing image: {src} (no file {target.name})")
     # MathJax must be served from the book itself when the page has math
     has_math = bool(soup.select(".math")) or "\\(" in html or "$$" in html
     mj = [s.get("src", "") for s in soup.find_all("script") if "mathjax" in (s.get("src") or "").lower()]
@@ -139,12 +344,20 @@ def static_check(page: Path, html: str | None = None) -> tuple[list[str], list[s
             else:
                 first = text.strip().splitlines()[0] if text.strip() else ""
                 notes.append(f"stderr output: {first[:120]}")
+    nb = notebook_for(html_dir, page) if html_dir is not None else None
+    problems += figure_problems(soup, nb)
+    problems += dump_problems(soup)
+    if roots is None:
+        roots = [str(ROOT)] + ([str(html_dir.resolve().parent)] if html_dir is not None else [])
+    # the two checks below remove parts of the tree: last, in this order
+    problems += machine_path_problems(soup, roots)
+    problems += raw_tex_problems(soup, drop_math=True)
     return sorted(set(problems), key=problems.index), notes
 
 
 # --------------------------------------------------------------------------- DOM checks
-def dom_check(dom: str) -> list[str]:
-    """Problems in the DOM that Chromium dumped after the page's scripts (MathJax) ran."""
+def dom_check(dom: str, roots: list[str] | None = None) -> list[str]:
+    """Problems in the DOM after the page's scripts (MathJax) ran."""
     soup = _soup(dom)
     problems: list[str] = []
     merrors = soup.find_all("mjx-merror")
@@ -160,18 +373,113 @@ def dom_check(dom: str) -> list[str]:
         text = el.get_text(" ").strip()
         if text:
             unrendered.append(text)
+    # the two checks below remove parts of the tree: last, in this order
+    if roots is not None:
+        problems += machine_path_problems(soup, roots)
     if unrendered:
         problems.append(f"math not rendered by MathJax in {len(unrendered)} element(s) (raw TeX shown): "
                         f"{unrendered[0][:80]!r}")
     else:
-        # raw display/inline delimiters left in the page's prose, outside code
-        body = soup.select_one("article, main, [role=main]") or soup
-        for tag in body.select("pre, code, script, style, .highlight, mjx-container, mjx-assistive-mml"):
-            tag.decompose()
-        m = RAW_TEX_RE.search(body.get_text(" "))
-        if m:
-            text = body.get_text(" ")
-            problems.append(f"raw TeX left in the rendered page: {text[max(0, m.start() - 20):m.end() + 40]!r}")
+        problems += raw_tex_problems(soup, drop_math=False)
+    return problems
+
+
+#: Run in the page after MathJax: layout measurements (returned as JSON).
+MEASURE_JS = r"""
+(() => {
+  const out = {height: 0, cut: [], wrapped: [], broken: []};
+  const de = document.documentElement;
+  out.height = Math.ceil(Math.max(de.scrollHeight, document.body ? document.body.scrollHeight : 0));
+  const vw = de.clientWidth;
+  const main = document.querySelector('article') || document.querySelector('main') || document.body;
+  const mainRight = main.getBoundingClientRect().right;
+  const where = (el) => {
+    let h = null;
+    for (let a = el; a && !h; a = a.previousElementSibling || a.parentElement) {
+      if (/^H[1-4]$/.test(a.tagName)) h = a;
+      if (a.parentElement === null) break;
+    }
+    return h ? h.textContent.replace(/[#¶]/g, '').trim().slice(0, 60) : '';
+  };
+  document.querySelectorAll('table').forEach((t) => {
+    if (t.closest('pre, .highlight, .linenodiv, nav, .bd-sidebar, .bd-toc')) return;
+    const r = t.getBoundingClientRect();
+    if (r.width === 0 || r.height === 0) return;
+    let clip = null;
+    for (let a = t.parentElement; a && a !== document.body; a = a.parentElement) {
+      const ox = getComputedStyle(a).overflowX;
+      if (ox !== 'visible') { clip = a; break; }
+    }
+    let right = Math.min(vw, mainRight);
+    if (clip) right = Math.min(right, clip.getBoundingClientRect().right);
+    const hidden = r.right - right;
+    if (hidden > 2) {
+      const heads = Array.from(t.querySelectorAll('tr:first-child > *'));
+      const lost = heads.filter((c) => c.getBoundingClientRect().right > right + 2).length;
+      out.cut.push({where: where(t), width: Math.round(r.width), visible: Math.round(right - r.left),
+                    lost: lost, columns: heads.length});
+    }
+    t.querySelectorAll('th, td').forEach((c) => {
+      const text = c.textContent.trim();
+      if (!text) return;
+      const cs = getComputedStyle(c);
+      let lh = parseFloat(cs.lineHeight);
+      if (!lh) lh = 1.2 * parseFloat(cs.fontSize);
+      const range = document.createRange();
+      range.selectNodeContents(c);
+      const lines = Math.round(range.getBoundingClientRect().height / lh);
+      if (lines > MAX_LINES) out.wrapped.push({where: where(t), text: text.slice(0, 50), lines: lines});
+    });
+  });
+  // what the reader cannot see (print-only headers, collapsed menus) is marked for the DOM checks
+  for (const el of document.body.querySelectorAll('*')) {
+    if (el.closest('svg, mjx-container, script, style')) continue;
+    if (el.getClientRects().length === 0) el.setAttribute('data-check-hidden', '1');
+  }
+  for (const img of document.images) {
+    if (img.closest('nav, .bd-sidebar, header')) continue;
+    if (!img.complete || img.naturalWidth === 0) out.broken.push(img.getAttribute('src'));
+  }
+  return JSON.stringify(out);
+})()
+""".replace("MAX_LINES", str(MAX_CELL_LINES))
+
+#: Waits for the load, MathJax's first typesetting and every image (resolves to true).
+WAIT_JS = r"""
+(async () => {
+  if (document.readyState !== 'complete') await new Promise((r) => addEventListener('load', r, {once: true}));
+  const mj = window.MathJax;
+  if (mj && mj.startup && mj.startup.promise) { try { await mj.startup.promise; } catch (e) {} }
+  await Promise.all(Array.from(document.images).map((i) => i.complete ? 0 :
+        new Promise((r) => { i.addEventListener('load', r); i.addEventListener('error', r); })));
+  if (document.fonts && document.fonts.ready) await document.fonts.ready;
+  // let CSS transitions (the theme's sidebars) finish, at most 3 s
+  const t0 = performance.now();
+  while (performance.now() - t0 < 3000 &&
+         document.getAnimations().some((a) => a.playState === 'running' && a.effect &&
+                                              a.effect.getComputedTiming().iterations !== Infinity)) {
+    await new Promise((r) => setTimeout(r, 50));
+  }
+  await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+  return true;
+})()
+"""
+
+
+def layout_problems(m: dict) -> list[str]:
+    """Problems from the layout measured by :data:`MEASURE_JS`."""
+    problems = []
+    for c in m.get("cut", []):
+        lost = f"; {c['lost']} of {c['columns']} columns hidden" if c.get("lost") else ""
+        problems.append(f"table cut off at the right edge{' in ' + repr(c['where']) if c['where'] else ''}: "
+                        f"{c['width']} px wide, {max(c['visible'], 0)} px visible{lost}")
+    for c in m.get("wrapped", [])[:3]:
+        problems.append(f"table cell wrapped over {c['lines']} lines"
+                        f"{' in ' + repr(c['where']) if c['where'] else ''}: {c['text']!r}")
+    if len(m.get("wrapped", [])) > 3:
+        problems.append(f"... and {len(m['wrapped']) - 3} more table cells wrapped over {MAX_CELL_LINES}+ lines")
+    for src in m.get("broken", []):
+        problems.append(f"missing image: {src} does not load in the browser")
     return problems
 
 
@@ -205,47 +513,275 @@ def install_chromium() -> tuple[str | None, str]:
     return path, "installed chromium with apt-get" if path else "apt-get ran but no chromium binary was found"
 
 
-def run_chromium(chromium: str, page: Path, screenshot: Path, *, budget_ms: int = 10000,
-                 timeout: float = 90.0) -> tuple[str, list[str]]:
-    """Open ``page``; save ``screenshot``; return (DOM after scripts, console error lines)."""
-    with tempfile.TemporaryDirectory(prefix="check-book-profile-") as profile:
-        cmd = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--window-size=1280,1600",
-               f"--virtual-time-budget={budget_ms}", "--run-all-compositor-stages-before-draw",
-               "--enable-logging=stderr", "--v=0",
-               f"--screenshot={screenshot}", "--dump-dom", page.resolve().as_uri()]
-        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           timeout=timeout, stdin=subprocess.DEVNULL)
-    console = [ln for ln in r.stderr.splitlines() if "CONSOLE" in ln and ("Uncaught" in ln or "rror" in ln)]
-    if r.returncode != 0 and not r.stdout.strip():
-        raise RuntimeError(f"chromium exited {r.returncode}: {r.stderr.strip().splitlines()[-1:]}")
-    return r.stdout, console
+class BrowserError(RuntimeError):
+    """The browser or a DevTools command failed."""
 
 
-def check_page(html_dir: Path, page: Path, shots: Path | None, chromium: str | None) -> PageResult:
+class Browser:
+    """One headless Chromium driven over the DevTools protocol on a pipe (fds 3 and 4)."""
+
+    def __init__(self, chromium: str, *, width: int = WIDTH, height: int = 1600):
+        self.width, self.height = width, height
+        self._profile = tempfile.mkdtemp(prefix="check-book-profile-")
+        r, self._to_child = os.pipe()
+        self._from_child, w = os.pipe()
+        # the child's ends above fd 9, so that the shell's redirections cannot clobber them
+        to_child_r, from_child_w = fcntl.fcntl(r, fcntl.F_DUPFD_CLOEXEC, 10), fcntl.fcntl(w, fcntl.F_DUPFD_CLOEXEC, 10)
+        os.close(r)
+        os.close(w)
+        cmd = [chromium, *CHROMIUM_FLAGS, "--remote-debugging-pipe", f"--user-data-dir={self._profile}",
+               f"--window-size={width},{height}", "about:blank"]
+        # the DevTools pipe must be the child's fds 3 (commands) and 4 (replies): bash
+        # redirects them (thread-safe, unlike preexec_fn) and execs the browser
+        sh = f'exec "$0" "$@" 3<&{to_child_r} 4>&{from_child_w} {to_child_r}<&- {from_child_w}>&-'
+        self.proc = subprocess.Popen([shutil.which("bash") or "/bin/bash", "-c", sh, *cmd], stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     pass_fds=(to_child_r, from_child_w))
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self._id = 0
+        self._lock = threading.Lock()
+        self._replies: dict[int, queue.Queue] = {}
+        self._events: dict[str, queue.Queue] = {}
+        self.console: dict[str, list[str]] = {}
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    # ------------------------------------------------------------------ protocol
+    def _read(self) -> None:
+        buf = b""
+        while True:
+            try:
+                chunk = os.read(self._from_child, 1 << 16)
+            except OSError:
+                chunk = b""
+            if not chunk:
+                for q in list(self._replies.values()):
+                    q.put({"error": {"message": "browser closed the DevTools pipe"}})
+                return
+            buf += chunk
+            while b"\0" in buf:
+                raw, buf = buf.split(b"\0", 1)
+                try:
+                    msg = json.loads(raw)
+                except ValueError:
+                    continue
+                if "id" in msg:
+                    q = self._replies.get(msg["id"])
+                    if q is not None:
+                        q.put(msg)
+                    continue
+                sid, method = msg.get("sessionId", ""), msg.get("method", "")
+                if method == "Runtime.exceptionThrown":
+                    d = msg["params"]["exceptionDetails"]
+                    text = (d.get("exception") or {}).get("description") or d.get("text", "")
+                    self.console.setdefault(sid, []).append(f"Uncaught {text.splitlines()[0][:140]}")
+                elif method == "Log.entryAdded" and msg["params"]["entry"].get("level") == "error":
+                    e = msg["params"]["entry"]
+                    self.console.setdefault(sid, []).append(f"{e.get('text', '')[:140]}")
+                q = self._events.get(f"{sid}:{method}")
+                if q is not None:
+                    q.put(msg.get("params", {}))
+
+    def send(self, method: str, params: dict | None = None, *, session: str | None = None,
+             timeout: float = 30.0) -> dict:
+        """Send one DevTools command and return its result."""
+        with self._lock:
+            self._id += 1
+            mid = self._id
+            q: queue.Queue = queue.Queue()
+            self._replies[mid] = q
+        msg = {"id": mid, "method": method, "params": params or {}}
+        if session:
+            msg["sessionId"] = session
+        try:
+            os.write(self._to_child, json.dumps(msg).encode() + b"\0")
+        except OSError as exc:
+            raise BrowserError(f"cannot talk to the browser: {exc}") from None
+        try:
+            reply = q.get(timeout=timeout)
+        except queue.Empty:
+            raise TimeoutError(f"{method} took longer than {timeout:.0f} s") from None
+        finally:
+            self._replies.pop(mid, None)
+        if "error" in reply:
+            raise BrowserError(f"{method}: {reply['error'].get('message')}")
+        return reply.get("result", {})
+
+    def expect(self, session: str, method: str) -> queue.Queue:
+        """Queue that receives the next ``method`` events of ``session`` (call before the action)."""
+        q: queue.Queue = queue.Queue()
+        self._events[f"{session}:{method}"] = q
+        return q
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def close(self) -> None:
+        try:
+            if self.alive():
+                try:
+                    self.send("Browser.close", timeout=5)
+                except (BrowserError, TimeoutError):
+                    pass
+                try:
+                    self.proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait(timeout=5)
+        finally:
+            for fd in (self._to_child, self._from_child):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+            shutil.rmtree(self._profile, ignore_errors=True)
+
+    # ------------------------------------------------------------------ one page
+    def open(self, url: str, screenshot: Path | None, *, timeout: float = 30.0) -> tuple[str, dict, list[str]]:
+        """Load ``url``; return (DOM after MathJax, layout measurements, console errors).
+
+        Saves a PNG of the whole page to ``screenshot``. Raises TimeoutError when the page
+        does not finish within ``timeout`` seconds.
+        """
+        deadline = time.monotonic() + timeout
+        left = lambda: max(1.0, deadline - time.monotonic())  # noqa: E731
+        target = self.send("Target.createTarget", {"url": "about:blank"}, timeout=left())["targetId"]
+        try:
+            sid = self.send("Target.attachToTarget", {"targetId": target, "flatten": True},
+                            timeout=left())["sessionId"]
+            for m in ("Page.enable", "Runtime.enable", "Log.enable"):
+                self.send(m, session=sid, timeout=left())
+            self.send("Emulation.setDeviceMetricsOverride", {"width": self.width, "height": self.height,
+                                                             "deviceScaleFactor": 1, "mobile": False},
+                      session=sid, timeout=left())
+            loaded = self.expect(sid, "Page.loadEventFired")
+            nav = self.send("Page.navigate", {"url": url}, session=sid, timeout=left())
+            if nav.get("errorText"):
+                raise BrowserError(f"cannot open the page: {nav['errorText']}")
+            try:
+                loaded.get(timeout=left())
+            except queue.Empty:
+                raise TimeoutError(f"the page did not finish loading within {timeout:.0f} s") from None
+            self.send("Runtime.evaluate", {"expression": WAIT_JS, "awaitPromise": True, "returnByValue": True},
+                      session=sid, timeout=left())
+            res = self.send("Runtime.evaluate", {"expression": MEASURE_JS, "returnByValue": True},
+                            session=sid, timeout=left())
+            measured = json.loads(res["result"]["value"])
+            dom = self.send("Runtime.evaluate", {"expression": "document.documentElement.outerHTML",
+                                                 "returnByValue": True}, session=sid, timeout=left())
+            dom = dom["result"]["value"]
+            if screenshot is not None:
+                h = max(1, min(int(measured.get("height") or self.height), MAX_SHOT_PX))
+                measured["shot_height"] = h
+                shot = self.send("Page.captureScreenshot",
+                                 {"format": "png", "captureBeyondViewport": True, "optimizeForSpeed": True,
+                                  "clip": {"x": 0, "y": 0, "width": self.width, "height": h, "scale": 1}},
+                                 session=sid, timeout=left())
+                screenshot.write_bytes(base64.b64decode(shot["data"]))
+            return dom, measured, list(self.console.pop(sid, []))
+        finally:
+            try:
+                self.send("Target.closeTarget", {"targetId": target}, timeout=5)
+            except (BrowserError, TimeoutError):
+                pass
+
+
+class BrowserPool:
+    """One browser per worker thread; a browser that died or hung is replaced."""
+
+    def __init__(self, chromium: str):
+        self.chromium = chromium
+        self._local = threading.local()
+        self._all: list[Browser] = []
+        self._lock = threading.Lock()
+
+    def get(self, fresh: bool = False) -> Browser:
+        b = getattr(self._local, "browser", None)
+        if b is not None and (fresh or not b.alive()):
+            b.close()
+            b = None
+        if b is None:
+            b = Browser(self.chromium)
+            self._local.browser = b
+            with self._lock:
+                self._all.append(b)
+        return b
+
+    def close(self) -> None:
+        for b in self._all:
+            b.close()
+
+
+def browse(pool: BrowserPool, page: Path, shot: Path | None, *, timeout: float = 30.0,
+           retries: int = 1) -> tuple[str, dict, list[str], int]:
+    """Open ``page`` with one retry after a timeout or a browser failure; returns also the attempts."""
+    last: Exception | None = None
+    for attempt in range(retries + 1):
+        browser = pool.get(fresh=attempt > 0)
+        try:
+            dom, measured, console = browser.open(page.resolve().as_uri(), shot, timeout=timeout)
+            return dom, measured, console, attempt + 1
+        except (TimeoutError, BrowserError) as exc:
+            last = exc
+    raise last  # type: ignore[misc]
+
+
+def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool | None, *,
+               timeout: float = 30.0, roots: list[str] | None = None) -> PageResult:
     """All checks of one page."""
     t0 = time.monotonic()
     rel = page.relative_to(html_dir).as_posix()
     res = PageResult(rel)
-    res.problems, res.notes = static_check(page)
-    if chromium and shots is not None:
+    if roots is None:
+        roots = [str(ROOT), str(html_dir.resolve().parent)]
+    res.problems, res.notes = static_check(page, html_dir=html_dir, roots=roots)
+    if pool is not None and shots is not None:
         shot = shots / (rel[:-len(".html")].replace("/", "__") + ".png")
         try:
-            dom, console = run_chromium(chromium, page, shot)
-        except (RuntimeError, subprocess.TimeoutExpired) as exc:
-            res.problems.append(f"browser: {exc}")
+            dom, measured, console, attempts = browse(pool, page, shot, timeout=timeout)
+        except (TimeoutError, BrowserError) as exc:
+            res.problems.append(f"browser: {exc} (after a retry)")
         else:
+            if attempts > 1:
+                res.notes.append(f"browser: first attempt failed, passed on retry {attempts - 1}")
             if not dom.strip():
-                res.problems.append("browser: empty DOM dump")
-            res.problems += dom_check(dom)
-            for ln in console:  # e.g. '...:CONSOLE:1] "Uncaught ...", source: file:///.../x.js?v=1 (1)'
-                msg = re.sub(r"source: file://\S*/([^/?\s]+)\S*", r"source: \1", ln.split("CONSOLE", 1)[-1])
-                res.notes.append(f"console: {re.sub(r'^[^]]*] ', '', msg)[:160]}")
+                res.problems.append("browser: empty DOM")
+            for p in dom_check(dom, roots) + layout_problems(measured):
+                if p not in res.problems:
+                    res.problems.append(p)
+            if measured.get("height", 0) > MAX_SHOT_PX:
+                res.notes.append(f"screenshot cut at {MAX_SHOT_PX} px of {measured['height']} px")
+            for ln in console:
+                res.notes.append("console: " + re.sub(r"file://\S*/", "", ln)[:160])
             if shot.is_file() and shot.stat().st_size > 0:
                 res.screenshot = shot
             else:
                 res.problems.append("browser: no screenshot written")
     res.seconds = time.monotonic() - t0
     return res
+
+
+# --------------------------------------------------------------------------- known problems
+def read_known(path: Path | None) -> list[tuple[str, str]]:
+    """``(page, problem prefix)`` pairs of a known-problems file (``#`` starts a comment)."""
+    if path is None or not path.is_file():
+        return []
+    out = []
+    for ln in path.read_text(encoding="utf-8").splitlines():
+        ln = ln.split("#", 1)[0].strip()
+        if ":" in ln:
+            page, prefix = ln.split(":", 1)
+            out.append((page.strip(), prefix.strip()))
+    return out
+
+
+def split_known(page: str, problems: list[str], known: list[tuple[str, str]]) -> tuple[list[str], list[str]]:
+    """(problems that fail, problems that are known) of one page."""
+    fail, listed = [], []
+    for p in problems:
+        (listed if any(page == k and p.startswith(pre) for k, pre in known) else fail).append(p)
+    return fail, listed
 
 
 # --------------------------------------------------------------------------- pages
@@ -301,11 +837,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--toc", default=str(ROOT / "book" / "_toc.yml"),
                     help="table of contents whose every file must be built (default book/_toc.yml)")
     ap.add_argument("--chromium", default=None, help="Chromium binary (default: found on PATH)")
-    ap.add_argument("--jobs", type=int, default=2, help="pages opened at once (default 2)")
+    ap.add_argument("--jobs", type=int, default=2, help="browsers working at once (default 2)")
+    ap.add_argument("--page-timeout", type=float, default=30.0,
+                    help="seconds one page may take before it is retried once (default 30)")
     ap.add_argument("--install", action="store_true", help="apt-get install chromium if missing (root only)")
     ap.add_argument("--if-possible", action="store_true",
                     help="skip (exit 0) instead of failing when no Chromium can be had")
     ap.add_argument("--static-only", action="store_true", help="no browser: only the checks on the HTML files")
+    ap.add_argument("--pages", nargs="*", default=None, help="only these pages (paths relative to HTML_DIR)")
+    ap.add_argument("--known", default=str(KNOWN_FILE),
+                    help="file of known problems reported without failing (default tools/check_book_known.txt; "
+                         "'' for none)")
     args = ap.parse_args(argv)
 
     try:
@@ -335,22 +877,39 @@ def main(argv: list[str] | None = None) -> int:
         shots.mkdir(parents=True)
 
     pages = built_pages(html_dir)
+    if args.pages:
+        want = {p.strip("/") for p in args.pages}
+        pages = [p for p in pages if p.relative_to(html_dir).as_posix() in want]
     failures: list[str] = []
     toc = Path(args.toc)
-    if toc.is_file():
+    if toc.is_file() and not args.pages:
         for f in toc_files(toc):
             if not (html_dir / f"{f}.html").is_file():
                 failures.append(f"{f}.html: in {toc.name} but not built")
     t0 = time.monotonic()
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        results = list(pool.map(lambda p: check_page(html_dir, p, shots, chromium), pages))
+    pool = BrowserPool(chromium) if chromium else None
+    try:
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+            results = list(ex.map(lambda p: check_page(html_dir, p, shots, pool, timeout=args.page_timeout),
+                                  pages))
+    finally:
+        if pool is not None:
+            pool.close()
+    known = read_known(Path(args.known)) if args.known else []
+    used: set[tuple[str, str]] = set()
+    n_known = 0
     console: dict[str, list[str]] = {}
     for r in results:
-        status = "FAIL" if r.problems else "ok  "
+        fail, listed = split_known(r.page, r.problems, known)
+        used |= {(k, pre) for k, pre in known for p in listed if k == r.page and p.startswith(pre)}
+        n_known += len(listed)
+        status = "FAIL" if fail else ("known" if listed else "ok  ")
         print(f"{status} {r.page} ({r.seconds:.1f} s)")
-        for prob in r.problems:
+        for prob in fail:
             print(f"     - {prob}")
             failures.append(f"{r.page}: {prob}")
+        for prob in listed:
+            print(f"     ~ known: {prob}")
         for note in r.notes:
             if note.startswith("console: "):
                 console.setdefault(note, []).append(r.page)
@@ -360,8 +919,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"check-book: note: {len(console)} distinct JavaScript console error(s) (not failures):")
         for note, on in console.items():
             print(f"     . {note} [{len(on)} page(s)]")
+    checked = {r.page for r in results}
+    for k, pre in known:
+        if (k, pre) not in used and k in checked:
+            print(f"check-book: note: known problem no longer found, delete it from {Path(args.known).name}: "
+                  f"{k}: {pre}")
+    if n_known:
+        print(f"check-book: {n_known} known problem(s) reported, not failed (listed in {Path(args.known).name})")
     elapsed = time.monotonic() - t0
-    where = f"; screenshots in {shots}" if shots else " (static checks only, no browser)"
+    where = f"; whole-page screenshots in {shots}" if shots else " (static checks only, no browser)"
     print(f"check-book: {len(results)} page(s) checked in {elapsed:.0f} s{where}")
     if failures:
         print(f"check-book: FAILED: {len(failures)} problem(s)", file=sys.stderr)

@@ -34,6 +34,7 @@ from . import units
 from .params import DATA_DIR
 
 #: Folder holding the paper's numbers (``data/paper`` of the repository).
+#:
 #: :meta hide-value:
 PAPER_DIR = DATA_DIR / "paper"
 

@@ -58,9 +58,11 @@ def _data_dir() -> Path:
 
 #: Folder holding the study's data: inside the installed package (found with ``importlib.resources``),
 #: or ``data/`` of the repository for an editable install.
+#:
 #: :meta hide-value:
 DATA_DIR = _data_dir()
 #: Folder holding the named parameter sets shipped with the study (``data/params``).
+#:
 #: :meta hide-value:
 PARAMS_DIR = DATA_DIR / "params"
 

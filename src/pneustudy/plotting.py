@@ -182,8 +182,10 @@ def fig11_traces(traces: pd.DataFrame, *, models: Sequence[str] | None = None, p
                  ) -> Figure:
     """Fig 11: source and platform velocity at each frequency, one panel per frequency.
 
-    The source (grey, left axis) and the platform (colour, right axis) have their own
-    scales: at 500 Hz the source is about 100 times the platform.
+    Source (grey) and platform share one velocity axis per panel, so their sizes compare
+    as they are. Where the platform's peak is below 8 % of the source's, its trace is drawn
+    a second time magnified by a power of ten (dotted, "platform x 10" in the legend), so
+    that its shape stays visible without two axes suggesting the two are alike.
 
     Parameters
     ----------
@@ -198,29 +200,37 @@ def fig11_traces(traces: pd.DataFrame, *, models: Sequence[str] | None = None, p
     freqs = _dissolve(traces["freq_hz"])
     ncol = 3
     nrow = int(np.ceil(len(freqs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(12, 3.1 * nrow), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(12, 3.3 * nrow), constrained_layout=True, squeeze=False)
     models = list(dict.fromkeys(traces["model"])) if models is None else list(models)
     letters = "abcdefghij"
     for j, f in enumerate(freqs):
         ax = axes.ravel()[j]
         d = traces[traces["freq_hz"] == f]
-        ax2 = ax.twinx()
-        for k, m in enumerate(models):
+        shown = {}
+        for m in models:
             dm = d[d["model"] == m]
             if periods is not None:
                 dm = dm[dm["t"] >= dm["t"].max() - periods / f]
-            dm = _thin(dm)
+            shown[m] = _thin(dm)
+        vi_peak = max(float(dm["vi"].abs().max()) for dm in shown.values()) or 1.0
+        v0_peak = max(float(dm["v0"].abs().max()) for dm in shown.values())
+        gain = 1.0
+        if 0 < v0_peak < 0.08 * vi_peak:  # magnified by 10, 100, ... to 8-80 % of the source
+            gain = 10.0 ** np.floor(np.log10(0.8 * vi_peak / v0_peak))
+        for k, m in enumerate(models):
+            dm = shown[m]
+            st = MODEL_STYLE.get(m, {})
             if k == 0:
-                ax.plot(dm["t"], dm["vi"], label="source (left)", **SOURCE_STYLE)
-            ax2.plot(dm["t"], dm["v0"], lw=1.0, label=f"platform, {m} (right)", **MODEL_STYLE.get(m, {}))
-        ax.set_title(f"({letters[j]}) {f:g} Hz")
+                ax.plot(dm["t"], dm["vi"], label="source", **SOURCE_STYLE)
+            ax.plot(dm["t"], dm["v0"], lw=1.2, label=f"platform, {m}", **st)
+            if gain > 1:
+                ax.plot(dm["t"], gain * dm["v0"], lw=0.8, color=st.get("color"), ls=":",
+                        label=f"platform x {gain:g}, {m}")
+        ax.set_title(f"({letters[j]}) {f:g} Hz: platform peak {100 * v0_peak / vi_peak:.2g} % of source",
+                     fontsize=10)
         ax.set_xlabel(LABELS["t"])
-        ax.set_ylabel("source velocity (m/s)")
-        ax2.set_ylabel("platform velocity (m/s)", color=MODEL_STYLE["nonlinear"]["color"])
-        if j == 0:
-            h1, l1 = ax.get_legend_handles_labels()
-            h2, l2 = ax2.get_legend_handles_labels()
-            ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower left")
+        ax.set_ylabel(LABELS["v"])
+        ax.legend(fontsize=7, loc="lower left", ncol=2 if gain > 1 else 1)
     for ax in axes.ravel()[len(freqs):]:
         ax.set_visible(False)
     return fig
@@ -274,8 +284,11 @@ def fig12_frequency(scan: pd.DataFrame, *, crossings: dict[str, float] | None = 
 # Simulation 3 (Fig 13)
 
 def fig13_grid(grid: pd.DataFrame, *, marks: pd.DataFrame | None = None, t100_pct: float | None = None,
-               annotate: str = "quoted") -> Figure:
-    """Fig 13 as small multiples: one heat map (payload x pressure) per frequency and quantity.
+               annotate: str = "all") -> Figure:
+    """Fig 13 as small multiples: a payload x pressure heat map per frequency and quantity.
+
+    One row per frequency, the peak platform velocity (a) on the left and T (b) on the
+    right, a shared logarithmic colour scale per quantity; each cell carries its value.
 
     Parameters
     ----------
@@ -286,56 +299,65 @@ def fig13_grid(grid: pd.DataFrame, *, marks: pd.DataFrame | None = None, t100_pc
         (``quantity`` is a column name of ``grid``); drawn as stars with the paper's value.
     t100_pct : float, optional
         The paper's "about 11.5 % at 100 Hz", written into the 100 Hz T panel's title.
-    annotate : {'quoted', 'all', 'none'}
-        Write each cell's value into the panels the paper quotes from (default), all
-        panels, or none.
+    annotate : {'all', 'quoted', 'none'}
+        Write each cell's value into every panel (default), only the panels the paper
+        quotes from, or none.
     """
     if annotate not in ("quoted", "all", "none"):
         raise ValueError(f"annotate: {annotate!r} is not allowed; allowed 'quoted', 'all', 'none'")
     freqs = _dissolve(grid["freq_hz"])
     masses = _dissolve(grid["mass_kg"])
     press = _dissolve(grid["pressure_bar"])
-    quantities = [("v0_peak_m_s", LABELS["v0_peak_m_s"], True), ("T_pct", LABELS["T_pct"], True)]
-    fig, axes = plt.subplots(2, len(freqs), figsize=(3.0 * len(freqs) + 1.2, 6.4), constrained_layout=True,
+    quantities = [("v0_peak_m_s", LABELS["v0_peak_m_s"]), ("T_pct", LABELS["T_pct"])]
+    fig, axes = plt.subplots(len(freqs), 2, figsize=(9.0, 2.35 * len(freqs) + 0.9), constrained_layout=True,
                              squeeze=False)
-    for r, (col, clabel, log) in enumerate(quantities):
+    for c, (col, clabel) in enumerate(quantities):
         vals = grid[col].to_numpy(float)
         pos = vals[vals > 0]
-        norm = LogNorm(vmin=pos.min(), vmax=pos.max()) if log and len(pos) and pos.max() > pos.min() else None
+        norm = LogNorm(vmin=pos.min(), vmax=pos.max()) if len(pos) and pos.max() > pos.min() else None
+        cmap = plt.get_cmap("viridis")
         im = None
-        for c, f in enumerate(freqs):
+        for r, f in enumerate(freqs):
             ax = axes[r, c]
             d = grid[grid["freq_hz"] == f].pivot_table(index="pressure_bar", columns="mass_kg", values=col)
             d = d.reindex(index=press, columns=masses)
-            im = ax.pcolormesh(_edges(masses), _edges(press), d.to_numpy(), norm=norm, cmap="viridis",
-                               shading="flat")
-            quoted_here = (marks is not None and bool(np.isclose(marks["freq_hz"], f).any()) and r == 0) or \
+            im = ax.pcolormesh(_edges(masses), _edges(press), d.to_numpy(), norm=norm, cmap=cmap, shading="flat")
+            quoted_here = (marks is not None and bool(((marks["quantity"] == col)
+                                                       & np.isclose(marks["freq_hz"], f)).any())) or \
                 (col == "T_pct" and t100_pct is not None and np.isclose(f, 100.0))
             if annotate == "all" or (annotate == "quoted" and quoted_here):
+                arr = d.to_numpy()
                 for i, pb in enumerate(press):
                     for k, mk in enumerate(masses):
-                        v = d.to_numpy()[i, k]
+                        v = arr[i, k]
+                        if not np.isfinite(v):
+                            continue
+                        shade = norm(v) if norm is not None else 0.5
                         txt = f"{v:.2g}" if col == "v0_peak_m_s" else f"{v:.1f}"
-                        ax.text(mk, pb, txt, ha="center", va="center", fontsize=5.5, color="w")
+                        ax.text(mk, pb, txt, ha="center", va="center", fontsize=8,
+                                color="k" if shade > 0.6 else "w")
             title = f"{f:g} Hz"
             if col == "T_pct" and t100_pct is not None and np.isclose(f, 100.0):
-                title += f" (paper: ~{t100_pct:g} %)"
-            ax.set_title(("(a) " if r == 0 else "(b) ") + title, fontsize=9)
-            ax.set_xlabel(LABELS["mass_kg"])
-            ax.set_ylabel(LABELS["pressure_bar"])
+                title += f" (paper: about {t100_pct:g} %)"
+            ax.set_title(("(a) peak platform velocity, " if c == 0 else "(b) T, ") + title, fontsize=9)
+            ax.set_xlabel(LABELS["mass_kg"], fontsize=8)
+            ax.set_ylabel("pressure, abs. (bar)", fontsize=8)
             ax.set_xticks(masses)
             ax.set_yticks(press)
-            ax.tick_params(labelsize=7)
+            ax.tick_params(labelsize=8)
             if marks is not None:
                 mk_ = marks[(marks["quantity"] == col) & np.isclose(marks["freq_hz"], f)]
                 for _, row in mk_.iterrows():
-                    ax.scatter([row["mass_kg"]], [row["pressure_bar"]], marker="*", s=160, facecolor="none",
-                               edgecolor="crimson", linewidth=1.5, zorder=5)
-                    ax.annotate(f"paper {row['value']:g}", (row["mass_kg"], row["pressure_bar"]),
-                                xytext=(4, 6), textcoords="offset points", fontsize=6.5, color="crimson",
-                                fontweight="bold")
-        cb = fig.colorbar(im, ax=axes[r, :].tolist(), shrink=0.9)
-        cb.set_label(clabel)
+                    ax.scatter([row["mass_kg"]], [row["pressure_bar"]], marker="s", s=420, facecolor="none",
+                               edgecolor="crimson", linewidth=2.0, zorder=5)
+                    up = row["pressure_bar"] < max(press)
+                    ax.annotate(f"paper: {row['value']:g}", (row["mass_kg"], row["pressure_bar"]),
+                                xytext=(0, 12 if up else -12), textcoords="offset points", fontsize=8,
+                                color="crimson", ha="center", va="bottom" if up else "top", fontweight="bold",
+                                bbox={"boxstyle": "round,pad=0.15", "fc": "w", "ec": "none", "alpha": 0.85})
+        cbar = fig.colorbar(im, ax=axes[:, c].tolist(), shrink=0.6, location="bottom", aspect=40)
+        cbar.set_label(clabel)
+        _plain_log_ticks(cbar.ax.xaxis)
     return fig
 
 
@@ -354,7 +376,9 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
                           paper: pd.DataFrame | None = None) -> Figure:
     """Fig 14 (40 Hz) or Fig 15 (100 Hz): simulated source and platform velocity.
 
-    One panel per payload (the paper's (a) 10 kg and (b) 50 kg), both pressures in each.
+    One panel per case, rows the payloads (the paper's (a) 10 kg and (b) 50 kg), columns
+    the pressures, so that traces that nearly coincide do not hide each other; the source on
+    the same velocity axis, the paper's measured peak platform velocity as dotted lines.
 
     Parameters
     ----------
@@ -370,30 +394,36 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
     """
     d = traces[np.isclose(traces["freq_hz"], freq_hz)]
     masses = _dissolve(d["mass_kg"])
-    fig, axes = plt.subplots(1, len(masses), figsize=(5.2 * len(masses), 3.7), constrained_layout=True,
-                             squeeze=False)
+    pressures = _dissolve(d["pressure_bar"])
+    fig, axes = plt.subplots(len(masses), len(pressures), figsize=(5.0 * len(pressures), 2.9 * len(masses)),
+                             constrained_layout=True, squeeze=False, sharex=True, sharey=True)
     for j, m in enumerate(masses):
-        ax = axes[0, j]
-        dm = d[d["mass_kg"] == m]
-        if window_s is not None:
-            dm = dm[dm["t"] >= dm["t"].max() - window_s]
-        pressures = _dissolve(dm["pressure_bar"])
-        first = _thin(dm[dm["pressure_bar"] == pressures[0]])
-        ax.plot(first["t"], first["vi"], label="source", **SOURCE_STYLE)
         for k, pb in enumerate(pressures):
-            dd = _thin(dm[dm["pressure_bar"] == pb])
-            ax.plot(dd["t"], dd["v0"], lw=0.9, color=f"C{k}", label=f"platform, {pb:g} bar")
+            ax = axes[j, k]
+            dm = d[(d["mass_kg"] == m) & (d["pressure_bar"] == pb)]
+            if dm.empty:
+                ax.set_visible(False)
+                continue
+            if window_s is not None:
+                dm = dm[dm["t"] >= dm["t"].max() - window_s]
+            dd = _thin(dm)
+            ax.plot(dd["t"], dd["vi"], label="source", **SOURCE_STYLE)
+            ax.plot(dd["t"], dd["v0"], lw=1.1, color="C0", label="platform (simulated)")
             if paper is not None:
                 row = paper[np.isclose(paper["freq_hz"], freq_hz) & np.isclose(paper["mass_kg"], m)
                             & np.isclose(paper["pressure_bar"], pb)]
                 if len(row):
                     v = float(row["platform_peak_velocity_m_s"].iloc[0])
-                    ax.axhline(v, color=f"C{k}", ls=":", lw=1)
-                    ax.axhline(-v, color=f"C{k}", ls=":", lw=1)
-        ax.set_title(f"({'ab'[j]}) {m:g} kg, {freq_hz:g} Hz")
-        ax.set_xlabel(LABELS["t"])
-        ax.set_ylabel(LABELS["v"])
-        ax.legend(fontsize=7, loc="upper right")
+                    ax.axhline(v, color="crimson", ls=":", lw=1.2, label=f"paper's peak: {v:.3g} m/s")
+                    ax.axhline(-v, color="crimson", ls=":", lw=1.2)
+            peak = float(dm["v0"].abs().max())
+            ax.set_title(f"({'ab'[j] if j < 2 else j}) {m:g} kg, {pb:g} bar, {freq_hz:g} Hz: "
+                         f"our peak {peak:.3g} m/s", fontsize=9)
+            if j == len(masses) - 1:
+                ax.set_xlabel(LABELS["t"])
+            if k == 0:
+                ax.set_ylabel(LABELS["v"])
+            ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     return fig
 
 
@@ -432,6 +462,133 @@ def parity(frame: pd.DataFrame, *, model_col: str = "model_pct", band_pct: float
     ax.set_title("Table 2 parity")
     ax.legend(fontsize=7, loc="upper left")
     return fig
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's numbers beside ours, as pictures
+
+def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: str | None = None) -> Figure:
+    """Dumbbell plot of a study's comparison: each quantity's ratio ours / paper.
+
+    One row per quantity the paper quotes; the paper sits at 1 (a red star), each model's
+    value at its ratio (log scale), joined to the paper by a line; the band marks
+    +-``band_pct`` %. The values themselves, with their unit, are written at the right.
+
+    Parameters
+    ----------
+    comparison : DataFrame
+        ``quantity, unit, paper, ours, model`` (a :class:`pneustudy.studies.simulations.Study`
+        comparison); rows whose ratio is not a positive number are left out.
+    band_pct : float
+        Half-width of the shaded agreement band, per cent.
+    title : str, optional
+        Figure title.
+    """
+    c = comparison.copy()
+    c["ratio_"] = c["ours"].astype(float) / c["paper"].astype(float)
+    c = c[np.isfinite(c["ratio_"]) & (c["ratio_"] > 0)]
+    quantities = list(dict.fromkeys(c["quantity"]))
+    models = list(dict.fromkeys(c["model"]))
+    n = len(quantities)
+    fig, ax = plt.subplots(figsize=(10, 0.55 * n + 1.3), constrained_layout=True)
+    lo = min(c["ratio_"].min(), 1 / (1 + band_pct / 100)) / 1.6
+    hi = max(c["ratio_"].max(), 1 + band_pct / 100) * 1.6
+    ax.axvspan(1 / (1 + band_pct / 100), 1 + band_pct / 100, color="0.92", zorder=0,
+               label=f"within {band_pct:g} % of the paper")
+    ax.axvline(1.0, color="crimson", lw=0.8, zorder=1)
+    markers = ["o", "s", "D", "^"]
+    labelled: set[str] = set()
+    for i, q in enumerate(quantities):
+        y = n - 1 - i
+        rows = c[c["quantity"] == q]
+        for j, m in enumerate(models):
+            r = rows[rows["model"] == m]
+            if r.empty:
+                continue
+            dy = (j - (len(models) - 1) / 2) * 0.18
+            x = float(r["ratio_"].iloc[0])
+            col = MODEL_STYLE.get(m.split(" ")[0], {}).get("color", f"C{j}")
+            ax.plot([1.0, x], [y + dy, y + dy], color=col, lw=1.5, zorder=2)
+            ax.scatter([x], [y + dy], marker=markers[j % len(markers)], s=45, color=col, zorder=3,
+                       label=None if m in labelled else f"ours, {m}")
+            labelled.add(m)
+        ax.scatter([1.0], [y], **{**PAPER_STYLE, "s": 90}, label="paper" if i == 0 else None)
+        r0 = rows.iloc[0]
+        short = {"nonlinear": "nl", "linear": "lin", "linear (exact)": "exact"}
+        ours = ", ".join(f"{_num(v)}" + (f" ({short.get(m, m)})" if len(rows) > 1 else "")
+                         for v, m in zip(rows["ours"], rows["model"]))
+        ax.annotate(f"paper {_num(r0['paper'])}, ours {ours} {r0['unit']}", (1.0, y), xycoords=("axes fraction", "data"),
+                    xytext=(6, 0), textcoords="offset points", va="center", fontsize=8)
+    ax.set_yticks(range(n), [_wrap(q, 48) for q in reversed(quantities)], fontsize=8)
+    ax.set_xscale("log")
+    ax.set_xlim(lo, hi)
+    _plain_log_ticks(ax.xaxis)
+    ax.set_ylim(-0.7, n - 0.3)
+    ax.set_xlabel("ours / paper (-), log scale")
+    ax.set_ylabel("quantity the paper quotes (-)")
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=len(models) + 2, frameon=False)
+    if title:
+        ax.set_title(title, fontsize=10, loc="right")
+    return fig
+
+
+def residual_heatmap(errors: pd.DataFrame, *, limit_pct: float = 100.0, band_pct: float = 20.0,
+                     title: str | None = None) -> Figure:
+    """Heat map of relative errors (per cent): one row per Table 2 row, one column per candidate.
+
+    Parameters
+    ----------
+    errors : DataFrame
+        Relative errors in per cent; the index (or a ``row`` column) labels the rows, every
+        other column is a candidate.
+    limit_pct : float
+        The colour scale runs from -``limit_pct`` to +``limit_pct`` (larger errors saturate;
+        the numbers written in the cells are exact).
+    band_pct : float
+        Cells within +-``band_pct`` % get a bold number.
+    title : str, optional
+        Figure title.
+    """
+    e = errors.set_index("row") if "row" in errors.columns else errors
+    e = e.astype(float)
+    fig, ax = plt.subplots(figsize=(1.0 * e.shape[1] + 3.2, 0.36 * e.shape[0] + 1.6), constrained_layout=True)
+    im = ax.imshow(e.to_numpy(), cmap="RdBu_r", vmin=-limit_pct, vmax=limit_pct, aspect="auto")
+    for i in range(e.shape[0]):
+        for j in range(e.shape[1]):
+            v = e.iat[i, j]
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:+.0f}", ha="center", va="center", fontsize=8,
+                        color="w" if abs(v) > 0.6 * limit_pct else "k",
+                        fontweight="bold" if abs(v) <= band_pct else "normal")
+    ax.set_xticks(range(e.shape[1]), list(e.columns), rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(e.shape[0]), [str(x) for x in e.index], fontsize=8)
+    ax.set_xlabel("candidate model (-)")
+    ax.set_ylabel("Table 2 row (Hz, kg, bar)")
+    cbar = fig.colorbar(im, ax=ax, shrink=0.8)
+    cbar.set_label("relative error vs experiment (%)")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def _plain_log_ticks(axis) -> None:
+    """Ticks at 1-2-5 steps written as plain numbers (0.2, 0.5, 1, 2) on a log axis."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _num(v: float) -> str:
+    v = float(v)
+    return f"{v:.3g}" if abs(v) < 1000 else f"{v:,.0f}"
+
+
+def _wrap(text: str, width: int) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(str(text), width)) or str(text)
 
 
 # --------------------------------------------------------------------------------------------
