@@ -438,10 +438,11 @@ def test_a_page_that_times_out_is_retried_once(tmp_path, monkeypatch):
 def test_known_problems_are_reported_not_failed(tmp_path, capsys):
     html = write_site(tmp_path, {"broken.html": BROKEN, "good.html": page("<p>fine</p>")})
     known = tmp_path / "known.txt"
-    known.write_text("# comment\nbroken.html: missing image  # owned elsewhere\ngood.html: table cut off\n")
+    known.write_text("# comment\nbroken.html: missing image  # owned elsewhere\nbroken.html: math\n"
+                     "good.html: table cut off\n")
     assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 0
     out = capsys.readouterr().out
     assert "~ known: missing image: _images/missing.png" in out
     assert "known problem no longer found, delete it from known.txt: good.html: table cut off" in out
-    known.write_text("broken.html: math\n")
+    known.write_text("broken.html: math\n")  # the missing image is not listed any more
     assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 1

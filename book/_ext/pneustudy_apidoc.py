@@ -4,7 +4,8 @@ numpydoc formats the sections (``Examples``, ``Notes`` ...) of functions and cla
 rubrics, but leaves a module docstring's underlined section titles as real reST sections.
 Several modules with an ``Examples`` section then give duplicate labels (a warning, so the
 strict build fails) and fill the page's table of contents. This hook turns every
-``Title`` / ``-----`` pair of a *module* docstring into ``.. rubric:: Title``.
+``Title`` / ``-----`` pair of a *module* docstring into ``.. rubric:: Title``. It also keeps
+the values of path constants (``DATA_DIR = PosixPath('/home/...')``) out of the pages.
 """
 
 from __future__ import annotations
@@ -32,7 +33,31 @@ def _module_sections_to_rubrics(app, what, name, obj, options, lines):
     lines[:] = out
 
 
+def _hide_path_values() -> None:
+    """Module constants holding a filesystem path show no value in the reference.
+
+    autodoc writes ``NAME = PosixPath('/where/the/book/was/built')`` for such a constant:
+    a path of the build machine, meaningless to a reader (tools/check_book.py fails it).
+    The constant's doc comment says what the folder is.
+    """
+    from pathlib import PurePath
+
+    from sphinx.ext.autodoc import AttributeDocumenter, DataDocumenter
+
+    for cls in (DataDocumenter, AttributeDocumenter):
+        orig = cls.should_suppress_value_header
+        if getattr(orig, "_pneustudy", False):
+            continue
+
+        def should_suppress(self, _orig=orig):
+            return isinstance(self.object, PurePath) or _orig(self)
+
+        should_suppress._pneustudy = True
+        cls.should_suppress_value_header = should_suppress
+
+
 def setup(app):
+    _hide_path_values()
     # after numpydoc (priority 500) so its own module handling sees the original text
     app.connect("autodoc-process-docstring", _module_sections_to_rubrics, priority=600)
     # load MathJax on every page: chapter titles with math appear in every page's sidebar
