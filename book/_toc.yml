@@ -55,3 +55,4 @@ parts:
           - file: api/commands_active
           - file: api/commands_chapter
           - file: api/commands_design
+          - file: api/commands_export

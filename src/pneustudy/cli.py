@@ -27,6 +27,7 @@ COMMANDS = [
     "active",
     "chapter",
     "design",
+    "export",
 ]
 
 

@@ -15,8 +15,12 @@ Controllers
     plain function works too. Built-ins by name with :func:`make_controller`: ``passive``,
     ``skyhook``, ``pid``, ``lqr`` (+ Kalman filter), ``hinf`` (mixed sensitivity),
     ``mpc`` (linear MPC as a QP, casadi ``conic``), ``nmpc`` (casadi ``nlpsol``/IPOPT,
-    multiple shooting) and ``ocp`` (the open-loop optimum with the disturbance known: a
+    multiple shooting), ``rti`` (the NMPC's problem, one SQP iteration per sample) and ``ocp`` (the open-loop optimum with the disturbance known: a
     lower bound, not a causal controller).
+Export
+    :func:`export_controller` writes the MPC's or the RTI's control step as C (casadi code
+    generation) with a header and a README; :func:`compile_shared` and :class:`CStep` build
+    and call it (ctypes).
 Evaluation
     :func:`closed_loop` (one run, the trace), :func:`evaluate` (a frequency sweep, the
     summary table), :func:`closed_loop_poles` and :func:`linear_transmissibility` (the
@@ -42,9 +46,11 @@ from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, S
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
 from ._ocp import OpenLoopOCP, ocp_periodic
 from ._registry import CONTROLLERS, make_controller
+from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
 
 __all__ = [
-    "ACTUATORS", "COLUMNS", "CONTROLLERS", "EXTRA_COLUMNS", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
+    "ACTUATORS", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
+    "step_function", "EXTRA_COLUMNS", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",

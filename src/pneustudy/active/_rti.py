@@ -27,7 +27,8 @@ RTI_QP = ("daqp", "qrqp")
 
 _QP_OPTS = {
     "daqp": {},
-    "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
+    "qrqp": {"print_iter": False, "print_header": False, "print_info": False, "constr_viol_tol": 1e-12,
+             "dual_inf_tol": 1e-12},
 }
 
 
