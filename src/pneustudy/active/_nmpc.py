@@ -237,6 +237,7 @@ class NMPC(ObserverController):
                 "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
+        self.solver_options = opts  # (also used by the do-mpc peer in benchmarks/bench_mpc.py)
         self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
         nw = nx * (N + 1) + 2 * N
         lbw = -np.inf * np.ones(nw)
