@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 
 from pneustudy import active
-from pneustudy.active._controllers import ObserverController, lqr_gain
+from pneustudy.active import ObserverController, lqr_gain
 
 
 class _Timed:
