@@ -13,7 +13,8 @@ Controllers
     (platform and bogie acceleration, relative displacement, chamber pressure; noisy,
     sampled at 1 kHz, the command acting one sample later), ``reset()`` before a run; a
     plain function works too. Built-ins by name with :func:`make_controller`: ``passive``,
-    ``skyhook``, ``pid``, ``lqr`` (+ Kalman filter), ``hinf`` (mixed sensitivity),
+    ``skyhook``, ``pid``, ``lqr`` (+ Kalman filter), ``hinf`` (mixed sensitivity, force
+    actuator), ``ff`` (adaptive feed-forward of the measured bogie motion plus feedback),
     ``mpc`` (linear MPC as a QP, casadi ``conic``), ``nmpc`` (casadi ``nlpsol``/IPOPT,
     multiple shooting), ``rti`` (the NMPC's problem, one SQP iteration per sample) and ``ocp`` (the open-loop optimum with the disturbance known: a
     lower bound, not a causal controller).
@@ -37,9 +38,10 @@ True
 
 from __future__ import annotations
 
-from ._controllers import (LQR, LQR_WEIGHTS, Controller, ControllerProtocol, FunctionController,
-                           LinearController, Measurement, ObserverController, Passive, as_controller,
-                           kalman_filter, lqr_gain, pid, skyhook)
+from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, BogieFeedforward, Controller,
+                           ControllerProtocol, FunctionController, LinearController, Measurement,
+                           ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
+                           pressure_hold, skyhook)
 from ._evaluate import COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, compare, default_times, evaluate, robustness
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
@@ -49,13 +51,13 @@ from ._registry import CONTROLLERS, make_controller
 from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
 
 __all__ = [
-    "ACTUATORS", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
-    "step_function", "EXTRA_COLUMNS", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
+    "ACTUATORS", "BogieFeedforward", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
+    "step_function", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",
     "default_times", "ocp_periodic", "robustness",
     "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
     "linear_transmissibility", "lqr_gain", "make_controller", "make_plant", "pid", "skyhook",
-    "valve_capacity", "valve_plant",
+    "pressure_hold", "valve_capacity", "valve_plant",
 ]

@@ -9,13 +9,11 @@ from scipy.linalg import schur, solve_sylvester
 
 from ._controllers import LinearController, compose_force_law
 from ._linear_loop import closed_loop_poles
-from ._plants import Plant, design_model, make_plant
+from ._plants import Plant, design_model
 
-#: Default weights by actuator (see :func:`hinf`), rigid mount (the baseline set).
+#: Default weights (force actuator; see :func:`hinf`), rigid mount (the baseline set).
 HINF_WEIGHTS = {
     "force": dict(M1=2.0, fb_hz=15.0, A1=0.2, flo_hz=0.5, u_max=3.0e4, ft_hz=250.0, M3=1.2,
-                  fu_hz=0.0, u_hf=1.0, eps=0.0),
-    "valve": dict(M1=2.0, fb_hz=5.0, A1=0.3, flo_hz=0.5, u_max=3.0e3, ft_hz=25.0, M3=1.2,
                   fu_hz=0.0, u_hf=1.0, eps=0.0),
 }
 #: Default weights with a compliant payload mount (the adopted set): the light platform and
@@ -32,7 +30,6 @@ POLE_MARGIN = 1e-6
 HINF_WEIGHTS_MOUNT = {
     "force": dict(M1=2.0, fb_hz=10.0, A1=0.2, flo_hz=2.0, u_max=2.5e3, ft_hz=120.0, M3=1.5,
                   fu_hz=40.0, u_hf=100.0, eps=20.0),
-    "valve": HINF_WEIGHTS["valve"],
 }
 
 
@@ -192,9 +189,9 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     timeout : float
         Seconds after which the synthesis (run in a child process) is abandoned.
 
-    For the valve the force law is designed on the force-actuated plant and realised through
-    the pressure servo of :func:`pneustudy.active.skyhook` (``hinfsyn`` rejects the valve's
-    pressure integrator).
+    Force actuator only: a valve plant raises ValueError (the force law through the
+    pressure servo transmitted about 280 % at 3 Hz, and ``hinfsyn`` rejects the valve's
+    own plant, whose pressure integrator has poles and zeros on the imaginary axis).
 
     Returns
     -------
@@ -205,14 +202,15 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     """
     import control
 
+    if plant.actuator != "force":
+        # the former valve design (this force law through the pressure servo) transmitted
+        # about 280 % at 3 Hz on the linear loop; hinfsyn rejects the valve's own plant (the
+        # pressure integrator puts poles and zeros on the imaginary axis): no valve H-infinity
+        raise ValueError("plant: hinf is designed for the force actuator only; allowed actuator "
+                         "'force' (for the valve: 'ff', 'mpc', 'nmpc' or 'lqr')")
     table = HINF_WEIGHTS_MOUNT if plant.has_mount else HINF_WEIGHTS
     w = dict(table[plant.actuator], **(weights or {}))
     design_plant = plant
-    if plant.actuator == "valve":
-        # design the force law for an ideal force actuator and realise it through the
-        # pressure servo (hinfsyn rejects the valve's pressure integrator: plant poles and
-        # zeros at s = 0); W3 rolls the loop off below the servo bandwidth
-        design_plant = make_plant("force", plant.mass_kg, plant.pressure_bar, params=plant.params)
     if not w["u_max"] > 0 or not math.isfinite(w["u_max"]):
         raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "
                          "keeps D12 full rank)")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ._controllers import LQR, Passive, pid, skyhook
+from ._controllers import LQR, BogieFeedforward, Passive, pid, skyhook
 from ._hinf import hinf
 from ._mpc import LinearMPC
 from ._nmpc import NMPC
@@ -13,7 +13,7 @@ from ._plants import Plant
 from ._rti import RTI
 
 #: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "rti", "ocp")
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 
 
 def make_controller(name: str, plant: Plant, **options: Any):
@@ -27,7 +27,8 @@ def make_controller(name: str, plant: Plant, **options: Any):
         The design plant (operating point, actuator, limits, sensors).
     **options
         Passed to the controller's constructor (e.g. ``c=5000`` for skyhook,
-        ``horizon=30`` for MPC, ``plugin='osqp'``).
+        ``horizon=30`` for MPC, ``plugin='osqp'``). ``hinf`` is designed for the force
+        actuator only (a valve plant raises ValueError).
 
     Returns
     -------
@@ -45,6 +46,8 @@ def make_controller(name: str, plant: Plant, **options: Any):
         return pid(plant, **options)
     if name == "lqr":
         return LQR(plant, **options)
+    if name == "ff":
+        return BogieFeedforward(plant, **options)
     if name == "hinf":
         return hinf(plant, **options)
     if name == "mpc":

@@ -29,7 +29,7 @@ COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pc
            "peak_stroke_mm"]
 #: Columns added by ``--timing`` (ms per control step; wall clock, not reproducible).
 TIMING_COLUMNS = ["solve_ms_median", "solve_ms_p99"]
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "mpc", "nmpc", "rti", "ocp")
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 #: Controllers that take ``--horizon``.
 HORIZON_CONTROLLERS = ("mpc", "nmpc", "rti")
 

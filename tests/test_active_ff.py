@@ -1,0 +1,144 @@
+"""The bogie feed-forward ('ff'): the issue's targets on the realistic loop, and its parts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pneustudy import active
+from pneustudy.active._controllers import BogieFeedforward
+
+FREQS = [1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0]
+
+
+@pytest.fixture(scope="module")
+def force_tables():
+    p = active.force_plant()
+    pas = active.evaluate(p, active.Passive(p), FREQS).T_pct.to_numpy()
+    ff = active.evaluate(p, active.make_controller("ff", p), FREQS, extra=True)
+    return pas, ff
+
+
+def test_force_ff_meets_targets(force_tables):
+    """10 kg / 1.2 bar, 100 N, noise and one-sample delay: T(3) <= 2 %, <= 5 % on 1-10 Hz,
+    no more than 1 point above passive at 20 and 40 Hz, and no limit violation."""
+    pas, ff = force_tables
+    T = ff.T_pct.to_numpy()
+    assert T[1] <= 2.0
+    assert np.all(T[:4] <= 5.0)
+    assert T[4] <= pas[4] + 1.0 and T[5] <= pas[5] + 1.0
+    assert np.all(T <= pas + 1.0)  # and at 100 Hz
+    assert ff.violations.sum() == 0
+
+
+def test_valve_ff_never_loses_to_passive():
+    """+-3 g/s valve: T(3) <= 3 % and no more than 0.5 point above passive at 1-100 Hz."""
+    p = active.valve_plant()
+    pas = active.evaluate(p, active.Passive(p), FREQS).T_pct.to_numpy()
+    ff = active.evaluate(p, active.make_controller("ff", p), FREQS, extra=True)
+    T = ff.T_pct.to_numpy()
+    assert T[1] <= 3.0
+    assert np.all(T <= pas + 0.5), list(zip(FREQS, T, pas))
+    assert ff.violations.sum() == 0
+
+
+def test_valve_ff_10s_holds_the_pressure():
+    """10 s at 40 Hz: the pressure hold keeps the mean pressure (without it the rectified
+    pumping drives the platform past the end stop)."""
+    p = active.valve_plant()
+    s = active.closed_loop(p, active.make_controller("ff", p), 40.0, duration=10.0).attrs["summary"]
+    assert s["violations"] == 0
+    bad = active.closed_loop(p, BogieFeedforward(p, None), 40.0, duration=10.0).attrs["summary"]
+    assert bad["violations"] > 0
+
+
+@pytest.mark.timeout(300)
+def test_force_ff_robust_full_grid():
+    """The design at 10 kg / 1.2 bar, unchanged, over the full 5 x 5 grid: T(3 Hz) <= 10 %."""
+    p = active.force_plant()
+    ctl = active.make_controller("ff", p)
+    df = active.robustness(ctl, p, [10, 20, 30, 40, 50], [1.2, 1.4, 1.6, 1.8, 2.0], [3.0])
+    assert len(df) == 25
+    assert df.T_pct.max() <= 10.0
+    assert df.violations.sum() == 0
+
+
+def test_ff_feedback_is_stable_and_ff_adds_no_poles():
+    p = active.force_plant()
+    ctl = active.make_controller("ff", p)
+    assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0 - 1e-6
+    v = active.valve_plant()
+    assert np.max(np.abs(active.closed_loop_poles(v, active.make_controller("ff", v)))) < 1.0 - 1e-6
+
+
+@pytest.mark.parametrize("actuator", ["force", "valve"])
+@pytest.mark.parametrize("f", [1.3, 4.0, 17.0])
+def test_quadrature_gains_deliver_the_complex_gain(actuator, f):
+    """On a sampled sinusoid the pair (filtered a_i, w v_i) with (g1, g2) gives exactly
+    Re(G A e^{jwt}) for G = K(jw)/w^2 exp(jw tau) / actuator, after the filters settle."""
+    p = active.make_plant(actuator, 10.0, 1.2)
+    c = BogieFeedforward(p, None)
+    w = 2 * math.pi * f
+    g1, g2 = c.gains(w, p.P_eq)
+    al = c._al
+    alp = math.exp(-2 * math.pi * min(c.lp_hz, c.lp_ratio * f) * p.Ts)
+    c._alp = alp
+    g1, g2 = c.gains(w, p.P_eq)
+    n = int(20.0 / p.Ts)
+    t = np.arange(n) * p.Ts
+    ai = np.cos(w * t)  # from rest: the true v_i = sin(w t) / w starts at 0, like the integrator
+    vi = aif = 0.0
+    out = np.empty(n)
+    for k in range(n):
+        vi = al * vi + p.Ts * ai[k]
+        aif = alp * aif + (1 - alp) * ai[k]
+        out[k] = g1 * aif + g2 * w * vi
+    G = c.stiffness(w) / w**2 * np.exp(1j * w * c._tau) * c.actuator_inverse(w)
+    ref = np.real(G * np.exp(1j * w * t))
+    tail = slice(n // 2, n)
+    # (what is left is the integrator's start-up offset of half a sample, decaying at the leak)
+    assert np.max(np.abs(out[tail] - ref[tail])) < 5e-3 * np.max(np.abs(ref))
+
+
+@pytest.mark.parametrize("f", [1.0, 3.0, 40.0])
+def test_frequency_estimate_from_zero_crossings(f):
+    p = active.force_plant()
+    c = active.make_controller("ff", p)
+    active.closed_loop(p, c, f, duration=max(1.0, 4.0 / f))
+    assert c.freq_hz == pytest.approx(f, rel=5e-3)
+
+
+def test_gas_stiffness_scheduled_on_the_tared_pressure():
+    p = active.force_plant()
+    c = BogieFeedforward(p, None)
+    k12 = c.stiffness(0.0 + 1e-9, p.P_eq).real
+    k20 = c.stiffness(0.0 + 1e-9, 2.0 / 1.2 * p.P_eq).real
+    assert k20 - k12 == pytest.approx(p.k_gas * (2.0 / 1.2 - 1.0), rel=1e-9)
+
+
+def test_nonlinear_rest_is_second_order():
+    """The cancelled remainder of the spring force has zero value and slope at equilibrium."""
+    p = active.force_plant()
+    c = BogieFeedforward(p, None)
+    h = 1e-5
+    assert abs(c._nonlinear_rest(0.0, p.P_eq)) < 1e-9
+    assert abs(c._nonlinear_rest(h, p.P_eq) - c._nonlinear_rest(-h, p.P_eq)) / (2 * h) < 1e-2
+    r = c._nonlinear_rest(5e-3, p.P_eq)
+    assert 0.01 < abs(r) < 0.1 * p.k_static * 5e-3
+
+
+def test_ff_bad_options():
+    p = active.force_plant()
+    with pytest.raises(ValueError, match="budget"):
+        BogieFeedforward(p, budget=0.0)
+    with pytest.raises(ValueError, match="f_range"):
+        BogieFeedforward(p, f_range=(5.0, 1.0))
+    with pytest.raises(ValueError, match="feedback"):
+        BogieFeedforward(p, feedback="pid")
+
+
+def test_hinf_valve_removed():
+    with pytest.raises(ValueError, match="force actuator only"):
+        active.make_controller("hinf", active.valve_plant())
