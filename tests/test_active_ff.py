@@ -142,3 +142,34 @@ def test_ff_bad_options():
 def test_hinf_valve_removed():
     with pytest.raises(ValueError, match="force actuator only"):
         active.make_controller("hinf", active.valve_plant())
+
+
+@pytest.mark.timeout(300)
+def test_mpc_longer_horizon_does_not_hurt():
+    """Force MPC at 10 Hz: with the harmonic disturbance prediction T does not grow with the
+    horizon (the held/decaying acceleration gave 2.75 % at N = 30, 16 % at 60, 55 % at 150)."""
+    p = active.force_plant()
+    T = {N: active.closed_loop(p, active.make_controller("mpc", p, horizon=N), 10.0).attrs["summary"]["T_pct"]
+         for N in (30, 60, 150)}
+    assert max(T.values()) <= 3.5, T
+    assert T[150] <= 1.5 * T[30], T
+    old = active.closed_loop(p, active.make_controller("mpc", p, horizon=150, disturbance="decay"),
+                             10.0).attrs["summary"]["T_pct"]
+    assert old > 10.0  # the mismatch the test guards against
+
+
+def test_harmonic_tracker_prediction():
+    """The tracker's analytic signal predicts a sampled sinusoid ahead."""
+    from pneustudy.active._controllers import HarmonicTracker
+
+    Ts, f = 1e-3, 7.0
+    w = 2 * math.pi * f
+    tr = HarmonicTracker(Ts)
+    t = np.arange(int(3.0 / Ts)) * Ts
+    ai = 2.0 * np.cos(w * t)
+    for tk, a in zip(t, ai):
+        tr.update(tk, a)
+    assert tr.omega == pytest.approx(w, rel=2e-3)
+    c = tr.analytic(ai[-1])
+    s = 0.02
+    assert np.real(c * np.exp(1j * tr.omega * s)) == pytest.approx(2.0 * math.cos(w * (t[-1] + s)), abs=0.02)

@@ -39,7 +39,7 @@ True
 from __future__ import annotations
 
 from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, BogieFeedforward, Controller,
-                           ControllerProtocol, FunctionController, LinearController, Measurement,
+                           ControllerProtocol, FunctionController, HarmonicTracker, LinearController, Measurement,
                            ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
                            pressure_hold, skyhook)
 from ._evaluate import COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, compare, default_times, evaluate, robustness
@@ -52,7 +52,7 @@ from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step
 
 __all__ = [
     "ACTUATORS", "BogieFeedforward", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
-    "step_function", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
+    "step_function", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "HarmonicTracker", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",

@@ -748,6 +748,97 @@ def pressure_hold(plant: Plant, bandwidth_hz: float = 0.5) -> LinearController:
 # adaptive feed-forward of the measured bogie motion
 # -------------------------------------------------------------------------------------------
 
+class HarmonicTracker:
+    """Frequency and phase of a vibration dominated by one frequency, from the bogie accelerometer.
+
+    Per sample: ``v_i`` the leaky integral of the measured bogie acceleration (no offset:
+    the acceleration has none), the frequency ``w`` from the zero crossings of ``v_i`` (the
+    average of the last two half periods, hysteresis a tenth of the running amplitude,
+    crossing instants interpolated), and from ``a_i`` and ``w v_i`` (the filters' response
+    corrected at ``w``) the analytic signal ``c`` with ``a_i(t + s) ~ Re(c e^{jws})``: the
+    harmonic prediction of the bogie acceleration. Used by :class:`BogieFeedforward` and
+    by the MPC's disturbance model.
+
+    Parameters
+    ----------
+    Ts : float
+        Sample period (s).
+    leak_hz : float
+        Leak of the velocity integrator (Hz).
+    f_range : tuple of float
+        Frequencies (Hz) accepted; outside, the estimate is dropped (``omega`` nan).
+
+    Attributes
+    ----------
+    omega : float
+        Current estimate (rad/s), nan until two half periods have been seen.
+    vi : float
+        Leaky integral of the bogie acceleration (m/s).
+    """
+
+    def __init__(self, Ts: float, leak_hz: float = 0.05, f_range: tuple[float, float] = (0.3, 150.0)) -> None:
+        self.Ts = Ts
+        self.al = math.exp(-2 * math.pi * check_positive("leak_hz", leak_hz, unit="Hz") * Ts)
+        self.f_range = f_range
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the estimate and the integrator."""
+        self.vi = 0.0
+        self._sign = 0
+        self._last = None
+        self._halves: list[float] = []
+        self._amp = 0.0
+        self.omega = math.nan
+        self.updated = False
+
+    def update(self, t: float, ai: float) -> None:
+        """Take the sample ``ai`` (m/s^2) at time ``t`` (s); ``updated`` says if ``omega`` changed.
+
+        Parameters
+        ----------
+        t : float
+        ai : float
+        """
+        self.updated = False
+        v_prev = self.vi
+        v = self.vi = self.al * v_prev + self.Ts * ai
+        self._amp = max(abs(v), self._amp * math.exp(-self.Ts / 2.0))
+        h = 0.1 * self._amp
+        if self._sign >= 0 and v < -h:
+            if self._sign > 0:
+                self._cross(t - self.Ts, v_prev, v)
+            self._sign = -1
+        elif self._sign <= 0 and v > h:
+            if self._sign < 0:
+                self._cross(t - self.Ts, v_prev, v)
+            self._sign = 1
+
+    def _cross(self, t_prev: float, v_prev: float, v: float) -> None:
+        tc = t_prev + self.Ts * (v_prev / (v_prev - v)) if v != v_prev else t_prev
+        if self._last is not None:
+            self._halves = (self._halves + [tc - self._last])[-2:]
+            if len(self._halves) == 2:
+                w = math.pi / (0.5 * (self._halves[0] + self._halves[1]))
+                f = w / (2 * math.pi)
+                self.omega = w if self.f_range[0] <= f <= self.f_range[1] else math.nan
+                self.updated = True
+        self._last = tc
+
+    def analytic(self, ai: float) -> complex:
+        """``c`` with ``a_i = Re(c)`` and ``w v_i = Re(h c)``, ``h`` the integrator's response at ``w``.
+
+        Parameters
+        ----------
+        ai : float
+            The current bogie acceleration sample (m/s^2).
+        """
+        w = self.omega
+        h = w * self.Ts / (1 - self.al * np.exp(-1j * w * self.Ts))
+        ci = (h.real * ai - w * self.vi) / h.imag
+        return complex(ai, ci)
+
+
 #: Default feedback of :class:`BogieFeedforward`: skyhook gain (N s/m) and integrator leak (Hz).
 FF_SKYHOOK = dict(c=1000.0, leak_hz=0.05)
 #: Default feedback of :class:`BogieFeedforward` on the valve: :func:`pressure_hold` bandwidth (Hz).
@@ -768,6 +859,8 @@ class BogieFeedforward(Controller):
     ``-a_i / w^2``, so the feed-forward is computed in quadrature at the estimated frequency:
 
     ``u_ff = W(w) (g_1 a_i + g_2 w v_i)``
+
+    (frequency and ``v_i`` from a :class:`HarmonicTracker`)
 
     with ``v_i`` the leaky integral of the measured bogie acceleration (no offset: ``a_i``
     has none) and ``g_1, g_2`` solved at ``w`` so that the pair delivers the complex gain
@@ -855,6 +948,7 @@ class BogieFeedforward(Controller):
         self._al = math.exp(-2 * math.pi * self.leak_hz * Ts)
         self._alp = math.exp(-2 * math.pi * self.lp_hz * Ts)
         self._tau = (plant.sensors.delay_steps + 0.5) * Ts
+        self.tracker = HarmonicTracker(Ts, self.leak_hz, self.f_range)
         self.reset()
 
     # -- model ------------------------------------------------------------------------------
@@ -931,14 +1025,9 @@ class BogieFeedforward(Controller):
         super().reset()
         if self.feedback is not None:
             self.feedback.reset()
-        self._vi = 0.0
+        self.tracker.reset()
         self._aif = 0.0
         self._p0 = None
-        self._sign = 0
-        self._last_cross = None
-        self._halves: list[float] = []
-        self._amp = 0.0
-        self._t = 0.0
         self._g = None
         self._omega = math.nan
         self.freq_hz = math.nan
@@ -946,25 +1035,19 @@ class BogieFeedforward(Controller):
         self._nb = None
         self._ns = [0.0, 0.0]
 
-    def _crossing(self, t_prev: float, v_prev: float, v: float) -> None:
-        tc = t_prev + self.plant.Ts * (v_prev / (v_prev - v)) if v != v_prev else t_prev
-        if self._last_cross is not None:
-            half = tc - self._last_cross
-            self._halves = (self._halves + [half])[-2:]
-            if len(self._halves) == 2:
-                w = math.pi / (0.5 * (self._halves[0] + self._halves[1]))
-                f = w / (2 * math.pi)
-                if self.f_range[0] <= f <= self.f_range[1]:
-                    lp = min(self.lp_hz, self.lp_ratio * f)
-                    self._alp = math.exp(-2 * math.pi * lp * self.plant.Ts)
-                    self._omega = w
-                    self.freq_hz = f
-                    self._g = self.gains(w, self._p0)
-                    self._G = self.stiffness(w, self._p0) / w**2 * self.actuator_inverse(w)
-                    self._set_notch(w)
-                else:
-                    self._omega, self._g = math.nan, None
-        self._last_cross = tc
+    def _frequency_changed(self) -> None:
+        w = self.tracker.omega
+        if not math.isfinite(w):
+            self._omega, self._g = math.nan, None
+            return
+        f = w / (2 * math.pi)
+        lp = min(self.lp_hz, self.lp_ratio * f)
+        self._alp = math.exp(-2 * math.pi * lp * self.plant.Ts)
+        self._omega = w
+        self.freq_hz = f
+        self._g = self.gains(w, self._p0)
+        self._G = self.stiffness(w, self._p0) / w**2 * self.actuator_inverse(w)
+        self._set_notch(w)
 
     def _set_notch(self, w: float) -> None:
         """Notch ``(s^2 + w^2) / (s^2 + (w/Q) s + w^2)`` at ``w``, Tustin with prewarping."""
@@ -999,21 +1082,11 @@ class BogieFeedforward(Controller):
                 self._ff_limit = min(-lo, hi)
         u = float(self.feedback(t, meas)) if self.feedback is not None else 0.0
         u = self._notch(u)
-        v_prev = self._vi
-        self._vi = self._al * self._vi + pl.Ts * meas.ai
         self._aif = self._alp * self._aif + (1 - self._alp) * meas.ai
-        v = self._vi
-        # running amplitude of vi (peak hold with a slow decay) and the hysteretic sign
-        self._amp = max(abs(v), self._amp * math.exp(-pl.Ts / 2.0))
-        h = 0.1 * self._amp
-        if self._sign >= 0 and v < -h:
-            if self._sign > 0:
-                self._crossing(t - pl.Ts, v_prev, v)
-            self._sign = -1
-        elif self._sign <= 0 and v > h:
-            if self._sign < 0:
-                self._crossing(t - pl.Ts, v_prev, v)
-            self._sign = 1
+        self.tracker.update(t, meas.ai)
+        if self.tracker.updated:
+            self._frequency_changed()
+        v = self.tracker.vi
         if self._g is not None:
             w = self._omega
             g1, g2 = self._g

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -38,7 +39,7 @@ class LinearMPC(ObserverController):
     subject to ``x_{j+1} = A x_j + B u_j + G ai``, ``|u_j| <= limit`` (for the valve: within
     what it can deliver at the measured pressure),
     ``|u_j - u_{j-1}| <= rate_max Ts`` (force actuator), ``|z_j| <= stroke_frac stroke + e``
-    (soft, ``e >= 0``) at every 5th step, condensed to the ``N + 1`` unknowns ``(U, e)``.
+    (soft, ``e >= 0``) at each of the first 10 steps and every 5th beyond, condensed to the ``N + 1`` unknowns ``(U, e)``.
     ``S`` is the LQR Riccati solution, so without active constraints the MPC is the LQR with
     the base-motion feed-forward. A failed solve keeps the previous command and is counted
     in ``failures``.
@@ -62,14 +63,32 @@ class LinearMPC(ObserverController):
         Use the measured bogie acceleration over the horizon (default True).
     ai_decay : float
         Predicted bogie acceleration ``ai rho^j`` over the horizon, ``rho`` in ``[0, 1]``
-        (1: held; the default 0.9 trusts it for about 10 ms).
+        (1: held; the default 0.9 trusts it for about 10 ms); with ``disturbance='harmonic'``
+        only until the frequency is known.
+    disturbance : {'harmonic', 'decay'}, optional
+        Prediction of the bogie acceleration over the horizon; default ``'harmonic'`` for the
+        force actuator, ``'decay'`` for the valve (with the harmonic prediction the valve
+        MPC crossed its limits at 40 Hz: 111 samples). ``'decay'``: ``ai rho^j``.
+        A held or decaying acceleration integrates, in the model's bogie-velocity state, to
+        a bogie that leaves at constant velocity: the relative displacement and the spring
+        force then grow without bound over the horizon, so that a longer horizon plans
+        against a disturbance that does not exist (T at 10 Hz: 2.75 % at N = 30, 16 % at 60,
+        55 % at 150). ``'harmonic'``: the sinusoid through the current
+        acceleration and bogie velocity at the frequency of a :class:`HarmonicTracker`,
+        ``a_j = Re(c e^{jw (j + 1/2) Ts})``, a zero-mean, bounded prediction, used up to
+        ``1 / (20 Ts)`` (50 Hz at 1 kHz); above, and until the frequency is known, the decay.
     """
 
     name = "mpc"
 
     def __init__(self, plant: Plant, horizon: int = 30, plugin: str = "daqp", weights: dict | None = None,
                  *, stroke_frac: float = 0.9, order: int = 2, kf: dict | None = None,
-                 feedforward: bool = True, ai_decay: float = 0.9) -> None:
+                 feedforward: bool = True, ai_decay: float = 0.9, disturbance: str | None = None) -> None:
+        if disturbance is None:
+            disturbance = "harmonic" if plant.actuator == "force" else "decay"
+        if disturbance not in ("harmonic", "decay"):
+            raise ValueError(f"disturbance: {disturbance!r} is not allowed; allowed 'harmonic', 'decay'")
+        self.disturbance = disturbance
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
         if horizon > 400:
@@ -97,30 +116,40 @@ class LinearMPC(ObserverController):
         r = self.weights["r"]
         A, B, G = model.A, model.B[:, 0], model.G[:, 0]
         n = model.nx
-        # prediction X_j = Phi_j x0 + Gam_j U + Lam_j ai, j = 1..N
+        # prediction X_j = Phi_j x0 + Gam_j U + Lseq_j a, j = 1..N, a the predicted bogie
+        # accelerations over the horizon
         Phi = np.zeros((N, n, n))
         Gam = np.zeros((N, n, N))
-        Lam = np.zeros((N, n))
+        Lseq = np.zeros((N, n, N))
         Aj = np.eye(n)
         for j in range(N):
             Aj = A @ Aj
             Phi[j] = Aj
         for j in range(N):
             prev_G = Gam[j - 1] if j else np.zeros((n, N))
-            prev_L = Lam[j - 1] if j else np.zeros(n)
+            prev_L = Lseq[j - 1] if j else np.zeros((n, N))
             Gam[j] = A @ prev_G
             Gam[j][:, j] += B
-            Lam[j] = A @ prev_L + G * ai_decay**j
+            Lseq[j] = A @ prev_L
+            Lseq[j][:, j] += G
         W = [Q] * (N - 1) + [S]
         H = r * np.eye(N)
         Fx = np.zeros((N, n))
-        Fa = np.zeros(N)
+        Fd = np.zeros((N, N))
         for j in range(N):
             H += Gam[j].T @ W[j] @ Gam[j]
             Fx += Gam[j].T @ W[j] @ Phi[j]
-            Fa += Gam[j].T @ W[j] @ Lam[j]
+            Fd += Gam[j].T @ W[j] @ Lseq[j]
         H = 0.5 * (H + H.T)
-        self._Fx, self._Fa = Fx, Fa
+        self._decay = ai_decay ** np.arange(N)
+        Fa = Fd @ self._decay
+        self._Fx, self._Fd = Fx, Fd
+        from ._controllers import HarmonicTracker
+
+        # up to 50 Hz (20 samples per period): at 100 Hz the harmonic prediction drove the
+        # platform 0.2 mm past the end stop in the start-up transient (the decaying one: no)
+        self.tracker = HarmonicTracker(plant.Ts, f_range=(0.3, 0.05 / plant.Ts))
+        self._tj = (np.arange(N) + 0.5) * plant.Ts
         # unconstrained law (for the linear analysis): u0 = -kx x0 - ka ai
         Hinv = np.linalg.inv(H)
         self.K = (Hinv @ Fx)[0]
@@ -148,9 +177,9 @@ class LinearMPC(ObserverController):
                 hi.append(du)
         self._n_rate = len(rows)
         iz = model.index("z")
-        zc = [j for j in range(4, N, 5)] or [N - 1]
-        if (N - 1) not in zc:
-            zc.append(N - 1)
+        # every step over the first 10 (a 100 Hz period), every 5th beyond: checking every
+        # 5th step only let a 100 Hz motion peak between the checks (16.9 mm > 15 mm)
+        zc = sorted(set(range(min(N, 10))) | set(range(4, N, 5)) | {N - 1})
         self._zc = zc
         self._zmax = stroke_frac * plant.stroke
         for j in zc:  # z_j - e <= zmax, z_j + e >= -zmax (e scaled by stroke)
@@ -158,7 +187,7 @@ class LinearMPC(ObserverController):
             rows.append(np.concatenate([gz, [-plant.stroke]]))
             rows.append(np.concatenate([gz, [plant.stroke]]))
         self._Az = np.array([Phi[j][iz] for j in zc])
-        self._Lz = np.array([Lam[j][iz] for j in zc])
+        self._Lz = np.array([Lseq[j][iz] for j in zc])
         self._Aq = np.array(rows)
         self._lo_rate = np.array(lo)
         self._hi_rate = np.array(hi)
@@ -183,6 +212,21 @@ class LinearMPC(ObserverController):
         self._lam_x = None
         self._lam_a = None
         self.qp_times: list[float] = []
+        if hasattr(self, "tracker"):
+            self.tracker.reset()
+
+    def predicted_ai(self, ai: float) -> np.ndarray:
+        """Bogie acceleration (m/s^2) over the horizon from the current sample ``ai``.
+
+        Parameters
+        ----------
+        ai : float
+        """
+        tr = self.tracker
+        if self.disturbance == "harmonic" and math.isfinite(tr.omega):
+            c = tr.analytic(ai)
+            return np.real(c * np.exp(1j * tr.omega * self._tj))
+        return ai * self._decay
 
     def qp_data(self, x: np.ndarray, ai: float) -> dict:
         """The QP's changing data at estimate ``x`` and bogie acceleration ``ai``.
@@ -194,12 +238,12 @@ class LinearMPC(ObserverController):
         ai : float
             Measured bogie acceleration (m/s^2).
         """
-        ai = ai if self.feedforward else 0.0
+        a = self.predicted_ai(ai) if self.feedforward else np.zeros(self.horizon)
         N = self.horizon
         g = np.empty(N + 1)
-        g[:N] = 2.0 * (self._Fx @ x + self._Fa * ai) * self._su
+        g[:N] = 2.0 * (self._Fx @ x + self._Fd @ a) * self._su
         g[N] = self._g_lin_e
-        zfree = self._Az @ x + self._Lz * ai
+        zfree = self._Az @ x + self._Lz @ a
         lba, uba = [], []
         if self._rate:
             lo = self._lo_rate.copy()
@@ -261,10 +305,15 @@ class LinearMPC(ObserverController):
 
     def __call__(self, t: float, meas) -> float:
         self._ai_now = meas.ai
+        self.tracker.update(t, meas.ai)
         return super().__call__(t, meas)
 
     def linear_system(self):
-        """The unconstrained MPC law with the Kalman filter, as one discrete system."""
+        """The unconstrained MPC law with the Kalman filter, as one discrete system.
+
+        The feed-forward is the ``'decay'`` prediction's (the harmonic one is time-varying;
+        the feedback gain, and so the closed-loop poles, are the same for both).
+        """
         A, B, C, D = self.observer_system(self.K)
         D = D.copy()
         D[0, 1] += -self.k_ai
