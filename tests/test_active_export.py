@@ -41,7 +41,8 @@ class _Recorder:
 @pytest.mark.parametrize("name, actuator", [("mpc", "force"), ("rti", "force"), ("mpc", "valve")])
 def test_compiled_export_matches_python(tmp_path, name, actuator):
     plant = active.make_plant(actuator, 10.0, 1.2)
-    ctl = active.make_controller(name, plant)
+    opts = {"disturbance": "decay"} if name == "mpc" else {}  # what the C step implements
+    ctl = active.make_controller(name, plant, **opts)
     rec = _Recorder(ctl)
     active.closed_loop(plant, rec, 3.0, duration=0.4, settle=0.1, seed=3)
     assert ctl.failures == 0
@@ -98,6 +99,12 @@ def test_export_out_is_a_file_or_missing_parent(tmp_path):
     rc, _, err = _run(["export", "--controller", "mpc", "--mass", "10", "--pressure", "1.2",
                        "--out", str(tmp_path / "no" / "such")])
     assert rc == 2 and "--out" in err
+
+
+def test_export_refuses_the_harmonic_mpc():
+    p = active.force_plant()
+    with pytest.raises(ValueError, match="disturbance='decay'"):
+        active.step_function(active.make_controller("mpc", p, horizon=10))
 
 
 def test_export_refuses_other_controllers():

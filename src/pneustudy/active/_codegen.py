@@ -71,6 +71,10 @@ def _estimate(ctl, y, mem, ca):
 
 def _mpc_law(ctl, x, ai, lo, hi, u_prev, ca):
     """The LinearMPC's QP (qrqp) from the estimate; a non-finite solution keeps ``u_prev``."""
+    if getattr(ctl, "disturbance", "decay") != "decay":
+        raise ValueError("controller: the C export implements the MPC's decaying disturbance "
+                         "prediction; build it with disturbance='decay' (the harmonic one tracks "
+                         "the frequency in Python only)")
     N, su = ctl.horizon, ctl._su
     aiu = ai if ctl.feedforward else 0.0
     g = ca.vertcat(2.0 * (ca.mtimes(ca.DM(ctl._Fx), x) + ca.DM(ctl._Fa) * aiu) * su, ctl._g_lin_e)

@@ -143,7 +143,7 @@ class LinearMPC(ObserverController):
         H = 0.5 * (H + H.T)
         self._decay = ai_decay ** np.arange(N)
         Fa = Fd @ self._decay
-        self._Fx, self._Fd = Fx, Fd
+        self._Fx, self._Fd, self._Fa = Fx, Fd, Fa
         from ._controllers import HarmonicTracker
 
         # up to 50 Hz (20 samples per period): at 100 Hz the harmonic prediction drove the
@@ -187,7 +187,8 @@ class LinearMPC(ObserverController):
             rows.append(np.concatenate([gz, [-plant.stroke]]))
             rows.append(np.concatenate([gz, [plant.stroke]]))
         self._Az = np.array([Phi[j][iz] for j in zc])
-        self._Lz = np.array([Lseq[j][iz] for j in zc])
+        self._Lzd = np.array([Lseq[j][iz] for j in zc])
+        self._Lz = self._Lzd @ self._decay  # the decaying prediction's (what the C export uses)
         self._Aq = np.array(rows)
         self._lo_rate = np.array(lo)
         self._hi_rate = np.array(hi)
@@ -243,7 +244,7 @@ class LinearMPC(ObserverController):
         g = np.empty(N + 1)
         g[:N] = 2.0 * (self._Fx @ x + self._Fd @ a) * self._su
         g[N] = self._g_lin_e
-        zfree = self._Az @ x + self._Lz @ a
+        zfree = self._Az @ x + self._Lzd @ a
         lba, uba = [], []
         if self._rate:
             lo = self._lo_rate.copy()

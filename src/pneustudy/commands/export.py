@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> str:
     from .. import active
 
     plant = active.make_plant(args.actuator, float(m), float(ps[0]), params=base)
+    if args.controller == "mpc":  # the C step implements the decaying disturbance prediction
+        opts["disturbance"] = "decay"
     ctl = active.make_controller(args.controller, plant, **opts)
     name = args.params if getattr(args, "params", None) else args.set
     ex = active.export_controller(ctl, out, meta={"set": name})
