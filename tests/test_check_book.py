@@ -356,6 +356,9 @@ def test_python_repr_fails(built, tmp_path):
 
         probs = static(mutated(built, tmp_path / str(i), edit_html=add))
         assert any(p.startswith("output cell shows") for p in probs), (dump, probs)
+    cut = mutated(built, tmp_path / "cut", edit_html=lambda h: h.replace("<td>1.2</td>", "<td>assumed: the paper does not...</td>", 1))
+    assert "assumed: the paper does not..." in (cut / "page.html").read_text()
+    assert any(p.startswith("table cell cut short") for p in static(cut)), static(cut)
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium binary (make check-book installs it as root)")
@@ -417,12 +420,12 @@ def test_a_page_that_times_out_is_retried_once(tmp_path, monkeypatch):
         def close(self):
             pass
 
-        def open(self, url, shot, timeout=30.0):
+        def open(self, url, shot, timeout=30.0, want_dom=True):
             calls.append(url)
             if len(calls) == 1 or fail_always:
                 raise TimeoutError("the page did not finish loading within 30 s")
             shot.write_bytes(PNG)
-            return page("<p>fine</p>"), {"height": 100}, []
+            return "", {"height": 100, "text": "fine", "prose": "fine"}, []
 
     monkeypatch.setattr(cb, "Browser", FakeBrowser)
     fail_always = False

@@ -194,9 +194,13 @@ def machine_path_problems(soup, roots: list[str]) -> list[str]:
 
 
 def dump_problems(soup) -> list[str]:
-    """Reprs, timing lines, solver logs and progress bars in output cells."""
+    """Reprs, timing lines, solver logs, progress bars and cut-short cells in output cells."""
     problems = []
     for out in soup.select(".cell_output"):
+        cut = [td.get_text(" ").strip() for td in out.select("td, th")
+               if td.get_text(" ").strip().endswith(("...", "\u2026")) and len(td.get_text(" ").strip()) > 3]
+        if cut:
+            problems.append(f"table cell cut short with '...' ({len(cut)} cell(s)): {cut[0][-60:]!r}")
         text = out.get_text("\n")
         for rx, what in DUMP_PATTERNS:
             m = rx.search(text)
@@ -440,6 +444,22 @@ MEASURE_JS = r"""
     if (img.closest('nav, .bd-sidebar, header')) continue;
     if (!img.complete || img.naturalWidth === 0) out.broken.push(img.getAttribute('src'));
   }
+  // math that MathJax rejected or left alone
+  out.merror = Array.from(document.querySelectorAll('mjx-merror'))
+    .map((e) => e.getAttribute('data-mjx-error') || e.textContent.trim()).slice(0, 5);
+  out.n_merror = document.querySelectorAll('mjx-merror').length;
+  out.unrendered = Array.from(document.querySelectorAll('.math'))
+    .filter((e) => !e.classList.contains('mathjax_ignore') && !e.querySelector('mjx-container') &&
+                   e.textContent.trim())
+    .map((e) => e.textContent.trim().slice(0, 80));
+  // what the reader reads: the article without code and rendered math; the page's visible text
+  const strip = (root, sel) => { const c = root.cloneNode(true); c.querySelectorAll(sel).forEach((e) => e.remove()); return c; };
+  out.prose = strip(main, 'pre, code, kbd, samp, script, style, .highlight, mjx-container, .MathJax, ' +
+                          '.onlyprint, [data-check-hidden]').textContent;
+  out.text = strip(document.body, 'script, style, [data-check-hidden]').textContent;
+  out.links = Array.from(document.querySelectorAll('[src], [href]'))
+    .map((e) => e.getAttribute('src') || e.getAttribute('href'))
+    .filter((v) => v && (v.startsWith('file:') || v.startsWith('/')));
   return JSON.stringify(out);
 })()
 """.replace("MAX_LINES", str(MAX_CELL_LINES))
@@ -464,6 +484,30 @@ WAIT_JS = r"""
   return true;
 })()
 """
+
+
+def rendered_problems(m: dict, roots: list[str]) -> list[str]:
+    """Math, raw TeX and machine paths from what :data:`MEASURE_JS` read off the rendered page."""
+    problems = []
+    if m.get("n_merror"):
+        problems.append(f"MathJax error in {m['n_merror']} formula(s): {'; '.join(t[:80] for t in m['merror'][:3])}")
+    if m.get("unrendered"):
+        problems.append(f"math not rendered by MathJax in {len(m['unrendered'])} element(s) (raw TeX shown): "
+                        f"{m['unrendered'][0]!r}")
+    else:
+        hits = list(RAW_TEX_RE.finditer(m.get("prose", "")))
+        if hits:
+            problems.append(f"raw TeX left in the prose ({len(hits)} place(s)): {_short(m['prose'], hits[0])!r}")
+    text = m.get("text", "")
+    found = [x.group(0) for x in PATH_RE.finditer(text)]
+    found += [r for r in roots if r and r in text and not any(r in f for f in found)]
+    found += [v for v in m.get("links", []) if v.startswith("file:") or PATH_RE.match(v)
+              or any(r and v.startswith(r) for r in roots)]
+    if found:
+        uniq = sorted(set(found), key=found.index)
+        problems.append(f"machine path shown in the page ({len(found)} place(s)): "
+                        f"{', '.join(repr(f[:80]) for f in uniq[:3])}")
+    return problems
 
 
 def layout_problems(m: dict) -> list[str]:
@@ -638,8 +682,9 @@ class Browser:
             shutil.rmtree(self._profile, ignore_errors=True)
 
     # ------------------------------------------------------------------ one page
-    def open(self, url: str, screenshot: Path | None, *, timeout: float = 30.0) -> tuple[str, dict, list[str]]:
-        """Load ``url``; return (DOM after MathJax, layout measurements, console errors).
+    def open(self, url: str, screenshot: Path | None, *, timeout: float = 30.0,
+             want_dom: bool = True) -> tuple[str, dict, list[str]]:
+        """Load ``url``; return (DOM after MathJax or "", measurements, console errors).
 
         Saves a PNG of the whole page to ``screenshot``. Raises TimeoutError when the page
         does not finish within ``timeout`` seconds.
@@ -668,9 +713,11 @@ class Browser:
             res = self.send("Runtime.evaluate", {"expression": MEASURE_JS, "returnByValue": True},
                             session=sid, timeout=left())
             measured = json.loads(res["result"]["value"])
-            dom = self.send("Runtime.evaluate", {"expression": "document.documentElement.outerHTML",
-                                                 "returnByValue": True}, session=sid, timeout=left())
-            dom = dom["result"]["value"]
+            dom = ""
+            if want_dom:
+                dom = self.send("Runtime.evaluate", {"expression": "document.documentElement.outerHTML",
+                                                     "returnByValue": True}, session=sid, timeout=left())
+                dom = dom["result"]["value"]
             if screenshot is not None:
                 h = max(1, min(int(measured.get("height") or self.height), MAX_SHOT_PX))
                 measured["shot_height"] = h
@@ -720,7 +767,7 @@ def browse(pool: BrowserPool, page: Path, shot: Path | None, *, timeout: float =
     for attempt in range(retries + 1):
         browser = pool.get(fresh=attempt > 0)
         try:
-            dom, measured, console = browser.open(page.resolve().as_uri(), shot, timeout=timeout)
+            dom, measured, console = browser.open(page.resolve().as_uri(), shot, timeout=timeout, want_dom=False)
             return dom, measured, console, attempt + 1
         except (TimeoutError, BrowserError) as exc:
             last = exc
@@ -745,9 +792,9 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
         else:
             if attempts > 1:
                 res.notes.append(f"browser: first attempt failed, passed on retry {attempts - 1}")
-            if not dom.strip():
-                res.problems.append("browser: empty DOM")
-            for p in dom_check(dom, roots) + layout_problems(measured):
+            if not measured.get("text", "").strip():
+                res.problems.append("browser: the page shows no text")
+            for p in rendered_problems(measured, roots) + layout_problems(measured):
                 if p not in res.problems:
                     res.problems.append(p)
             if measured.get("height", 0) > MAX_SHOT_PX:
