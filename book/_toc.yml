@@ -13,6 +13,9 @@ parts:
       - file: experiments
       - file: calibration
       - file: table2
+  - caption: Beyond the paper
+    chapters:
+      - file: beyond
   - caption: Active control
     chapters:
       - file: active
@@ -34,6 +37,8 @@ parts:
           - file: api/mechanisms
           - file: api/calibrate
           - file: api/design
+          - file: api/uncertainty
+          - file: api/sensitivity
           - file: api/studies
           - file: api/studies_simulations
           - file: api/studies_experiments
@@ -56,3 +61,4 @@ parts:
           - file: api/commands_chapter
           - file: api/commands_design
           - file: api/commands_export
+          - file: api/commands_sensitivity

@@ -28,6 +28,7 @@ COMMANDS = [
     "chapter",
     "design",
     "export",
+    "sensitivity",
 ]
 
 

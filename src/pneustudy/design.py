@@ -516,8 +516,9 @@ def evaluate_constraints(base: ParameterSet, design: Mapping[str, float], mass_k
         unit, fac = _DISPLAY[v]
         if v in ("lm", "pressure_abs"):
             continue
-        rows.append({"constraint": f"{v} >= {lo[i] * fac:g} {unit}", "margin": (x[i] - lo[i]) * fac, "unit": unit})
-        rows.append({"constraint": f"{v} <= {hi[i] * fac:g} {unit}", "margin": (hi[i] - x[i]) * fac, "unit": unit})
+        u = "" if unit == "-" else f" {unit}"
+        rows.append({"constraint": f"{v} >= {lo[i] * fac:.4g}{u}", "margin": (x[i] - lo[i]) * fac, "unit": unit})
+        rows.append({"constraint": f"{v} <= {hi[i] * fac:.4g}{u}", "margin": (hi[i] - x[i]) * fac, "unit": unit})
     df = pd.DataFrame(rows)
     scale = df["unit"].map({"mm": 1.0, "bar": 0.01, "-": 0.01}).fillna(1.0)
     df["ok"] = df["margin"] >= -1e-6 * scale

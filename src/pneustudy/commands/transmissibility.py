@@ -26,6 +26,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default="linear", choices=["linear", "nonlinear"],
                    help="linear: exact fractional frequency response of the linearised rig; "
                         "nonlinear: time-domain simulation of Eq 18-25 (pneustudy.simulate)")
+    p.add_argument("--uncertainty", default=None, type=float, metavar="LEVEL",
+                   help="add T_lo_pct, T_hi_pct: the two-sided LEVEL band (e.g. 0.95) propagated from the "
+                        "set's calibration covariance (pneustudy.uncertainty, delta method on the linear model; "
+                        "with --model nonlinear its relative band around the nonlinear T)")
     add_param_source(p)
     add_output(p)
 
@@ -41,6 +45,9 @@ def run(args: argparse.Namespace):
     import pandas as pd
 
     prepare_out(args)
+    level = args.uncertainty
+    if level is not None and not 0.0 < level < 1.0:
+        raise ValueError(f"--uncertainty: {level:g} is out of range; allowed (0, 1), e.g. 0.95")
     base = load_params(args)
     (m,) = masses(args)[:1] if "," not in args.mass and ":" not in args.mass else (None,)
     if m is None:
@@ -59,5 +66,12 @@ def run(args: argparse.Namespace):
         from .. import linear
 
         T = linear.transmissibility(p, f)
-    return pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
-                         "model": args.model, "T_pct": 100.0 * T})[COLUMNS]
+    df = pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
+                       "model": args.model, "T_pct": 100.0 * T})[COLUMNS]
+    if level is not None:
+        from .. import uncertainty
+
+        lo, _, hi = uncertainty.band(p, f, level, cal=uncertainty.calibration(base), T=T)
+        df["T_lo_pct"] = 100.0 * lo
+        df["T_hi_pct"] = 100.0 * hi
+    return df

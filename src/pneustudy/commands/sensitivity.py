@@ -1,0 +1,94 @@
+"""``pneustudy sensitivity``: Sobol indices of T to the unreported parameters, at chosen frequencies.
+
+One row per frequency and parameter: ``freq_hz, parameter, S1, S1_conf, ST, ST_conf``
+(:func:`pneustudy.sensitivity.sobol`; ranges from ``data/sensitivity/ranges.toml`` or
+``--ranges FILE``). ``N (k + 2)`` nonlinear runs per frequency for ``k`` parameters and
+``--samples N`` (a power of two; above :data:`pneustudy.sensitivity.MAX_SAMPLES` only with
+``--yes``). ``--executor dask`` starts a local cluster of ``--workers`` processes, or uses the
+scheduler at ``--scheduler tcp://host:port`` (exit status 1, one line, when it cannot be
+reached within 5 s). ``--timing`` prints ``sensitivity: N runs in X.XXX s`` on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ._common import add_freq, add_output, add_param_source, freqs_hz, load_params, masses, prepare_out, pressures
+
+NAME = "sensitivity"
+HELP = "Sobol first-order and total indices of T (%) to the unreported parameters (nonlinear simulator)"
+TABULAR = True
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add this command's options to its sub-parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--mass", required=True, metavar="KG", help="payload mass in kg")
+    p.add_argument("--pressure", required=True, metavar="BAR", help="chamber pressure in bar, ABSOLUTE")
+    add_freq(p)
+    p.add_argument("--samples", required=True, type=int, metavar="N",
+                   help="Sobol base samples N, a power of two (N (k+2) runs per frequency)")
+    p.add_argument("--ranges", default=None, metavar="FILE",
+                   help="ranges TOML (default data/sensitivity/ranges.toml)")
+    p.add_argument("--model", default="nonlinear", choices=["nonlinear", "linear"],
+                   help="nonlinear simulator (default) or the exact linear response")
+    p.add_argument("--executor", default=None, choices=["serial", "process", "dask"],
+                   help="where the runs go (default serial; dask with --scheduler)")
+    p.add_argument("--workers", default=2, type=int, metavar="K", help="worker processes (default 2)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running dask scheduler, tcp://host:8786 (implies --executor dask)")
+    p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap (default 0)")
+    p.add_argument("--timing", action="store_true",
+                   help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
+    add_param_source(p)
+    add_output(p)
+
+
+def run(args: argparse.Namespace):
+    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
+    from .. import sensitivity
+
+    prepare_out(args)
+    base = load_params(args)
+    ms = masses(args)
+    ps = pressures(args, base.gas.p_atm / 1e5)
+    if len(ms) != 1:
+        raise ValueError("--mass: give one payload in kg")
+    if len(ps) != 1:
+        raise ValueError("--pressure: give one absolute pressure in bar")
+    f = freqs_hz(args)
+    ranges = sensitivity.load_ranges(args.ranges)
+    sensitivity._check_samples(args.samples, args.yes)
+    kind = args.executor or ("dask" if args.scheduler else "serial")
+    if args.scheduler is not None and kind != "dask":
+        raise ValueError(f"--scheduler: needs --executor dask, not {kind!r}")
+    if not 1 <= args.workers <= 256:
+        raise ValueError(f"--workers: {args.workers} is out of range; allowed [1, 256]")
+    if args.scheduler is not None:
+        sensitivity._check_address(args.scheduler)
+    if args.model == "nonlinear":
+        from .. import simulate
+
+        simulate.warm_up()
+    with sensitivity.executor(kind, args.workers, args.scheduler) as ex:
+        t0 = time.perf_counter()
+        res = sensitivity.sobol(f, float(ms[0]), float(ps[0]), args.samples, params=base, ranges=ranges,
+                                model=args.model, executor=ex, seed=args.seed, progress=True,
+                                allow_large=args.yes)
+        elapsed = time.perf_counter() - t0
+    if args.timing:
+        print(f"sensitivity: {res.T_pct.size} runs in {elapsed:.3f} s", file=sys.stderr)
+    return res.indices

@@ -1,0 +1,236 @@
+"""Uncertainty of the transmissibility from the calibration of a parameter set.
+
+A calibrated set (``data/params/NAME.toml`` written by :func:`pneustudy.calibrate.save`) keeps
+its fit's record in ``[meta]``: the free parameters, the rows it was fitted to (frequency,
+payload, pressure, target T) and the residuals. :func:`calibration` reads that record **at run
+time** and rebuilds the fit's Jacobian covariance at the set's values, exactly as
+:func:`pneustudy.calibrate.fit` defines it: residuals ``r_i = ln(T_model,i / T_target,i)`` of
+the linear model (:func:`pneustudy.linear.transmissibility`), internal coordinates ``u``
+(``log10`` of the parameters that span decades, :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`),
+``Sigma_u = s^2 (J^T J)^+`` with ``s^2 = RSS / (n - k)``. The residuals recomputed from the
+set must match the stored ones (else the file's record is stale and an error says so), so a
+re-adopted set brings its own covariance with it.
+
+:func:`band` propagates ``Sigma_u`` to ``ln T(f)`` by the delta method (first order):
+``sigma_f^2 = g_f^T Sigma_u g_f`` with ``g_f = d ln T(f) / d u`` (central differences), and
+returns ``T exp(-+ z sigma_f)``, ``z`` the normal quantile of the level. The band is the
+uncertainty of the *model's prediction* given the fit (the parameters are strongly
+correlated: individually their standard errors can be wider than their values while the
+prediction at the fitted rows is pinned within a few per cent); it is linearised, and it says
+nothing about model error beyond the scatter of the residuals (``s``). Where ``sigma_f``
+exceeds about 0.5 the linearisation is no longer quantitative: the fit does not constrain
+``T`` there (far from its rows) and the band only says so. (Sampling the Gaussian
+approximation instead, truncated to physical values, was tried: it draws parameter sets that
+miss the fitted rows by factors of 3 and gives bands wider than the data allow even at the
+fitted rows, so it is not offered.)
+
+Examples
+--------
+>>> from pneustudy import params, uncertainty
+>>> cal = uncertainty.calibration("adopted")                                   # doctest: +SKIP
+>>> p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)    # doctest: +SKIP
+>>> lo, T, hi = uncertainty.band(p, [3, 40, 100], 0.95, cal=cal)               # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ._validate import check_range
+from .params import ParameterSet
+
+__all__ = ["Calibration", "calibration", "band", "sigma_log_T", "STEP"]
+
+#: Central-difference step in the internal coordinates (log10 units or plain SI / value scale).
+STEP = 1e-5
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The fit record of a set and its covariance, rebuilt at run time.
+
+    Attributes
+    ----------
+    name : str
+        Set name.
+    free : tuple of str
+        Free parameters of the fit.
+    log : tuple of bool
+        Whether each is fitted in ``log10``.
+    u : numpy.ndarray
+        The set's values in internal coordinates.
+    cov : numpy.ndarray
+        ``Sigma_u`` (internal coordinates).
+    stderr : dict
+        Standard errors in SI (delta method, as in the fit's ``[meta]``).
+    rows : pandas.DataFrame
+        ``freq_hz, mass_kg, pressure_bar, target_pct`` of the fit.
+    s : float
+        Residual scale ``sqrt(RSS / (n - k))`` of the log ratio.
+    """
+
+    name: str
+    free: tuple[str, ...]
+    log: tuple[bool, ...]
+    u: np.ndarray
+    cov: np.ndarray
+    stderr: dict
+    rows: object
+    s: float
+
+    def values(self, u: np.ndarray) -> dict[str, float]:
+        """SI values of the free parameters at internal coordinates ``u``.
+
+        Parameters
+        ----------
+        u : numpy.ndarray
+            Internal coordinates, one per free parameter.
+        """
+        return {k: (10.0 ** ui if lg else float(ui)) for k, lg, ui in zip(self.free, self.log, u)}
+
+    @property
+    def corr(self) -> np.ndarray:
+        """Correlation matrix of the free parameters."""
+        sd = np.sqrt(np.clip(np.diag(self.cov), 0, None))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self.cov / np.outer(sd, sd)
+
+
+def _steps(log: Sequence[bool], u: np.ndarray) -> np.ndarray:
+    return np.array([STEP if lg else STEP * max(abs(ui), 1e-3) for lg, ui in zip(log, u)])
+
+
+def calibration(pset: ParameterSet | str | Path) -> Calibration:
+    """Rebuild the calibration covariance of a set from its ``[meta]`` fit record (module doc).
+
+    Parameters
+    ----------
+    pset : ParameterSet, str or pathlib.Path
+        A set name, a ``.toml`` path, or a loaded set (its ``name`` locates the file in
+        ``data/params``).
+
+    Raises
+    ------
+    ValueError
+        The set has no fit record (``free``, ``freq_hz``, ``mass_kg``, ``pressure_bar``,
+        ``target_pct``, ``log_residual`` in ``[meta]``), the fit is not identifiable
+        (``n <= k``), or the stored residuals do not match the set's values (stale record).
+    """
+    import pandas as pd
+
+    from . import calibrate, linear
+    from . import params as _params
+
+    if isinstance(pset, ParameterSet):
+        p, where = pset, pset.name
+    else:
+        p, where = _params.load(pset), pset
+    meta = calibrate.read_meta(where)
+    need = ("free", "freq_hz", "mass_kg", "pressure_bar", "target_pct", "log_residual")
+    missing = [k for k in need if k not in meta]
+    if missing:
+        raise ValueError(f"set {p.name!r}: no calibration record in [meta] (missing {missing[0]!r}); "
+                         "uncertainty needs a set written by calibrate.save")
+    free = tuple(s.strip() for s in str(meta["free"]).split(",") if s.strip())
+    for k in free:
+        if k not in calibrate.PHYSICAL_BOUNDS:
+            raise ValueError(f"set {p.name!r}: free parameter {k!r} is not a set field; "
+                             "only ParameterSet fields can be propagated")
+    log = tuple(bool(calibrate.PHYSICAL_BOUNDS[k][2]) and p.get(k) > 0 for k in free)
+    rows = pd.DataFrame({c: [float(v) for v in meta[c]] for c in ("freq_hz", "mass_kg", "pressure_bar", "target_pct")})
+    y = rows["target_pct"].to_numpy() / 100.0
+    n, k = len(rows), len(free)
+    if n <= k:
+        raise ValueError(f"set {p.name!r}: {n} rows for {k} free parameters; the covariance needs n > k")
+    u0 = np.array([math.log10(p.get(key)) if lg else p.get(key) for key, lg in zip(free, log)])
+
+    def resid(u: np.ndarray) -> np.ndarray:
+        vals = {key: (10.0 ** ui if lg else float(ui)) for key, lg, ui in zip(free, log, u)}
+        q = p.with_values(vals, source="calibrated", note="uncertainty")
+        return np.log(calibrate._predict_linear(q, {}, rows) / y)
+
+    r0 = resid(u0)
+    stored = np.array([float(v) for v in meta["log_residual"]])
+    if stored.shape != r0.shape or np.max(np.abs(stored - r0)) > 1e-5:
+        raise ValueError(f"set {p.name!r}: the stored residuals do not match the set's values "
+                         f"(largest difference {np.max(np.abs(stored - r0)) if stored.shape == r0.shape else math.inf:.3g}); "
+                         "the [meta] fit record is stale")
+    h = _steps(log, u0)
+    J = np.empty((n, k))
+    for j in range(k):
+        e = np.zeros(k)
+        e[j] = h[j]
+        J[:, j] = (resid(u0 + e) - resid(u0 - e)) / (2 * h[j])
+    rss = float(np.sum(r0**2))
+    s2 = rss / (n - k)
+    cov = s2 * np.linalg.pinv(J.T @ J)
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    stderr = {key: float(p.get(key) * math.log(10) * s) if lg else float(s) for key, lg, s in zip(free, log, sd)}
+    del linear
+    return Calibration(name=p.name, free=free, log=log, u=u0, cov=cov, stderr=stderr, rows=rows, s=math.sqrt(s2))
+
+
+def sigma_log_T(p: ParameterSet, freq_hz, cal: Calibration | None = None) -> np.ndarray:
+    """Standard deviation of ``ln T(f)`` propagated from the calibration (delta method).
+
+    The free parameters of ``cal`` take their values from ``p`` (so ``p`` may be any
+    operating point of the calibrated set).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point of a calibrated set.
+    freq_hz : array_like
+        Frequencies (Hz), > 0.
+    cal : Calibration, optional
+        Default :func:`calibration` of ``p``'s set.
+    """
+    from . import linear
+
+    cal = cal or calibration(p)
+    f = np.atleast_1d(np.asarray(freq_hz, float))
+    u0 = np.array([math.log10(p.get(key)) if lg else p.get(key) for key, lg in zip(cal.free, cal.log)])
+    h = _steps(cal.log, u0)
+    G = np.empty((len(f), len(u0)))
+    for j in range(len(u0)):
+        e = np.zeros(len(u0))
+        e[j] = h[j]
+        up = linear.transmissibility(p.with_values(cal.values(u0 + e), note="uncertainty"), f)
+        dn = linear.transmissibility(p.with_values(cal.values(u0 - e), note="uncertainty"), f)
+        G[:, j] = (np.log(up) - np.log(dn)) / (2 * h[j])
+    var = np.einsum("fi,ij,fj->f", G, cal.cov, G)
+    return np.sqrt(np.clip(var, 0, None))
+
+
+def band(p: ParameterSet, freq_hz, level: float = 0.95, *, cal: Calibration | None = None,
+         T: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(T_lo, T, T_hi)`` (ratios): the two-sided ``level`` band of ``T(f)`` (module doc).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point of a calibrated set.
+    freq_hz : array_like
+        Frequencies (Hz), > 0.
+    level : float
+        Coverage, in (0, 1).
+    cal : Calibration, optional
+        Default :func:`calibration` of ``p``'s set.
+    T : numpy.ndarray, optional
+        Centre values (e.g. from the nonlinear simulator); default the linear model. The
+        relative band of the linear model is applied to them.
+    """
+    from scipy.stats import norm
+
+    from . import linear
+
+    check_range("level", level, 0, 1, lo_open=True, hi_open=True)
+    sig = sigma_log_T(p, freq_hz, cal)
+    Tc = linear.transmissibility(p, freq_hz) if T is None else np.asarray(T, float)
+    z = float(norm.ppf(0.5 + level / 2.0))
+    return Tc * np.exp(-z * sig), Tc, Tc * np.exp(z * sig)
