@@ -151,7 +151,7 @@ class Constraints:
 
 
 def load_constraints(path: str | Path | None = None, **overrides: float) -> Constraints:
-    """Read a constraints TOML (default :data:`CONSTRAINTS_FILE`), then apply ``overrides`` (SI).
+    """Read a constraints TOML (default ``CONSTRAINTS_FILE``, ``data/design/constraints.toml``), then apply ``overrides`` (SI).
 
     Each entry of ``[constraints]`` is ``{ value, unit, note }`` with the unit of the default
     file; missing entries keep the defaults of :class:`Constraints`.
@@ -384,7 +384,7 @@ def _as_vector(design: Mapping[str, float]) -> np.ndarray:
 
 def design_params(base: ParameterSet, design: Mapping[str, float], mass_kg: float,
                   cons: Constraints | None = None) -> ParameterSet:
-    """The :class:`ParameterSet` of a design at payload ``mass_kg`` (validated).
+    """The :class:`~pneustudy.params.ParameterSet` of a design at payload ``mass_kg`` (validated).
 
     Geometry and pressure from ``design``; with ``cons.rubber_damping = 1`` the rubber's
     ``b`` scaled by the geometric factor of Eq 17 relative to ``base``'s spring. The support

@@ -101,7 +101,7 @@ class Range:
 
 
 def load_ranges(path: str | Path | None = None) -> list[Range]:
-    """Read a ranges TOML (default :data:`RANGES_FILE`).
+    """Read a ranges TOML (default ``RANGES_FILE``, ``data/sensitivity/ranges.toml``).
 
     ``[ranges]`` maps ``"section.field"`` to ``{ lo, hi, unit, scale, note }``; ``scale`` is
     ``"linear"`` (default) or ``"log"``.
@@ -350,7 +350,7 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
     params : ParameterSet or str
         Set of the values that are not sampled (default ``'adopted'``).
     ranges : sequence of Range, path or None
-        Ranges, or a TOML path for :func:`load_ranges`; default :data:`RANGES_FILE`.
+        Ranges, or a TOML path for :func:`load_ranges`; default ``RANGES_FILE``, ``data/sensitivity/ranges.toml``.
     model : {'nonlinear', 'linear'}
         Nonlinear simulator (default) or exact linear response.
     executor : concurrent.futures.Executor, optional
