@@ -1,7 +1,7 @@
 """Benchmark: the same Sobol analysis (nonlinear simulator) serial, on a process pool and on dask.
 
 Default: 1024 base samples over the parameters of ``data/sensitivity/ranges.toml`` (8: 10240
-points) at 3, 7, 10, 40 and 100 Hz, 10 kg / 1.2 bar on the adopted set: 51 200 nonlinear runs
+points) at 3, 10, 20, 40 and 100 Hz, 10 kg / 1.2 bar on the adopted set: 51 200 nonlinear runs
 per executor. Prints the three times side by side, the runs per second, the speed-up of each
 parallel executor over the serial baseline measured in the same run, and the largest
 difference of the indices between executors (0: every run is deterministic). Start-up (the
@@ -45,7 +45,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=1024)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--freq", default="3,7,10,40,100")
+    ap.add_argument("--freq", default="3,10,20,40,100")
     ap.add_argument("--mass", type=float, default=10.0)
     ap.add_argument("--pressure", type=float, default=1.2)
     ap.add_argument("--repeats", type=int, default=1)

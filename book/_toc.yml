@@ -45,6 +45,7 @@ parts:
           - file: api/studies_table2
           - file: api/studies_friction
           - file: api/studies_reproduce
+          - file: api/studies_beyond
           - file: api/plotting
           - file: api/paperdata
           - file: api/io

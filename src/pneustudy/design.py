@@ -63,7 +63,8 @@ from .params import DATA_DIR, ParameterSet
 
 __all__ = ["Constraints", "DesignResult", "DesignInfeasible", "VARIABLES", "CONSTRAINTS_FILE",
            "load_constraints", "band_grid", "reference_design", "design_params", "transmissibility",
-           "band_transmissibility", "evaluate_constraints", "optimise", "confirm", "paper_design"]
+           "band_transmissibility", "evaluate_constraints", "optimise", "confirm", "paper_design",
+           "results_frame", "COLUMNS", "DETAIL_COLUMNS"]
 
 #: The decision variables, SI: m, m, m, m, -, m, Pa (absolute).
 VARIABLES = ("D1", "D2", "L1", "L2", "eps2", "lm", "pressure_abs")
@@ -82,6 +83,12 @@ _CFIELDS = {
 
 #: Number of points of the band grid (log-spaced, both ends included).
 N_BAND = 40
+
+#: Columns of :func:`results_frame` (and of ``pneustudy design``).
+COLUMNS = ["mass_kg", "band_T_paper_pct", "band_T_opt_pct", "band_T_opt_nonlinear_pct", "D1_mm", "D2_mm",
+           "L1_mm", "L2_mm", "eps2", "lm_mm", "pressure_bar", "constraints_ok"]
+#: Extra columns of :func:`results_frame` with ``details=True``.
+DETAIL_COLUMNS = ["improvement", "support_share", "binding"]
 
 
 @dataclass(frozen=True)
@@ -128,6 +135,22 @@ class Constraints:
     support_share_max: float = 1.5
     rubber_damping: float = 1.0
     notes: Mapping[str, str] = field(default_factory=dict, compare=False)
+
+    def table(self):
+        """The constraints in the units of the constraints file, with their notes.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``constraint, value, unit, note``.
+        """
+        import pandas as pd
+
+        rows = []
+        for k, unit in _CFIELDS.items():
+            rows.append({"constraint": k, "value": units.from_si(getattr(self, k), unit), "unit": unit,
+                         "note": self.notes.get(k, "")})
+        return pd.DataFrame(rows)
 
     def __post_init__(self) -> None:
         check_range("envelope", self.envelope, 0, 1, lo_open=True, hi_open=True)
@@ -783,3 +806,35 @@ def confirm(results: Sequence[DesignResult], *, n_grid: int = N_BAND, executor=N
         out["nonlinear_rel_diff"] = out["band_T_opt_nonlinear"] / out["band_T_opt_linear"] - 1.0
         rows.append(out)
     return pd.DataFrame(rows)
+
+
+def results_frame(results: Sequence[DesignResult], check=None, *, details: bool = False):
+    """One row per optimum: band-averaged T (%), geometry (mm), pressure (bar), constraints met.
+
+    Parameters
+    ----------
+    results : sequence of DesignResult
+        Optima from :func:`optimise`.
+    check : pandas.DataFrame, optional
+        :func:`confirm` of ``results`` (same order); without it
+        ``band_T_opt_nonlinear_pct`` is NaN.
+    details : bool
+        Add :data:`DETAIL_COLUMNS` (improvement factor, support share, active constraints).
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`COLUMNS` (and :data:`DETAIL_COLUMNS`).
+    """
+    import pandas as pd
+
+    nl = [math.nan] * len(results) if check is None else list(check["band_T_opt_nonlinear"])
+    rows = []
+    for r, tn in zip(results, nl):
+        d = r.design
+        rows.append({"mass_kg": r.mass_kg, "band_T_paper_pct": 100 * r.band_T_paper, "band_T_opt_pct": 100 * r.band_T,
+                     "band_T_opt_nonlinear_pct": 100 * tn, "D1_mm": 1e3 * d["D1"], "D2_mm": 1e3 * d["D2"],
+                     "L1_mm": 1e3 * d["L1"], "L2_mm": 1e3 * d["L2"], "eps2": d["eps2"], "lm_mm": 1e3 * d["lm"],
+                     "pressure_bar": 1e-5 * d["pressure_abs"], "constraints_ok": r.constraints_ok,
+                     "improvement": r.improvement, "support_share": 0.0 if abs(r.support_share) < 1e-7 else r.support_share, "binding": "; ".join(r.binding)})
+    return pd.DataFrame(rows, columns=COLUMNS + DETAIL_COLUMNS)[COLUMNS + (DETAIL_COLUMNS if details else [])]

@@ -18,9 +18,6 @@ from ._common import add_output, add_param_source, load_params, masses, prepare_
 NAME = "design"
 HELP = "optimal spring geometry and pressure per payload (casadi/IPOPT), checked by the nonlinear simulator"
 TABULAR = True
-COLUMNS = ["mass_kg", "band_T_paper_pct", "band_T_opt_pct", "band_T_opt_nonlinear_pct", "D1_mm", "D2_mm",
-           "L1_mm", "L2_mm", "eps2", "lm_mm", "pressure_bar", "constraints_ok"]
-DETAIL_COLUMNS = ["improvement", "support_share", "binding"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -80,8 +77,6 @@ def run(args: argparse.Namespace):
     args : argparse.Namespace
         Parsed command-line arguments.
     """
-    import pandas as pd
-
     prepare_out(args)
     band = parse_band(args.band)
     ms = masses(args)
@@ -99,19 +94,5 @@ def run(args: argparse.Namespace):
         over["stroke"] = args.stroke * 1e-3
     cons = design.load_constraints(args.constraints, **over)
     results = [design.optimise(float(m), band, base=base, cons=cons, starts=args.starts) for m in ms]
-    if args.no_check:
-        nl = [math.nan] * len(results)
-    else:
-        chk = design.confirm(results, progress=True)
-        nl = list(chk["band_T_opt_nonlinear"])
-    rows = []
-    for r, tn in zip(results, nl):
-        d = r.design
-        rows.append({"mass_kg": r.mass_kg, "band_T_paper_pct": 100 * r.band_T_paper, "band_T_opt_pct": 100 * r.band_T,
-                     "band_T_opt_nonlinear_pct": 100 * tn, "D1_mm": 1e3 * d["D1"], "D2_mm": 1e3 * d["D2"],
-                     "L1_mm": 1e3 * d["L1"], "L2_mm": 1e3 * d["L2"], "eps2": d["eps2"], "lm_mm": 1e3 * d["lm"],
-                     "pressure_bar": 1e-5 * d["pressure_abs"], "constraints_ok": r.constraints_ok,
-                     "improvement": r.improvement, "support_share": r.support_share,
-                     "binding": "; ".join(r.binding)})
-    cols = COLUMNS + (DETAIL_COLUMNS if args.details else [])
-    return pd.DataFrame(rows)[cols]
+    check = None if args.no_check else design.confirm(results, progress=True)
+    return design.results_frame(results, check, details=args.details)

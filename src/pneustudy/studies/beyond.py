@@ -1,0 +1,348 @@
+"""The chapter "Beyond the paper": optimal springs, uncertainty bands, Sobol maps, and their figures.
+
+Compute functions return tidy :class:`pandas.DataFrame` objects (or the toolbox's result
+objects); ``plot_*`` functions draw them and return a :class:`matplotlib.figure.Figure` with
+every axis labelled with its unit. The physics is in :mod:`pneustudy.design`,
+:mod:`pneustudy.uncertainty` and :mod:`pneustudy.sensitivity`; this module only arranges it.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .. import design, linear, paperdata, params as _params, sensitivity, simulate, uncertainty
+from ..params import ParameterSet
+
+__all__ = ["optimal_springs", "stroke_tradeoff", "fig12_band", "table2_band", "sobol_map",
+           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "plot_sobol"]
+
+
+def _base(p: ParameterSet | str) -> ParameterSet:
+    return _params.load(p) if isinstance(p, str) else p
+
+
+def optimal_springs(p: ParameterSet | str, masses: Sequence[float], band=(5.0, 100.0), *, starts: int = 6,
+                    cons: design.Constraints | None = None):
+    """Optimum per payload and its nonlinear check.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        Reference set.
+    masses : sequence of float
+        Payloads (kg).
+    band : (float, float)
+        Band (Hz).
+    starts : int
+        IPOPT starts.
+    cons : Constraints, optional
+        Default :func:`pneustudy.design.load_constraints`.
+
+    Returns
+    -------
+    (list of DesignResult, pandas.DataFrame)
+        The results and :func:`pneustudy.design.results_frame` with the nonlinear check and details.
+    """
+    base = _base(p)
+    cons = cons or design.load_constraints()
+    results = [design.optimise(float(m), band, base=base, cons=cons, starts=starts) for m in masses]
+    check = design.confirm(results)
+    return results, design.results_frame(results, check, details=True)
+
+
+def stroke_tradeoff(p: ParameterSet | str, masses: Sequence[float], strokes_mm: Sequence[float],
+                    band=(5.0, 100.0), *, starts: int = 3) -> pd.DataFrame:
+    """Improvement factor of the optimum over the paper's spring against the static-stroke limit.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        Reference set.
+    masses : sequence of float
+        Payloads (kg).
+    strokes_mm : sequence of float
+        Stroke limits (mm).
+    band : (float, float)
+        Band (Hz).
+    starts : int
+        IPOPT starts.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``payload_kg, stroke_mm, factor`` (NaN where infeasible), ``binding``.
+    """
+    base = _base(p)
+    rows = []
+    for m in masses:
+        for s in strokes_mm:
+            c = design.load_constraints(stroke=float(s) * 1e-3)
+            try:
+                r = design.optimise(float(m), band, base=base, cons=c, starts=starts)
+                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "factor": r.improvement,
+                             "binding": "; ".join(r.binding)})
+            except design.DesignInfeasible as exc:
+                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "factor": np.nan,
+                             "binding": f"infeasible: {exc.constraint}"})
+    return pd.DataFrame(rows)
+
+
+def fig12_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.Calibration | None = None,
+               nonlinear_every: int = 3) -> pd.DataFrame:
+    """T with its calibration band at the Fig 12 setting (the paper's Simulation 2), 1-100 Hz.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        A calibrated set.
+    level : float
+        Band coverage.
+    cal : Calibration, optional
+        Default :func:`pneustudy.uncertainty.calibration` of the set.
+    nonlinear_every : int
+        Simulate every n-th frequency with the nonlinear rig (the others NaN).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``freq_hz, T_pct, T_lo_pct, T_hi_pct, sigma_lnT, T_nonlinear_pct``; the setting in
+        ``attrs``.
+    """
+    from . import simulations as sims
+
+    base = _base(p)
+    cal = cal or uncertainty.calibration(base)
+    s2 = sims.paper_settings("sim2")
+    q = base.operating_point(mass_kg=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"])
+    f = np.arange(1.0, 101.0)
+    lo, T, hi = uncertainty.band(q, f, level, cal=cal)
+    Tn = np.full(f.size, np.nan)
+    Tn[::nonlinear_every] = simulate.sweep(f[::nonlinear_every], params=q, progress=False)["T_pct"].to_numpy()
+    df = pd.DataFrame({"freq_hz": f, "T_pct": 100 * T, "T_lo_pct": 100 * lo, "T_hi_pct": 100 * hi,
+                       "sigma_lnT": uncertainty.sigma_log_T(q, f, cal), "T_nonlinear_pct": Tn})
+    df.attrs.update(payload=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"], level=level)
+    return df
+
+
+def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.Calibration | None = None
+                ) -> pd.DataFrame:
+    """Table 2's experimental column against the model with its calibration band.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        A calibrated set.
+    level : float
+        Band coverage.
+    cal : Calibration, optional
+        Default :func:`pneustudy.uncertainty.calibration` of the set.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``freq_hz, mass_kg, pressure_bar, exp_pct, model_pct, lo_pct, hi_pct, covered``.
+    """
+    base = _base(p)
+    cal = cal or uncertainty.calibration(base)
+    out = []
+    for r in paperdata.table2().itertuples():
+        q = base.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar)
+        lo, T, hi = uncertainty.band(q, [r.freq_hz], level, cal=cal)
+        out.append({"freq_hz": r.freq_hz, "mass_kg": r.mass_kg, "pressure_bar": r.pressure_bar,
+                    "exp_pct": r.exp_pct, "model_pct": 100 * T[0], "lo_pct": 100 * lo[0], "hi_pct": 100 * hi[0]})
+    df = pd.DataFrame(out)
+    df["covered"] = (df.exp_pct >= df.lo_pct) & (df.exp_pct <= df.hi_pct)
+    return df
+
+
+def sobol_map(p: ParameterSet | str, freq_hz: Sequence[float], n: int, *, mass_kg: float = 10.0,
+              pressure_bar: float = 1.2, **kwargs) -> sensitivity.SobolResult:
+    """Sobol indices at several frequencies; the mount ranges are dropped for a rigid-mount set.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        Base set.
+    freq_hz : sequence of float
+        Frequencies (Hz).
+    n : int
+        Base samples (power of two).
+    mass_kg, pressure_bar : float
+        Operating point.
+    **kwargs
+        Passed to :func:`pneustudy.sensitivity.sobol`.
+    """
+    base = _base(p)
+    ranges = sensitivity.load_ranges(kwargs.pop("ranges", None))
+    if base.rig.mount_stiffness == 0:   # sampling k_c would add a mount the set does not have
+        ranges = [r for r in ranges if not r.key.startswith("rig.mount")]
+    return sensitivity.sobol(freq_hz, mass_kg, pressure_bar, n, params=base, ranges=ranges, **kwargs)
+
+
+# --------------------------------------------------------------------------------------------
+# figures
+# --------------------------------------------------------------------------------------------
+
+def plot_sections(designs: Sequence[tuple[str, dict]]):
+    """Half cross-sections to scale: bore, step, conical connector, floating part.
+
+    Parameters
+    ----------
+    designs : sequence of (str, dict)
+        Title and design (:data:`pneustudy.design.VARIABLES`, SI) of each panel.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(designs), figsize=(2.3 * len(designs), 4.2), sharey=True, squeeze=False)
+    top = max(1e3 * d["L2"] for _, d in designs) + 5
+    width = max(1e3 * d["D2"] / 2 for _, d in designs) + 5
+    bottom = -max(1e3 * d["L1"] for _, d in designs) - 5
+    for ax, (title, d) in zip(axes[0], designs):
+        D1, D2, L1, L2, lm = (1e3 * d[k] for k in ("D1", "D2", "L1", "L2", "lm"))
+        dm = d["eps2"] * D1
+        ax.add_patch(plt.Rectangle((0, -L1), D1 / 2, L1, fc="0.92", ec="0.3", label="step D1 x L1"))
+        ax.add_patch(plt.Rectangle((0, 0), D2 / 2, L2, fc="0.8", ec="0.3", label="bore D2 x L2"))
+        ax.add_patch(plt.Polygon([(D1 / 2, 0), (dm / 2, L2), (0, L2), (0, 0)], fc="tab:orange", alpha=0.5,
+                                 ec="tab:orange", label="connector D1 -> d_m"))
+        ax.add_patch(plt.Rectangle((0, L2 - lm), dm / 2, lm, fc="tab:blue", alpha=0.5, ec="tab:blue",
+                                   label="floating part l_m"))
+        ax.set(title=title, xlim=(0, width), ylim=(bottom, top), aspect="equal", xlabel="radius (mm)")
+    axes[0, 0].set_ylabel("height above the step (mm)")
+    axes[0, -1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: int = 12):
+    """T of the paper's spring and of the optimum, linear lines and nonlinear circles.
+
+    Parameters
+    ----------
+    results : sequence of DesignResult
+        Optima (three or fewer read best).
+    base : ParameterSet
+        Reference set.
+    band : (float, float)
+        Band (Hz), shaded.
+    n_nonlinear : int
+        Nonlinear points per optimum.
+    """
+    import matplotlib.pyplot as plt
+
+    f = np.logspace(np.log10(2), np.log10(150), 300)
+    fb = design.band_grid(band, n_nonlinear)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i, r in enumerate(results):
+        col = f"C{i}"
+        pp = design.design_params(base, design.paper_design(base, r.mass_kg), r.mass_kg, r.cons)
+        ax.loglog(f, 100 * linear.transmissibility(pp, f), color=col, ls="--", lw=1, label=f"paper, {r.mass_kg:g} kg")
+        ax.loglog(f, 100 * linear.transmissibility(r.params, f), color=col, label=f"optimum, {r.mass_kg:g} kg")
+        Tn = simulate.sweep(fb, params=r.params, progress=False)["T_pct"]
+        ax.loglog(fb, Tn, "o", color=col, ms=4, mfc="none")
+    ax.axvspan(*band, color="0.95", zorder=0)
+    ax.axhline(100, color="0.6", lw=0.8)
+    ax.set(xlabel="frequency (Hz)", ylabel="transmissibility T (%)",
+           title="lines: linear model; circles: nonlinear simulator (optimum); shaded: the band")
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_tradeoff(trade: pd.DataFrame):
+    """Improvement factor against the stroke limit, one line per payload.
+
+    Parameters
+    ----------
+    trade : pandas.DataFrame
+        From :func:`stroke_tradeoff`.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    for m, d in trade.groupby("payload_kg"):
+        ax.plot(d["stroke_mm"], d["factor"], "o-", label=f"{m:g} kg")
+    ax.axhline(1, color="0.5", lw=0.8)
+    ax.axhline(2, color="0.5", lw=0.8, ls=":")
+    ax.set(xlabel="static stroke limit for a 10 % payload change (mm)", ylabel="band T paper / optimum (-)")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_band(df: pd.DataFrame):
+    """The Fig 12 curve with its band; grey where the linearised band is not quantitative.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`fig12_band`.
+    """
+    import matplotlib.pyplot as plt
+
+    a = df.attrs
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.fill_between(df.freq_hz, df.T_lo_pct, df.T_hi_pct, color="tab:blue", alpha=0.25,
+                    label=f"{100 * a.get('level', 0.95):g} % band (calibration)")
+    ax.semilogy(df.freq_hz, df.T_pct, color="tab:blue", label="linear model")
+    ax.semilogy(df.freq_hz, df.T_nonlinear_pct, "k.", label="nonlinear simulator")
+    ax.fill_between(df.freq_hz, 1, 1000, where=df.sigma_lnT > 0.5, color="0.85", zorder=0,
+                    label="sigma(ln T) > 0.5: not constrained")
+    ax.axhline(100, color="0.6", lw=0.8)
+    ax.set(ylim=(1, 1000), xlabel="frequency (Hz)", ylabel="transmissibility T (%)",
+           title=f"Fig 12 setting: {a.get('payload', 0):g} kg, {a.get('pressure_bar', 0):g} bar, "
+                 f"eps2 = {a.get('eps2', 0):g}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_parity(df: pd.DataFrame):
+    """Table 2 parity plot with the model's band as error bars.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`table2_band`.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.2, 5))
+    ax.errorbar(df.exp_pct, df.model_pct, yerr=[df.model_pct - df.lo_pct, df.hi_pct - df.model_pct],
+                fmt="o", capsize=3, label="model, 95 % band")
+    lim = [8, 400]
+    ax.loglog(lim, lim, color="0.5", lw=0.8, label="parity")
+    ax.set(xlim=lim, ylim=lim, xlabel="Table 2, experiment (%)", ylabel="model (%)")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_sobol(res: sensitivity.SobolResult):
+    """Heat maps of S1 and ST, parameter x frequency, with the values written in.
+
+    Parameters
+    ----------
+    res : SobolResult
+        From :func:`sobol_map` or :func:`pneustudy.sensitivity.sobol`.
+    """
+    import matplotlib.pyplot as plt
+
+    idx = res.indices
+    keys = [r.key for r in res.ranges]
+    fs = list(res.freq_hz)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 0.45 * len(keys) + 1.8), sharey=True)
+    im = None
+    for ax, col in zip(axes, ("S1", "ST")):
+        M = idx.pivot(index="parameter", columns="freq_hz", values=col).loc[keys].to_numpy()
+        im = ax.imshow(np.clip(M, 0, 1), cmap="viridis", vmin=0, vmax=1, aspect="auto")
+        ax.set_xticks(range(len(fs)), [f"{f:g}" for f in fs])
+        ax.set_yticks(range(len(keys)), keys)
+        ax.set(xlabel="frequency (Hz)", title=f"{col} ({'first order' if col == 'S1' else 'total'})")
+        for (i, j), v in np.ndenumerate(M):
+            ax.text(j, i, f"{v:.2f}", ha="center", va="center", color="w" if v < 0.5 else "k", fontsize=8)
+    axes[0].set_ylabel("parameter (-)")
+    fig.colorbar(im, ax=list(axes), label="Sobol index (-)", shrink=0.9)
+    return fig
