@@ -80,9 +80,7 @@ def test_nonlinear_sweep_is_byte_identical_twice(tmp_path, fmt, capsys):
 @pytest.mark.parametrize("command", [None] + cli.COMMANDS)
 def test_help_of_every_command(command, capsys):
     argv = ["--help"] if command is None else [command, "--help"]
-    with pytest.raises(SystemExit) as exc:
-        cli.main(argv)
-    assert exc.value.code == 0
+    assert cli.main(argv) == 0  # main returns the status; --help never escapes as SystemExit
     out = capsys.readouterr().out
     assert "usage: pneustudy" in out
     if command in ("transmissibility", "sweep", "active"):

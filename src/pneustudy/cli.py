@@ -13,8 +13,12 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import os
+import re
 import sys
+import warnings
 from typing import Sequence
 
 #: Command modules, in the order ``--help`` lists them.
@@ -41,24 +45,91 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+#: API argument names that commands pass through, and the CLI option a user typed for each.
+API_NAMES = {
+    "mass_kg": "--mass", "payload": "--mass", "pressure_bar": "--pressure", "freq_hz": "--freq",
+    "frequency_hz": "--freq", "freqs": "--freq", "f_max": "--f-max", "mdot_max": "--mdot-max",
+    "params": "--params", "set": "--set", "freq unit": "--freq-unit", "unit": "--freq-unit",
+}
+
+#: OS errors caused by a path the user gave (exit 2); any other OSError is a runtime failure.
+_PATH_ERRNOS = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ENOENT, errno.EACCES, errno.EPERM,
+                errno.ELOOP, errno.EROFS, errno.ENXIO, errno.EEXIST}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pneustudy`` argument parser with one sub-command per module in :data:`COMMANDS`."""
+    from . import __version__
+
     parser = _Parser(
         prog="pneustudy",
         description="Pneumatic vibration isolator study (Sun et al., Materials 2022): models, "
-        "transmissibility, simulation and active control. Pressures are ABSOLUTE, in bar.",
+        "transmissibility, simulation and active control. Pressures are ABSOLUTE, in bar. "
+        "Exit status: 0 success, 2 bad input, 1 runtime failure, 130 interrupted.",
     )
+    parser.add_argument("--version", action="version", version=f"pneustudy {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         mod = importlib.import_module(f"pneustudy.commands.{name}")
         # argparse %-formats help strings: a literal "%" (as in "T in %") must be doubled
         p = sub.add_parser(mod.NAME, help=mod.HELP.replace("%", "%%"),
-                           description=getattr(mod, "DESCRIPTION", mod.HELP))
+                           description=getattr(mod, "DESCRIPTION", mod.HELP).replace("%", "%%"))
         p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
         mod.add_arguments(p)
-        p.set_defaults(_run=mod.run, _tabular=getattr(mod, "TABULAR", False))
+        p.set_defaults(_run=mod.run, _tabular=getattr(mod, "TABULAR", False), _parser=p)
     return parser
+
+
+def _option_names(args: argparse.Namespace | None) -> dict[str, str]:
+    """``{dest or API name: option}`` for the command in ``args``."""
+    names = dict(API_NAMES)
+    sub = getattr(args, "_parser", None)
+    if sub is not None:
+        for action in sub._actions:
+            if action.option_strings:
+                opt = max(action.option_strings, key=len)
+                names[action.dest] = opt
+                names[action.dest.replace("_", "-")] = opt
+    return names
+
+
+def _short_quoted(msg: str, n: int = 80) -> str:
+    """Cut every quoted value in ``msg`` to at most ``n`` characters."""
+    def cut(m: re.Match) -> str:
+        s = m.group(0)
+        return s if len(s) <= n else s[: n - 4] + "..." + s[0]
+    return re.sub(r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\"", cut, msg)
+
+
+def one_line(exc: BaseException, args: argparse.Namespace | None = None) -> str:
+    """The one-line message for ``exc``: first line, API names replaced by the CLI option,
+    quoted values cut to 80 characters, at most 400 characters in all.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The error.
+    args : argparse.Namespace, optional
+        The parsed command (its options name the fields).
+
+    Returns
+    -------
+    str
+        The message, without the ``pneustudy: error:`` prefix.
+    """
+    text = str(exc)
+    if isinstance(exc, OSError) and exc.strerror:
+        where = exc.filename if exc.filename is not None else ""
+        text = f"{_short_quoted(repr(str(where)))}: {exc.strerror}" if where != "" else exc.strerror
+    msg = next((ln for ln in text.splitlines() if ln.strip()), "") or type(exc).__name__
+    m = re.match(r"([A-Za-z_][\w -]*?):\s", msg)
+    if m and not msg.startswith("-"):
+        names = _option_names(args)
+        if m.group(1) in names:
+            msg = names[m.group(1)] + msg[len(m.group(1)):]
+    msg = _short_quoted(msg)
+    return msg if len(msg) <= 400 else msg[:397] + "..."
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -76,32 +147,61 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    args = None
+    caught: list[warnings.WarningMessage] = []
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version
+            return exc.code if isinstance(exc.code, int) else 0
         if args.command is None:
-            parser.print_help()
+            parser.print_help(sys.stderr)
             return 2
+        from .io import check_out_path, resolve_format
+
+        # shared by every command: --out and --format are checked before any work
+        if hasattr(args, "out"):
+            check_out_path(args.out)
+        if hasattr(args, "format"):
+            args.format = resolve_format(args.format, getattr(args, "out", None))
         from .io import emit
 
-        result = args._run(args)
-        if result is not None:
-            emit(result, fmt=getattr(args, "format", "table"), out=getattr(args, "out", None))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            result = args._run(args)
+            if result is not None and not (isinstance(result, str) and result == ""):
+                emit(result, fmt=getattr(args, "format", None), out=getattr(args, "out", None))
+        for w in {str(w.message): w for w in caught}.values():  # success: show them, once each
+            print(f"pneustudy: warning: {one_line(w.message, args) if isinstance(w.message, BaseException) else w.message}",
+                  file=sys.stderr)
         return 0
-    except (UsageError, ValueError, TypeError) as exc:
-        if debug:
-            raise
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"pneustudy: error: {msg}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("pneustudy: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (| head): stop quietly
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:  # pragma: no cover
+            pass
+        return 1
+    except (UsageError, ValueError, TypeError, LookupError) as exc:
+        if debug:
+            raise
+        print(f"pneustudy: error: {one_line(exc, args)}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if debug:
+            raise
+        if exc.errno in _PATH_ERRNOS:
+            print(f"pneustudy: error: {one_line(exc, args)}", file=sys.stderr)
+            return 2
+        print(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}", file=sys.stderr)
+        return 1
     except Exception as exc:  # runtime failure
         if debug:
             raise
-        msg = str(exc).splitlines()[0] if str(exc) else ""
-        print(f"pneustudy: failed: {type(exc).__name__}: {msg}", file=sys.stderr)
+        print(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}", file=sys.stderr)
         return 1
 
 

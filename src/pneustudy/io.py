@@ -15,6 +15,7 @@ import math
 import os
 import shutil
 import sys
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any, Iterator
@@ -22,26 +23,112 @@ from typing import Any, Iterator
 FORMATS = ("table", "csv", "json")
 
 
-def check_out_path(out: str | os.PathLike | None) -> Path | None:
-    """Validate an ``--out`` path *before* any work is done: its folder must exist and be writable.
+#: Suffixes that choose the output format when ``--format`` is not given.
+SUFFIX_FORMATS = {".csv": "csv", ".json": "json"}
+
+#: ``--out`` value meaning standard output.
+STDOUT = "-"
+
+
+def resolve_format(fmt: str | None, out: str | os.PathLike | None) -> str:
+    """The output format: ``fmt`` if given, else from the suffix of ``out`` (``.csv``,
+    ``.json``, any case), else ``table``.
+
+    Parameters
+    ----------
+    fmt : str or None
+        The ``--format`` value, None when not given.
+    out : str, os.PathLike or None
+        The ``--out`` value.
+
+    Returns
+    -------
+    str
+        One of :data:`FORMATS`.
+    """
+    if fmt is not None:
+        if fmt not in FORMATS:
+            raise ValueError(f"--format: {_short(str(fmt))} is not allowed; allowed: {', '.join(FORMATS)}")
+        return fmt
+    if out is None or str(out) == STDOUT:
+        return "table"
+    return SUFFIX_FORMATS.get(Path(out).suffix.lower(), "table")
+
+
+def check_name_length(path: str | os.PathLike, option: str = "--out") -> None:
+    """Refuse a path the system cannot take (a name longer than ``NAME_MAX``, a path longer than
+    ``PATH_MAX``) with a ``ValueError`` naming ``option``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The path as given.
+    option : str
+        Option named in the message.
+    """
+    raw = os.fsencode(path)
+    try:
+        name_max = os.pathconf(".", "PC_NAME_MAX")
+        path_max = os.pathconf(".", "PC_PATH_MAX")
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - not POSIX
+        name_max, path_max = 255, 4096
+    if len(raw) >= path_max:
+        raise ValueError(f"{option}: path is too long ({len(raw)} bytes); the system allows {path_max - 1}")
+    longest = max((len(part) for part in raw.split(b"/")), default=0)
+    if longest > name_max:
+        raise ValueError(f"{option}: a file name in the path is too long ({longest} bytes); "
+                         f"the system allows {name_max}")
+
+
+def check_out_path(out: str | os.PathLike | None, option: str = "--out") -> Path | None:
+    """Validate an ``--out`` file *before* any work is done; return the file to replace.
+
+    ``None`` and ``"-"`` mean standard output (returned as None). A symbolic link is
+    followed: its target is the file replaced (the link stays). The file must be absent or
+    a regular file (a folder, FIFO, device or socket is refused), its folder must exist and
+    be writable, and the name must be one the system accepts.
 
     Parameters
     ----------
     out : str, os.PathLike or None
-        The output file; ``None`` means standard output and is returned unchanged.
+        The output file.
+    option : str
+        Option named in the messages.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The regular file to write (the link's target for a link), or None for stdout.
     """
-    if out is None:
+    if out is None or str(out) == STDOUT:
         return None
-    path = Path(out)
+    text = str(out)
+    if text.strip() == "":
+        raise ValueError(f"{option}: empty path; give a file path or - for standard output")
+    check_name_length(text, option)
+    path = Path(text)
+    try:
+        if path.is_symlink():
+            path = Path(os.path.realpath(path))
+            check_name_length(str(path), option)
+        st = os.stat(path) if path.exists() else None
+    except OSError as exc:
+        raise ValueError(f"{option}: {_short(text)}: {exc.strerror or exc}") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise ValueError(f"{option}: {_short(text)} is a folder; give a file path")
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
+                    or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise ValueError(f"{option}: {_short(text)} is {kind}; only a regular file is replaced "
+                             "(use --out - for standard output)")
     folder = path.parent if str(path.parent) else Path(".")
-    if path.exists() and path.is_dir():
-        raise ValueError(f"--out: {str(path)!r} is a directory; give a file path")
     if not folder.is_dir():
-        raise ValueError(f"--out: folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"--out: folder {str(folder)!r} is not writable")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise ValueError(f"--out: file {str(path)!r} is not writable")
+        raise ValueError(f"{option}: folder {_short(str(folder))} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"{option}: folder {_short(str(folder))} is not writable")
+    if st is not None and not os.access(path, os.W_OK):
+        raise ValueError(f"{option}: file {_short(text)} is not writable")
     return path
 
 
@@ -49,8 +136,9 @@ def check_out_path(out: str | os.PathLike | None) -> Path | None:
 def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path``, else it is removed.
 
-    The file gets the permissions a plain ``open`` would give (``0o666`` less the umask), so
-    an atomic write is indistinguishable from a direct one.
+    A new file gets the permissions a plain ``open`` would give (``0o666`` less the umask); a
+    replaced file keeps its own. A symbolic link is followed: its target is replaced and the
+    link stays.
 
     Parameters
     ----------
@@ -65,15 +153,21 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]
         Where to write.
     """
     path = Path(path)
+    if path.is_symlink():  # replace the link's target, keep the link
+        path = Path(os.path.realpath(path))
     folder = path.parent if str(path.parent) else Path(".")
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=folder)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name[:200]}.", suffix=suffix, dir=folder)
     os.close(fd)
     tmp = Path(name)
     try:
         yield tmp
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        try:
+            mode = stat.S_IMODE(os.stat(path).st_mode)
+        except OSError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -129,30 +223,35 @@ def format_frame(df: Any, fmt: str = "table") -> str:
     return df.to_string(index=False, float_format=lambda x: f"{x:.6g}") + "\n"
 
 
-def emit(result: Any, *, fmt: str = "table", out: str | None = None) -> None:
+def emit(result: Any, *, fmt: str | None = None, out: str | None = None) -> None:
     """Print ``result`` (DataFrame or text) or write it atomically to ``out``.
 
     Parameters
     ----------
     result : pandas.DataFrame or str
         A command's result; a string is written as it is.
-    fmt : {'table', 'csv', 'json'}
-        Format of a DataFrame (see :func:`format_frame`).
+    fmt : {'table', 'csv', 'json'} or None
+        Format of a DataFrame (see :func:`format_frame`); None picks it from the suffix of
+        ``out`` (:func:`resolve_format`).
     out : str or None
-        File to write with :func:`write_atomic`; ``None`` prints to standard output.
+        File to write with :func:`write_atomic` (through a symbolic link: its target);
+        ``None`` or ``"-"`` prints to standard output.
     """
+    fmt = resolve_format(fmt, out)
     text = result if isinstance(result, str) else format_frame(result, fmt)
-    if out:
-        write_atomic(out, text)
+    target = check_out_path(out)
+    if target is not None:
+        write_atomic(target, text)
     else:
         sys.stdout.write(text)
+        sys.stdout.flush()
 
 
 #: File a folder written by :func:`staged_dir` carries, so that a later run may replace it.
 DIR_MARKER = ".pneustudy-output"
 
 
-def check_out_dir(out: str | os.PathLike | None, option: str = "--out") -> Path:
+def check_out_dir(out: str | os.PathLike | None, option: str = "--out", ours: tuple[str, ...] = ()) -> Path:
     """Validate an output *folder* before any work is done (nothing is created).
 
     The folder may be absent (its parent must exist and be writable), empty, or a folder an
@@ -165,6 +264,8 @@ def check_out_dir(out: str | os.PathLike | None, option: str = "--out") -> Path:
         The folder.
     option : str
         Option named in the messages.
+    ours : tuple of str
+        More file names that mark a folder as an earlier output (e.g. ``index.csv``).
 
     Returns
     -------
@@ -173,6 +274,7 @@ def check_out_dir(out: str | os.PathLike | None, option: str = "--out") -> Path:
     """
     if out is None or str(out).strip() == "":
         raise ValueError(f"{option}: empty path; give a folder")
+    check_name_length(str(out), option)
     path = Path(out)
     try:
         exists = path.exists() or path.is_symlink()
@@ -183,7 +285,7 @@ def check_out_dir(out: str | os.PathLike | None, option: str = "--out") -> Path:
             raise ValueError(f"{option}: {_short(str(path))} exists and is not a folder; give a folder")
         if path.is_symlink():
             raise ValueError(f"{option}: {_short(str(path))} is a symbolic link; give the folder itself")
-        if any(path.iterdir()) and not (path / DIR_MARKER).exists():
+        if any(path.iterdir()) and not any((path / m).exists() for m in (DIR_MARKER, *ours)):
             raise ValueError(f"{option}: folder {_short(str(path))} is not empty and was not written by "
                              "pneustudy; give a new or empty folder")
         parent = path.parent
@@ -209,7 +311,8 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 @contextlib.contextmanager
-def staged_dir(dest: str | os.PathLike, option: str = "--out") -> Iterator[Path]:
+def staged_dir(dest: str | os.PathLike, option: str = "--out", ours: tuple[str, ...] = (),
+               marker: bool = True) -> Iterator[Path]:
     """Yield an empty temporary folder beside ``dest``; on success it replaces ``dest`` whole.
 
     ``dest`` is validated by :func:`check_out_dir` first. The temporary folder is swapped in
@@ -222,19 +325,24 @@ def staged_dir(dest: str | os.PathLike, option: str = "--out") -> Iterator[Path]
         The output folder.
     option : str
         Option named in validation messages.
+    ours : tuple of str
+        More file names that mark ``dest`` as an earlier output (see :func:`check_out_dir`).
+    marker : bool
+        Write :data:`DIR_MARKER` into the folder (not needed when ``ours`` marks it).
 
     Yields
     ------
     pathlib.Path
         Where to write.
     """
-    dest = check_out_dir(dest, option)
+    dest = check_out_dir(dest, option, ours)
     parent = dest.parent if str(dest.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".partial", dir=parent))
     try:
         yield tmp
-        (tmp / DIR_MARKER).write_text("written by pneustudy; a later run replaces this folder whole\n",
-                                      encoding="utf-8")
+        if marker:
+            (tmp / DIR_MARKER).write_text("written by pneustudy; a later run replaces this folder whole\n",
+                                          encoding="utf-8")
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)

@@ -600,8 +600,8 @@ def load(name_or_path: str | Path | None = None) -> ParameterSet:
     Parameters
     ----------
     name_or_path : str or pathlib.Path, optional
-        A name from :func:`available`, or a path ending in ``.toml``; default
-        :data:`DEFAULT_SET`.
+        A name from :func:`available`, or a path ending in ``.toml`` (see :func:`load_file`);
+        default :data:`DEFAULT_SET`.
 
     Raises
     ------
@@ -610,20 +610,62 @@ def load(name_or_path: str | Path | None = None) -> ParameterSet:
     """
     if name_or_path is None:
         name_or_path = DEFAULT_SET
-    path = Path(name_or_path)
-    if path.suffix != ".toml":
-        path = PARAMS_DIR / f"{name_or_path}.toml"
-        if not path.exists():
-            raise ValueError(f"set: unknown parameter set {str(name_or_path)!r}; available: {', '.join(available())}")
-    if not path.exists():
-        raise ValueError(f"params: file {str(path)!r} does not exist")
+    text = str(name_or_path)
+    if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
+        return load_file(name_or_path)
+    if text not in available():
+        shown = text if len(text) <= 60 else text[:57] + "..."
+        raise ValueError(f"set: unknown parameter set {shown!r}; available: {', '.join(available())}")
+    return load_file(PARAMS_DIR / f"{text}.toml", option="set")
+
+
+def load_file(path: str | Path, *, option: str = "params") -> ParameterSet:
+    """Load a parameter set from a TOML file (any name), refusing what is not a readable file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file. A folder, a FIFO or device, a missing file, a name the system rejects, a
+        file that is not UTF-8 or not valid TOML is refused with a one-line ``ValueError``.
+    option : str
+        Name that starts the messages (``params``; the CLI shows ``--params``).
+
+    Returns
+    -------
+    ParameterSet
+        The validated set, named by its ``[meta] name`` or the file's stem.
+    """
+    import os
+    import stat
+
+    text = str(path)
+    shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
+    if not text.strip():
+        raise ValueError(f"{option}: empty file name; give a .toml file")
+    p = Path(text)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"params: malformed TOML in {path.name}: {exc}") from None
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ValueError(f"{option}: file {shown} does not exist") from None
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{option}: {shown} is a folder; give a parameter set .toml file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give a .toml file")
+    if st.st_size > 10_000_000:
+        raise ValueError(f"{option}: {shown} is {st.st_size} bytes; a parameter set is at most 10 MB")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
-        raise ValueError(f"params: {path.name} is not UTF-8 text") from None
-    return from_dict(data, name=path.stem)
+        raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
+    return from_dict(data, name=p.stem)
 
 
 def to_toml(pset: ParameterSet, extra_meta: Mapping[str, Any] | None = None) -> str:

@@ -8,10 +8,12 @@ import math
 import numpy as np
 
 from .. import params as _params, units
-from ..io import FORMATS, check_out_path
+from ..io import FORMATS, _short, check_out_path
 
 #: Largest number of grid points a command accepts without ``--yes``.
 MAX_POINTS = 20000
+#: Highest excitation frequency a command accepts (Hz), whatever ``--freq-unit``.
+FREQ_MAX_HZ = 1e5
 
 
 def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = math.inf,
@@ -53,17 +55,17 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
             if step <= 0:
                 raise ValueError(f"{option}: step {step:g} must be > 0 in start:stop:step")
             if stop < start:
-                raise ValueError(f"{option}: range {text!r} is inverted (stop < start); expected start <= stop")
+                raise ValueError(f"{option}: range {_short(text)} is inverted (stop < start); expected start <= stop")
             n = int(math.floor((stop - start) / step + 1e-9)) + 1
             if n > 10 * MAX_POINTS:
-                raise ValueError(f"{option}: range {text!r} has {n} points; allowed at most {10 * MAX_POINTS}")
+                raise ValueError(f"{option}: range {_short(text)} has {n} points; allowed at most {10 * MAX_POINTS}")
             values = start + step * np.arange(n)
         else:
             values = np.array([float(x) for x in text.split(",")])
     except ValueError as exc:
         if str(exc).startswith(option):
             raise
-        raise ValueError(f"{option}: cannot parse {text!r}; expected N, N,N,... or start:stop:step") from None
+        raise ValueError(f"{option}: cannot parse {_short(text)}; expected N, N,N,... or start:stop:step") from None
     values = np.round(values, 12)
     for v in values:
         bad = (not math.isfinite(v)) or (v <= lo if lo_open else v < lo) or v > hi
@@ -86,9 +88,17 @@ def add_param_source(p: argparse.ArgumentParser, default: str | None = None) -> 
     if default is None:
         default = _params.DEFAULT_SET
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", default=default, metavar="NAME",
-                   help=f"named parameter set in data/params (default: {default})")
-    g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+    p.set_defaults(_set_default=default)
+    g.add_argument("--set", default=None, metavar="NAME",
+                   help=f"named parameter set in data/params: {', '.join(_available())} (default: {default})")
+    g.add_argument("--params", default=None, metavar="FILE",
+                   help="parameter set TOML file (see `pneustudy params show`; default: use --set)")
+
+
+def _available() -> list[str]:
+    from .. import params
+
+    return params.available()
 
 
 def load_params(args: argparse.Namespace):
@@ -101,22 +111,29 @@ def load_params(args: argparse.Namespace):
     """
     from .. import params
 
-    return params.load(args.params) if getattr(args, "params", None) else params.load(args.set)
+    if getattr(args, "params", None) is not None:
+        return params.load_file(args.params)
+    name = getattr(args, "set", None)
+    return params.load(name if name is not None else getattr(args, "_set_default", _params.DEFAULT_SET))
 
 
-def add_output(p: argparse.ArgumentParser, default: str = "table") -> None:
-    """Add ``--format`` and ``--out`` to ``p``.
+def add_output(p: argparse.ArgumentParser) -> None:
+    """Add ``--format`` and ``--out`` to ``p`` (the rules of every tabular command).
+
+    :func:`pneustudy.cli.main` checks ``--out`` before the command runs and picks the format
+    from its suffix when ``--format`` is absent; :func:`pneustudy.io.emit` writes it.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's sub-parser.
-    default : {'table', 'csv', 'json'}
-        Default of ``--format``.
     """
-    p.add_argument("--format", default=default, choices=FORMATS, help=f"output format (default: {default})")
+    p.add_argument("--format", default=None, choices=FORMATS,
+                   help="output format (default: from the --out suffix, .csv -> csv, .json -> json, "
+                        "else an aligned table)")
     p.add_argument("--out", default=None, metavar="FILE",
-                   help="write to FILE (atomically) instead of standard output")
+                   help="write to FILE, atomically (through a symbolic link: its target; a FIFO, device or "
+                        "folder is refused); - or absent: standard output")
 
 
 def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> None:
@@ -130,24 +147,29 @@ def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> No
         Accept value specs (``N``, ``N,N,...``, ``start:stop:step``) instead of one number.
     """
     kind = "SPEC" if spec else "KG"
-    p.add_argument("--mass", required=True, metavar=kind, help="payload mass in kg" + (" (SPEC)" if spec else ""))
+    p.add_argument("--mass", required=True, metavar=kind,
+                   help="payload mass in kg, in (0, 1000]" + (" (SPEC)" if spec else "") + " (required)")
     p.add_argument("--pressure", required=True, metavar="SPEC" if spec else "BAR",
-                   help="chamber pressure in bar, ABSOLUTE (the paper's 1.2 and 2.0 bar are absolute)")
+                   help="chamber pressure in bar, ABSOLUTE, in (ambient, 20] (the paper's 1.2 and 2.0 bar are "
+                        "absolute; required)")
 
 
-def add_freq(p: argparse.ArgumentParser) -> None:
+def add_freq(p: argparse.ArgumentParser, limit: int = MAX_POINTS) -> None:
     """Add ``--freq SPEC``, ``--freq-unit`` and ``--yes`` (allow large grids) to ``p``.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's sub-parser.
+    limit : int
+        Largest grid the command accepts without ``--yes`` (stated in its help).
     """
     p.add_argument("--freq", required=True, metavar="SPEC",
-                   help="excitation frequency: 40, 3,7,10 or start:stop:step (inclusive)")
+                   help="excitation frequency: 40, 3,7,10 or start:stop:step (inclusive); each in "
+                        f"(0, {FREQ_MAX_HZ:g}] Hz after --freq-unit (required)")
     p.add_argument("--freq-unit", default="Hz", choices=sorted(units.FREQ_UNITS),
                    help="unit of --freq (default Hz)")
-    p.add_argument("--yes", action="store_true", help=f"allow grids of more than {MAX_POINTS} points")
+    p.add_argument("--yes", action="store_true", help=f"allow grids of more than {limit} points")
 
 
 def freqs_hz(args: argparse.Namespace) -> np.ndarray:
@@ -158,7 +180,9 @@ def freqs_hz(args: argparse.Namespace) -> np.ndarray:
     args : argparse.Namespace
         Parsed command-line arguments.
     """
-    f = parse_spec(args.freq, "--freq", lo=0.0, lo_open=True, hi=1e5, unit=args.freq_unit)
+    scale = units.hz_from(1.0, args.freq_unit)
+    hi = FREQ_MAX_HZ / scale
+    f = parse_spec(args.freq, "--freq", lo=0.0, lo_open=True, hi=hi, unit=args.freq_unit)
     return np.array([units.hz_from(v, args.freq_unit) for v in f])
 
 
@@ -203,7 +227,9 @@ def check_grid_size(n: int, args: argparse.Namespace, limit: int = MAX_POINTS) -
 
 
 def prepare_out(args: argparse.Namespace) -> None:
-    """Validate ``--out`` before any work (see :func:`pneustudy.io.check_out_path`).
+    """Validate ``--out`` before any work (see :func:`pneustudy.io.check_out_path`); the CLI
+    already does it for every command with ``--out``, so this is only needed by code that
+    calls a command's ``run`` directly.
 
     Parameters
     ----------
@@ -211,3 +237,23 @@ def prepare_out(args: argparse.Namespace) -> None:
         Parsed command-line arguments.
     """
     check_out_path(getattr(args, "out", None))
+
+
+def refuse_unused(args: argparse.Namespace, used_with: str, *options: str) -> None:
+    """Refuse options the command would ignore in this mode (never silently ignore one).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments; an option counts as given when its value is not None
+        (or True for a flag).
+    used_with : str
+        What the options need, for the message, e.g. ``"params show"``.
+    *options : str
+        Option strings, e.g. ``"--set"``.
+    """
+    for opt in options:
+        dest = opt.lstrip("-").replace("-", "_")
+        value = getattr(args, dest, None)
+        if value is not None and value is not False:
+            raise ValueError(f"{opt}: only used with {used_with}; remove it")

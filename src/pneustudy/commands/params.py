@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_output, add_param_source, load_params, prepare_out
+from ._common import add_output, add_param_source, load_params, prepare_out, refuse_unused
 
 NAME = "params"
 HELP = "show a parameter set: value, unit, provenance and note of every parameter"
@@ -38,5 +38,6 @@ def run(args: argparse.Namespace):
     if args.action == "list":
         import pandas as pd
 
+        refuse_unused(args, "params show", "--set", "--params")
         return pd.DataFrame({"set": params.available()})
     return load_params(args).table()
