@@ -361,7 +361,24 @@ def staged_dir(dest: str | os.PathLike, option: str = "--out", ours: tuple[str, 
         raise
 
 
-def _short(text: str, n: int = 80) -> str:
-    """``repr`` of ``text`` cut to at most ``n`` characters (an ellipsis marks the cut)."""
+def shorten(text: str, n: int = 80) -> str:
+    """``repr`` of ``text`` cut to at most ``n`` characters (an ellipsis marks the cut), for
+    echoing a bad value in a one-line message.
+
+    Parameters
+    ----------
+    text : str
+        The value as the user gave it.
+    n : int
+        Longest result.
+
+    Returns
+    -------
+    str
+        The quoted, possibly shortened value.
+    """
     r = repr(text)
     return r if len(r) <= n else r[: n - 4] + "...'"
+
+
+_short = shorten

@@ -8,7 +8,8 @@ import math
 import numpy as np
 
 from .. import params as _params, units
-from ..io import FORMATS, _short, check_out_path
+from ..io import FORMATS, check_out_path
+from ..io import shorten as _short
 
 #: Largest number of grid points a command accepts without ``--yes``.
 MAX_POINTS = 20000
@@ -88,11 +89,21 @@ def add_param_source(p: argparse.ArgumentParser, default: str | None = None) -> 
     if default is None:
         default = _params.DEFAULT_SET
     g = p.add_mutually_exclusive_group()
-    p.set_defaults(_set_default=default)
-    g.add_argument("--set", default=None, metavar="NAME",
+    g.add_argument("--set", default=default, metavar="NAME", action=_Given,
                    help=f"named parameter set in data/params: {', '.join(_available())} (default: {default})")
-    g.add_argument("--params", default=None, metavar="FILE",
+    g.add_argument("--params", default=None, metavar="FILE", action=_Given,
                    help="parameter set TOML file (see `pneustudy params show`; default: use --set)")
+
+
+class _Given(argparse._StoreAction):
+    """A store action that also records that the user gave the option (``args._given``), so a
+    command can refuse an option it would ignore even when its value equals the default."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        super().__call__(parser, namespace, values, option_string)
+        given = set(getattr(namespace, "_given", set()))
+        given.add(self.dest)
+        namespace._given = given
 
 
 def _available() -> list[str]:
@@ -114,7 +125,7 @@ def load_params(args: argparse.Namespace):
     if getattr(args, "params", None) is not None:
         return params.load_file(args.params)
     name = getattr(args, "set", None)
-    return params.load(name if name is not None else getattr(args, "_set_default", _params.DEFAULT_SET))
+    return params.load(name if name is not None else _params.DEFAULT_SET)
 
 
 def add_output(p: argparse.ArgumentParser) -> None:
@@ -245,15 +256,17 @@ def refuse_unused(args: argparse.Namespace, used_with: str, *options: str) -> No
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments; an option counts as given when its value is not None
+        Parsed command-line arguments; an option counts as given when its action is
+        ``_Given`` and it was on the command line, or else when its value is not None
         (or True for a flag).
     used_with : str
         What the options need, for the message, e.g. ``"params show"``.
     *options : str
         Option strings, e.g. ``"--set"``.
     """
+    given = getattr(args, "_given", set())
     for opt in options:
         dest = opt.lstrip("-").replace("-", "_")
         value = getattr(args, dest, None)
-        if value is not None and value is not False:
+        if dest in given or (dest not in ("set",) and value is not None and value is not False):
             raise ValueError(f"{opt}: only used with {used_with}; remove it")
