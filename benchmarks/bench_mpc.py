@@ -194,6 +194,10 @@ def main() -> None:
     steps = {}
     for label, ctl in (("nmpc/ipopt", nmpc), ("rti/sqp+daqp", rti), ("do-mpc/ipopt", peer)):
         steps[label] = _run(label, ctl, plant, exc, base_med)
+    t0 = time.perf_counter()
+    rti_jit = active.make_controller("rti", plant, horizon=12, jit=True, **shared)
+    print(f"(rti jit: derivatives compiled with the system compiler in {time.perf_counter() - t0:.1f} s)")
+    _run("rti/jit", rti_jit, plant, exc, base_med)
     _peer_lines(steps, ("nmpc/ipopt", "rti/sqp+daqp"))
     # the same two NLPs solved to a tight tolerance: the same solution (equal T), both slower
     print("IPOPT tol 1e-10 (acceptable 1e-10, max_iter 200) in both: the two NLPs are the same problem")

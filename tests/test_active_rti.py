@@ -78,3 +78,15 @@ def test_rti_bad_options(force):
 def test_nan_command_is_an_error(force):
     with pytest.raises(RuntimeError, match="nan"):
         active.closed_loop(force, lambda t, m: math.nan, 3.0, duration=0.1, settle=0.05)
+
+
+
+def test_timing_table_columns_and_order(force):
+    df = active.timing_table(force, {"rti": active.make_controller("rti", force), "passive": active.Passive(force)},
+                             [40.0])
+    assert list(df.columns) == active.TIMING_COLUMNS
+    assert list(df["controller"]) == ["rti", "passive"]
+    assert (df["wall_ms_median"] > 0).all() and (df["wall_ms_p99"] >= df["wall_ms_median"]).all()
+    assert (df["cpu_ms_p99"] >= df["cpu_ms_median"]).all()
+    # the RTI does an optimisation per step, the passive law a few multiplications
+    assert df["cpu_ms_median"].iloc[0] > df["cpu_ms_median"].iloc[1]

@@ -22,6 +22,9 @@ Export
     :func:`export_controller` writes the MPC's or the RTI's control step as C (casadi code
     generation) with a header and a README; :func:`compile_shared` and :class:`CStep` build
     and call it (ctypes).
+Timing
+    :class:`Timed` (wall and thread-CPU time of each controller call) and
+    :func:`timing_table` (per-step times and T of several controllers at several frequencies).
 Evaluation
     :func:`closed_loop` (one run, the trace), :func:`evaluate` (a frequency sweep, the
     summary table), :func:`closed_loop_poles` and :func:`linear_transmissibility` (the
@@ -49,10 +52,11 @@ from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, S
 from ._ocp import OpenLoopOCP, ocp_periodic
 from ._registry import CONTROLLERS, make_controller
 from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
+from ._timing import TIMING_COLUMNS, Timed, timing_table
 
 __all__ = [
     "ACTUATORS", "BogieFeedforward", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
-    "step_function", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "HarmonicTracker", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
+    "step_function", "TIMING_COLUMNS", "Timed", "timing_table", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "HarmonicTracker", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",

@@ -74,7 +74,7 @@ def rti_nlp(ctl: NMPC, ca):
     return {"x": v, "p": P, "f": J, "g": g}, hess
 
 
-def rti_solver(nlp: dict, hess, qp: str, ca, name: str = "rti"):
+def rti_solver(nlp: dict, hess, qp: str, ca, name: str = "rti", jit: bool = False):
     """casadi ``sqpmethod`` taking one full Gauss-Newton step per call.
 
     Parameters
@@ -84,10 +84,21 @@ def rti_solver(nlp: dict, hess, qp: str, ca, name: str = "rti"):
     qp : {'daqp', 'qrqp'}
     ca : module
     name : str
+    jit : bool
+        Generate C for the derivative functions and compile it with the system compiler
+        (``gcc -O1``) at construction.
     """
     opts = {"qpsol": qp, "qpsol_options": dict(_QP_OPTS[qp], error_on_fail=False), "max_iter": 1,
             "max_iter_ls": 0, "hess_lag": hess, "print_header": False, "print_iteration": False,
             "print_status": False, "print_time": False, "error_on_fail": False}
+    if jit:
+        import shutil
+
+        cc = shutil.which("gcc") or shutil.which("cc")
+        if cc is None:
+            raise RuntimeError("rti: jit needs a C compiler (gcc or cc) on the PATH")
+        opts.update({"jit": True, "compiler": "shell",
+                     "jit_options": {"compiler": cc, "flags": ["-O1"], "verbose": False}})
     return ca.nlpsol(name, "sqpmethod", nlp, opts)
 
 
@@ -112,13 +123,18 @@ class RTI(NMPC):
         casadi ``conic`` plugin of the SQP step.
     ai_decay, stroke_frac, slack_weight, kf
         As the NMPC.
+    jit : bool
+        Compile the derivative functions with the system C compiler (casadi code generation)
+        at construction. Measured under load: the iteration's CPU time drops from about 0.27
+        to 0.17 ms for about 7 s of compilation per design; off by default (the step already
+        meets 1 ms without it).
     """
 
     name = "rti"
 
     def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *, qp: str = "daqp",
                  ai_decay: float = 0.9, stroke_frac: float = 0.9, kf: dict | None = None,
-                 slack_weight: float = 1e3) -> None:
+                 slack_weight: float = 1e3, jit: bool = False) -> None:
         import casadi as ca
 
         if qp not in RTI_QP:
@@ -127,7 +143,7 @@ class RTI(NMPC):
                          max_iter=1, kf=kf, slack_weight=slack_weight)
         self.qp = qp
         self.rti_nlp, self.rti_hess = rti_nlp(self, ca)
-        self.solver = rti_solver(self.rti_nlp, self.rti_hess, qp, ca)
+        self.solver = rti_solver(self.rti_nlp, self.rti_hess, qp, ca, jit=bool(jit))
         nx, N = self._nx, self.horizon
         iu = nx * (N + 1)
         self._lbv, self._ubv = self._lbw[iu:].copy(), self._ubw[iu:].copy()

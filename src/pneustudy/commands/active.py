@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import math
 import signal
-import time
 
 import numpy as np
 
@@ -75,7 +74,7 @@ class _Interrupt:
 
     IPOPT checks for interrupts itself and ends its solve with ``User_Requested_Stop``; the
     NMPC takes that for a failed solve and carries on, so the signal would be lost. The
-    handler records it and :class:`_Timed` raises after the controller call returns.
+    handler records it and the timed controller of :func:`run` raises after the call returns.
     """
 
     def __init__(self) -> None:
@@ -96,46 +95,6 @@ class _Interrupt:
     def __exit__(self, *exc) -> None:
         if self._old is not None:
             signal.signal(signal.SIGINT, self._old)
-
-
-class _Timed:
-    """Wrap a controller: time each call, keep the times of each run, honour a pending Ctrl-C.
-
-    Parameters
-    ----------
-    ctl : controller
-    interrupt : _Interrupt
-    """
-
-    def __init__(self, ctl, interrupt: _Interrupt) -> None:
-        self.ctl = ctl
-        self.name = getattr(ctl, "name", "controller")
-        self.interrupt = interrupt
-        self.times: list[float] = []
-        prep = getattr(ctl, "prepare", None)
-        if callable(prep):
-            self.prepare = prep
-
-    def reset(self) -> None:
-        self.ctl.reset()
-        self.times = []
-
-    def __call__(self, t, meas):
-        t0 = time.perf_counter()
-        u = self.ctl(t, meas)
-        self.times.append(time.perf_counter() - t0)
-        if self.interrupt.hit:
-            raise KeyboardInterrupt
-        return u
-
-    @property
-    def failures(self) -> int:
-        return int(getattr(self.ctl, "failures", 0) or 0)
-
-    @property
-    def solve_times(self) -> list[float]:
-        """The controller's own solve times if it keeps them, else the call times."""
-        return list(getattr(self.ctl, "solve_times", []) or []) or list(self.times)
 
 
 def check_freqs(f: np.ndarray, Ts: float) -> None:
@@ -208,9 +167,19 @@ def run(args: argparse.Namespace):
     plant = active.make_plant(args.actuator, float(m), float(ps[0]), params=base, **limits)
     check_freqs(f, plant.Ts)
     ctl = active.make_controller(args.controller, plant, **opts)
+
+    class _Guarded(active.Timed):
+        """Timed, and a Ctrl-C noticed during the call raises when the call returns."""
+
+        def __call__(self, t, meas):
+            u = super().__call__(t, meas)
+            if intr.hit:
+                raise KeyboardInterrupt
+            return u
+
     rows = []
     with _Interrupt() as intr:
-        timed = _Timed(ctl, intr)
+        timed = _Guarded(ctl)
         for fi in f:
             trace = active.closed_loop(plant, timed, active.Sine(float(fi)), seed=args.seed)
             row = dict(trace.attrs["summary"])
