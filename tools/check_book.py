@@ -510,6 +510,21 @@ def rendered_problems(m: dict, roots: list[str]) -> list[str]:
     return problems
 
 
+#: After a viewport change: two animation frames and the sidebars' transitions.
+SETTLE_JS = r"""
+(async () => {
+  const t0 = performance.now();
+  await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+  while (performance.now() - t0 < 2000 &&
+         document.getAnimations().some((a) => a.playState === 'running' && a.effect &&
+                                              a.effect.getComputedTiming().iterations !== Infinity)) {
+    await new Promise((r) => setTimeout(r, 50));
+  }
+  return true;
+})()
+"""
+
+
 def layout_problems(m: dict) -> list[str]:
     """Problems from the layout measured by :data:`MEASURE_JS`."""
     problems = []
@@ -721,9 +736,14 @@ class Browser:
             if screenshot is not None:
                 h = max(1, min(int(measured.get("height") or self.height), MAX_SHOT_PX))
                 measured["shot_height"] = h
-                shot = self.send("Page.captureScreenshot",
-                                 {"format": "png", "captureBeyondViewport": True, "optimizeForSpeed": True,
-                                  "clip": {"x": 0, "y": 0, "width": self.width, "height": h, "scale": 1}},
+                # the whole page: a viewport as tall as the page (what puppeteer's fullPage does;
+                # captureBeyondViewport shifts some pages' scrolled containers sideways)
+                self.send("Emulation.setDeviceMetricsOverride", {"width": self.width, "height": h,
+                                                                 "deviceScaleFactor": 1, "mobile": False},
+                          session=sid, timeout=left())
+                self.send("Runtime.evaluate", {"expression": SETTLE_JS, "awaitPromise": True},
+                          session=sid, timeout=left())
+                shot = self.send("Page.captureScreenshot", {"format": "png", "optimizeForSpeed": True},
                                  session=sid, timeout=left())
                 screenshot.write_bytes(base64.b64decode(shot["data"]))
             return dom, measured, list(self.console.pop(sid, []))

@@ -490,7 +490,7 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
     quantities = list(dict.fromkeys(c["quantity"]))
     models = list(dict.fromkeys(c["model"]))
     n = len(quantities)
-    fig, ax = plt.subplots(figsize=(10, 0.55 * n + 1.3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(8.6, 0.55 * n + 1.3), constrained_layout=True)
     lo = min(c["ratio_"].min(), 1 / (1 + band_pct / 100)) / 1.6
     hi = max(c["ratio_"].max(), 1 + band_pct / 100) * 1.6
     ax.axvspan(1 / (1 + band_pct / 100), 1 + band_pct / 100, color="0.92", zorder=0,
