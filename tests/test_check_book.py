@@ -333,6 +333,13 @@ def test_raw_tex_fails(built, tmp_path):
     assert any("raw TeX" in p for p in static(frac))
 
 
+def test_words_about_the_making_fail(built, tmp_path):
+    for words in ("the closing note of the issue", "the colleague's route", "the reading notes", "see issue 12"):
+        probs = static(mutated(built, tmp_path / words.split()[1], edit_html=lambda h, w=words: h.replace(
+            "Prose with math", f"As in {w}, prose with math")))
+        assert any(p.startswith("the prose speaks of how the book was made") for p in probs), (words, probs)
+
+
 def test_machine_path_fails(built, tmp_path):
     def add_path(h):
         return h.replace("Prose with math", "Data in /tmp/pytest-of-u/data/paper and PosixPath('/home/u/x') math")

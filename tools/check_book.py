@@ -106,6 +106,8 @@ DUMP_PATTERNS = [
      "a solver log"),
     (re.compile(r"\d+%\|[^|\n]{0,100}\||\d+(?:\.\d+)?\s?it/s\]"), "a progress bar"),
 ]
+#: The book speaks of the study, not of how it was made.
+MAKING_RE = re.compile(r"\b(closing note|the colleague|reading notes|the issue's|issue #?\d+)\b", re.I)
 #: Most lines a table cell may wrap over.
 MAX_CELL_LINES = 4
 #: Problems the book is known to have, one ``PAGE: problem prefix`` a line (see the file).
@@ -167,12 +169,16 @@ def _prose_text(soup, drop_math: bool) -> str:
 
 
 def raw_tex_problems(soup, drop_math: bool) -> list[str]:
-    """Raw TeX in the page's prose (``soup`` is modified)."""
+    """Raw TeX in the page's prose, and words about how the book was made (``soup`` is modified)."""
     text = _prose_text(soup, drop_math)
+    problems = []
     hits = list(RAW_TEX_RE.finditer(text))
-    if not hits:
-        return []
-    return [f"raw TeX left in the prose ({len(hits)} place(s)): {_short(text, hits[0])!r}"]
+    if hits:
+        problems.append(f"raw TeX left in the prose ({len(hits)} place(s)): {_short(text, hits[0])!r}")
+    m = MAKING_RE.search(text)
+    if m:
+        problems.append(f"the prose speaks of how the book was made: {_short(text, m)!r}")
+    return problems
 
 
 def machine_path_problems(soup, roots: list[str]) -> list[str]:

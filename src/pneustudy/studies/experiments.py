@@ -110,7 +110,7 @@ def experiments(params: str | ParameterSet | None = None, *, models: Sequence[st
                  comparison_frame(comp), settings={"params": base.name, "excitation": excitation}, timings=timer.t)
 
 
-#: Columns of the regenerated Table 2 (issue 4, item 2).
+#: Columns of the regenerated Table 2.
 TABLE2_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "paper_sim_pct", "paper_exp_pct", "model_pct",
                   "err_vs_sim_pct", "err_vs_exp_pct"]
 
