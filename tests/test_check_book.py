@@ -353,7 +353,7 @@ def test_machine_path_fails(built, tmp_path):
 
 def test_python_repr_fails(built, tmp_path):
     for i, dump in enumerate(["a    True\nb    False\ndtype: bool", "{'freq_hz': 3.0, 'mass_kg': 10.0}",
-                              "&lt;pneustudy.params.Params object at 0x7f3a2c&gt;", "chapter computation time: 4.2 s",
+                              "&lt;pneustudy.params.Params object at 0x7f3a2c&gt;", "chapter computation time: 4.2 s", "250 nonlinear runs in 12.3 s",
                               "100%|##########| 11/11 [00:03&lt;00:00,  3.1it/s]", "EXIT: Optimal Solution Found."]):
         def add(h, dump=dump):
             return h.replace("<pre><span></span>The ratio", f"<pre><span></span>{dump}\nThe ratio", 1) \
@@ -453,6 +453,6 @@ def test_known_problems_are_reported_not_failed(tmp_path, capsys):
     assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 0
     out = capsys.readouterr().out
     assert "~ known: missing image: _images/missing.png" in out
-    assert "known problem no longer found, delete it from known.txt: good.html: table cut off" in out
+    assert "no longer found" not in out  # static only: a layout problem cannot be seen, so it is not stale
     known.write_text("broken.html: math\n")  # the missing image is not listed any more
     assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 1

@@ -100,7 +100,8 @@ DUMP_PATTERNS = [
     (re.compile(r"\bdtype: \w+"), "a pandas Series repr"),
     (re.compile(r"<[\w.]+ object at 0x[0-9a-fA-F]+>"), "an object repr"),
     (re.compile(r"\{\s*(?:'[^'\n]{1,80}'|\"[^\"\n]{1,80}\"|\d+(?:\.\d+)?)\s*:\s*[^\n]"), "a printed dict"),
-    (re.compile(r"\b(?:computation|compute|wall[- ]clock|elapsed|run)[ -]?time\b|\btimings? \(s\)", re.I),
+    (re.compile(r"\b(?:computation|compute|wall[- ]clock|elapsed|run)[ -]?time\b|\btimings? \(s\)"
+                r"|\b(?:runs?|evaluations?|solves?|fits?|simulations?)\)?[^\n.]{0,30}\bin \d+(?:\.\d+)? ?(?:s|ms|min)\b", re.I),
      "a timing line"),
     (re.compile(r"This is Ipopt|EXIT: (?:Optimal|Solved|Maximum)|Number of Iterations\.{3}|iter\s+objective\s+inf_pr"),
      "a solver log"),
@@ -994,7 +995,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"     . {note} [{len(on)} page(s)]")
     checked = {r.page for r in results}
     for k, pre in known:
-        if (k, pre) not in used and k in checked:
+        if (k, pre) not in used and k in checked and chromium:  # layout problems need the browser
             print(f"check-book: note: known problem no longer found, delete it from {Path(args.known).name}: "
                   f"{k}: {pre}")
     if n_known:
