@@ -283,12 +283,15 @@ def _describe(ctl) -> dict:
     if rti:
         what = (f"The Kalman update of the design model, then one Gauss-Newton SQP iteration "
                 f"(casadi sqpmethod, qrqp) of the nonlinear MPC over {ctl.horizon} samples from "
-                f"the previous plan shifted by one sample, then the first command clipped to what "
-                f"the actuator can deliver.")
+                f"the previous plan shifted by one sample (the bogie acceleration predicted as "
+                f"ai {ctl.ai_decay:g}^j), then the first command clipped to what the actuator "
+                f"can deliver. A non-finite result holds the previous command and restarts the "
+                f"plan from it (the Python controller takes the next command of its last plan).")
     else:
         what = (f"The Kalman update of the design model, then the linear MPC's condensed QP over "
-                f"{ctl.horizon} samples (casadi qrqp), then the first command clipped to what the "
-                f"actuator can deliver.")
+                f"{ctl.horizon} samples (casadi qrqp; the bogie acceleration predicted as "
+                f"ai {ctl.ai_decay:g}^j), then the first command clipped to what the actuator can "
+                f"deliver. A non-finite result holds the previous command.")
     if valve:
         limits = (f"+-{plant.limit * 1e3:g} g/s and the ISO 6358 flow the valve can pass at the "
                   f"measured pressure (supply {plant.p_supply / 1e5:g} bar, exhaust to ambient)")

@@ -142,6 +142,7 @@ class RTI(NMPC):
         super().__init__(plant, horizon, weights, ai_decay=ai_decay, stroke_frac=stroke_frac,
                          max_iter=1, kf=kf, slack_weight=slack_weight)
         self.qp = qp
+        self.ai_decay = float(ai_decay)
         self.rti_nlp, self.rti_hess = rti_nlp(self, ca)
         self.solver = rti_solver(self.rti_nlp, self.rti_hess, qp, ca, jit=bool(jit))
         nx, N = self._nx, self.horizon
