@@ -195,7 +195,7 @@ class Geometry(_Section):
     D1 : float
         Outer diameter of the rubber connector (m).
     D2 : float
-        Inner diameter of the fixed bogie (m).
+        Inner diameter of the fixed bogie (m), at least ``D1`` (the connector fits its bore).
     eps2 : float
         ``d_m / D1``, inner/outer connector diameter ratio, in (0, 1).
     lm : float
@@ -211,8 +211,15 @@ class Geometry(_Section):
     _section = "geometry"
 
     def _check_consistency(self) -> None:
+        # what the chamber of Eq 1-7 can be built with (the ranges of SPECS hold already):
+        # the connector (outer diameter D1) sits inside the bogie's bore (D2), and the floating
+        # part travels inside the step L1; d_m = eps2 D1 < D1 and V_con > 0 then follow.
+        if self.D2 < self.D1:
+            raise ValueError(f"geometry.D2: {self.D2 * 1e3:g} mm is below D1 = {self.D1 * 1e3:g} mm (a connector "
+                             f"wider than the bogie bore); allowed [D1, 1000] mm = [{self.D1 * 1e3:g}, 1000] mm")
         if self.lm > self.L1:
-            raise ValueError(f"geometry.lm: {self.lm:g} m exceeds L1 = {self.L1:g} m; allowed [0, L1]")
+            raise ValueError(f"geometry.lm: {self.lm * 1e3:g} mm exceeds L1 = {self.L1 * 1e3:g} mm; "
+                             f"allowed [0, L1] = [0, {self.L1 * 1e3:g}] mm")
 
     @property
     def dm(self) -> float:
