@@ -177,3 +177,71 @@ def test_ctrl_c_exits_130_without_partial_output(tmp_path):
     assert err.strip().splitlines()[-1] == "pneustudy: interrupted"
     assert "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def _options():
+    import argparse
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, p in sub.choices.items():
+        for a in p._actions:
+            if a.option_strings and not isinstance(a, argparse._HelpAction) and a.dest != "debug":
+                yield name, a
+
+
+def test_help_states_every_default_and_numeric_range():
+    """Every option's --help says its default (or that it is required); every numeric option
+    states its allowed range, e.g. [1, 100], (0, 1) or >= 1."""
+    import re
+
+    for name, a in _options():
+        h = (a.help or "").lower()
+        if a.nargs != 0:
+            assert "default" in h or "required" in h, f"{name} {a.option_strings[0]}: no default in --help"
+        if a.type in (int, float):
+            assert re.search(r"[\[(]\s*-?[\d.]+(e\d+)?\s*,|>=|<=|power of two", h), \
+                f"{name} {a.option_strings[0]}: no allowed range in --help: {a.help!r}"
+
+
+def test_yes_help_states_the_command_limit(capsys):
+    from pneustudy.commands import active
+
+    code, out, err = run(capsys, "active", "--help")
+    assert f"more than {active.MAX_FREQS} points" in out
+
+
+def test_reproduce_trace_files_carry_units(tmp_path, capsys):
+    import pandas as pd
+
+    out = tmp_path / "rep"
+    assert run(capsys, "reproduce", "--out", str(out), "--quick", "--no-progress")[0] == 0
+    traces = sorted(out.glob("*traces*.csv"))
+    assert traces
+    for f in traces:
+        cols = list(pd.read_csv(f, nrows=1).columns)
+        assert {"t_s", "vi_m_s", "v0_m_s"} <= set(cols), (f.name, cols)
+        assert not {"t", "vi", "v0"} & set(cols)
+
+
+def test_unknown_controller_option_lists_the_allowed_ones():
+    from pneustudy import active
+
+    plant = active.force_plant(mass_kg=10, pressure_bar=1.2)
+    with pytest.raises(ValueError, match=r"^foo: unknown option of controller 'mpc'; allowed: .*horizon"):
+        active.make_controller("mpc", plant, foo=1)
+    with pytest.raises(ValueError, match=r"allowed: .*\bc\b"):
+        active.make_controller("skyhook", plant, gain=2)
+
+
+def test_connector_wider_than_bore_refused_by_api_and_cli(tmp_path, capsys):
+    from pneustudy import params
+
+    p = params.load("baseline")
+    with pytest.raises(ValueError, match=r"^geometry\.D2: .* below D1"):
+        p.with_values({"geometry.D2": 0.9 * p.geometry.D1})
+    f = tmp_path / "wide.toml"
+    f.write_text(params.to_toml(p).replace("value = 86.0,", "value = 70.0,"))
+    code, out, err = run(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "40",
+                         "--params", str(f))
+    assert code == 2 and "geometry.D2" in err and "allowed" in err and err.count("\n") == 1

@@ -77,8 +77,24 @@ def build_parser() -> argparse.ArgumentParser:
                            description=getattr(mod, "DESCRIPTION", mod.HELP).replace("%", "%%"))
         p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
         mod.add_arguments(p)
+        _state_defaults(p)
         p.set_defaults(_run=mod.run, _tabular=getattr(mod, "TABULAR", False), _parser=p)
     return parser
+
+
+def _state_defaults(p: argparse.ArgumentParser) -> None:
+    """Make every option's ``--help`` state its default (or that it is required)."""
+    for action in p._actions:
+        if not action.option_strings or action.help in (None, argparse.SUPPRESS) or action.nargs == 0:
+            continue
+        text = action.help.lower()
+        if action.required:
+            if "required" not in text:
+                action.help += " (required)"
+        elif "default" not in text:
+            d = action.default
+            shown = "none" if d is None else str(d)
+            action.help += f" (default: {shown})".replace("%", "%%")
 
 
 def _option_names(args: argparse.Namespace | None) -> dict[str, str]:

@@ -38,6 +38,7 @@ def make_controller(name: str, plant: Plant, **options: Any):
         raise ValueError(f"controller: {name!r} is unknown; allowed: {', '.join(CONTROLLERS)}")
     if not isinstance(plant, Plant):
         raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
+    _check_options(name, options)
     if name == "passive":
         return Passive(plant, **options)
     if name == "skyhook":
@@ -57,3 +58,35 @@ def make_controller(name: str, plant: Plant, **options: Any):
     if name == "rti":
         return RTI(plant, **options)
     return OpenLoopOCP(plant, **options)
+
+
+def _constructor(name: str):
+    return {"passive": Passive, "skyhook": skyhook, "pid": pid, "lqr": LQR, "ff": BogieFeedforward, "hinf": hinf,
+            "mpc": LinearMPC, "nmpc": NMPC, "rti": RTI}.get(name, OpenLoopOCP)
+
+
+def _check_options(name: str, options: dict) -> None:
+    """Refuse an option the controller's constructor does not take, listing the ones it does."""
+    import inspect
+
+    ctor = _constructor(name)
+    allowed: list[str] = []
+    for klass in (ctor.__mro__ if inspect.isclass(ctor) else (ctor,)):
+        fn = klass.__init__ if inspect.isclass(ctor) else klass
+        if inspect.isclass(ctor) and "__init__" not in vars(klass):
+            continue
+        try:
+            sig = inspect.signature(fn)
+        except (TypeError, ValueError):  # pragma: no cover - builtins
+            return
+        ps = [p for n, p in sig.parameters.items() if n not in ("self", "plant")]
+        allowed += [p.name for p in ps if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in allowed]
+        if not any(p.kind == p.VAR_KEYWORD for p in ps):
+            break  # no **kwargs: the parents' options do not pass through
+        if klass is object:
+            break
+    else:
+        return
+    bad = sorted(set(options) - set(allowed))
+    if bad:
+        raise ValueError(f"{bad[0]}: unknown option of controller {name!r}; allowed: {', '.join(allowed) or 'none'}")

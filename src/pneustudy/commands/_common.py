@@ -144,7 +144,7 @@ def add_output(p: argparse.ArgumentParser) -> None:
                         "else an aligned table)")
     p.add_argument("--out", default=None, metavar="FILE",
                    help="write to FILE, atomically (through a symbolic link: its target; a FIFO, device or "
-                        "folder is refused); - or absent: standard output")
+                        "folder is refused); - is standard output (default: standard output)")
 
 
 def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> None:

@@ -55,13 +55,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--actuator", default="force", choices=("force", "valve"),
                    help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
     add_operating_point(p)
-    add_freq(p)
+    add_freq(p, limit=MAX_FREQS)
     p.add_argument("--horizon", type=int, default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
     p.add_argument("--f-max", type=float, default=None, metavar="N",
-                   help="force actuator limit in N (default 100; --actuator force only)")
+                   help="force actuator limit in N, in (0, 1e5] (default 100; --actuator force only)")
     p.add_argument("--mdot-max", type=float, default=None, metavar="G_PER_S",
-                   help="valve flow limit in g/s (default 3; --actuator valve only)")
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+                   help="valve flow limit in g/s, in (0, 1000] (default 3; --actuator valve only)")
+    p.add_argument("--seed", type=int, default=0, help="sensor noise seed, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")

@@ -39,7 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", default=None, metavar="NAME",
                    help="named parameter set in data/params (default: the set the book runs the chapter with)")
-    g.add_argument("--params", default=None, metavar="FILE", help="parameter set TOML file")
+    g.add_argument("--params", default=None, metavar="FILE",
+                   help="parameter set TOML file (default: the set the book runs the chapter with)")
     p.add_argument("--out", dest="out_dir", default=None, metavar="DIR",
                    help="output folder for run (default: ./chapter-NAME); replaced whole, so it must be new, "
                         "empty or written by an earlier run")

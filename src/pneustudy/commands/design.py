@@ -34,8 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--constraints", default=None, metavar="FILE",
                    help="constraints TOML (default data/design/constraints.toml)")
     p.add_argument("--stroke", default=None, type=float, metavar="MM",
-                   help="override the static-stroke limit (mm) for the payload change")
-    p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload (default 6)")
+                   help="override the static-stroke limit (mm) for the payload change, in (0, inf) mm")
+    p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
     p.add_argument("--details", action="store_true",

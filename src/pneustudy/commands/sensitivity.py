@@ -41,10 +41,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="nonlinear simulator (default) or the exact linear response")
     p.add_argument("--executor", default=None, choices=["serial", "process", "dask"],
                    help="where the runs go (default serial; dask with --scheduler)")
-    p.add_argument("--workers", default=2, type=int, metavar="K", help="worker processes (default 2)")
+    p.add_argument("--workers", default=2, type=int, metavar="K", help="worker processes, in [1, 256] (default 2)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running dask scheduler, tcp://host:8786 (implies --executor dask)")
-    p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap (default 0)")
+    p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
     add_param_source(p)

@@ -27,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="linear: exact fractional frequency response of the linearised rig; "
                         "nonlinear: time-domain simulation of Eq 18-25 (pneustudy.simulate)")
     p.add_argument("--uncertainty", default=None, type=float, metavar="LEVEL",
-                   help="add T_lo_pct, T_hi_pct: the two-sided LEVEL band (e.g. 0.95) propagated from the "
+                   help="add T_lo_pct, T_hi_pct: the two-sided LEVEL band, LEVEL in (0, 1) (e.g. 0.95), propagated from the "
                         "set's calibration covariance (pneustudy.uncertainty, delta method on the linear model; "
                         "with --model nonlinear its relative band around the nonlinear T)")
     add_param_source(p)

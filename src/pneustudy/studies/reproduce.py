@@ -28,7 +28,10 @@ from ..params import ParameterSet
 from . import experiments as _exp
 from . import simulations as _sim
 
-__all__ = ["check_out_dir", "reproduce", "INDEX_COLUMNS"]
+__all__ = ["check_out_dir", "reproduce", "INDEX_COLUMNS", "TRACE_COLUMNS"]
+
+#: Trace columns renamed in the CSV files so that each carries its unit, like ``vi_peak_m_s``.
+TRACE_COLUMNS = {"t": "t_s", "vi": "vi_m_s", "v0": "v0_m_s"}
 
 #: Columns of ``index.csv``.
 INDEX_COLUMNS = ["paper_ref", "file", "kind", "description"]
@@ -82,6 +85,7 @@ class _Ctx:
     rows: list[dict[str, str]]
 
     def csv(self, name: str, df: pd.DataFrame, ref: str, description: str) -> None:
+        df = df.rename(columns=TRACE_COLUMNS)
         write_atomic(self.out / name, df.to_csv(index=False, float_format="%.6g", lineterminator="\n"))
         self.rows.append({"paper_ref": ref, "file": name, "kind": "table (CSV)", "description": description})
 
@@ -136,7 +140,7 @@ def _fig9_10(ctx: _Ctx) -> None:
     s = _study(ctx, "sim1")
     ctx.fig("fig09a_velocity_eps2", plotting.fig9_traces(s["traces"]), "Fig 9a",
             "Simulation 1: source and platform velocity for each eps2 (30 kg, 20 Hz, 1.6 bar)")
-    ctx.csv("fig09a_traces.csv", s["traces"], "Fig 9a", "data of Fig 9a: t (s), vi, v0 (m/s) per eps2")
+    ctx.csv("fig09a_traces.csv", s["traces"], "Fig 9a", "data of Fig 9a: t_s, vi_m_s, v0_m_s per eps2")
     ctx.fig("fig10_eps2", plotting.fig10_vs_eps2(s["summary"]), "Fig 9b, Fig 10",
             "Simulation 1: peak platform velocity and T against eps2")
     ctx.csv("fig10_eps2.csv", s["summary"], "Fig 9b, Fig 10", "data of Fig 10: one row per eps2 and model")
@@ -150,7 +154,7 @@ def _fig11_12(ctx: _Ctx) -> None:
     s = _study(ctx, "sim2")
     ctx.fig("fig11_frequency_traces", plotting.fig11_traces(s["traces"]), "Fig 11a-f",
             "Simulation 2: source and platform velocity at 5, 10, 20, 50, 100, 500 Hz (last 5 periods)")
-    ctx.csv("fig11_traces.csv", s["traces"], "Fig 11a-f", "data of Fig 11: t (s), vi, v0 (m/s) per frequency and model")
+    ctx.csv("fig11_traces.csv", s["traces"], "Fig 11a-f", "data of Fig 11: t_s, vi_m_s, v0_m_s per frequency and model")
     scan = s["scan"]
     cross = {m: _sim.crossing_from_scan(d["freq_hz"], d["T_pct"]) for m, d in scan.groupby("model")}
     paper = {"crossing_hz": paperdata.quoted("sim2.effective_above"),
@@ -186,7 +190,7 @@ def _fig14_15(ctx: _Ctx) -> None:
                 f"Fig {num}a-b", f"Experiments at {f:g} Hz: simulated source and platform velocity, "
                 "10 and 50 kg at 1.2 and 2 bar; dotted: the paper's peak platform velocities")
         ctx.csv(f"fig{num}_traces.csv", s["traces"][np.isclose(s["traces"]["freq_hz"], f)], f"Fig {num}a-b",
-                f"data of Fig {num}: t (s), vi, v0 (m/s) per case")
+                f"data of Fig {num}: t_s, vi_m_s, v0_m_s per case")
     ctx.csv("fig14_15_peaks.csv", s["peaks"], "Fig 14-15, Section 5.2",
             "peak source/platform velocities and T of the eight cases, the paper's beside ours")
 
