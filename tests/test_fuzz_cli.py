@@ -101,11 +101,10 @@ def _option_values(action: argparse.Action) -> st.SearchStrategy[str]:
     if action.choices:
         kinds.insert(0, st.sampled_from(sorted(map(str, action.choices))))
         kinds.insert(0, st.sampled_from(sorted(map(str, action.choices))))
-    if opt in GOOD:
-        kinds.insert(0, st.sampled_from(GOOD[opt]))
-        kinds.insert(0, st.sampled_from(GOOD[opt]))
+    if opt in GOOD:  # mostly valid, so that the other options' checks and the outputs are reached
+        kinds = [st.sampled_from(GOOD[opt])] * 6 + kinds
     if opt in ("--out", "--params") or action.metavar in ("FILE", "DIR"):
-        kinds = [PATHS, PATHS, PATHS] + kinds
+        kinds = [PATHS] * 6 + kinds
     if opt == "--set":
         kinds = [st.sampled_from(params.available() + ["nope", "../params/baseline", "baseline.toml"])] * 3 + kinds
     return st.one_of(kinds)
