@@ -189,29 +189,56 @@ def _snapshot(root: Path) -> dict[str, tuple]:
 # --------------------------------------------------------------------------------------------
 # argv
 
+def _valid_values(action: argparse.Action) -> st.SearchStrategy[str]:
+    """Values a user would type for ``action``: its choices, known good values, path kinds."""
+    opt = max(action.option_strings, key=len) if action.option_strings else action.dest
+    if opt in GOOD:
+        return st.sampled_from(GOOD[opt])
+    if action.choices:
+        return st.sampled_from(sorted(map(str, action.choices)))
+    if opt == "--set":
+        return st.sampled_from(params.available())
+    if opt == "--out" and action.metavar == "DIR":
+        return st.sampled_from(["outdir", "reproduced-old", "dir", "missing/dir/x", "./"])
+    if opt in ("--out", "--params") or action.metavar in ("FILE", "DIR"):
+        return PATHS
+    if action.type in (int, float):
+        return st.sampled_from(["1", "2", "10", "0.5"])
+    return _option_values(action)
+
+
 @st.composite
 def argvs(draw):
+    """A command with a random subset of its options. Half the examples use values a user
+    would type (so that the commands succeed and their outputs are checked), half anything."""
     name = draw(st.sampled_from(sorted(COMMANDS)))
     sub = COMMANDS[name]
+    plausible = draw(st.booleans())
+    values = _valid_values if plausible else _option_values
     argv = [name]
     for action in sub._actions:
         if isinstance(action, argparse._HelpAction):
             continue
         if not action.option_strings:  # positional
-            if draw(st.integers(0, 9)) > 0:
-                argv.append(draw(_option_values(action)))
+            if plausible or draw(st.integers(0, 9)) > 0:
+                argv.append(draw(values(action)))
+            continue
+        if action.dest in ("debug", "yes") and plausible:
             continue
         if action.dest == "debug":
             continue
-        use = draw(st.integers(0, 9)) < (8 if action.required else 3)
+        if action.required:
+            use = plausible or draw(st.integers(0, 9)) < 9
+        else:
+            use = draw(st.integers(0, 9)) < (2 if plausible else 3)
         if not use:
             continue
         opt = draw(st.sampled_from(action.option_strings))
         if action.nargs == 0:
             argv.append(opt)
         else:
-            argv += [opt, draw(_option_values(action))]
-    if draw(st.integers(0, 19)) == 0:  # an unknown option or a stray word
+            argv += [opt, draw(values(action))]
+    if not plausible and draw(st.integers(0, 19)) == 0:  # an unknown option or a stray word
         argv.insert(draw(st.integers(1, len(argv))), draw(st.sampled_from(["--bogus", "extra", "--out", "-x"])))
     if draw(st.integers(0, 49)) == 0:
         argv.insert(0, draw(st.sampled_from(["--help", "--version", "-h"])))
@@ -254,14 +281,23 @@ def run_in_process(argv: list[str]) -> tuple[int, str, str]:
 
 @pytest.fixture(scope="module")
 def warm():
-    """Import the heavy modules once, so that an interrupt never lands in a first import."""
-    import pneustudy.active  # noqa: F401
-    import pneustudy.chapter  # noqa: F401
-    import pneustudy.linear  # noqa: F401
-    import pneustudy.studies.reproduce  # noqa: F401
-    import pneustudy.studies.table2  # noqa: F401
+    """Import every module of the toolbox and the libraries its commands import lazily, once,
+    so that a simulated Ctrl-C never lands in a first import (a half-imported module would
+    break every later example in this process, which a real process never sees)."""
+    import importlib
+    import pkgutil
+
+    import pneustudy
     from pneustudy import simulate
 
+    for mod in ["scipy.signal", "scipy.linalg", "scipy.optimize", "scipy.integrate", "scipy.special",
+                "scipy.stats", "control", "casadi", "matplotlib.pyplot", "pandas", "nbclient", "nbformat",
+                "jupytext", "yaml", "tqdm"]:
+        with contextlib.suppress(ImportError):
+            importlib.import_module(mod)
+    for info in pkgutil.walk_packages(pneustudy.__path__, "pneustudy."):
+        with contextlib.suppress(Exception):
+            importlib.import_module(info.name)
     simulate.warm_up()
     return True
 
