@@ -60,3 +60,9 @@ chapter: $(STAMP) $(MATHJAX)
 lab: $(STAMP)
 	$(PY) -m pip install --disable-pip-version-check -q -r environment-lab.txt
 	env -u MPLBACKEND $(VENV)/bin/pneustudy chapter open $(or $(CH),intro) $(if $(SET),--set $(SET)) $(if $(PARAMS),--params $(PARAMS))
+
+.PHONY: fuzz
+## fuzz: the CLI fuzzer with a long budget (3000 random examples; make test runs 300 fixed ones);
+## FUZZ_EXAMPLES=N to change it, PNEUSTUDY_FUZZ_SEED is not needed: failures print a reproduce blob
+fuzz: $(STAMP)
+	PNEUSTUDY_FUZZ_EXAMPLES=$(or $(FUZZ_EXAMPLES),3000) MPLBACKEND=Agg $(PY) -m pytest -q -x tests/test_fuzz_cli.py
