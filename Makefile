@@ -63,6 +63,6 @@ lab: $(STAMP)
 
 .PHONY: fuzz
 ## fuzz: the CLI fuzzer with a long budget (3000 random examples; make test runs 300 fixed ones);
-## FUZZ_EXAMPLES=N to change it, PNEUSTUDY_FUZZ_SEED is not needed: failures print a reproduce blob
+## FUZZ_EXAMPLES=N to change it; a failure prints the blob that replays it
 fuzz: $(STAMP)
 	PNEUSTUDY_FUZZ_EXAMPLES=$(or $(FUZZ_EXAMPLES),3000) MPLBACKEND=Agg $(PY) -m pytest -q -x tests/test_fuzz_cli.py

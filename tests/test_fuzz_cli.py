@@ -13,7 +13,7 @@ timer that interrupts it as Ctrl-C would (SIGINT) after a random delay. For ever
 - no file in the scratch folder is created, removed or changed unless the status is 0.
 
 ``PNEUSTUDY_FUZZ_EXAMPLES`` sets the number of examples (300 in ``make test``, more in
-``make fuzz``); ``PNEUSTUDY_FUZZ_SEED`` makes a long run reproducible.
+``make fuzz``); a failure prints the blob that replays it (``@reproduce_failure``).
 """
 
 from __future__ import annotations
