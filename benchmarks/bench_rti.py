@@ -9,6 +9,10 @@ and the ratios. The targets of the real-time iteration: median <= 1 ms and p99 <
 step, T(3 Hz) within 25 % of the NMPC's.
 
 Run: ``.venv/bin/python benchmarks/bench_rti.py [force|valve ...]`` (minutes: the NMPC is slow).
+For the wall-clock tail of a real-time loop, give the RTI alone real-time priority, as a
+real-time target would: ``chrt -f 10 pneustudy active --controller rti --freq 3,10,40 --mass 10
+--pressure 1.2 --timing`` (measured on the shared 2-core machine at load 8: p99 0.51-0.61 ms;
+at normal priority 9 ms, the scheduler's preemption).
 """
 
 from __future__ import annotations

@@ -4,7 +4,9 @@ Runs the chosen controller on the nonlinear rig with a force actuator or a propo
 valve, with sensor noise and a one-sample delay at 1 kHz, and reports T at each frequency
 with the actuator effort and the stroke; ``--timing`` adds the median and 99th percentile of
 the controller's computation time per step (wall clock, so these two columns differ from
-run to run; without them the CSV/JSON output is byte-identical for the same command).
+run to run; without them the CSV/JSON output is byte-identical for the same command). On a
+shared machine the wall-clock tail is preemption: run under ``chrt -f 10`` (real-time
+priority, as a real-time target runs its loop) to see the controller's own.
 
 Ctrl-C stops the run (also inside an IPOPT solve, which would otherwise swallow it) with
 exit status 130 and no output file.
