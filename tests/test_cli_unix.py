@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -67,8 +68,12 @@ def test_non_regular_out_refused(tmp_path, capsys, kind):
     if kind == "fifo":
         path = tmp_path / "f"
         os.mkfifo(path)
-    elif kind == "device":
-        path = Path("/dev/null")
+    elif kind == "device":  # a copy of /dev/null: a regression must not replace the system's
+        path = tmp_path / "null"
+        try:
+            os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        except OSError:
+            pytest.skip("mknod needs root")
     else:
         path = tmp_path
     before = path.stat()

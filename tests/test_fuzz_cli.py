@@ -113,8 +113,10 @@ def _option_values(action: argparse.Action) -> st.SearchStrategy[str]:
 # --------------------------------------------------------------------------------------------
 # paths: made in the scratch folder of each example (names; the files are made by _make)
 
+# no path outside the scratch folder: a regression that replaced a device would replace the
+# system's /dev/null (the old code did exactly that); "device" is a copy of it made with mknod
 PATH_KINDS = ["new.csv", "new.json", "new.txt", "new", "-", "existing.csv", "existing.json", "dir", "fifo",
-              "/dev/null", "link-to-existing.csv", "dangling-link.csv", "link-to-dir", "missing/dir/x.csv",
+              "device", "socket", "link-to-existing.csv", "dangling-link.csv", "link-to-dir", "missing/dir/x.csv",
               "x" * 300 + ".csv", "y" * 5000, "", "good.toml", "bad.toml", "malformed.toml", "latin1.toml",
               "empty.toml", "fifo.toml", "dir.toml", "reproduced-old", "\u00e9t\u00e9.csv", "new.CSV",
               "existing.csv/inner", "./"]
@@ -157,6 +159,14 @@ def _make(root: Path, edits) -> None:
     (root / "dir" / "inside.txt").write_text("keep\n")
     os.mkfifo(root / "fifo")
     os.mkfifo(root / "fifo.toml")
+    with contextlib.suppress(OSError):  # a character device like /dev/null (root only)
+        os.mknod(root / "device", 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    with contextlib.suppress(OSError):
+        import socket
+
+        s = socket.socket(socket.AF_UNIX)
+        s.bind(str(root / "socket"))
+        s.close()
     (root / "link-to-existing.csv").symlink_to(root / "existing.csv")
     (root / "dangling-link.csv").symlink_to(root / "nowhere" / "x.csv")
     (root / "link-to-dir").symlink_to(root / "dir")
