@@ -1,0 +1,172 @@
+"""Active-control comparison tables: every controller on both actuators, stored in data/active.
+
+The chapter "Towards the active spring" shows every built-in controller at 1-100 Hz on both
+actuators. The optimisation-based ones (MPC, NMPC, RTI, the OCP bound) take minutes, so the
+table is computed once and kept in ``data/active/comparison.csv``, with the timing of each
+control step; regenerate it with::
+
+    python -m pneustudy.studies.active            # writes data/active/comparison.csv
+
+A unit test recomputes a sample of its rows and compares them (the runs are deterministic:
+fixed noise seed). Timings are wall clock on the machine that generated the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .. import active, params
+
+#: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
+FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
+VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
+#: Frequencies of the comparison (Hz).
+FREQS = (1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0)
+#: Operating point of the comparison: payload (kg), absolute pressure (bar).
+OPERATING_POINT = (10.0, 1.2)
+#: Columns of the stored table.
+TABLE_COLUMNS = ["actuator", "controller", "freq_hz", "T_pct", "peak_force_n", "peak_stroke_mm",
+                 "peak_flow_g_s", "p_min_bar", "saturated_pct", "failures", "violations",
+                 "step_ms_median", "step_ms_p99"]
+
+
+def data_path() -> Path:
+    """Path of the stored comparison table (``data/active/comparison.csv``)."""
+    return Path(params.DATA_DIR) / "active" / "comparison.csv"
+
+
+class _Timed:
+    """Time every call of a controller (forwarding ``reset`` and ``prepare``)."""
+
+    def __init__(self, ctl) -> None:
+        self.ctl = ctl
+        self.name = getattr(ctl, "name", "controller")
+        self.times: list[float] = []
+        prep = getattr(ctl, "prepare", None)
+        if callable(prep):
+            self.prepare = prep
+
+    def reset(self) -> None:
+        self.ctl.reset()
+        self.times = []
+
+    def __call__(self, t, meas):
+        t0 = time.perf_counter()
+        u = self.ctl(t, meas)
+        self.times.append(time.perf_counter() - t0)
+        return u
+
+    @property
+    def failures(self) -> int:
+        return int(getattr(self.ctl, "failures", 0) or 0)
+
+
+def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: Sequence[float] = FREQS,
+               *, mass_kg: float = OPERATING_POINT[0], pressure_bar: float = OPERATING_POINT[1],
+               params=None, seed: int = 0, progress: bool = False):
+    """Every controller designed at the operating point, evaluated at every frequency.
+
+    Parameters
+    ----------
+    actuator : {'force', 'valve'}
+    controllers : sequence of str, optional
+        Built-in names; default ``FORCE_CONTROLLERS`` or ``VALVE_CONTROLLERS``.
+    freqs : sequence of float
+        Frequencies (Hz).
+    mass_kg, pressure_bar : float
+        Operating point (kg, bar absolute).
+    params : ParameterSet or str, optional
+        Parameter set of the plant (default the adopted one).
+    seed : int
+        Sensor-noise seed.
+    progress : bool
+        Print one line per controller.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``TABLE_COLUMNS``, one row per controller and frequency; ``step_ms_*`` is the time of
+        the whole controller call per 1 ms sample (median, 99th percentile).
+    """
+    import pandas as pd
+
+    if controllers is None:
+        controllers = FORCE_CONTROLLERS if actuator == "force" else VALVE_CONTROLLERS
+    plant = active.make_plant(actuator, mass_kg, pressure_bar, params=params)
+    rows = []
+    for name in controllers:
+        t0 = time.perf_counter()
+        timed = _Timed(active.make_controller(name, plant))
+        for f in freqs:
+            s = dict(active.closed_loop(plant, timed, float(f), seed=seed).attrs["summary"])
+            st = np.asarray(timed.times) * 1e3
+            s.update(step_ms_median=float(np.median(st)), step_ms_p99=float(np.percentile(st, 99)))
+            rows.append(s)
+        if progress:
+            print(f"{actuator:5s} {name:8s} {time.perf_counter() - t0:6.1f} s", flush=True)
+    return pd.DataFrame(rows)[TABLE_COLUMNS]
+
+
+def regenerate(path: str | Path | None = None, *, progress: bool = True):
+    """Compute both actuators' tables and write them to ``path`` (default :func:`data_path`).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+    progress : bool
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+
+    from ..io import atomic_path
+
+    df = pd.concat([comparison("force", progress=progress), comparison("valve", progress=progress)],
+                   ignore_index=True)
+    out = Path(path) if path is not None else data_path()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp:
+        df.to_csv(tmp, index=False, float_format="%.6g")
+    return df
+
+
+def load_comparison(path: str | Path | None = None):
+    """The stored comparison table (see :func:`regenerate`).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Default :func:`data_path`.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+
+    p = Path(path) if path is not None else data_path()
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: no stored comparison; run 'python -m pneustudy.studies.active'")
+    return pd.read_csv(p)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: ``python -m pneustudy.studies.active [--out FILE]``."""
+    ap = argparse.ArgumentParser(prog="python -m pneustudy.studies.active", description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=None, help="output CSV (default data/active/comparison.csv)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    df = regenerate(args.out)
+    print(f"{len(df)} rows in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
