@@ -46,6 +46,7 @@ parts:
           - file: api/studies_friction
           - file: api/studies_reproduce
           - file: api/studies_beyond
+          - file: api/studies_active
           - file: api/plotting
           - file: api/paperdata
           - file: api/io
