@@ -158,7 +158,13 @@ def load_comparison(path: str | Path | None = None):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ``python -m pneustudy.studies.active [--out FILE]``."""
+    """Command line: ``python -m pneustudy.studies.active [--out FILE]``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (default ``sys.argv[1:]``).
+    """
     ap = argparse.ArgumentParser(prog="python -m pneustudy.studies.active", description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=None, help="output CSV (default data/active/comparison.csv)")
     args = ap.parse_args(argv)
