@@ -40,32 +40,6 @@ def data_path() -> Path:
     return Path(params.DATA_DIR) / "active" / "comparison.csv"
 
 
-class _Timed:
-    """Time every call of a controller (forwarding ``reset`` and ``prepare``)."""
-
-    def __init__(self, ctl) -> None:
-        self.ctl = ctl
-        self.name = getattr(ctl, "name", "controller")
-        self.times: list[float] = []
-        prep = getattr(ctl, "prepare", None)
-        if callable(prep):
-            self.prepare = prep
-
-    def reset(self) -> None:
-        self.ctl.reset()
-        self.times = []
-
-    def __call__(self, t, meas):
-        t0 = time.perf_counter()
-        u = self.ctl(t, meas)
-        self.times.append(time.perf_counter() - t0)
-        return u
-
-    @property
-    def failures(self) -> int:
-        return int(getattr(self.ctl, "failures", 0) or 0)
-
-
 def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: Sequence[float] = FREQS,
                *, mass_kg: float = OPERATING_POINT[0], pressure_bar: float = OPERATING_POINT[1],
                params=None, seed: int = 0, progress: bool = False):
@@ -101,10 +75,10 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
     rows = []
     for name in controllers:
         t0 = time.perf_counter()
-        timed = _Timed(active.make_controller(name, plant))
+        timed = active.Timed(active.make_controller(name, plant))
         for f in freqs:
             s = dict(active.closed_loop(plant, timed, float(f), seed=seed).attrs["summary"])
-            st = np.asarray(timed.times) * 1e3
+            st = np.asarray(timed.wall) * 1e3
             s.update(step_ms_median=float(np.median(st)), step_ms_p99=float(np.percentile(st, 99)))
             rows.append(s)
         if progress:
