@@ -13,6 +13,11 @@ def stored():
     return tables.load_comparison()
 
 
+def test_stored_table_is_for_the_adopted_set():
+    """Regenerate with 'python -m pneustudy.studies.active' after changing data/params/adopted.toml."""
+    assert tables.is_current(), "data/active/comparison.csv predates data/params/adopted.toml: regenerate it"
+
+
 def test_stored_table_complete(stored):
     for act, names in (("force", tables.FORCE_CONTROLLERS), ("valve", tables.VALVE_CONTROLLERS)):
         g = stored[stored.actuator == act]

@@ -8,7 +8,9 @@ control step; regenerate it with::
     python -m pneustudy.studies.active            # writes data/active/comparison.csv
 
 A unit test recomputes a sample of its rows and compares them (the runs are deterministic:
-fixed noise seed). Timings are wall clock on the machine that generated the file.
+fixed noise seed); ``comparison.sha256`` records the adopted parameter file it was computed
+from (:func:`is_current`), and the chapter recomputes the table when that file has changed.
+Timings are wall clock on the machine that generated the file.
 """
 
 from __future__ import annotations
@@ -38,6 +40,32 @@ TABLE_COLUMNS = ["actuator", "controller", "freq_hz", "T_pct", "peak_force_n", "
 def data_path() -> Path:
     """Path of the stored comparison table (``data/active/comparison.csv``)."""
     return Path(params.DATA_DIR) / "active" / "comparison.csv"
+
+
+def params_fingerprint(name: str = params.DEFAULT_SET) -> str:
+    """SHA-256 of the parameter-set file the stored table was computed from.
+
+    Parameters
+    ----------
+    name : str
+        Parameter set name (default the adopted one).
+    """
+    import hashlib
+
+    return hashlib.sha256((Path(params.PARAMS_DIR) / f"{name}.toml").read_bytes()).hexdigest()
+
+
+def is_current(path: str | Path | None = None) -> bool:
+    """Whether the stored table was computed from the current adopted parameter file.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The table (default :func:`data_path`); its fingerprint is in the ``.sha256`` beside it.
+    """
+    p = Path(path) if path is not None else data_path()
+    fp = p.with_suffix(".sha256")
+    return p.exists() and fp.exists() and fp.read_text().strip() == params_fingerprint()
 
 
 def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: Sequence[float] = FREQS,
@@ -108,6 +136,8 @@ def regenerate(path: str | Path | None = None, *, progress: bool = True):
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
         df.to_csv(tmp, index=False, float_format="%.6g")
+    with atomic_path(out.with_suffix(".sha256")) as tmp:
+        tmp.write_text(params_fingerprint() + "\n")
     return df
 
 
