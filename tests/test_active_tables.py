@@ -50,3 +50,23 @@ def test_stored_table_meets_issue_targets(stored):
     assert ff[3.0] <= 2.0 and ff[[1.0, 3.0, 7.0, 10.0]].max() <= 5.0
     assert ff[20.0] <= pf[20.0] + 1.0 and ff[40.0] <= pf[40.0] + 1.0
     assert fv[3.0] <= 3.0 and np.all(fv <= pv + 0.5)
+
+
+def test_plots_have_labelled_axes(stored):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    fig = tables.plot_comparison(stored)
+    axes = [a for a in fig.axes]
+    assert len(axes) == 2 and all(a.get_xlabel() for a in axes) and axes[0].get_ylabel()
+    assert {ln.get_label() for ln in axes[0].get_lines()} >= set(tables.FORCE_CONTROLLERS)
+    plt.close(fig)
+    grid = pd.DataFrame([dict(mass_kg=m, pressure_bar=p, freq_hz=f, T_pct=m * p * f)
+                         for m in (10, 20) for p in (1.2, 2.0) for f in (1.0, 3.0)])
+    fig = tables.plot_grid(grid)
+    panels = [a for a in fig.axes if a.get_title()]
+    assert len(panels) == 2 and all(a.get_xlabel() for a in panels) and panels[0].get_ylabel()
+    plt.close(fig)

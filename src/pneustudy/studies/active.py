@@ -114,6 +114,26 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
     return pd.DataFrame(rows)[TABLE_COLUMNS]
 
 
+def both(*, params=None, progress: bool = False):
+    """:func:`comparison` of both actuators in one table.
+
+    Parameters
+    ----------
+    params : ParameterSet or str, optional
+        Parameter set (default the adopted one).
+    progress : bool
+        Print one line per controller.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+
+    return pd.concat([comparison("force", params=params, progress=progress),
+                      comparison("valve", params=params, progress=progress)], ignore_index=True)
+
+
 def regenerate(path: str | Path | None = None, *, progress: bool = True):
     """Compute both actuators' tables and write them to ``path`` (default :func:`data_path`).
 
@@ -126,12 +146,10 @@ def regenerate(path: str | Path | None = None, *, progress: bool = True):
     -------
     pandas.DataFrame
     """
-    import pandas as pd
 
     from ..io import atomic_path
 
-    df = pd.concat([comparison("force", progress=progress), comparison("valve", progress=progress)],
-                   ignore_index=True)
+    df = both(progress=progress)
     out = Path(path) if path is not None else data_path()
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
@@ -180,3 +198,98 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())
+
+
+def plot_comparison(table, ax=None):
+    """Transmissibility of every controller against frequency, one panel per actuator.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`comparison` rows (both actuators or one).
+    ax : sequence of matplotlib Axes, optional
+        One per actuator in the table.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    groups = list(table.groupby("actuator", sort=False))
+    if ax is None:
+        fig, ax = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 4.5), sharey=True, squeeze=False)
+        ax = ax[0]
+    fig = ax[0].figure
+    titles = {"force": "100 N force actuator", "valve": "±3 g/s valve"}
+    for a, (act, g0) in zip(ax, groups):
+        for name, g in g0.groupby("controller", sort=False):
+            style = {"passive": dict(ls="--", color="k"), "ocp": dict(ls=":", color="grey")}.get(name, {})
+            a.loglog(g.freq_hz, g.T_pct, marker="o", ms=3, label=name, lw=2.5 if name == "ff" else 1.2, **style)
+        a.axhline(100, color="k", lw=0.5)
+        a.set_xlabel("excitation frequency (Hz)")
+        a.set_title(titles.get(act, act))
+        a.grid(True, which="both", alpha=0.3)
+    ax[0].set_ylabel("transmissibility T (%)")
+    ax[-1].legend(ncol=2, fontsize=8)
+    return fig
+
+
+def plot_grid(grid, freqs=(1.0, 3.0), *, title: str = "ff designed at 10 kg / 1.2 bar", vmax: float | None = None):
+    """Heat maps of T over payload x pressure, one panel per frequency.
+
+    Parameters
+    ----------
+    grid : pandas.DataFrame
+        :func:`pneustudy.active.robustness` rows.
+    freqs : sequence of float
+        Frequencies (Hz) to show.
+    title : str
+        Start of each panel's title.
+    vmax : float, optional
+        Top of the colour scale (%); default the largest T shown.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, len(freqs), figsize=(5 * len(freqs), 3.6), sharey=True, squeeze=False)
+    ax = ax[0]
+    vmax = float(grid[grid.freq_hz.isin(freqs)].T_pct.max()) if vmax is None else vmax
+    for a, f in zip(ax, freqs):
+        g = grid[grid.freq_hz == f].pivot(index="mass_kg", columns="pressure_bar", values="T_pct")
+        im = a.imshow(g.values, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
+        a.set_xticks(range(g.shape[1]), [f"{v:.1f}" for v in g.columns])
+        a.set_yticks(range(g.shape[0]), [f"{v:g}" for v in g.index])
+        for (i, j), v in np.ndenumerate(g.values):
+            a.text(j, i, f"{v:.2f}", ha="center", va="center", color="w", fontsize=8)
+        a.set_xlabel("chamber pressure (bar, absolute)")
+        a.set_title(f"{title}: T at {f:g} Hz (%)", fontsize=10)
+    ax[0].set_ylabel("payload (kg)")
+    fig.colorbar(im, ax=list(ax), label="T (%)")
+    return fig
+
+
+def worse_than_passive(table, margin: float = 0.5) -> dict:
+    """Controllers (other than ``ocp``) more than ``margin`` points above passive at some frequency.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`comparison` rows.
+    margin : float
+        Allowance (percentage points of T).
+
+    Returns
+    -------
+    dict
+        ``{actuator: sorted list of controller names}``.
+    """
+    out = {}
+    for act, g in table.groupby("actuator", sort=False):
+        pas = g[g.controller == "passive"].set_index("freq_hz").T_pct
+        bad = g[g.T_pct > g.freq_hz.map(pas) + margin]
+        out[act] = sorted(set(bad.controller) - {"ocp", "passive"})
+    return out
