@@ -31,6 +31,7 @@ parts:
           - file: api/units
           - file: api/spring
           - file: api/fractional
+          - file: api/laws
           - file: api/rig
           - file: api/simulate
           - file: api/linear

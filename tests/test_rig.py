@@ -94,7 +94,7 @@ def test_mount_forces_and_derivative():
 
     q = params.load("adopted").operating_point(mass_kg=50, pressure_bar=2.0)
     m = RigModel.from_params(q)
-    assert m.has_mount and m.m_plat == q.rig.platform_mass and m.m == q.rig.moving_mass
+    assert m.has_mount and m.m_plat == q.rig.platform_mass and m.m_total == q.rig.moving_mass
     assert m.c_mount == pytest.approx(2 * q.rig.mount_damping_ratio * np.sqrt(q.rig.mount_stiffness * 50))
     f = forces(m, 0.0, 0.0, 0.0, 0.0)
     assert float(f["F_mount"]) == pytest.approx(-50 * units.G)      # the sagged mount passes the weight on
@@ -105,4 +105,4 @@ def test_mount_forces_and_derivative():
     assert d[1] == pytest.approx(m.k_mount * 1e-4 / m.m_platform) and d[3] == pytest.approx(-m.k_mount * 1e-4 / 50)
     assert equilibrium(m)["q_mount"] == m.q_static
     rigid = RigModel.from_params(q.with_values({"rig.mount_stiffness": 0.0}))
-    assert not rigid.has_mount and rigid.m_plat == rigid.m and float(forces(rigid, 0, 0, 0, 0)["F_mount"]) == 0.0
+    assert not rigid.has_mount and rigid.m_plat == rigid.m_total and float(forces(rigid, 0, 0, 0, 0)["F_mount"]) == 0.0

@@ -32,15 +32,29 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
-# indices into the packed parameter vector (see _packing.pack_rig)
-I_M, I_N, I_L2, I_VCON, I_VSL, I_PEQ, I_VEQ, I_LAM, I_PATM, I_AEF = range(10)
-I_CR, I_C2, I_H0, I_NB, I_ALPHA, I_KS, I_CIN, I_FF, I_FPRE, I_G = range(10, 20)
-I_HMIN, I_HMAX, I_FON, I_FMOD, I_VS = range(20, 25)
-# compliant mount: payload mass, mount stiffness and viscous coefficient (I_KC = 0: rigid;
-# then I_M is the whole moving mass, else the platform's own mass)
-I_M0, I_KC, I_CC = range(25, 28)
-N_PRM = 28
+from . import laws
+
+#: The packed parameter vector, slot by slot: a copy of :data:`pneustudy._packing.RIG_LAYOUT`
+#: (generated from the fields of :class:`pneustudy.rig.RigModel`; a test checks the copy, which
+#: is kept here so that numba's on-disk cache sees a change of layout). Indices by name below.
+LAYOUT = (
+    'm_total', 'm0', 'n', 'L2', 'A_ef', 'V_con', 'V_slope', 'P_eq', 'V_eq', 'lam', 'p_atm',
+    'C_rub', 'c2_rub', 'h0', 'b', 'alpha', 'k_support', 'c_inlet', 'F_fric', 'F_pre', 'g',
+    'H_min', 'H_max', 'v_smooth', 'k_mount', 'c_mount', 'm_platform', 'm_plat', 'nb',
+    'relative_friction', 'tanh_friction'
+)
+I_M = LAYOUT.index("m_plat")  # the mass of the platform's equation
+I_N, I_L2, I_VCON, I_VSL = (LAYOUT.index(k) for k in ("n", "L2", "V_con", "V_slope"))
+I_PEQ, I_VEQ, I_LAM, I_PATM, I_AEF = (LAYOUT.index(k) for k in ("P_eq", "V_eq", "lam", "p_atm", "A_ef"))
+I_CR, I_C2, I_H0, I_NB, I_ALPHA = (LAYOUT.index(k) for k in ("C_rub", "c2_rub", "h0", "nb", "alpha"))
+I_KS, I_CIN, I_FF, I_FPRE, I_G = (LAYOUT.index(k) for k in ("k_support", "c_inlet", "F_fric", "F_pre", "g"))
+I_HMIN, I_HMAX, I_VS = (LAYOUT.index(k) for k in ("H_min", "H_max", "v_smooth"))
+I_FON, I_FMOD = LAYOUT.index("relative_friction"), LAYOUT.index("tanh_friction")
+# compliant mount: payload mass, mount stiffness and viscous coefficient (k_mount = 0: rigid)
+I_M0, I_KC, I_CC = (LAYOUT.index(k) for k in ("m0", "k_mount", "c_mount"))
+N_PRM = len(LAYOUT)
 
 # layout of the resumable run state (see run): scalars, then the ring zz (2K), then y (L)
 S_X, S_V, S_Z, S_F, S_XI, S_VI, S_FC, S_FG, S_FR, S_P, S_PTR, S_TAIL, S_Q, S_VP, S_FM, S_VPREV = range(16)
@@ -57,6 +71,18 @@ OK, STOP_LOW, STOP_HIGH, BAD_VOLUME, NONFINITE, NO_CONVERGENCE = 0, 1, 2, 3, 4, 
 
 #: fast-math flags: reassociation and contraction only (vectorised sums), NaN/inf kept.
 _FM = {"reassoc", "contract"}
+
+# the force laws of pneustudy.laws become callable from compiled code (they stay plain
+# Python for numpy and casadi callers): the same source for rig.forces, the casadi models and
+# these kernels
+for _law in laws.__all__:
+    register_jitable(getattr(laws, _law))
+_pressure = laws.polytropic_pressure
+_gas_force = laws.gas_force
+_gas_force_dz = laws.gas_force_dz
+_rubber_force = laws.rubber_elastic_force
+_rubber_dz = laws.rubber_elastic_dz
+_rubber_curvature = laws.rubber_curvature_bound
 
 
 def state_size(K: int, L: int) -> int:
@@ -92,21 +118,16 @@ def _spring(prm, z):
     lam = prm[I_LAM]
     vs = prm[I_VSL]
     A = prm[I_AEF]
-    P = prm[I_PEQ] * (prm[I_VEQ] / V) ** lam
-    Fg = (P - prm[I_PATM]) * A
-    dFg = -lam * P * vs * A / V
+    P = _pressure(prm[I_PEQ], prm[I_VEQ], V, lam)
+    Fg = _gas_force(P, prm[I_PATM], A)
+    dFg = _gas_force_dz(P, V, lam, vs, A)
     S2 = -(lam + 1.0) * vs / V * dFg
+    C = prm[I_CR]
+    c2 = prm[I_C2]
     h0 = prm[I_H0]
-    if H > h0:
-        C = prm[I_CR]
-        c2 = prm[I_C2]
-        D = H * H + c2
-        Fr = -0.5 * C * math.log(D / (h0 * h0 + c2))
-        dFr = -C * H / D
-        S2 += abs(C * (c2 - H * H)) / (D * D)
-    else:
-        Fr = 0.0
-        dFr = 0.0
+    Fr = _rubber_force(H, C, c2, h0)
+    dFr = _rubber_dz(H, C, c2, h0)
+    S2 += _rubber_curvature(H, C, c2, h0)
     dP = -lam * P * vs / V
     return n * Fg, n * Fr, n * dFg, n * dFr, n * S2, P, dP
 

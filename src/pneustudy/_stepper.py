@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -139,6 +139,24 @@ class RigStepper:
         if code != 0:
             raise rig_error(int(code), int(self._st[4]) + 1, self.dt)
         return self._out
+
+    def kernel_arrays(self) -> dict[str, Any]:
+        """The arrays :func:`pneustudy._kernel.step` works on, for compiled loops built on it.
+
+        The active plants (:mod:`pneustudy.active`) advance them in their own compiled loop
+        (one call per control period). The arrays are the stepper's own (not copies): a loop
+        that advances them advances this stepper.
+
+        Returns
+        -------
+        dict
+            ``prm`` (packed rig, :func:`pneustudy._packing.pack_rig`), ``st`` (step state),
+            ``zz`` (ring of ``z``), ``y`` (exponential sums), ``w`` (exact weights), ``r``,
+            ``d`` (exponential rates and coefficients), ``Bh`` (``n b h^-a``), ``out`` (the
+            output array of :meth:`step`).
+        """
+        return {"prm": self._prm, "st": self._st, "zz": self._zz, "y": self._y, "w": self._w, "r": self._r,
+                "d": self._d, "Bh": self._Bh, "out": self._out}
 
     @property
     def t(self) -> float:

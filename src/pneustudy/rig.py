@@ -4,6 +4,33 @@ Pure functions (numpy or plain floats) and one frozen dataclass, :class:`RigMode
 the resolved SI numbers an integrator needs. Time integration lives in
 :mod:`pneustudy.simulate`; this module knows nothing about time steps.
 
+This is the one model of the rig. The nonlinear simulator (:func:`pneustudy.simulate.simulate`,
+:class:`~pneustudy.simulate.RigStepper`) and the active plants (:mod:`pneustudy.active`, which
+step the same compiled step with an actuator add-on, :class:`ForceActuator` or
+:class:`Valve`) consume :class:`RigModel`; the force laws are :mod:`pneustudy.laws` (called
+here, by :mod:`pneustudy.spring`, compiled by the kernels, and by the casadi models); the
+linear models (:mod:`pneustudy.linear`, the active design models) linearise the same
+equations about the static equilibrium.
+
+Conventions (one per quantity)
+------------------------------
+* **Moving mass**: ``m_total`` = payload + platform, everything the spring carries (Eq 25,
+  26); ``m_plat`` = the mass in the platform's own equation: the platform alone with a
+  compliant mount (``rig.platform_mass``), else ``m_total``. (:attr:`pneustudy.active.Plant.m`
+  is ``m_plat``; ``Plant.m_total`` is ``m_total``.)
+* **Mount deflection** ``q``: the payload's displacement relative to the platform, measured
+  from the *unloaded* mount (at rest ``q = -m0 g / k_c``, :attr:`RigModel.q_static`), in the
+  simulator, the stepper and the active plants alike; the linear and design models use its
+  deviation from the static sag.
+* **Friction** (Eq 19): Coulomb, ``2 f m0 g``, set-valued (true stick-slip) in every time
+  stepping of the rig, on the absolute platform velocity unless ``friction_on="relative"``;
+  ``friction_model="tanh"`` is an explicit alternative, never a silent default. Linear and
+  design models leave it out.
+* **Fractional history**: ``D^a z`` with the deflection at rest before ``t = 0`` (zero
+  history), discretised by the second-order weighted shifted Grunwald-Letnikov formula with
+  an exponential-sum tail (:mod:`pneustudy.fractional`, :mod:`pneustudy.simulate`); rational
+  (Oustaloup) approximations appear only in the linear and design models.
+
 Coordinates and model
 ---------------------
 The bogie displacement ``Xi(t)`` is prescribed (up positive); the platform displacement is
@@ -65,12 +92,20 @@ from typing import Literal
 
 import numpy as np
 
-from . import spring, units
+from . import laws, spring, units
 from ._validate import check_nonneg, check_positive
 from .params import ParameterSet
 
-__all__ = ["RigError", "RigModel", "spring_force", "forces", "derivative", "equilibrium",
-           "check_state", "FRICTION_ON", "FRICTION_MODELS", "STARTS"]
+__all__ = ["RigError", "RigModel", "ForceActuator", "Valve", "spring_force", "forces", "derivative",
+           "equilibrium", "check_state", "FRICTION_ON", "FRICTION_MODELS", "STARTS", "R_AIR", "T_SUPPLY",
+           "RHO_ANR"]
+
+#: Specific gas constant of air (J/(kg K)).
+R_AIR = 287.05
+#: Supply air temperature (K).
+T_SUPPLY = 293.15
+#: Density of air at ANR reference conditions (kg/m^3), ISO 8778 (20 degC, 1 bar abs).
+RHO_ANR = 1.185
 
 FRICTION_ON = ("absolute", "relative")
 FRICTION_MODELS = ("coulomb", "tanh")
@@ -89,9 +124,10 @@ class RigModel:
 
     Attributes
     ----------
-    m, m0 : float
-        Moving mass (payload + platform) and payload (kg); ``m0`` enters Eq 19 (and is the
-        mounted body with a compliant mount).
+    m_total, m0 : float
+        Moving mass carried by the spring (payload + platform, kg) and the payload (kg);
+        ``m0`` enters Eq 19 (and is the mounted body with a compliant mount). The mass in the
+        platform's own equation is :attr:`m_plat`.
     n : float
         Number of springs in parallel.
     L2, A_ef : float
@@ -123,9 +159,12 @@ class RigModel:
         is a rigid mount (one-mass rig).
     m_platform : float
         The platform's own mass (kg): the mass of Eq 25 when the mount is compliant.
+    actuator : ForceActuator or Valve or None
+        Actuator add-on of the active spring (None: the passive rig). The time-stepping
+        kernels pack it separately (:func:`pneustudy._packing.pack_actuator`).
     """
 
-    m: float
+    m_total: float
     m0: float
     n: float
     L2: float
@@ -155,6 +194,7 @@ class RigModel:
     k_mount: float = 0.0
     c_mount: float = 0.0
     m_platform: float = 0.0
+    actuator: "ForceActuator | Valve | None" = None
 
     @property
     def has_mount(self) -> bool:
@@ -163,8 +203,23 @@ class RigModel:
 
     @property
     def m_plat(self) -> float:
-        """Mass in the platform equation (kg): ``m_platform`` with a compliant mount, else ``m``."""
-        return self.m_platform if self.has_mount else self.m
+        """Mass in the platform equation (kg): ``m_platform`` with a compliant mount, else ``m_total``."""
+        return self.m_platform if self.has_mount else self.m_total
+
+    @property
+    def nb(self) -> float:
+        """``n b``: the fractional coefficient of all ``n`` springs (N s^a / m)."""
+        return self.n * self.b
+
+    @property
+    def relative_friction(self) -> float:
+        """1.0 when friction acts on ``z'`` (``friction_on='relative'``), else 0.0 (packed flag)."""
+        return 1.0 if self.friction_on == "relative" else 0.0
+
+    @property
+    def tanh_friction(self) -> float:
+        """1.0 for the smoothed friction (``friction_model='tanh'``), else 0.0 (packed flag)."""
+        return 1.0 if self.friction_model == "tanh" else 0.0
 
     @property
     def q_static(self) -> float:
@@ -222,16 +277,15 @@ class RigModel:
         if stroke is not None:
             stroke = check_positive("stroke", stroke, unit="m")
             H_min, H_max = max(H_min, geom.L2 - stroke), min(H_max, geom.L2 + stroke)
-        e2 = geom.eps2
-        c2 = ((geom.D1 - geom.dm) / 2.0) ** 2
-        C = rub.E * rub.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm / math.log(1.0 / e2)
+        c2 = laws.rubber_c2(geom.D1, geom.dm)
+        C = laws.rubber_constant(rub.E, rub.thickness, geom.eps2, geom.dm)
         F_pre = float(spring.static_imbalance(p, g=g)) if start == "balanced" else 0.0
         if rig.has_mount and rig.platform_mass <= 0:
             raise ValueError("rig.platform_mass: must be > 0 with a compliant mount (rig.mount_stiffness > 0) "
                              "in the simulator; allowed (0, 1000] kg")
         k_mount = rig.mount_stiffness if rig.has_mount else 0.0
         return cls(
-            m=rig.moving_mass, m0=rig.payload, n=float(rig.n_springs), L2=geom.L2, A_ef=geom.A_ef,
+            m_total=rig.moving_mass, m0=rig.payload, n=float(rig.n_springs), L2=geom.L2, A_ef=geom.A_ef,
             V_con=spring.chamber_volume_const(geom), V_slope=spring.volume_slope(geom),
             P_eq=gas.pressure_abs, V_eq=float(spring.chamber_volume(geom)), lam=gas.polytropic_index,
             p_atm=gas.p_atm, C_rub=C, c2_rub=c2, h0=rub.h0, b=rub.b, alpha=rub.alpha,
@@ -239,6 +293,22 @@ class RigModel:
             F_fric=2.0 * rig.friction * rig.payload * g, F_pre=F_pre, g=g, H_min=H_min, H_max=H_max,
             friction_on=friction_on, friction_model=friction_model, v_smooth=v_smooth, start=start,
             k_mount=k_mount, c_mount=rig.mount_damping, m_platform=rig.platform_mass)
+
+    def with_actuator(self, actuator: "ForceActuator | Valve | None") -> "RigModel":
+        """This rig with an actuator add-on (see :class:`ForceActuator`, :class:`Valve`).
+
+        Parameters
+        ----------
+        actuator : ForceActuator or Valve or None
+            The add-on; None removes it.
+
+        Returns
+        -------
+        RigModel
+        """
+        from dataclasses import replace
+
+        return replace(self, actuator=actuator)
 
     def as_dict(self) -> dict:
         """The fields as a plain dict."""
@@ -252,6 +322,66 @@ class RigModel:
     def _spring_args(self) -> tuple:
         return (self.n, self.L2, self.V_con, self.V_slope, self.P_eq, self.V_eq, self.lam,
                 self.p_atm, self.A_ef, self.C_rub, self.c2_rub, self.h0)
+
+
+@dataclass(frozen=True)
+class ForceActuator:
+    """Add-on: a force actuator (voice coil) in parallel with the spring.
+
+    The force ``u`` follows the command through a current loop (first order, ``tau``),
+    limited to ``|u| <= f_max`` and ``|u'| <= rate_max``; it enters Eq 25 as ``u``.
+
+    Attributes
+    ----------
+    f_max : float
+        Force limit (N).
+    rate_max : float
+        Slew-rate limit (N/s).
+    tau : float
+        Current-loop time constant (s).
+    """
+
+    f_max: float = 100.0
+    rate_max: float = 2e5
+    tau: float = 3e-4
+
+
+@dataclass(frozen=True)
+class Valve:
+    """Add-on: a proportional flow valve on the chamber; the chamber pressure becomes a state.
+
+    The commanded mass flow is clipped to ``|mdot| <= mdot_max``, follows a first-order spool
+    lag ``tau`` and is limited by what the valve passes (ISO 6358,
+    :func:`pneustudy.laws.delivered_flow`) from ``p_supply`` in or to the ambient out. The gas
+    law stays Eq 2 with a moving reference pressure: ``P = P_ref (V_eq / V)^lambda`` and
+    ``P_ref' = lambda R T mdot / V (V / V_eq)^lambda`` (the polytropic energy balance
+    ``P' = lambda / V (R T mdot - P V')``), so ``mdot = 0`` is the sealed chamber exactly.
+
+    Attributes
+    ----------
+    mdot_max : float
+        Commanded flow limit (kg/s).
+    tau : float
+        Spool time constant (s).
+    C_valve : float
+        ISO 6358 sonic conductance (m^3/(s Pa)).
+    b_valve : float
+        Critical pressure ratio.
+    p_supply : float
+        Supply pressure (Pa, absolute).
+    RT : float
+        ``R T`` of the supply air (J/kg).
+    rho_anr : float
+        Air density at ANR conditions (kg/m^3).
+    """
+
+    mdot_max: float = 3e-3
+    tau: float = 5e-3
+    C_valve: float = 2.8e-8
+    b_valve: float = 0.3
+    p_supply: float = 7e5
+    RT: float = R_AIR * T_SUPPLY
+    rho_anr: float = RHO_ANR
 
 
 def spring_force_scalar(z: float, n: float, L2: float, V_con: float, V_slope: float, P_eq: float,
@@ -277,15 +407,11 @@ def spring_force_scalar(z: float, n: float, L2: float, V_con: float, V_slope: fl
     V = V_con + V_slope * H
     if V <= 0.0:
         return math.nan, math.nan, math.nan, math.nan
-    P = P_eq * (V_eq / V) ** lam
-    Fg = (P - p_atm) * A_ef
-    dFg = -lam * P * V_slope * A_ef / V
-    if H > h0:
-        Fr = -0.5 * C_rub * math.log((H * H + c2_rub) / (h0 * h0 + c2_rub))
-        dFr = -C_rub * H / (H * H + c2_rub)
-    else:
-        Fr = 0.0
-        dFr = 0.0
+    P = laws.polytropic_pressure(P_eq, V_eq, V, lam)
+    Fg = laws.gas_force(P, p_atm, A_ef)
+    dFg = laws.gas_force_dz(P, V, lam, V_slope, A_ef)
+    Fr = float(laws.rubber_elastic_force(H, C_rub, c2_rub, h0))
+    dFr = float(laws.rubber_elastic_dz(H, C_rub, c2_rub, h0))
     return n * Fg, n * Fr, n * (dFg + dFr), P
 
 
@@ -306,11 +432,9 @@ def spring_force(model: RigModel, z: float | np.ndarray) -> tuple[np.ndarray, np
     V = model.V_con + model.V_slope * H
     if np.any(V <= 0):
         raise ValueError("z: chamber volume is non-positive at this deflection")
-    P = model.P_eq * (model.V_eq / V) ** model.lam
-    Fg = model.n * (P - model.p_atm) * model.A_ef
-    with np.errstate(divide="ignore", invalid="ignore"):
-        Fr = -0.5 * model.C_rub * np.log((H**2 + model.c2_rub) / (model.h0**2 + model.c2_rub))
-    Fr = model.n * np.where(H > model.h0, Fr, 0.0)
+    P = laws.polytropic_pressure(model.P_eq, model.V_eq, V, model.lam)
+    Fg = model.n * laws.gas_force(P, model.p_atm, model.A_ef)
+    Fr = model.n * laws.rubber_elastic_force(H, model.C_rub, model.c2_rub, model.h0)
     return Fg, Fr, P
 
 
@@ -328,8 +452,8 @@ def friction_force(model: RigModel, v: float | np.ndarray) -> np.ndarray:
     """
     v = np.asarray(v, dtype=float)
     if model.friction_model == "tanh":
-        return -model.F_fric * np.tanh(v / model.v_smooth)
-    return -model.F_fric * np.sign(v)
+        return laws.friction_smooth(model.F_fric, v, model.v_smooth)
+    return laws.friction_coulomb(model.F_fric, v)
 
 
 def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: float | np.ndarray,
@@ -376,7 +500,7 @@ def forces(model: RigModel, z: float | np.ndarray, dz: float | np.ndarray, v0: f
     }
     if model.has_mount:
         qq = model.q_static if q is None else q
-        out["F_mount"] = model.k_mount * np.asarray(qq, float) + model.c_mount * np.asarray(dq, float) + 0.0 * Fg
+        out["F_mount"] = laws.mount_force(model.k_mount, model.c_mount, np.asarray(qq, float), np.asarray(dq, float)) + 0.0 * Fg
     else:
         out["F_mount"] = np.zeros_like(Fg)
     out["total"] = sum(out[k] for k in ("F_gas", "F_rubber", "F_support", "F_inlet", "F_friction",
@@ -416,7 +540,7 @@ def derivative(model: RigModel, state: np.ndarray, xi: float, vi: float, frac: f
     X0, v0 = float(state[0]), float(state[1])
     if not model.has_mount:
         f = forces(model, X0 - xi, v0 - vi, v0, frac, u)
-        return np.array([v0, float(f["total"]) / model.m])
+        return np.array([v0, float(f["total"]) / model.m_total])
     if len(state) != 4:
         raise ValueError(f"state: expected [X0, v0, q, v_p] with a compliant mount, got {len(state)} values")
     q, vp = float(state[2]), float(state[3])
@@ -447,7 +571,7 @@ def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
 
     def net(z: float) -> tuple[float, float]:
         Fg, Fr, dS, _ = spring_force_scalar(z, *args)
-        return Fg + Fr - model.k_support * z + model.F_pre - model.m * model.g, dS - model.k_support
+        return Fg + Fr - model.k_support * z + model.F_pre - model.m_total * model.g, dS - model.k_support
 
     z = 0.0
     for _ in range(100):
@@ -464,7 +588,7 @@ def equilibrium(model: RigModel, *, tol: float = 1e-12) -> dict[str, float]:
     Fg, Fr, dS, P = spring_force_scalar(z, *args)
     k = -dS + model.k_support
     return {"z_eq": z, "H_eq": model.L2 + z, "pressure_abs": P, "stiffness": k,
-            "F_pre": model.F_pre, "natural_frequency_hz": math.sqrt(k / model.m) / (2 * math.pi),
+            "F_pre": model.F_pre, "natural_frequency_hz": math.sqrt(k / model.m_total) / (2 * math.pi),
             "q_mount": model.q_static}
 
 

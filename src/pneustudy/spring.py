@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from . import units
+from . import laws, units
 from ._validate import check_nonneg, check_positive, check_range
 from .params import Gas, Geometry, ParameterSet, Rubber
 
@@ -113,7 +113,7 @@ def gas_pressure(geom: Geometry, gas: Gas, H: ArrayLike, H_eq: float | None = No
     V = chamber_volume(geom, H)
     if np.any(np.asarray(V) <= 0):
         raise ValueError("H: chamber volume is non-positive at this floating height")
-    return gas.pressure_abs * (chamber_volume(geom, H_eq) / V) ** gas.polytropic_index
+    return laws.polytropic_pressure(gas.pressure_abs, chamber_volume(geom, H_eq), V, gas.polytropic_index)
 
 
 def gas_force(geom: Geometry, gas: Gas, H: ArrayLike | None = None, H_eq: float | None = None) -> ArrayLike:
@@ -131,7 +131,7 @@ def gas_force(geom: Geometry, gas: Gas, H: ArrayLike | None = None, H_eq: float 
         Height (m) at which the chamber holds ``gas.pressure_abs``; default ``geom.L2``.
     """
     H = geom.L2 if H is None else H
-    return (gas_pressure(geom, gas, H, H_eq) - gas.p_atm) * geom.A_ef
+    return laws.gas_force(gas_pressure(geom, gas, H, H_eq), gas.p_atm, geom.A_ef)
 
 
 def gas_stiffness(geom: Geometry, gas: Gas, H: ArrayLike | None = None, *, paper_form: bool = False) -> ArrayLike:
@@ -180,10 +180,8 @@ def rubber_stiffness(geom: Geometry, rubber: Rubber, H: ArrayLike | None = None,
     """
     H = geom.L2 if H is None else H
     H = np.asarray(H, dtype=float)
-    e2 = geom.eps2
-    num = rubber.E * rubber.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm * H
-    den = (H**2 + ((geom.D1 - geom.dm) / 2.0) ** 2) * math.log(1.0 / e2)
-    k = num / den
+    C = laws.rubber_constant(rubber.E, rubber.thickness, geom.eps2, geom.dm)
+    k = C * H / (H**2 + laws.rubber_c2(geom.D1, geom.dm))
     out = -k if paper_form else k
     return float(out) if out.ndim == 0 else out
 
@@ -206,10 +204,8 @@ def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayL
         Floating height (m).
     """
     H = np.asarray(H, dtype=float)
-    c2 = ((geom.D1 - geom.dm) / 2.0) ** 2
-    C = rubber.E * rubber.thickness * math.pi * (1.0 / geom.eps2 - 1.0) * geom.dm / math.log(1.0 / geom.eps2)
-    F = -0.5 * C * np.log((H**2 + c2) / (rubber.h0**2 + c2))
-    out = np.where(H > rubber.h0, F, 0.0)
+    C = laws.rubber_constant(rubber.E, rubber.thickness, geom.eps2, geom.dm)
+    out = np.asarray(laws.rubber_elastic_force(H, C, laws.rubber_c2(geom.D1, geom.dm), rubber.h0))
     return float(out) if out.ndim == 0 else out
 
 

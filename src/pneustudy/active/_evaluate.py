@@ -12,10 +12,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .. import laws
 from .._validate import check_array, check_nonneg, check_positive
+from .._grid import rig_error
+from .._packing import pack_actuator
+from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
-from ._plants import Plant, cascade_filter
+from ._plants import RHO_ANR, Plant
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -98,12 +102,6 @@ def default_times(freq_hz: float) -> tuple[float, float]:
     return settle, n * T
 
 
-def _initial_state(plant: Plant, nf: int) -> np.ndarray:
-    x = np.zeros(_kernel.NX0 + nf)
-    x[2] = plant.P_eq
-    return x
-
-
 def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, duration: float | None = None,
                 settle: float | None = None, seed: int = 0, noise: bool = True,
                 name: str | None = None):
@@ -111,7 +109,10 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
 
     Every control period ``Ts`` the controller gets the noisy :class:`Measurement` and
     returns a command, which the actuator receives ``plant.sensors.delay_steps`` periods
-    later (one by default). The plant is integrated by RK4 sub-steps (see ``_kernel``).
+    later (one by default). The plant is the simulator's rig (:mod:`pneustudy.rig`) stepped by
+    its compiled step (:class:`pneustudy.simulate.RigStepper`) in sub-steps of ``plant.dt_sub``,
+    with the actuator add-on (see ``_kernel``); it raises the simulator's
+    :class:`~pneustudy.rig.RigError` at an end stop, a non-positive volume or a non-finite state.
 
     Parameters
     ----------
@@ -157,10 +158,16 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         raise ValueError(f"duration: {duration:g} s must exceed settle = {settle:g} s")
     Ts, nsub, dt = plant.Ts, plant.substeps, plant.dt_sub
     N = int(round(duration / Ts))
-    Af, Bf, Cf, Df = cascade_filter(plant)
-    prm = plant.kernel_params()
-    th = np.arange(2 * N * nsub + 1) * (dt / 2)
-    vi_half = exc.vi(th)
+    # the plant is the simulator's rig (pneustudy.rig) stepped by its compiled step, with the
+    # actuator add-on in between (see _kernel)
+    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10)
+    arr = stepper.kernel_arrays()
+    prm, out = arr["prm"], arr["out"]
+    act = pack_actuator(plant.actuator_model())
+    xa = np.array([0.0, 0.0, plant.P_eq])
+    meas_k = np.zeros(2)
+    t_s = np.arange(N * nsub + 1) * dt
+    xi_s, vi_s = exc.xi(t_s), exc.vi(t_s)
     t = np.arange(N + 1) * Ts
     ai = exc.ai(t)
     rng = np.random.default_rng(seed)
@@ -171,12 +178,10 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         nap = rng.normal(0, s.acc_noise, N)
     else:
         na = nai = nz = npr = nap = np.zeros(N)
-    x = _initial_state(plant, len(Cf))
-    # start on the passive steady state's velocity: v0 = vi(0) * 0 (rest); z'(0) = -vi(0)
-    Z, V0, P, UA, MD, U, VP = (np.empty(N + 1) for _ in range(7))
-    Z[0], V0[0], P[0], UA[0], MD[0], VP[0] = x[0], x[1], x[2], x[4], x[3], x[6]
     mount = plant.has_mount
-    kc, cc, mp = plant.k_mount, plant.c_mount, max(plant.m_payload, 1e-30)
+    Z, V0, P, UA, MD, U, VP = (np.empty(N + 1) for _ in range(7))
+    Z[0], V0[0], P[0], UA[0], MD[0] = out[2], out[1], out[6], xa[0], xa[1]
+    VP[0] = out[8] if mount else out[1]
     ap = 0.0
     U[0] = 0.0
     queue = [0.0] * s.delay_steps
@@ -190,7 +195,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     valve = plant.actuator == "valve"
     bad = 0
     for k in range(N):
-        meas = Measurement(a0 + na[k], ai[k] + nai[k], x[0] + nz[k], x[2] + npr[k],
+        meas = Measurement(a0 + na[k], ai[k] + nai[k], Z[k] + nz[k], P[k] + npr[k],
                            (ap if mount else a0) + nap[k])
         t0 = perf()
         u = ctl(t[k], meas)
@@ -208,17 +213,20 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
             applied = queue.pop(0)
         else:
             applied = u
-        a0 = _kernel.advance(x, prm, Af, Bf, Cf, Df, applied, vi_half, 2 * k * nsub, nsub, dt)
-        Z[k + 1], V0[k + 1], P[k + 1], UA[k + 1], MD[k + 1], VP[k + 1] = x[0], x[1], x[2], x[4], x[3], x[6]
-        if mount:
-            ap = -(kc * x[5] + cc * (x[6] - x[1])) / mp
-        if not np.isfinite(x[0]) or abs(x[0]) > 0.9 * plant.L2:
-            raise RuntimeError(f"closed_loop: the platform left the chamber (z = {x[0]:.3g} m) at "
-                               f"t = {t[k + 1]:.3f} s with controller {getattr(ctl, 'name', '?')!r}")
+        code, j = _kernel.advance(prm, act, arr["st"], arr["zz"], arr["y"], arr["w"], arr["r"], arr["d"],
+                                  arr["Bh"], dt, xa, applied, xi_s, vi_s, k * nsub, nsub, out, meas_k)
+        if code != 0:  # the simulator's guards: end stop, chamber volume, non-finite state
+            raise rig_error(int(code), k * nsub + int(j) + 1, dt,
+                            f" with controller {getattr(ctl, 'name', '?')!r} at {f:g} Hz, {plant.mass_kg:g} kg, "
+                            f"{plant.pressure_bar:g} bar")
+        a0, ap = float(meas_k[0]), float(meas_k[1])
+        Z[k + 1], V0[k + 1], P[k + 1], UA[k + 1], MD[k + 1] = out[2], out[1], out[6], xa[0], xa[1]
+        VP[k + 1] = out[8] if mount else out[1]
     xi = exc.xi(t)
     vi = exc.vi(t)
     if valve:
-        flow = np.array([_kernel.delivered_flow(prm, P[i], MD[i]) for i in range(N + 1)])
+        flow = np.asarray(laws.delivered_flow(MD, P, plant.p_supply, plant.p_atm, plant.C_valve, RHO_ANR,
+                                              plant.b_valve), dtype=float)
         V = plant.V_con + plant.V_slope * (plant.L2 + Z)
         force = plant.n * plant.A_ef * (P - plant.P_eq * (plant.V_eq / V) ** plant.lam)
     else:

@@ -1,148 +1,97 @@
-"""Compiled (numba) integrator of the actuated plants (private).
+"""Compiled stepping of the actuated plants on the simulator's own step (private).
 
-One call advances a :class:`~pneustudy.active.Plant` over one control period by ``nsub``
-classical RK4 sub-steps with the actuator command held (zero-order hold). State layout::
+The plant is the rig of :mod:`pneustudy.rig` (the one model) with an actuator add-on; one
+call advances it over one control period by ``nsub`` steps of
+:func:`pneustudy._kernel.step` (the compiled step of :func:`pneustudy.simulate.simulate`
+and :class:`pneustudy.simulate.RigStepper`: trapezoidal mechanics, set-valued Coulomb
+friction, the fractional history) with the command held (zero-order hold). Between two
+steps the add-on's states advance:
 
-    x = [z, v0, P, md, ua, q, vp, xf_0 .. xf_{nf-1}]
+* force actuator: ``ua`` follows the clipped command through the first-order current loop
+  (exact exponential over the step), its change limited to ``rate_max h``; the step applies
+  the mean of ``ua`` over the step as ``u``;
+* valve: the spool flow ``md`` follows the clipped command (exact exponential), the flow
+  delivered (:func:`pneustudy.laws.delivered_flow`) changes the chamber's reference pressure
+  ``P_ref`` (the packed ``P_eq`` slot, see :class:`pneustudy.rig.Valve`) by
+  ``h lambda R T mdot / V (V / V_eq)^lambda``, and the step's carried smooth force is
+  updated for the new pressure.
 
-``z = X0 - Xi`` (m), ``v0`` absolute platform velocity (m/s), ``P`` chamber pressure (Pa abs),
-``md`` valve flow state (kg/s), ``ua`` actuator force (N), ``q`` mount deflection from its
-static sag (m) and ``vp`` payload velocity (m/s) (both stay 0 with a rigid mount), ``xf``
-Oustaloup states of ``D^(a-1)`` acting on ``z'`` (``alpha >= 1``) or of ``D^a`` acting on
-``z`` (``alpha < 1``). The bogie velocity is supplied at every half sub-step.
-Packed parameters: see ``Plant.kernel_params``.
+Actuator state ``xa = [ua, md, P_ref]``; measurements ``meas = [a0, ap]`` (platform and
+payload acceleration over the last step, m/s^2).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-(I_M, I_N, I_L2, I_AEF, I_VCON, I_VSL, I_PEQ, I_VEQ, I_LAM, I_PATM, I_CR, I_C2, I_H0, I_B, I_KS,
- I_FF, I_FPRE, I_G, I_VS, I_FMAX, I_RATE, I_TAUF, I_MMAX, I_TAUV, I_CV, I_BV, I_PS, I_RT, I_RHO,
- I_VALVE, I_MTOT, I_MPAY, I_KC, I_CC, I_FZ) = range(35)
+from .. import laws
+from .._kernel import I_AEF, I_KC, I_L2, I_LAM, I_N, I_PATM, I_PEQ, I_VCON, I_VEQ, I_VSL, OK, step
 
-NX0 = 7
+#: The actuator vector, slot by slot: a copy of :data:`pneustudy._packing.ACT_LAYOUT` (a test
+#: checks it). Indices by name below.
+ACT_LAYOUT = (
+    'kind', 'force_f_max', 'force_rate_max', 'force_tau', 'valve_mdot_max', 'valve_tau',
+    'valve_C_valve', 'valve_b_valve', 'valve_p_supply', 'valve_RT', 'valve_rho_anr'
+)
+A_KIND = ACT_LAYOUT.index("kind")
+A_FMAX, A_RATE, A_TAUF = (ACT_LAYOUT.index(k) for k in ("force_f_max", "force_rate_max", "force_tau"))
+A_MMAX, A_TAUV, A_CV, A_BV, A_PS, A_RT, A_RHO = (ACT_LAYOUT.index(k) for k in (
+    "valve_mdot_max", "valve_tau", "valve_C_valve", "valve_b_valve", "valve_p_supply", "valve_RT",
+    "valve_rho_anr"))
 
-
-@njit(cache=True, nogil=True)
-def _psi(r, b):
-    if r <= 0.0:
-        r = 0.0
-    if r >= 1.0:
-        return 0.0
-    x = (r - b) / (1.0 - b)
-    if x <= 0.0:
-        return 1.0
-    return math.sqrt(1.0 - x * x)
-
-
-@njit(cache=True, nogil=True)
-def delivered_flow(prm, P, md):
-    """Valve flow actually delivered: the spool flow limited by the ISO 6358 capacity."""
-    k = prm[I_CV] * prm[I_RHO]
-    if md >= 0.0:
-        q = k * prm[I_PS] * _psi(P / prm[I_PS], prm[I_BV]) if P < prm[I_PS] else 0.0
-        return md if md < q else q
-    q = k * P * _psi(prm[I_PATM] / P, prm[I_BV]) if P > prm[I_PATM] else 0.0
-    return md if -md < q else -q
+_delivered = laws.delivered_flow  # made jitable by pneustudy._kernel
 
 
 @njit(cache=True, nogil=True)
-def deriv(x, dx, prm, Af, Bf, Cf, Df, cmd, vi):
-    """State derivative; returns the platform acceleration (m/s^2)."""
-    z = x[0]
-    v0 = x[1]
-    P = x[2]
-    md = x[3]
-    ua = x[4]
-    zd = v0 - vi
-    e = z if prm[I_FZ] > 0.5 else zd
-    H = prm[I_L2] + z
-    V = prm[I_VCON] + prm[I_VSL] * H
-    nf = Cf.shape[0]
-    y = Df * e
-    for i in range(nf):
-        s = Bf[i] * e
-        for j in range(i + 1):
-            s += Af[i, j] * x[NX0 + j]
-        dx[NX0 + i] = s
-        y += Cf[i] * x[NX0 + i]
-    h0 = prm[I_H0]
-    if H > h0:
-        Fr = -0.5 * prm[I_CR] * math.log((H * H + prm[I_C2]) / (h0 * h0 + prm[I_C2]))
-    else:
-        Fr = 0.0
-    Fg = (P - prm[I_PATM]) * prm[I_AEF]
-    Ff = -prm[I_FF] * math.tanh(v0 / prm[I_VS])
-    n = prm[I_N]
-    Fm = 0.0
-    if prm[I_KC] > 0.0:
-        Fm = prm[I_KC] * x[5] + prm[I_CC] * (x[6] - v0)
-        dx[5] = x[6] - v0
-        dx[6] = -Fm / prm[I_MPAY]
-    else:
-        dx[5] = 0.0
-        dx[6] = 0.0
-    F = (n * (Fg + Fr) - n * prm[I_B] * y - prm[I_KS] * z + prm[I_FPRE] - prm[I_MTOT] * prm[I_G]
-         + Ff + ua + Fm)
-    acc = F / prm[I_M]
-    dx[0] = zd
-    dx[1] = acc
-    if prm[I_VALVE] > 0.5:
-        mdel = delivered_flow(prm, P, md)
-        dx[2] = prm[I_LAM] / V * (prm[I_RT] * mdel - P * prm[I_VSL] * zd)
-        c = cmd
-        if c > prm[I_MMAX]:
-            c = prm[I_MMAX]
-        elif c < -prm[I_MMAX]:
-            c = -prm[I_MMAX]
-        dx[3] = (c - md) / prm[I_TAUV]
-        dx[4] = 0.0
-    else:
-        dx[2] = -prm[I_LAM] / V * P * prm[I_VSL] * zd
-        dx[3] = 0.0
-        c = cmd
-        if c > prm[I_FMAX]:
-            c = prm[I_FMAX]
-        elif c < -prm[I_FMAX]:
-            c = -prm[I_FMAX]
-        r = (c - ua) / prm[I_TAUF]
-        if r > prm[I_RATE]:
-            r = prm[I_RATE]
-        elif r < -prm[I_RATE]:
-            r = -prm[I_RATE]
-        dx[4] = r
-    return acc
+def advance(prm, act, st, zz, y, w_ex, soe_r, soe_d, Bh, h, xa, cmd, xi_s, vi_s, i0, nsub, out, meas):
+    """Advance the plant over ``nsub`` steps of ``h`` with the command ``cmd`` held.
 
-
-@njit(cache=True, nogil=True)
-def advance(x, prm, Af, Bf, Cf, Df, cmd, vi_half, i0, nsub, dt):
-    """Advance ``x`` in place over ``nsub`` RK4 steps of ``dt``; return the final acceleration.
-
-    ``vi_half[i0 + 2 j + {0, 1, 2}]`` is the bogie velocity at the start, middle and end of
-    sub-step ``j``.
+    ``xi_s[i0 + j + 1], vi_s[i0 + j + 1]`` is the bogie at the end of step ``j``. ``prm`` is
+    the packed rig (its ``P_eq`` slot is the valve's moving reference pressure), ``act`` the
+    packed add-on, ``st, zz, y, out`` the step state of :func:`pneustudy._kernel.step`
+    (as :class:`pneustudy.simulate.RigStepper` holds it), ``xa`` the add-on state. Returns
+    ``(status, step)``: 0 or the kernel's status code, and the failing step.
     """
-    n = x.shape[0]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    xt = np.empty(n)
+    kind = act[A_KIND]
+    mount = prm[I_KC] > 0.0
     for j in range(nsub):
-        ib = i0 + 2 * j
-        deriv(x, k1, prm, Af, Bf, Cf, Df, cmd, vi_half[ib])
-        for i in range(n):
-            xt[i] = x[i] + 0.5 * dt * k1[i]
-        deriv(xt, k2, prm, Af, Bf, Cf, Df, cmd, vi_half[ib + 1])
-        for i in range(n):
-            xt[i] = x[i] + 0.5 * dt * k2[i]
-        deriv(xt, k3, prm, Af, Bf, Cf, Df, cmd, vi_half[ib + 1])
-        for i in range(n):
-            xt[i] = x[i] + dt * k3[i]
-        deriv(xt, k4, prm, Af, Bf, Cf, Df, cmd, vi_half[ib + 2])
-        for i in range(n):
-            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    return deriv(x, k1, prm, Af, Bf, Cf, Df, cmd, vi_half[i0 + 2 * nsub])
+        u = 0.0
+        if kind == 1.0:
+            c = min(max(cmd, -act[A_FMAX]), act[A_FMAX])
+            ua0 = xa[0]
+            ua1 = c + (ua0 - c) * math.exp(-h / act[A_TAUF])
+            dmax = act[A_RATE] * h
+            if ua1 - ua0 > dmax:
+                ua1 = ua0 + dmax
+            elif ua0 - ua1 > dmax:
+                ua1 = ua0 - dmax
+            xa[0] = ua1
+            u = 0.5 * (ua0 + ua1)
+        elif kind == 2.0:
+            c = min(max(cmd, -act[A_MMAX]), act[A_MMAX])
+            md0 = xa[1]
+            md1 = c + (md0 - c) * math.exp(-h / act[A_TAUV])
+            xa[1] = md1
+            z = out[2]
+            V = prm[I_VCON] + prm[I_VSL] * (prm[I_L2] + z)
+            P = out[6]
+            mdel = _delivered(0.5 * (md0 + md1), P, act[A_PS], prm[I_PATM], act[A_CV], act[A_RHO], act[A_BV])
+            lam = prm[I_LAM]
+            dref = h * lam * act[A_RT] * mdel / V * (V / prm[I_VEQ]) ** lam
+            Pref = prm[I_PEQ] + dref
+            prm[I_PEQ] = Pref
+            xa[2] = Pref
+            P1 = Pref * (prm[I_VEQ] / V) ** lam
+            # the step carries the smooth force of its last state: update its gas part
+            st[2] += prm[I_N] * prm[I_AEF] * (P1 - P)
+            out[6] = P1
+        v_prev = st[1]
+        vp_prev = out[8] if mount else v_prev
+        code = step(prm, h, Bh, st, zz, y, w_ex, soe_r, soe_d, xi_s[i0 + j + 1], vi_s[i0 + j + 1], u, out)
+        if code != OK:
+            return code, j
+        meas[0] = (out[1] - v_prev) / h
+        meas[1] = ((out[8] if mount else out[1]) - vp_prev) / h
+    return OK, nsub

@@ -29,12 +29,17 @@ the mount deflection from its static sag and ``v_p`` the payload velocity,
 ``m0 v_p' = -F_m``; gravity on the payload is carried statically through the mount, so
 ``F_pre`` and the ``m g`` term use the whole moving mass. ``k_c = 0`` is the rigid one-mass rig.
 
-The fractional term ``b D^a z`` (``0 < a < 2``) is realised by Oustaloup states
-(:func:`pneustudy.fractional.oustaloup_zpk`): for ``1 < a < 2`` as ``b D^(a-1) z'`` (the
-filter of ``s^(a-1)`` driven by ``z'``), for ``0 < a < 1`` as ``b D^a z`` (the filter of
-``s^a`` driven by ``z``), and ``a = 1`` is a plain dashpot ``b z'`` (no filter states). A
-wide, high-order band is used for the "truth" plant that closed-loop evaluation integrates,
-a narrow, low-order one for the controller design models.
+The plant that closed-loop evaluation integrates is the one rig model of
+:mod:`pneustudy.rig` (its conventions: moving mass, mount deflection, Coulomb friction,
+fractional history) stepped by the simulator's compiled step with the actuator as an
+add-on (:meth:`Plant.rig_model`, :class:`pneustudy.rig.ForceActuator`,
+:class:`pneustudy.rig.Valve`): under the passive controller it is the simulator (a test
+checks it for every parameter set). For controller design the fractional term ``b D^a z``
+(``0 < a < 2``) is realised by Oustaloup states (:func:`pneustudy.fractional.oustaloup_zpk`):
+for ``1 < a < 2`` as ``b D^(a-1) z'`` (the filter of ``s^(a-1)`` driven by ``z'``), for
+``0 < a < 1`` as ``b D^a z`` (the filter of ``s^a`` driven by ``z``), and ``a = 1`` is a plain
+dashpot ``b z'`` (no filter states): ``truth_order``/``truth_band`` for the linear closed
+loop, a narrow, low-order band for the design models.
 """
 
 from __future__ import annotations
@@ -46,16 +51,12 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from .. import fractional, params as _params, spring, units
+from .. import fractional, params as _params, units
 from .._validate import check_positive, check_range
+from .._packing import pack_rig
 from ..params import ParameterSet
+from ..rig import R_AIR, RHO_ANR, T_SUPPLY, ForceActuator, RigModel, Valve
 
-#: Specific gas constant of air (J/(kg K)).
-R_AIR = 287.05
-#: Supply air temperature (K).
-T_SUPPLY = 293.15
-#: Density of air at ANR reference conditions (kg/m^3), ISO 8778 (20 degC, 1 bar abs).
-RHO_ANR = 1.185
 
 ACTUATORS = ("force", "valve")
 #: Parameter set the plants start from when none is given (:data:`pneustudy.params.DEFAULT_SET`).
@@ -127,7 +128,8 @@ class Plant:
         Support stiffness (N/m), Coulomb friction limit ``2 f m0 g`` (N, Eq 19), preload that
         balances the static load (N), gravity (m/s^2).
     v_smooth : float
-        Velocity scale of the tanh-smoothed friction (m/s).
+        Velocity scale of a tanh-smoothed friction (m/s); the evaluated plant uses Coulomb
+        friction (the rig's convention), so this is kept for the design models' callers only.
     f_max, rate_max, tau_force : float
         Force actuator: limit (N), slew-rate limit (N/s), current-loop time constant (s).
     mdot_max, tau_valve, C_valve, b_valve, p_supply : float
@@ -138,7 +140,8 @@ class Plant:
     sensors : Sensors
         Noise and timing of the measurement.
     truth_order, truth_band : int, tuple of float
-        Oustaloup order and band (rad/s) of the fractional term in the evaluated plant.
+        Oustaloup order and band (rad/s) of the fractional term in the linear closed loop
+        (:func:`pneustudy.active.linear_loop`).
     m_payload, k_mount, c_mount : float
         Compliant mount: payload mass (kg), mount stiffness (N/m) and viscous coefficient
         (N s/m); ``k_mount = 0`` (default) is a rigid mount and ``m_payload`` is then 0.
@@ -205,7 +208,7 @@ class Plant:
             raise ValueError("sensors: expected a Sensors instance")
         if isinstance(self.truth_order, bool) or self.truth_order not in range(1, 13):
             raise ValueError(f"truth_order: {self.truth_order!r} is out of range; allowed 1..12")
-        # the explicit RK4 of the evaluation must be stable on the fastest filter pole
+        # the linear loop's filter must stay resolved by the sub-step
         if self.truth_band[1] * self.dt_sub > 2.5:
             raise ValueError(f"truth_band: upper edge {self.truth_band[1]:g} rad/s is too fast for "
                              f"the integration sub-step {self.dt_sub:g} s; allowed <= {2.5 / self.dt_sub:g}")
@@ -218,7 +221,7 @@ class Plant:
 
     @property
     def substeps(self) -> int:
-        """RK4 sub-steps per control period (sub-step 50 us or shorter)."""
+        """Steps of the compiled rig step per control period (sub-step 50 us or shorter)."""
         return max(1, int(math.ceil(self.Ts / 5e-5 - 1e-9)))
 
     @property
@@ -315,17 +318,22 @@ class Plant:
         """
         return _filter_zpk(self.alpha, self.truth_order, self.truth_band)
 
+    def actuator_model(self) -> ForceActuator | Valve:
+        """The actuator add-on of the one rig model (:class:`pneustudy.rig.ForceActuator` or
+        :class:`pneustudy.rig.Valve`) with this plant's limits."""
+        if self.actuator == "force":
+            return ForceActuator(f_max=self.f_max, rate_max=self.rate_max, tau=self.tau_force)
+        return Valve(mdot_max=self.mdot_max, tau=self.tau_valve, C_valve=self.C_valve, b_valve=self.b_valve,
+                     p_supply=self.p_supply, RT=R_AIR * T_SUPPLY, rho_anr=RHO_ANR)
+
+    def rig_model(self) -> RigModel:
+        """The rig this plant is (:meth:`pneustudy.rig.RigModel.from_params` of :attr:`params`,
+        with :meth:`actuator_model` as its add-on): what the closed loop steps."""
+        return RigModel.from_params(self.params).with_actuator(self.actuator_model())
+
     def kernel_params(self) -> np.ndarray:
-        """Packed float vector of the plant for the compiled integrator (see ``_kernel``)."""
-        return np.array([
-            self.m, self.n, self.L2, self.A_ef, self.V_con, self.V_slope, self.P_eq, self.V_eq,
-            self.lam, self.p_atm, self.C_rub, self.c2_rub, self.h0, self.b, self.k_support,
-            self.F_fric, self.F_pre, self.g, self.v_smooth, self.f_max, self.rate_max,
-            self.tau_force, self.mdot_max, self.tau_valve, self.C_valve, self.b_valve,
-            self.p_supply, R_AIR * T_SUPPLY, RHO_ANR, 1.0 if self.actuator == "valve" else 0.0,
-            self.m_total, self.m_payload, self.k_mount, self.c_mount,
-            1.0 if self.frac_input == 0 else 0.0,
-        ])
+        """Packed rig vector of the compiled step (:func:`pneustudy._packing.pack_rig`)."""
+        return pack_rig(self.rig_model())
 
     def describe(self) -> dict[str, float | str]:
         """The plant's headline numbers (SI) as a dict: stiffnesses, natural frequency, limits."""
@@ -394,25 +402,16 @@ def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, press
     else:
         raise ValueError(f"params: expected a ParameterSet or a set name, got {type(params).__name__}")
     p = base.operating_point(mass_kg=mass_kg, pressure_bar=pressure_bar)
-    geom, gas, rub, rig = p.geometry, p.gas, p.rubber, p.rig
-    e2 = geom.eps2
-    C = rub.E * rub.thickness * math.pi * (1.0 / e2 - 1.0) * geom.dm / math.log(1.0 / e2)
-    if rig.has_mount:
-        if not rig.platform_mass > 0:
-            raise ValueError("params: rig.platform_mass must be > 0 with a compliant mount "
-                             "(rig.mount_stiffness > 0); allowed (0, 1000] kg")
-        m_spring = rig.platform_mass
-        mount = dict(m_payload=rig.payload, k_mount=rig.mount_stiffness, c_mount=rig.mount_damping)
-    else:
-        m_spring, mount = rig.moving_mass, {}
+    if p.rig.has_mount and not p.rig.platform_mass > 0:
+        raise ValueError("params: rig.platform_mass must be > 0 with a compliant mount "
+                         "(rig.mount_stiffness > 0); allowed (0, 1000] kg")
+    rm = RigModel.from_params(p)  # the one resolution of the physics (pneustudy.rig)
+    mount = dict(m_payload=rm.m0, k_mount=rm.k_mount, c_mount=rm.c_mount) if rm.has_mount else {}
     return Plant(
-        actuator=actuator, params=p, m=m_spring, n=float(rig.n_springs), L2=geom.L2,
-        A_ef=geom.A_ef, V_con=spring.chamber_volume_const(geom), V_slope=spring.volume_slope(geom),
-        P_eq=gas.pressure_abs, V_eq=float(spring.chamber_volume(geom)), lam=gas.polytropic_index,
-        p_atm=gas.p_atm, C_rub=C, c2_rub=((geom.D1 - geom.dm) / 2.0) ** 2, h0=rub.h0, b=rub.b,
-        alpha=rub.alpha, k_support=rig.support_stiffness,
-        F_fric=2.0 * rig.friction * rig.payload * units.G, F_pre=float(spring.static_imbalance(p)),
-        g=units.G, **mount, **limits)
+        actuator=actuator, params=p, m=rm.m_plat, n=rm.n, L2=rm.L2, A_ef=rm.A_ef, V_con=rm.V_con,
+        V_slope=rm.V_slope, P_eq=rm.P_eq, V_eq=rm.V_eq, lam=rm.lam, p_atm=rm.p_atm, C_rub=rm.C_rub,
+        c2_rub=rm.c2_rub, h0=rm.h0, b=rm.b, alpha=rm.alpha, k_support=rm.k_support, F_fric=rm.F_fric,
+        F_pre=rm.F_pre, g=rm.g, **mount, **limits)
 
 
 def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,

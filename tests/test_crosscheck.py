@@ -1,0 +1,142 @@
+"""One rig model, many consumers: each consumer is compared with the others here.
+
+* The active plant (``pneustudy.active``) under the passive controller equals the nonlinear
+  simulator (``pneustudy.simulate``) within 1 % or 0.1 point of T over payload x pressure x
+  frequency, for every parameter set in ``data/params``, and raises the same guard
+  (:class:`~pneustudy.rig.RigError`: end stop, volume, non-finite state) where it does.
+* The force laws of :mod:`pneustudy.laws` give the same numbers called from numpy, compiled
+  by numba (as the kernels call them) and as casadi expressions.
+* The packed layouts the kernels hold equal the ones generated from the dataclass fields.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from pneustudy import _kernel, _packing, active, laws, params, rig, simulate
+from pneustudy.active import _kernel as active_kernel
+
+GRID = list(itertools.product([10.0, 30.0, 50.0], [1.2, 2.0], [3.0, 10.0, 40.0, 100.0]))
+
+
+def _simulate(p, f):
+    try:
+        return simulate.simulate(p, f, timeseries=False).summary, None
+    except rig.RigError as exc:
+        return None, exc
+
+
+def _active(name, p, m, pb, f, window_start):
+    plant = active.force_plant(m, pb, params=name)
+    settle = max(active.default_times(f)[0], 1.5 * window_start)
+    periods = max(5, math.ceil(0.5 * f))
+    try:
+        res = active.closed_loop(plant, active.Passive(plant), active.Sine(f, p.excitation.amplitude_at(f)),
+                                 noise=False, settle=settle, duration=settle + periods / f)
+    except rig.RigError as exc:
+        return None, exc
+    return res.attrs["summary"], None
+
+
+@pytest.mark.parametrize("name", params.available())
+def test_active_plant_under_passive_control_equals_the_simulator(name):
+    base = params.load(name)
+    worst = []
+    for m, pb, f in GRID:
+        p = base.operating_point(mass_kg=m, pressure_bar=pb)
+        s, s_err = _simulate(p, f)
+        a, a_err = _active(name, p, m, pb, f, 1.0 if s is None else s["window_start_s"])
+        assert (s_err is None) == (a_err is None), (name, m, pb, f, s_err, a_err)
+        if s_err is not None:
+            assert str(s_err).split(" at t =")[0] == str(a_err).split(" at t =")[0], (s_err, a_err)
+            continue
+        Ts, Ta = s["T_pct"], a["T_pct"]
+        rel, pts = abs(Ta / Ts - 1.0), abs(Ta - Ts)
+        worst.append((min(rel / 0.01, pts / 0.1), rel, pts, m, pb, f))
+        assert rel <= 0.01 or pts <= 0.1, (name, m, pb, f, Ts, Ta)
+    assert worst  # at least some points ran
+
+
+def test_same_end_stop_guard_as_the_simulator():
+    """The issue's case: baseline, 50 kg, 2.0 bar, 3 Hz, 5 mm: the rig hits its lower stop."""
+    p = params.load("baseline").operating_point(mass_kg=50, pressure_bar=2.0)
+    with pytest.raises(rig.RigError) as sim_err:
+        simulate.simulate(p, 3.0, timeseries=False)
+    plant = active.force_plant(50, 2.0, params="baseline")
+    with pytest.raises(rig.RigError) as act_err:
+        active.closed_loop(plant, active.Passive(plant), 3.0, noise=False)
+    assert "end stop" in str(sim_err.value) and "end stop" in str(act_err.value)
+
+
+# --------------------------------------------------------------------------------------------
+# the force laws: numpy, numba, casadi
+# --------------------------------------------------------------------------------------------
+
+def _law_cases():
+    rng = np.random.default_rng(0)
+    H = rng.uniform(0.0, 0.12, 50)
+    return [
+        ("polytropic_pressure", lambda f, x: f(1.5e5, 1e-3, 1e-3 * (0.5 + x / 0.12), 1.3), H),
+        ("gas_force_dz", lambda f, x: f(1.5e5 + 1e6 * x, 1e-3, 1.3, 4e-3, 5e-3), H),
+        ("rubber_elastic_force", lambda f, x: f(x, 2e4, 2.5e-4, 0.05), H),
+        ("rubber_elastic_dz", lambda f, x: f(x, 2e4, 2.5e-4, 0.05), H),
+        ("rubber_curvature_bound", lambda f, x: f(x, 2e4, 2.5e-4, 0.05), H),
+        ("friction_smooth", lambda f, x: f(12.0, x - 0.06, 1e-3), H),
+        ("iso6358_psi", lambda f, x: f(x / 0.12, 0.3), H),
+        ("delivered_flow", lambda f, x: f(3e-3 * (x / 0.06 - 1), 1e5 + 1e7 * x, 7e5, 1.01325e5, 2.8e-8, 1.185, 0.3), H),
+    ]
+
+
+@pytest.mark.parametrize("law, call, xs", _law_cases(), ids=[c[0] for c in _law_cases()])
+def test_force_laws_equal_in_numpy_numba_and_casadi(law, call, xs):
+    import casadi as ca
+    from numba import njit
+
+    f = getattr(laws, law)
+    ref = np.array([float(call(f, float(x))) for x in xs])
+    vec = np.asarray(call(f, xs), dtype=float)
+    assert np.allclose(vec, ref, rtol=1e-14, atol=0)
+    compiled = njit(f)  # importing pneustudy._kernel made every law callable from compiled code
+    jit = np.array([call(compiled, float(x)) for x in xs])
+    assert np.allclose(jit, ref, rtol=1e-12, atol=1e-300)
+    xsym = ca.SX.sym("x")
+    F = ca.Function("F", [xsym], [call(f, xsym)])
+    cas = np.array([float(F(float(x))) for x in xs])
+    assert np.allclose(cas, ref, rtol=1e-12, atol=1e-300)
+
+
+def test_rig_forces_and_the_spring_use_the_laws():
+    p = params.load("adopted").operating_point(mass_kg=30, pressure_bar=1.6)
+    model = rig.RigModel.from_params(p)
+    from pneustudy import spring
+
+    H = np.linspace(0.3 * model.L2, 1.5 * model.L2, 7)
+    Fg, Fr, P = rig.spring_force(model, H - model.L2)
+    assert np.allclose(Fr, model.n * spring.rubber_elastic_force(p.geometry, p.rubber, H), rtol=1e-13)
+    assert np.allclose(P, spring.gas_pressure(p.geometry, p.gas, H), rtol=1e-13)
+    assert model.C_rub == laws.rubber_constant(p.rubber.E, p.rubber.thickness, p.geometry.eps2, p.geometry.dm)
+
+
+# --------------------------------------------------------------------------------------------
+# packing
+# --------------------------------------------------------------------------------------------
+
+def test_kernel_layouts_are_the_generated_ones():
+    assert _kernel.LAYOUT == _packing.RIG_LAYOUT == _packing.rig_layout(), (
+        "paste pneustudy._packing.rig_layout() into pneustudy._kernel.LAYOUT")
+    assert active_kernel.ACT_LAYOUT == _packing.ACT_LAYOUT == _packing.actuator_layout(), (
+        "paste pneustudy._packing.actuator_layout() into pneustudy.active._kernel.ACT_LAYOUT")
+    assert _kernel.N_PRM == len(_packing.pack_rig(rig.RigModel.from_params(params.load("baseline"))))
+
+
+def test_packed_values_are_the_fields_by_name():
+    model = rig.RigModel.from_params(params.load("adopted"))
+    prm = _packing.pack_rig(model)
+    assert prm[_kernel.I_M] == model.m_plat and prm[_kernel.I_NB] == model.n * model.b
+    assert prm[_kernel.I_KC] == model.k_mount and prm[_kernel.I_H0] == model.h0
+    act = _packing.pack_actuator(rig.Valve(p_supply=6e5))
+    assert act[active_kernel.A_KIND] == 2.0 and act[active_kernel.A_PS] == 6e5
