@@ -43,11 +43,11 @@ def reference(df, base):
 
 
 def report(name, df, t_med, t_min, T_ref, t_ref):
-    rel = np.abs(df["T_pct"].to_numpy() / T_ref - 1)
     print(f"{name}: {len(df)} runs, {int(df.settled.sum())} settled, "
           f"{df.duration_s.sum():.1f} s simulated")
     print(f"  pneustudy sweep (numba, 2 threads): median {t_med:.4f} s, best {t_min:.4f} s")
     if T_ref is not None:
+        rel = np.abs(df["T_pct"].to_numpy() / T_ref - 1)
         print(f"  plain reference (numpy, full memory, 1 run at a time): {t_ref:.2f} s")
         print(f"  speed-up: {t_ref / t_med:.0f}x (median)")
         print(f"  largest |T_fast / T_ref - 1|: {100 * rel.max():.4f} % "

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from pneustudy import _kernel, _packing, active, laws, params, rig, simulate
+from pneustudy import _kernel, _packing, active, laws, linear, params, rig, simulate
 from pneustudy.active import _kernel as active_kernel
 
 GRID = list(itertools.product([10.0, 30.0, 50.0], [1.2, 2.0], [3.0, 10.0, 40.0, 100.0]))
@@ -32,7 +32,7 @@ def _simulate(p, f):
 
 def _active(name, p, m, pb, f, window_start):
     plant = active.force_plant(m, pb, params=name)
-    settle = max(active.default_times(f)[0], 1.5 * window_start)
+    settle = max(active.default_times(f)[0], 2.0 * window_start, 1.0)
     periods = max(5, math.ceil(0.5 * f))
     try:
         res = active.closed_loop(plant, active.Passive(plant), active.Sine(f, p.excitation.amplitude_at(f)),
@@ -140,3 +140,28 @@ def test_packed_values_are_the_fields_by_name():
     assert prm[_kernel.I_KC] == model.k_mount and prm[_kernel.I_H0] == model.h0
     act = _packing.pack_actuator(rig.Valve(p_supply=6e5))
     assert act[active_kernel.A_KIND] == 2.0 and act[active_kernel.A_PS] == 6e5
+
+
+# --------------------------------------------------------------------------------------------
+# the linearisations: pneustudy.linear and the active design models
+# --------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", params.available())
+@pytest.mark.parametrize("actuator", ["force", "valve"])
+def test_design_model_equals_linear_ss_model(name, actuator):
+    """The active design model (passive: no command) and linear.ss_model are one linearisation:
+    at the same Oustaloup order and band their T(jw) agree to 1e-9 (measured ~1e-12); the
+    exact fractional response is linear.transmissibility, which both approximate."""
+    for m, pb in [(10.0, 1.2), (50.0, 2.0)]:
+        pl = active.make_plant(actuator, m, pb, params=name)
+        order, band = 3, (1.0, 6.0e3)
+        dm = active.design_model(pl, order=order, band=band, delay=0, leak_hz=1e-9)
+        Ac, _, Gc = dm.cont
+        iv, ivi = dm.names.index("v0"), dm.names.index("vi")
+        G = linear.ss_model(pl.params, order=order, w_low=band[0], w_high=band[1])
+        for f in (1.0, 3.0, 7.0, 10.0, 40.0, 100.0, 300.0):
+            s = 1j * 2 * math.pi * f
+            x = np.linalg.solve(s * np.eye(Ac.shape[0]) - Ac, Gc)
+            T_dm = abs(x[iv] / x[ivi])
+            T_lin = abs(complex(G(s)))
+            assert T_dm == pytest.approx(T_lin, rel=1e-9), (name, actuator, m, pb, f)
