@@ -29,12 +29,54 @@ loaded from the cache afterwards; the GIL is released so that threads run runs i
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
 from . import laws
+
+
+def _install_cache_stamp() -> None:
+    """Make numba's on-disk cache of the kernels depend on all the files they compile.
+
+    numba stamps a cached function with its own source file only; the kernels also compile
+    :mod:`pneustudy.laws` and call each other across files (:mod:`pneustudy.active._kernel`
+    calls :func:`step`), so an edit of one of those files would leave a stale cache. The
+    locators below (numba's own, first in its list, for these files only) stamp the cache with
+    all of them.
+    """
+    from numba.core import caching
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    deps = tuple(os.path.join(here, *f) for f in (("laws.py",), ("_kernel.py",), ("active", "_kernel.py")))
+    ours = {os.path.realpath(f) for f in deps}
+    if any(getattr(c, "_pneustudy", False) for c in caching.CacheImpl._locator_classes):
+        return
+
+    def make(base):
+        class Locator(base):
+            _pneustudy = True
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if os.path.realpath(py_file) not in ours:
+                    return None
+                return super().from_function(py_func, py_file)
+
+            def get_source_stamp(self):
+                extra = tuple((os.stat(f).st_mtime, os.stat(f).st_size) for f in deps if os.path.exists(f))
+                return (super().get_source_stamp(), extra)
+
+        Locator.__name__ = f"Pneustudy{base.__name__}"
+        return Locator
+
+    caching.CacheImpl._locator_classes[:0] = [make(caching.InTreeCacheLocator),
+                                              make(caching.UserWideCacheLocator)]
+
+
+_install_cache_stamp()
 
 #: The packed parameter vector, slot by slot: a copy of :data:`pneustudy._packing.RIG_LAYOUT`
 #: (generated from the fields of :class:`pneustudy.rig.RigModel`; a test checks the copy, which
