@@ -16,7 +16,7 @@ Conventions (one per quantity)
 ------------------------------
 * **Moving mass**: ``m_total`` = payload + platform, everything the spring carries (Eq 25,
   26); ``m_plat`` = the mass in the platform's own equation: the platform alone with a
-  compliant mount (``rig.platform_mass``), else ``m_total``. (:attr:`pneustudy.active.Plant.m`
+  compliant mount (``rig.platform_mass``), else ``m_total``. (``pneustudy.active.Plant.m``
   is ``m_plat``; ``Plant.m_total`` is ``m_total``.)
 * **Mount deflection** ``q``: the payload's displacement relative to the platform, measured
   from the *unloaded* mount (at rest ``q = -m0 g / k_c``, :attr:`RigModel.q_static`), in the

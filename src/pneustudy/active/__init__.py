@@ -45,7 +45,8 @@ from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, Bo
                            ControllerProtocol, FunctionController, HarmonicTracker, LinearController, Measurement,
                            ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
                            pressure_hold, skyhook)
-from ._evaluate import COLUMNS, EXTRA_COLUMNS, Sine, closed_loop, compare, default_times, evaluate, robustness
+from ._evaluate import (COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare, default_times,
+                        evaluate, robustness)
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
@@ -55,7 +56,7 @@ from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step
 from ._timing import TIMING_COLUMNS, Timed, timing_table
 
 __all__ = [
-    "ACTUATORS", "BogieFeedforward", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
+    "ACTUATORS", "BogieFeedforward", "ClosedLoopResult", "COLUMNS", "CONTROLLERS", "CStep", "EXPORTABLE", "compile_shared", "export_controller",
     "step_function", "TIMING_COLUMNS", "Timed", "timing_table", "EXTRA_COLUMNS", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "HarmonicTracker", "LQR", "LQR_WEIGHTS", "R_AIR", "RHO_ANR",
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",

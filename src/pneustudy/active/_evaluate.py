@@ -86,6 +86,56 @@ class Sine:
         return self.amplitude * self.omega**2 * np.cos(self.omega * t)
 
 
+@dataclass
+class ClosedLoopResult:
+    """Output of :func:`closed_loop`: the trace and its summary (like :class:`pneustudy.simulate.SimulationResult`).
+
+    For code written against the former DataFrame result, indexing and DataFrame attributes
+    reach :attr:`timeseries` (``res["t"]``, ``res.iloc``, ``len(res)``) and
+    ``res.attrs["summary"]`` is :attr:`summary`.
+
+    Attributes
+    ----------
+    timeseries : pandas.DataFrame
+        One row per control sample (columns in :func:`closed_loop`).
+    summary : dict
+        The row of :func:`evaluate`: ``COLUMNS`` and ``EXTRA_COLUMNS``.
+    plant : Plant
+        The plant that was run.
+    """
+
+    timeseries: Any
+    summary: dict
+    plant: Plant
+
+    @property
+    def T_pct(self) -> float:
+        """Transmissibility (Eq 28, %) over the measuring window."""
+        return float(self.summary["T_pct"])
+
+    @property
+    def attrs(self) -> dict:
+        """``{"summary": summary}``, as the former DataFrame result carried it."""
+        return {"summary": self.summary}
+
+    def summary_frame(self):
+        """The summary as a one-row :class:`pandas.DataFrame`."""
+        import pandas as pd
+
+        return pd.DataFrame([self.summary])
+
+    def __getitem__(self, key):
+        return self.timeseries[key]
+
+    def __len__(self) -> int:
+        return len(self.timeseries)
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") or name in ("timeseries", "summary", "plant"):
+            raise AttributeError(name)
+        return getattr(self.timeseries, name)
+
+
 def default_times(freq_hz: float) -> tuple[float, float]:
     """Settling and measuring time (s) used for a transmissibility point at ``freq_hz``.
 
@@ -136,13 +186,13 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
 
     Returns
     -------
-    pandas.DataFrame
-        One row per sample: ``t`` (s), ``xi`` (m), ``vi`` (m/s), ``z`` (m), ``v0`` (m/s),
-        ``x0`` (m), ``u_cmd`` (N or kg/s), ``force_n`` (actuator force on the platform, N),
-        ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa), ``vp`` (payload velocity, m/s;
-        equal to ``v0`` with a rigid mount). ``attrs['summary']`` holds the
-        row of :func:`evaluate` (T_pct over the window after ``settle``, peaks, timings,
-        failures and limit violations).
+    ClosedLoopResult
+        ``timeseries``: one row per sample: ``t`` (s), ``xi`` (m), ``vi`` (m/s), ``z`` (m),
+        ``v0`` (m/s), ``x0`` (m), ``u_cmd`` (N or kg/s), ``force_n`` (actuator force on the
+        platform, N), ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa), ``vp`` (payload
+        velocity, m/s; equal to ``v0`` with a rigid mount); ``summary``: the row of
+        :func:`evaluate` (T_pct over the window after ``settle``, peaks, timings, failures and
+        limit violations).
     """
     import pandas as pd
 
@@ -248,7 +298,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         viol += int(np.sum((P <= plant.p_atm) | (P >= plant.p_supply)))
     else:
         viol += int(np.sum(np.abs(UA) > plant.f_max * (1 + 1e-9)))
-    df.attrs["summary"] = {
+    summary = {
         "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
         "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator,
         "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
@@ -261,7 +311,8 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         "failures": int(getattr(ctl, "failures", 0) or 0) + bad, "violations": viol,
         "settle_s": settle, "measure_s": duration - settle,
     }
-    return df
+    df.attrs["summary"] = summary
+    return ClosedLoopResult(df, summary, plant)
 
 
 def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, amplitude: float = 5e-3,
@@ -294,7 +345,7 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
 
     f = check_array("freqs_hz", freqs_hz, positive=True)
     rows = [closed_loop(plant, controller, Sine(float(fi), amplitude), seed=seed, noise=noise,
-                        name=name).attrs["summary"] for fi in f]
+                        name=name).summary for fi in f]
     return pd.DataFrame(rows)[COLUMNS + (EXTRA_COLUMNS if extra else [])]
 
 

@@ -327,7 +327,7 @@ class Plant:
                      p_supply=self.p_supply, RT=R_AIR * T_SUPPLY, rho_anr=RHO_ANR)
 
     def rig_model(self) -> RigModel:
-        """The rig this plant is (:meth:`pneustudy.rig.RigModel.from_params` of :attr:`params`,
+        """The rig this plant is (:meth:`pneustudy.rig.RigModel.from_params` of ``params``,
         with :meth:`actuator_model` as its add-on): what the closed loop steps."""
         return RigModel.from_params(self.params).with_actuator(self.actuator_model())
 
