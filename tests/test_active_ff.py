@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from pneustudy.rig import RigError
+
 from pneustudy import active
 from pneustudy.active._controllers import BogieFeedforward
 
@@ -50,8 +52,14 @@ def test_valve_ff_10s_holds_the_pressure():
     p = active.valve_plant()
     s = active.closed_loop(p, active.make_controller("ff", p), 40.0, duration=10.0).attrs["summary"]
     assert s["violations"] == 0
-    bad = active.closed_loop(p, BogieFeedforward(p, None), 40.0, duration=10.0).attrs["summary"]
-    assert bad["violations"] > 0
+    # without the hold the platform is driven past the stroke; the plant is the simulator's rig,
+    # which raises its end-stop guard when the floating height leaves its range
+    try:
+        bad = active.closed_loop(p, BogieFeedforward(p, None), 40.0, duration=10.0).attrs["summary"]
+    except RigError as exc:
+        assert "end stop" in str(exc)
+    else:
+        assert bad["violations"] > 0
 
 
 @pytest.mark.timeout(300)
