@@ -91,8 +91,8 @@ class ClosedLoopResult:
     """Output of :func:`closed_loop`: the trace and its summary (like :class:`pneustudy.simulate.SimulationResult`).
 
     For code written against the former DataFrame result, indexing and DataFrame attributes
-    reach :attr:`timeseries` (``res["t"]``, ``res.iloc``, ``len(res)``) and
-    ``res.attrs["summary"]`` is :attr:`summary`.
+    reach ``timeseries`` (``res["t"]``, ``res.iloc``, ``len(res)``) and
+    ``res.attrs["summary"]`` is ``summary``.
 
     Attributes
     ----------
