@@ -22,6 +22,7 @@ from typing import Any, Callable, NamedTuple, Protocol, runtime_checkable
 import numpy as np
 import scipy.linalg
 
+from .. import laws
 from .._validate import check_nonneg, check_positive, check_range
 from ._plants import R_AIR, T_SUPPLY, DesignModel, Plant, design_model, valve_capacity
 
@@ -975,11 +976,11 @@ class BogieFeedforward(Controller):
         pl = self.plant
         H = pl.L2 + z
         V = pl.V_con + pl.V_slope * H
-        Fg = pl.n * pl.A_ef * p0 * ((pl.V_eq / V) ** pl.lam - 1.0)
+        Fg = pl.n * laws.gas_force(laws.polytropic_pressure(p0, pl.V_eq, V, pl.lam), p0, pl.A_ef)
         c2, h0 = pl.c2_rub, pl.h0
         Fr = 0.0
         if H > h0 and pl.L2 > h0:
-            Fr = -0.5 * pl.n * pl.C_rub * math.log((H * H + c2) / (pl.L2 ** 2 + c2))
+            Fr = pl.n * float(laws.rubber_elastic_force(H, pl.C_rub, c2, h0) - laws.rubber_elastic_force(pl.L2, pl.C_rub, c2, h0))
         return Fg + Fr + (self._k_static(p0) - pl.k_support) * z
 
     def actuator_inverse(self, omega: float) -> complex:

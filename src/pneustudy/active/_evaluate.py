@@ -278,7 +278,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         flow = np.asarray(laws.delivered_flow(MD, P, plant.p_supply, plant.p_atm, plant.C_valve, RHO_ANR,
                                               plant.b_valve), dtype=float)
         V = plant.V_con + plant.V_slope * (plant.L2 + Z)
-        force = plant.n * plant.A_ef * (P - plant.P_eq * (plant.V_eq / V) ** plant.lam)
+        force = plant.n * plant.A_ef * (P - laws.polytropic_pressure(plant.P_eq, plant.V_eq, V, plant.lam))
     else:
         flow = np.zeros(N + 1)
         force = UA

@@ -83,7 +83,7 @@ def advance(prm, act, st, zz, y, w_ex, soe_r, soe_d, Bh, h, xa, cmd, xi_s, vi_s,
             Pref = prm[I_PEQ] + dref
             prm[I_PEQ] = Pref
             xa[2] = Pref
-            P1 = Pref * (prm[I_VEQ] / V) ** lam
+            P1 = laws.polytropic_pressure(Pref, prm[I_VEQ], V, lam)
             # the step carries the smooth force of its last state: update its gas part
             st[2] += prm[I_N] * prm[I_AEF] * (P1 - P)
             out[6] = P1

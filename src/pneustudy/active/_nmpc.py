@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
+from .. import laws
 from ._controllers import ObserverController, lqr_gain, state_scaling
 from ._plants import Plant, design_model
 
@@ -48,7 +50,7 @@ def nmpc_step(plant: Plant, model, ca):
     Ts = plant.Ts
     m, n, A = plant.m, plant.n, plant.A_ef
     c2, h0, C = plant.c2_rub, plant.h0, plant.C_rub
-    Fr_eq = -0.5 * C * math.log((plant.L2**2 + c2) / (h0**2 + c2))
+    Fr_eq = float(laws.rubber_elastic_force(plant.L2, C, c2, h0))
     # the linear platform row without its elastic spring and actuator terms: the fractional
     # damping (filter states, z' or z) and the mount force, which stay linear
     k_lin = plant.k_rubber + plant.k_support + (0.0 if valve else plant.k_gas)
@@ -57,19 +59,19 @@ def nmpc_step(plant: Plant, model, ca):
     a0_rest[iact] = 0.0
     lin_rows = [i for i in range(nc) if i not in (iv, iact) and names[i] not in ("md",)]
 
-    def f(xc, ua_t, md_drive):
+    def f_sym(xc, ua_t, md_drive):
         z = xc[0]
         v0 = xc[iv]
         w = v0 - xc[ivi]
         H = plant.L2 + z
         V = plant.V_con + plant.V_slope * H
-        Fr = -0.5 * C * ca.log((H * H + c2) / (h0 * h0 + c2)) - Fr_eq
+        Fr = laws.rubber_elastic_force(H, C, c2, h0) - Fr_eq  # the rig's law, on casadi symbols
         xs = xc[:nc]
         if valve:
             Fact = n * A * xc[iact]
             Fg = 0.0
         else:
-            Fg = n * A * plant.P_eq * ((plant.V_eq / V) ** plant.lam - 1.0)
+            Fg = n * laws.gas_force(laws.polytropic_pressure(plant.P_eq, plant.V_eq, V, plant.lam), plant.P_eq, A)
             Fact = ua_t
         a0 = (n * Fr + Fg - plant.k_support * z + Fact) / m + ca.dot(ca.DM(a0_rest), xs)
         d = [None] * nx
@@ -86,6 +88,14 @@ def nmpc_step(plant: Plant, model, ca):
         if "uprev" in names:
             d[names.index("uprev")] = 0.0
         return ca.vertcat(*d)
+
+    def f(xc, ua_t, md_drive):
+        # pneustudy.laws are numpy expressions; on casadi symbols numpy dispatches to casadi
+        # (casadi's legacy numpy mode, which it announces once with a FutureWarning)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="(?s).*numpy function was called on a casadi value",
+                                    category=FutureWarning)
+            return f_sym(xc, ua_t, md_drive)
 
     up = x[names.index("uprev")] if "uprev" in names else u
     if valve:
