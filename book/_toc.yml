@@ -1,6 +1,9 @@
 format: jb-book
 root: intro
 parts:
+  - caption: Answers first
+    chapters:
+      - file: findings
   - caption: The model
     chapters:
       - file: model
@@ -45,6 +48,7 @@ parts:
           - file: api/studies_experiments
           - file: api/studies_table2
           - file: api/studies_friction
+          - file: api/studies_findings
           - file: api/studies_reproduce
           - file: api/studies_beyond
           - file: api/studies_active

@@ -12,6 +12,9 @@ experiments
     four payload/pressure cases, beside the paper's numbers.
 reproduce
     Writes every figure (PNG, SVG) and table (CSV) of the study into a folder with an index.
+findings
+    Every claim of the paper beside ours, with a verdict by one stated rule (the book's
+    findings page).
 table2
     Table 2 reconciled and regenerated (the calibration itself is :mod:`pneustudy.calibrate`).
 """

@@ -1,0 +1,577 @@
+"""The paper's claims, one row each, beside ours, with a verdict computed by one stated rule.
+
+:func:`findings` runs the studies of the book (:mod:`~pneustudy.studies.simulations`,
+:mod:`~pneustudy.studies.experiments`, :mod:`~pneustudy.studies.table2`, :mod:`pneustudy.linear`)
+on a parameter set (default: the study's adopted one) and returns one row per claim of the
+paper: the abstract, each simulation, each experiment, Table 2 and the conclusions. The
+paper's value of every row is read from ``data/paper`` (:mod:`pneustudy.paperdata`); what a
+claim means as a test (a value, a bound, a choice) and where the book shows it are code.
+
+The rule (:data:`RULE`, :func:`verdict`)
+    Each claim is a test of one quantity against the paper's value: ``approx`` (a value:
+    ``|x / paper - 1| <= tol``, with ``tol`` the paper's own yardstick of agreement between
+    simulation and experiment, *below 20 %*, ``s52.error_max``), ``at_most`` / ``at_least``
+    (a bound: ``x <= paper`` / ``x >= paper``) or ``equal`` (a choice on a grid:
+    ``|x - paper| <= half the grid step``). The verdict is, in this order:
+
+    1. **not testable** if the study computes no value for the quantity (``ours`` is NaN);
+    2. **contradicted by the paper itself** if the paper's value fails the test ``implied_test``
+       against what the paper's own other numbers give for the same quantity (``implied``,
+       with ``implied_from`` saying which);
+    3. **reproduced** if ours passes the test;
+    4. **differs** otherwise.
+
+Links (``link``) name a chapter and a section anchor of the built book
+(``sim1.html#the-paper-s-numbers-beside-ours``); :func:`section_anchors` lists the anchors a
+chapter's headings produce, and a test checks that every link resolves.
+
+Example
+-------
+>>> from pneustudy.studies import findings
+>>> df = findings.findings()                     # doctest: +SKIP
+>>> df[["claim", "paper", "ours", "verdict"]]    # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import unicodedata
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .. import linear, paperdata
+from ..params import ParameterSet
+
+__all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
+           "section_anchors", "slug", "plot_findings", "summary", "to_html", "VERDICT_COLORS"]
+
+#: The four verdicts, in the order the page counts them.
+VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
+
+#: The tests a claim can be (see the module docstring).
+TESTS = ("approx", "at_most", "at_least", "equal")
+
+#: The rule, as the findings page states it.
+RULE = ("A claim is *not testable* when the study computes no value for it; *contradicted by the paper "
+        "itself* when the paper's own other numbers fail the claim's test; *reproduced* when ours passes "
+        "it; *differs* otherwise. The tests: a value (`approx`) passes within the paper's own yardstick, "
+        "|ours / paper - 1| <= {tol:.0f} % (its bound on simulation-experiment errors); a bound (`at_most`, "
+        "`at_least`) passes when ours is on the claimed side; a choice on a grid (`equal`) passes within "
+        "half a grid step.")
+
+#: Columns of :func:`findings`.
+COLUMNS = ["id", "where", "claim", "quantity", "unit", "paper", "ours", "test", "tol", "implied",
+           "implied_test", "implied_from", "verdict", "link", "keys", "note"]
+
+
+def tolerance() -> float:
+    """Relative tolerance of an ``approx`` test: the paper's *error rates below 20 %* (``s52.error_max``)."""
+    return paperdata.quoted("s52.error_max")
+
+
+def passes(test: str, value: float, reference: float, tol: float) -> bool:
+    """Whether ``value`` passes ``test`` against ``reference``.
+
+    Parameters
+    ----------
+    test : {'approx', 'at_most', 'at_least', 'equal'}
+        ``approx``: ``|value / reference - 1| <= tol``; ``at_most``: ``value <= reference``;
+        ``at_least``: ``value >= reference``; ``equal``: ``|value - reference| <= tol``
+        (``tol`` in the quantity's unit, half a grid step).
+    value, reference : float
+    tol : float
+
+    Returns
+    -------
+    bool
+    """
+    if test not in TESTS:
+        raise ValueError(f"test: {test!r} is not allowed; allowed: {', '.join(TESTS)}")
+    value, reference = float(value), float(reference)
+    if test == "approx":
+        return abs(value / reference - 1.0) <= tol + 1e-12
+    if test == "at_most":
+        return value <= reference
+    if test == "at_least":
+        return value >= reference
+    return abs(value - reference) <= tol + 1e-12
+
+
+def verdict(row: Any) -> str:
+    """The verdict of one claim row by :data:`RULE` (needs ``paper, ours, test, tol, implied, implied_test``).
+
+    Parameters
+    ----------
+    row : mapping or pandas.Series
+        A row of :func:`findings`.
+
+    Returns
+    -------
+    str
+        One of :data:`VERDICTS`.
+    """
+    ours = row["ours"]
+    if ours is None or (isinstance(ours, float) and math.isnan(ours)):
+        return VERDICTS[3]
+    imp = row.get("implied", float("nan")) if hasattr(row, "get") else row["implied"]
+    if imp is not None and not (isinstance(imp, float) and math.isnan(imp)):
+        # the claim (the paper's value) tested against what the paper's other numbers imply
+        itol = tolerance() if row["implied_test"] == "approx" else row["tol"]
+        if not passes(row["implied_test"], row["paper"], imp, itol):
+            return VERDICTS[2]
+    if passes(row["test"], ours, row["paper"], row["tol"]):
+        return VERDICTS[0]
+    return VERDICTS[1]
+
+
+# --------------------------------------------------------------------------------------------
+# links
+
+def slug(title: str) -> str:
+    """The HTML id docutils gives a section titled ``title`` (``nodes.make_id``).
+
+    Parameters
+    ----------
+    title : str
+        The heading's text (math reduced to its TeX source).
+    """
+    from docutils.nodes import make_id
+
+    return make_id(title)
+
+
+_HEADING = re.compile(r"^(#{1,6})\s+(.*?)\s*$")
+
+
+def section_anchors(chapter: str | Path) -> set[str]:
+    """Anchors of the headings of a MyST chapter (``book/NAME.md``), as the built HTML has them.
+
+    Code cells are skipped; inline math and markup are reduced to their text the way docutils
+    makes ids (``$T$`` -> ``t``). Only headings without duplicates are returned (a repeated
+    title gets a numbered id).
+
+    Parameters
+    ----------
+    chapter : path
+        The chapter's ``.md`` file.
+    """
+    text = Path(chapter).read_text(encoding="utf-8")
+    seen: dict[str, int] = {}
+    fence = None
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("```") or s.startswith(":::"):
+            mark = s[:3]
+            fence = None if fence == mark else (fence or mark)
+            continue
+        if fence:
+            continue
+        m = _HEADING.match(line)
+        if m:
+            t = re.sub(r"\$([^$]*)\$", r"\1", m.group(2))
+            t = re.sub(r"[`*_]", "", t)
+            t = re.sub(r"\{[a-z:]+\}", "", t)
+            sl = slug(unicodedata.normalize("NFKC", t))
+            seen[sl] = seen.get(sl, 0) + 1
+    return {k for k, n in seen.items() if n == 1}
+
+
+# --------------------------------------------------------------------------------------------
+# the claims
+
+@dataclass
+class _Claim:
+    id: str
+    where: str
+    claim: str
+    quantity: str
+    unit: str
+    paper: float
+    ours: float
+    test: str
+    tol: float
+    link: str
+    keys: str
+    implied: float = float("nan")
+    implied_test: str = ""
+    implied_from: str = ""
+    note: str = ""
+
+
+def _tn(key: str) -> pd.Series:
+    return paperdata.quoted_row(key)
+
+
+def _val(key: str) -> float:
+    """A quoted number in the paper's own unit."""
+    return float(_tn(key)["value"])
+
+
+def _printed(key: str) -> str:
+    return str(_tn(key)["printed"])
+
+
+def _sources(*keys: str) -> str:
+    """The paper's places of a claim, from the ``source`` column of its keys."""
+    out: list[str] = []
+    for k in keys:
+        s = str(_tn(k)["source"])
+        if s not in out:
+            out.append(s)
+    return "; ".join(out)
+
+
+def findings(params: str | ParameterSet | None = None, *, progress: Callable[[str], None] | None = None
+             ) -> pd.DataFrame:
+    """Every claim of the paper beside ours, with its verdict by :data:`RULE` and a link to the section.
+
+    Runs simulations 1-3 and the experiments (the book's chapters run the same calls, so the
+    numbers are the chapters' numbers), Table 2 with the nonlinear simulator, and the linear
+    model at the experiments' 10 kg / 1.2 bar. About 15 s.
+
+    Parameters
+    ----------
+    params : str or ParameterSet, optional
+        Parameter set; default the study's adopted set (whatever ``data/params/adopted.toml``
+        holds).
+    progress : callable, optional
+        Called with the name of each study before it runs.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`COLUMNS`, one row per claim (at least 15). ``paper`` is the paper's value of
+        ``quantity`` (read from ``data/paper``, keys in ``keys``), ``ours`` ours (NaN when the
+        study has no model of it), ``test``/``tol`` the test, ``implied`` what the paper's
+        other numbers give for the same quantity (NaN if nothing), ``verdict`` from
+        :func:`verdict`, ``link`` the chapter section (``page.html#anchor``).
+    """
+    from . import experiments as exps
+    from . import simulations as sims
+
+    say = progress or (lambda name: None)
+    pset = sims.load_params(params)
+    tol = tolerance()
+    nan = float("nan")
+    rows: list[_Claim] = []
+
+    say("experiments")
+    ex = exps.experiments(pset)
+    pk = ex["peaks"]
+    m0 = pk["model"].iloc[0]
+    pk = pk[pk["model"] == m0]
+    say("table 2")
+    t2 = exps.table2(params if isinstance(params, str) else ("adopted" if params is None else pset),
+                     model="nonlinear" if m0 == "nonlinear" else "linear")
+    T2 = paperdata.table2()
+    q10 = pset.operating_point(mass_kg=_val("exp.lowfreq_mass"), pressure_bar=_val("exp.lowfreq_pressure"))
+    cross10 = linear.crossing_frequency_hz(q10)
+
+    # ---- abstract, Section 5.2 (2)-(3), Section 6 (3): the headline numbers
+    for f_key, fhz in (("t_40hz", 40.0), ("t_100hz", 100.0)):
+        ours = float(pk.loc[pk["freq_hz"] == fhz, "T_pct"].mean())
+        exp_mean = float(T2.loc[T2["freq_hz"] == fhz, "exp_pct"].mean())
+        keys = (f"abstract.{f_key}", f"s52.{f_key}", f"concl.{f_key}")
+        rows.append(_Claim(
+            f"T{fhz:g}", _sources(*keys), f"T is around {_val(keys[0]):g} % under {fhz:g} Hz vibration",
+            f"mean T of the four {fhz:g} Hz experiment cases ({m0})", "%", _val(keys[0]), ours, "approx", tol,
+            "experiments.html#peak-velocities-and-t-beside-the-paper-s", ", ".join(keys),
+            exp_mean, "approx", f"mean of Table 2's experimental {fhz:g} Hz rows",
+            "the sentence's approximate value ('around') tested as a value"))
+    keys = ("abstract.effective_beyond", "s52.effective_beyond", "concl.effective_beyond")
+    rows.append(_Claim(
+        "effective7", _sources(*keys), f"the spring is effective (T < 100 %) beyond {_val(keys[0]):g} Hz",
+        f"frequency where T falls below 100 % at {_val('exp.lowfreq_mass'):g} kg, "
+        f"{_val('exp.lowfreq_pressure'):g} bar (linear model, exact)", "Hz", _val(keys[0]), cross10, "approx", tol,
+        "linear.html#the-adopted-model-a-payload-on-a-compliant-mount", ", ".join(keys),
+        note="printed '7 H'; the experiments' low-frequency case"))
+    keys = ("s52.error_max", "concl.error_max")
+    paper_err = float((100 * (T2["sim_pct"] - T2["exp_pct"]).abs() / T2["exp_pct"]).max())
+    rows.append(_Claim(
+        "err20", _sources(*keys), f"all error rates between simulation and experiment are below {_val(keys[0]):g} %",
+        f"largest |ours - experiment| / experiment over Table 2's 11 rows ({m0})", "%", _val(keys[0]),
+        float(t2["err_vs_exp_pct"].abs().max()), "at_most", 0.0,
+        "table2.html#the-adopted-model-in-the-nonlinear-simulator", ", ".join(keys),
+        paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2 (the claimed bound must be at least it)",
+        "the error definition is not given; |sim - exp| / exp assumed"))
+
+    # ---- simulation 1
+    say("simulation 1")
+    s1 = sims.sim1(pset)
+    m1 = s1["summary"]["model"].iloc[0]
+    c = s1.claim("sim1.source_peak_velocity", m1)
+    implied_v = 2 * np.pi * _val("sim1.frequency") * paperdata.quoted("sim1.amplitude")
+    rows.append(_Claim(
+        "sim1.v_source", _sources("sim1.source_peak_velocity"),
+        f"the source velocity peaks at {_val('sim1.source_peak_velocity'):g} m/s",
+        "peak source velocity of the 20 Hz, 5 mm excitation", "m/s", _val("sim1.source_peak_velocity"),
+        float(c["ours"]), "approx", tol, "sim1.html#the-paper-s-numbers-beside-ours", "sim1.source_peak_velocity",
+        implied_v, "approx", "2 pi f A of the paper's own 20 Hz and 5 mm (sim1.frequency, sim1.amplitude)"))
+    c = s1.claim("sim1.t_max", m1)
+    rows.append(_Claim(
+        "sim1.t_max", _sources("sim1.t_max"), f"the transmission rate is below {_val('sim1.t_max'):g} %",
+        f"largest T over the eps2 sweep at 20 Hz ({m1})", "%", _val("sim1.t_max"), float(c["ours"]), "at_most", 0.0,
+        "sim1.html#the-paper-s-numbers-beside-ours", "sim1.t_max"))
+    step = float(np.min(np.diff(sorted(s1.settings["eps2"]))))
+    for k, what, extra in (("sim1.eps2_best_velocity", "lowest peak platform velocity",
+                            ("sim.concl_eps2", "concl.eps2")),
+                           ("sim1.eps2_best_t", "lowest T", ())):
+        c = s1.claim(k, m1)
+        rows.append(_Claim(
+            k.replace("sim1.", "sim1."), _sources(k, *extra), f"eps2 = {_val(k):g} gives the {what}",
+            f"eps2 with the {what} over 0.1-0.9 ({m1})", "-", _val(k), float(c["ours"]), "equal", step / 2,
+            "sim1.html#the-paper-s-numbers-beside-ours", ", ".join((k,) + extra),
+            note="the paper's eps2 grid is not given; ours is 0.1-0.9 in steps of 0.1"))
+
+    # ---- simulation 2
+    say("simulation 2")
+    s2 = sims.sim2(pset)
+    m2 = s2["scan"]["model"].iloc[0]
+    c = s2.claim("sim2.no_effect_freq", m2)
+    rows.append(_Claim(
+        "sim2.no_effect", _sources("sim2.no_effect_freq"),
+        f"at {_val('sim2.no_effect_freq'):g} Hz the spring no longer has any effect",
+        f"T at {_val('sim2.no_effect_freq'):g} Hz, 30 kg, 1.6 bar ({m2}); no effect means T >= "
+        f"{_val('sim2.t_effective'):g} %", "%", _val("sim2.t_effective"), float(c["ours"]), "at_least", 0.0,
+        "sim2.html#the-paper-s-numbers-beside-ours", "sim2.no_effect_freq, sim2.t_effective"))
+    c = s2.claim("sim2.effective_above", m2)
+    rows.append(_Claim(
+        "sim2.effective6", _sources("sim2.effective_above", "sim.concl_effective_above"),
+        f"the spring is effective (T < 100 %) only above {_val('sim2.effective_above'):g} Hz",
+        f"frequency where T falls below 100 %, 30 kg, 1.6 bar ({m2})", "Hz", _val("sim2.effective_above"),
+        float(c["ours"]), "approx", tol, "sim2.html#the-paper-s-numbers-beside-ours",
+        "sim2.effective_above, sim.concl_effective_above"))
+    c = s2.claim("sim2.stable_velocity", m2)
+    t2p = T2[(T2["mass_kg"] == _val("exp.lowfreq_mass")) & (T2["pressure_bar"] == _val("exp.lowfreq_pressure"))]
+    hi = t2p[t2p["freq_hz"] > _val("sim2.stable_above")]
+    amp = paperdata.quoted("sim2.amplitude")
+    implied = float(np.mean(2 * np.pi * hi["freq_hz"] * amp * hi["sim_pct"] / 100))
+    rows.append(_Claim(
+        "sim2.v_stable", _sources("sim2.stable_velocity"),
+        f"beyond {_val('sim2.stable_above'):g} Hz the platform velocity is stable at around "
+        f"{_val('sim2.stable_velocity'):g} m/s", f"mean peak platform velocity beyond 20 Hz ({m2})", "m/s",
+        _val("sim2.stable_velocity"), float(c["ours"]), "approx", tol, "sim2.html#the-paper-s-numbers-beside-ours",
+        "sim2.stable_velocity", implied, "approx",
+        "Table 2's simulated T at " + " and ".join(f"{f:g}" for f in hi["freq_hz"]) +
+        " Hz times the 5 mm source velocity 2 pi f A"))
+    c = s2.claim("sim2.t_20hz", m2)
+    rows.append(_Claim(
+        "sim2.t20", _sources("sim2.t_20hz"), f"the transmission rate drops to {_val('sim2.t_20hz'):g} % at 20 Hz",
+        f"T at 20 Hz, 30 kg, 1.6 bar ({m2})", "%", _val("sim2.t_20hz"), float(c["ours"]), "approx", tol,
+        "sim2.html#the-paper-s-numbers-beside-ours", "sim2.t_20hz"))
+
+    # ---- simulation 3
+    say("simulation 3")
+    s3 = sims.sim3(pset)
+    m3 = s3.settings["model"]
+    c = s3.claim("sim3.v_low_20hz", m3)
+    rows.append(_Claim(
+        "sim3.v_low", _sources("sim3.v_low_20hz"),
+        f"at 20 Hz the platform velocity drops to {_val('sim3.v_low_20hz'):g} m/s (20 kg, 1.4 bar)",
+        f"peak platform velocity at 20 Hz, 20 kg, 1.4 bar ({m3})", "m/s", _val("sim3.v_low_20hz"), float(c["ours"]),
+        "approx", tol, "sim3.html#the-paper-s-numbers-beside-ours", "sim3.v_low_20hz"))
+    c = s3.claim("sim3.v_high_20hz", m3)
+    v_src = 2 * np.pi * _val("sim3.quote_freq") * paperdata.quoted("sim1.amplitude")
+    rows.append(_Claim(
+        "sim3.v_high", _sources("sim3.v_high_20hz"),
+        f"at 20 Hz the platform velocity rises to {_val('sim3.v_high_20hz'):g} m/s (10 kg, 2 bar)",
+        f"peak platform velocity at 20 Hz, 10 kg, 2 bar ({m3})", "m/s", _val("sim3.v_high_20hz"), float(c["ours"]),
+        "approx", tol, "sim3.html#the-paper-s-numbers-beside-ours", "sim3.v_high_20hz",
+        v_src, "at_most", "an isolator with T < 100 % at 20 Hz (the paper: effective above 6 Hz) moves slower "
+        "than its source, 2 pi f A = 20 Hz x 5 mm"))
+    c = s3.claim("sim3.t_100hz", m3)
+    rows.append(_Claim(
+        "sim3.t100", _sources("sim3.t_100hz"), f"at 100 Hz the transmission rate drops to about "
+        f"{_val('sim3.t_100hz'):g} %", f"median T at 100 Hz over the 25 payload/pressure cases ({m3})", "%",
+        _val("sim3.t_100hz"), float(c["ours"]), "approx", tol, "sim3.html#the-paper-s-numbers-beside-ours",
+        "sim3.t_100hz"))
+
+    # ---- experiments: Fig 14-15 peaks, the 3 Hz loss of effect
+    for fhz, fig in ((40.0, "Fig 14"), (100.0, "Fig 15")):
+        d = pk[pk["freq_hz"] == fhz]
+        rel = (d["v0_peak_m_s"] / d["paper_platform_peak_m_s"] - 1).abs()
+        w = d.loc[rel.idxmax()]
+        rows.append(_Claim(
+            f"exp.v{fhz:g}", f"Section 5.2 ({fig} paragraph)",
+            f"{fig}: measured peak platform velocities at {fhz:g} Hz, four cases",
+            f"peak platform velocity, the case farthest from the paper ({w['case']}; {m0})", "m/s",
+            float(w["paper_platform_peak_m_s"]), float(w["v0_peak_m_s"]), "approx", tol,
+            "experiments.html#peak-velocities-and-t-beside-the-paper-s", "experiments.csv",
+            note="source driven at the measured peak velocity"))
+    t3 = t2[t2["freq_hz"] == _val("s52.loses_effect")]
+    rows.append(_Claim(
+        "exp.loses3", _sources("s52.loses_effect"),
+        f"for low-frequency vibrations such as {_val('s52.loses_effect'):g} Hz the spring loses effectiveness",
+        f"T at {_val('s52.loses_effect'):g} Hz, 10 kg, 1.2 bar ({m0}); losing effect means T >= "
+        f"{_val('sim2.t_effective'):g} %", "%", _val("sim2.t_effective"), float(t3["model_pct"].iloc[0]),
+        "at_least", 0.0, "table2.html#the-adopted-model-in-the-nonlinear-simulator",
+        "s52.loses_effect, sim2.t_effective"))
+
+    # ---- Table 2, by frequency group, against the experimental column
+    for fhz in sorted(T2["freq_hz"].unique()):
+        g = t2[t2["freq_hz"] == fhz]
+        rel = (g["err_vs_exp_pct"]).abs()
+        w = g.loc[rel.idxmax()]
+        n = len(g)
+        rows.append(_Claim(
+            f"table2.{fhz:g}", "Table 2 (Section 5.2)",
+            f"Table 2, {fhz:g} Hz: measured T " + ", ".join(f"{v:g}" for v in g["paper_exp_pct"]) + " %",
+            ("T of the row farthest from the experiment" if n > 1 else "T") +
+            f" ({w['mass_kg']:g} kg, {w['pressure_bar']:g} bar; {m0})", "%", float(w["paper_exp_pct"]),
+            float(w["model_pct"]), "approx", tol, "table2.html#the-adopted-model-in-the-nonlinear-simulator",
+            "table2.csv", note=f"{n} row(s)"))
+
+    # ---- conclusions that the study cannot test
+    rows.append(_Claim(
+        "concl.suitable40", _sources("s52.suitable_above", "concl.suitable_above"),
+        f"the suitable vibration frequency is beyond {_val('concl.suitable_above'):g} Hz",
+        "a judgement of suitability; the paper gives no criterion", "Hz", _val("concl.suitable_above"), nan,
+        "approx", tol, "experiments.html#peak-velocities-and-t-beside-the-paper-s",
+        "s52.suitable_above, concl.suitable_above"))
+    rows.append(_Claim(
+        "concl.rlas", _sources("concl.rlas_effective_beyond"),
+        f"a rolling lobe air spring isolates beyond {_val('concl.rlas_effective_beyond'):g} Hz",
+        "the study has no model of a rolling lobe air spring", "Hz", _val("concl.rlas_effective_beyond"), nan,
+        "approx", tol, "errata.html#summary", "concl.rlas_effective_beyond", note="no source is given for it"))
+    rows.append(_Claim(
+        "concl.better_band", _sources("concl.better_band_low"),
+        f"the spring beats a rolling lobe air spring at {_val('concl.better_band_low'):g}-"
+        f"{_val('concl.better_band_high'):g} Hz", "the study has no model of a rolling lobe air spring", "Hz",
+        _val("concl.better_band_low"), nan, "approx", tol, "errata.html#summary",
+        "concl.better_band_low, concl.better_band_high"))
+
+    df = pd.DataFrame([r.__dict__ for r in rows])
+    df["verdict"] = [verdict(r) for _, r in df.iterrows()]
+    return df[COLUMNS].reset_index(drop=True)
+
+
+def summary(df: pd.DataFrame) -> pd.Series:
+    """Number of claims per verdict, in :data:`VERDICTS` order (zeros kept).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        :func:`findings` output.
+    """
+    return df["verdict"].value_counts().reindex(list(VERDICTS), fill_value=0)
+
+
+#: Colours of the verdicts in :func:`plot_findings`.
+VERDICT_COLORS = {"reproduced": "#2a9d55", "differs": "#e07b00", "contradicted by the paper itself": "#b03060",
+                  "not testable": "#8c8c8c"}
+
+
+def _fmt(v: float, unit: str) -> str:
+    if v is None or not np.isfinite(v):
+        return "-"
+    u = "" if unit == "-" else (" %" if unit == "%" else f" {unit}")
+    return f"{v:.3g}{u}"
+
+
+_TEST_WORDS = {"approx": "within {tol:.0f} %", "at_most": "at most", "at_least": "at least", "equal": "equal (+/- {tol:g})"}
+
+
+def to_html(df: pd.DataFrame) -> str:
+    """The findings as an HTML table for the book: claim and place, paper, ours, test, verdict, link.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        :func:`findings` output.
+
+    Returns
+    -------
+    str
+        A ``<table class="findings">``; each verdict cell carries the class ``verdict-<word>``.
+    """
+    import html
+
+    rows = []
+    for _, r in df.iterrows():
+        tol = 100 * r["tol"] if r["test"] == "approx" else r["tol"]
+        test = _TEST_WORDS[r["test"]].format(tol=tol)
+        paper = _fmt(r["paper"], r["unit"])
+        if np.isfinite(r["implied"]):
+            paper += f"<br><small>its own numbers: {_fmt(r['implied'], r['unit'])}</small>"
+        v = r["verdict"]
+        page, _, anchor = r["link"].partition("#")
+        rows.append(
+            "<tr>"
+            f"<td><b>{html.escape(r['claim'])}</b><br><small>{html.escape(r['where'])}</small></td>"
+            f"<td>{html.escape(r['quantity'])}</td>"
+            f"<td>{paper}</td><td>{_fmt(r['ours'], r['unit'])}</td><td>{html.escape(test)}</td>"
+            f"<td class=\"verdict-{v.split()[0]}\" style=\"color:{VERDICT_COLORS[v]};font-weight:bold\">{v}</td>"
+            f"<td><a href=\"{html.escape(r['link'])}\">{html.escape(page.replace('.html', ''))}</a></td>"
+            "</tr>")
+    head = ("<tr><th>claim (where in the paper)</th><th>what we compare</th><th>paper</th><th>ours</th>"
+            "<th>test</th><th>verdict</th><th>shown in</th></tr>")
+    return ('<table class="findings" style="font-size:0.82em;width:100%">'
+            f"<thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>")
+
+
+def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
+    """Ours / paper per claim on a log axis, coloured by verdict, with the ``approx`` tolerance band.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        :func:`findings` output.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import textwrap
+
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    d = df.iloc[::-1].reset_index(drop=True)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(9, 0.27 * len(d) + 1.9))
+    else:
+        fig = ax.figure
+    tol = float(df.loc[df["test"] == "approx", "tol"].iloc[0]) if (df["test"] == "approx").any() else 0.2
+    ax.axvspan(1 - tol, 1 + tol, color="0.9", zorder=0)
+    ax.axvline(1.0, color="0.5", lw=0.8)
+    ratio = d["ours"] / d["paper"]
+    lo, hi = 1.0, 1.0
+    for i, r in d.iterrows():
+        col = VERDICT_COLORS[r["verdict"]]
+        if np.isfinite(ratio[i]):
+            x = float(ratio[i])
+            lo, hi = min(lo, x), max(hi, x)
+            ax.plot([1, x], [i, i], color=col, lw=1, alpha=0.6)
+            ax.plot(x, i, "o", color=col, ms=6)
+        if np.isfinite(r["implied"]):
+            x = float(r["implied"] / r["paper"])
+            lo, hi = min(lo, x), max(hi, x)
+            ax.plot(x, i, "D", mfc="none", mec=VERDICT_COLORS["contradicted by the paper itself"], ms=6)
+    lo, hi = lo / 1.5, hi * 1.5
+    for i, r in d.iterrows():
+        if not np.isfinite(ratio[i]):
+            ax.text(1.0, i, "  not testable", va="center", fontsize=7, color=VERDICT_COLORS["not testable"])
+    ax.set_xscale("log")
+    ax.set_xlim(lo, hi)
+    ax.set_yticks(range(len(d)))
+    ax.set_yticklabels([textwrap.shorten(r["claim"], 58, placeholder="...") for _, r in d.iterrows()], fontsize=7)
+    ax.set_ylim(-0.7, len(d) - 0.3)
+    ax.set_xlabel("ours / paper (-), log scale (for a bound: ours / bound)")
+    handles = [Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in VERDICT_COLORS.items()
+               if v != "not testable"]
+    handles.append(Line2D([], [], marker="D", ls="", mfc="none",
+                          mec=VERDICT_COLORS["contradicted by the paper itself"],
+                          label="the paper's own other numbers / paper"))
+    handles.append(plt.Rectangle((0, 0), 1, 1, color="0.9", label=f"within {100 * tol:.0f} % of the paper"))
+    fig.legend(handles=handles, fontsize=7, loc="lower center", ncol=3, frameon=False)
+    ax.grid(True, axis="x", which="both", alpha=0.3)
+    counts = summary(df)
+    ax.set_title("The paper's claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=9)
+    fig.tight_layout(rect=(0, 1.0 / fig.get_figheight(), 1, 1))
+    return fig
