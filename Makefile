@@ -38,10 +38,12 @@ book: $(STAMP) $(MATHJAX)
 ## screenshots in book/_build/screenshots; fails on a missing image, a MathJax error or a traceback
 check-book: book
 	$(PY) tools/check_book.py --install book/_build/html
+	$(PY) tools/check_explorer.py book/_build/html
 
 ## check-book-if-possible: as check-book, but skips (with the reason) when no Chromium can be had
 check-book-if-possible: book
 	$(PY) tools/check_book.py --install --if-possible book/_build/html
+	$(PY) tools/check_explorer.py --if-possible book/_build/html
 
 bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done

@@ -27,6 +27,7 @@ sphinx:
     - numpydoc
   local_extensions:
     pneustudy_apidoc: _ext
+    pneustudy_plotly: _ext
   config:
     # API reference (book/api.md): autodoc + numpydoc, offline (no intersphinx)
     autodoc_typehints: none

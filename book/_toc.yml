@@ -8,6 +8,7 @@ parts:
     chapters:
       - file: model
       - file: linear
+      - file: explorer
   - caption: Reproducing the paper
     chapters:
       - file: sim1
@@ -49,6 +50,7 @@ parts:
           - file: api/studies_table2
           - file: api/studies_friction
           - file: api/studies_findings
+          - file: api/studies_explorer
           - file: api/studies_reproduce
           - file: api/studies_beyond
           - file: api/studies_active

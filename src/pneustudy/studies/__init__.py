@@ -15,6 +15,9 @@ reproduce
 findings
     Every claim of the paper beside ours, with a verdict by one stated rule (the book's
     findings page).
+explorer
+    The book's offline explorer page: linear transmissibility curves precomputed on a grid
+    of sliders, drawn by plotly.
 table2
     Table 2 reconciled and regenerated (the calibration itself is :mod:`pneustudy.calibrate`).
 """

@@ -534,7 +534,7 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
 
     d = df.iloc[::-1].reset_index(drop=True)
     if ax is None:
-        fig, ax = plt.subplots(figsize=(9, 0.27 * len(d) + 1.9))
+        fig, ax = plt.subplots(figsize=(8.5, 0.3 * len(d) + 1.2))
     else:
         fig = ax.figure
     tol = float(df.loc[df["test"] == "approx", "tol"].iloc[0]) if (df["test"] == "approx").any() else 0.2
@@ -556,11 +556,11 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
     lo, hi = lo / 1.5, hi * 1.5
     for i, r in d.iterrows():
         if not np.isfinite(ratio[i]):
-            ax.text(1.0, i, "  not testable", va="center", fontsize=7, color=VERDICT_COLORS["not testable"])
+            ax.text(1.0, i, "  not testable", va="center", fontsize=8, color=VERDICT_COLORS["not testable"])
     ax.set_xscale("log")
     ax.set_xlim(lo, hi)
     ax.set_yticks(range(len(d)))
-    ax.set_yticklabels([textwrap.shorten(r["claim"], 58, placeholder="...") for _, r in d.iterrows()], fontsize=7)
+    ax.set_yticklabels([textwrap.shorten(r["claim"], 52, placeholder="...") for _, r in d.iterrows()], fontsize=8.5)
     ax.set_ylim(-0.7, len(d) - 0.3)
     ax.set_xlabel("ours / paper (-), log scale (for a bound: ours / bound)")
     handles = [Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in VERDICT_COLORS.items()
@@ -569,9 +569,9 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
                           mec=VERDICT_COLORS["contradicted by the paper itself"],
                           label="the paper's own other numbers / paper"))
     handles.append(plt.Rectangle((0, 0), 1, 1, color="0.9", label=f"within {100 * tol:.0f} % of the paper"))
-    fig.legend(handles=handles, fontsize=7, loc="lower center", ncol=3, frameon=False)
+    ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.95)
     ax.grid(True, axis="x", which="both", alpha=0.3)
     counts = summary(df)
-    ax.set_title("The paper's claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=9)
-    fig.tight_layout(rect=(0, 1.0 / fig.get_figheight(), 1, 1))
+    ax.set_title("The paper's claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=10)
+    fig.tight_layout()
     return fig

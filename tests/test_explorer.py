@@ -1,0 +1,130 @@
+"""The offline explorer: its precomputed curves are pneustudy.linear's, and the page draws offline."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pneustudy import linear, params
+from pneustudy.studies import explorer as E
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+import check_explorer as CE  # noqa: E402
+
+FREQ = np.geomspace(2, 150, 9)
+
+
+@pytest.fixture(scope="module")
+def pset():
+    return params.load("adopted")
+
+
+@pytest.fixture(scope="module")
+def data(pset):
+    return E.explorer_data(pset, freq_hz=FREQ)
+
+
+def test_encode_roundtrip():
+    T = np.geomspace(1e-3, 50, 1000)
+    back = E.decode(E.encode(T), T.shape)
+    assert np.max(np.abs(back / T - 1)) < 2.5e-4   # 1e-4 decades
+
+
+def test_sliders_cover_the_issue(pset):
+    keys = [a["key"] for a in E.slider_axes(pset)]
+    assert keys[:5] == ["rig.payload", "gas.pressure_abs", "rubber.alpha", "rubber.b", "geometry.eps2"]
+    assert ("rig.mount_stiffness" in keys) == (pset.rig.mount_stiffness > 0)
+    assert "rig.mount_stiffness" not in [a["key"] for a in E.slider_axes(params.load("baseline"))]
+    for a in E.slider_axes(pset):   # the set itself is a grid point: the page opens on it
+        v = a["values"][a["start"]]
+        assert v == pytest.approx(pset.get(a["key"])) or a["key"] in ("rig.payload", "gas.pressure_abs")
+
+
+def test_curves_are_linear_transmissibility(pset, data):
+    """Every consumer of the physics is compared with the one implementation."""
+    T = E.decode(data["T"], tuple(data["shape"]))
+    sl = data["sliders"]
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        idx = tuple(int(rng.integers(len(a["values"]))) for a in sl)
+        p = pset.with_values({a["key"]: a["values"][i] for a, i in zip(sl, idx)})
+        np.testing.assert_allclose(T[idx], linear.transmissibility(p, FREQ), rtol=3e-4)
+    json.dumps(data)  # the page embeds it
+
+
+def test_band_hook(pset):
+    d = E.explorer_data(pset, freq_hz=FREQ[:3], band=lambda p, f: (0.9 * linear.transmissibility(p, f),
+                                                                   1.1 * linear.transmissibility(p, f)))
+    shape = tuple(d["shape"])
+    np.testing.assert_allclose(E.decode(d["band"]["low"], shape), 0.9 * E.decode(d["T"], shape), rtol=5e-4)
+    assert "band" not in E.explorer_data(pset, freq_hz=FREQ[:3])
+    fig = E.figure(d)
+    assert fig.data[1].showlegend is True
+
+
+def test_html_is_local(data):
+    html = E.explorer_html(data)
+    assert 'src="_static/plotly.min.js"' in html
+    import re
+    assert re.findall(r'<script[^>]*src="([^"]+)"', html) == ["_static/plotly.min.js"]
+
+
+# --- the browser check (tools/check_explorer.py) on good and mutated pages
+
+def _site(tmp_path, data, plotly=True, src=E.PLOTLY_JS):
+    html_dir = tmp_path / "html"
+    (html_dir / "_static").mkdir(parents=True)
+    if plotly:
+        import plotly as pl
+        shutil.copyfile(Path(pl.__file__).parent / "package_data" / "plotly.min.js", html_dir / "_static" / "plotly.min.js")
+    page = html_dir / "explorer.html"
+    page.write_text("<html><head><meta charset='utf-8'></head><body>"
+                    + E.explorer_html(data, plotly_src=src) + "</body></html>")
+    (html_dir / "index.html").write_text("<html></html>")
+    return html_dir, page
+
+
+def test_static_check(tmp_path, data):
+    html_dir, page = _site(tmp_path, data)
+    errors, mb = CE.static_check(page)
+    assert errors == [] and 4 < mb < 8
+    assert any("not a local file" in e for e in CE.static_check(_site(tmp_path / "a", data, src="https://cdn.plot.ly/plotly.min.js")[1])[0])
+    assert any("missing" in e for e in CE.static_check(_site(tmp_path / "b", data, plotly=False)[1])[0])
+    assert any("weigh" in e for e in CE.static_check(page, max_mb=1.0)[0])
+
+
+def test_dom_check_failure_modes():
+    good = ('<div id="x" class="pneu-explorer" data-drawn="1" data-selftest="ok"><svg class="main-svg">'
+            '<path class="js-line" d="M0,1L2,3L4,5"></path></svg></div>')
+    assert CE.dom_check(good) == []
+    assert any("did not draw" in e for e in CE.dom_check(good.replace(' data-drawn="1"', "")))
+    assert any("slider" in e for e in CE.dom_check(good.replace('"ok"', '"failed"')))
+    assert any("curve" in e for e in CE.dom_check(good.replace('d="M0,1L2,3L4,5"', 'd=""')))
+    assert CE.dom_check("<html></html>") == ["no explorer in the rendered page"]
+
+
+def test_findings_links(tmp_path):
+    html_dir = tmp_path
+    (html_dir / "sim1.html").write_text('<section id="the-paper-s-numbers-beside-ours"></section>')
+    table = '<table class="findings"><tr><td><a href="sim1.html#the-paper-s-numbers-beside-ours">sim1</a></td></tr>{}</table>'
+    (html_dir / "findings.html").write_text(table.format(""))
+    assert CE.check_findings_links(html_dir) == []
+    (html_dir / "findings.html").write_text(table.format('<tr><td><a href="sim1.html#gone">x</a></td></tr>'
+                                                        '<tr><td><a href="sim9.html#a">y</a></td></tr>'))
+    errs = CE.check_findings_links(html_dir)
+    assert len(errs) == 2 and "gone" in errs[0] and "sim9" in errs[1]
+
+
+@pytest.mark.skipif(CE.find_chromium() is None, reason="no Chromium")
+def test_draws_offline_in_chromium(tmp_path, data):
+    html_dir, page = _site(tmp_path, data)
+    assert CE.dom_check(CE.render(CE.find_chromium(), page)) == []
+    html_dir, page = _site(tmp_path / "noplotly", data, plotly=False)
+    errs = CE.dom_check(CE.render(CE.find_chromium(), page))
+    assert any("did not draw" in e for e in errs)
