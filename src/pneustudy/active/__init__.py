@@ -29,6 +29,10 @@ Evaluation
     :func:`closed_loop` (one run, the trace), :func:`evaluate` (a frequency sweep, the
     summary table), :func:`closed_loop_poles` and :func:`linear_transmissibility` (the
     linear closed loop).
+Judging a design
+    :func:`stability_margins` (the linear loop's stability without its fixed,
+    controller-independent pole, gain/phase/modulus margins, :func:`gain_range`) and
+    :func:`score` (one table ranking a controller against the built-ins).
 
 Examples
 --------
@@ -50,6 +54,8 @@ from ._evaluate import (COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_l
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
+from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_response, loop_transfer,
+                      margins_from_response, score, stability_margins)
 from ._ocp import OpenLoopOCP, ocp_periodic
 from ._registry import CONTROLLERS, make_controller
 from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
@@ -65,4 +71,6 @@ __all__ = [
     "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
     "linear_transmissibility", "lqr_gain", "make_controller", "make_plant", "pid", "skyhook",
     "pressure_hold", "valve_capacity", "valve_plant",
+    "SCORE_AGAINST", "SCORE_FREQS", "fixed_modes", "gain_range", "loop_response", "loop_transfer",
+    "margins_from_response", "score", "stability_margins",
 ]

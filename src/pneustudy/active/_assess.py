@@ -294,9 +294,12 @@ def stability_margins(plant: Plant, controller: Any) -> dict[str, Any]:
     f, Lw = loop_response(plant, controller)
     m = margins_from_response(f, Lw)
     stable = bool(np.max(np.abs(poles)) < 1.0) if poles.size else True
-    k_lo, k_hi = gain_range(plant, controller) if stable else (float("nan"), float("nan"))
-    m["gain_range_db"] = (20 * math.log10(k_lo) if k_lo > 0 else -float("inf"),
-                          20 * math.log10(k_hi) if np.isfinite(k_hi) else float("inf"))
+    if stable:
+        k_lo, k_hi = gain_range(plant, controller)
+        m["gain_range_db"] = (20 * math.log10(k_lo) if k_lo > 0 else -float("inf"),
+                              20 * math.log10(k_hi) if np.isfinite(k_hi) else float("inf"))
+    else:
+        m["gain_range_db"] = (float("nan"), float("nan"))
     return {
         "stable": stable,
         "max_pole": float(np.max(np.abs(poles))) if poles.size else 0.0,
@@ -316,7 +319,7 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
     controller : controller or callable, or dict of name to controller
         The design(s) to rank.
     freqs_hz : sequence of float
-        Excitation frequencies (Hz); default :data:`SCORE_FREQS`.
+        Excitation frequencies (Hz); default ``SCORE_FREQS``.
     against : sequence of str or dict
         Built-in names (:func:`~pneustudy.active.make_controller`) or ``{name: controller}``;
         ``passive`` is always included (it is the reference of the score).
@@ -331,7 +334,8 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
         One row per controller, sorted by ``rank``: ``controller``, ``score`` (geometric mean
         of ``T / T_passive`` over ``freqs_hz``; lower is better), ``worst_ratio`` (largest
         ``T / T_passive``), ``T_pct@<f>`` per frequency, ``rms_force_n`` and ``peak_stroke_mm``
-        (largest over the frequencies), ``violations`` (limit violations, summed),
+        (largest over the frequencies), ``violations`` (limit violations, summed) and
+        ``violations_at_hz`` (the frequencies with any, comma-separated),
         ``stable`` and ``gain_margin_db``, ``phase_margin_deg``, ``modulus_margin``
         (:func:`stability_margins`; NaN for a law without ``linear_system()``), ``rank``.
     """
@@ -355,7 +359,8 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
         row = {"controller": n, "score": float(np.exp(np.mean(np.log(ratio)))), "worst_ratio": float(ratio.max())}
         row.update({f"T_pct@{fi:g}": float(t) for fi, t in zip(f, r["T_pct"])})
         row.update({"rms_force_n": float(r["rms_force_n"].max()), "peak_stroke_mm": float(r["peak_stroke_mm"].max()),
-                    "violations": int(r["violations"].sum())})
+                    "violations": int(r["violations"].sum()),
+                    "violations_at_hz": ", ".join(f"{fi:g}" for fi, v in zip(f, r["violations"]) if v > 0)})
         try:
             sm = stability_margins(plant, ctrls[n])
             row.update({"stable": sm["stable"], "gain_margin_db": sm["gain_margin_db"],
@@ -367,5 +372,6 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
     df = pd.DataFrame(rows)
     bad = (df["violations"] > 0) | (df["stable"] == False)  # noqa: E712 (None: unknown, not bad)
     order = df.assign(_bad=bad).sort_values(["_bad", "score"]).index
+    df["rank"] = 0
     df.loc[order, "rank"] = np.arange(1, len(df) + 1)
     return df.sort_values("rank").reset_index(drop=True)
