@@ -219,7 +219,7 @@ def gain_range(plant: Plant, controller: Any, *, k_max: float = 100.0, rtol: flo
     k_low, k_high : float
         Stable for ``k_low < k < k_high``; ``0.0`` / ``inf`` if no instability within the search.
     """
-    from ._evaluate import linear_loop
+    from ._linear_loop import linear_loop
 
     sysc = getattr(controller, "linear_system", None)
     lin = sysc() if callable(sysc) else None
@@ -283,7 +283,7 @@ def stability_margins(plant: Plant, controller: Any) -> dict[str, Any]:
     >>> bool(sm["stable"]), bool(sm["gain_margin_db"] > 0)
     (True, True)
     """
-    from ._evaluate import linear_loop
+    from ._linear_loop import linear_loop
 
     A = linear_loop(plant, controller)[0]
     fixed = fixed_modes(A)
