@@ -48,7 +48,7 @@ from .. import linear, paperdata
 from ..params import ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
-           "section_anchors", "slug", "plot_findings", "summary", "to_html", "VERDICT_COLORS"]
+           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
 
 #: The four verdicts, in the order the page counts them.
 VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
@@ -297,7 +297,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         f"largest |ours - experiment| / experiment over Table 2's 11 rows ({m0})", "%", _val(keys[0]),
         float(t2["err_vs_exp_pct"].abs().max()), "at_most", 0.0,
         "table2.html#the-adopted-model-in-the-nonlinear-simulator", ", ".join(keys),
-        paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2 (the claimed bound must be at least it)",
+        paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2",
         "the error definition is not given; |sim - exp| / exp assumed"))
 
     # ---- simulation 1
@@ -382,8 +382,8 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         f"at 20 Hz the platform velocity rises to {_val('sim3.v_high_20hz'):g} m/s (10 kg, 2 bar)",
         f"peak platform velocity at 20 Hz, 10 kg, 2 bar ({m3})", "m/s", _val("sim3.v_high_20hz"), float(c["ours"]),
         "approx", tol, "sim3.html#the-paper-s-numbers-beside-ours", "sim3.v_high_20hz",
-        v_src, "at_most", "an isolator with T < 100 % at 20 Hz (the paper: effective above 6 Hz) moves slower "
-        "than its source, 2 pi f A = 20 Hz x 5 mm"))
+        v_src, "at_most", "source velocity 2 pi f A at 20 Hz, 5 mm: an isolator (T < 100 % above 6 Hz, "
+        "the paper) moves slower"))
     c = s3.claim("sim3.t_100hz", m3)
     rows.append(_Claim(
         "sim3.t100", _sources("sim3.t_100hz"), f"at 100 Hz the transmission rate drops to about "
@@ -476,41 +476,73 @@ def _fmt(v: float, unit: str) -> str:
 _TEST_WORDS = {"approx": "within {tol:.0f} %", "at_most": "at most", "at_least": "at least", "equal": "equal (+/- {tol:g})"}
 
 
-def to_html(df: pd.DataFrame) -> str:
-    """The findings as an HTML table for the book: claim and place, paper, ours, test, verdict, link.
+def short_where(where: str) -> str:
+    """The paper's places of a claim in short form (``Section 5.1, simulation 1 (Fig 9-10)`` -> ``Sec 5.1 sim 1``).
+
+    Parameters
+    ----------
+    where : str
+        The ``where`` column of :func:`findings`.
+    """
+    out = []
+    for part in where.split("; "):
+        p = re.sub(r"Section (\d)", r"Sec \1", part)
+        p = p.replace(" (Conclusions)", "").replace("findings ", "").replace(", simulation ", " sim ")
+        p = p.replace("conclusions of the simulations ", "concl. ").replace(" paragraph", "")
+        p = re.sub(r" \(Fig [^)]*\)", "", p)
+        p = p.replace(", (", " (")
+        p = re.sub(r", Fig \d+\w?$", "", p)
+        if p not in out:
+            out.append(p)
+    return "; ".join(out)
+
+
+def to_html(df: pd.DataFrame, part: str = "claims") -> str:
+    """The findings as HTML tables for the book.
 
     Parameters
     ----------
     df : pandas.DataFrame
         :func:`findings` output.
+    part : {'claims', 'tests'}
+        ``claims``: number, claim and place, paper, ours, verdict, link (the answer);
+        ``tests``: number, what we compare, the test, what the paper's own numbers give.
 
     Returns
     -------
     str
-        A ``<table class="findings">``; each verdict cell carries the class ``verdict-<word>``.
+        A ``<table class="findings">`` (or ``findings-tests``); each verdict cell carries the
+        class ``verdict-<word>``.
     """
     import html
 
+    if part not in ("claims", "tests"):
+        raise ValueError(f"part: {part!r} is not allowed; allowed: claims, tests")
     rows = []
-    for _, r in df.iterrows():
-        tol = 100 * r["tol"] if r["test"] == "approx" else r["tol"]
-        test = _TEST_WORDS[r["test"]].format(tol=tol)
-        paper = _fmt(r["paper"], r["unit"])
-        if np.isfinite(r["implied"]):
-            paper += f"<br><small>its own numbers: {_fmt(r['implied'], r['unit'])}</small>"
-        v = r["verdict"]
-        page, _, anchor = r["link"].partition("#")
-        rows.append(
-            "<tr>"
-            f"<td><b>{html.escape(r['claim'])}</b><br><small>{html.escape(r['where'])}</small></td>"
-            f"<td>{html.escape(r['quantity'])}</td>"
-            f"<td>{paper}</td><td>{_fmt(r['ours'], r['unit'])}</td><td>{html.escape(test)}</td>"
-            f"<td class=\"verdict-{v.split()[0]}\" style=\"color:{VERDICT_COLORS[v]};font-weight:bold\">{v}</td>"
-            f"<td><a href=\"{html.escape(r['link'])}\">{html.escape(page.replace('.html', ''))}</a></td>"
-            "</tr>")
-    head = ("<tr><th>claim (where in the paper)</th><th>what we compare</th><th>paper</th><th>ours</th>"
-            "<th>test</th><th>verdict</th><th>shown in</th></tr>")
-    return ('<table class="findings" style="font-size:0.82em;width:100%">'
+    for n, (_, r) in enumerate(df.iterrows(), start=1):
+        if part == "claims":
+            v = r["verdict"]
+            page = r["link"].partition("#")[0].replace(".html", "")
+            rows.append(
+                f"<tr><td>{n}</td>"
+                f"<td>{html.escape(r['claim'])} <small>({html.escape(short_where(r['where']))})</small></td>"
+                f"<td>{_fmt(r['paper'], r['unit'])}</td><td>{_fmt(r['ours'], r['unit'])}</td>"
+                f"<td class=\"verdict-{v.split()[0]}\" style=\"color:{VERDICT_COLORS[v]};font-weight:bold\">{v}</td>"
+                f"<td><a href=\"{html.escape(r['link'])}\">{html.escape(page)}</a></td></tr>")
+        else:
+            tol = 100 * r["tol"] if r["test"] == "approx" else r["tol"]
+            test = _TEST_WORDS[r["test"]].format(tol=tol)
+            imp = (f"{_fmt(r['implied'], r['unit'])}: {html.escape(r['implied_from'])}"
+                   if np.isfinite(r["implied"]) else "")
+            rows.append(f"<tr><td>{n}</td><td>{html.escape(r['quantity'])}</td><td>{html.escape(test)}</td>"
+                        f"<td>{imp}</td></tr>")
+    if part == "claims":
+        head = "<tr><th>#</th><th>claim (where)</th><th>paper</th><th>ours</th><th>verdict</th><th>shown in</th></tr>"
+        cls = "findings"
+    else:
+        head = "<tr><th>#</th><th>what we compare</th><th>test</th><th>the paper's own other numbers</th></tr>"
+        cls = "findings-tests"
+    return (f'<table class="{cls}" style="font-size:0.8em;width:100%">'
             f"<thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>")
 
 
