@@ -44,7 +44,7 @@ def resolve_format(fmt: str | None, out: str | os.PathLike | None) -> str:
     Returns
     -------
     str
-        One of :data:`FORMATS`.
+        One of ``FORMATS`` (table, csv, json).
     """
     if fmt is not None:
         if fmt not in FORMATS:
