@@ -1,0 +1,220 @@
+"""How a transmissibility is measured: the steady-state reading or the paper's 1 s record.
+
+Eq 28 defines ``T = sqrt(E[v^2] / E[v_b^2])`` but not over which record. Two protocols:
+
+``steady`` (default everywhere)
+    The transient is discarded: the linear model's exact frequency response
+    (:func:`pneustudy.linear.transmissibility`), or the simulator's RMS over a settled
+    window (:func:`pneustudy.simulate.simulate`).
+``paper``
+    As Section 5.1 states it: the rig starts **from rest** at static equilibrium (``z = 0``,
+    platform velocity 0, no rubber history) while the bogie starts ``Xi = A sin(2 pi f t)``
+    (so its velocity jumps to ``A w`` at ``t = 0``), the run lasts **1 s**
+    (``paperdata.quoted('sim2.duration')``), rounded to whole periods (at least one), and
+    Eq 28 is taken **over the whole record**, transient included; the source is **as the
+    paper states it**: a displacement amplitude of 5 mm (``paperdata.quoted('sim1.amplitude')``)
+    at every frequency.
+
+For a linear model the amplitude cancels and the paper protocol is computed exactly
+(:func:`transient_ratio`): the record is a causal convolution of the truncated input with
+the exact transfer function, evaluated by FFT on the damped contour ``s = sigma + j w``
+(the input is zero-padded by :data:`SETTLE_S` seconds and weighted by ``exp(-sigma t)`` so
+that the circular wrap-around is below 1e-5 of the signal; the weight is undone on the
+record). The fractional power ``s^a`` is evaluated exactly (principal branch), no rational
+approximation. Measured against the nonlinear simulator run with the same protocol on the
+frictionless baseline and adopted sets at 3-100 Hz: within 0.3 %.
+
+Examples
+--------
+>>> from pneustudy import params, protocol
+>>> p = params.load("baseline").operating_point(mass_kg=10, pressure_bar=1.2)
+>>> [round(100 * float(t), 1) for t in protocol.transmissibility(p, [3.0, 10.0], protocol="paper")]
+[135.7, 39.4]
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Callable, Literal
+
+import numpy as np
+import scipy.fft as sfft
+
+from . import spring
+from ._validate import check_array, check_positive
+from .params import ParameterSet
+
+__all__ = ["PROTOCOLS", "SETTLE_S", "check_protocol", "paper_duration", "paper_amplitude",
+           "paper_source", "simulate_options", "rig_transfer", "transient_ratio", "transmissibility"]
+
+#: The two readings of Eq 28.
+PROTOCOLS = ("steady", "paper")
+#: Zero padding after the record (s) of the FFT convolution in :func:`transient_ratio`.
+SETTLE_S = 8.0
+#: Largest time step (s) and fewest samples per period of :func:`transient_ratio`.
+DT_MAX = 1e-3
+MIN_SAMPLES = 40
+
+
+def check_protocol(protocol: str) -> str:
+    """Return ``protocol`` if it is one of :data:`PROTOCOLS`, else raise ``ValueError``.
+
+    Parameters
+    ----------
+    protocol : str
+        ``'steady'`` or ``'paper'``.
+    """
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol: {protocol!r} is not allowed; allowed: {', '.join(PROTOCOLS)}")
+    return protocol
+
+
+@functools.lru_cache(maxsize=1)
+def paper_duration() -> float:
+    """The paper's simulated time (s), Section 5.1 ("the simulation time is 1 s")."""
+    from . import paperdata
+
+    return float(paperdata.quoted("sim2.duration"))
+
+
+@functools.lru_cache(maxsize=1)
+def paper_amplitude() -> float:
+    """The paper's stated source amplitude (m), Section 5.1 ("5 mm")."""
+    from . import paperdata
+
+    return float(paperdata.quoted("sim1.amplitude"))
+
+
+def paper_source(p: ParameterSet) -> ParameterSet:
+    """``p`` driven as the paper states it: 5 mm displacement amplitude at every frequency.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    """
+    return p.with_values({"excitation.amplitude": paper_amplitude(), "excitation.peak_velocity": 0.0},
+                         source="paper", note="Section 5.1: 5 mm amplitude (paper protocol)")
+
+
+def simulate_options(protocol: str) -> dict:
+    """Keyword options of :func:`pneustudy.simulate.simulate` that realise ``protocol``.
+
+    ``steady``: none (automatic settled window). ``paper``: ``duration`` 1 s, ``discard`` 0
+    (Eq 28 over the whole record), no automatic extension, ``start='balanced'`` (from rest at
+    static equilibrium).
+
+    Parameters
+    ----------
+    protocol : {'steady', 'paper'}
+    """
+    if check_protocol(protocol) == "steady":
+        return {}
+    return {"duration": paper_duration(), "discard": 0.0, "auto_extend": 0, "start": "balanced"}
+
+
+def rig_transfer(p: ParameterSet, s: np.ndarray) -> np.ndarray:
+    """Transfer function ``T(s)`` of the linearised rig at complex ``s`` (rad/s).
+
+    The same model as :func:`pneustudy.linear.transmissibility_complex` (which is ``T(j w)``,
+    a test checks it to 1e-12): ``K(s) = k + n b s^a``, one mass ``T = K / (K + m s^2)``, or
+    with a compliant mount ``T = K (Z_c + m s^2) / ((K + M_p s^2)(Z_c + m s^2) + m s^2 Z_c)``,
+    ``Z_c = k_c + c_c s``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point and model.
+    s : array of complex
+        Laplace variable (rad/s), ``Re s >= 0``.
+    """
+    s = np.asarray(s, dtype=complex)
+    k = spring.static_stiffness(p)
+    K = k + p.rubber.b * p.rig.n_springs * s**p.rubber.alpha
+    rig = p.rig
+    if not rig.has_mount:
+        return K / (K + rig.moving_mass * s**2)
+    Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
+    Zc = kc + cc * s
+    D = Zc + m * s**2
+    return K * D / ((K + Mp * s**2) * D + m * s**2 * Zc)
+
+
+@functools.lru_cache(maxsize=512)
+def _grid(f: float, duration: float):
+    nper = max(MIN_SAMPLES, math.ceil(1.0 / (f * DT_MAX) - 1e-9))
+    dt = 1.0 / (f * nper)
+    n1 = max(1, int(round(duration * f))) * nper
+    N = sfft.next_fast_len(int(math.ceil(n1 + SETTLE_S / dt)), real=True)
+    sigma = 11.5 / ((N - n1) * dt)              # exp(-sigma * padding) = 1e-5
+    t = np.arange(N) * dt
+    u = np.zeros(N)
+    u[:n1] = np.cos(2.0 * math.pi * f * t[:n1])
+    U = sfft.rfft(u * np.exp(-sigma * t))
+    s = sigma + 2j * math.pi * sfft.rfftfreq(N, dt)
+    back = np.exp(sigma * t[:n1])
+    ms_u = float(np.mean(u[:n1] ** 2))
+    for a in (U, s, back):
+        a.setflags(write=False)
+    return N, n1, U, s, back, ms_u
+
+
+def transient_ratio(H: Callable[[np.ndarray], np.ndarray], freq_hz: float, duration: float | None = None
+                    ) -> float:
+    """Eq 28 over a record from rest: RMS of the response over RMS of the input.
+
+    The input (bogie velocity) is ``cos(2 pi f t)`` from ``t = 0`` (bogie displacement
+    ``A sin``), the system at rest; the record lasts ``duration`` rounded to whole periods.
+
+    Parameters
+    ----------
+    H : callable
+        ``H(s)``: complex transfer function of the linear system (velocity over velocity) at
+        an array of complex ``s``; causal and stable.
+    freq_hz : float
+        Excitation frequency (Hz), > 0.
+    duration : float, optional
+        Record length (s); default the paper's 1 s.
+
+    Returns
+    -------
+    float
+        ``T`` as a ratio (not %).
+    """
+    f = check_positive("freq_hz", freq_hz, unit="Hz")
+    d = paper_duration() if duration is None else check_positive("duration", duration, unit="s")
+    N, n1, U, s, back, ms_u = _grid(float(f), float(d))
+    y = sfft.irfft(H(s) * U, N)[:n1] * back
+    return math.sqrt(float(np.mean(y**2)) / ms_u)
+
+
+def transmissibility(p: ParameterSet, freq_hz, protocol: Literal["steady", "paper"] = "steady",
+                     duration: float | None = None) -> np.ndarray:
+    """``|T|`` of the linearised rig (a ratio) under either protocol.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point and model.
+    freq_hz : array_like
+        Frequencies (Hz), > 0 for ``paper``.
+    protocol : {'steady', 'paper'}
+        ``steady``: :func:`pneustudy.linear.transmissibility`. ``paper``: from rest, 1 s,
+        Eq 28 over the whole record (:func:`transient_ratio` of :func:`rig_transfer`).
+    duration : float, optional
+        Record length (s) of the paper protocol; default 1 s.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    check_protocol(protocol)
+    f = check_array("freq_hz", freq_hz)
+    if protocol == "steady":
+        from . import linear
+
+        return linear.transmissibility(p, f)
+    if np.any(f <= 0):
+        raise ValueError(f"freq_hz: {f[f <= 0][0]:g} is out of range; allowed (0, inf) Hz with protocol 'paper'")
+    H = functools.partial(rig_transfer, p)
+    return np.array([transient_ratio(H, float(fi), duration) for fi in f])

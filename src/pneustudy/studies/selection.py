@@ -1,0 +1,706 @@
+"""Choosing a model of Table 2 by what it predicts: out-of-sample errors, gates, the rule.
+
+Every candidate (:data:`pneustudy.studies.table2.CANDIDATES` and the new ones of
+:func:`new_candidates`) is fitted to the 11 experimental rows (log-ratio least squares,
+:mod:`pneustudy.calibrate`) and then judged by
+
+* **in-sample fit**: RSS, AICc, BIC, rows within 20 %;
+* **leave-one-out** (LOO): each row in turn is removed, the candidate refitted on the other
+  10 rows and the removed row predicted; ``loo_within20`` counts predictions within 20 %,
+  ``loo_max_err_pct`` is the worst ``|prediction / measured - 1|``;
+* **leave-one-frequency-out** (LOFO): the same with the rows of one frequency (3, 7, 10, 40,
+  100 Hz) removed together;
+* a **bootstrap** over rows (at least :data:`BOOT_DRAWS` draws) for the parameters'
+  percentile intervals;
+* **plausibility gates** (:func:`gates`), each code:
+
+  ``loss_factor``
+      the rubber's loss factor ``Im K_r / Re K_r`` (Eq 15, or the Zener element's) is at
+      most :data:`LOSS_FACTOR_MAX` = 1 at every frequency of 1-100 Hz (elastomers: about
+      0.05-1), with ``K_r`` the connector's own stiffness (Eq 17 elastic part + damping);
+  ``ranges``
+      every fitted value inside its stated physical range (:data:`RANGES`, which extends
+      :data:`pneustudy.studies.table2.PLAUSIBLE`);
+  ``hypotheses``
+      every free parameter that the paper does not describe (anything outside
+      :data:`PAPER_UNKNOWNS`) is declared as a hypothesis with a falsifiable prediction
+      (:data:`HYPOTHESES`);
+  ``identifiable``
+      each free parameter has a Jacobian standard error below its value, or, failing that, a
+      bounded profile likelihood: refitted with the parameter fixed on a grid over its
+      fitting range, ``n/2 ln(RSS/n)`` rises by at least 1.92 (the 95 % chi-square(1)
+      half-width) on both sides of the optimum within that range;
+  ``runnable``
+      the model is the toolbox's rig (:mod:`pneustudy.linear`, :mod:`pneustudy.simulate`,
+      :mod:`pneustudy.active` run it from the parameter set alone), so that the chapters
+      and controllers can use the adopted set.
+
+**The adoption rule** (:func:`adoption_rule`, written before any of the fits were run): among
+the candidates that pass every gate, adopt the one with the smallest ``loo_max_err_pct``;
+ties by fewer parameters, then lower AICc. If none passes, nothing is adopted.
+
+The full computation takes minutes (it refits every candidate 11 + 5 + 200 times); its
+result is stored in :data:`STORE` (CSV, with the command that regenerates it and the git
+commit in :data:`STORE_META`). :func:`candidates_table` reads it, or recomputes with
+``recompute=True``; a test refits one candidate and compares it with the stored row.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .. import calibrate, protocol, spring, units
+from ..calibrate import Extra, ModelSpec
+from ..params import DATA_DIR, ParameterSet
+from . import table2 as _t2
+from .table2 import BASE_BOUNDS, BASE_FREE, Candidate
+
+__all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
+           "STORE", "STORE_META", "CLI_COLUMNS", "new_candidates", "all_candidates", "loss_factor_max",
+           "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
+           "candidates_table", "recompute_command"]
+
+#: Largest admissible rubber loss factor over 1-100 Hz.
+LOSS_FACTOR_MAX = 1.0
+#: Frequencies (Hz) over which the loss factor gate is checked.
+LOSS_BAND_HZ = np.geomspace(1.0, 100.0, 61)
+#: Bootstrap draws per candidate.
+BOOT_DRAWS = 200
+#: Function evaluations allowed to each LOO/LOFO/bootstrap refit (from the full-data optimum).
+REFIT_NFEV = 60
+#: Rise of the profile negative log-likelihood that bounds a 95 % interval (chi-square(1)/2).
+PROFILE_RISE = 1.92
+
+#: Parameters the paper leaves unstated for elements it describes (not hypotheses).
+PAPER_UNKNOWNS = ("rubber.alpha", "rubber.b", "rubber.thickness", "rubber.E", "rubber.h0", "rig.friction",
+                  "gas.polytropic_index", "geometry.lm", "rig.platform_mass", "friction_rel")
+
+#: Stated physical ranges (SI) of fitted values: table2.PLAUSIBLE plus the new parameters.
+RANGES: dict[str, tuple[float, float, str]] = {
+    **_t2.PLAUSIBLE,
+    "zener_k1": (0.0, 1e6, "relaxing arm of a small rubber cone, below 1 MN/m"),
+    "zener_tau": (1e-5, 1.0, "relaxation time of an elastomer, 10 us to 1 s"),
+    "liftoff_kappa": (0.5, 2.0, "fundamental of the contact force of a bouncing payload: between "
+                      "m0 g / 2 (rests part of the cycle) and 2 m0 g (one impulse per cycle)"),
+    "drive_fn": (20.0, 2000.0, "a bolted exciter-bogie drive path resonates above 20 Hz"),
+    "drive_zeta": (0.01, 0.5, "structural damping of a bolted drive path, 1-50 %"),
+}
+
+#: Declared hypotheses: parameter -> (element, falsifiable prediction on the rig).
+HYPOTHESES: dict[str, tuple[str, str]] = {
+    "mass_coupling": ("only a fraction of the payload moves with the platform",
+                      "T at 40-100 Hz independent of added payload plates at fixed pressure"),
+    "rig.mount_stiffness": ("the payload sits on a compliant mount on the platform",
+                            "a notch and a hump in T between 10 and 60 Hz, at payload-dependent frequencies; "
+                            "an accelerometer on the payload reads less than one on the platform above the notch"),
+    "rig.mount_damping_ratio": ("the payload mount is damped", "depth of the notch of the mount"),
+    "rig.support_stiffness": ("a parallel spring path bogie-platform", "static deflection under added payload "
+                              "smaller than the gas stiffness alone predicts"),
+    "c_par": ("a parallel viscous path bogie-platform", "T above resonance falling as 1/f, not 1/f^2"),
+    "floor_t40": ("a measurement floor of the platform accelerometer", "T with the spring removed "
+                  "(platform blocked) does not fall below the floor"),
+    "floor_beta": ("the floor's frequency law", "the same test at 40 and 100 Hz"),
+    "zener_k1": ("the rubber relaxes as a standard linear solid (Zener)", "a loss-factor peak of the connector "
+                 "alone at 1/(2 pi tau)"),
+    "zener_tau": ("the rubber's relaxation time", "the frequency of that peak"),
+    "liftoff_kappa": ("loose payload plates lift off the platform above 1 g", "T depends on the payload "
+                      "at 40-100 Hz when the plates are clamped, or when the source amplitude is lowered "
+                      "until the platform stays below 1 g"),
+    "drive_fn": ("the source accelerometer sits on the exciter, behind a compliant drive path",
+                 "a second accelerometer on the bogie reads a different velocity than the source sensor "
+                 "near and above the drive-path resonance"),
+    "drive_zeta": ("the drive path is damped", "the width of that difference"),
+}
+
+#: Candidates whose model is the toolbox's rig, run from a parameter set alone.
+RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s")
+
+#: Stored result of :func:`compute_table` and its provenance.
+STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
+STORE_META = DATA_DIR / "candidates" / "table2_candidates.json"
+
+#: Columns of ``pneustudy table2 --candidates`` (fixed).
+CLI_COLUMNS = ["candidate", "n_params", "rss", "aicc", "bic", "in_sample_within20", "loo_within20",
+               "loo_max_err_pct", "gates_ok", "adopted"]
+
+
+# --------------------------------------------------------------------------------------------
+# new candidate models
+# --------------------------------------------------------------------------------------------
+
+def _groups(pset: ParameterSet, rows: pd.DataFrame):
+    return _t2._op_groups(pset, rows)
+
+
+def _paper_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """The linear rig (with its mount if any) under the paper protocol (1 s from rest)."""
+    T = np.empty(len(rows))
+    for p, idx, w in _groups(pset, rows):
+        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper")
+    return T
+
+
+def _zener_K(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndarray:
+    """Spring path with a Zener rubber: ``n (k_g + k_x + k1 tau s / (1 + tau s)) + k_s``."""
+    k = spring.static_stiffness(p)
+    k1, tau = ex["zener_k1"], ex["zener_tau"]
+    return k + p.rig.n_springs * k1 * tau * s / (1.0 + tau * s)
+
+
+def _zener_H(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndarray:
+    K = _zener_K(p, ex, s)
+    rig = p.rig
+    if not rig.has_mount:
+        return K / (K + rig.moving_mass * s**2)
+    Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
+    Zc = kc + cc * s
+    D = Zc + m * s**2
+    return K * D / ((K + Mp * s**2) * D + m * s**2 * Zc)
+
+
+def _zener(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    T = np.empty(len(rows))
+    for p, idx, w in _groups(pset, rows):
+        T[idx] = np.abs(_zener_H(p, ex, 1j * w))
+    return T
+
+
+def _zener_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    T = np.empty(len(rows))
+    for p, idx, w in _groups(pset, rows):
+        H = lambda s, p=p: _zener_H(p, ex, s)  # noqa: E731
+        T[idx] = [protocol.transient_ratio(H, wi / (2 * math.pi)) for wi in w]
+    return T
+
+
+def _source_amplitude(freq_hz: np.ndarray) -> np.ndarray:
+    """Bogie amplitude (m) of each row: measured source peak velocity / w at 40/100 Hz, else 5 mm."""
+    vmax = _t2._measured_vmax()
+    f = np.asarray(freq_hz, float)
+    out = np.full(f.shape, _t2.AMPLITUDE_PRINTED)
+    for i, fi in enumerate(f):
+        if float(fi) in vmax:
+            out[i] = vmax[float(fi)] / (2 * math.pi * fi)
+    return out
+
+
+def _liftoff(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """Loose payload on the platform: unilateral contact, by its describing function.
+
+    While the platform's acceleration amplitude ``A_p`` is below ``g`` the payload moves with
+    it (moving mass ``M_p + m0``). Above ``g`` it separates every cycle and the fundamental of
+    the contact force it exerts is at most ``kappa m0 g`` instead of ``m0 A_p``: the payload
+    acts as a mass ``m0 min(1, kappa g / A_p)``. ``A_p = w^2 T Y`` (``Y`` the row's source
+    amplitude, :func:`_source_amplitude`), solved by damped fixed-point iteration.
+    """
+    from .. import linear
+
+    kappa = ex["liftoff_kappa"]
+    f = rows["freq_hz"].to_numpy(float)
+    Y = _source_amplitude(f)
+    T = np.empty(len(rows))
+    for p, idx, w in _groups(pset, rows):
+        K = linear.k_eff(p, w)
+        Mp, m0 = p.rig.platform_mass, p.rig.payload
+        c = np.ones_like(w)
+        for _ in range(200):
+            Tm = np.abs(K / (K - (Mp + c * m0) * w**2))
+            Ap = w**2 * Tm * Y[idx]
+            cn = np.minimum(1.0, kappa * units.G / np.maximum(Ap, 1e-12))
+            if np.allclose(cn, c, rtol=1e-10, atol=1e-12):
+                break
+            c = 0.5 * (c + cn)
+        T[idx] = np.abs(K / (K - (Mp + c * m0) * w**2))
+    return T
+
+
+def _drive_path(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """Measured T = (platform / bogie) x (bogie / source sensor): a drive-path resonance
+    ``H_d = (1 + 2 j zeta r) / (1 - r^2 + 2 j zeta r)``, ``r = f / f_d``, between the
+    exciter's sensor and the bogie."""
+    T = _t2._predict_paper(pset, ex, rows)
+    r = rows["freq_hz"].to_numpy(float) / ex["drive_fn"]
+    z = ex["drive_zeta"]
+    Hd = (1 + 2j * z * r) / (1 - r**2 + 2j * z * r)
+    return T * np.abs(Hd)
+
+
+def new_candidates() -> dict[str, Candidate]:
+    """The candidates added to :data:`pneustudy.studies.table2.CANDIDATES` (see the module doc).
+
+    Returns
+    -------
+    dict of str to Candidate
+    """
+    B = dict(BASE_BOUNDS)
+    tm = _t2.CANDIDATES["two_mass_phys"]
+    zener_ex = {"zener_k1": Extra(1e4, 1.0, 1e7, "N/m", True, "relaxing arm stiffness of the Zener rubber"),
+                "zener_tau": Extra(1e-3, 1e-6, 10.0, "s", True, "relaxation time of the Zener rubber")}
+    zfree = ("rubber.thickness", "zener_k1", "zener_tau")
+    return {
+        "paper_1s": Candidate(
+            "paper_1s", "(h) paper's model, paper protocol (1 s from rest, Eq 28 over the record)",
+            ModelSpec("paper_1s", _paper_1s, {}, "linear rig, 1 s from rest"), BASE_FREE, B),
+        "two_mass_phys_1s": Candidate(
+            "two_mass_phys_1s", "(h') payload on a compliant mount, plausible bounds, paper protocol",
+            ModelSpec("two_mass_phys_1s", _paper_1s, {}, "two-mass rig, 1 s from rest"), tm.free, tm.bounds,
+            tm.start),
+        "zener": Candidate(
+            "zener", "(i) standard linear solid (Zener) rubber",
+            ModelSpec("zener", _zener, zener_ex, "k_g + k_x + k1 tau s/(1 + tau s), one mass"), zfree, B,
+            {"rubber.b": 0.0}),
+        "zener_1s": Candidate(
+            "zener_1s", "(i') Zener rubber, paper protocol",
+            ModelSpec("zener_1s", _zener_1s, zener_ex, "Zener rubber, 1 s from rest"), zfree, B, {"rubber.b": 0.0}),
+        "zener_mount": Candidate(
+            "zener_mount", "(i'') Zener rubber, payload on a compliant mount",
+            ModelSpec("zener_mount", _zener, zener_ex, "Zener rubber, two-mass rig"),
+            zfree + ("rig.platform_mass", "rig.mount_stiffness", "rig.mount_damping_ratio"),
+            {**B, "rig.platform_mass": (0.0, 20.0), "rig.mount_stiffness": (1e5, 1e8),
+             "rig.mount_damping_ratio": (0.02, 0.5)},
+            {"rubber.b": 0.0, "rig.mount_stiffness": 1e6, "rig.mount_damping_ratio": 0.05}),
+        "liftoff": Candidate(
+            "liftoff", "(j) payload plates lift off above 1 g (unilateral contact)",
+            ModelSpec("liftoff", _liftoff, {
+                "liftoff_kappa": Extra(1.0, 0.05, 2.0, "-", False, "contact-force fundamental / (m0 g)")},
+                "describing function of a loose payload; 40/100 Hz at the measured source velocity, 3-10 Hz at 5 mm"),
+            BASE_FREE + ("rig.platform_mass", "liftoff_kappa"), {**B, "rig.platform_mass": (0.0, 20.0)},
+            {"rig.platform_mass": 2.0}),
+        "drive_path": Candidate(
+            "drive_path", "(k) drive-path resonance, source sensor off the bogie",
+            ModelSpec("drive_path", _drive_path, {
+                "drive_fn": Extra(100.0, 5.0, 5000.0, "Hz", True, "drive-path resonance"),
+                "drive_zeta": Extra(0.1, 0.005, 1.0, "-", True, "drive-path damping ratio")},
+                "T x |H_d(f)|"),
+            BASE_FREE + ("drive_fn", "drive_zeta"), B),
+    }
+
+
+def all_candidates() -> dict[str, Candidate]:
+    """Every candidate of the comparison: the linear ones of table2 and :func:`new_candidates`.
+
+    The nonlinear ``h0_slack`` (minutes per fit) is left out of the selection.
+
+    Returns
+    -------
+    dict of str to Candidate
+    """
+    out = {k: c for k, c in _t2.CANDIDATES.items() if not c.slow}
+    out.update(new_candidates())
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# gates
+# --------------------------------------------------------------------------------------------
+
+def loss_factor_max(result: calibrate.FitResult, freq_hz: Sequence[float] | None = None) -> float:
+    """Largest loss factor ``Im K_r / Re K_r`` of the connector over ``freq_hz`` (default 1-100 Hz).
+
+    ``K_r`` is the rubber's own stiffness: ``k_x + b (j w)^a`` (Eq 12, 15; ``k_x`` of Eq 17 at
+    the equilibrium height, 0 if slack), or ``k_x + k1 j w tau / (1 + j w tau)`` for a Zener
+    rubber. A non-positive storage part counts as an infinite loss factor.
+
+    Parameters
+    ----------
+    result : pneustudy.calibrate.FitResult
+    freq_hz : sequence of float, optional
+
+    Returns
+    -------
+    float
+    """
+    p = result.pset
+    f = LOSS_BAND_HZ if freq_hz is None else np.asarray(freq_hz, float)
+    w = 2 * math.pi * f
+    kx = spring.rubber_stiffness(p.geometry, p.rubber) if p.geometry.L2 > p.rubber.h0 else 0.0
+    if "zener_k1" in result.extras and p.rubber.b == 0.0:
+        tau = result.extras["zener_tau"]
+        K = kx + result.extras["zener_k1"] * 1j * w * tau / (1 + 1j * w * tau)
+    else:
+        K = kx + p.rubber.b * (1j * w) ** p.rubber.alpha
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(K.real > 0, K.imag / K.real, np.inf)
+    return float(np.max(eta))
+
+
+def _nll(n: int, rss: float) -> float:
+    return 0.5 * n * math.log(max(rss, 1e-300) / n)
+
+
+def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: int = 7,
+            max_nfev: int = REFIT_NFEV) -> pd.DataFrame:
+    """Profile likelihood of one free parameter: refit the others with it fixed on a grid.
+
+    Parameters
+    ----------
+    cand : Candidate
+    result : pneustudy.calibrate.FitResult
+        The full-data fit of ``cand``.
+    key : str
+        One of ``result.free``.
+    points : int
+        Grid points on each side of the optimum (in the fitting coordinates, to the bounds).
+    max_nfev : int
+        Evaluations per refit.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``value``, ``nll`` (``n/2 ln(RSS/n)``), ``rise`` (above the optimum's).
+    """
+    frees = calibrate._parse_free(cand.model, list(cand.free), cand.bounds)
+    fr = next(f for f in frees if f.key == key)
+    others = [f.key for f in frees if f.key != key]
+    u_opt = fr.to_u(result.values[key])
+    lo, hi = fr.to_u(fr.lo), fr.to_u(fr.hi)
+    grid = np.concatenate([np.linspace(lo, u_opt, points + 1)[:-1], np.linspace(u_opt, hi, points + 1)[1:]])
+    rows = result.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
+    nll0 = _nll(result.n, result.rss)
+    out = []
+    for u in grid:
+        v = fr.to_x(u)
+        base, ex = _fixed(result, key, v)
+        if others:
+            r = calibrate.fit(rows, others, {k: b for k, b in cand.bounds.items() if k in others}, cand.model,
+                              starts=1, base=base, extras=ex, max_nfev=max_nfev)
+            rss = r.rss
+        else:
+            T = calibrate.predict_pct(base, rows, cand.model, ex) / rows["target_pct"].to_numpy(float)
+            rss = float(np.sum(np.log(T) ** 2))
+        out.append({"value": v, "nll": _nll(result.n, rss), "rise": _nll(result.n, rss) - nll0})
+    return pd.DataFrame(out)
+
+
+def _fixed(result: calibrate.FitResult, key: str, value: float) -> tuple[ParameterSet, dict]:
+    ex = dict(result.extras)
+    base = result.pset
+    if key in ex:
+        ex[key] = value
+    else:
+        base = base.with_values({key: value}, source="calibrated", note="profile")
+    return base, ex
+
+
+def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profile: bool = True
+          ) -> dict[str, Any]:
+    """The plausibility gates of the module doc for one fitted candidate.
+
+    Parameters
+    ----------
+    key : str
+        Candidate key.
+    cand : Candidate
+    result : pneustudy.calibrate.FitResult
+        Its full-data fit.
+    with_profile : bool
+        Compute the profile likelihood of parameters whose standard error exceeds their value.
+
+    Returns
+    -------
+    dict
+        ``loss_factor`` (the maximum), ``gate_loss``, ``gate_ranges``, ``gate_hypotheses``,
+        ``gate_identifiable``, ``gate_runnable`` (bools), ``gates_ok`` and ``why`` (one line per
+        failure), ``hypotheses`` (the declared elements).
+    """
+    why = []
+    eta = loss_factor_max(result)
+    g_loss = eta <= LOSS_FACTOR_MAX
+    if not g_loss:
+        why.append(f"rubber loss factor up to {eta:.3g} > {LOSS_FACTOR_MAX:g} over 1-100 Hz")
+    g_rng = True
+    for k, v in result.values.items():
+        if k in RANGES:
+            lo, hi, reason = RANGES[k]
+            if not lo <= v <= hi:
+                g_rng = False
+                why.append(f"{k} = {v:.4g} outside [{lo:g}, {hi:g}] ({reason})")
+    hyp = [k for k in cand.free if k not in PAPER_UNKNOWNS]
+    undeclared = [k for k in hyp if k not in HYPOTHESES]
+    g_hyp = not undeclared
+    if undeclared:
+        why.append("undeclared hypothesis: " + ", ".join(undeclared))
+    g_id = True
+    for k in result.free:
+        v, se = result.values[k], result.stderr[k]
+        if math.isfinite(se) and se < abs(v):
+            continue
+        if with_profile:
+            prof = profile(cand, result, k)
+            v0 = result.values[k]
+            left = prof[prof["value"] < v0]["rise"]
+            right = prof[prof["value"] > v0]["rise"]
+            if len(left) and len(right) and left.max() >= PROFILE_RISE and right.max() >= PROFILE_RISE:
+                continue
+        g_id = False
+        why.append(f"{k}: standard error {se:.3g} >= value {v:.3g} and the profile likelihood is not "
+                   "bounded within the fitting range")
+    g_run = key in RUNNABLE
+    if not g_run:
+        why.append("not the toolbox's rig (linear/simulate/active cannot run it from a parameter set)")
+    ok = bool(g_loss and g_rng and g_hyp and g_id and g_run)
+    return {"loss_factor": eta, "gate_loss": bool(g_loss), "gate_ranges": bool(g_rng),
+            "gate_hypotheses": bool(g_hyp), "gate_identifiable": bool(g_id), "gate_runnable": bool(g_run),
+            "gates_ok": ok, "why": "; ".join(why), "hypotheses": ", ".join(hyp)}
+
+
+# --------------------------------------------------------------------------------------------
+# out-of-sample errors
+# --------------------------------------------------------------------------------------------
+
+def _refit_predict(cand: Candidate, result: calibrate.FitResult, keep: np.ndarray, *, starts: int = 2,
+                   seed: int = 0, max_nfev: int = REFIT_NFEV) -> np.ndarray:
+    """Refit on rows ``keep`` (from the full optimum, plus seeded starts) and predict all rows (%)."""
+    rows = result.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
+    sub = rows[keep].reset_index(drop=True)
+    r = calibrate.fit(sub, list(cand.free), cand.bounds, cand.model, starts=starts, seed=seed, base=result.pset,
+                      extras=result.extras, max_nfev=max_nfev)
+    return calibrate.predict_pct(r.pset, rows, cand.model, r.extras)
+
+
+def loo(cand: Candidate, result: calibrate.FitResult, **kw) -> np.ndarray:
+    """Leave-one-out prediction errors (%), one per row: refit without the row, predict it.
+
+    Parameters
+    ----------
+    cand : Candidate
+    result : pneustudy.calibrate.FitResult
+        The full-data fit (start of every refit).
+    **kw
+        ``starts``, ``seed``, ``max_nfev`` of the refits.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``100 (predicted / measured - 1)`` per row.
+    """
+    n = result.n
+    y = result.rows["target_pct"].to_numpy(float)
+    err = np.empty(n)
+    for i in range(n):
+        keep = np.ones(n, bool)
+        keep[i] = False
+        err[i] = 100 * (_refit_predict(cand, result, keep, **kw)[i] / y[i] - 1)
+    return err
+
+
+def lofo(cand: Candidate, result: calibrate.FitResult, **kw) -> np.ndarray:
+    """Leave-one-frequency-out prediction errors (%): refit without all rows of a frequency.
+
+    Parameters
+    ----------
+    cand : Candidate
+    result : pneustudy.calibrate.FitResult
+    **kw
+        As :func:`loo`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Per row.
+    """
+    f = result.rows["freq_hz"].to_numpy(float)
+    y = result.rows["target_pct"].to_numpy(float)
+    err = np.empty(len(f))
+    for fi in np.unique(f):
+        out = f == fi
+        pred = _refit_predict(cand, result, ~out, **kw)
+        err[out] = 100 * (pred[out] / y[out] - 1)
+    return err
+
+
+# --------------------------------------------------------------------------------------------
+# the rule and the table
+# --------------------------------------------------------------------------------------------
+
+def adoption_rule(table: pd.DataFrame) -> str | None:
+    """The candidate to adopt: smallest ``loo_max_err_pct`` among those with ``gates_ok``.
+
+    Ties are broken by fewer parameters (``n_params``), then lower ``aicc``. ``None`` when no
+    candidate passes every gate.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``candidate``, ``gates_ok``, ``loo_max_err_pct``, ``n_params``, ``aicc``.
+
+    Returns
+    -------
+    str or None
+    """
+    ok = table[table["gates_ok"].astype(bool)]
+    if ok.empty:
+        return None
+    return str(ok.sort_values(["loo_max_err_pct", "n_params", "aicc"], kind="stable").iloc[0]["candidate"])
+
+
+@dataclass
+class Evaluation:
+    """Everything computed for one candidate (:func:`evaluate`)."""
+
+    key: str
+    result: calibrate.FitResult
+    loo_err: np.ndarray
+    lofo_err: np.ndarray
+    gates: dict[str, Any]
+
+    def row(self) -> dict[str, Any]:
+        """One row of the candidates table (all columns, CLI ones first)."""
+        r, g = self.result, self.gates
+        out = {"candidate": self.key, "n_params": r.k, "rss": r.rss, "aicc": r.aicc, "bic": r.bic,
+               "in_sample_within20": r.count_within(20),
+               "loo_within20": int(np.sum(np.abs(self.loo_err) <= 20 + 1e-9)),
+               "loo_max_err_pct": float(np.max(np.abs(self.loo_err))),
+               "gates_ok": g["gates_ok"], "adopted": False,
+               "aic": r.aic, "in_sample_max_err_pct": r.max_abs_err_pct,
+               "lofo_within20": int(np.sum(np.abs(self.lofo_err) <= 20 + 1e-9)),
+               "lofo_max_err_pct": float(np.max(np.abs(self.lofo_err))),
+               **{k: v for k, v in g.items() if k != "gates_ok"},
+               "values": json.dumps({k: float(v) for k, v in r.values.items()}),
+               "stderr": json.dumps({k: float(v) for k, v in r.stderr.items()}),
+               "loo_err_pct": json.dumps([round(float(e), 4) for e in self.loo_err]),
+               "lofo_err_pct": json.dumps([round(float(e), 4) for e in self.lofo_err]),
+               "model_pct": json.dumps([round(float(e), 6) for e in r.rows["model_pct"]])}
+        if r.boot is not None and len(r.boot):
+            out["boot_draws"] = int(len(r.boot))
+            out["boot_2.5"] = json.dumps({k: float(np.percentile(r.boot[k], 2.5)) for k in r.free})
+            out["boot_97.5"] = json.dumps({k: float(np.percentile(r.boot[k], 97.5)) for k in r.free})
+        return out
+
+
+def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 6, seed: int = 0,
+             bootstrap: int = BOOT_DRAWS, with_profile: bool = True) -> Evaluation:
+    """Fit one candidate to the experimental column and compute its LOO, LOFO and gates.
+
+    Parameters
+    ----------
+    key : str
+        Candidate key of :func:`all_candidates`.
+    cand : Candidate, optional
+        The candidate (default looked up by ``key``).
+    starts, seed : int
+        Starts of the full-data fit and their seed.
+    bootstrap : int
+        Bootstrap draws (0: none).
+    with_profile : bool
+        Profile likelihood in the identifiability gate.
+
+    Returns
+    -------
+    Evaluation
+    """
+    c = all_candidates()[key] if cand is None else cand
+    res = _t2.fit_candidate(c, "exp", starts=starts, seed=seed)
+    if bootstrap:
+        rows = res.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
+        prev = calibrate.BOOT_NFEV
+        calibrate.BOOT_NFEV = REFIT_NFEV
+        try:
+            again = calibrate.fit(rows, list(c.free), c.bounds, c.model, starts=1, seed=seed, base=res.pset,
+                                  extras=res.extras, bootstrap=bootstrap, max_nfev=REFIT_NFEV)
+        finally:
+            calibrate.BOOT_NFEV = prev
+        res.boot = again.boot
+    return Evaluation(key, res, loo(c, res, seed=seed), lofo(c, res, seed=seed),
+                      gates(key, c, res, with_profile=with_profile))
+
+
+def recompute_command() -> str:
+    """The command that regenerates :data:`STORE`."""
+    return "pneustudy table2 --candidates --recompute"
+
+
+def compute_table(keys: Sequence[str] | None = None, *, starts: int = 6, seed: int = 0,
+                  bootstrap: int = BOOT_DRAWS, progress: bool = False) -> pd.DataFrame:
+    """Evaluate every candidate and apply :func:`adoption_rule`.
+
+    Parameters
+    ----------
+    keys : sequence of str, optional
+        Candidates (default all of :func:`all_candidates`).
+    starts, seed, bootstrap : int
+        As :func:`evaluate`.
+    progress : bool
+        Print one line per candidate on stderr.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per candidate, :data:`CLI_COLUMNS` first, then the gate details, LOFO,
+        fitted values, standard errors, bootstrap percentiles and per-row errors (JSON).
+    """
+    import sys
+    import time
+
+    cands = all_candidates()
+    keys = list(cands) if keys is None else list(keys)
+    rows = []
+    for k in keys:
+        t0 = time.perf_counter()
+        ev = evaluate(k, cands[k], starts=starts, seed=seed, bootstrap=bootstrap)
+        rows.append(ev.row())
+        if progress:
+            print(f"candidates: {k} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
+    df = pd.DataFrame(rows)
+    winner = adoption_rule(df)
+    df["adopted"] = df["candidate"] == winner
+    return df
+
+
+def _store(df: pd.DataFrame, settings: Mapping[str, Any]) -> None:
+    import datetime
+    import subprocess
+
+    from ..io import write_atomic
+
+    STORE.parent.mkdir(parents=True, exist_ok=True)
+    write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=DATA_DIR, capture_output=True, text=True,
+                                check=False).stdout.strip()
+    except OSError:  # pragma: no cover
+        commit = ""
+    meta = {"command": recompute_command(), "settings": dict(settings), "git_commit": commit,
+            "computed_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"),
+            "target": "Table 2 experimental column (data/paper/table2.csv), log-ratio least squares",
+            "rule": "adoption_rule: smallest loo_max_err_pct among candidates passing every gate"}
+    write_atomic(STORE_META, json.dumps(meta, indent=1) + "\n")
+
+
+def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tuple[pd.DataFrame, str]:
+    """The candidates table, read from :data:`STORE` or recomputed.
+
+    Parameters
+    ----------
+    recompute : bool
+        Run :func:`compute_table` (minutes) instead of reading the stored result.
+    store : bool
+        With ``recompute``, write the result to :data:`STORE` (and its provenance).
+    **kw
+        Passed to :func:`compute_table`.
+
+    Returns
+    -------
+    (pandas.DataFrame, str)
+        The table and one line saying whether it was recomputed or read (with the stored
+        provenance).
+    """
+    if recompute:
+        settings = {"starts": kw.get("starts", 6), "seed": kw.get("seed", 0),
+                    "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV}
+        df = compute_table(**kw)
+        if store:
+            _store(df, settings)
+        return df, f"candidates: recomputed ({len(df)} candidates)" + (f", stored in {STORE.name}" if store else "")
+    if not STORE.exists():
+        raise ValueError(f"candidates: no stored result {STORE}; run `{recompute_command()}`")
+    df = pd.read_csv(STORE)
+    meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
+    return df, (f"candidates: read from data/candidates/{STORE.name} (computed {meta.get('computed_utc', '?')} "
+                f"at commit {meta.get('git_commit', '?')[:10]}; `{recompute_command()}` recomputes)")
