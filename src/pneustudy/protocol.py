@@ -18,9 +18,11 @@ Eq 28 defines ``T = sqrt(E[v^2] / E[v_b^2])`` but not over which record. Two pro
 For a linear model the amplitude cancels and the paper protocol is computed exactly
 (:func:`transient_ratio`): the record is a causal convolution of the truncated input with
 the exact transfer function, evaluated by FFT on the damped contour ``s = sigma + j w``
-(the input is zero-padded by :data:`SETTLE_S` seconds and weighted by ``exp(-sigma t)`` so
-that the circular wrap-around is below 1e-5 of the signal; the weight is undone on the
-record). The fractional power ``s^a`` is evaluated exactly (principal branch), no rational
+(the input is zero-padded by :data:`SETTLE_S` = 8 s and weighted by ``exp(-sigma t)``,
+``sigma`` times the padding = :data:`WRAP` = 11.5, so that the circular wrap-around is below
+1e-5 of the signal; undoing the weight on the 1 s record amplifies the discretisation error by
+at most ``exp(sigma)``, about 4: a shorter padding needs a larger ``sigma`` and amplifies it
+more). The fractional power ``s^a`` is evaluated exactly (principal branch), no rational
 approximation. Measured against the nonlinear simulator run with the same protocol on the
 frictionless baseline and adopted sets at 3-100 Hz: within 0.3 %.
 
@@ -52,6 +54,8 @@ __all__ = ["PROTOCOLS", "SETTLE_S", "check_protocol", "paper_duration", "paper_a
 PROTOCOLS = ("steady", "paper")
 #: Zero padding after the record (s) of the FFT convolution in :func:`transient_ratio`.
 SETTLE_S = 8.0
+#: ``sigma`` times the padding: the circular wrap-around is below ``exp(-WRAP)`` of the signal.
+WRAP = 11.5
 #: Largest time step (s) and fewest samples per period of :func:`transient_ratio`.
 DT_MAX = 1e-3
 MIN_SAMPLES = 40
@@ -146,7 +150,7 @@ def _grid(f: float, duration: float):
     dt = 1.0 / (f * nper)
     n1 = max(1, int(round(duration * f))) * nper
     N = sfft.next_fast_len(int(math.ceil(n1 + SETTLE_S / dt)), real=True)
-    sigma = 11.5 / ((N - n1) * dt)              # exp(-sigma * padding) = 1e-5
+    sigma = WRAP / ((N - n1) * dt)              # wrap-around below exp(-WRAP) = 1e-5
     t = np.arange(N) * dt
     u = np.zeros(N)
     u[:n1] = np.cos(2.0 * math.pi * f * t[:n1])
@@ -188,8 +192,47 @@ def transient_ratio(H: Callable[[np.ndarray], np.ndarray], freq_hz: float, durat
     return math.sqrt(float(np.mean(y**2)) / ms_u)
 
 
+def _E(mu: np.ndarray, T: float) -> np.ndarray:
+    """``integral_0^T exp(mu t) dt`` elementwise (complex ``mu``), stable near ``mu = 0``."""
+    mu = np.asarray(mu, complex)
+    out = np.empty_like(mu)
+    small = np.abs(mu * T) < 1e-8
+    out[~small] = np.expm1(mu[~small] * T) / mu[~small]
+    out[small] = T * (1 + mu[small] * T / 2)
+    return out
+
+
+def _transient_rational(p: ParameterSet, f: np.ndarray, duration: float) -> np.ndarray:
+    """The paper protocol on the rational model :func:`pneustudy.linear.ss_model`, in closed form.
+
+    With ``x' = A x + B u``, ``u = cos(w t)``, ``x(0) = 0``: ``x = Re(X e^{jwt}) - e^{At} Re X``,
+    ``X = (jw - A)^-1 B``; the output is a sum of exponentials and its mean square over the
+    record is a double sum of ``integral exp((mu_k + mu_l) t)``, exact for the rational model.
+    """
+    from . import linear
+
+    G = linear.ss_model(p)
+    A, B, C, D = G.A, G.B[:, 0], G.C[0], G.D[0, 0]
+    lam, V = np.linalg.eig(A)
+    cV = C @ V
+    Vi = np.linalg.inv(V)
+    eye = np.eye(len(A))
+    out = np.empty(len(f))
+    for i, fi in enumerate(f):
+        w = 2 * math.pi * fi
+        T = max(1, int(round(duration * fi))) / fi
+        X = np.linalg.solve(1j * w * eye - A, B)
+        Y = C @ X + D
+        a = np.concatenate([[Y / 2, np.conj(Y) / 2], cV * (Vi @ (-np.real(X)))])
+        mu = np.concatenate([[1j * w, -1j * w], lam])
+        ms = float(np.real(a @ _E(mu[:, None] + mu[None, :], T) @ a)) / T
+        out[i] = math.sqrt(max(ms, 0.0) / 0.5)
+    return out
+
+
 def transmissibility(p: ParameterSet, freq_hz, protocol: Literal["steady", "paper"] = "steady",
-                     duration: float | None = None) -> np.ndarray:
+                     duration: float | None = None, method: Literal["exact", "rational"] = "exact"
+                     ) -> np.ndarray:
     """``|T|`` of the linearised rig (a ratio) under either protocol.
 
     Parameters
@@ -203,12 +246,20 @@ def transmissibility(p: ParameterSet, freq_hz, protocol: Literal["steady", "pape
         Eq 28 over the whole record (:func:`transient_ratio` of :func:`rig_transfer`).
     duration : float, optional
         Record length (s) of the paper protocol; default 1 s.
+    method : {'exact', 'rational'}
+        Paper protocol only. ``exact``: FFT convolution with the exact fractional transfer
+        function (:func:`transient_ratio`, about 2 ms per frequency). ``rational``: closed form
+        on the Oustaloup state-space model of :func:`pneustudy.linear.ss_model` (about 15
+        times faster; within 0.6 % of ``exact`` on the baseline and two-mass sets at 3-100 Hz,
+        a test checks 1 %), used by the fits.
 
     Returns
     -------
     numpy.ndarray
     """
     check_protocol(protocol)
+    if method not in ("exact", "rational"):
+        raise ValueError(f"method: {method!r} is not allowed; allowed 'exact', 'rational'")
     f = check_array("freq_hz", freq_hz)
     if protocol == "steady":
         from . import linear
@@ -216,5 +267,8 @@ def transmissibility(p: ParameterSet, freq_hz, protocol: Literal["steady", "pape
         return linear.transmissibility(p, f)
     if np.any(f <= 0):
         raise ValueError(f"freq_hz: {f[f <= 0][0]:g} is out of range; allowed (0, inf) Hz with protocol 'paper'")
+    d = paper_duration() if duration is None else check_positive("duration", duration, unit="s")
+    if method == "rational":
+        return _transient_rational(p, f, d)
     H = functools.partial(rig_transfer, p)
-    return np.array([transient_ratio(H, float(fi), duration) for fi in f])
+    return np.array([transient_ratio(H, float(fi), d) for fi in f])

@@ -31,9 +31,10 @@ Every candidate (:data:`pneustudy.studies.table2.CANDIDATES` and the new ones of
       fitting range, ``n/2 ln(RSS/n)`` rises by at least 1.92 (the 95 % chi-square(1)
       half-width) on both sides of the optimum within that range;
   ``runnable``
-      the model is the toolbox's rig (:mod:`pneustudy.linear`, :mod:`pneustudy.simulate`,
+      the rig is the toolbox's rig (:mod:`pneustudy.linear`, :mod:`pneustudy.simulate`,
       :mod:`pneustudy.active` run it from the parameter set alone), so that the chapters
-      and controllers can use the adopted set.
+      and controllers can use the adopted set; a model of the measurement on top of it (a
+      sensor floor, the source sensor's drive path) is allowed (:data:`RUNNABLE`).
 
 **The adoption rule** (:func:`adoption_rule`, written before any of the fits were run): among
 the candidates that pass every gate, adopt the one with the smallest ``loo_max_err_pct``;
@@ -72,13 +73,13 @@ LOSS_FACTOR_MAX = 1.0
 LOSS_BAND_HZ = np.geomspace(1.0, 100.0, 61)
 #: Bootstrap draws per candidate.
 BOOT_DRAWS = 200
-#: Function evaluations allowed to each LOO/LOFO/bootstrap refit (from the full-data optimum).
+#: Function evaluations allowed to each bootstrap and profile refit (from the full-data optimum).
 REFIT_NFEV = 60
 #: Rise of the profile negative log-likelihood that bounds a 95 % interval (chi-square(1)/2).
 PROFILE_RISE = 1.92
 
 #: Parameters the paper leaves unstated for elements it describes (not hypotheses).
-PAPER_UNKNOWNS = ("rubber.alpha", "rubber.b", "rubber.thickness", "rubber.E", "rubber.h0", "rig.friction",
+PAPER_UNKNOWNS = ("rubber.alpha", "rubber.b", "rubber_eta100", "rubber.thickness", "rubber.E", "rubber.h0", "rig.friction",
                   "gas.polytropic_index", "geometry.lm", "rig.platform_mass", "friction_rel")
 
 #: Stated physical ranges (SI) of fitted values: table2.PLAUSIBLE plus the new parameters.
@@ -118,8 +119,12 @@ HYPOTHESES: dict[str, tuple[str, str]] = {
     "drive_zeta": ("the drive path is damped", "the width of that difference"),
 }
 
-#: Candidates whose model is the toolbox's rig, run from a parameter set alone.
-RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s")
+#: Candidates whose rig is the toolbox's rig, run from a parameter set alone. A model of the
+#: *measurement* on top of that rig (a sensor floor, the source sensor's drive path) leaves the
+#: rig that linear/simulate/active run unchanged and counts as runnable; its parameters are
+#: kept as extras in the set's [meta] and used where measured T is compared.
+RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s", "two_mass_lf", "two_mass_lf_1s",
+            "floor", "drive_path")
 
 #: Stored result of :func:`compute_table` and its provenance.
 STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
@@ -142,7 +147,7 @@ def _paper_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -
     """The linear rig (with its mount if any) under the paper protocol (1 s from rest)."""
     T = np.empty(len(rows))
     for p, idx, w in _groups(pset, rows):
-        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper")
+        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper", method="rational")
     return T
 
 
@@ -168,14 +173,6 @@ def _zener(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> n
     T = np.empty(len(rows))
     for p, idx, w in _groups(pset, rows):
         T[idx] = np.abs(_zener_H(p, ex, 1j * w))
-    return T
-
-
-def _zener_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    T = np.empty(len(rows))
-    for p, idx, w in _groups(pset, rows):
-        H = lambda s, p=p: _zener_H(p, ex, s)  # noqa: E731
-        T[idx] = [protocol.transient_ratio(H, wi / (2 * math.pi)) for wi in w]
     return T
 
 
@@ -231,6 +228,50 @@ def _drive_path(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame)
     return T * np.abs(Hd)
 
 
+def rubber_b_from_eta(p: ParameterSet, eta100: float) -> float:
+    """The ``b`` that gives the connector the loss factor ``eta100`` at 100 Hz (Eq 15 solved for b).
+
+    For ``0 < a <= 1`` the loss factor of ``k_x + b (j w)^a`` rises with frequency, so
+    ``eta100 <= 1`` keeps it at most 1 over 1-100 Hz:
+    ``b = eta k_x / (w^a (sin(a pi/2) - eta cos(a pi/2)))``, ``w = 2 pi 100 Hz``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Geometry and rubber (``k_x`` of Eq 17, ``a``).
+    eta100 : float
+        Loss factor at 100 Hz, ``0 <= eta100 < tan(a pi/2)``.
+    """
+    a = p.rubber.alpha
+    kx = spring.rubber_stiffness(p.geometry, p.rubber)
+    w = 2 * math.pi * 100.0
+    den = w**a * (math.sin(a * math.pi / 2) - eta100 * math.cos(a * math.pi / 2))
+    if den <= 0:
+        raise ValueError(f"eta100: {eta100:g} is out of range for alpha = {a:g}; allowed [0, tan(a pi/2))")
+    return eta100 * kx / den
+
+
+def _with_eta(pset: ParameterSet, ex: Mapping[str, float]) -> ParameterSet:
+    return pset.with_values({"rubber.b": rubber_b_from_eta(pset, ex["rubber_eta100"])}, source="calibrated",
+                            note="from the fitted loss factor at 100 Hz (rubber_eta100)")
+
+
+def _two_mass_lf(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    try:
+        p = _with_eta(pset, ex)
+    except ValueError:  # eta100 above what this alpha can reach: no such rubber
+        return np.full(len(rows), np.nan)
+    return _t2._predict_paper(p, ex, rows)
+
+
+def _two_mass_lf_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    try:
+        p = _with_eta(pset, ex)
+    except ValueError:
+        return np.full(len(rows), np.nan)
+    return _paper_1s(p, ex, rows)
+
+
 def new_candidates() -> dict[str, Candidate]:
     """The candidates added to :data:`pneustudy.studies.table2.CANDIDATES` (see the module doc).
 
@@ -243,6 +284,10 @@ def new_candidates() -> dict[str, Candidate]:
     zener_ex = {"zener_k1": Extra(1e4, 1.0, 1e7, "N/m", True, "relaxing arm stiffness of the Zener rubber"),
                 "zener_tau": Extra(1e-3, 1e-6, 10.0, "s", True, "relaxation time of the Zener rubber")}
     zfree = ("rubber.thickness", "zener_k1", "zener_tau")
+    lf_ex = {"rubber_eta100": Extra(0.3, 0.0, 1.0, "-", False, "rubber loss factor at 100 Hz (sets rubber.b)")}
+    lf_free = ("rubber.alpha", "rubber_eta100", "rubber.thickness", "rig.platform_mass", "rig.mount_stiffness",
+               "rig.mount_damping_ratio")
+    lf_bounds = {**tm.bounds, "rubber.alpha": (0.05, 1.0)}
     return {
         "paper_1s": Candidate(
             "paper_1s", "(h) paper's model, paper protocol (1 s from rest, Eq 28 over the record)",
@@ -251,13 +296,18 @@ def new_candidates() -> dict[str, Candidate]:
             "two_mass_phys_1s", "(h') payload on a compliant mount, plausible bounds, paper protocol",
             ModelSpec("two_mass_phys_1s", _paper_1s, {}, "two-mass rig, 1 s from rest"), tm.free, tm.bounds,
             tm.start),
+        "two_mass_lf": Candidate(
+            "two_mass_lf", "(l) payload on a compliant mount, rubber loss factor <= 1 (b from eta at 100 Hz)",
+            ModelSpec("two_mass_lf", _two_mass_lf, lf_ex, "two-mass rig, loss-factor-bounded rubber"), lf_free,
+            lf_bounds, tm.start),
+        "two_mass_lf_1s": Candidate(
+            "two_mass_lf_1s", "(l') as (l), paper protocol (1 s from rest)",
+            ModelSpec("two_mass_lf_1s", _two_mass_lf_1s, lf_ex, "two-mass rig, bounded rubber, 1 s"), lf_free,
+            lf_bounds, tm.start),
         "zener": Candidate(
             "zener", "(i) standard linear solid (Zener) rubber",
             ModelSpec("zener", _zener, zener_ex, "k_g + k_x + k1 tau s/(1 + tau s), one mass"), zfree, B,
             {"rubber.b": 0.0}),
-        "zener_1s": Candidate(
-            "zener_1s", "(i') Zener rubber, paper protocol",
-            ModelSpec("zener_1s", _zener_1s, zener_ex, "Zener rubber, 1 s from rest"), zfree, B, {"rubber.b": 0.0}),
         "zener_mount": Candidate(
             "zener_mount", "(i'') Zener rubber, payload on a compliant mount",
             ModelSpec("zener_mount", _zener, zener_ex, "Zener rubber, two-mass rig"),
@@ -317,6 +367,8 @@ def loss_factor_max(result: calibrate.FitResult, freq_hz: Sequence[float] | None
     float
     """
     p = result.pset
+    if "rubber_eta100" in result.extras:
+        p = _with_eta(p, result.extras)
     f = LOSS_BAND_HZ if freq_hz is None else np.asarray(freq_hz, float)
     w = 2 * math.pi * f
     kx = spring.rubber_stiffness(p.geometry, p.rubber) if p.geometry.L2 > p.rubber.h0 else 0.0
@@ -400,7 +452,9 @@ def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profil
     result : pneustudy.calibrate.FitResult
         Its full-data fit.
     with_profile : bool
-        Compute the profile likelihood of parameters whose standard error exceeds their value.
+        Compute the profile likelihood of parameters whose standard error exceeds their value
+        (only when every other gate passes: otherwise the candidate fails anyway, and the
+        identifiability gate reports the standard errors alone).
 
     Returns
     -------
@@ -426,41 +480,48 @@ def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profil
     g_hyp = not undeclared
     if undeclared:
         why.append("undeclared hypothesis: " + ", ".join(undeclared))
-    g_id = True
-    for k in result.free:
-        v, se = result.values[k], result.stderr[k]
-        if math.isfinite(se) and se < abs(v):
-            continue
-        if with_profile:
+    g_run = key in RUNNABLE
+    if not g_run:
+        why.append("not the toolbox's rig (linear/simulate/active cannot run it from a parameter set)")
+    g_id, checked = True, "stderr"
+    weak = [k for k in result.free
+            if not (math.isfinite(result.stderr[k]) and result.stderr[k] < abs(result.values[k]))]
+    others_ok = g_loss and g_rng and g_hyp and g_run
+    if weak and with_profile and others_ok:
+        checked = "profile"
+        for k in weak:
             prof = profile(cand, result, k)
             v0 = result.values[k]
             left = prof[prof["value"] < v0]["rise"]
             right = prof[prof["value"] > v0]["rise"]
-            if len(left) and len(right) and left.max() >= PROFILE_RISE and right.max() >= PROFILE_RISE:
-                continue
+            if not (len(left) and len(right) and left.max() >= PROFILE_RISE and right.max() >= PROFILE_RISE):
+                g_id = False
+                why.append(f"{k}: standard error {result.stderr[k]:.3g} >= value {v0:.3g} and the profile "
+                           "likelihood is not bounded within the fitting range")
+    elif weak:
         g_id = False
-        why.append(f"{k}: standard error {se:.3g} >= value {v:.3g} and the profile likelihood is not "
-                   "bounded within the fitting range")
-    g_run = key in RUNNABLE
-    if not g_run:
-        why.append("not the toolbox's rig (linear/simulate/active cannot run it from a parameter set)")
+        why.append("standard error >= value for " + ", ".join(weak)
+                   + (" (profile likelihood not computed: another gate fails)" if with_profile else ""))
     ok = bool(g_loss and g_rng and g_hyp and g_id and g_run)
     return {"loss_factor": eta, "gate_loss": bool(g_loss), "gate_ranges": bool(g_rng),
             "gate_hypotheses": bool(g_hyp), "gate_identifiable": bool(g_id), "gate_runnable": bool(g_run),
-            "gates_ok": ok, "why": "; ".join(why), "hypotheses": ", ".join(hyp)}
+            "gates_ok": ok, "identifiable_by": checked, "why": "; ".join(why), "hypotheses": ", ".join(hyp)}
 
 
 # --------------------------------------------------------------------------------------------
 # out-of-sample errors
 # --------------------------------------------------------------------------------------------
 
-def _refit_predict(cand: Candidate, result: calibrate.FitResult, keep: np.ndarray, *, starts: int = 2,
-                   seed: int = 0, max_nfev: int = REFIT_NFEV) -> np.ndarray:
-    """Refit on rows ``keep`` (from the full optimum, plus seeded starts) and predict all rows (%)."""
+def _refit_predict(cand: Candidate, result: calibrate.FitResult, keep: np.ndarray, *, starts: int = 6,
+                   seed: int = 0, max_nfev: int = 2000) -> np.ndarray:
+    """Refit on rows ``keep`` with the candidate's own procedure and predict every row (%).
+
+    The refit repeats the full-data fit exactly (same base set, same ``starts`` and seed), never
+    starting from the full-data optimum, which would leak the removed rows into the refit.
+    """
     rows = result.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
     sub = rows[keep].reset_index(drop=True)
-    r = calibrate.fit(sub, list(cand.free), cand.bounds, cand.model, starts=starts, seed=seed, base=result.pset,
-                      extras=result.extras, max_nfev=max_nfev)
+    r = _t2.fit_candidate(cand, sub, starts=starts, seed=seed, max_nfev=max_nfev)
     return calibrate.predict_pct(r.pset, rows, cand.model, r.extras)
 
 
@@ -574,8 +635,8 @@ class Evaluation:
         return out
 
 
-def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 6, seed: int = 0,
-             bootstrap: int = BOOT_DRAWS, with_profile: bool = True) -> Evaluation:
+def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 4, seed: int = 0,
+             bootstrap: int = BOOT_DRAWS, with_profile: bool = True, boot_always: bool = False) -> Evaluation:
     """Fit one candidate to the experimental column and compute its LOO, LOFO and gates.
 
     Parameters
@@ -587,9 +648,12 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 6, seed: 
     starts, seed : int
         Starts of the full-data fit and their seed.
     bootstrap : int
-        Bootstrap draws (0: none).
+        Bootstrap draws (0: none), run for candidates that pass every gate (or all, with
+        ``boot_always``).
     with_profile : bool
         Profile likelihood in the identifiability gate.
+    boot_always : bool
+        Bootstrap even a candidate that fails a gate.
 
     Returns
     -------
@@ -597,7 +661,8 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 6, seed: 
     """
     c = all_candidates()[key] if cand is None else cand
     res = _t2.fit_candidate(c, "exp", starts=starts, seed=seed)
-    if bootstrap:
+    g = gates(key, c, res, with_profile=with_profile)
+    if bootstrap and (g["gates_ok"] or boot_always):
         rows = res.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
         prev = calibrate.BOOT_NFEV
         calibrate.BOOT_NFEV = REFIT_NFEV
@@ -607,8 +672,7 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 6, seed: 
         finally:
             calibrate.BOOT_NFEV = prev
         res.boot = again.boot
-    return Evaluation(key, res, loo(c, res, seed=seed), lofo(c, res, seed=seed),
-                      gates(key, c, res, with_profile=with_profile))
+    return Evaluation(key, res, loo(c, res, starts=starts, seed=seed), lofo(c, res, starts=starts, seed=seed), g)
 
 
 def recompute_command() -> str:
@@ -616,8 +680,9 @@ def recompute_command() -> str:
     return "pneustudy table2 --candidates --recompute"
 
 
-def compute_table(keys: Sequence[str] | None = None, *, starts: int = 6, seed: int = 0,
-                  bootstrap: int = BOOT_DRAWS, progress: bool = False) -> pd.DataFrame:
+def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: int = 0,
+                  bootstrap: int = BOOT_DRAWS, boot_also: Sequence[str] = ("two_mass_phys",),
+                  progress: bool = False) -> pd.DataFrame:
     """Evaluate every candidate and apply :func:`adoption_rule`.
 
     Parameters
@@ -626,6 +691,8 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 6, seed: i
         Candidates (default all of :func:`all_candidates`).
     starts, seed, bootstrap : int
         As :func:`evaluate`.
+    boot_also : sequence of str
+        Candidates bootstrapped even if they fail a gate (default the previously adopted one).
     progress : bool
         Print one line per candidate on stderr.
 
@@ -643,7 +710,7 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 6, seed: i
     rows = []
     for k in keys:
         t0 = time.perf_counter()
-        ev = evaluate(k, cands[k], starts=starts, seed=seed, bootstrap=bootstrap)
+        ev = evaluate(k, cands[k], starts=starts, seed=seed, bootstrap=bootstrap, boot_always=k in boot_also)
         rows.append(ev.row())
         if progress:
             print(f"candidates: {k} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
@@ -692,7 +759,7 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
         provenance).
     """
     if recompute:
-        settings = {"starts": kw.get("starts", 6), "seed": kw.get("seed", 0),
+        settings = {"starts": kw.get("starts", 4), "seed": kw.get("seed", 0),
                     "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV}
         df = compute_table(**kw)
         if store:

@@ -1,0 +1,277 @@
+"""The paper's own model, read every defensible way, against the paper's simulated column.
+
+Table 2's "simulation" column is what the authors' Simulink model gave. Which model that
+was, the paper does not say precisely: the printed equations admit several readings. Each
+reading below is a :class:`Reading`, fitted (log-ratio least squares, :mod:`pneustudy.calibrate`)
+to the **simulated** column only, freeing only what the paper leaves unstated (the rubber's
+order ``a``, coefficient ``b`` and wall thickness, and the bearing friction ``f`` where the
+reading has friction), with the rig exactly as printed: one moving mass, the payload
+(``platform_mass = 0``, Eq 25), no mount.
+
+The readings (:data:`READINGS`):
+
+``steady``
+    The linearised model, transient discarded (the study's default protocol).
+``1s``
+    The same model under the paper's protocol (:mod:`pneustudy.protocol`: from rest, 1 s,
+    Eq 28 over the whole record), computed exactly from the linear transfer function.
+``1s_fric_abs``
+    The nonlinear rig of Eq 18-25 in time, paper protocol, source 5 mm as stated, Coulomb
+    friction of Eq 19 literally: ``2 f m0 g`` on the absolute platform velocity.
+``1s_fric_rel``
+    The same with the friction on the velocity relative to the bogie (the bearings' rods
+    move with the bogie).
+``1s_fric_rel_vq``
+    The same as ``1s_fric_rel`` with the source by the quoted peak velocities (1.462 and
+    1.475 m/s at 40 and 100 Hz, 5 mm where the paper quotes none).
+``steady_fric_rel``
+    Relative friction by its describing function, steady state, 5 mm source.
+
+Readings with friction on the moving mass instead of ``m0`` coincide with these, because the
+paper's moving mass *is* ``m0``. The "integral over time" reading of Eq 21-22 (force
+``k integral z dt``) is not among the fitted ones: it makes the rig unstable
+(``m s^3 + b s^a + k`` has roots in the right half-plane for every ``0 < a < 2``), see the
+errata chapter.
+
+:func:`fit_reading` fits one; :func:`compare_readings` all; :func:`save_paper` writes the best
+one to ``data/params/paper.toml`` with provenance ``calibrated`` against the simulated
+column, its reading and protocol recorded in ``[meta]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .. import calibrate, protocol
+from ..calibrate import Extra, ModelSpec
+from ..params import ParameterSet
+from . import table2 as _t2
+
+__all__ = ["Reading", "READINGS", "PAPER_SET", "fit_reading", "compare_readings", "save_paper",
+           "predict_reading"]
+
+#: Name of the saved set.
+PAPER_SET = "paper"
+#: Rubber parameters every reading fits (E fixed at the assumed 2 MPa: only E x thickness enters).
+RUBBER = ("rubber.alpha", "rubber.b", "rubber.thickness")
+#: Fitting ranges of the readings (SI): the paper does not bound its own choices, so the
+#: physical bounds of :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`, thickness 0.05-20 mm.
+BOUNDS = {"rig.friction": (0.0, 1.0)}
+
+
+def _nonlinear(friction_on: str, source: str):
+    def predict(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+        from .. import simulate
+
+        opts = protocol.simulate_options("paper")
+        T = np.empty(len(rows))
+        for i, r in enumerate(rows.itertuples(index=False)):
+            p = pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar))
+            p = protocol.paper_source(p) if source == "amplitude" else _t2._row_excitation(p, float(r.freq_hz))
+            try:
+                res = simulate.simulate(p, float(r.freq_hz), timeseries=False, friction_on=friction_on, **opts)
+                T[i] = res.summary["T_pct"] / 100.0
+            except Exception:  # end stop or non-finite state: this parameter set cannot run the row
+                T[i] = math.nan
+        return T
+    return predict
+
+
+def _linear_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    T = np.empty(len(rows))
+    for p, idx, w in _t2._op_groups(pset, rows):
+        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper", method="rational")
+    return T
+
+
+def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    return _t2._friction_T(pset, {"friction_rel": pset.rig.friction}, rows, None)
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One reading of the paper's model: how its transmissibility is computed and what is free.
+
+    Parameters
+    ----------
+    key : str
+    title : str
+    model : ModelSpec
+    free : tuple of str
+    protocol : {'steady', 'paper'}
+    friction_on : str
+        ``'none'``, ``'absolute'`` or ``'relative'``.
+    source : str
+        ``'amplitude'`` (5 mm) or ``'velocity'`` (quoted peak velocities).
+    slow : bool
+        Uses the nonlinear simulator (about 0.1 s per evaluation of the 11 rows).
+    """
+
+    key: str
+    title: str
+    model: ModelSpec
+    free: tuple[str, ...]
+    protocol: str
+    friction_on: str
+    source: str
+    slow: bool = False
+    bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+
+def _readings() -> dict[str, Reading]:
+    lin = ModelSpec("paper_steady", _t2._predict_paper, {}, "linearised paper model, steady state")
+    fr = RUBBER + ("rig.friction",)
+    return {
+        "steady": Reading("steady", "linear, steady state", lin, RUBBER, "steady", "none", "amplitude"),
+        "1s": Reading("1s", "linear, 1 s from rest", ModelSpec("paper_1s", _linear_1s, {}, "linear, 1 s from rest"),
+                      RUBBER, "paper", "none", "amplitude"),
+        "steady_fric_rel": Reading(
+            "steady_fric_rel", "relative friction (describing function), steady state, 5 mm",
+            ModelSpec("paper_steady_fric_rel", _steady_fric_rel, {}, "describing function, 5 mm"), fr, "steady",
+            "relative", "amplitude", bounds=BOUNDS),
+        "1s_fric_abs": Reading(
+            "1s_fric_abs", "nonlinear, 1 s, friction on the platform velocity (Eq 19), 5 mm",
+            ModelSpec("paper_1s_fric_abs", _nonlinear("absolute", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
+            "absolute", "amplitude", slow=True, bounds=BOUNDS),
+        "1s_fric_rel": Reading(
+            "1s_fric_rel", "nonlinear, 1 s, friction on the relative velocity, 5 mm",
+            ModelSpec("paper_1s_fric_rel", _nonlinear("relative", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
+            "relative", "amplitude", slow=True, bounds=BOUNDS),
+        "1s_fric_rel_vq": Reading(
+            "1s_fric_rel_vq", "nonlinear, 1 s, relative friction, quoted source velocities",
+            ModelSpec("paper_1s_fric_rel_vq", _nonlinear("relative", "velocity"), {}, "nonlinear, 1 s"), fr, "paper",
+            "relative", "velocity", slow=True, bounds=BOUNDS),
+    }
+
+
+#: The readings, by key.
+READINGS: dict[str, Reading] = _readings()
+
+
+def _base() -> ParameterSet:
+    return calibrate._resolve_base("baseline").with_values(
+        {"rig.friction": 0.0}, note="start of the reading fits")
+
+
+def fit_reading(key: str, *, starts: int = 4, seed: int = 0, max_nfev: int | None = None
+                ) -> calibrate.FitResult:
+    """Fit one reading to Table 2's simulated column.
+
+    Parameters
+    ----------
+    key : str
+        Key of :data:`READINGS`.
+    starts, seed : int
+        Starts and their seed.
+    max_nfev : int, optional
+        Evaluations per start (default 2000 for linear readings, 150 for nonlinear ones).
+
+    Returns
+    -------
+    pneustudy.calibrate.FitResult
+    """
+    if key not in READINGS:
+        raise ValueError(f"reading: {key!r} is unknown; allowed: {', '.join(READINGS)}")
+    r = READINGS[key]
+    nfev = (150 if r.slow else 2000) if max_nfev is None else max_nfev
+    base = _base()
+    if "rig.friction" in r.free:
+        base = base.with_values({"rig.friction": 0.05}, note="start of the reading fits")
+    return calibrate.fit("sim", list(r.free), dict(r.bounds), r.model, starts=starts, seed=seed, base=base,
+                         max_nfev=nfev, note=f"fitted to Table 2 simulated column (reading {key})")
+
+
+def compare_readings(keys: Sequence[str] | None = None, **kw) -> tuple[pd.DataFrame, dict]:
+    """Fit several readings and tabulate rows within 10 % / 20 % of the simulated column.
+
+    Parameters
+    ----------
+    keys : sequence of str, optional
+        Default: every reading.
+    **kw
+        Passed to :func:`fit_reading`.
+
+    Returns
+    -------
+    (pandas.DataFrame, dict)
+        One row per reading (``within_10``, ``within_20``, ``max_abs_err_pct``, ``rss``,
+        ``aicc``, fitted values), sorted by ``within_10`` then RSS; and the fits by key.
+    """
+    keys = list(READINGS) if keys is None else list(keys)
+    fits, rows = {}, []
+    for k in keys:
+        res = fit_reading(k, **kw)
+        fits[k] = res
+        rd = READINGS[k]
+        rows.append({"reading": k, "title": rd.title, "protocol": rd.protocol, "friction_on": rd.friction_on,
+                     "source": rd.source, "k": res.k, "within_10": res.count_within(10),
+                     "within_20": res.count_within(20), "max_abs_err_pct": res.max_abs_err_pct, "rss": res.rss,
+                     "aicc": res.aicc, "values": ", ".join(f"{kk}={v:.4g}" for kk, v in res.values.items())})
+    df = pd.DataFrame(rows).sort_values(["within_10", "rss"], ascending=[False, True], kind="stable")
+    return df.reset_index(drop=True), fits
+
+
+def save_paper(result: calibrate.FitResult, reading: str) -> object:
+    """Write a reading's fit as ``data/params/paper.toml`` (provenance ``calibrated`` vs the sim column).
+
+    Parameters
+    ----------
+    result : pneustudy.calibrate.FitResult
+        Output of :func:`fit_reading`.
+    reading : str
+        Its key; recorded in ``[meta]`` with the protocol, friction and source.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    rd = READINGS[reading]
+    note = (f"fitted to Table 2's simulated column only (reading '{reading}': {rd.title}; log-ratio least squares, "
+            "studies.readings)")
+    pset = result.pset
+    if rd.source == "amplitude":
+        pset = protocol.paper_source(pset)
+    result.pset = pset
+    path = calibrate.save(result, PAPER_SET, note=note, description=(
+        f"the paper's model (one moving mass m0, Eq 18-25), reading '{reading}' ({rd.title}), unstated rubber "
+        "and friction values calibrated against Table 2's simulated column only"))
+    _append_meta(path, {"reading": reading, "protocol": rd.protocol, "friction_on": rd.friction_on,
+                        "source": rd.source})
+    return path
+
+
+def _append_meta(path, extra: Mapping[str, str]) -> None:
+    """Insert string keys into the ``[meta]`` table of a saved set (after its first line)."""
+    from ..io import write_atomic
+
+    lines = path.read_text(encoding="utf-8").splitlines()
+    i = lines.index("[meta]") + 1
+    for k, v in extra.items():
+        lines.insert(i, f'{k} = "{v}"')
+        i += 1
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
+    """Table 2 rows of a saved reading set (its model and protocol from ``[meta]``).
+
+    Parameters
+    ----------
+    name : str
+        A set saved by :func:`save_paper` (default ``'paper'``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        As :func:`pneustudy.studies.table2.table2_frame`.
+    """
+    meta = calibrate.read_meta(name)
+    key = meta.get("reading")
+    if key not in READINGS:
+        raise ValueError(f"set {name!r}: [meta] reading {key!r} is unknown; allowed: {', '.join(READINGS)}")
+    return _t2.table2_frame(calibrate._resolve_base(name), model=READINGS[key].model)
