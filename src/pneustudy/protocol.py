@@ -48,7 +48,8 @@ from ._validate import check_array, check_positive
 from .params import ParameterSet
 
 __all__ = ["PROTOCOLS", "SETTLE_S", "check_protocol", "paper_duration", "paper_amplitude",
-           "paper_source", "simulate_options", "rig_transfer", "transient_ratio", "transmissibility"]
+           "paper_source", "simulate_options", "rig_transfer", "transient_ratio", "transient_ratio_ss",
+           "transmissibility"]
 
 #: The two readings of Eq 28.
 PROTOCOLS = ("steady", "paper")
@@ -202,17 +203,37 @@ def _E(mu: np.ndarray, T: float) -> np.ndarray:
     return out
 
 
-def _transient_rational(p: ParameterSet, f: np.ndarray, duration: float) -> np.ndarray:
-    """The paper protocol on the rational model :func:`pneustudy.linear.ss_model`, in closed form.
+def transient_ratio_ss(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, freq_hz,
+                       duration: float | None = None) -> np.ndarray:
+    """Eq 28 over a record from rest for a SISO state-space system, in closed form.
 
-    With ``x' = A x + B u``, ``u = cos(w t)``, ``x(0) = 0``: ``x = Re(X e^{jwt}) - e^{At} Re X``,
-    ``X = (jw - A)^-1 B``; the output is a sum of exponentials and its mean square over the
-    record is a double sum of ``integral exp((mu_k + mu_l) t)``, exact for the rational model.
+    With ``x' = A x + B u``, ``y = C x + D u``, ``u = cos(w t)``, ``x(0) = 0``:
+    ``x = Re(X e^{jwt}) - e^{At} Re X``, ``X = (jw - A)^-1 B``; ``y`` is a sum of exponentials
+    and its mean square over the record (``duration`` rounded to whole periods) is a double
+    sum of ``integral_0^T exp((mu_k + mu_l) t) dt``. Exact for the given (rational) system,
+    stable or not; ``A`` must be diagonalisable.
+
+    Parameters
+    ----------
+    A, B, C : array
+        ``(n, n)``, ``(n,)``, ``(n,)``.
+    D : float
+        Feed-through.
+    freq_hz : array_like
+        Frequencies (Hz), > 0.
+    duration : float, optional
+        Record length (s); default the paper's 1 s.
+
+    Returns
+    -------
+    numpy.ndarray
+        RMS(y) / RMS(u) per frequency.
     """
-    from . import linear
-
-    G = linear.ss_model(p)
-    A, B, C, D = G.A, G.B[:, 0], G.C[0], G.D[0, 0]
+    f = check_array("freq_hz", freq_hz, positive=True)
+    d = paper_duration() if duration is None else check_positive("duration", duration, unit="s")
+    A = np.asarray(A, float)
+    B = np.asarray(B, float).ravel()
+    C = np.asarray(C, float).ravel()
     lam, V = np.linalg.eig(A)
     cV = C @ V
     Vi = np.linalg.inv(V)
@@ -220,7 +241,7 @@ def _transient_rational(p: ParameterSet, f: np.ndarray, duration: float) -> np.n
     out = np.empty(len(f))
     for i, fi in enumerate(f):
         w = 2 * math.pi * fi
-        T = max(1, int(round(duration * fi))) / fi
+        T = max(1, int(round(d * fi))) / fi
         X = np.linalg.solve(1j * w * eye - A, B)
         Y = C @ X + D
         a = np.concatenate([[Y / 2, np.conj(Y) / 2], cV * (Vi @ (-np.real(X)))])
@@ -228,6 +249,14 @@ def _transient_rational(p: ParameterSet, f: np.ndarray, duration: float) -> np.n
         ms = float(np.real(a @ _E(mu[:, None] + mu[None, :], T) @ a)) / T
         out[i] = math.sqrt(max(ms, 0.0) / 0.5)
     return out
+
+
+def _transient_rational(p: ParameterSet, f: np.ndarray, duration: float) -> np.ndarray:
+    """The paper protocol on the rational model :func:`pneustudy.linear.ss_model` (closed form)."""
+    from . import linear
+
+    G = linear.ss_model(p)
+    return transient_ratio_ss(G.A, G.B[:, 0], G.C[0], float(G.D[0, 0]), f, duration)
 
 
 def transmissibility(p: ParameterSet, freq_hz, protocol: Literal["steady", "paper"] = "steady",

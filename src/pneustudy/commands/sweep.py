@@ -41,6 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default="nonlinear", choices=["linear", "nonlinear"],
                    help="nonlinear: time-domain simulation (default); linear: exact frequency "
                         "response of the linearised rig")
+    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
+                   help="steady: T over a settled window (default); paper: from rest, 1 s, Eq 28 over the whole "
+                        "record, 5 mm source (Section 5.1)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
     add_param_source(p)
@@ -74,7 +77,8 @@ def run(args: argparse.Namespace):
     if args.model == "nonlinear":
         simulate.warm_up()  # start-up (loading the compiled kernel) is not compute time
     t0 = time.perf_counter()
-    df = simulate.sweep(f, m, ps, e, params=base, model=args.model, progress=True)
+    df = simulate.sweep(f, m, ps, e, params=base, model=args.model, progress=True,
+                        protocol=getattr(args, "protocol", "steady"))
     elapsed = time.perf_counter() - t0
     if args.timing:  # the table goes to stdout (or --out); nothing follows this on stderr
         print(f"sweep: {len(df)} runs in {elapsed:.3f} s", file=sys.stderr)

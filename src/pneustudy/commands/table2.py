@@ -1,8 +1,15 @@
-"""``pneustudy table2 [--set NAME]``: Table 2 regenerated beside the paper's two columns."""
+"""``pneustudy table2``: Table 2 regenerated beside the paper's columns, or the candidates table.
+
+``pneustudy table2 [--set NAME] [--model linear|nonlinear] [--protocol steady|paper]``
+regenerates the 11 rows; ``pneustudy table2 --candidates [--recompute]`` prints one row per
+candidate model of the selection (:mod:`pneustudy.studies.selection`) and says on stderr
+whether it read the stored result or recomputed it.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ._common import add_output, add_param_source, prepare_out
 
@@ -11,7 +18,11 @@ HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model
 DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pressure_bar (absolute), "
                "paper_sim_pct, paper_exp_pct (read from data/paper/table2.csv), model_pct and the "
                "relative errors err_vs_sim_pct, err_vs_exp_pct = (model - paper)/paper in %. A saved set "
-               "brings its model (recorded in its [meta]); default: the adopted set.")
+               "brings its model (recorded in its [meta]); default: the adopted set. --protocol paper "
+               "computes T as the paper states it (from rest, 1 s, Eq 28 over the whole record, 5 mm source). "
+               "--candidates prints the model-selection table instead (candidate, n_params, rss, aicc, bic, "
+               "in_sample_within20, loo_within20, loo_max_err_pct, gates_ok, adopted), read from "
+               "data/candidates/ unless --recompute is given (minutes).")
 TABULAR = True
 
 
@@ -26,12 +37,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_param_source(p)
     p.add_argument("--model", default=None, choices=("linear", "nonlinear"),
                    help="override the set's model: linear frequency response, or the nonlinear rig simulated "
-                        "in time (40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm; about 1 s)")
+                        "in time (steady: 40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm)")
+    p.add_argument("--protocol", default="steady", choices=("steady", "paper"),
+                   help="steady: transient discarded (default); paper: from rest, 1 s, Eq 28 over the whole "
+                        "record, 5 mm source, as Section 5.1 states")
+    p.add_argument("--candidates", action="store_true",
+                   help="print the candidates table of the model selection instead of Table 2")
+    p.add_argument("--recompute", action="store_true",
+                   help="with --candidates: refit every candidate (LOO, LOFO, bootstrap; minutes) and store "
+                        "the result in data/candidates/, instead of reading it")
     add_output(p)
 
 
 def run(args: argparse.Namespace):
-    """Run the command; returns the regenerated Table 2 for :func:`pneustudy.io.emit`.
+    """Run the command; returns a table for :func:`pneustudy.io.emit`.
 
     Parameters
     ----------
@@ -41,10 +60,23 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        :data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows.
+        Table 2 (:data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows) or, with
+        ``--candidates``, :data:`pneustudy.studies.selection.CLI_COLUMNS`, one row per candidate.
     """
+    prepare_out(args)
+    if getattr(args, "recompute", False) and not getattr(args, "candidates", False):
+        raise ValueError("--recompute: only with --candidates")
+    if getattr(args, "candidates", False):
+        from ..studies import selection
+
+        if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
+            raise ValueError("--candidates: the candidates carry their own model and protocol; "
+                             "drop --model/--protocol")
+        df, status = selection.candidates_table(recompute=bool(getattr(args, "recompute", False)))
+        print(status, file=sys.stderr)
+        return df[selection.CLI_COLUMNS]
     from ..studies import table2
 
-    prepare_out(args)
     source = args.params if getattr(args, "params", None) else args.set
-    return table2.table2_frame(source, model=getattr(args, "model", None))
+    return table2.table2_frame(source, model=getattr(args, "model", None),
+                               protocol=getattr(args, "protocol", "steady"))

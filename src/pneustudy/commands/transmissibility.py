@@ -10,7 +10,7 @@ from ._common import (add_freq, add_operating_point, add_output, add_param_sourc
 NAME = "transmissibility"
 HELP = "vibration transmissibility T in % at one payload and absolute pressure"
 TABULAR = True
-COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "protocol", "T_pct"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="add T_lo_pct, T_hi_pct: the two-sided LEVEL band, LEVEL in (0, 1) (e.g. 0.95), propagated from the "
                         "set's calibration covariance (pneustudy.uncertainty, delta method on the linear model; "
                         "with --model nonlinear its relative band around the nonlinear T)")
+    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
+                   help="steady: transient discarded (default); paper: from rest, 1 s, Eq 28 over the whole "
+                        "record, 5 mm source (Section 5.1)")
     add_param_source(p)
     add_output(p)
 
@@ -58,16 +61,20 @@ def run(args: argparse.Namespace):
     f = freqs_hz(args)
     check_grid_size(len(f), args)
     p = base.operating_point(mass_kg=float(m), pressure_bar=float(ps[0]))
+    proto = getattr(args, "protocol", "steady")
+    if level is not None and proto != "steady":
+        raise ValueError("--uncertainty: the calibration band is a steady-state band; allowed only with "
+                         "--protocol steady")
     if args.model == "nonlinear":
         from .. import simulate
 
-        T = simulate.sweep(f, params=p, progress=True)["T_pct"].to_numpy() / 100.0
+        T = simulate.sweep(f, params=p, progress=True, protocol=proto)["T_pct"].to_numpy() / 100.0
     else:
-        from .. import linear
+        from .. import protocol
 
-        T = linear.transmissibility(p, f)
+        T = protocol.transmissibility(p, f, protocol=proto)
     df = pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
-                       "model": args.model, "T_pct": 100.0 * T})[COLUMNS]
+                       "model": args.model, "protocol": proto, "T_pct": 100.0 * T})[COLUMNS]
     if level is not None:
         from .. import uncertainty
 
