@@ -124,7 +124,7 @@ HYPOTHESES: dict[str, tuple[str, str]] = {
 #: rig that linear/simulate/active run unchanged and counts as runnable; its parameters are
 #: kept as extras in the set's [meta] and used where measured T is compared.
 RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s", "two_mass_lf", "two_mass_lf_1s",
-            "floor", "drive_path")
+            "two_mass_kv_1s", "floor", "drive_path")
 
 #: Stored result of :func:`compute_table` and its provenance.
 STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
@@ -304,6 +304,10 @@ def new_candidates() -> dict[str, Candidate]:
             "two_mass_lf_1s", "(l') as (l), paper protocol (1 s from rest)",
             ModelSpec("two_mass_lf_1s", _two_mass_lf_1s, lf_ex, "two-mass rig, bounded rubber, 1 s"), lf_free,
             lf_bounds, tm.start),
+        "two_mass_kv_1s": Candidate(
+            "two_mass_kv_1s", "(l'') as (l'), classical Kelvin-Voigt rubber (a = 1: a dashpot), 5 parameters",
+            ModelSpec("two_mass_kv_1s", _two_mass_lf_1s, lf_ex, "two-mass rig, viscous rubber, 1 s"),
+            tuple(k for k in lf_free if k != "rubber.alpha"), lf_bounds, {**tm.start, "rubber.alpha": 1.0}),
         "zener": Candidate(
             "zener", "(i) standard linear solid (Zener) rubber",
             ModelSpec("zener", _zener, zener_ex, "k_g + k_x + k1 tau s/(1 + tau s), one mass"), zfree, B,
