@@ -193,8 +193,8 @@ def _liftoff(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) ->
     While the platform's acceleration amplitude ``A_p`` is below ``g`` the payload moves with
     it (moving mass ``M_p + m0``). Above ``g`` it separates every cycle and the fundamental of
     the contact force it exerts is at most ``kappa m0 g`` instead of ``m0 A_p``: the payload
-    acts as a mass ``m0 min(1, kappa g / A_p)``. ``A_p = w^2 T Y`` (``Y`` the row's source
-    amplitude, :func:`_source_amplitude`), solved by damped fixed-point iteration.
+    acts as a mass ``m0 c``, ``c = min(1, kappa g / A_p)``, ``A_p = w^2 T Y`` (``Y`` the row's
+    source amplitude, :func:`_source_amplitude`); ``c`` is found by bisection on [0, 1].
     """
     from .. import linear
 
@@ -205,14 +205,17 @@ def _liftoff(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) ->
     for p, idx, w in _groups(pset, rows):
         K = linear.k_eff(p, w)
         Mp, m0 = p.rig.platform_mass, p.rig.payload
-        c = np.ones_like(w)
-        for _ in range(200):
+
+        def gap(c, K=K, w=w, Mp=Mp, m0=m0, y=Y[idx]):
             Tm = np.abs(K / (K - (Mp + c * m0) * w**2))
-            Ap = w**2 * Tm * Y[idx]
-            cn = np.minimum(1.0, kappa * units.G / np.maximum(Ap, 1e-12))
-            if np.allclose(cn, c, rtol=1e-10, atol=1e-12):
-                break
-            c = 0.5 * (c + cn)
+            return c - np.minimum(1.0, kappa * units.G / np.maximum(w**2 * Tm * y, 1e-12))
+
+        lo, hi = np.zeros_like(w), np.ones_like(w)   # gap(0) <= 0 <= gap(1): bisection on [0, 1]
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            neg = gap(mid) < 0
+            lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
+        c = 0.5 * (lo + hi)
         T[idx] = np.abs(K / (K - (Mp + c * m0) * w**2))
     return T
 
