@@ -687,9 +687,20 @@ def recompute_command() -> str:
     return "pneustudy table2 --candidates --recompute"
 
 
+def _evaluate_row(args: tuple) -> dict[str, Any]:
+    """Worker of :func:`compute_table` (top level so that it pickles)."""
+    key, starts, seed, bootstrap, boot_always = args
+    import time
+
+    t0 = time.perf_counter()
+    row = evaluate(key, starts=starts, seed=seed, bootstrap=bootstrap, boot_always=boot_always).row()
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
 def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: int = 0,
                   bootstrap: int = BOOT_DRAWS, boot_also: Sequence[str] = ("two_mass_phys",),
-                  progress: bool = False) -> pd.DataFrame:
+                  n_jobs: int = 2, progress: bool = False) -> pd.DataFrame:
     """Evaluate every candidate and apply :func:`adoption_rule`.
 
     Parameters
@@ -700,28 +711,43 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: i
         As :func:`evaluate`.
     boot_also : sequence of str
         Candidates bootstrapped even if they fail a gate (default the previously adopted one).
+    n_jobs : int
+        Worker processes (one candidate each at a time); 1 runs in this process.
     progress : bool
         Print one line per candidate on stderr.
 
     Returns
     -------
     pandas.DataFrame
-        One row per candidate, :data:`CLI_COLUMNS` first, then the gate details, LOFO,
-        fitted values, standard errors, bootstrap percentiles and per-row errors (JSON).
+        One row per candidate in the order of ``keys``, :data:`CLI_COLUMNS` first, then the
+        gate details, LOFO, fitted values, standard errors, bootstrap percentiles and per-row
+        errors (JSON), and the compute time.
     """
     import sys
-    import time
 
     cands = all_candidates()
     keys = list(cands) if keys is None else list(keys)
-    rows = []
     for k in keys:
-        t0 = time.perf_counter()
-        ev = evaluate(k, cands[k], starts=starts, seed=seed, bootstrap=bootstrap, boot_always=k in boot_also)
-        rows.append(ev.row())
-        if progress:
-            print(f"candidates: {k} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
-    df = pd.DataFrame(rows)
+        if k not in cands:
+            raise ValueError(f"keys: candidate {k!r} is unknown; allowed: {', '.join(cands)}")
+    jobs = [(k, starts, seed, bootstrap, k in boot_also) for k in keys]
+    rows: dict[str, dict] = {}
+    if n_jobs <= 1:
+        for job in jobs:
+            rows[job[0]] = _evaluate_row(job)
+            if progress:
+                print(f"candidates: {job[0]} done in {rows[job[0]]['seconds']:.0f} s", file=sys.stderr, flush=True)
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=n_jobs) as pool:
+            futs = {pool.submit(_evaluate_row, job): job[0] for job in jobs}
+            for fut in as_completed(futs):
+                rows[futs[fut]] = fut.result()
+                if progress:
+                    print(f"candidates: {futs[fut]} done in {rows[futs[fut]]['seconds']:.0f} s", file=sys.stderr,
+                          flush=True)
+    df = pd.DataFrame([rows[k] for k in keys])
     winner = adoption_rule(df)
     df["adopted"] = df["candidate"] == winner
     return df
@@ -768,6 +794,7 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
     if recompute:
         settings = {"starts": kw.get("starts", 4), "seed": kw.get("seed", 0),
                     "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV}
+        kw.setdefault("progress", True)
         df = compute_table(**kw)
         if store:
             _store(df, settings)
