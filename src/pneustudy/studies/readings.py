@@ -89,6 +89,13 @@ def _linear_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) 
     return T
 
 
+def _linear_1s_exact(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    T = np.empty(len(rows))
+    for p, idx, w in _t2._op_groups(pset, rows):
+        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper")
+    return T
+
+
 def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     return _t2._friction_T(pset, {"friction_rel": pset.rig.friction}, rows, None)
 
@@ -275,3 +282,101 @@ def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
     if key not in READINGS:
         raise ValueError(f"set {name!r}: [meta] reading {key!r} is unknown; allowed: {', '.join(READINGS)}")
     return _t2.table2_frame(calibrate._resolve_base(name), model=READINGS[key].model)
+
+
+#: Stored comparison of the readings (:func:`readings_table`).
+STORE = calibrate._params.DATA_DIR / "candidates" / "paper_readings.csv"
+
+
+def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple[pd.DataFrame, str]:
+    """The readings compared against the simulated column, read from :data:`STORE` or recomputed.
+
+    With ``recompute`` every reading is fitted (minutes: the nonlinear ones run the simulator
+    about 600 times each), the table stored, and the best reading saved as
+    ``data/params/paper.toml`` (:func:`save_paper`) when ``save`` is true.
+
+    Parameters
+    ----------
+    recompute : bool
+        Refit instead of reading the stored table.
+    save : bool
+        With ``recompute``, write :data:`STORE` and ``paper.toml``.
+    **kw
+        Passed to :func:`compare_readings` (``starts``, ``seed``).
+
+    Returns
+    -------
+    (pandas.DataFrame, str)
+        The table (one row per reading, best first, with ``model_pct`` per row as JSON) and
+        one line saying whether it was read or recomputed.
+    """
+    import json
+
+    from ..io import write_atomic
+
+    if not recompute:
+        if not STORE.exists():
+            raise ValueError(f"readings: no stored result {STORE}; run readings_table(recompute=True)")
+        return pd.read_csv(STORE), f"readings: read from data/candidates/{STORE.name}"
+    kw.setdefault("starts", 4)
+    df, fits = compare_readings(**kw)
+    df["model_pct"] = [json.dumps([round(float(v), 6) for v in fits[k].rows["model_pct"]]) for k in df["reading"]]
+    df["starts"] = kw["starts"]
+    if save:
+        STORE.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
+        best = str(df.iloc[0]["reading"])
+        save_paper(fits[best], best)
+    return df, f"readings: recomputed ({len(df)} readings)"
+
+
+def protocol_model(pset: ParameterSet, model, protocol_name: str, meta: Mapping | None = None):
+    """The model that computes a set's Table 2 rows under ``protocol_name``.
+
+    ``steady`` returns ``model`` unchanged. ``paper`` (from rest, 1 s, Eq 28 over the record,
+    5 mm): a linear model (``'linear'`` or a candidate whose rig is the linear rig) becomes the
+    exact 1 s transient of that rig (:func:`pneustudy.protocol.transmissibility`); the
+    nonlinear one becomes the simulator run with :func:`pneustudy.protocol.simulate_options`
+    and the stated 5 mm source, with the set's friction reading (``[meta] friction_on``).
+
+    Parameters
+    ----------
+    pset : ParameterSet
+    model : str or ModelSpec
+        The model :func:`pneustudy.studies.table2.table2_frame` resolved (``'linear'``,
+        ``'nonlinear'`` or a ModelSpec).
+    protocol_name : {'steady', 'paper'}
+    meta : mapping, optional
+        The set's ``[meta]`` (its ``reading``, ``friction_on``).
+
+    Returns
+    -------
+    str or ModelSpec
+
+    Raises
+    ------
+    ValueError
+        A candidate model that is not the rig (a floor, a describing function) has no
+        defined 1 s reading.
+    """
+    protocol.check_protocol(protocol_name)
+    meta = dict(meta or {})
+    if protocol_name == "steady":
+        return model
+    reading = READINGS.get(meta.get("reading", ""))
+    friction_on = meta.get("friction_on", reading.friction_on if reading else "absolute")
+    name = model if isinstance(model, str) else getattr(model, "name", "")
+    linear_like = {"linear", "paper", "two_mass", "two_mass_phys", "paper_1s", "two_mass_phys_1s",
+                   "paper_steady", "adopted"}
+    if name in ("nonlinear",) or (reading is not None and reading.friction_on != "none" and name != "linear"):
+        fo = "absolute" if friction_on in ("none", "") else friction_on
+        return ModelSpec(f"nonlinear_paper_{fo}", _nonlinear(fo, "amplitude"), {},
+                         "nonlinear rig, paper protocol (1 s from rest, 5 mm)")
+    if name in linear_like or name.startswith(("two_mass_lf", "two_mass_kv")) or isinstance(model, str):
+        if isinstance(model, ModelSpec) and "rubber_eta100" in model.extras:
+            from .selection import _two_mass_lf_1s
+
+            return ModelSpec(f"{name}_paper", _two_mass_lf_1s, model.extras, "two-mass rig, 1 s from rest")
+        return ModelSpec("linear_paper", _linear_1s_exact, {}, "linear rig, paper protocol (1 s from rest)")
+    raise ValueError(f"protocol: 'paper' is not defined for model {name!r} (not the rig itself); "
+                     "allowed with --model linear or nonlinear")

@@ -880,3 +880,73 @@ def low_frequency_bound_paper(column: str = "exp", seed: int = 0) -> pd.DataFram
         row[f"err_{fi:g}Hz_pct"] = ei
     row["max_abs_err_pct"] = float(100 * np.max(np.abs(T / Tt - 1)))
     return pd.DataFrame([row])
+
+
+# --------------------------------------------------------------------------------------------
+# re-adoption
+# --------------------------------------------------------------------------------------------
+
+def protocol_of(key: str) -> str:
+    """The protocol a candidate is fitted under: ``'paper'`` for the 1 s candidates, else ``'steady'``."""
+    return "paper" if key.endswith("_1s") else "steady"
+
+
+def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = None, seed: int = 0,
+                    table: pd.DataFrame | None = None) -> calibrate.FitResult:
+    """Refit candidate ``key`` (its own procedure) and save it as ``data/params/NAME.toml``.
+
+    The saved set is a plain rig (``[meta] model = "linear"``; a loss-factor parameter is turned
+    into ``rubber.b``), with ``[meta]`` keys ``candidate``, ``protocol`` (the one it was fitted
+    under), the rule, and the candidate's row of the selection (LOO and LOFO worst errors,
+    rows within 20 %), so that every consumer runs the same rig.
+
+    Parameters
+    ----------
+    key : str
+        A runnable candidate (:data:`RUNNABLE`).
+    name : str
+        Set name (default ``'adopted'``).
+    starts : int, optional
+        Starts of the fit (default: the stored table's setting, else 4).
+    seed : int
+    table : pandas.DataFrame, optional
+        The candidates table whose row is recorded (default the stored one).
+
+    Returns
+    -------
+    pneustudy.calibrate.FitResult
+        The refit (its ``pset`` is the saved set).
+    """
+    import dataclasses
+
+    from . import readings
+
+    if key not in RUNNABLE:
+        raise ValueError(f"key: {key!r} is not runnable by the toolbox; allowed: {', '.join(RUNNABLE)}")
+    if table is None:
+        table = candidates_table()[0]
+    if starts is None:
+        starts = int(json.loads(STORE_META.read_text())["settings"]["starts"]) if STORE_META.exists() else 4
+    c = all_candidates()[key]
+    res = _t2.fit_candidate(c, "exp", starts=starts, seed=seed)
+    pset = res.pset
+    if "rubber_eta100" in res.extras:
+        pset = _with_eta(pset, res.extras)
+    if key in ("floor", "drive_path"):
+        model = c.model
+    else:
+        model = calibrate.LINEAR
+        res = dataclasses.replace(res, extras={})
+    res = dataclasses.replace(res, pset=pset, model=model)
+    row = table.set_index("candidate").loc[key]
+    path = calibrate.save(res, name, description=(
+        f"adopted for Table 2 by the selection rule (smallest leave-one-out worst error among the candidates "
+        f"passing every gate): candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
+        f"'{protocol_of(key)}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
+    readings._append_meta(path, {
+        "candidate": key, "protocol": protocol_of(key),
+        "rule": "smallest loo_max_err_pct among candidates passing every gate (studies.selection.adoption_rule)",
+        "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}", "loo_within20": f"{int(row['loo_within20'])}",
+        "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
+        "in_sample_within20": f"{int(row['in_sample_within20'])}"})
+    return res

@@ -1,0 +1,124 @@
+"""Model selection for Table 2: gates, the adoption rule, the stored candidates table, the CLI.
+
+The stored table (data/candidates/) is the result of `pneustudy table2 --candidates
+--recompute`; a refit of one candidate here must reproduce its stored row.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from contextlib import redirect_stderr, redirect_stdout
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pneustudy import calibrate, cli, params, spring
+from pneustudy.calibrate import Extra, ModelSpec
+from pneustudy.studies import selection
+from pneustudy.studies import table2 as t2
+
+
+@pytest.fixture(scope="module")
+def stored() -> pd.DataFrame:
+    return selection.candidates_table()[0]
+
+
+def test_adoption_rule_picks_the_best_predictor_among_gated_candidates():
+    tab = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "gates_ok": [False, True, True, True],
+                        "loo_max_err_pct": [1.0, 30.0, 20.0, 20.0], "n_params": [2, 3, 5, 4],
+                        "aicc": [0.0, 0.0, -5.0, 1.0]})
+    assert selection.adoption_rule(tab) == "d"              # 20 % ties: fewer parameters wins
+    assert selection.adoption_rule(tab.assign(gates_ok=False)) is None
+
+
+def test_loss_factor_of_a_kelvin_voigt_rubber_is_b_w_over_kx_at_100hz():
+    p = params.load("baseline").with_values({"rubber.alpha": 1.0, "rubber.b": 30.0})
+    res = calibrate.FitResult(p, {}, {}, [], calibrate.LINEAR, "exp", pd.DataFrame(), 0, 0, 11, 0, 0, 0, 0, {},
+                              pd.DataFrame(), pd.DataFrame(), [], pd.DataFrame())
+    kx = spring.rubber_stiffness(p.geometry, p.rubber)
+    assert selection.loss_factor_max(res) == pytest.approx(30.0 * 2 * math.pi * 100 / kx, rel=1e-9)
+
+
+def test_b_from_eta_gives_that_loss_factor_at_100hz():
+    p = params.load("baseline").with_values({"rubber.alpha": 0.7})
+    b = selection.rubber_b_from_eta(p, 0.6)
+    kx = spring.rubber_stiffness(p.geometry, p.rubber)
+    assert spring.loss_tangent(kx, b, 0.7, [2 * math.pi * 100])[0] == pytest.approx(0.6, rel=1e-12)
+    with pytest.raises(ValueError, match="eta100"):
+        selection.rubber_b_from_eta(p.with_values({"rubber.alpha": 0.1}), 0.9)
+
+
+def test_undeclared_hypothesis_fails_its_gate():
+    spec = ModelSpec("x", t2.CANDIDATES["paper"].model.predict, {"mystery": Extra(1.0, 0.0, 2.0)})
+    c = t2.Candidate("x", "x", spec, t2.BASE_FREE + ("mystery",), t2.BASE_BOUNDS)
+    r = t2.fit_candidate(c, "exp", starts=1, max_nfev=20)
+    g = selection.gates("x", c, r, with_profile=False)
+    assert not g["gate_hypotheses"] and "undeclared hypothesis: mystery" in g["why"] and not g["gates_ok"]
+
+
+def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
+    assert list(stored["candidate"]) == list(selection.all_candidates())
+    assert len(stored) >= 12
+    assert set(selection.CLI_COLUMNS) <= set(stored.columns)
+    winner = selection.adoption_rule(stored)
+    assert stored["adopted"].sum() == (0 if winner is None else 1)
+    if winner is not None:
+        row = stored.set_index("candidate").loc[winner]
+        assert row["gates_ok"] and row["gate_loss"] and row["gate_ranges"] and row["gate_identifiable"]
+        assert row["gate_hypotheses"] and row["gate_runnable"]
+    # every gate column is consistent with gates_ok
+    g = stored[["gate_loss", "gate_ranges", "gate_hypotheses", "gate_identifiable", "gate_runnable"]].all(axis=1)
+    assert (g == stored["gates_ok"]).all()
+    assert (stored["loo_max_err_pct"] >= 0).all()
+    for r in stored.itertuples():
+        e = np.abs(json.loads(r.loo_err_pct))
+        assert r.loo_within20 == int(np.sum(e <= 20 + 1e-9)) and r.loo_max_err_pct == pytest.approx(e.max(), abs=1e-3)
+
+
+def test_a_refit_reproduces_the_stored_row(stored):
+    """`paper` (3 parameters, linear): the full fit, LOO and LOFO recomputed from scratch."""
+    row = stored.set_index("candidate").loc["paper"]
+    ev = selection.evaluate("paper", bootstrap=0, starts=int(json.loads(selection.STORE_META.read_text())
+                                                             ["settings"]["starts"]))
+    r = ev.row()
+    assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
+    assert r["aicc"] == pytest.approx(row["aicc"], rel=1e-6, abs=1e-6)
+    assert r["in_sample_within20"] == row["in_sample_within20"]
+    assert r["loo_within20"] == row["loo_within20"]
+    assert r["loo_max_err_pct"] == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
+    assert r["lofo_max_err_pct"] == pytest.approx(row["lofo_max_err_pct"], rel=1e-4)
+    assert bool(r["gates_ok"]) == bool(row["gates_ok"])
+
+
+def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fits(stored):
+    row = stored.set_index("candidate").loc["two_mass_phys"]
+    assert row["loss_factor"] > 1 and not row["gate_loss"]
+    assert row["loo_max_err_pct"] > 200 and row["in_sample_within20"] == 10 and row["loo_within20"] == 8
+
+
+def test_cli_candidates_reads_and_says_so():
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        rc = cli.main(["table2", "--candidates", "--format", "csv"])
+    assert rc in (0, None)
+    df = pd.read_csv(io.StringIO(out.getvalue()))
+    assert list(df.columns) == selection.CLI_COLUMNS and len(df) >= 12
+    assert "read from data/candidates/" in err.getvalue() and "--recompute" in err.getvalue()
+
+
+def test_cli_candidates_refuses_protocol_and_lone_recompute():
+    for argv in (["table2", "--candidates", "--protocol", "paper"], ["table2", "--recompute"]):
+        err = io.StringIO()
+        with redirect_stderr(err), redirect_stdout(io.StringIO()):
+            rc = cli.main(argv)
+        assert rc == 2 and err.getvalue().count("\n") == 1
+
+
+def test_sdof_under_the_paper_protocol_reaches_the_low_rows():
+    """A single light resonance, 1 s from rest: the steady-state bound does not hold."""
+    steady = t2.low_frequency_bound("sim")["max_abs_err_pct"].min()
+    paper = selection.low_frequency_bound_paper("sim")["max_abs_err_pct"].iloc[0]
+    assert paper < 10 < steady
