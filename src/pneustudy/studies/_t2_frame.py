@@ -13,6 +13,7 @@ from .. import calibrate, paperdata, params as _params
 from ..calibrate import ModelSpec
 from ..params import ParameterSet
 from ._t2_candidates import CANDIDATES, NONLINEAR
+from ._t2_protocol import nonlinear_predictor, protocol_model
 
 
 #: Columns of the regenerated Table 2.
@@ -23,6 +24,13 @@ TABLE2_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "paper_sim_pct", "paper_
 def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
     """Model and extras recorded in a saved set's ``[meta]`` (plain linear when none)."""
     meta = calibrate.read_meta(name)
+    if "reading" in meta:  # a set of studies.readings: the paper's model, read one way
+        fo = meta.get("friction_on", "none")
+        if fo in ("absolute", "relative"):
+            return ModelSpec(f"reading_{meta['reading']}", nonlinear_predictor(fo, meta.get("source", "amplitude"),
+                                                                                "steady"), {},
+                             "nonlinear rig, steady state, the reading's friction and source"), {}
+        return "linear", {}
     mname = meta.get("model", "linear")
     extras = {k[len("extra_"):]: float(v) for k, v in meta.items() if k.startswith("extra_")}
     if mname in CANDIDATES:
@@ -36,7 +44,7 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
 
 
 def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: str | ModelSpec | None = None,
-                 extras: Mapping[str, float] | None = None) -> pd.DataFrame:
+                 extras: Mapping[str, float] | None = None, protocol: str = "steady") -> pd.DataFrame:
     """Table 2 regenerated: the paper's two columns beside the model, with relative errors.
 
     Parameters
@@ -52,6 +60,11 @@ def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: 
         candidate key or a ModelSpec.
     extras : mapping, optional
         Override the model's extra parameters.
+    protocol : {'steady', 'paper'}
+        ``steady`` (default): the model as resolved. ``paper``: from rest, 1 s, Eq 28 over the
+        whole record, 5 mm source (:mod:`pneustudy.protocol`): the linear rig's exact 1 s
+        transient, or the nonlinear simulator run that way (with a reading set's friction).
+        A candidate that is not the rig itself (floor, describing functions) raises.
 
     Returns
     -------
@@ -60,9 +73,11 @@ def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: 
         :func:`pneustudy.paperdata.table2` exactly; ``err = (model - paper)/paper`` in %.
     """
     ex: dict[str, float] = {}
+    meta: dict = {}
     if isinstance(pset_or_name, str):
         pset = calibrate.resolve_base(pset_or_name)
         mdl, ex = _model_of(pset_or_name)
+        meta = calibrate.read_meta(pset_or_name)
     elif isinstance(pset_or_name, ParameterSet):
         pset, mdl = pset_or_name, "linear"
     else:
@@ -74,6 +89,10 @@ def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: 
         if not isinstance(mdl, ModelSpec) or mdl.extras.keys() != dict(ex).keys():
             ex = {k: v for k, v in ex.items() if isinstance(mdl, ModelSpec) and k in mdl.extras}
     ex.update(extras or {})
+    if protocol != "steady":
+        mdl = protocol_model(mdl, protocol, meta if model is None or model == "nonlinear" else
+                             {k: v for k, v in meta.items() if k != "friction_on"})
+        ex = {k: v for k, v in ex.items() if isinstance(mdl, ModelSpec) and k in mdl.extras}
     t2 = paperdata.table2()
     rows = t2[["freq_hz", "mass_kg", "pressure_bar"]]
     T = calibrate.predict_pct(pset, rows, mdl, ex)

@@ -47,10 +47,12 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .. import calibrate, protocol
-from ..calibrate import Extra, ModelSpec
-from ..params import ParameterSet
-from . import table2 as _t2
+from .. import calibrate, linear, mechanisms, protocol
+from ..calibrate import ModelSpec
+from ..params import DATA_DIR, ParameterSet
+from ._t2_candidates import AMPLITUDE_PRINTED
+from ._t2_frame import table2_frame
+from ._t2_protocol import append_meta, nonlinear_predictor, op_groups, predict_linear_paper_rational
 
 __all__ = ["Reading", "READINGS", "PAPER_SET", "fit_reading", "compare_readings", "save_paper",
            "predict_reading"]
@@ -64,40 +66,19 @@ RUBBER = ("rubber.alpha", "rubber.b", "rubber.thickness")
 BOUNDS = {"rig.friction": (0.0, 1.0)}
 
 
-def _nonlinear(friction_on: str, source: str):
-    def predict(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-        from .. import simulate
-
-        opts = protocol.simulate_options("paper")
-        T = np.empty(len(rows))
-        for i, r in enumerate(rows.itertuples(index=False)):
-            p = pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar))
-            p = protocol.paper_source(p) if source == "amplitude" else _t2._row_excitation(p, float(r.freq_hz))
-            try:
-                res = simulate.simulate(p, float(r.freq_hz), timeseries=False, friction_on=friction_on, **opts)
-                T[i] = res.summary["T_pct"] / 100.0
-            except Exception:  # end stop or non-finite state: this parameter set cannot run the row
-                T[i] = math.nan
-        return T
-    return predict
-
-
-def _linear_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+def _steady(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     T = np.empty(len(rows))
-    for p, idx, w in _t2._op_groups(pset, rows):
-        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper", method="rational")
-    return T
-
-
-def _linear_1s_exact(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    T = np.empty(len(rows))
-    for p, idx, w in _t2._op_groups(pset, rows):
-        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper")
+    for p, idx, w in op_groups(pset, rows):
+        T[idx] = linear.transmissibility(p, w / (2 * math.pi))
     return T
 
 
 def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    return _t2._friction_T(pset, {"friction_rel": pset.rig.friction}, rows, None)
+    T = np.empty(len(rows))
+    for p, idx, w in op_groups(pset, rows):
+        T[idx] = mechanisms.relative_friction_transmissibility(p, w / (2 * math.pi), pset.rig.friction,
+                                                               np.full_like(w, AMPLITUDE_PRINTED))
+    return T
 
 
 @dataclass(frozen=True)
@@ -131,11 +112,11 @@ class Reading:
 
 
 def _readings() -> dict[str, Reading]:
-    lin = ModelSpec("paper_steady", _t2._predict_paper, {}, "linearised paper model, steady state")
+    lin = ModelSpec("paper_steady", _steady, {}, "linearised paper model, steady state")
     fr = RUBBER + ("rig.friction",)
     return {
         "steady": Reading("steady", "linear, steady state", lin, RUBBER, "steady", "none", "amplitude"),
-        "1s": Reading("1s", "linear, 1 s from rest", ModelSpec("paper_1s", _linear_1s, {}, "linear, 1 s from rest"),
+        "1s": Reading("1s", "linear, 1 s from rest", ModelSpec("paper_1s", predict_linear_paper_rational, {}, "linear, 1 s from rest"),
                       RUBBER, "paper", "none", "amplitude"),
         "steady_fric_rel": Reading(
             "steady_fric_rel", "relative friction (describing function), steady state, 5 mm",
@@ -143,15 +124,15 @@ def _readings() -> dict[str, Reading]:
             "relative", "amplitude", bounds=BOUNDS),
         "1s_fric_abs": Reading(
             "1s_fric_abs", "nonlinear, 1 s, friction on the platform velocity (Eq 19), 5 mm",
-            ModelSpec("paper_1s_fric_abs", _nonlinear("absolute", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
+            ModelSpec("paper_1s_fric_abs", nonlinear_predictor("absolute", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
             "absolute", "amplitude", slow=True, bounds=BOUNDS),
         "1s_fric_rel": Reading(
             "1s_fric_rel", "nonlinear, 1 s, friction on the relative velocity, 5 mm",
-            ModelSpec("paper_1s_fric_rel", _nonlinear("relative", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
+            ModelSpec("paper_1s_fric_rel", nonlinear_predictor("relative", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
             "relative", "amplitude", slow=True, bounds=BOUNDS),
         "1s_fric_rel_vq": Reading(
             "1s_fric_rel_vq", "nonlinear, 1 s, relative friction, quoted source velocities",
-            ModelSpec("paper_1s_fric_rel_vq", _nonlinear("relative", "velocity"), {}, "nonlinear, 1 s"), fr, "paper",
+            ModelSpec("paper_1s_fric_rel_vq", nonlinear_predictor("relative", "velocity"), {}, "nonlinear, 1 s"), fr, "paper",
             "relative", "velocity", slow=True, bounds=BOUNDS),
     }
 
@@ -161,7 +142,7 @@ READINGS: dict[str, Reading] = _readings()
 
 
 def _base() -> ParameterSet:
-    return calibrate._resolve_base("baseline").with_values(
+    return calibrate.resolve_base("baseline").with_values(
         {"rig.friction": 0.0}, note="start of the reading fits")
 
 
@@ -247,21 +228,9 @@ def save_paper(result: calibrate.FitResult, reading: str) -> object:
     path = calibrate.save(result, PAPER_SET, note=note, description=(
         f"the paper's model (one moving mass m0, Eq 18-25), reading '{reading}' ({rd.title}), unstated rubber "
         "and friction values calibrated against Table 2's simulated column only"))
-    _append_meta(path, {"reading": reading, "protocol": rd.protocol, "friction_on": rd.friction_on,
+    append_meta(path, {"reading": reading, "protocol": rd.protocol, "friction_on": rd.friction_on,
                         "source": rd.source})
     return path
-
-
-def _append_meta(path, extra: Mapping[str, str]) -> None:
-    """Insert string keys into the ``[meta]`` table of a saved set (after its first line)."""
-    from ..io import write_atomic
-
-    lines = path.read_text(encoding="utf-8").splitlines()
-    i = lines.index("[meta]") + 1
-    for k, v in extra.items():
-        lines.insert(i, f'{k} = "{v}"')
-        i += 1
-    write_atomic(path, "\n".join(lines) + "\n")
 
 
 def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
@@ -281,11 +250,11 @@ def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
     key = meta.get("reading")
     if key not in READINGS:
         raise ValueError(f"set {name!r}: [meta] reading {key!r} is unknown; allowed: {', '.join(READINGS)}")
-    return _t2.table2_frame(calibrate._resolve_base(name), model=READINGS[key].model)
+    return table2_frame(calibrate.resolve_base(name), model=READINGS[key].model)
 
 
 #: Stored comparison of the readings (:func:`readings_table`).
-STORE = calibrate._params.DATA_DIR / "candidates" / "paper_readings.csv"
+STORE = DATA_DIR / "candidates" / "paper_readings.csv"
 
 
 def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple[pd.DataFrame, str]:
@@ -328,55 +297,3 @@ def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple
         best = str(df.iloc[0]["reading"])
         save_paper(fits[best], best)
     return df, f"readings: recomputed ({len(df)} readings)"
-
-
-def protocol_model(pset: ParameterSet, model, protocol_name: str, meta: Mapping | None = None):
-    """The model that computes a set's Table 2 rows under ``protocol_name``.
-
-    ``steady`` returns ``model`` unchanged. ``paper`` (from rest, 1 s, Eq 28 over the record,
-    5 mm): a linear model (``'linear'`` or a candidate whose rig is the linear rig) becomes the
-    exact 1 s transient of that rig (:func:`pneustudy.protocol.transmissibility`); the
-    nonlinear one becomes the simulator run with :func:`pneustudy.protocol.simulate_options`
-    and the stated 5 mm source, with the set's friction reading (``[meta] friction_on``).
-
-    Parameters
-    ----------
-    pset : ParameterSet
-    model : str or ModelSpec
-        The model :func:`pneustudy.studies.table2.table2_frame` resolved (``'linear'``,
-        ``'nonlinear'`` or a ModelSpec).
-    protocol_name : {'steady', 'paper'}
-    meta : mapping, optional
-        The set's ``[meta]`` (its ``reading``, ``friction_on``).
-
-    Returns
-    -------
-    str or ModelSpec
-
-    Raises
-    ------
-    ValueError
-        A candidate model that is not the rig (a floor, a describing function) has no
-        defined 1 s reading.
-    """
-    protocol.check_protocol(protocol_name)
-    meta = dict(meta or {})
-    if protocol_name == "steady":
-        return model
-    reading = READINGS.get(meta.get("reading", ""))
-    friction_on = meta.get("friction_on", reading.friction_on if reading else "absolute")
-    name = model if isinstance(model, str) else getattr(model, "name", "")
-    linear_like = {"linear", "paper", "two_mass", "two_mass_phys", "paper_1s", "two_mass_phys_1s",
-                   "paper_steady", "adopted"}
-    if name in ("nonlinear",) or (reading is not None and reading.friction_on != "none" and name != "linear"):
-        fo = "absolute" if friction_on in ("none", "") else friction_on
-        return ModelSpec(f"nonlinear_paper_{fo}", _nonlinear(fo, "amplitude"), {},
-                         "nonlinear rig, paper protocol (1 s from rest, 5 mm)")
-    if name in linear_like or name.startswith(("two_mass_lf", "two_mass_kv")) or isinstance(model, str):
-        if isinstance(model, ModelSpec) and "rubber_eta100" in model.extras:
-            from .selection import _two_mass_lf_1s
-
-            return ModelSpec(f"{name}_paper", _two_mass_lf_1s, model.extras, "two-mass rig, 1 s from rest")
-        return ModelSpec("linear_paper", _linear_1s_exact, {}, "linear rig, paper protocol (1 s from rest)")
-    raise ValueError(f"protocol: 'paper' is not defined for model {name!r} (not the rig itself); "
-                     "allowed with --model linear or nonlinear")

@@ -56,16 +56,19 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .. import calibrate, protocol, spring, units
+from .. import calibrate, linear, protocol, spring, units
 from ..calibrate import Extra, ModelSpec
 from ..params import DATA_DIR, ParameterSet
-from . import table2 as _t2
-from .table2 import BASE_BOUNDS, BASE_FREE, Candidate
+from ._t2_candidates import BASE_BOUNDS, BASE_FREE, CANDIDATES, PLAUSIBLE, Candidate
+from ._t2_fitting import fit_candidate
+from ._t2_protocol import (append_meta, op_groups, predict_lf, predict_lf_paper, predict_linear_paper_rational,
+                           rubber_b_from_eta, source_amplitude, with_eta)
 
 __all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
            "STORE", "STORE_META", "CLI_COLUMNS", "new_candidates", "all_candidates", "loss_factor_max",
            "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
-           "candidates_table", "recompute_command"]
+           "candidates_table", "recompute_command", "rubber_b_from_eta", "sdof_transient_pct",
+           "low_frequency_bound_paper", "protocol_of", "adopt_candidate", "Evaluation"]
 
 #: Largest admissible rubber loss factor over 1-100 Hz.
 LOSS_FACTOR_MAX = 1.0
@@ -84,7 +87,7 @@ PAPER_UNKNOWNS = ("rubber.alpha", "rubber.b", "rubber_eta100", "rubber.thickness
 
 #: Stated physical ranges (SI) of fitted values: table2.PLAUSIBLE plus the new parameters.
 RANGES: dict[str, tuple[float, float, str]] = {
-    **_t2.PLAUSIBLE,
+    **PLAUSIBLE,
     "zener_k1": (0.0, 1e6, "relaxing arm of a small rubber cone, below 1 MN/m"),
     "zener_tau": (1e-5, 1.0, "relaxation time of an elastomer, 10 us to 1 s"),
     "liftoff_kappa": (0.5, 2.0, "fundamental of the contact force of a bouncing payload: between "
@@ -139,18 +142,6 @@ CLI_COLUMNS = ["candidate", "n_params", "rss", "aicc", "bic", "in_sample_within2
 # new candidate models
 # --------------------------------------------------------------------------------------------
 
-def _groups(pset: ParameterSet, rows: pd.DataFrame):
-    return _t2._op_groups(pset, rows)
-
-
-def _paper_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """The linear rig (with its mount if any) under the paper protocol (1 s from rest)."""
-    T = np.empty(len(rows))
-    for p, idx, w in _groups(pset, rows):
-        T[idx] = protocol.transmissibility(p, w / (2 * math.pi), protocol="paper", method="rational")
-    return T
-
-
 def _zener_K(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndarray:
     """Spring path with a Zener rubber: ``n (k_g + k_x + k1 tau s / (1 + tau s)) + k_s``."""
     k = spring.static_stiffness(p)
@@ -171,20 +162,9 @@ def _zener_H(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndar
 
 def _zener(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     T = np.empty(len(rows))
-    for p, idx, w in _groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         T[idx] = np.abs(_zener_H(p, ex, 1j * w))
     return T
-
-
-def _source_amplitude(freq_hz: np.ndarray) -> np.ndarray:
-    """Bogie amplitude (m) of each row: measured source peak velocity / w at 40/100 Hz, else 5 mm."""
-    vmax = _t2._measured_vmax()
-    f = np.asarray(freq_hz, float)
-    out = np.full(f.shape, _t2.AMPLITUDE_PRINTED)
-    for i, fi in enumerate(f):
-        if float(fi) in vmax:
-            out[i] = vmax[float(fi)] / (2 * math.pi * fi)
-    return out
 
 
 def _liftoff(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
@@ -194,15 +174,14 @@ def _liftoff(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) ->
     it (moving mass ``M_p + m0``). Above ``g`` it separates every cycle and the fundamental of
     the contact force it exerts is at most ``kappa m0 g`` instead of ``m0 A_p``: the payload
     acts as a mass ``m0 c``, ``c = min(1, kappa g / A_p)``, ``A_p = w^2 T Y`` (``Y`` the row's
-    source amplitude, :func:`_source_amplitude`); ``c`` is found by bisection on [0, 1].
+    source amplitude, :func:`~pneustudy.studies._t2_protocol.source_amplitude`); ``c`` is found by
+    bisection on [0, 1].
     """
-    from .. import linear
-
     kappa = ex["liftoff_kappa"]
     f = rows["freq_hz"].to_numpy(float)
-    Y = _source_amplitude(f)
+    Y = source_amplitude(f)
     T = np.empty(len(rows))
-    for p, idx, w in _groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         K = linear.k_eff(p, w)
         Mp, m0 = p.rig.platform_mass, p.rig.payload
 
@@ -224,55 +203,13 @@ def _drive_path(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame)
     """Measured T = (platform / bogie) x (bogie / source sensor): a drive-path resonance
     ``H_d = (1 + 2 j zeta r) / (1 - r^2 + 2 j zeta r)``, ``r = f / f_d``, between the
     exciter's sensor and the bogie."""
-    T = _t2._predict_paper(pset, ex, rows)
+    T = np.empty(len(rows))
+    for p, idx, w in op_groups(pset, rows):
+        T[idx] = linear.transmissibility(p, w / (2 * math.pi))
     r = rows["freq_hz"].to_numpy(float) / ex["drive_fn"]
     z = ex["drive_zeta"]
     Hd = (1 + 2j * z * r) / (1 - r**2 + 2j * z * r)
     return T * np.abs(Hd)
-
-
-def rubber_b_from_eta(p: ParameterSet, eta100: float) -> float:
-    """The ``b`` that gives the connector the loss factor ``eta100`` at 100 Hz (Eq 15 solved for b).
-
-    For ``0 < a <= 1`` the loss factor of ``k_x + b (j w)^a`` rises with frequency, so
-    ``eta100 <= 1`` keeps it at most 1 over 1-100 Hz:
-    ``b = eta k_x / (w^a (sin(a pi/2) - eta cos(a pi/2)))``, ``w = 2 pi 100 Hz``.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Geometry and rubber (``k_x`` of Eq 17, ``a``).
-    eta100 : float
-        Loss factor at 100 Hz, ``0 <= eta100 < tan(a pi/2)``.
-    """
-    a = p.rubber.alpha
-    kx = spring.rubber_stiffness(p.geometry, p.rubber)
-    w = 2 * math.pi * 100.0
-    den = w**a * (math.sin(a * math.pi / 2) - eta100 * math.cos(a * math.pi / 2))
-    if den <= 0:
-        raise ValueError(f"eta100: {eta100:g} is out of range for alpha = {a:g}; allowed [0, tan(a pi/2))")
-    return eta100 * kx / den
-
-
-def _with_eta(pset: ParameterSet, ex: Mapping[str, float]) -> ParameterSet:
-    return pset.with_values({"rubber.b": rubber_b_from_eta(pset, ex["rubber_eta100"])}, source="calibrated",
-                            note="from the fitted loss factor at 100 Hz (rubber_eta100)")
-
-
-def _two_mass_lf(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    try:
-        p = _with_eta(pset, ex)
-    except ValueError:  # eta100 above what this alpha can reach: no such rubber
-        return np.full(len(rows), np.nan)
-    return _t2._predict_paper(p, ex, rows)
-
-
-def _two_mass_lf_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    try:
-        p = _with_eta(pset, ex)
-    except ValueError:
-        return np.full(len(rows), np.nan)
-    return _paper_1s(p, ex, rows)
 
 
 def new_candidates() -> dict[str, Candidate]:
@@ -283,7 +220,7 @@ def new_candidates() -> dict[str, Candidate]:
     dict of str to Candidate
     """
     B = dict(BASE_BOUNDS)
-    tm = _t2.CANDIDATES["two_mass_phys"]
+    tm = CANDIDATES["two_mass_phys"]
     zener_ex = {"zener_k1": Extra(1e4, 1.0, 1e7, "N/m", True, "relaxing arm stiffness of the Zener rubber"),
                 "zener_tau": Extra(1e-3, 1e-6, 10.0, "s", True, "relaxation time of the Zener rubber")}
     zfree = ("rubber.thickness", "zener_k1", "zener_tau")
@@ -294,22 +231,22 @@ def new_candidates() -> dict[str, Candidate]:
     return {
         "paper_1s": Candidate(
             "paper_1s", "(h) paper's model, paper protocol (1 s from rest, Eq 28 over the record)",
-            ModelSpec("paper_1s", _paper_1s, {}, "linear rig, 1 s from rest"), BASE_FREE, B),
+            ModelSpec("paper_1s", predict_linear_paper_rational, {}, "linear rig, 1 s from rest"), BASE_FREE, B),
         "two_mass_phys_1s": Candidate(
             "two_mass_phys_1s", "(h') payload on a compliant mount, plausible bounds, paper protocol",
-            ModelSpec("two_mass_phys_1s", _paper_1s, {}, "two-mass rig, 1 s from rest"), tm.free, tm.bounds,
+            ModelSpec("two_mass_phys_1s", predict_linear_paper_rational, {}, "two-mass rig, 1 s from rest"), tm.free, tm.bounds,
             tm.start),
         "two_mass_lf": Candidate(
             "two_mass_lf", "(l) payload on a compliant mount, rubber loss factor <= 1 (b from eta at 100 Hz)",
-            ModelSpec("two_mass_lf", _two_mass_lf, lf_ex, "two-mass rig, loss-factor-bounded rubber"), lf_free,
+            ModelSpec("two_mass_lf", predict_lf, lf_ex, "two-mass rig, loss-factor-bounded rubber"), lf_free,
             lf_bounds, tm.start),
         "two_mass_lf_1s": Candidate(
             "two_mass_lf_1s", "(l') as (l), paper protocol (1 s from rest)",
-            ModelSpec("two_mass_lf_1s", _two_mass_lf_1s, lf_ex, "two-mass rig, bounded rubber, 1 s"), lf_free,
+            ModelSpec("two_mass_lf_1s", predict_lf_paper, lf_ex, "two-mass rig, bounded rubber, 1 s"), lf_free,
             lf_bounds, tm.start),
         "two_mass_kv_1s": Candidate(
             "two_mass_kv_1s", "(l'') as (l'), classical Kelvin-Voigt rubber (a = 1: a dashpot), 5 parameters",
-            ModelSpec("two_mass_kv_1s", _two_mass_lf_1s, lf_ex, "two-mass rig, viscous rubber, 1 s"),
+            ModelSpec("two_mass_kv_1s", predict_lf_paper, lf_ex, "two-mass rig, viscous rubber, 1 s"),
             tuple(k for k in lf_free if k != "rubber.alpha"), lf_bounds, {**tm.start, "rubber.alpha": 1.0}),
         "zener": Candidate(
             "zener", "(i) standard linear solid (Zener) rubber",
@@ -348,7 +285,7 @@ def all_candidates() -> dict[str, Candidate]:
     -------
     dict of str to Candidate
     """
-    out = {k: c for k, c in _t2.CANDIDATES.items() if not c.slow}
+    out = {k: c for k, c in CANDIDATES.items() if not c.slow}
     out.update(new_candidates())
     return out
 
@@ -375,7 +312,7 @@ def loss_factor_max(result: calibrate.FitResult, freq_hz: Sequence[float] | None
     """
     p = result.pset
     if "rubber_eta100" in result.extras:
-        p = _with_eta(p, result.extras)
+        p = with_eta(p, result.extras)
     f = LOSS_BAND_HZ if freq_hz is None else np.asarray(freq_hz, float)
     w = 2 * math.pi * f
     kx = spring.rubber_stiffness(p.geometry, p.rubber) if p.geometry.L2 > p.rubber.h0 else 0.0
@@ -528,7 +465,7 @@ def _refit_predict(cand: Candidate, result: calibrate.FitResult, keep: np.ndarra
     """
     rows = result.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
     sub = rows[keep].reset_index(drop=True)
-    r = _t2.fit_candidate(cand, sub, starts=starts, seed=seed, max_nfev=max_nfev)
+    r = fit_candidate(cand, sub, starts=starts, seed=seed, max_nfev=max_nfev)
     return calibrate.predict_pct(r.pset, rows, cand.model, r.extras)
 
 
@@ -667,7 +604,7 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 4, seed: 
     Evaluation
     """
     c = all_candidates()[key] if cand is None else cand
-    res = _t2.fit_candidate(c, "exp", starts=starts, seed=seed)
+    res = fit_candidate(c, "exp", starts=starts, seed=seed)
     g = gates(key, c, res, with_profile=with_profile)
     if bootstrap and (g["gates_ok"] or boot_always):
         rows = res.rows[["freq_hz", "mass_kg", "pressure_bar", "target_pct"]]
@@ -919,8 +856,6 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     """
     import dataclasses
 
-    from . import readings
-
     if key not in RUNNABLE:
         raise ValueError(f"key: {key!r} is not runnable by the toolbox; allowed: {', '.join(RUNNABLE)}")
     if table is None:
@@ -928,10 +863,10 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     if starts is None:
         starts = int(json.loads(STORE_META.read_text())["settings"]["starts"]) if STORE_META.exists() else 4
     c = all_candidates()[key]
-    res = _t2.fit_candidate(c, "exp", starts=starts, seed=seed)
+    res = fit_candidate(c, "exp", starts=starts, seed=seed)
     pset = res.pset
     if "rubber_eta100" in res.extras:
-        pset = _with_eta(pset, res.extras)
+        pset = with_eta(pset, res.extras)
     if key in ("floor", "drive_path"):
         model = c.model
     else:
@@ -943,7 +878,7 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
         f"adopted for Table 2 by the selection rule (smallest leave-one-out worst error among the candidates "
         f"passing every gate): candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
         f"'{protocol_of(key)}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
-    readings._append_meta(path, {
+    append_meta(path, {
         "candidate": key, "protocol": protocol_of(key),
         "rule": "smallest loo_max_err_pct among candidates passing every gate (studies.selection.adoption_rule)",
         "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}", "loo_within20": f"{int(row['loo_within20'])}",
