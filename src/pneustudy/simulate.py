@@ -106,7 +106,7 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from . import params as _params, units
+from . import params as _params, protocol as _protocol, units
 from ._batch import baseline as _baseline_set, linear_rows, run_chunk
 from ._executor import execute
 from ._grid import (  # noqa: F401  (MIN_WINDOW, STATUS, SOE_DX: re-exported names)
@@ -204,7 +204,8 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
              discard: float | None = None, tol: float = 1e-3,
              steps_per_period: int | None = None, method: Literal["fast", "reference"] = "fast",
              scheme: Literal["wsgd", "gl"] = "wsgd", memory: int = MEMORY,
-             auto_extend: int = AUTO_EXTEND, timeseries: bool = True) -> SimulationResult:
+             auto_extend: int = AUTO_EXTEND, timeseries: bool = True,
+             protocol: Literal["steady", "paper"] = "steady") -> SimulationResult:
     """Simulate the rig of Eq 18-25 driven by the bogie; transmissibility by Eq 28.
 
     Parameters
@@ -251,6 +252,11 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
         sum is fitted for the longest possible run from the start).
     timeseries : bool
         Build the time-series DataFrame (set False to save memory in long runs).
+    protocol : {'steady', 'paper'}
+        ``steady`` (default): T over the settled window. ``paper``: the paper's protocol
+        (:mod:`pneustudy.protocol`): from rest at static equilibrium, 1 s, Eq 28 over the whole
+        record, the stated 5 mm source; it sets ``duration``, ``discard``, ``auto_extend`` and
+        ``start`` and may not be combined with them or with a sampled ``excitation``.
 
     Returns
     -------
@@ -265,6 +271,16 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     """
     if not isinstance(p, ParameterSet):
         raise TypeError(f"p: expected a ParameterSet, got {type(p).__name__}")
+    if _protocol.check_protocol(protocol) == "paper":
+        given = [n for n, v, d in (("duration", duration, None), ("discard", discard, None),
+                                   ("auto_extend", auto_extend, AUTO_EXTEND), ("start", start, "balanced"))
+                 if v != d] + (["excitation"] if excitation is not None else [])
+        if given:
+            raise ValueError(f"{given[0]}: set by protocol 'paper' (1 s from rest, Eq 28 over the record, 5 mm); "
+                             "allowed only with protocol 'steady'")
+        o = _protocol.simulate_options("paper")
+        duration, discard, auto_extend, start = o["duration"], o["discard"], o["auto_extend"], o["start"]
+        p = _protocol.paper_source(p)
     if method not in ("fast", "reference"):
         raise ValueError(f"method: {method!r} is not allowed; allowed 'fast', 'reference'")
     tol = check_positive("tol", tol)
@@ -462,7 +478,8 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
           params: ParameterSet | str | None = None, duration: float | None = None, *,
           model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
           executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
-          on_error: Literal["raise", "flag"] = "raise", **options: Any):
+          on_error: Literal["raise", "flag"] = "raise", protocol: Literal["steady", "paper"] = "steady",
+          **options: Any):
     """Transmissibility (Eq 28) over the product of operating points, one row per run.
 
     Parameters
@@ -478,6 +495,11 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         Base set (default :data:`pneustudy.params.DEFAULT_SET`).
     duration : float, optional
         As in :func:`simulate` (default ``max(1 s, 20 periods)``).
+    protocol : {'steady', 'paper'}
+        ``paper``: every run as the paper ran its simulations (:mod:`pneustudy.protocol`: from
+        rest, 1 s, Eq 28 over the whole record, 5 mm source); sets ``duration`` and the options
+        ``discard`` and ``start`` (giving them too raises). With ``model='linear'`` T is the
+        linear rig's exact 1 s record and the peak-velocity columns are NaN.
     model : {'nonlinear', 'linear'}
         Time-domain simulation, or the linearised rig's exact frequency response
         (:func:`pneustudy.linear.transmissibility`; summary columns derived from T, NaN where
@@ -533,6 +555,15 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         base = params
     else:
         raise TypeError(f"params: expected a ParameterSet or a set name, got {type(params).__name__}")
+    if _protocol.check_protocol(protocol) == "paper":
+        clash = [k for k in ("discard", "auto_extend", "start") if k in options]
+        if duration is not None or clash:
+            raise ValueError(f"{'duration' if duration is not None else clash[0]}: set by protocol 'paper' "
+                             "(1 s from rest, Eq 28 over the record, 5 mm); allowed only with protocol 'steady'")
+        o = _protocol.simulate_options("paper")
+        duration = o["duration"]
+        options = {**options, "discard": o["discard"], "start": o["start"]}
+        base = _protocol.paper_source(base)
     fs = _axis("freq_hz", freq_hz)
     fs = [base.excitation.frequency if f is None else f for f in fs]
     for f in fs:
@@ -557,6 +588,11 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     R = len(specs)
     if model == "linear":
         rows = linear_rows(specs)
+        if protocol == "paper":  # the linear rig's exact 1 s record; peaks are not defined by it
+            for r, (pp, f, _) in zip(rows, specs):
+                T = float(_protocol.transmissibility(pp, [f], protocol="paper")[0])
+                r.update({"T_pct": 100.0 * T, "v_platform_rms_mps": T * r["v_source_rms_mps"],
+                          "v_platform_peak_mps": math.nan, "v_payload_peak_mps": math.nan})
     else:
         if chunk_size is None:
             chunk_size = max(1, math.ceil(R / (4 * max(n_jobs, 1))))
