@@ -188,7 +188,9 @@ def compare_readings(keys: Sequence[str] | None = None, **kw) -> tuple[pd.DataFr
     -------
     (pandas.DataFrame, dict)
         One row per reading (``within_10``, ``within_20``, ``max_abs_err_pct``, ``rss``,
-        ``aicc``, fitted values), sorted by ``within_10`` then RSS; and the fits by key.
+        ``aicc``, fitted values), sorted by ``within_10`` (more first) then AICc (lower first: a
+        friction coefficient fitted to 0 does not buy a reading its extra parameter); and the
+        fits by key.
     """
     keys = list(READINGS) if keys is None else list(keys)
     fits, rows = {}, []
@@ -200,7 +202,7 @@ def compare_readings(keys: Sequence[str] | None = None, **kw) -> tuple[pd.DataFr
                      "source": rd.source, "k": res.k, "within_10": res.count_within(10),
                      "within_20": res.count_within(20), "max_abs_err_pct": res.max_abs_err_pct, "rss": res.rss,
                      "aicc": res.aicc, "values": ", ".join(f"{kk}={v:.4g}" for kk, v in res.values.items())})
-    df = pd.DataFrame(rows).sort_values(["within_10", "rss"], ascending=[False, True], kind="stable")
+    df = pd.DataFrame(rows).sort_values(["within_10", "aicc"], ascending=[False, True], kind="stable")
     return df.reset_index(drop=True), fits
 
 
