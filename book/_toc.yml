@@ -39,6 +39,7 @@ parts:
           - file: api/rig
           - file: api/simulate
           - file: api/linear
+          - file: api/protocol
           - file: api/mechanisms
           - file: api/calibrate
           - file: api/design
@@ -48,6 +49,9 @@ parts:
           - file: api/studies_simulations
           - file: api/studies_experiments
           - file: api/studies_table2
+          - file: api/studies_selection
+          - file: api/studies_readings
+          - file: api/studies_claims
           - file: api/studies_friction
           - file: api/studies_findings
           - file: api/studies_explorer

@@ -98,6 +98,8 @@ class Reading:
         ``'amplitude'`` (5 mm) or ``'velocity'`` (quoted peak velocities).
     slow : bool
         Uses the nonlinear simulator (about 0.1 s per evaluation of the 11 rows).
+    bounds : mapping
+        Fitting ranges narrower than the physical bounds, ``{key: (lo, hi)}`` (SI).
     """
 
     key: str

@@ -547,7 +547,19 @@ def adoption_rule(table: pd.DataFrame) -> str | None:
 
 @dataclass
 class Evaluation:
-    """Everything computed for one candidate (:func:`evaluate`)."""
+    """Everything computed for one candidate (:func:`evaluate`).
+
+    Attributes
+    ----------
+    key : str
+        Candidate key.
+    result : pneustudy.calibrate.FitResult
+        The full-data fit (with its bootstrap, if run).
+    loo_err, lofo_err : numpy.ndarray
+        Leave-one-out and leave-one-frequency-out prediction errors (%), per row.
+    gates : dict
+        Output of :func:`gates`.
+    """
 
     key: str
     result: calibrate.FitResult
@@ -824,7 +836,13 @@ def low_frequency_bound_paper(column: str = "exp", seed: int = 0) -> pd.DataFram
 # --------------------------------------------------------------------------------------------
 
 def protocol_of(key: str) -> str:
-    """The protocol a candidate is fitted under: ``'paper'`` for the 1 s candidates, else ``'steady'``."""
+    """The protocol a candidate is fitted under: ``'paper'`` for the 1 s candidates, else ``'steady'``.
+
+    Parameters
+    ----------
+    key : str
+        Candidate key.
+    """
     return "paper" if key.endswith("_1s") else "steady"
 
 
