@@ -77,7 +77,7 @@ LOSS_BAND_HZ = np.geomspace(1.0, 100.0, 61)
 #: Bootstrap draws per candidate.
 BOOT_DRAWS = 200
 #: Function evaluations allowed to each bootstrap and profile refit (from the full-data optimum).
-REFIT_NFEV = 60
+REFIT_NFEV = 30
 #: Rise of the profile negative log-likelihood that bounds a 95 % interval (chi-square(1)/2).
 PROFILE_RISE = 1.92
 
@@ -330,7 +330,7 @@ def _nll(n: int, rss: float) -> float:
     return 0.5 * n * math.log(max(rss, 1e-300) / n)
 
 
-def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: int = 7,
+def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: int = 4,
             max_nfev: int = REFIT_NFEV) -> pd.DataFrame:
     """Profile likelihood of one free parameter: refit the others with it fixed on a grid.
 
@@ -349,7 +349,8 @@ def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: i
     Returns
     -------
     pandas.DataFrame
-        ``value``, ``nll`` (``n/2 ln(RSS/n)``), ``rise`` (above the optimum's).
+        ``value``, ``nll`` (``n/2 ln(RSS/n)``), ``rise`` (above the optimum's); a grid value at
+        which no refit is admissible (every start raises) is left out.
     """
     frees = calibrate._parse_free(cand.model, list(cand.free), cand.bounds)
     fr = next(f for f in frees if f.key == key)
@@ -364,8 +365,11 @@ def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: i
         v = fr.to_x(u)
         base, ex = _fixed(result, key, v)
         if others:
-            r = calibrate.fit(rows, others, {k: b for k, b in cand.bounds.items() if k in others}, cand.model,
-                              starts=1, base=base, extras=ex, max_nfev=max_nfev)
+            try:
+                r = calibrate.fit(rows, others, {k: b for k, b in cand.bounds.items() if k in others}, cand.model,
+                                  starts=1, base=base, extras=ex, max_nfev=max_nfev)
+            except (RuntimeError, ValueError):  # no admissible refit at this value: leave the point out
+                continue
             rss = r.rss
         else:
             T = calibrate.predict_pct(base, rows, cand.model, ex) / rows["target_pct"].to_numpy(float)
@@ -591,7 +595,7 @@ class Evaluation:
         return out
 
 
-def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 4, seed: int = 0,
+def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: int = 0,
              bootstrap: int = BOOT_DRAWS, with_profile: bool = True, boot_always: bool = False) -> Evaluation:
     """Fit one candidate to the experimental column and compute its LOO, LOFO and gates.
 
@@ -637,19 +641,28 @@ def recompute_command() -> str:
 
 
 def _evaluate_row(args: tuple) -> dict[str, Any]:
-    """Worker of :func:`compute_table` (top level so that it pickles)."""
-    key, starts, seed, bootstrap, boot_always = args
+    """Worker of :func:`compute_table` (top level so that it pickles); with a cache folder, a
+    finished candidate is written there and read back instead of recomputed."""
+    key, starts, seed, bootstrap, boot_always, cache = args
     import time
+    from pathlib import Path
 
+    tag = f"{key}_s{starts}_seed{seed}_b{bootstrap}_{int(boot_always)}_n{REFIT_NFEV}.json"
+    if cache is not None and (Path(cache) / tag).exists():
+        return json.loads((Path(cache) / tag).read_text())
     t0 = time.perf_counter()
     row = evaluate(key, starts=starts, seed=seed, bootstrap=bootstrap, boot_always=boot_always).row()
     row["seconds"] = time.perf_counter() - t0
+    row = {k: (v.item() if hasattr(v, "item") else v) for k, v in row.items()}
+    if cache is not None:
+        Path(cache).mkdir(parents=True, exist_ok=True)
+        (Path(cache) / tag).write_text(json.dumps(row))
     return row
 
 
-def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: int = 0,
+def compute_table(keys: Sequence[str] | None = None, *, starts: int = 3, seed: int = 0,
                   bootstrap: int = BOOT_DRAWS, boot_also: Sequence[str] = ("two_mass_phys",),
-                  n_jobs: int = 2, progress: bool = False) -> pd.DataFrame:
+                  n_jobs: int = 2, progress: bool = False, cache: str | None = None) -> pd.DataFrame:
     """Evaluate every candidate and apply :func:`adoption_rule`.
 
     Parameters
@@ -664,6 +677,9 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: i
         Worker processes (one candidate each at a time); 1 runs in this process.
     progress : bool
         Print one line per candidate on stderr.
+    cache : str, optional
+        Folder where each finished candidate is kept (a rerun after an interruption reads them
+        instead of refitting); default none.
 
     Returns
     -------
@@ -679,7 +695,7 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 4, seed: i
     for k in keys:
         if k not in cands:
             raise ValueError(f"keys: candidate {k!r} is unknown; allowed: {', '.join(cands)}")
-    jobs = [(k, starts, seed, bootstrap, k in boot_also) for k in keys]
+    jobs = [(k, starts, seed, bootstrap, k in boot_also, cache) for k in keys]
     rows: dict[str, dict] = {}
     if n_jobs <= 1:
         for job in jobs:
@@ -741,7 +757,7 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
         provenance).
     """
     if recompute:
-        settings = {"starts": kw.get("starts", 4), "seed": kw.get("seed", 0),
+        settings = {"starts": kw.get("starts", 3), "seed": kw.get("seed", 0),
                     "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV}
         kw.setdefault("progress", True)
         df = compute_table(**kw)
@@ -879,7 +895,7 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     if table is None:
         table = candidates_table()[0]
     if starts is None:
-        starts = int(json.loads(STORE_META.read_text())["settings"]["starts"]) if STORE_META.exists() else 4
+        starts = int(json.loads(STORE_META.read_text())["settings"]["starts"]) if STORE_META.exists() else 3
     c = all_candidates()[key]
     res = fit_candidate(c, "exp", starts=starts, seed=seed)
     pset = res.pset
