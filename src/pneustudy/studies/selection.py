@@ -129,8 +129,9 @@ HYPOTHESES: dict[str, tuple[str, str]] = {
 RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s", "two_mass_lf", "two_mass_lf_1s",
             "two_mass_kv_1s", "floor", "drive_path")
 
-#: Stored result of :func:`compute_table` and its provenance.
+#: Stored result of :func:`compute_table` (CSV, one row per candidate).
 STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
+#: Provenance of :data:`STORE` (JSON: the command that regenerates it, settings, git commit, time).
 STORE_META = DATA_DIR / "candidates" / "table2_candidates.json"
 
 #: Columns of ``pneustudy table2 --candidates`` (fixed).
