@@ -248,7 +248,8 @@ def new_candidates() -> dict[str, Candidate]:
         "two_mass_kv_1s": Candidate(
             "two_mass_kv_1s", "(l'') as (l'), classical Kelvin-Voigt rubber (a = 1: a dashpot), 5 parameters",
             ModelSpec("two_mass_kv_1s", predict_lf_paper, lf_ex, "two-mass rig, viscous rubber, 1 s"),
-            tuple(k for k in lf_free if k != "rubber.alpha"), lf_bounds, {**tm.start, "rubber.alpha": 1.0}),
+            tuple(k for k in lf_free if k != "rubber.alpha"), {k: v for k, v in lf_bounds.items() if k != "rubber.alpha"},
+            {**tm.start, "rubber.alpha": 1.0}),
         "zener": Candidate(
             "zener", "(i) standard linear solid (Zener) rubber",
             ModelSpec("zener", _zener, zener_ex, "k_g + k_x + k1 tau s/(1 + tau s), one mass"), zfree, B,
