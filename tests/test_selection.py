@@ -21,6 +21,11 @@ from pneustudy.studies import selection
 from pneustudy.studies import table2 as t2
 
 
+@pytest.fixture(scope="module")
+def stored() -> pd.DataFrame:
+    return selection.candidates_table()[0]
+
+
 def test_adoption_rule_picks_the_best_predictor_among_gated_candidates():
     tab = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "gates_ok": [False, True, True, True],
                         "loo_max_err_pct": [1.0, 30.0, 20.0, 20.0], "n_params": [2, 3, 5, 4],
@@ -102,3 +107,62 @@ def test_cli_paper_set_paper_protocol(tmp_path):
     assert list(df.columns) == t2.TABLE2_COLUMNS and len(df) == 11
     best = readings.readings_table()[0].iloc[0]
     assert int((df["err_vs_sim_pct"].abs() <= 10).sum()) == best["within_10"]
+
+
+def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
+    assert list(stored["candidate"]) == list(selection.all_candidates())
+    assert len(stored) >= 12
+    assert set(selection.CLI_COLUMNS) <= set(stored.columns)
+    winner = selection.adoption_rule(stored)
+    assert stored["adopted"].sum() == (0 if winner is None else 1)
+    if winner is not None:
+        row = stored.set_index("candidate").loc[winner]
+        assert row["gates_ok"] and row["gate_loss"] and row["gate_ranges"] and row["gate_identifiable"]
+        assert row["gate_hypotheses"] and row["gate_runnable"]
+    # every gate column is consistent with gates_ok
+    g = stored[["gate_loss", "gate_ranges", "gate_hypotheses", "gate_identifiable", "gate_runnable"]].all(axis=1)
+    assert (g == stored["gates_ok"]).all()
+    assert (stored["loo_max_err_pct"] >= 0).all()
+    for r in stored.itertuples():
+        e = np.abs(json.loads(r.loo_err_pct))
+        assert r.loo_within20 == int(np.sum(e <= 20 + 1e-9)) and r.loo_max_err_pct == pytest.approx(e.max(), abs=1e-3)
+
+
+def test_a_refit_reproduces_the_stored_row(stored):
+    """`paper` (3 parameters, linear): the full fit, LOO and LOFO recomputed from scratch."""
+    row = stored.set_index("candidate").loc["paper"]
+    ev = selection.evaluate("paper", bootstrap=0, starts=int(json.loads(selection.STORE_META.read_text())
+                                                             ["settings"]["starts"]))
+    r = ev.row()
+    assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
+    assert r["aicc"] == pytest.approx(row["aicc"], rel=1e-6, abs=1e-6)
+    assert r["in_sample_within20"] == row["in_sample_within20"]
+    assert r["loo_within20"] == row["loo_within20"]
+    assert r["loo_max_err_pct"] == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
+    assert r["lofo_max_err_pct"] == pytest.approx(row["lofo_max_err_pct"], rel=1e-4)
+    assert bool(r["gates_ok"]) == bool(row["gates_ok"])
+
+
+def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fits(stored):
+    row = stored.set_index("candidate").loc["two_mass_phys"]
+    assert row["loss_factor"] > 1 and not row["gate_loss"]
+    assert row["loo_max_err_pct"] > 200 and row["in_sample_within20"] == 10 and row["loo_within20"] == 8
+
+
+def test_no_candidate_passes_every_gate_and_the_book_runs_on_the_working_set(stored):
+    """The chapter's claim: the rule adopts none; adopted.toml is the first-pass set, says so."""
+    assert selection.adoption_rule(stored) is None and not stored["adopted"].any()
+    meta = calibrate.read_meta("adopted")
+    assert meta["candidate"] == "two_mass_phys" and meta["selection"] == "none adopted"
+    best = stored.sort_values("loo_max_err_pct").iloc[0]
+    assert best["candidate"] == "liftoff" and not best["gate_runnable"]
+
+
+def test_cli_candidates_reads_and_says_so():
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        rc = cli.main(["table2", "--candidates", "--format", "csv"])
+    assert rc in (0, None)
+    df = pd.read_csv(io.StringIO(out.getvalue()))
+    assert list(df.columns) == selection.CLI_COLUMNS and len(df) >= 12
+    assert "read from data/candidates/" in err.getvalue() and "--recompute" in err.getvalue()

@@ -73,7 +73,7 @@ def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
         friction_on = meta.get("friction_on", "absolute")
         if friction_on == "none":
             friction_on = "absolute"
-        p = calibrate._resolve_base(pset)
+        p = calibrate.resolve_base(pset)
     else:
         p = pset
     rows: list[dict[str, Any]] = []
