@@ -46,11 +46,17 @@ def _bar(key: str) -> float:
 
 
 def _run(p: ParameterSet, f: float, mass: float, bar: float, friction_on: str) -> dict[str, Any]:
+    """One run as the paper ran it; a run that reaches an end stop gives T and velocities of inf
+    (the platform hits the bogie or the top of the stroke: certainly no isolation)."""
     from .. import simulate
+    from ..rig import RigError
 
     q = protocol.paper_source(p.operating_point(mass_kg=mass, pressure_bar=bar))
-    return simulate.simulate(q, f, timeseries=False, friction_on=friction_on,
-                             **protocol.simulate_options("paper")).summary
+    try:
+        return simulate.simulate(q, f, timeseries=False, friction_on=friction_on,
+                                 **protocol.simulate_options("paper")).summary
+    except RigError:
+        return {"T_pct": math.inf, "v_platform_peak_mps": math.inf}
 
 
 def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
@@ -98,7 +104,7 @@ def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
                  "paper": _q("sim2.effective_above"), "ours": cross, "unit": "Hz", "criterion": "within 1 Hz",
                  "holds": bool(abs(cross - _q("sim2.effective_above")) <= 1.0)})
     f5 = _q("sim2.no_effect_freq")
-    T5 = float(np.interp(f5, scan, T))
+    T5 = float(T[np.argmin(np.abs(scan - f5))])
     rows.append({"claim": "sim 2: no isolation at 5 Hz (T >= 100 %)", "key": "sim2.no_effect_freq",
                  "paper": 100.0, "ours": T5, "unit": "%", "criterion": "ours >= 100 %", "holds": bool(T5 >= 100.0)})
     v_hi = [_run(p, f, m2, b2, friction_on)["v_platform_peak_mps"] for f in (20.0, 50.0, 100.0)]
@@ -108,11 +114,8 @@ def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
     lo = _run(p, fq, _q("sim3.v_low_20hz_mass"), _bar("sim3.v_low_20hz_pressure"), friction_on)
     value("sim 3: platform velocity 0.117 m/s (20 kg, 1.4 bar, 20 Hz)", "sim3.v_low_20hz", _q("sim3.v_low_20hz"),
           lo["v_platform_peak_mps"], "m/s")
-    try:
-        hi = _run(p, fq, _q("sim3.v_high_20hz_mass"), _bar("sim3.v_high_20hz_pressure"), friction_on)
-        v_high = hi["v_platform_peak_mps"]
-    except Exception:  # an off-balance cell may reach an end stop
-        v_high = math.nan
+    v_high = _run(p, fq, _q("sim3.v_high_20hz_mass"), _bar("sim3.v_high_20hz_pressure"), friction_on)[
+        "v_platform_peak_mps"]
     value("sim 3: platform velocity 2.458 m/s (10 kg, 2 bar, 20 Hz)", "sim3.v_high_20hz", _q("sim3.v_high_20hz"),
           v_high, "m/s")
     freqs = np.arange(_q("sim3.freq_start"), _q("sim3.freq_stop") + 1e-9, _q("sim3.freq_step"))
@@ -123,16 +126,13 @@ def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
     for m in masses:
         for b in pressures:
             for f in freqs:
-                try:
-                    s = _run(p, float(f), float(m), float(b), friction_on)
-                    grid.append((m, b, f, s["T_pct"], s["v_platform_peak_mps"]))
-                except Exception:
-                    grid.append((m, b, f, math.nan, math.nan))
+                s = _run(p, float(f), float(m), float(b), friction_on)
+                grid.append((m, b, f, s["T_pct"], s["v_platform_peak_mps"]))
     g = pd.DataFrame(grid, columns=["mass_kg", "pressure_bar", "freq_hz", "T_pct", "v_peak"])
     t100 = g[g["freq_hz"] == freqs[-1]]["T_pct"]
     value("sim 3: T about 11.5 % at 100 Hz (median of the 25 cells)", "sim3.t_100hz", 100 * _q("sim3.t_100hz"),
           float(t100.median()), "%")
-    falls = g.dropna().groupby(["mass_kg", "pressure_bar"])["T_pct"].apply(lambda s: bool(np.all(np.diff(s.to_numpy()) < 0)))
+    falls = g.groupby(["mass_kg", "pressure_bar"])["T_pct"].apply(lambda s: bool(np.all(np.diff(s.to_numpy()) < 0)))
     rows.append({"claim": "sim 3: T falls with frequency, 20 to 100 Hz, in every cell", "key": "sim3.freq_start",
                  "paper": 1.0, "ours": float(falls.mean()), "unit": "fraction of cells", "criterion": "all cells",
                  "holds": bool(falls.all() and len(falls) == len(masses) * len(pressures))})
