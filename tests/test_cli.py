@@ -45,7 +45,7 @@ def test_out_file_atomic_and_deterministic(tmp_path, capsys):
     args = ["transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "3,7,10,40,100", "--format", "csv", "--out", str(out)]
     assert cli.main(args) == 0
     first = out.read_bytes()
-    assert first.decode().splitlines()[0] == "freq_hz,mass_kg,pressure_bar,model,protocol,T_pct"
+    assert first.decode().splitlines()[0] == "freq_hz,mass_kg,pressure_bar,model,T_pct"
     assert cli.main(args) == 0
     assert out.read_bytes() == first
     assert [p.name for p in tmp_path.iterdir()] == ["t.csv"]

@@ -10,7 +10,7 @@ from ._common import (add_freq, add_operating_point, add_output, add_param_sourc
 NAME = "transmissibility"
 HELP = "vibration transmissibility T in % at one payload and absolute pressure"
 TABULAR = True
-COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "protocol", "T_pct"]
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace):
 
         T = protocol.transmissibility(p, f, protocol=proto)
     df = pd.DataFrame({"freq_hz": f, "mass_kg": float(m), "pressure_bar": float(ps[0]),
-                       "model": args.model, "protocol": proto, "T_pct": 100.0 * T})[COLUMNS]
+                       "model": args.model, "T_pct": 100.0 * T})[COLUMNS]
     if level is not None:
         from .. import uncertainty
 
