@@ -171,8 +171,8 @@ def test_ctrl_c_exits_130_without_partial_output(tmp_path):
     """A real SIGINT to a running nonlinear sweep: status 130, one line, no file, no traceback."""
     out = tmp_path / "s.csv"
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
-    proc = subprocess.Popen([sys.executable, "-m", "pneustudy.cli", "sweep", "--freq", "1:200:1", "--mass", "10:50:10",
-                             "--pressure", "1.2:2:0.2", "--model", "nonlinear", "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "pneustudy.cli", "sweep", "--freq", "1:200:0.5", "--mass", "10:50:2.5",
+                             "--pressure", "1.2:2:0.1", "--model", "nonlinear", "--yes", "--out", str(out)],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
                             start_new_session=True)
     time.sleep(5.0)

@@ -235,7 +235,7 @@ def argvs(draw):
             continue
         if action.dest in ("debug", "yes") and plausible:
             continue
-        if action.dest == "debug":
+        if action.dest in ("debug", "recompute"):  # --recompute reruns every candidate fit (about 30 min)
             continue
         if action.required:
             use = plausible or draw(st.integers(0, 9)) < 9

@@ -288,7 +288,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         "effective7", _sources(*keys), f"the spring is effective (T < 100 %) beyond {_val(keys[0]):g} Hz",
         f"frequency where T falls below 100 % at {_val('exp.lowfreq_mass'):g} kg, "
         f"{_val('exp.lowfreq_pressure'):g} bar (linear model, exact)", "Hz", _val(keys[0]), cross10, "approx", tol,
-        "linear.html#the-adopted-model-a-payload-on-a-compliant-mount", ", ".join(keys),
+        "linear.html#a-hypothesis-of-the-study-a-payload-on-a-compliant-mount", ", ".join(keys),
         note="printed '7 H'; the experiments' low-frequency case"))
     keys = ("s52.error_max", "concl.error_max")
     paper_err = float((100 * (T2["sim_pct"] - T2["exp_pct"]).abs() / T2["exp_pct"]).max())
@@ -296,7 +296,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         "err20", _sources(*keys), f"all error rates between simulation and experiment are below {_val(keys[0]):g} %",
         f"largest |ours - experiment| / experiment over Table 2's 11 rows ({m0})", "%", _val(keys[0]),
         float(t2["err_vs_exp_pct"].abs().max()), "at_most", 0.0,
-        "table2.html#the-adopted-model-in-the-nonlinear-simulator", ", ".join(keys),
+        "table2.html#the-set-in-the-nonlinear-simulator", ", ".join(keys),
         paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2",
         "the error definition is not given; |sim - exp| / exp assumed"))
 
@@ -409,7 +409,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         f"for low-frequency vibrations such as {_val('s52.loses_effect'):g} Hz the spring loses effectiveness",
         f"T at {_val('s52.loses_effect'):g} Hz, 10 kg, 1.2 bar ({m0}); losing effect means T >= "
         f"{_val('sim2.t_effective'):g} %", "%", _val("sim2.t_effective"), float(t3["model_pct"].iloc[0]),
-        "at_least", 0.0, "table2.html#the-adopted-model-in-the-nonlinear-simulator",
+        "at_least", 0.0, "table2.html#the-set-in-the-nonlinear-simulator",
         "s52.loses_effect, sim2.t_effective"))
 
     # ---- Table 2, by frequency group, against the experimental column
@@ -423,7 +423,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
             f"Table 2, {fhz:g} Hz: measured T " + ", ".join(f"{v:g}" for v in g["paper_exp_pct"]) + " %",
             ("T of the row farthest from the experiment" if n > 1 else "T") +
             f" ({w['mass_kg']:g} kg, {w['pressure_bar']:g} bar; {m0})", "%", float(w["paper_exp_pct"]),
-            float(w["model_pct"]), "approx", tol, "table2.html#the-adopted-model-in-the-nonlinear-simulator",
+            float(w["model_pct"]), "approx", tol, "table2.html#the-set-in-the-nonlinear-simulator",
             "table2.csv", note=f"{n} row(s)"))
 
     # ---- conclusions that the study cannot test
