@@ -94,9 +94,13 @@ class _Interrupt:
             self._old = None
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, exc, tb) -> None:
         if self._old is not None:
             signal.signal(signal.SIGINT, self._old)
+        if self.hit and exc_type is not None and not issubclass(exc_type, KeyboardInterrupt):
+            # the KeyboardInterrupt raised by the handler inside a C callback (casadi's
+            # DM.__array__, IPOPT) surfaces as SystemError or RuntimeError: it is still Ctrl-C
+            raise KeyboardInterrupt from None
 
 
 def check_freqs(f: np.ndarray, Ts: float) -> None:
