@@ -338,3 +338,20 @@ def test_unlabelled_axes_catches_a_missing_unit():
         assert plotting.unlabelled_axes(fig) == ["0: x"]
     finally:
         plt.close(fig)
+
+
+def test_residual_heatmap_candidates_as_rows_transposes_and_writes_every_value():
+    import matplotlib.pyplot as plt
+
+    err = pd.DataFrame({"a": [10.0, -30.0, -0.2], "b": [150.0, 5.0, np.nan]},
+                       index=["40 Hz\n10 kg", "3 Hz\n10 kg", "7 Hz\n10 kg"])
+    fig = plotting.residual_heatmap(err, candidates_as_rows=True)
+    try:
+        ax = fig.axes[0]
+        assert [t.get_text() for t in ax.get_yticklabels()] == ["a", "b"]
+        assert [t.get_text() for t in ax.get_xticklabels()] == list(err.index)
+        texts = sorted(t.get_text() for t in ax.texts)
+        assert texts == sorted(["+10", "-30", "0", "+150", "+5"])      # NaN left blank, -0.2 is "0"
+        assert ax.get_ylabel().startswith("candidate") and plotting.unlabelled_axes(fig) == []
+    finally:
+        plt.close(fig)

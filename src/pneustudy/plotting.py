@@ -533,14 +533,14 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
 
 
 def residual_heatmap(errors: pd.DataFrame, *, limit_pct: float = 100.0, band_pct: float = 20.0,
-                     title: str | None = None) -> Figure:
+                     title: str | None = None, candidates_as_rows: bool = False) -> Figure:
     """Heat map of relative errors (per cent): one row per Table 2 row, one column per candidate.
 
     Parameters
     ----------
     errors : DataFrame
         Relative errors in per cent; the index (or a ``row`` column) labels the rows, every
-        other column is a candidate.
+        other column is a candidate. A label may hold line breaks (``"40 Hz\\n10 kg"``).
     limit_pct : float
         The colour scale runs from -``limit_pct`` to +``limit_pct`` (larger errors saturate;
         the numbers written in the cells are exact).
@@ -548,22 +548,38 @@ def residual_heatmap(errors: pd.DataFrame, *, limit_pct: float = 100.0, band_pct
         Cells within +-``band_pct`` % get a bold number.
     title : str, optional
         Figure title.
+    candidates_as_rows : bool
+        Draw one row per candidate and one column per Table 2 row instead (many candidates
+        then fit the width of a page).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        About 0.5 x 0.3 inch per cell, so the numbers stay readable at the book's width.
     """
     e = errors.set_index("row") if "row" in errors.columns else errors
     e = e.astype(float)
-    fig, ax = plt.subplots(figsize=(1.0 * e.shape[1] + 3.2, 0.36 * e.shape[0] + 1.6), constrained_layout=True)
+    if candidates_as_rows:
+        e = e.T
+    row_label, col_label = "Table 2 row (Hz, kg, bar)", "candidate model (-)"
+    if candidates_as_rows:
+        row_label, col_label = col_label, row_label
+    fig, ax = plt.subplots(figsize=(0.46 * e.shape[1] + 2.4, 0.3 * e.shape[0] + 1.9), constrained_layout=True)
     im = ax.imshow(e.to_numpy(), cmap="RdBu_r", vmin=-limit_pct, vmax=limit_pct, aspect="auto")
     for i in range(e.shape[0]):
         for j in range(e.shape[1]):
             v = e.iat[i, j]
             if np.isfinite(v):
-                ax.text(j, i, f"{v:+.0f}", ha="center", va="center", fontsize=8,
+                txt = f"{v:+.0f}"
+                ax.text(j, i, "0" if txt in ("+0", "-0") else txt, ha="center", va="center", fontsize=7.5,
                         color="w" if abs(v) > 0.6 * limit_pct else "k",
                         fontweight="bold" if abs(v) <= band_pct else "normal")
-    ax.set_xticks(range(e.shape[1]), list(e.columns), rotation=30, ha="right", fontsize=8)
-    ax.set_yticks(range(e.shape[0]), [str(x) for x in e.index], fontsize=8)
-    ax.set_xlabel("candidate model (-)")
-    ax.set_ylabel("Table 2 row (Hz, kg, bar)")
+    multiline = any("\n" in str(c) for c in e.columns)
+    ax.set_xticks(range(e.shape[1]), [str(c) for c in e.columns], fontsize=7.5,
+                  rotation=0 if multiline else 30, ha="center" if multiline else "right")
+    ax.set_yticks(range(e.shape[0]), [str(x).replace("\n", " ") for x in e.index], fontsize=8)
+    ax.set_xlabel(col_label)
+    ax.set_ylabel(row_label)
     cbar = fig.colorbar(im, ax=ax, shrink=0.8)
     cbar.set_label("relative error vs experiment (%)")
     if title:
