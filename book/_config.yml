@@ -28,6 +28,7 @@ sphinx:
   local_extensions:
     pneustudy_apidoc: _ext
     pneustudy_plotly: _ext
+    pneustudy_assets: _ext     # each page loads each script once (no THEBE_JS_URL redeclared)
   config:
     # API reference (book/api.md): autodoc + numpydoc, offline (no intersphinx)
     autodoc_typehints: none
