@@ -171,3 +171,87 @@ def test_design_model_equals_linear_ss_model(name, actuator):
             T_dm = abs(x[iv] / x[ivi])
             T_lin = abs(complex(G(s)))
             assert T_dm == pytest.approx(T_lin, rel=1e-9), (name, actuator, m, pb, f)
+
+
+# --------------------------------------------------------------------------------------------
+# the casadi rig step (pneustudy.casadi_rig, NMPC/RTI model="rig") == the compiled step
+# --------------------------------------------------------------------------------------------
+
+#: state groups compared against the largest magnitude of their group over the run
+_GROUPS = {"X": "m", "q": "m", "W": "m", "v": "m/s", "vp": "m/s", "Fn": "N", "Fm": "N", "P": "Pa",
+           "Pref": "Pa", "ua": "N", "md": "kg/s", "Y": "m"}
+
+
+def _group(name):
+    return _GROUPS.get(name) or _GROUPS[name.rstrip("0123456789")]
+
+
+def _casadi_vs_kernel(name, actuator, mass, pres, freq, amp, cmd_amp, nsamples):
+    from pneustudy import casadi_rig
+    from pneustudy._packing import pack_actuator
+
+    plant = active.make_plant(actuator, mass_kg=mass, pressure_bar=pres, params=name)
+    nsub, dt = plant.substeps, plant.dt_sub
+    stepper = simulate.RigStepper(plant.params, dt, horizon=nsamples * nsub + 10)
+    arr = stepper.kernel_arrays()
+    act = pack_actuator(plant.actuator_model())
+    xa = np.array([0.0, 0.0, plant.P_eq])
+    F = casadi_rig.step_function(arr["prm"], act, arr["w"], arr["r"], arr["d"], dt, nsub)
+    names = casadi_rig.state_names(arr["prm"], act, arr["w"].size - 1, arr["r"].size)
+    t = np.arange(nsamples * nsub + 1) * dt
+    w = 2 * math.pi * freq
+    xi_s, vi_s = amp * np.sin(w * t), amp * w * np.cos(w * t)
+    meas = np.zeros(2)
+    x = casadi_rig.state_from_kernel(names, arr["st"], arr["zz"], arr["y"], arr["out"], xa)
+    diff = np.zeros(len(names))
+    scale = {}
+    stick = slip = 0
+    for k in range(nsamples):
+        c = cmd_amp * math.sin(0.05 * k)
+        s = slice(k * nsub + 1, (k + 1) * nsub + 1)
+        xn, y = F(x, c, xi_s[s], vi_s[s])
+        xn, y = np.asarray(xn).ravel(), np.asarray(y).ravel()
+        code, _ = active_kernel.advance(arr["prm"], act, arr["st"], arr["zz"], arr["y"], arr["w"], arr["r"],
+                                        arr["d"], arr["Bh"], dt, xa, c, xi_s, vi_s, k * nsub, nsub, arr["out"],
+                                        meas)
+        assert code == 0
+        xk = casadi_rig.state_from_kernel(names, arr["st"], arr["zz"], arr["y"], arr["out"], xa)
+        diff = np.maximum(diff, np.abs(xn - xk))
+        for nm, v in zip(names, xk):
+            scale[_group(nm)] = max(scale.get(_group(nm), 0.0), abs(v))
+        np.testing.assert_allclose(y[:7], arr["out"][:7], rtol=1e-9, atol=1e-9 * np.abs(arr["out"][:7]).max())
+        if arr["out"][1] == 0.0:
+            stick += 1
+        else:
+            slip += 1
+        x = xn  # the casadi model runs on its own state: differences would accumulate
+    rel = np.array([dv / (scale[_group(nm)] or 1.0) for nm, dv in zip(names, diff)])
+    return rel, names, stick, slip
+
+
+@pytest.mark.parametrize("name", params.available())
+@pytest.mark.parametrize("actuator", ["force", "valve"])
+def test_casadi_rig_step_equals_the_compiled_step(name, actuator):
+    """The casadi expression of the step (model of NMPC/RTI ``model="rig"``) and the compiled
+    step, run side by side from the same state with the same commands and bogie motion, agree
+    to 1e-9 of each quantity's range, step for step, through stick and slip phases."""
+    lim = 20.0 if actuator == "force" else 1e-4
+    total_stick = total_slip = 0
+    for mass, pres, freq, amp, cmd in [(30.0, 1.2, 3.0, 2e-5, lim), (50.0, 2.0, 10.0, 1e-3, 10 * lim)]:
+        rel, names, stick, slip = _casadi_vs_kernel(name, actuator, mass, pres, freq, amp, cmd, 300)
+        i = int(np.argmax(rel))
+        assert rel[i] <= 1e-9, (name, actuator, mass, pres, freq, names[i], rel[i])
+        total_stick += stick
+        total_slip += slip
+    assert total_slip > 0
+    if rig.RigModel.from_params(params.load(name)).F_fric > 0:  # a set with friction: both phases were run
+        assert total_stick > 0, total_stick
+
+
+def test_casadi_rig_step_refuses_tanh_friction():
+    from pneustudy import casadi_rig
+
+    model = rig.RigModel.from_params(params.load("baseline"), friction_model="tanh")
+    with pytest.raises(ValueError, match="tanh"):
+        casadi_rig.step_function(_packing.pack_rig(model), _packing.pack_actuator(None), np.array([1.0, -0.5]),
+                                 np.zeros(0), np.zeros(0), 1e-4, 1)

@@ -238,6 +238,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     prep = getattr(ctl, "prepare", None)
     if callable(prep):
         prep(exc)
+    bind = getattr(ctl, "bind_plant", None)
+    if callable(bind):  # a controller predicting with the plant's own step reads its state
+        bind({"arrays": arr, "act": act, "xa": xa, "xi": xi_s, "vi": vi_s, "h": dt, "nsub": nsub})
     ctl.reset()
     a0 = 0.0
     call_times = np.empty(N)

@@ -13,6 +13,10 @@ from ._controllers import ObserverController, lqr_gain, state_scaling
 from ._plants import Plant, design_model
 
 NMPC_BAND = (1.0, 2000.0)
+#: Prediction models of :class:`NMPC` and :class:`~pneustudy.active.RTI`: ``"design"`` (the
+#: reduced design plant of :func:`nmpc_step`, observer-based, real time) and ``"rig"`` (the
+#: exact plant step, :mod:`pneustudy.casadi_rig`, exact state feedback; far from real time).
+NMPC_MODELS = ("design", "rig")
 NMPC_WEIGHTS = {
     "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-8),
     "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-2),
@@ -154,15 +158,25 @@ class NMPC(ObserverController):
         Keyword arguments of :func:`pneustudy.active.kalman_filter`.
     slack_weight : float
         Price of the stroke/pressure slack, relative to ``q_v``.
+    model : {'design', 'rig'}
+        Prediction model. ``"design"`` (default): the reduced design plant above, on the
+        Kalman estimate. ``"rig"``: the exact plant step as a casadi expression
+        (:mod:`pneustudy.casadi_rig`, equal to the closed loop's compiled step to 1e-9),
+        condensed to single shooting, on the plant's own state read at each sample
+        (exact state feedback: the controller must be run by
+        :func:`~pneustudy.active.closed_loop`, which binds it to the plant; see
+        :mod:`pneustudy.active._nmpc_rig`). Its problem is built when bound.
     """
 
     name = "nmpc"
 
     def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *,
                  ai_decay: float = 0.9, stroke_frac: float = 0.9, max_iter: int = 15,
-                 kf: dict | None = None, slack_weight: float = 1e3) -> None:
+                 kf: dict | None = None, slack_weight: float = 1e3, model: str = "design") -> None:
         import casadi as ca
 
+        if model not in NMPC_MODELS:
+            raise ValueError(f"model: {model!r} is not allowed; allowed: {', '.join(NMPC_MODELS)}")
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
         if not 0 <= ai_decay <= 1:
@@ -171,10 +185,18 @@ class NMPC(ObserverController):
             raise ValueError(f"slack_weight: {slack_weight!r} is out of range; allowed > 0")
         if not 0 < stroke_frac <= 1:
             raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
+        self.prediction_model = kind = model
         model = design_model(plant, order=1, band=NMPC_BAND)
         super().__init__(plant, model, kf)
         self.horizon = N = int(horizon)
         self.weights = dict(NMPC_WEIGHTS[plant.actuator], **(weights or {}))
+        self.ai_decay, self.stroke_frac = float(ai_decay), float(stroke_frac)
+        self.slack_weight, self.max_iter = float(slack_weight), int(max_iter)
+        if kind == "rig":
+            self._rig = None
+            self._bound = None
+            self.reset()
+            return
         K, S, Q = lqr_gain(model, **self.weights)
         ivi = model.index("vi")
         S = S.copy()
@@ -274,10 +296,104 @@ class NMPC(ObserverController):
         self._lam_g = None
         self._plan = []
         self.suboptimal = 0
+        self._queue = [0.0] * int(self.plant.sensors.delay_steps)
 
     def __call__(self, t: float, meas) -> float:
         self._ai_now = meas.ai
+        if self.prediction_model == "rig":
+            return self._call_rig(meas)
         return super().__call__(t, meas)
+
+    # -- model="rig": the exact plant step, exact state feedback (see _nmpc_rig) -------------
+
+    def bind_plant(self, plant_arrays: dict) -> None:
+        """Bind a ``model="rig"`` controller to the plant it controls (the closed loop calls this).
+
+        Builds the problem on the plant's step (its exponential tail depends on the run's
+        length; rebuilt only when the step changes). A ``model="design"`` controller ignores it.
+
+        Parameters
+        ----------
+        plant_arrays : dict
+            ``arrays`` (:meth:`pneustudy.simulate.RigStepper.kernel_arrays`), ``act``
+            (packed add-on), ``xa`` (add-on state), ``xi``, ``vi`` (bogie at every step),
+            ``h``, ``nsub``.
+        """
+        if self.prediction_model != "rig":
+            return
+        import casadi as ca
+
+        from ._nmpc_rig import rig_problem
+
+        arr = plant_arrays["arrays"]
+        step = {"prm": np.array(arr["prm"]), "act": np.asarray(plant_arrays["act"], float), "w": arr["w"],
+                "r": arr["r"], "d": arr["d"], "h": float(plant_arrays["h"]), "nsub": int(plant_arrays["nsub"])}
+        key = tuple(np.asarray(step[k], float).tobytes() for k in ("prm", "act", "w", "r", "d")) + (
+            step["h"], step["nsub"])
+        if self._rig is None or self._rig["key"] != key:
+            t0 = time.perf_counter()
+            prob = rig_problem(self, step, ca)
+            prob["key"] = key
+            prob["solver"] = self._rig_solver(prob, ca)
+            prob["build_s"] = time.perf_counter() - t0
+            self._rig = prob
+        self._bound = plant_arrays
+
+    def _rig_solver(self, prob: dict, ca):
+        """IPOPT on the condensed problem, the Gauss-Newton Hessian (RTI overrides)."""
+        opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": self.max_iter,
+                "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4, "hess_lag": prob["hess_triu"],
+                "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
+        return ca.nlpsol("nmpc_rig", "ipopt", prob["nlp"], opts)
+
+    def _call_rig(self, meas) -> float:
+        from ._nmpc_rig import rig_state
+
+        b = self._bound
+        if b is None:
+            raise RuntimeError("model='rig': the controller reads the plant's state; run it with "
+                               "active.closed_loop, which binds it to the plant")
+        prob = self._rig
+        arr = b["arrays"]
+        x = rig_state(prob["names"], arr, b["xa"])
+        k = int(round(arr["st"][4]))
+        p = np.concatenate([x, self._queue, [self.u_prev, meas.ai, b["xi"][k], b["vi"][k]]])
+        self._bounds = lo, hi = self.command_bounds(meas)
+        u = self._law_rig(p, lo, hi)
+        u = lo if u < lo else (hi if u > hi else u)
+        self.u_prev = u
+        if self._queue:
+            self._queue = self._queue[1:] + [u]
+        return u
+
+    def _law_rig(self, p: np.ndarray, lo: float, hi: float) -> float:
+        prob = self._rig
+        N, lim = self.horizon, self.plant.limit
+        lbv, ubv = prob["lbv"].copy(), prob["ubv"].copy()
+        lbv[:N] = lo / lim
+        ubv[:N] = hi / lim
+        w0 = (np.concatenate([np.full(N, self.u_prev / lim), np.zeros(N)]) if self._w0 is None else self._w0)
+        w0 = np.clip(w0, lbv, ubv)
+        t0 = time.perf_counter()
+        try:
+            sol = prob["solver"](x0=w0, p=p, lbx=lbv, ubx=ubv, lbg=prob["lbg"], ubg=prob["ubg"])
+        except RuntimeError:
+            self.solve_times.append(time.perf_counter() - t0)
+            return self._fallback()
+        self.solve_times.append(time.perf_counter() - t0)
+        st = prob["solver"].stats()
+        status = st.get("return_status", "")
+        wv = np.asarray(sol["x"]).ravel()
+        ok = bool(st.get("success", False)) or status in ("Solved_To_Acceptable_Level",
+                                                          "Maximum_Iterations_Exceeded")
+        if not ok or not np.all(np.isfinite(wv)):
+            return self._fallback()
+        if status == "Maximum_Iterations_Exceeded" and self.max_iter > 1:
+            self.suboptimal += 1
+        Us = np.clip(wv[:N], lbv[:N], ubv[:N])
+        self._plan = list(Us[1:] * lim)
+        self._w0 = np.concatenate([wv[1:N], wv[N - 1:N], wv[N + 1:], wv[2 * N - 1:]])
+        return float(Us[0] * lim)
 
     def law(self, x: np.ndarray) -> float:
         """Solve the NLP from the estimate ``x``; return the first command.
@@ -360,7 +476,10 @@ class NMPC(ObserverController):
         """Count a failure; the next command of the last plan (else the previous input)."""
         self.failures += 1
         if self._w0 is not None:
-            self._w0 = self._shift(self._w0)
+            N = self.horizon
+            w = self._w0
+            self._w0 = (np.concatenate([w[1:N], w[N - 1:N], w[N + 1:], w[2 * N - 1:]])
+                        if self.prediction_model == "rig" else self._shift(w))
         if self._plan:
             return float(self._plan.pop(0))
         self._w0 = None
@@ -377,6 +496,8 @@ class NMPC(ObserverController):
         eps : float, optional
             Relative step (default 1e-3 of each state's typical magnitude).
         """
+        if self.prediction_model == "rig":
+            raise ValueError("model: 'rig' has no linearisation on the design states; use model='design'")
         nx = self._nx
         h = (1e-3 if eps is None else eps) * self._sc
         K = np.zeros(nx)

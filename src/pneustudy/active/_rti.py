@@ -128,21 +128,28 @@ class RTI(NMPC):
         at construction. Measured under load: the iteration's CPU time drops from about 0.27
         to 0.17 ms for about 7 s of compilation per design; off by default (the step already
         meets 1 ms without it).
+    model : {'design', 'rig'}
+        Prediction model, as the NMPC's; with ``"rig"`` the condensed problem of the exact
+        plant step (built when the closed loop binds the controller) takes the one
+        Gauss-Newton iteration per sample.
     """
 
     name = "rti"
 
     def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *, qp: str = "daqp",
                  ai_decay: float = 0.9, stroke_frac: float = 0.9, kf: dict | None = None,
-                 slack_weight: float = 1e3, jit: bool = False) -> None:
+                 slack_weight: float = 1e3, jit: bool = False, model: str = "design") -> None:
         import casadi as ca
 
         if qp not in RTI_QP:
             raise ValueError(f"qp: {qp!r} is not allowed; allowed: {', '.join(RTI_QP)}")
-        super().__init__(plant, horizon, weights, ai_decay=ai_decay, stroke_frac=stroke_frac,
-                         max_iter=1, kf=kf, slack_weight=slack_weight)
         self.qp = qp
+        self._jit = bool(jit)
+        super().__init__(plant, horizon, weights, ai_decay=ai_decay, stroke_frac=stroke_frac,
+                         max_iter=1, kf=kf, slack_weight=slack_weight, model=model)
         self.ai_decay = float(ai_decay)
+        if self.prediction_model == "rig":
+            return
         self.rti_nlp, self.rti_hess = rti_nlp(self, ca)
         self.solver = rti_solver(self.rti_nlp, self.rti_hess, qp, ca, jit=bool(jit))
         nx, N = self._nx, self.horizon
@@ -158,6 +165,10 @@ class RTI(NMPC):
         del self.solve_times[n0:]
         self.solve_times.append(time.perf_counter() - t0)
         return u
+
+    def _rig_solver(self, prob: dict, ca):
+        """One Gauss-Newton SQP iteration on the condensed rig problem."""
+        return rti_solver(prob["nlp"], prob["hess"], self.qp, ca, name="rti_rig", jit=self._jit)
 
     def initial_guess(self) -> np.ndarray:
         """The first iterate: the previous command held over the horizon, no slack."""
