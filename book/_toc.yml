@@ -38,6 +38,7 @@ parts:
           - file: api/laws
           - file: api/rig
           - file: api/simulate
+          - file: api/casadi_rig
           - file: api/linear
           - file: api/protocol
           - file: api/mechanisms

@@ -60,6 +60,7 @@ def execute(chunks, opts, executor, n_jobs, progress, total) -> list[dict[str, A
         else:
             own = executor is None
             ex = ThreadPoolExecutor(max_workers=n_jobs) if own else executor
+            futs: dict = {}
             try:
                 futs = {ex.submit(run_chunk, c, opts): i for i, c in enumerate(chunks)}
                 for fut in as_completed(futs):
@@ -67,9 +68,17 @@ def execute(chunks, opts, executor, n_jobs, progress, total) -> list[dict[str, A
                     results[i] = fut.result()
                     if bar is not None:
                         bar.update(len(chunks[i]))
-            finally:
+            except BaseException:
+                # Ctrl-C or a failed run: drop the pending tasks at once (also on a given
+                # executor) and do not wait for the running ones here
+                for fut in futs:
+                    fut.cancel()
                 if own:
-                    ex.shutdown(wait=True, cancel_futures=True)
+                    ex.shutdown(wait=False, cancel_futures=True)
+                raise
+            else:
+                if own:
+                    ex.shutdown(wait=True)
     finally:
         if bar is not None:
             bar.close()

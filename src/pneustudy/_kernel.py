@@ -11,8 +11,8 @@ the same functions under their older names.
 
 The implicit step (:func:`advance`) evaluates the spring forces (one polytropic power and one
 logarithm) once per step, at an extrapolated velocity, and takes one Newton correction; it
-falls back to the safeguarded Newton iteration of :func:`_advance_iter` (the colleague's
-original solver, unchanged) whenever the a-priori bound of the linearisation error, from the
+falls back to the safeguarded Newton iteration of :func:`_advance_iter` (the first solver of this
+kernel, unchanged) whenever the a-priori bound of the linearisation error, from the
 curvature of the spring force, is not below :data:`PREDICT_TOL`, whenever a stick/slip
 decision is within that bound of its threshold, at the rubber's activation kink, and always
 for the tanh friction model.

@@ -65,6 +65,8 @@ __all__ = [
     "FitResult",
     "LINEAR",
     "NONLINEAR",
+    "AMPLITUDE_PRINTED",
+    "row_excitation",
     "PHYSICAL_BOUNDS",
     "resolve_base",
     "target_rows",
@@ -164,12 +166,54 @@ def _predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.Da
     return T
 
 
+#: Printed displacement amplitude of the exciter (Section 5.1), m.
+AMPLITUDE_PRINTED = 5e-3
+
+_VMAX_BY_F: dict[float, float] = {}
+
+
+def _measured_vmax() -> dict[float, float]:
+    if not _VMAX_BY_F:
+        ex = paperdata.experiments()
+        _VMAX_BY_F.update({float(f): float(v) for f, v in
+                           ex.groupby("freq_hz")["source_peak_velocity_m_s"].first().items()})
+    return _VMAX_BY_F
+
+
+def row_excitation(p: ParameterSet, freq_hz: float) -> ParameterSet:
+    """The bogie drive of a Table 2 row: the measured source peak velocity at 40/100 Hz, else 5 mm.
+
+    At the frequencies where the paper quotes the exciter's measured peak velocity
+    (:func:`pneustudy.paperdata.experiments`, Section 5.2: 40 and 100 Hz) the row is driven at
+    that velocity; elsewhere (3, 7, 10 Hz) at the printed 5 mm amplitude (Section 5.1).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point.
+    freq_hz : float
+        Row frequency (Hz).
+
+    Returns
+    -------
+    ParameterSet
+    """
+    vmax = _measured_vmax()
+    key = float(freq_hz)
+    if key in vmax:
+        return p.with_values({"excitation.amplitude": 0.0, "excitation.peak_velocity": vmax[key]},
+                             source="paper", note="measured source peak velocity (Section 5.2)")
+    return p.with_values({"excitation.amplitude": AMPLITUDE_PRINTED, "excitation.peak_velocity": 0.0},
+                         source="paper", note="printed 5 mm amplitude (Section 5.1)")
+
+
 def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """Eq 28 from the nonlinear simulator, each row driven as :func:`row_excitation` says."""
     T = np.empty(len(rows))
     for i, r in enumerate(rows.itertuples(index=False)):
-        p = pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar))
-        res = simulate.simulate(p, float(r.freq_hz), timeseries=False)
-        T[i] = res.summary["T_pct"] / 100.0
+        p = row_excitation(pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar)),
+                           float(r.freq_hz))
+        T[i] = simulate.simulate(p, float(r.freq_hz), timeseries=False).summary["T_pct"] / 100.0
     return T
 
 
@@ -177,9 +221,14 @@ def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd
 LINEAR = ModelSpec("linear", _predict_linear, {},
                    "linearised rig, k_eff = n(k_g + k_x) + k_s + n b (j w)^a, mass payload + platform "
                    "(or the payload on its compliant mount)")
-#: The nonlinear rig of Eq 18-25 integrated in time (:func:`pneustudy.simulate.simulate`); slow.
+#: The nonlinear rig of Eq 18-25 (with the payload mount if the set has one) integrated in
+#: time (:func:`pneustudy.simulate.simulate`), each row driven as in Table 2
+#: (:func:`row_excitation`: the measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz); slow.
+#: The one nonlinear model of the calibration and of the Table 2 study
+#: (:data:`pneustudy.studies.table2.NONLINEAR` is this object).
 NONLINEAR = ModelSpec("nonlinear", _predict_nonlinear, {},
-                      "nonlinear rig (Eq 18-25) simulated in time, T by Eq 28")
+                      "nonlinear rig simulated in time (Eq 18-25, 28); 40/100 Hz rows driven by the measured "
+                      "source peak velocity, 3/7/10 Hz rows by the printed 5 mm")
 
 _MODELS = {"linear": LINEAR, "nonlinear": NONLINEAR}
 

@@ -3,7 +3,7 @@
 :func:`step_function` builds a casadi ``Function`` that advances the rig of
 :mod:`pneustudy.rig` (with its actuator add-on) over one control period of ``nsub`` steps of
 ``h``, exactly as the compiled step does (:func:`pneustudy._kernel.step` inside
-:func:`pneustudy.active._kernel.advance`, the plant of :func:`pneustudy.active.closed_loop`):
+``pneustudy.active._kernel.advance``, the plant of :func:`pneustudy.active.closed_loop`):
 
 * the mechanics: the trapezoidal (Moreau-Jean, theta = 1/2) step of the platform with the
   carried smooth force ``F_n`` of the last step, and, with a compliant mount, the payload's
@@ -33,9 +33,11 @@ step's arrays.
 
 Examples
 --------
->>> from pneustudy import active, casadi_rig                   # doctest: +SKIP
+>>> from pneustudy import active, casadi_rig
 >>> plant = active.make_plant("force", mass_kg=10, pressure_bar=1.2)
 >>> F, names = casadi_rig.plant_step_function(plant)
+>>> names[:5], F.name_in()
+(('X', 'v', 'Fn', 'P', 'ua'), ['x', 'cmd', 'xi', 'vi'])
 """
 
 from __future__ import annotations
@@ -348,7 +350,7 @@ def state_from_kernel(names: Sequence[str], st: np.ndarray, zz: np.ndarray, y: n
         The step state, ring of ``z``, exponential sums and output of
         :func:`pneustudy._kernel.step` (:meth:`pneustudy.simulate.RigStepper.kernel_arrays`).
     xa : numpy.ndarray, optional
-        The add-on state ``[ua, md, P_ref]`` of :func:`pneustudy.active._kernel.advance`.
+        The add-on state ``[ua, md, P_ref]`` of the closed loop's compiled advance.
 
     Returns
     -------

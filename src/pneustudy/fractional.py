@@ -445,6 +445,8 @@ def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
     Returns ``(r, d, weight_tol)``: rates ``r_l`` in (0, 1), coefficients ``d_l = c_l r_l^(K+1)``
     (``K = memory``) such that ``w_j ~ sum_l d_l r_l^(j-K-1)``, and the largest relative
     weight error measured on 400 log-spaced ``j`` in ``(K, n_max]``. See :mod:`pneustudy.simulate` (Fractional term).
+    At an integer order (``alpha = 1``) the tail weights are exactly zero: no exponentials
+    (``r``, ``d`` empty) and ``weight_tol = 0``.
 
     Parameters
     ----------
@@ -475,8 +477,16 @@ def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
     d = c * r ** (K + 1)
     j = np.unique(np.round(np.geomspace(K + 1, n_max, 400)).astype(np.int64))
     w = step_weights(a, int(j[-1]) + 1, scheme)[j]
+    if not np.any(w != 0.0):
+        # an integer order (a = 1): the weights past the first few are exactly zero, the
+        # history is finite and needs no tail
+        r, d = np.zeros(0), np.zeros(0)
+        r.setflags(write=False)
+        d.setflags(write=False)
+        return r, d, 0.0
     approx = np.exp(np.log(r)[None, :] * (j[:, None] - K - 1)) @ d
-    tol = float(np.max(np.abs(approx - w) / np.abs(w)))
+    nz = w != 0.0
+    tol = float(np.max(np.abs(approx[nz] - w[nz]) / np.abs(w[nz])))
     r.setflags(write=False)
     d.setflags(write=False)
     return r, d, tol

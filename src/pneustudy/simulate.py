@@ -120,7 +120,8 @@ from .fractional import SOE_DX, exact_weights, soe_tail, step_weights
 from .params import ParameterSet
 from .rig import RigModel
 
-__all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "step_weights", "soe_tail",
+__all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "SimulationSettings", "DEFAULT_SETTINGS",
+           "step_weights", "soe_tail",
            "steady_window", "time_grid", "warm_up", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
            "SUMMARY_COLUMNS", "SWEEP_COLUMNS", "TS_COLUMNS", "TS_MOUNT_COLUMNS"]
 
@@ -193,41 +194,18 @@ def _excitation_arrays(excitation: Any, excitation_dt: float | None, dt: float |
     return np.ascontiguousarray(xi), np.ascontiguousarray(vi), h, nsteps
 
 
-def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | None = None,
-             dt: float | None = None, *, excitation: Sequence[float] | np.ndarray | None = None,
-             excitation_dt: float | None = None, u: Sequence[float] | np.ndarray | None = None,
-             start: Literal["balanced", "settle"] = "balanced",
-             friction_on: Literal["absolute", "relative"] = "absolute",
-             friction_model: Literal["coulomb", "tanh"] = "coulomb", v_smooth: float = 1e-3,
-             inlet_damping: float = 0.0, stroke: float | None = None,
-             initial_displacement: float = 0.0, initial_velocity: float = 0.0,
-             discard: float | None = None, tol: float = 1e-3,
-             steps_per_period: int | None = None, method: Literal["fast", "reference"] = "fast",
-             scheme: Literal["wsgd", "gl"] = "wsgd", memory: int = MEMORY,
-             auto_extend: int = AUTO_EXTEND, timeseries: bool = True,
-             protocol: Literal["steady", "paper"] = "steady") -> SimulationResult:
-    """Simulate the rig of Eq 18-25 driven by the bogie; transmissibility by Eq 28.
+@dataclass(frozen=True)
+class SimulationSettings:
+    """The rarely changed options of :func:`simulate`, frozen; :data:`DEFAULT_SETTINGS` holds the defaults.
+
+    ``simulate(p, f, settings=s, **options)`` runs with ``s`` (default
+    :data:`DEFAULT_SETTINGS`) with any of these fields given as keywords applied on top
+    (``s.replace(**options)``), so calls written with the old keywords work unchanged.
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point (payload, pressure, eps2 ...); see :meth:`~pneustudy.params.ParameterSet.operating_point`.
-    freq_hz : float, optional
-        Sine frequency (Hz), default ``p.excitation.frequency``; the amplitude is
-        ``p.excitation.amplitude_at(freq_hz)`` (by displacement or by peak velocity).
-        ``Xi = A sin(2 pi f t)``.
-    duration : float, optional
-        Seconds; default ``max(1 s, 20 periods)``; rounded up to whole periods.
-    dt : float, optional
-        Step (s); default ``period / max(100, period / 1 ms)``. At most a twentieth of the
-        period.
-    excitation, excitation_dt : array, float, optional
-        Arbitrary sampled bogie displacement ``Xi`` (m) at spacing ``excitation_dt`` (s),
-        instead of the sine (linearly interpolated if ``dt`` differs; velocity by central
-        differences). Blocks for the steady-state test are periods of ``freq_hz`` if given,
-        else a twentieth of the record.
-    u : array, optional
-        Actuator force (N) per step (zero-order hold), length ``nsteps + 1``.
+    excitation_dt : float, optional
+        Spacing (s) of a sampled ``excitation``.
     start, friction_on, friction_model, v_smooth, inlet_damping, stroke
         See :meth:`pneustudy.rig.RigModel.from_params`.
     initial_displacement, initial_velocity : float
@@ -250,6 +228,85 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
         periods, at most this many times (default 3, i.e. up to 8x); 0 disables. The
         continued run is the longer run itself (same state, same history; the exponential
         sum is fitted for the longest possible run from the start).
+
+    Examples
+    --------
+    >>> from pneustudy import simulate
+    >>> s = simulate.SimulationSettings(friction_model="tanh", tol=1e-4)
+    >>> s.replace(tol=1e-3).tol
+    0.001
+    """
+
+    excitation_dt: float | None = None
+    start: Literal["balanced", "settle"] = "balanced"
+    friction_on: Literal["absolute", "relative"] = "absolute"
+    friction_model: Literal["coulomb", "tanh"] = "coulomb"
+    v_smooth: float = 1e-3
+    inlet_damping: float = 0.0
+    stroke: float | None = None
+    initial_displacement: float = 0.0
+    initial_velocity: float = 0.0
+    discard: float | None = None
+    tol: float = 1e-3
+    steps_per_period: int | None = None
+    method: Literal["fast", "reference"] = "fast"
+    scheme: Literal["wsgd", "gl"] = "wsgd"
+    memory: int = MEMORY
+    auto_extend: int = AUTO_EXTEND
+
+    def replace(self, **options: Any) -> "SimulationSettings":
+        """A copy with ``options`` changed; an unknown name raises TypeError listing the fields.
+
+        Parameters
+        ----------
+        **options
+            Field values.
+        """
+        from dataclasses import fields, replace
+
+        names = [f.name for f in fields(self)]
+        bad = [k for k in options if k not in names]
+        if bad:
+            raise TypeError(f"simulate() got an unexpected keyword argument {bad[0]!r}; "
+                            f"allowed: {', '.join(names)} (SimulationSettings) or the keywords of simulate")
+        return replace(self, **options) if options else self
+
+
+#: Most steps (before any extension) one task of :func:`sweep` runs by default: about a
+#: quarter of a second of compiled work, the longest a Ctrl-C waits for.
+CHUNK_STEPS = 2_000_000
+
+#: The defaults of :class:`SimulationSettings`.
+DEFAULT_SETTINGS = SimulationSettings()
+
+
+def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | None = None,
+             dt: float | None = None, *, excitation: Sequence[float] | np.ndarray | None = None,
+             u: Sequence[float] | np.ndarray | None = None, timeseries: bool = True,
+             protocol: Literal["steady", "paper"] = "steady", settings: SimulationSettings | None = None,
+             **options: Any) -> SimulationResult:
+    """Simulate the rig of Eq 18-25 driven by the bogie; transmissibility by Eq 28.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (payload, pressure, eps2 ...); see :meth:`~pneustudy.params.ParameterSet.operating_point`.
+    freq_hz : float, optional
+        Sine frequency (Hz), default ``p.excitation.frequency``; the amplitude is
+        ``p.excitation.amplitude_at(freq_hz)`` (by displacement or by peak velocity).
+        ``Xi = A sin(2 pi f t)``.
+    duration : float, optional
+        Seconds; default ``max(1 s, 20 periods)``; rounded up to whole periods.
+    dt : float, optional
+        Step (s); default ``period / max(100, period / 1 ms)``. At most a twentieth of the
+        period.
+    excitation : array, optional
+        Arbitrary sampled bogie displacement ``Xi`` (m) at spacing ``excitation_dt`` (s, a
+        setting), instead of the sine (linearly interpolated if ``dt`` differs; velocity by
+        central differences). Blocks for the steady-state test are periods of ``freq_hz`` if
+        given, else a twentieth of the record.
+    u : array, optional
+        Actuator force (N) per step (zero-order hold), length ``nsteps + 1``.
     timeseries : bool
         Build the time-series DataFrame (set False to save memory in long runs).
     protocol : {'steady', 'paper'}
@@ -257,6 +314,13 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
         (:mod:`pneustudy.protocol`): from rest at static equilibrium, 1 s, Eq 28 over the whole
         record, the stated 5 mm source; it sets ``duration``, ``discard``, ``auto_extend`` and
         ``start`` and may not be combined with them or with a sampled ``excitation``.
+    settings : SimulationSettings, optional
+        The other options (friction model, start, stroke, initial state, steady-state
+        tolerance, method, scheme, memory, auto-extension ...); default
+        :data:`DEFAULT_SETTINGS`.
+    **options
+        Any field of :class:`SimulationSettings` (e.g. ``friction_model="tanh"``), applied on
+        top of ``settings``.
 
     Returns
     -------
@@ -271,6 +335,17 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
     """
     if not isinstance(p, ParameterSet):
         raise TypeError(f"p: expected a ParameterSet, got {type(p).__name__}")
+    if settings is None:
+        settings = DEFAULT_SETTINGS
+    elif not isinstance(settings, SimulationSettings):
+        raise TypeError(f"settings: expected a SimulationSettings, got {type(settings).__name__}")
+    st = settings.replace(**options)
+    excitation_dt, start, friction_on, friction_model = st.excitation_dt, st.start, st.friction_on, st.friction_model
+    v_smooth, inlet_damping, stroke = st.v_smooth, st.inlet_damping, st.stroke
+    initial_displacement, initial_velocity, discard, tol = (st.initial_displacement, st.initial_velocity,
+                                                            st.discard, st.tol)
+    steps_per_period, method, scheme, memory, auto_extend = (st.steps_per_period, st.method, st.scheme,
+                                                             st.memory, st.auto_extend)
     if _protocol.check_protocol(protocol) == "paper":
         given = [n for n, v, d in (("duration", duration, None), ("discard", discard, None),
                                    ("auto_extend", auto_extend, AUTO_EXTEND), ("start", start, "balanced"))
@@ -594,13 +669,16 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
                 r.update({"T_pct": 100.0 * T, "v_platform_rms_mps": T * r["v_source_rms_mps"],
                           "v_platform_peak_mps": math.nan, "v_payload_peak_mps": math.nan})
     else:
-        if chunk_size is None:
-            chunk_size = max(1, math.ceil(R / (4 * max(n_jobs, 1))))
         # longest runs first (their steps, before any extension), so that the last tasks to
         # finish are short ones and the workers end together; rows go back to product order
         steps = {f: math.prod(time_grid(f, duration, options.get("dt"),
                                         steps_per_period=options.get("steps_per_period"))[1:])
                  for f in set(fs)}
+        if chunk_size is None:
+            # a quarter of each worker's share, and at most CHUNK_STEPS steps a chunk: a compiled
+            # chunk cannot be interrupted, so Ctrl-C waits for the running ones to finish
+            mean_steps = sum(steps[f] for f in fs) / max(R, 1)
+            chunk_size = max(1, min(math.ceil(R / (4 * max(n_jobs, 1))), int(CHUNK_STEPS // max(mean_steps, 1))))
         order = sorted(range(R), key=lambda i: -steps[specs[i][1]])
         chunks = [[specs[j] for j in order[i:i + chunk_size]] for i in range(0, R, chunk_size)]
         done = execute(chunks, opts, executor, n_jobs, progress, R)

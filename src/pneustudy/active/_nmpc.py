@@ -164,8 +164,9 @@ class NMPC(ObserverController):
         (:mod:`pneustudy.casadi_rig`, equal to the closed loop's compiled step to 1e-9),
         condensed to single shooting, on the plant's own state read at each sample
         (exact state feedback: the controller must be run by
-        :func:`~pneustudy.active.closed_loop`, which binds it to the plant; see
-        :mod:`pneustudy.active._nmpc_rig`). Its problem is built when bound.
+        :func:`~pneustudy.active.closed_loop`, which binds it to the plant). Its problem is
+        built when bound: single shooting over the horizon, the Gauss-Newton Hessian, no
+        terminal Riccati cost. Far from real time (see ``benchmarks/bench_nmpc_models.py``).
     """
 
     name = "nmpc"

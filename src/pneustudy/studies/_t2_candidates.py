@@ -13,13 +13,10 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
-from .. import linear, mechanisms, paperdata, simulate
-from ..calibrate import Extra, ModelSpec
+from .. import linear, mechanisms, paperdata
+from ..calibrate import AMPLITUDE_PRINTED, NONLINEAR, Extra, ModelSpec, row_excitation  # noqa: F401 (re-exported)
 from ..params import ParameterSet
 
-
-#: Printed displacement amplitude of the exciter (Section 5.1), m.
-AMPLITUDE_PRINTED = 5e-3
 
 #: The rubber parameters every candidate fits.
 BASE_FREE = ("rubber.alpha", "rubber.b", "rubber.thickness")
@@ -86,57 +83,6 @@ def _predict_mass(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFram
     for p, idx, w in _op_groups(pset, rows):
         T[idx] = mechanisms.coupled_mass_transmissibility(p, w / (2.0 * math.pi), ex["mass_coupling"])
     return T
-
-
-def row_excitation(p: ParameterSet, freq_hz: float) -> ParameterSet:
-    """The row's bogie drive: the measured source peak velocity at 40/100 Hz, else 5 mm.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Operating point.
-    freq_hz : float
-        Row frequency (Hz).
-
-    Returns
-    -------
-    ParameterSet
-    """
-    vmax = _measured_vmax()
-    key = float(freq_hz)
-    if key in vmax:
-        return p.with_values({"excitation.amplitude": 0.0, "excitation.peak_velocity": vmax[key]},
-                             source="paper", note="measured source peak velocity (Section 5.2)")
-    return p.with_values({"excitation.amplitude": AMPLITUDE_PRINTED, "excitation.peak_velocity": 0.0},
-                         source="paper", note="printed 5 mm amplitude (Section 5.1)")
-
-
-_VMAX_BY_F: dict[float, float] = {}
-
-
-def _measured_vmax() -> dict[float, float]:
-    if not _VMAX_BY_F:
-        ex = paperdata.experiments()
-        _VMAX_BY_F.update({float(f): float(v) for f, v in
-                           ex.groupby("freq_hz")["source_peak_velocity_m_s"].first().items()})
-    return _VMAX_BY_F
-
-
-def _predict_nonlinear(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """Eq 28 from the nonlinear simulator, each row driven as :func:`_row_excitation` says."""
-    T = np.empty(len(rows))
-    for i, r in enumerate(rows.itertuples(index=False)):
-        p = row_excitation(pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar)),
-                            float(r.freq_hz))
-        T[i] = simulate.simulate(p, float(r.freq_hz), timeseries=False).summary["T_pct"] / 100.0
-    return T
-
-
-#: The nonlinear rig (Eq 18-25, with the payload mount if the set has one) on the Table 2
-#: rows: measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz (module doc).
-NONLINEAR = ModelSpec("nonlinear", _predict_nonlinear, {},
-                      "nonlinear rig simulated in time (Eq 18-25, 28); 40/100 Hz rows driven by the measured "
-                      "source peak velocity, 3/7/10 Hz rows by the printed 5 mm")
 
 
 def _predict_parallel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
@@ -262,7 +208,7 @@ def _candidates() -> dict[str, Candidate]:
             BASE_FREE + ("friction_rel",), B),
         "h0_slack": Candidate(
             "h0_slack", "(g) adopted + rubber slack below h0 near L2, bearing friction (nonlinear)",
-            ModelSpec("h0_slack", _predict_nonlinear, {}, NONLINEAR.description),
+            ModelSpec("h0_slack", NONLINEAR.predict, {}, NONLINEAR.description),
             ("rubber.h0", "rig.friction"), {"rubber.h0": (0.040, 0.056), "rig.friction": (0.0, 0.1)},
             {"rubber.h0": 0.052}, base="adopted", slow=True),
     }
