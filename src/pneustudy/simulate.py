@@ -272,9 +272,9 @@ class SimulationSettings:
         return replace(self, **options) if options else self
 
 
-#: Most steps (before any extension) one task of :func:`sweep` runs by default: about a
-#: quarter of a second of compiled work, the longest a Ctrl-C waits for.
-CHUNK_STEPS = 2_000_000
+#: Most steps one task of :func:`sweep` runs by default, counting the auto-extension: a
+#: fraction of a second of compiled work, what a Ctrl-C waits for.
+CHUNK_STEPS = 500_000
 
 #: The defaults of :class:`SimulationSettings`.
 DEFAULT_SETTINGS = SimulationSettings()
@@ -675,9 +675,11 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
                                         steps_per_period=options.get("steps_per_period"))[1:])
                  for f in set(fs)}
         if chunk_size is None:
-            # a quarter of each worker's share, and at most CHUNK_STEPS steps a chunk: a compiled
-            # chunk cannot be interrupted, so Ctrl-C waits for the running ones to finish
-            mean_steps = sum(steps[f] for f in fs) / max(R, 1)
+            # a quarter of each worker's share, and at most CHUNK_STEPS steps a chunk counting
+            # the auto-extension: a compiled chunk cannot be interrupted, so Ctrl-C waits for
+            # the running ones to finish
+            ext = int(options.get("auto_extend", AUTO_EXTEND)) if duration is None else 0
+            mean_steps = (sum(steps[sp[1]] for sp in specs) / max(R, 1)) * (1 << max(ext, 0))
             chunk_size = max(1, min(math.ceil(R / (4 * max(n_jobs, 1))), int(CHUNK_STEPS // max(mean_steps, 1))))
         order = sorted(range(R), key=lambda i: -steps[specs[i][1]])
         chunks = [[specs[j] for j in order[i:i + chunk_size]] for i in range(0, R, chunk_size)]
