@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from pneustudy import _kernel, _packing, active, laws, linear, params, rig, simulate
+from pneustudy import _grid, _kernel, _packing, active, laws, linear, params, protocol, rig, simulate
 from pneustudy.active import _kernel as active_kernel
 
 GRID = list(itertools.product([10.0, 30.0, 50.0], [1.2, 2.0], [3.0, 10.0, 40.0, 100.0]))
@@ -32,7 +32,12 @@ def _simulate(p, f):
 
 def _active(name, p, m, pb, f, window_start):
     plant = active.force_plant(m, pb, params=name)
-    settle = max(active.default_times(f)[0], 2.0 * window_start, 1.0)
+    # the active run measures a fixed window after its settling time: the rig's own free
+    # motion (excited by the start) must have decayed by then, DECAY_EFOLDS of its slowest
+    # linear mode (the paper set, frictionless, rings for ~10 s at 50 kg / 1.2 bar)
+    rates = protocol.mode_decay_rates(p)
+    decay = _grid.DECAY_EFOLDS / rates[0] if rates.size else 0.0
+    settle = max(active.default_times(f)[0], 2.0 * window_start, 1.0, decay)
     periods = max(5, math.ceil(0.5 * f))
     try:
         res = active.closed_loop(plant, active.Passive(plant), active.Sine(f, p.excitation.amplitude_at(f)),
@@ -42,13 +47,7 @@ def _active(name, p, m, pb, f, window_start):
     return res.attrs["summary"], None
 
 
-# Known miss, stated in the closing note: the 'paper' set (added after this check) differs at
-# 50 kg / 1.2 bar / 40 Hz by 1.27 % and 0.12 point (limit: 1 % or 0.1 point).
-_PAPER_MISS = pytest.mark.xfail(reason="paper set: 50 kg/1.2 bar/40 Hz differs 1.27 % / 0.12 point", strict=False)
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=_PAPER_MISS) if n == "paper" else n
-                                  for n in params.available()])
+@pytest.mark.parametrize("name", params.available())
 def test_active_plant_under_passive_control_equals_the_simulator(name):
     base = params.load(name)
     worst = []
@@ -65,6 +64,8 @@ def test_active_plant_under_passive_control_equals_the_simulator(name):
         worst.append((min(rel / 0.01, pts / 0.1), rel, pts, m, pb, f))
         assert rel <= 0.01 or pts <= 0.1, (name, m, pb, f, Ts, Ta)
     assert worst  # at least some points ran
+    print(name, "worst (fraction of the limit, rel, points, kg, bar, Hz):", max(worst), "largest rel:",
+          max(worst, key=lambda w: w[1]))
 
 
 def test_same_end_stop_guard_as_the_simulator():

@@ -396,3 +396,32 @@ def test_continued_run_equals_the_longer_run(p):
     df = S.sweep([20.0], [50.0], [2.0], params=p, progress=False)
     assert df.T_pct.iloc[0] == pytest.approx(s["T_pct"], rel=1e-12)
     assert df.duration_s.iloc[0] == s["duration_s"]
+
+
+def test_mode_decay_rate_of_a_viscous_rig_is_c_over_2m():
+    """alpha = 1 makes the rubber a dashpot n b: the mode decays as c / (2 m) exactly."""
+    from pneustudy import protocol
+
+    p = params.load("baseline").with_values({"rubber.alpha": 1.0}).operating_point(mass_kg=30, pressure_bar=1.2)
+    rates = protocol.mode_decay_rates(p)
+    c = p.rubber.b * p.rig.n_springs
+    assert rates.size == 1
+    assert abs(rates[0] / (c / (2 * p.rig.moving_mass)) - 1) < 1e-9
+
+
+def test_lightly_damped_rig_runs_until_its_mode_has_decayed():
+    """alpha = 0.5, b x 0.2, no friction: the rig rings for ~2 minutes; the automatic duration
+    covers it (the runs with 8 s were 12-23 % off the linear response)."""
+    from pneustudy import linear
+
+    b0 = params.load("baseline")
+    p = b0.with_values({"rig.friction": 0.0, "excitation.amplitude": 1e-4, "excitation.peak_velocity": 0.0,
+                        "rubber.b": 0.2 * b0.rubber.b, "rubber.alpha": 0.5}).operating_point(mass_kg=10, pressure_bar=1.2)
+    for f in (10.0, 40.0):
+        s = S.simulate(p, f, timeseries=False).summary
+        Tl = 100.0 * float(linear.transmissibility(p, [f])[0])
+        assert s["settled"]
+        assert s["duration_s"] > 60.0
+        assert abs(s["T_pct"] / Tl - 1) < 0.005, (f, s["T_pct"], Tl)
+    df = S.sweep([40.0], [10.0], [1.2], params=p, progress=False)  # the batch path too
+    assert abs(df["T_pct"].iloc[0] / (100.0 * float(linear.transmissibility(p, [40.0])[0])) - 1) < 0.005

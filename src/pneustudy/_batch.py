@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import linear, params as _params, units
-from ._grid import AUTO_EXTEND, MEMORY, rig_error, summarize, time_grid
+from ._grid import AUTO_EXTEND, MEMORY, decay_duration, rig_error, summarize, time_grid
 from ._packing import model_kwargs, pack_rig
 from .fractional import exact_weights, soe_tail
 from .params import ParameterSet
@@ -149,6 +149,16 @@ def batch(specs: Sequence[tuple[ParameterSet, float, dict]],
         i0s[todo] = nsteps[todo]
         nblk[todo] *= 2
         nsteps[todo] = nper[todo] * nblk[todo]
+    if extend > 0:
+        # still not settled after the extensions: run again for as long as the slowest mode
+        # needs to decay (a lightly damped rig), if that is longer than what was run
+        for i, (p, f, label) in enumerate(specs):
+            code, s = out[i]
+            if code != 0 or s["settled"]:
+                continue
+            need = decay_duration(p, f)
+            if need > s["duration_s"] * (1 + 1e-9):
+                out[i] = batch([(p, f, label)], {**opts, "duration": need, "auto_extend": 0})[0]
     return out
 
 

@@ -35,6 +35,43 @@ STATUS = {1: "end stop: floating height reached its lower limit",
            5: "implicit step did not converge"}
 
 
+#: e-folds of the slowest linear mode a run must cover before its steady window, when the
+#: automatic duration with its extensions (``AUTO_EXTEND``) has not settled (see :func:`decay_duration`).
+DECAY_EFOLDS = 7.0
+#: Longest automatic duration (s) :func:`decay_duration` asks for.
+MAX_AUTO_DURATION = 300.0
+
+
+def decay_duration(p, freq_hz: float) -> float:
+    """Duration (s) a sine run at ``freq_hz`` needs for the rig's own free motion to decay.
+
+    ``DECAY_EFOLDS / sigma`` with ``sigma`` the slowest decay rate of the linearised rig's
+    modes (:func:`pneustudy.protocol.mode_decay_rates`), plus the default duration as the
+    measuring window, at most :data:`MAX_AUTO_DURATION`; 0 when no mode is found. The
+    simulator asks for it only when a run with the automatic duration has not settled after
+    its extensions: a lightly damped rig (a small fractional order with little damping)
+    rings at its natural frequency for longer than the default run.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point.
+    freq_hz : float
+        Excitation frequency (Hz).
+
+    Returns
+    -------
+    float
+    """
+    from .protocol import mode_decay_rates
+
+    rates = mode_decay_rates(p)
+    if rates.size == 0 or not rates[0] > 0:
+        return 0.0
+    window = max(1.0, MIN_PERIODS / float(freq_hz))
+    return float(min(MAX_AUTO_DURATION, DECAY_EFOLDS / rates[0] + window))
+
+
 def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = None, *,
               steps_per_period: int | None = None) -> tuple[float, int, int]:
     """Step, steps per period and number of periods for a sine of ``freq_hz``.

@@ -110,8 +110,8 @@ from . import params as _params, protocol as _protocol, units
 from ._batch import baseline as _baseline_set, linear_rows, run_chunk
 from ._executor import execute
 from ._grid import (  # noqa: F401  (MIN_WINDOW, STATUS, SOE_DX: re-exported names)
-                    AUTO_EXTEND, DT_MAX, MEMORY, MIN_PERIODS, MIN_WINDOW, STATUS, STEPS_PER_PERIOD, rig_error,
-                    steady_window, summarize, time_grid)
+                    AUTO_EXTEND, DT_MAX, MEMORY, MIN_PERIODS, MIN_WINDOW, STATUS, STEPS_PER_PERIOD, decay_duration,
+                    rig_error, steady_window, summarize, time_grid)
 from ._packing import pack_rig
 from ._reference import run_reference
 from ._stepper import RigStepper
@@ -227,7 +227,11 @@ class SimulationSettings:
         With the automatic duration, a run that has not settled is continued to twice the
         periods, at most this many times (default 3, i.e. up to 8x); 0 disables. The
         continued run is the longer run itself (same state, same history; the exponential
-        sum is fitted for the longest possible run from the start).
+        sum is fitted for the longest possible run from the start). A run (fast method) still
+        not settled after the extensions is run again, from the start, for as long as the
+        rig's slowest mode needs to decay (``pneustudy._grid.decay_duration``: 7 e-folds of
+        the linearised rig's slowest mode plus the default duration, at most 300 s), when
+        that is longer; runs that settle are not affected.
 
     Examples
     --------
@@ -396,6 +400,15 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
         ts, acc, scal, Tk, summary, nsteps = _simulate_fast(
             model, h, nsteps, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme,
             memory, timeseries, extend, tol, discard)
+        if extend > 0 and not summary["settled"]:
+            # not settled after the extensions: run again for as long as the slowest mode of
+            # the rig needs to decay (a lightly damped rig), if that is longer
+            need = decay_duration(p, f)
+            if need > summary["duration_s"] * (1 + 1e-9):
+                h, nper, nP = time_grid(f, need, dt, steps_per_period=steps_per_period)
+                ts, acc, scal, Tk, summary, nsteps = _simulate_fast(
+                    model, h, nper * nP, nper, nP, kind, amp, omega, xi_s, vi_s, u, x0, v0i, scheme,
+                    memory, timeseries, 0, tol, discard)
         t = h * np.arange(nsteps + 1)
         xi, vi = _bogie(kind, amp, omega, t, xi_s, vi_s)
     else:
