@@ -1,9 +1,18 @@
-"""Argument helpers shared by the CLI commands: value specs, parameter sets, output options."""
+"""Argument helpers shared by the CLI commands: value specs, parameter sets, output options.
+
+A command declares the shared options it takes in one line,
+``add_arguments = arguments("point", "freq", _own, "source", "output")`` (names of
+:data:`SHARED` and the command's own adder functions, in ``--help`` order), and reads them
+back in ``run`` with one call, ``inp = inputs(args)`` (:func:`inputs`: ``--out`` checked, the
+parameter set loaded, ``--mass``/``--pressure``/``--freq`` parsed and range-checked).
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -76,7 +85,7 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
     return values
 
 
-def add_param_source(p: argparse.ArgumentParser, default: str | None = None) -> None:
+def add_param_source(p: argparse.ArgumentParser, default: str | None = None, *, unset: str | None = None) -> None:
     """Add ``--set NAME`` / ``--params FILE`` (mutually exclusive) to ``p``.
 
     Parameters
@@ -85,14 +94,19 @@ def add_param_source(p: argparse.ArgumentParser, default: str | None = None) -> 
         The command's sub-parser.
     default : str, optional
         Default of ``--set``; default :data:`pneustudy.params.DEFAULT_SET`.
+    unset : str, optional
+        Given: neither option has a default (both stay None) and their help says that this
+        is used instead, e.g. ``"the set the book runs the chapter with"``.
     """
-    if default is None:
+    if default is None and unset is None:
         default = _params.DEFAULT_SET
+    shown = unset if unset is not None else default
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", default=default, metavar="NAME", action=_Given,
-                   help=f"named parameter set in data/params: {', '.join(_available())} (default: {default})")
+    g.add_argument("--set", default=None if unset is not None else default, metavar="NAME", action=_Given,
+                   help=f"named parameter set in data/params: {', '.join(_available())} (default: {shown})")
     g.add_argument("--params", default=None, metavar="FILE", action=_Given,
-                   help="parameter set TOML file (see `pneustudy params show`; default: use --set)")
+                   help="parameter set TOML file (see `pneustudy params show`; default: "
+                        + (f"{unset})" if unset is not None else "use --set)"))
 
 
 class _Given(argparse._StoreAction):
@@ -147,7 +161,7 @@ def add_output(p: argparse.ArgumentParser) -> None:
                         "folder is refused); - is standard output (default: standard output)")
 
 
-def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> None:
+def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False, pressure: bool = True) -> None:
     """Add the required ``--mass`` (kg) and ``--pressure`` (bar, absolute) to ``p``.
 
     Parameters
@@ -156,13 +170,30 @@ def add_operating_point(p: argparse.ArgumentParser, *, spec: bool = False) -> No
         The command's sub-parser.
     spec : bool
         Accept value specs (``N``, ``N,N,...``, ``start:stop:step``) instead of one number.
+    pressure : bool
+        Add ``--pressure`` too (False: ``--mass`` alone).
     """
-    kind = "SPEC" if spec else "KG"
-    p.add_argument("--mass", required=True, metavar=kind,
-                   help="payload mass in kg, in (0, 1000]" + (" (SPEC)" if spec else "") + " (required)")
-    p.add_argument("--pressure", required=True, metavar="SPEC" if spec else "BAR",
-                   help="chamber pressure in bar, ABSOLUTE, in (ambient, 20] (the paper's 1.2 and 2.0 bar are "
-                        "absolute; required)")
+    if spec:
+        p.add_argument("--mass", required=True, metavar="SPEC",
+                       help="payload mass in kg: 10, 10,50 or 10:50:10; each in (0, 1000] (required)")
+    else:
+        p.add_argument("--mass", required=True, metavar="KG", help="payload mass in kg, in (0, 1000] (required)")
+    if pressure:
+        p.add_argument("--pressure", required=True, metavar="SPEC" if spec else "BAR",
+                       help="chamber pressure in bar, ABSOLUTE" + (": 1.2, 1.2,2 or 1.2:2:0.2; each" if spec else ",")
+                            + " in (ambient, 20] (the paper's 1.2 and 2.0 bar are absolute; required)")
+
+
+def add_actuator(p: argparse.ArgumentParser) -> None:
+    """Add ``--actuator force|valve`` (default force) to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--actuator", default="force", choices=("force", "valve"),
+                   help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
 
 
 def add_freq(p: argparse.ArgumentParser, limit: int = MAX_POINTS) -> None:
@@ -270,3 +301,163 @@ def refuse_unused(args: argparse.Namespace, used_with: str, *options: str) -> No
         value = getattr(args, dest, None)
         if dest in given or (dest not in ("set",) and value is not None and value is not False):
             raise ValueError(f"{opt}: only used with {used_with}; remove it")
+
+
+def horizon_options(args: argparse.Namespace, controllers: tuple[str, ...] | None = None) -> dict:
+    """``{"horizon": N}`` from ``--horizon`` (an integer >= 1), ``{}`` when it is absent.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments (``args.horizon``, ``args.controller``).
+    controllers : tuple of str, optional
+        The controllers that take a horizon; another ``--controller`` with ``--horizon`` is
+        refused. Default: every controller the command offers.
+    """
+    if getattr(args, "horizon", None) is None:
+        return {}
+    if controllers is not None and args.controller not in controllers:
+        raise ValueError(f"--horizon: only for --controller {', '.join(controllers)}, not {args.controller}")
+    if args.horizon < 1:
+        raise ValueError(f"--horizon: {args.horizon} is out of range; allowed an integer >= 1")
+    return {"horizon": args.horizon}
+
+
+def source_name(args: argparse.Namespace) -> str | None:
+    """What the user chose the parameter set with: the ``--params`` file, else the ``--set`` name.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    """
+    return args.params if getattr(args, "params", None) is not None else getattr(args, "set", None)
+
+
+#: Shared option groups a command declares by name in :func:`arguments`.
+SHARED: dict[str, Callable[[argparse.ArgumentParser], None]] = {
+    "point": add_operating_point,                               # one --mass, one --pressure
+    "grid": lambda p: add_operating_point(p, spec=True),        # --mass SPEC, --pressure SPEC
+    "masses": lambda p: add_operating_point(p, spec=True, pressure=False),  # --mass SPEC alone
+    "freq": add_freq,                                           # --freq, --freq-unit, --yes
+    "actuator": add_actuator,                                   # --actuator force|valve
+    "source": add_param_source,                                 # --set NAME | --params FILE
+    "output": add_output,                                       # --format, --out FILE
+}
+
+
+def arguments(*parts: str | Callable[[argparse.ArgumentParser], None]) -> Callable[[argparse.ArgumentParser], None]:
+    """A command's ``add_arguments(p)``: shared groups and its own adders, in ``--help`` order.
+
+    Parameters
+    ----------
+    *parts : str or callable
+        Names of :data:`SHARED` groups, or functions ``f(p)`` that add the command's own
+        options; ``--help`` lists the options in this order.
+
+    Returns
+    -------
+    callable
+        ``add_arguments(p)`` for :func:`pneustudy.cli.build_parser`.
+
+    Examples
+    --------
+    >>> add = arguments("point", "freq", "source", "output")
+    >>> p = argparse.ArgumentParser()
+    >>> add(p)
+    >>> sorted(a.dest for a in p._actions if a.dest in ("mass", "freq", "set", "out"))
+    ['freq', 'mass', 'out', 'set']
+    """
+    adders = []
+    for part in parts:
+        if isinstance(part, str):
+            if part not in SHARED:
+                raise ValueError(f"parts: unknown option group {part!r}; allowed: {', '.join(SHARED)}")
+            adders.append(SHARED[part])
+        elif callable(part):
+            adders.append(part)
+        else:
+            raise ValueError(f"parts: expected a group name or a function, got {type(part).__name__}")
+
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        for add in adders:
+            add(p)
+
+    probe = argparse.ArgumentParser(add_help=False)
+    add_arguments(probe)
+    listed = ", ".join(f"``{a.option_strings[0] if a.option_strings else a.metavar or a.dest}``"
+                       for a in probe._actions)
+    add_arguments.__doc__ = (f"Add this command's options to its sub-parser: {listed}.\n\n"
+                             "Parameters\n----------\np : argparse.ArgumentParser\n    The command's sub-parser.\n")
+    # documented (API reference, docstring test) as the declaring command's own function
+    add_arguments.__module__ = sys._getframe(1).f_globals.get("__name__", __name__)
+    return add_arguments
+
+
+class Inputs(NamedTuple):
+    """The shared inputs of a command, parsed and range-checked by :func:`inputs`.
+
+    Attributes
+    ----------
+    params : pneustudy.params.ParameterSet
+        The set chosen by ``--set`` / ``--params``.
+    mass : float or numpy.ndarray or None
+        ``--mass`` in kg: one value (``point="one"``), an array (``"grid"``), or None.
+    pressure : float or numpy.ndarray or None
+        ``--pressure`` in bar, absolute, likewise.
+    freq : numpy.ndarray or None
+        ``--freq`` in Hz, or None without ``freq``.
+    """
+
+    params: object
+    mass: object
+    pressure: object
+    freq: object
+
+
+def inputs(args: argparse.Namespace, *, point: str | None = "one", freq: bool = True, limit: int | None = MAX_POINTS,
+           hint: str = "") -> Inputs:
+    """Check ``--out``, load the parameter set and parse the operating point and ``--freq``.
+
+    In this order, so a command with several bad options names the same one first:
+    ``--out``, ``--set``/``--params``, ``--mass``, ``--pressure``, ``--freq``, the grid size.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments.
+    point : {"one", "grid", None}
+        ``"one"``: exactly one ``--mass`` and one ``--pressure``; ``"grid"``: value specs;
+        None: the command has neither.
+    freq : bool
+        Parse ``--freq`` (with ``--freq-unit``).
+    limit : int or None
+        Most frequencies accepted without ``--yes`` (:func:`check_grid_size`); None: no check
+        here (the command checks its whole grid itself).
+    hint : str
+        Appended to the "give one ..." messages of ``point="one"``, e.g. where grids go.
+
+    Returns
+    -------
+    Inputs
+        ``(params, mass, pressure, freq)``.
+    """
+    if point not in ("one", "grid", None):
+        raise ValueError(f"point: {point!r} is not allowed; allowed 'one', 'grid' or None")
+    prepare_out(args)
+    base = load_params(args)
+    m = p = f = None
+    if point is not None:
+        m = masses(args)
+        p = pressures(args, base.gas.p_atm / 1e5)
+        if point == "one":
+            if len(m) != 1:
+                raise ValueError("--mass: give one payload in kg" + hint)
+            if len(p) != 1:
+                raise ValueError("--pressure: give one absolute pressure in bar" + hint)
+            m, p = float(m[0]), float(p[0])
+    if freq:
+        f = freqs_hz(args)
+        if limit is not None:
+            check_grid_size(len(f), args, limit=limit)
+    return Inputs(base, m, p, f)

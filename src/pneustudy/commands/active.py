@@ -20,8 +20,7 @@ import signal
 
 import numpy as np
 
-from ._common import (add_freq, add_operating_point, add_output, add_param_source, check_grid_size,
-                      freqs_hz, load_params, masses, prepare_out, pressures)
+from ._common import add_freq, arguments, horizon_options, inputs
 
 NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
@@ -44,19 +43,14 @@ F_MIN_HZ = 0.5
 MIN_SAMPLES_PER_PERIOD = 5
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
+def _controller(p: argparse.ArgumentParser) -> None:
+    """``--controller``."""
     p.add_argument("--controller", required=True, choices=CONTROLLERS,
                    help="controller (ocp: the open-loop optimum with the disturbance known, a lower bound)")
-    p.add_argument("--actuator", default="force", choices=("force", "valve"),
-                   help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
-    add_operating_point(p)
+
+
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--freq`` (at most :data:`MAX_FREQS` without ``--yes``), ``--horizon``, the limits, ``--seed``, ``--timing``."""
     add_freq(p, limit=MAX_FREQS)
     p.add_argument("--horizon", type=int, default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
     p.add_argument("--f-max", type=float, default=None, metavar="N",
@@ -67,8 +61,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timing", action="store_true",
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")
-    add_param_source(p)
-    add_output(p)
+
+
+add_arguments = arguments(_controller, "actuator", "point", _own, "source", "output")
 
 
 class _Interrupt:
@@ -137,16 +132,7 @@ def run(args: argparse.Namespace):
     """
     import pandas as pd
 
-    prepare_out(args)
-    base = load_params(args)
-    if "," in args.mass or ":" in args.mass:
-        raise ValueError("--mass: give one payload in kg")
-    (m,) = masses(args)
-    ps = pressures(args, base.gas.p_atm / 1e5)
-    if len(ps) != 1:
-        raise ValueError("--pressure: give one absolute pressure in bar")
-    f = freqs_hz(args)
-    check_grid_size(len(f), args, limit=MAX_FREQS)
+    base, m, pressure, f = inputs(args, limit=MAX_FREQS)
     limits = {}
     if args.f_max is not None:
         if args.actuator != "force":
@@ -160,17 +146,10 @@ def run(args: argparse.Namespace):
         if not (args.mdot_max > 0 and args.mdot_max <= 1000):
             raise ValueError(f"--mdot-max: {args.mdot_max:g} g/s is out of range; allowed (0, 1000] g/s")
         limits["mdot_max"] = args.mdot_max * 1e-3
-    opts = {}
-    if args.horizon is not None:
-        if args.controller not in HORIZON_CONTROLLERS:
-            raise ValueError(f"--horizon: only for --controller {', '.join(HORIZON_CONTROLLERS)}, "
-                             f"not {args.controller}")
-        if args.horizon < 1:
-            raise ValueError(f"--horizon: {args.horizon} is out of range; allowed an integer >= 1")
-        opts["horizon"] = args.horizon
+    opts = horizon_options(args, HORIZON_CONTROLLERS)
     from .. import active
 
-    plant = active.make_plant(args.actuator, float(m), float(ps[0]), params=base, **limits)
+    plant = active.make_plant(args.actuator, m, pressure, params=base, **limits)
     check_freqs(f, plant.Ts)
     ctl = active.make_controller(args.controller, plant, **opts)
 

@@ -17,6 +17,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from functools import partial
+
+from ._common import add_param_source, arguments, source_name
 
 NAME = "chapter"
 HELP = "rerun one chapter with another parameter set (HTML page + executed notebook), or open it in JupyterLab"
@@ -24,23 +27,16 @@ DESCRIPTION = __doc__.split("\n\n", 1)[1].replace("``", "") if __doc__ else HELP
 TABULAR = False
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
+def _positionals(p: argparse.ArgumentParser) -> None:
+    """``run|list|open`` and ``NAME``."""
     p.add_argument("action", choices=["run", "list", "open"],
                    help="run: execute NAME and write its page and notebook; list: the chapters; "
                         "open: open NAME in JupyterLab")
     p.add_argument("name", nargs="?", default=None, metavar="NAME", help="chapter name (see `pneustudy chapter list`)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", default=None, metavar="NAME",
-                   help="named parameter set in data/params (default: the set the book runs the chapter with)")
-    g.add_argument("--params", default=None, metavar="FILE",
-                   help="parameter set TOML file (default: the set the book runs the chapter with)")
+
+
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--out DIR``, ``--timeout``."""
     p.add_argument("--out", dest="out_dir", default=None, metavar="DIR",
                    help="output folder for run (default: ./chapter-NAME); replaced whole, so it must be new, "
                         "empty or written by an earlier run")
@@ -48,13 +44,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="longest time one cell may take, in s, in [1, 86400] (default 600)")
 
 
+add_arguments = arguments(_positionals, partial(add_param_source, unset="the set the book runs the chapter with"),
+                          _own)
+
+
 def run(args: argparse.Namespace):
-    """Run the command; returns a summary for :func:`pneustudy.io.emit`.
+    """Rerun a chapter, list the chapters, or open one in JupyterLab.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments.
+        ``run``/``list``/``open``, ``NAME``, the set, ``--out`` and ``--timeout``.
 
     Returns
     -------
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace):
         raise ValueError(f"NAME: missing; give a chapter: {', '.join(chapter.chapters())}")
     if not 1 <= args.timeout <= 86400:
         raise ValueError(f"--timeout: {args.timeout} s is out of range; allowed [1, 86400] s")
-    source = args.params if args.params is not None else args.set
+    source = source_name(args)
     chapter.chapter_source(args.name)
     if args.action == "open":
         if args.out_dir is not None:

@@ -13,22 +13,15 @@ from __future__ import annotations
 import argparse
 import math
 
-from ._common import add_output, add_param_source, load_params, masses, prepare_out
+from ._common import arguments, load_params, masses, prepare_out
 
 NAME = "design"
 HELP = "optimal spring geometry and pressure per payload (casadi/IPOPT), checked by the nonlinear simulator"
 TABULAR = True
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
-    p.add_argument("--mass", required=True, metavar="SPEC", help="payload(s) in kg: 10, 10,50 or 10:50:10")
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--band``, ``--constraints``, ``--stroke``, ``--starts``, ``--no-check``, ``--details``."""
     p.add_argument("--band", default="5:100", metavar="LO:HI",
                    help="frequency band in Hz over which T is averaged (default 5:100; within 0.5-200)")
     p.add_argument("--constraints", default=None, metavar="FILE",
@@ -40,8 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
     p.add_argument("--details", action="store_true",
                    help="add the columns improvement, support_share and binding (the active constraints)")
-    add_param_source(p)
-    add_output(p)
+
+
+add_arguments = arguments("masses", _own, "source", "output")
 
 
 def parse_band(text: str) -> tuple[float, float]:
@@ -70,12 +64,18 @@ def parse_band(text: str) -> tuple[float, float]:
 
 
 def run(args: argparse.Namespace):
-    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+    """Optimise the spring for every payload and check each optimum with the simulator.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments.
+        ``--mass``, ``--band``, ``--constraints``, ``--stroke``, ``--starts``, ``--no-check``,
+        ``--details``, the set and the output options.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per payload (:func:`pneustudy.design.results_frame`).
     """
     prepare_out(args)
     band = parse_band(args.band)

@@ -13,7 +13,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ._common import add_operating_point, add_param_source, load_params, masses, pressures
+from ._common import arguments, horizon_options, inputs, source_name
 
 NAME = "export"
 HELP = "write a controller's step (MPC or real-time NMPC) as C source, header and README"
@@ -21,25 +21,22 @@ TABULAR = False
 EXPORTABLE = ("mpc", "rti")
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
+def _controller(p: argparse.ArgumentParser) -> None:
+    """``--controller``."""
     p.add_argument("--controller", required=True, choices=EXPORTABLE,
                    help="mpc: linear MPC (QP); rti: real-time-iteration NMPC (one SQP step per sample)")
-    p.add_argument("--actuator", default="force", choices=("force", "valve"),
-                   help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
-    add_operating_point(p)
+
+
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--horizon``, ``--out DIR``, ``--compile``."""
     p.add_argument("--horizon", type=int, default=None, help="horizon in samples (>= 1)")
     p.add_argument("--out", dest="out_dir", required=True, metavar="DIR",
                    help="output folder, created if absent; its parent must exist")
     p.add_argument("--compile", action="store_true",
                    help="also compile lib<stem>.so with the system C compiler (a check)")
-    add_param_source(p)
+
+
+add_arguments = arguments(_controller, "actuator", "point", _own, "source")
 
 
 def _check_out_dir(path: str) -> Path:
@@ -63,26 +60,15 @@ def run(args: argparse.Namespace) -> str:
         Parsed options.
     """
     out = _check_out_dir(args.out_dir)
-    base = load_params(args)
-    if "," in args.mass or ":" in args.mass:
-        raise ValueError("--mass: give one payload in kg")
-    (m,) = masses(args)
-    ps = pressures(args, base.gas.p_atm / 1e5)
-    if len(ps) != 1:
-        raise ValueError("--pressure: give one absolute pressure in bar")
-    opts = {}
-    if args.horizon is not None:
-        if args.horizon < 1:
-            raise ValueError(f"--horizon: {args.horizon} is out of range; allowed an integer >= 1")
-        opts["horizon"] = args.horizon
+    base, m, pressure, _ = inputs(args, freq=False)
+    opts = horizon_options(args)
     from .. import active
 
-    plant = active.make_plant(args.actuator, float(m), float(ps[0]), params=base)
+    plant = active.make_plant(args.actuator, m, pressure, params=base)
     if args.controller == "mpc":  # the C step implements the decaying disturbance prediction
         opts["disturbance"] = "decay"
     ctl = active.make_controller(args.controller, plant, **opts)
-    name = args.params if getattr(args, "params", None) else args.set
-    ex = active.export_controller(ctl, out, meta={"set": name})
+    ex = active.export_controller(ctl, out, meta={"set": source_name(args)})
     lines = [f"wrote {ex['stem']}.c, {ex['stem']}.h, {ex['stem']}_casadi.c, {ex['stem']}_casadi.h, "
              f"README.md to {out} (memory {ex['nmem']} doubles, sample time {ex['Ts']:g} s)"]
     if args.compile:

@@ -4,33 +4,33 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_output, add_param_source, load_params, prepare_out, refuse_unused
+from ._common import arguments, load_params, prepare_out, refuse_unused
 
 NAME = "params"
 HELP = "show a parameter set: value, unit, provenance and note of every parameter"
 TABULAR = True
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
+def _action(p: argparse.ArgumentParser) -> None:
+    """``show|list``."""
     p.add_argument("action", choices=["show", "list"], help="show: one set; list: available sets")
-    add_param_source(p)
-    add_output(p)
+
+
+add_arguments = arguments(_action, "source", "output")
 
 
 def run(args: argparse.Namespace):
-    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+    """The chosen set's table (``show``) or the names of the stored sets (``list``).
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments.
+        ``show`` or ``list``, the set (``show`` only) and the output options.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``show``: :meth:`pneustudy.params.ParameterSet.table`; ``list``: one column ``set``.
     """
     from .. import params
 

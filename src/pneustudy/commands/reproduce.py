@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_param_source
+from ._common import arguments, load_params
 
 NAME = "reproduce"
 HELP = "write every figure (PNG+SVG) and table (CSV) of the study into a folder, with an index"
@@ -15,14 +15,8 @@ DESCRIPTION = (HELP + ". The index (index.csv, index.md) maps each file to the p
 TABULAR = False
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Options of ``pneustudy reproduce``.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The sub-command's parser.
-    """
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--out DIR``, ``--quick``, ``--no-progress``."""
     p.add_argument("--out", dest="out_dir", default="reproduced", metavar="DIR",
                    help="output folder, replaced whole: absent, empty or an earlier output of reproduce; its "
                         "parent must exist (default: ./reproduced)")
@@ -30,7 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="fast mode: linear model only, fewer eps2 values and trace frequencies, 5 Hz scan steps, "
                         "72 dpi PNG (same files)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
-    add_param_source(p)
+
+
+add_arguments = arguments(_own, "source")
 
 
 def run(args: argparse.Namespace) -> str:
@@ -43,7 +39,6 @@ def run(args: argparse.Namespace) -> str:
     """
     from ..io import check_out_dir, staged_dir
     from ..studies import reproduce as rep
-    from ._common import load_params
 
     out = check_out_dir(args.out_dir, ours=("index.csv",))
     pset = load_params(args)

@@ -15,24 +15,15 @@ import argparse
 import sys
 import time
 
-from ._common import add_freq, add_output, add_param_source, freqs_hz, load_params, masses, prepare_out, pressures
+from ._common import arguments, inputs
 
 NAME = "sensitivity"
 HELP = "Sobol first-order and total indices of T (%) to the unreported parameters (nonlinear simulator)"
 TABULAR = True
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
-    p.add_argument("--mass", required=True, metavar="KG", help="payload mass in kg")
-    p.add_argument("--pressure", required=True, metavar="BAR", help="chamber pressure in bar, ABSOLUTE")
-    add_freq(p)
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--samples``, ``--ranges``, ``--model``, the executor options, ``--seed``, ``--timing``."""
     p.add_argument("--samples", required=True, type=int, metavar="N",
                    help="Sobol base samples N, a power of two (N (k+2) runs per frequency)")
     p.add_argument("--ranges", default=None, metavar="FILE",
@@ -47,29 +38,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
-    add_param_source(p)
-    add_output(p)
+
+
+add_arguments = arguments("point", "freq", _own, "source", "output")
 
 
 def run(args: argparse.Namespace):
-    """Run the command; returns a :class:`pandas.DataFrame` for :func:`pneustudy.io.emit`.
+    """Sample the ranges, run the model at every sample and frequency, and compute the indices.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments.
+        The operating point, ``--freq``, ``--samples``, ``--ranges``, ``--model``, the executor
+        options, ``--seed``, ``--timing``, the set and the output options.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :attr:`pneustudy.sensitivity.SobolResult.indices`, one row per frequency and parameter.
     """
     from .. import sensitivity
 
-    prepare_out(args)
-    base = load_params(args)
-    ms = masses(args)
-    ps = pressures(args, base.gas.p_atm / 1e5)
-    if len(ms) != 1:
-        raise ValueError("--mass: give one payload in kg")
-    if len(ps) != 1:
-        raise ValueError("--pressure: give one absolute pressure in bar")
-    f = freqs_hz(args)
+    base, m, pressure, f = inputs(args)
     ranges = sensitivity.load_ranges(args.ranges)
     sensitivity._check_samples(args.samples, args.yes)
     kind = args.executor or ("dask" if args.scheduler else "serial")
@@ -85,7 +75,7 @@ def run(args: argparse.Namespace):
         simulate.warm_up()
     with sensitivity.executor(kind, args.workers, args.scheduler) as ex:
         t0 = time.perf_counter()
-        res = sensitivity.sobol(f, float(ms[0]), float(ps[0]), args.samples, params=base, ranges=ranges,
+        res = sensitivity.sobol(f, m, pressure, args.samples, params=base, ranges=ranges,
                                 model=args.model, executor=ex, seed=args.seed, progress=True,
                                 allow_large=args.yes)
         elapsed = time.perf_counter() - t0

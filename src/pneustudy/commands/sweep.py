@@ -13,8 +13,7 @@ import argparse
 import sys
 import time
 
-from ._common import (MAX_POINTS, add_freq, add_output, add_param_source, check_grid_size, freqs_hz,
-                      load_params, masses, parse_spec, prepare_out, pressures)
+from ._common import MAX_POINTS, arguments, check_grid_size, inputs, parse_spec
 
 #: Largest nonlinear sweep accepted without ``--yes``.
 MAX_NONLINEAR_RUNS = 5000
@@ -24,18 +23,8 @@ HELP = "transmissibility T in % over a grid of frequency x payload x absolute pr
 TABULAR = True
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
-    p.add_argument("--mass", required=True, metavar="SPEC", help="payload mass in kg: 10, 10,50 or 10:50:10")
-    p.add_argument("--pressure", required=True, metavar="SPEC",
-                   help="chamber pressure in bar, ABSOLUTE: 1.2, 1.2,2 or 1.2:2:0.2")
-    add_freq(p)
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--eps2``, ``--model``, ``--protocol``, ``--timing``."""
     p.add_argument("--eps2", default=None, metavar="SPEC",
                    help="d_m/D1 ratio(s) in (0, 1) (default: the parameter set's value)")
     p.add_argument("--model", default="nonlinear", choices=["linear", "nonlinear"],
@@ -46,8 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "record, 5 mm source (Section 5.1)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
-    add_param_source(p)
-    add_output(p)
+
+
+add_arguments = arguments("grid", "freq", _own, "source", "output")
 
 
 def run(args: argparse.Namespace):
@@ -63,11 +53,7 @@ def run(args: argparse.Namespace):
     pandas.DataFrame
         One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`.
     """
-    prepare_out(args)
-    base = load_params(args)
-    f = freqs_hz(args)
-    m = masses(args)
-    ps = pressures(args, base.gas.p_atm / 1e5)
+    base, m, ps, f = inputs(args, point="grid", limit=None)
     e = None if args.eps2 is None else parse_spec(args.eps2, "--eps2", lo=0.0, lo_open=True, hi=0.999999)
     n = len(f) * len(m) * len(ps) * (1 if e is None else len(e))
     # a nonlinear run costs about 1-10 ms of compute; 5000 of them is already a minute

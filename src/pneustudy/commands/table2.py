@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import add_output, add_param_source, prepare_out
+from ._common import arguments, prepare_out, source_name
 
 NAME = "table2"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
@@ -26,15 +26,8 @@ DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pr
 TABULAR = True
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add this command's options to its sub-parser.
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        The command's sub-parser.
-    """
-    add_param_source(p)
+def _own(p: argparse.ArgumentParser) -> None:
+    """``--model``, ``--protocol``, ``--candidates``, ``--recompute``."""
     p.add_argument("--model", default=None, choices=("linear", "nonlinear"),
                    help="override the set's model: linear frequency response, or the nonlinear rig simulated "
                         "in time (steady: 40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm)")
@@ -46,16 +39,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--recompute", action="store_true",
                    help="with --candidates: refit every candidate (LOO, LOFO, bootstrap; minutes) and store "
                         "the result in data/candidates/, instead of reading it")
-    add_output(p)
+
+
+add_arguments = arguments("source", _own, "output")
 
 
 def run(args: argparse.Namespace):
-    """Run the command; returns a table for :func:`pneustudy.io.emit`.
+    """Table 2 of the chosen set, or with ``--candidates`` the model-selection table.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed command-line arguments.
+        The set, ``--model``, ``--protocol``, ``--candidates``, ``--recompute`` and the output options.
 
     Returns
     -------
@@ -77,6 +72,5 @@ def run(args: argparse.Namespace):
         return df[selection.CLI_COLUMNS]
     from ..studies import table2
 
-    source = args.params if getattr(args, "params", None) else args.set
-    return table2.table2_frame(source, model=getattr(args, "model", None),
+    return table2.table2_frame(source_name(args), model=getattr(args, "model", None),
                                protocol=getattr(args, "protocol", "steady"))
