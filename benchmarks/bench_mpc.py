@@ -39,36 +39,6 @@ from pneustudy import active
 from pneustudy.active import ObserverController, lqr_gain
 
 
-class _Timed:
-    """Wrap a controller and time each call."""
-
-    def __init__(self, ctl):
-        self.ctl = ctl
-        self.name = ctl.name
-        self.times = []
-
-    def reset(self):
-        self.ctl.reset()
-        self.times = []
-        self.cpu = []
-
-    def __call__(self, t, meas):
-        c0 = time.thread_time()
-        t0 = time.perf_counter()
-        u = self.ctl(t, meas)
-        self.times.append(time.perf_counter() - t0)
-        self.cpu.append(time.thread_time() - c0)
-        return u
-
-    @property
-    def failures(self):
-        return self.ctl.failures
-
-    @property
-    def solve_times(self):
-        return self.ctl.solve_times
-
-
 class DoMPC(ObserverController):
     """The NMPC of :class:`pneustudy.active._nmpc.NMPC` set up in do-mpc (the peer).
 
@@ -163,8 +133,9 @@ class DoMPC(ObserverController):
 
 
 def _row(label, horizon, timed, T):
-    st = np.array(timed.solve_times) * 1e3 if timed.solve_times else np.array([np.nan])
-    loop = np.array(timed.times) * 1e3
+    own = timed.ctl.solve_times  # the solver calls alone (empty for the LQR baseline)
+    st = np.array(own) * 1e3 if own else np.array([np.nan])
+    loop = np.array(timed.wall) * 1e3
     cpu = np.array(timed.cpu) * 1e3
     return (f"{label:<16s} {horizon:>4d} {np.median(st):9.3f} {np.percentile(st, 95):9.3f} "
             f"{np.median(loop):9.3f} {np.percentile(loop, 99):9.3f} {np.percentile(cpu, 99):9.3f} "
@@ -178,15 +149,15 @@ def main() -> None:
     print("per control step at 1 kHz, 10 kg / 1.2 bar, 3 Hz; times in ms")
     print(f"{'controller':<16s} {'N':>4s} {'solve_med':>9s} {'solve_p95':>9s} {'step_med':>9s} "
           f"{'step_p99':>9s} {'cpu_p99':>9s} {'fails':>6s} {'T_pct':>8s}")
-    base = _Timed(active.make_controller("lqr", plant))
+    base = active.Timed(active.make_controller("lqr", plant))
     T = active.closed_loop(plant, base, exc, duration=1.5, settle=0.6).attrs["summary"]["T_pct"]
-    base_med = float(np.median(base.times)) * 1e3
+    base_med = float(np.median(base.wall)) * 1e3
     print(_row("lqr (baseline)", 0, base, T))
     for plugin in ("daqp", "osqp", "qpoases"):
-        timed = _Timed(active.make_controller("mpc", plant, horizon=30, plugin=plugin))
+        timed = active.Timed(active.make_controller("mpc", plant, horizon=30, plugin=plugin))
         T = active.closed_loop(plant, timed, exc, duration=1.5, settle=0.6).attrs["summary"]["T_pct"]
         line = _row(f"mpc/{plugin}", 30, timed, T)
-        print(line + f"   step/baseline = {np.median(timed.times) * 1e3 / base_med:6.1f}x")
+        print(line + f"   step/baseline = {np.median(timed.wall) * 1e3 / base_med:6.1f}x")
     shared = dict(ai_decay=0.9, stroke_frac=0.9, slack_weight=1e3)
     nmpc = active.make_controller("nmpc", plant, horizon=12, **shared)
     rti = active.make_controller("rti", plant, horizon=12, **shared)
@@ -214,9 +185,9 @@ def main() -> None:
 
 
 def _run(label, ctl, plant, exc, base_med):
-    timed = _Timed(ctl)
+    timed = active.Timed(ctl)
     T = active.closed_loop(plant, timed, exc, duration=1.0, settle=0.4).attrs["summary"]["T_pct"]
-    med = float(np.median(timed.times)) * 1e3
+    med = float(np.median(timed.wall)) * 1e3
     extra = f"; suboptimal (iteration limit) = {ctl.suboptimal}" if hasattr(ctl, "suboptimal") else ""
     print(_row(label, ctl.horizon, timed, T) + f"   step/baseline = {med / base_med:6.1f}x{extra}")
     return med, T

@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 API_MD = ROOT / "book" / "api.md"
 
 #: Private modules whose helpers are used across the package; checked like public ones.
-PRIVATE_CHECKED = ("pneustudy._validate", "pneustudy._mathjax", "pneustudy.commands._common",
+PRIVATE_CHECKED = ("pneustudy._validate", "pneustudy._files", "pneustudy._mathjax", "pneustudy.commands._common",
                    "pneustudy._grid", "pneustudy._packing", "pneustudy._batch", "pneustudy._executor",
                    "pneustudy._stepper", "pneustudy.studies._t2_candidates", "pneustudy.studies._t2_checks",
                    "pneustudy.studies._t2_fitting", "pneustudy.studies._t2_frame", "pneustudy.studies._t2_plot")

@@ -151,7 +151,7 @@ def book_set(name: str) -> str | None:
     Parameters
     ----------
     name : str
-        A name from :func:`chapters`.
+        As in :func:`chapter_source` (an unknown name raises the same error).
 
     Returns
     -------

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
 from . import units
+from ._files import read_toml
 from ._validate import check_range
 
 PROVENANCES = ("paper", "assumed", "calibrated")
@@ -570,12 +570,7 @@ def from_dict(data: Mapping[str, Any], *, name: str = "custom") -> ParameterSet:
                 raise ValueError(f"parameter {key!r}: must be a table "
                                  "{ value, unit, provenance, note }")
             unit = entry.get("unit", spec.unit)
-            try:
-                si_u = units.si_unit(unit)
-            except ValueError:
-                raise ValueError(f"parameter {key!r}: unknown unit {unit!r}; expected a unit of {spec.unit}") from None
-            if si_u != spec.unit:
-                raise ValueError(f"parameter {key!r}: unit {unit!r} is not a unit of {spec.unit}")
+            units.check_unit(unit, spec.unit, f"parameter {key!r}")
             raw = entry["value"]
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
                 raise ValueError(f"parameter {key!r}: value must be a number, got {raw!r}")
@@ -642,36 +637,7 @@ def load_file(path: str | Path, *, option: str = "params") -> ParameterSet:
     ParameterSet
         The validated set, named by its ``[meta] name`` or the file's stem.
     """
-    import os
-    import stat
-
-    text = str(path)
-    shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
-    if not text.strip():
-        raise ValueError(f"{option}: empty file name; give a .toml file")
-    p = Path(text)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise ValueError(f"{option}: file {shown} does not exist") from None
-    except OSError as exc:
-        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ValueError(f"{option}: {shown} is a folder; give a parameter set .toml file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give a .toml file")
-    if st.st_size > 10_000_000:
-        raise ValueError(f"{option}: {shown} is {st.st_size} bytes; a parameter set is at most 10 MB")
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
+    data, p = read_toml(path, option, "a parameter set")
     return from_dict(data, name=p.stem)
 
 

@@ -37,7 +37,6 @@ from __future__ import annotations
 import contextlib
 import math
 import sys
-import tomllib
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +46,7 @@ import numpy as np
 
 from . import units
 from ._validate import check_range
+from ._files import read_toml
 from .params import DATA_DIR, SPECS, ParameterSet
 
 __all__ = ["Range", "SobolResult", "RANGES_FILE", "COLUMNS", "EXECUTORS", "MAX_SAMPLES", "load_ranges",
@@ -117,13 +117,7 @@ def load_ranges(path: str | Path | None = None) -> list[Range]:
         Malformed file, unknown parameter or unit, ``lo >= hi``, a bound outside the
         parameter's allowed range, a log range with ``lo <= 0``, or a missing note.
     """
-    path = Path(path) if path is not None else RANGES_FILE
-    if not path.exists():
-        raise ValueError(f"ranges: file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"ranges: malformed TOML in {path.name}: {str(exc).splitlines()[0]}") from None
+    data, path = read_toml(path if path is not None else RANGES_FILE, "ranges", "a ranges")
     table = data.get("ranges")
     if not isinstance(table, Mapping) or not table:
         raise ValueError(f"ranges: {path.name} needs a non-empty [ranges] table")
@@ -141,12 +135,7 @@ def load_ranges(path: str | Path | None = None) -> list[Range]:
             v = e[b]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ValueError(f"ranges.{key}.{b}: must be a finite number, got {v!r}")
-            try:
-                si_u = units.si_unit(unit)
-            except ValueError:
-                raise ValueError(f"ranges.{key}: unknown unit {unit!r}; expected a unit of {spec.unit}") from None
-            if si_u != spec.unit:
-                raise ValueError(f"ranges.{key}: unit {unit!r} is not a unit of {spec.unit}")
+            units.check_unit(unit, spec.unit, f"ranges.{key}")
             vals.append(units.to_si(float(v), unit))
         lo, hi = vals
         if not lo < hi:

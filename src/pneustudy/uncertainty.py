@@ -213,14 +213,10 @@ def band(p: ParameterSet, freq_hz, level: float = 0.95, *, cal: Calibration | No
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point of a calibrated set.
-    freq_hz : array_like
-        Frequencies (Hz), > 0.
+    p, freq_hz, cal
+        As in :func:`sigma_log_T`.
     level : float
         Coverage, in (0, 1).
-    cal : Calibration, optional
-        Default :func:`calibration` of ``p``'s set.
     T : numpy.ndarray, optional
         Centre values (e.g. from the nonlinear simulator); default the linear model. The
         relative band of the linear model is applied to them.

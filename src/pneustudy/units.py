@@ -68,6 +68,30 @@ def si_unit(unit: str) -> str:
         ) from None
 
 
+def check_unit(unit: object, expected_si: str, where: str) -> str:
+    """Refuse a ``unit`` that is unknown or not a unit of ``expected_si``; return it.
+
+    Parameters
+    ----------
+    unit : object
+        The unit a file gave (should be a string such as ``"mm"``).
+    expected_si : str
+        The SI unit of the quantity, e.g. ``"m"``.
+    where : str
+        What starts the message, e.g. ``"parameter 'rubber.b'"``.
+
+    Examples
+    --------
+    >>> check_unit("mm", "m", "geometry.D1")
+    'mm'
+    """
+    if not isinstance(unit, str) or unit not in _FACTORS:
+        raise ValueError(f"{where}: unknown unit {unit!r}; expected a unit of {expected_si}")
+    if _FACTORS[unit][0] != expected_si:
+        raise ValueError(f"{where}: unit {unit!r} is not a unit of {expected_si}")
+    return unit
+
+
 def to_si(value: float, unit: str) -> float:
     """Convert ``value`` given in ``unit`` to SI.
 

@@ -31,6 +31,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ._linear_loop import controller_matrices
 from ._plants import Plant, design_model
 
 __all__ = ["gain_range", "fixed_modes", "loop_transfer", "loop_response", "margins_from_response", "stability_margins", "score", "SCORE_AGAINST", "SCORE_FREQS"]
@@ -84,20 +85,16 @@ def loop_transfer(plant: Plant, controller: Any):
     """
     import control
 
-    sysc = getattr(controller, "linear_system", None)
-    lin = sysc() if callable(sysc) else None
-    if lin is None:
-        raise ValueError(f"controller: {getattr(controller, 'name', controller)!r} has no linear_system()")
-    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(mat, float)) for mat in lin)
-    nc = Ac.shape[0] if Ac.size else 0
+    Ac, Bc, Cc, Dc = controller_matrices(controller)
+    nc = Ac.shape[0]
     # the evaluation model of linear_loop: the truth filter, the delay, a slow leak on vi
     m = design_model(plant, order=plant.truth_order, band=plant.truth_band, leak_hz=1e-3)
     Cy = np.vstack([m.out["a0"], np.zeros(m.nx), m.out["z"], m.out["p"]])
     P = control.ss(m.A, m.B, Cy, np.zeros((4, 1)), plant.Ts)
     if nc:
-        K = control.ss(Ac, Bc.reshape(nc, 4), Cc.reshape(1, nc), Dc.reshape(1, 4), plant.Ts)
+        K = control.ss(Ac, Bc, Cc, Dc, plant.Ts)
     else:
-        K = control.ss([], [], [], Dc.reshape(1, 4), plant.Ts)
+        K = control.ss([], [], [], Dc, plant.Ts)
     return -control.series(P, K)
 
 

@@ -5,7 +5,7 @@
 (:class:`~pneustudy.active._rti.RTI`) as one casadi ``Function`` ``step(y, mem) -> (u,
 mem_next)``: the Kalman update of :meth:`~pneustudy.active.ObserverController.estimate`
 (with the pressure tare), the actuator's deliverable range
-(:meth:`~pneustudy.active.ObserverController.command_bounds`, for the valve the ISO 6358
+(:meth:`~pneustudy.active.Controller.command_bounds`, for the valve the ISO 6358
 capacity at the measured pressure), the optimisation (the MPC's QP; the RTI's one
 ``sqpmethod`` iteration from the shifted plan) with casadi's qrqp (the QP solver casadi
 generates self-contained C for) and the clipping. :func:`export_controller` generates C
@@ -39,7 +39,7 @@ _QRQP_OPTS = {"print_iter": False, "print_header": False, "print_info": False,
 
 
 def _bounds(plant: Plant, p, ca):
-    """``(lo, hi)`` of :meth:`ObserverController.command_bounds` as casadi expressions."""
+    """``(lo, hi)`` of :meth:`Controller.command_bounds` as casadi expressions."""
     lim = plant.limit
     if plant.actuator != "valve":
         return -lim, lim

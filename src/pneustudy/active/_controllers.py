@@ -106,6 +106,24 @@ class Controller:
         """Discrete ``(A, B, C, D)`` from ``y = [a0, ai, z, p - P_eq]`` to ``u``, or None if nonlinear."""
         return None
 
+    def command_bounds(self, meas: Measurement) -> tuple[float, float]:
+        """Deliverable command range: the actuator limit; for the valve also its capacity.
+
+        The valve cannot exhaust more than the ISO 6358 flow to ambient at the measured
+        pressure (nor fill faster than from the supply); commanding more would make the
+        delivered flow asymmetric and let the mean pressure drift. Clipping to what can be
+        delivered keeps the model's record of the applied command true.
+
+        Parameters
+        ----------
+        meas : Measurement
+        """
+        lim = self.plant.limit
+        if self.plant.actuator != "valve":
+            return -lim, lim
+        q_in, q_out = valve_capacity(self.plant, meas.p)
+        return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
+
 
 class FunctionController(Controller):
     """Wrap a plain function ``f(t, meas) -> u`` as a controller (no state, no reset).
@@ -569,24 +587,6 @@ class ObserverController(Controller):
         x : numpy.ndarray
         """
         raise NotImplementedError
-
-    def command_bounds(self, meas: Measurement) -> tuple[float, float]:
-        """Deliverable command range: the actuator limit; for the valve also its capacity.
-
-        The valve cannot exhaust more than the ISO 6358 flow to ambient at the measured
-        pressure (nor fill faster than from the supply); commanding more would make the
-        delivered flow asymmetric and let the mean pressure drift. Clipping to what can be
-        delivered keeps the model's record of the applied command true.
-
-        Parameters
-        ----------
-        meas : Measurement
-        """
-        lim = self.plant.limit
-        if self.plant.actuator != "valve":
-            return -lim, lim
-        q_in, q_out = valve_capacity(self.plant, meas.p)
-        return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
 
     def __call__(self, t: float, meas: Measurement) -> float:
         x = self.estimate(meas)
@@ -1101,21 +1101,6 @@ class BogieFeedforward(Controller):
             u -= self._nonlinear_rest(meas.z, self._p0)
         lo, hi = self.command_bounds(meas)
         return lo if u < lo else (hi if u > hi else u)
-
-    def command_bounds(self, meas: Measurement) -> tuple[float, float]:
-        """The actuator limit; for the valve also what it can pass at the measured pressure.
-
-        Parameters
-        ----------
-        meas : Measurement
-        """
-        lim = self.plant.limit
-        if self.plant.actuator != "valve":
-            return -lim, lim
-        from ._plants import valve_capacity
-
-        q_in, q_out = valve_capacity(self.plant, meas.p)
-        return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
 
     def linear_system(self):
         """The feedback part (the feed-forward acts on the exogenous bogie motion: no loop poles).

@@ -17,6 +17,29 @@ from .._validate import check_array
 from ._plants import Plant, design_model
 
 
+def controller_matrices(controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A linear controller's ``linear_system()`` as arrays of fixed shapes.
+
+    Parameters
+    ----------
+    controller : Controller
+        Must provide ``linear_system()`` returning ``(A, B, C, D)``.
+
+    Returns
+    -------
+    A, B, C, D : numpy.ndarray
+        Shapes ``(n, n)``, ``(n, 4)``, ``(1, n)``, ``(1, 4)`` on ``y = [a0, ai, z, p - P_eq]``
+        (``n = 0`` for a static gain).
+    """
+    sysc = getattr(controller, "linear_system", None)
+    lin = sysc() if callable(sysc) else None
+    if lin is None:
+        raise ValueError(f"controller: {getattr(controller, 'name', controller)!r} has no linear_system()")
+    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(mat, float)) for mat in lin)
+    nc = Ac.shape[0] if Ac.size else 0
+    return Ac.reshape(nc, nc), Bc.reshape(nc, 4), Cc.reshape(1, nc), Dc.reshape(1, 4)
+
+
 def linear_loop(plant: Plant, controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Discrete closed loop of the linearised plant (truth filter, delay) and a linear controller.
 
@@ -38,15 +61,8 @@ def linear_loop(plant: Plant, controller: Any) -> tuple[np.ndarray, np.ndarray, 
     """
     if plant.sensors.delay_steps not in (0, 1):
         raise ValueError("plant: the linear loop supports delay_steps 0 or 1")
-    sysc = getattr(controller, "linear_system", None)
-    lin = sysc() if callable(sysc) else None
-    if lin is None:
-        raise ValueError(f"controller: {getattr(controller, 'name', controller)!r} has no linear_system()")
-    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(mat, float)) for mat in lin)
-    nc = Ac.shape[0] if Ac.size else 0
-    Bc = Bc.reshape(nc, 4)
-    Cc = Cc.reshape(1, nc)
-    Dc = Dc.reshape(1, 4)
+    Ac, Bc, Cc, Dc = controller_matrices(controller)
+    nc = Ac.shape[0]
     m = design_model(plant, order=plant.truth_order, band=plant.truth_band, leak_hz=1e-3)
     npl = m.nx  # plant states incl. vi and uprev
     Cy = np.vstack([m.out["a0"], np.zeros(npl), m.out["z"], m.out["p"]])

@@ -24,6 +24,13 @@ def _base(p: ParameterSet | str) -> ParameterSet:
     return _params.load(p) if isinstance(p, str) else p
 
 
+def _calibrated(p: ParameterSet | str, cal: uncertainty.Calibration | None
+                ) -> tuple[ParameterSet, uncertainty.Calibration]:
+    """The set and its calibration (``cal``, else :func:`pneustudy.uncertainty.calibration` of the set)."""
+    base = _base(p)
+    return base, cal or uncertainty.calibration(base)
+
+
 def optimal_springs(p: ParameterSet | str, masses: Sequence[float], band=(5.0, 100.0), *, starts: int = 6,
                     cons: design.Constraints | None = None):
     """Optimum per payload and its nonlinear check.
@@ -59,16 +66,10 @@ def stroke_tradeoff(p: ParameterSet | str, masses: Sequence[float], strokes_mm: 
 
     Parameters
     ----------
-    p : ParameterSet or str
-        Reference set.
-    masses : sequence of float
-        Payloads (kg).
+    p, masses, band, starts
+        As in :func:`optimal_springs`.
     strokes_mm : sequence of float
         Stroke limits (mm).
-    band : (float, float)
-        Band (Hz).
-    starts : int
-        IPOPT starts.
 
     Returns
     -------
@@ -113,8 +114,7 @@ def fig12_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.C
     """
     from . import simulations as sims
 
-    base = _base(p)
-    cal = cal or uncertainty.calibration(base)
+    base, cal = _calibrated(p, cal)
     s2 = sims.paper_settings("sim2")
     q = base.operating_point(mass_kg=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"])
     f = np.arange(1.0, 101.0)
@@ -133,20 +133,15 @@ def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.
 
     Parameters
     ----------
-    p : ParameterSet or str
-        A calibrated set.
-    level : float
-        Band coverage.
-    cal : Calibration, optional
-        Default :func:`pneustudy.uncertainty.calibration` of the set.
+    p, level, cal
+        As in :func:`fig12_band`.
 
     Returns
     -------
     pandas.DataFrame
         ``freq_hz, mass_kg, pressure_bar, exp_pct, model_pct, lo_pct, hi_pct, covered``.
     """
-    base = _base(p)
-    cal = cal or uncertainty.calibration(base)
+    base, cal = _calibrated(p, cal)
     out = []
     for r in paperdata.table2().itertuples():
         q = base.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar)
@@ -186,6 +181,19 @@ def sobol_map(p: ParameterSet | str, freq_hz: Sequence[float], n: int, *, mass_k
 # figures
 # --------------------------------------------------------------------------------------------
 
+def _subplots(*args, **kwargs):
+    """``matplotlib.pyplot.subplots`` (pyplot is imported only when a figure is drawn)."""
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
+
+def _laid_out(fig):
+    """``fig`` after ``tight_layout``: what every ``plot_*`` here returns."""
+    fig.tight_layout()
+    return fig
+
+
 def plot_sections(designs: Sequence[tuple[str, dict]]):
     """Half cross-sections to scale: bore, step, conical connector, floating part.
 
@@ -194,26 +202,25 @@ def plot_sections(designs: Sequence[tuple[str, dict]]):
     designs : sequence of (str, dict)
         Title and design (:data:`pneustudy.design.VARIABLES`, SI) of each panel.
     """
-    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon, Rectangle
 
-    fig, axes = plt.subplots(1, len(designs), figsize=(2.3 * len(designs), 4.2), sharey=True, squeeze=False)
+    fig, axes = _subplots(1, len(designs), figsize=(2.3 * len(designs), 4.2), sharey=True, squeeze=False)
     top = max(1e3 * d["L2"] for _, d in designs) + 5
     width = max(1e3 * d["D2"] / 2 for _, d in designs) + 5
     bottom = -max(1e3 * d["L1"] for _, d in designs) - 5
     for ax, (title, d) in zip(axes[0], designs):
         D1, D2, L1, L2, lm = (1e3 * d[k] for k in ("D1", "D2", "L1", "L2", "lm"))
         dm = d["eps2"] * D1
-        ax.add_patch(plt.Rectangle((0, -L1), D1 / 2, L1, fc="0.92", ec="0.3", label="step D1 x L1"))
-        ax.add_patch(plt.Rectangle((0, 0), D2 / 2, L2, fc="0.8", ec="0.3", label="bore D2 x L2"))
-        ax.add_patch(plt.Polygon([(D1 / 2, 0), (dm / 2, L2), (0, L2), (0, 0)], fc="tab:orange", alpha=0.5,
+        ax.add_patch(Rectangle((0, -L1), D1 / 2, L1, fc="0.92", ec="0.3", label="step D1 x L1"))
+        ax.add_patch(Rectangle((0, 0), D2 / 2, L2, fc="0.8", ec="0.3", label="bore D2 x L2"))
+        ax.add_patch(Polygon([(D1 / 2, 0), (dm / 2, L2), (0, L2), (0, 0)], fc="tab:orange", alpha=0.5,
                                  ec="tab:orange", label="connector D1 -> d_m"))
-        ax.add_patch(plt.Rectangle((0, L2 - lm), dm / 2, lm, fc="tab:blue", alpha=0.5, ec="tab:blue",
+        ax.add_patch(Rectangle((0, L2 - lm), dm / 2, lm, fc="tab:blue", alpha=0.5, ec="tab:blue",
                                    label="floating part l_m"))
         ax.set(title=title, xlim=(0, width), ylim=(bottom, top), aspect="equal", xlabel="radius (mm)")
     axes[0, 0].set_ylabel("height above the step (mm)")
     axes[0, -1].legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    return fig
+    return _laid_out(fig)
 
 
 def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: int = 12):
@@ -230,11 +237,9 @@ def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: 
     n_nonlinear : int
         Nonlinear points per optimum.
     """
-    import matplotlib.pyplot as plt
-
     f = np.logspace(np.log10(2), np.log10(150), 300)
     fb = design.band_grid(band, n_nonlinear)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     for i, r in enumerate(results):
         col = f"C{i}"
         pp = design.design_params(base, design.paper_design(base, r.mass_kg), r.mass_kg, r.cons)
@@ -247,8 +252,7 @@ def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: 
     ax.set(xlabel="frequency (Hz)", ylabel="transmissibility T (%)",
            title="lines: linear model; circles: nonlinear simulator (optimum); shaded: the band")
     ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    return fig
+    return _laid_out(fig)
 
 
 def plot_tradeoff(trade: pd.DataFrame):
@@ -257,19 +261,16 @@ def plot_tradeoff(trade: pd.DataFrame):
     Parameters
     ----------
     trade : pandas.DataFrame
-        From :func:`stroke_tradeoff`.
+        Columns ``payload_kg``, ``stroke_mm`` and ``factor``, as :func:`stroke_tradeoff` returns.
     """
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.8))
+    fig, ax = _subplots(figsize=(6, 3.8))
     for m, d in trade.groupby("payload_kg"):
         ax.plot(d["stroke_mm"], d["factor"], "o-", label=f"{m:g} kg")
     ax.axhline(1, color="0.5", lw=0.8)
     ax.axhline(2, color="0.5", lw=0.8, ls=":")
     ax.set(xlabel="static stroke limit for a 10 % payload change (mm)", ylabel="band T paper / optimum (-)")
     ax.legend()
-    fig.tight_layout()
-    return fig
+    return _laid_out(fig)
 
 
 def plot_band(df: pd.DataFrame):
@@ -278,12 +279,11 @@ def plot_band(df: pd.DataFrame):
     Parameters
     ----------
     df : pandas.DataFrame
-        From :func:`fig12_band`.
+        :func:`fig12_band`'s columns (``T_pct`` and its band, ``T_nonlinear_pct``, ``sigma_lnT``) and
+        its setting in ``attrs``.
     """
-    import matplotlib.pyplot as plt
-
     a = df.attrs
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = _subplots(figsize=(8, 4))
     ax.fill_between(df.freq_hz, df.T_lo_pct, df.T_hi_pct, color="tab:blue", alpha=0.25,
                     label=f"{100 * a.get('level', 0.95):g} % band (calibration)")
     ax.semilogy(df.freq_hz, df.T_pct, color="tab:blue", label="linear model")
@@ -295,8 +295,7 @@ def plot_band(df: pd.DataFrame):
            title=f"Fig 12 setting: {a.get('payload', 0):g} kg, {a.get('pressure_bar', 0):g} bar, "
                  f"eps2 = {a.get('eps2', 0):g}")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return _laid_out(fig)
 
 
 def plot_parity(df: pd.DataFrame):
@@ -305,19 +304,17 @@ def plot_parity(df: pd.DataFrame):
     Parameters
     ----------
     df : pandas.DataFrame
-        From :func:`table2_band`.
+        One row per Table 2 point with ``exp_pct``, ``model_pct``, ``lo_pct`` and ``hi_pct``
+        (:func:`table2_band`).
     """
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.2, 5))
+    fig, ax = _subplots(figsize=(5.2, 5))
     ax.errorbar(df.exp_pct, df.model_pct, yerr=[df.model_pct - df.lo_pct, df.hi_pct - df.model_pct],
                 fmt="o", capsize=3, label="model, 95 % band")
     lim = [8, 400]
     ax.loglog(lim, lim, color="0.5", lw=0.8, label="parity")
     ax.set(xlim=lim, ylim=lim, xlabel="Table 2, experiment (%)", ylabel="model (%)")
     ax.legend()
-    fig.tight_layout()
-    return fig
+    return _laid_out(fig)
 
 
 def plot_sobol(res: sensitivity.SobolResult):
@@ -328,12 +325,10 @@ def plot_sobol(res: sensitivity.SobolResult):
     res : SobolResult
         From :func:`sobol_map` or :func:`pneustudy.sensitivity.sobol`.
     """
-    import matplotlib.pyplot as plt
-
     idx = res.indices
     keys = [r.key for r in res.ranges]
     fs = list(res.freq_hz)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 0.45 * len(keys) + 1.8), sharey=True)
+    fig, axes = _subplots(1, 2, figsize=(12, 0.45 * len(keys) + 1.8), sharey=True)
     im = None
     for ax, col in zip(axes, ("S1", "ST")):
         M = idx.pivot(index="parameter", columns="freq_hz", values=col).loc[keys].to_numpy()

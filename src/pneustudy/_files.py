@@ -1,0 +1,69 @@
+"""Reading input files at the edges: one TOML reader that refuses what is not a readable file.
+
+Used by every loader of a user-given TOML file (parameter sets, Sobol ranges, design
+constraints), so that a folder, a FIFO (which would block the read), a device, a missing
+file, a name the system rejects, a file that is not UTF-8 or not TOML all get the same
+one-line ``ValueError`` that names the option.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import tomllib
+from pathlib import Path
+from typing import Any
+
+#: Largest TOML input accepted (bytes).
+MAX_TOML_BYTES = 10_000_000
+
+
+def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple[dict[str, Any], Path]:
+    """Parse the TOML file ``path``; refuse anything but a readable regular UTF-8 TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    option : str
+        Name that starts every message (``params``; the CLI shows ``--params``).
+    what : str
+        What the file holds, for the messages (``"a parameter set"``, ``"a ranges"``).
+
+    Returns
+    -------
+    (dict, pathlib.Path)
+        The parsed document and the path.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``option`` and what is wrong.
+    """
+    text = str(path)
+    shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
+    if not text.strip():
+        raise ValueError(f"{option}: empty file name; give a .toml file")
+    p = Path(text)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ValueError(f"{option}: file {shown} does not exist") from None
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{option}: {shown} is a folder; give {what} .toml file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give a .toml file")
+    if st.st_size > MAX_TOML_BYTES:
+        raise ValueError(f"{option}: {shown} is {st.st_size} bytes; {what} file is at most 10 MB")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    try:
+        return tomllib.loads(raw.decode("utf-8")), p
+    except UnicodeDecodeError:
+        raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
