@@ -62,6 +62,7 @@ def test_band_hook(pset):
     d = E.explorer_data(pset, freq_hz=FREQ[:3], band=lambda p, f: (0.9 * linear.transmissibility(p, f),
                                                                    1.1 * linear.transmissibility(p, f)))
     shape = tuple(d["shape"])
+    assert d["band"]["index"] == list(range(int(np.prod(shape[:-1]))))
     np.testing.assert_allclose(E.decode(d["band"]["low"], shape), 0.9 * E.decode(d["T"], shape), rtol=5e-4)
     assert "band" not in E.explorer_data(pset, freq_hz=FREQ[:3])
     fig = E.figure(d)
@@ -128,3 +129,36 @@ def test_draws_offline_in_chromium(tmp_path, data):
     html_dir, page = _site(tmp_path / "noplotly", data, plotly=False)
     errs = CE.dom_check(CE.render(CE.find_chromium(), page))
     assert any("did not draw" in e for e in errs)
+
+
+def test_encode_keeps_nan_as_no_value():
+    T = np.array([0.5, np.nan, 1e-9, 1e9])
+    back = E.decode(E.encode(T), (4,))
+    assert np.isnan(back[1]) and not np.isnan(back[[0, 2, 3]]).any()
+    np.testing.assert_allclose(back[0], 0.5, rtol=3e-4)
+    assert back[2] > 0 and back[3] <= 10 ** E.LOG_MAX * 1.0001           # clipped, never "no value"
+
+
+def test_calibration_band_only_where_the_fitted_parameters_are_calibrated(pset):
+    from pneustudy import uncertainty
+
+    f = FREQ[:4]
+    band = E.calibration_band(pset)
+    p = pset.operating_point(mass_kg=30, pressure_bar=1.6)
+    lo, hi = band(p, f)
+    elo, _, ehi = uncertainty.band(p, f, 0.95, cal=uncertainty.calibration(pset))
+    np.testing.assert_allclose(lo, elo)
+    np.testing.assert_allclose(hi, ehi)
+    T = linear.transmissibility(p, f)
+    assert np.all(lo < T) and np.all(T < hi)
+    assert band(p.with_values({"rubber.alpha": pset.rubber.alpha + 0.15}), f) is None
+    with pytest.raises(ValueError, match="level"):
+        E.calibration_band(pset, 1.5)
+    # in the page data: a band exactly at the grid points whose fitted sliders sit at the start
+    sl = E.slider_axes(pset)
+    d = E.explorer_data(pset, freq_hz=f[:2], band=band)
+    fitted = set(uncertainty.calibration(pset).free)
+    starts = [a["start"] for a in sl]
+    want = [n for n, idx in enumerate(np.ndindex(*d["shape"][:-1]))
+            if all(i == s0 for a, i, s0 in zip(sl, idx, starts) if a["key"] in fitted)]
+    assert d["band"]["index"] == want and d["band_label"] == "uncertainty band"

@@ -398,7 +398,7 @@ def dom_check(dom: str, roots: list[str] | None = None) -> list[str]:
 #: Run in the page after MathJax: layout measurements (returned as JSON).
 MEASURE_JS = r"""
 (() => {
-  const out = {height: 0, cut: [], wrapped: [], broken: []};
+  const out = {height: 0, cut: [], wrapped: [], broken: [], code_wide: []};
   const de = document.documentElement;
   out.height = Math.ceil(Math.max(de.scrollHeight, document.body ? document.body.scrollHeight : 0));
   const vw = de.clientWidth;
@@ -446,6 +446,15 @@ MEASURE_JS = r"""
   for (const el of document.body.querySelectorAll('*')) {
     if (el.closest('svg, mjx-container, script, style')) continue;
     if (el.getClientRects().length === 0) el.setAttribute('data-check-hidden', '1');
+  }
+  // visible code lines wider than their block (the reader scrolls sideways to read them)
+  for (const pre of main.querySelectorAll('div.cell_input pre, div.highlight pre')) {
+    if (pre.closest('[data-check-hidden], details:not([open])') || pre.scrollWidth <= pre.clientWidth + 1) continue;
+    const lines = pre.textContent.split('\n'), longest = Math.max(...lines.map((l) => l.length));
+    const cs = getComputedStyle(pre);
+    const inner = pre.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight);
+    const fits = Math.floor(inner / ((pre.scrollWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight)) / longest));
+    lines.filter((l) => l.length > fits).forEach((l) => out.code_wide.push({fits: fits, text: l.trim().slice(0, 60), n: l.length}));
   }
   for (const img of document.images) {
     if (img.closest('nav, .bd-sidebar, header')) continue;
@@ -828,6 +837,11 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
                 res.notes.append(f"screenshot cut at {MAX_SHOT_PX} px of {measured['height']} px")
             for ln in console:
                 res.notes.append("console: " + re.sub(r"file://\S*/", "", ln)[:160])
+            wide = measured.get("code_wide", [])
+            if wide:
+                res.notes.append(f"code: {len(wide)} visible line(s) wider than the code block (scroll sideways; "
+                                 f"it shows {wide[0]['fits']} characters), longest {max(w['n'] for w in wide)}: "
+                                 f"{max(wide, key=lambda w: w['n'])['text']!r}")
             if shot.is_file() and shot.stat().st_size > 0:
                 res.screenshot = shot
             else:

@@ -249,7 +249,7 @@ def fig12_frequency(scan: pd.DataFrame, *, crossings: dict[str, float] | None = 
     paper : dict, optional
         The paper's points to mark: keys ``crossing_hz``, ``t20_pct``, ``v_plateau_m_s``.
     """
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.9), constrained_layout=True)
+    fig, axes = plt.subplots(2, 1, figsize=(6.8, 7.2), constrained_layout=True)  # stacked: readable
     for m in dict.fromkeys(scan["model"]):
         d = scan[scan["model"] == m].sort_values("freq_hz")
         st = MODEL_STYLE.get(m, {})

@@ -16,14 +16,19 @@ Sliders (:func:`slider_axes`)
     (rigid), 1/4, 1 and 4 times the set's.
 
 Encoding
-    ``log10 T`` (``T`` as a ratio) quantised to ``uint16`` over ``[LOG_MIN, LOG_MAX]``
-    (resolution 1e-4 decades, 0.02 %), little-endian, base64; the array is C-ordered over
-    the sliders in :func:`slider_axes` order, then frequency.
+    ``log10 T`` (``T`` as a ratio) quantised to ``uint16`` codes 1-65535 over
+    ``[LOG_MIN, LOG_MAX]`` (resolution 1e-4 decades, 0.02 %), little-endian, base64; code 0
+    means "no value" (NaN); the array is C-ordered over the sliders in :func:`slider_axes`
+    order, then frequency.
 
-Uncertainty bands (a hook)
-    ``explorer_data(..., band=f)`` with ``f(p, freq_hz) -> (T_low, T_high)`` (ratios) is
-    evaluated at every grid point like the curve and stored under ``"band"``; the page then
-    draws the band as a shaded area around the curve. Without it there is no band.
+Uncertainty bands
+    ``explorer_data(..., band=f)`` with ``f(p, freq_hz) -> (T_low, T_high)`` (ratios), or
+    ``None`` where there is no band, is evaluated at every grid point like the curve and
+    stored under ``"band"`` for the points that have one (``index``: their flat grid indices,
+    ``low``/``high``: their curves, encoded as above); the page draws it as a shaded area
+    around the curve where it exists. :func:`calibration_band` is the band the book draws: the 95 % band of the
+    set's calibration (:func:`pneustudy.uncertainty.band`), only where every fitted
+    parameter is at its calibrated value.
 """
 
 from __future__ import annotations
@@ -39,13 +44,15 @@ import numpy as np
 from .. import linear, paperdata
 from ..params import ParameterSet
 
-__all__ = ["LOG_MIN", "LOG_MAX", "FREQ_HZ", "slider_axes", "explorer_data", "encode", "decode", "figure",
-           "explorer_html", "PLOTLY_JS"]
+__all__ = ["LOG_MIN", "LOG_MAX", "FREQ_HZ", "slider_axes", "explorer_data", "calibration_band", "encode",
+           "decode", "figure", "explorer_html", "PLOTLY_JS"]
 
 #: Range of the quantised ``log10 T``.
 LOG_MIN, LOG_MAX = -4.0, 2.5
-#: Frequencies of the curves (Hz): 1-200 Hz, 72 points per curve, log-spaced.
-FREQ_HZ = np.geomspace(1.0, 200.0, 72)
+#: Frequencies of the curves (Hz): 1-200 Hz log-spaced, 72 points a decade between 8 and 80 Hz
+#: (where the payload mount's notch and hump move with the sliders), 24 a decade elsewhere.
+FREQ_HZ = np.unique(np.round(np.concatenate([np.geomspace(1.0, 8.0, 23), np.geomspace(8.0, 80.0, 73),
+                                             np.geomspace(80.0, 200.0, 11)]), 6))
 #: Where the page loads plotly from (relative to a top-level page of the book).
 PLOTLY_JS = "_static/plotly.min.js"
 
@@ -107,8 +114,10 @@ def encode(T: np.ndarray) -> str:
     T : array_like
         Positive transmissibilities (ratio).
     """
-    lg = np.log10(np.clip(np.asarray(T, float), 10**LOG_MIN, 10**LOG_MAX))
-    q = np.round((lg - LOG_MIN) / (LOG_MAX - LOG_MIN) * 65535).astype("<u2")
+    T = np.asarray(T, float)
+    lg = np.log10(np.clip(np.where(np.isfinite(T), T, 1.0), 10**LOG_MIN, 10**LOG_MAX))
+    q = np.clip(np.round((lg - LOG_MIN) / (LOG_MAX - LOG_MIN) * 65535), 1, 65535)
+    q = np.where(np.isfinite(T), q, 0).astype("<u2")               # 0: no value
     return base64.b64encode(q.tobytes()).decode("ascii")
 
 
@@ -123,11 +132,13 @@ def decode(s: str, shape: tuple[int, ...]) -> np.ndarray:
         Grid shape (sliders, then frequency).
     """
     q = np.frombuffer(base64.b64decode(s), dtype="<u2").astype(float)
-    return (10 ** (LOG_MIN + q / 65535 * (LOG_MAX - LOG_MIN))).reshape(shape)
+    T = 10 ** (LOG_MIN + q / 65535 * (LOG_MAX - LOG_MIN))
+    return np.where(q == 0, np.nan, T).reshape(shape)
 
 
 def explorer_data(pset: ParameterSet, *, freq_hz: np.ndarray | None = None,
-                  band: Callable[[ParameterSet, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+                  band: Callable[[ParameterSet, np.ndarray], tuple[np.ndarray, np.ndarray] | None] | None = None,
+                  band_label: str = "uncertainty band",
                   progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Precompute every curve of the explorer with :func:`pneustudy.linear.transmissibility`.
 
@@ -138,8 +149,11 @@ def explorer_data(pset: ParameterSet, *, freq_hz: np.ndarray | None = None,
     freq_hz : array_like, optional
         Frequencies (Hz); default :data:`FREQ_HZ`.
     band : callable, optional
-        ``band(p, freq_hz) -> (T_low, T_high)`` (ratios) at one grid point; stored under
-        ``"band"`` and drawn as a shaded area (the hook for uncertainty bands).
+        ``band(p, freq_hz) -> (T_low, T_high)`` (ratios) at one grid point, or ``None`` for
+        no band there; stored under ``"band"`` and drawn as a shaded area (for example
+        :func:`calibration_band`).
+    band_label : str
+        The band's name in the legend.
     progress : callable, optional
         ``progress(done, total)``.
 
@@ -147,7 +161,8 @@ def explorer_data(pset: ParameterSet, *, freq_hz: np.ndarray | None = None,
     -------
     dict
         JSON-serialisable: ``freq_hz``, ``sliders`` (:func:`slider_axes` with lists),
-        ``shape``, ``T`` (:func:`encode`), optionally ``band`` (``{"low", "high"}``), ``table2``
+        ``shape``, ``T`` (:func:`encode`), optionally ``band`` (``{"index", "low", "high"}``:
+        the flat grid indices that have a band and their edges) and ``band_label``, ``table2``
         (the paper's rows: ``freq_hz, mass_kg, pressure_bar, sim_pct, exp_pct``), ``log_range``,
         ``set`` (the set's name).
     """
@@ -155,14 +170,17 @@ def explorer_data(pset: ParameterSet, *, freq_hz: np.ndarray | None = None,
     axes = slider_axes(pset)
     shape = tuple(len(a["values"]) for a in axes) + (len(f),)
     T = np.empty(shape)
-    lo = np.empty(shape) if band else None
-    hi = np.empty(shape) if band else None
+    b_index, lo, hi = [], [], []
     total = int(np.prod(shape[:-1]))
     for n, idx in enumerate(np.ndindex(*shape[:-1])):
         p = pset.with_values({a["key"]: float(a["values"][i]) for a, i in zip(axes, idx)}, note="explorer grid")
         T[idx] = linear.transmissibility(p, f)
         if band:
-            lo[idx], hi[idx] = band(p, f)
+            b = band(p, f)
+            if b is not None:
+                b_index.append(n)
+                lo.append(np.asarray(b[0], float))
+                hi.append(np.asarray(b[1], float))
         if progress:
             progress(n + 1, total)
     t2 = paperdata.table2()
@@ -177,8 +195,54 @@ def explorer_data(pset: ParameterSet, *, freq_hz: np.ndarray | None = None,
         "table2": {c: [float(v) for v in t2[c]] for c in ("freq_hz", "mass_kg", "pressure_bar", "sim_pct", "exp_pct")},
     }
     if band:
-        out["band"] = {"low": encode(lo), "high": encode(hi)}
+        out["band"] = {"index": b_index, "low": encode(np.array(lo).reshape(-1)),
+                       "high": encode(np.array(hi).reshape(-1))}
+        out["band_label"] = band_label
     return out
+
+
+def calibration_band(pset: ParameterSet, level: float = 0.95
+                     ) -> Callable[[ParameterSet, np.ndarray], tuple[np.ndarray, np.ndarray] | None]:
+    """The explorer's band: the ``level`` band of ``pset``'s calibration, where it applies.
+
+    The band of :func:`pneustudy.uncertainty.band` (the calibration's Jacobian covariance,
+    propagated to ``ln T`` by the delta method) at the grid point, for the points where every
+    parameter the calibration fitted is at ``pset``'s value, so that the curve is the
+    calibrated model at another payload, pressure or connector ratio. Where a slider has moved
+    a fitted parameter (the rubber's ``a``, ``b`` or the mount) the curve is no longer the
+    calibrated model, and the callable returns ``None`` (no band).
+
+    Parameters
+    ----------
+    pset : ParameterSet
+        A calibrated set (its ``[meta]`` keeps the fit record, :func:`pneustudy.uncertainty.calibration`).
+    level : float
+        Two-sided coverage, in (0, 1).
+
+    Returns
+    -------
+    callable
+        ``f(p, freq_hz) -> (T_low, T_high) | None``, for :func:`explorer_data`'s ``band``.
+
+    Raises
+    ------
+    ValueError
+        ``pset`` has no calibration record, or ``level`` is outside (0, 1).
+    """
+    from .. import uncertainty
+    from .._validate import check_range
+
+    check_range("level", level, 0, 1, lo_open=True, hi_open=True)
+    cal = uncertainty.calibration(pset)
+    fitted = {k: pset.get(k) for k in cal.free}
+
+    def band(p: ParameterSet, freq_hz: np.ndarray):
+        if any(not math.isclose(p.get(k), v, rel_tol=1e-9, abs_tol=1e-12) for k, v in fitted.items()):
+            return None
+        lo, _, hi = uncertainty.band(p, freq_hz, level, cal=cal)
+        return lo, hi
+
+    return band
 
 
 def figure(data: dict[str, Any]) -> Any:
@@ -214,8 +278,8 @@ def figure(data: dict[str, Any]) -> Any:
     fig = go.Figure()
     fig.add_trace(go.Scatter(x=[], y=[], mode="lines", line={"width": 0}, hoverinfo="skip", showlegend=False))
     fig.add_trace(go.Scatter(x=[], y=[], mode="lines", line={"width": 0}, fill="tonexty",
-                             fillcolor="rgba(31,119,180,0.18)", name="uncertainty band", hoverinfo="skip",
-                             showlegend="band" in data))
+                             fillcolor="rgba(31,119,180,0.18)", name=data.get("band_label", "uncertainty band"),
+                             hoverinfo="skip", showlegend="band" in data))
     fig.add_trace(go.Scatter(x=f, y=y0, mode="lines", name="linear model, sliders", line={"color": "#1f77b4", "width": 2.5},
                              hovertemplate="%{x:.1f} Hz: T = %{y:.1f} %<extra></extra>"))
     fig.add_trace(go.Scatter(x=f, y=y0, mode="lines", name=f"set '{data['set']}' (start)",
@@ -252,14 +316,15 @@ _JS = r"""
     var b = atob(s), n = b.length / 2, a = new Float32Array(n), lo = D.log_range[0], hi = D.log_range[1];
     for (var i = 0; i < n; i++) {
       var q = b.charCodeAt(2 * i) | (b.charCodeAt(2 * i + 1) << 8);
-      a[i] = 100 * Math.pow(10, lo + q / 65535 * (hi - lo));
+      a[i] = q === 0 ? NaN : 100 * Math.pow(10, lo + q / 65535 * (hi - lo));  // 0: no value
     }
     return a;
   }
   var T = dec(D.T), LO = D.band ? dec(D.band.low) : null, HI = D.band ? dec(D.band.high) : null;
-  var nf = D.freq_hz.length, inputs = root.querySelectorAll("input[type=range]");
+  var nf = D.freq_hz.length, inputs = root.querySelectorAll("input[type=range]"), BI = {};
+  if (D.band) D.band.index.forEach(function (g, r) { BI[g] = r; });   // grid index -> band row
   function idx() { var k = 0; for (var j = 0; j < inputs.length; j++) k = k * D.shape[j] + (+inputs[j].value); return k; }
-  function curve(a) { var k = idx() * nf; return Array.prototype.slice.call(a, k, k + nf); }
+  function curve(a, row) { var k = (row === undefined ? idx() : row) * nf; return Array.prototype.slice.call(a, k, k + nf); }
   function fmt(v) { return Math.abs(v) >= 100 ? v.toFixed(0) : (Math.abs(v) >= 1 ? v.toFixed(1) : String(+v.toPrecision(2))); }
   function at(y, f) {  // T at f (Hz), log-interpolated
     for (var i = 1; i < nf; i++) if (D.freq_hz[i] >= f) {
@@ -278,9 +343,13 @@ _JS = r"""
       if (Math.abs(t2.mass_kg[i] - m) < 1e-9 && Math.abs(t2.pressure_bar[i] - p) < 1e-9) { hx.push(t2.freq_hz[i]); he.push(t2.exp_pct[i]); hs.push(t2.sim_pct[i]); }
       else { ox.push(t2.freq_hz[i]); oe.push(t2.exp_pct[i]); }
     }
-    var lo = LO ? curve(LO) : [], hi = HI ? curve(HI) : [], fx = LO ? D.freq_hz : [];
+    var row = BI[idx()], lo = [], hi = [];
+    if (LO && row !== undefined) { lo = curve(LO, row); hi = curve(HI, row); }   // else no band here
+    var fx = lo.length ? D.freq_hz : [];
     Plotly.restyle(plot, {x: [fx, fx, D.freq_hz, hx, hx, ox], y: [lo, hi, y, he, hs, oe]}, [0, 1, 2, 4, 5, 6]);
     var txt = "T(40 Hz) = " + fmt(at(y, 40)) + " %%, T(100 Hz) = " + fmt(at(y, 100)) + " %%";
+    if (lo.length) txt += " (band " + fmt(at(lo, 40)) + "-" + fmt(at(hi, 40)) + " %% and " + fmt(at(lo, 100)) + "-" + fmt(at(hi, 100)) + " %%)";
+    else if (LO) txt += " (no band: a fitted parameter moved)";
     if (hx.length) txt += "; Table 2 at " + m + " kg, " + p + " bar: " + hx.map(function (f, i) { return f + " Hz " + he[i] + " %%"; }).join(", ");
     out.textContent = txt;
     root.setAttribute("data-index", idx());
