@@ -222,6 +222,12 @@ kernelspec:
 
 # Fixture page
 
+```{admonition} In short
+:class: answer
+
+**Question.** Does the fixture build? **Answer.** Yes.
+```
+
 Prose with math $x^2 + 1$.
 
 ```{code-cell} ipython3
@@ -331,6 +337,14 @@ def test_raw_tex_fails(built, tmp_path):
     assert any(p.startswith("raw TeX left in the prose") and "$T$" in p for p in static(html)), static(html)
     frac = mutated(built, tmp_path / "f", edit_html=lambda h: h.replace("Prose with math", "Prose with \\frac{a}{b} math"))
     assert any("raw TeX" in p for p in static(frac))
+
+
+def test_chapter_without_answer_box_fails(built, tmp_path):
+    """A page built from a notebook must open with the 'In short' box (class answer)."""
+    assert 'class="answer admonition"' in (built / "html" / "page.html").read_text()
+    html = mutated(built, tmp_path, edit_html=lambda h: h.replace('class="answer admonition"',
+                                                                  'class="note admonition"'))
+    assert any(p.startswith("no answer box") for p in static(html)), static(html)
 
 
 def test_words_about_the_making_fail(built, tmp_path):

@@ -22,6 +22,8 @@ Usage::
 * **a table is cut off**: wider than the column that holds it (its right-hand columns are
   hidden behind a scroll bar or run past the text), or a cell wrapped over more than
   four lines;
+* **a chapter has no answer box**: a page built from a notebook without the "In short"
+  admonition (class ``answer``) that says what the chapter asks and what it found;
 * **an output cell shows a dump**: a Python repr (``dtype: bool``, a printed ``{'...': ...}``
   dict, ``<... object at 0x...>``), a timing line ("computation time"), a solver log or a
   progress bar; or a Python traceback / an ``...Error:`` line on stderr.
@@ -356,6 +358,9 @@ def static_check(page: Path, html: str | None = None, *, html_dir: Path | None =
                 first = text.strip().splitlines()[0] if text.strip() else ""
                 notes.append(f"stderr output: {first[:120]}")
     nb = notebook_for(html_dir, page) if html_dir is not None else None
+    if nb is not None and not soup.select("div.admonition.answer"):
+        problems.append("no answer box: a chapter opens with an 'In short' admonition of class answer "
+                        "(what it asks, what it found)")
     problems += figure_problems(soup, nb)
     problems += dump_problems(soup)
     if roots is None:
