@@ -93,6 +93,8 @@ def _law_cases():
         ("rubber_elastic_dz", lambda f, x: f(x, 2e4, 2.5e-4, 0.05), H),
         ("rubber_curvature_bound", lambda f, x: f(x, 2e4, 2.5e-4, 0.05), H),
         ("friction_smooth", lambda f, x: f(12.0, x - 0.06, 1e-3), H),
+        ("friction_smooth_dv", lambda f, x: f(12.0, (x - 0.06) / 30.0, 1e-3), H),
+        ("rubber_constant", lambda f, x: f(2e6, 2e-3, 0.3 + 4 * x, 0.04), H),
         ("iso6358_psi", lambda f, x: f(x / 0.12, 0.3), H),
         ("delivered_flow", lambda f, x: f(3e-3 * (x / 0.06 - 1), 1e5 + 1e7 * x, 7e5, 1.01325e5, 2.8e-8, 1.185, 0.3), H),
     ]
@@ -114,6 +116,13 @@ def test_force_laws_equal_in_numpy_numba_and_casadi(law, call, xs):
     F = ca.Function("F", [xsym], [call(f, xsym)])
     cas = np.array([float(F(float(x))) for x in xs])
     assert np.allclose(cas, ref, rtol=1e-12, atol=1e-300)
+
+
+def test_friction_smooth_dv_is_the_derivative():
+    v = np.linspace(-5e-3, 5e-3, 41)
+    e = 1e-9
+    fd = (laws.friction_smooth(12.0, v + e, 1e-3) - laws.friction_smooth(12.0, v - e, 1e-3)) / (2 * e)
+    np.testing.assert_allclose(laws.friction_smooth_dv(12.0, v, 1e-3), fd, rtol=1e-5, atol=1e-6)
 
 
 def test_rig_forces_and_the_spring_use_the_laws():

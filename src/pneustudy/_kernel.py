@@ -125,6 +125,8 @@ _gas_force_dz = laws.gas_force_dz
 _rubber_force = laws.rubber_elastic_force
 _rubber_dz = laws.rubber_elastic_dz
 _rubber_curvature = laws.rubber_curvature_bound
+_friction_smooth = laws.friction_smooth
+_friction_smooth_dv = laws.friction_smooth_dv
 
 
 def state_size(K: int, L: int) -> int:
@@ -195,7 +197,6 @@ def _advance_iter(prm, h, Bh, w0, hist, Xn, vn, Fn, xi1, vi1, u, c1, dm):
     Ff = prm[I_FF]
     vref = vi1 if prm[I_FON] > 0.5 else 0.0
     tanh_model = prm[I_FMOD] > 0.5
-    th = 0.0
     hh = 0.5 * h
     kstat = prm[I_KS] + Bh * w0
     cin = prm[I_CIN]
@@ -228,18 +229,18 @@ def _advance_iter(prm, h, Bh, w0, hist, Xn, vn, Fn, xi1, vi1, u, c1, dm):
         phi = m * (v - vn) - hh * (Fn + Fs) - h * u - c1 + dm * v - target
         dphi = m + dm + hh * (hh * (kstat - dS) + cin)
         Fc = target / h
+        dFc = 0.0
         if tanh_model and Ff > 0.0:
-            th = math.tanh((v - vref) / prm[I_VS])
-            phi += h * Ff * th
-            dphi += h * Ff * (1.0 - th * th) / prm[I_VS]
-            Fc = -Ff * th
+            Fc = _friction_smooth(Ff, v - vref, prm[I_VS])
+            dFc = _friction_smooth_dv(Ff, v - vref, prm[I_VS])
+            phi -= h * Fc
+            dphi -= h * dFc
         dv = -phi / dphi
         if abs(dv) <= NEWTON_TOL * (abs(v) + 1e-3):
             # converged: take the last Newton step and update the smooth force to first
             # order in it (the neglected term is O(S'' (h dv / 2)^2), below 1e-20 N)
             Fs += (hh * (dS - kstat) - cin) * dv
-            if tanh_model and Ff > 0.0:
-                Fc -= Ff * (1.0 - th * th) / prm[I_VS] * dv
+            Fc += dFc * dv
             z += hh * dv
             return z + xi1, v + dv, z, Fs, Fc, Fg, Frub, P, OK
         if phi > 0.0:

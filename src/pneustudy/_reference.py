@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from . import laws
 from .rig import RigModel, spring_force_scalar
 
 # status codes (same as the kernel)
@@ -136,17 +137,17 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
                 return ts, BAD_VOLUME, n + 1
             phi = g - target
             Fc = target / h
+            dFc = 0.0
             if tanh_model and Ff > 0:
-                th = math.tanh((v - vref) / model.v_smooth)
-                phi += h * Ff * th
-                dg += h * Ff * (1 - th * th) / model.v_smooth
-                Fc = -Ff * th
+                Fc = laws.friction_smooth(Ff, v - vref, model.v_smooth)
+                dFc = laws.friction_smooth_dv(Ff, v - vref, model.v_smooth)
+                phi -= h * Fc
+                dg -= h * dFc
             dv = -phi / dg
             if abs(dv) <= NEWTON_TOL * (abs(v) + 1e-3):
                 # last Newton step, smooth force updated to first order in it
                 Fs += (hh * (dS - kstat) - model.c_inlet) * dv
-                if tanh_model and Ff > 0:
-                    Fc -= Ff * (1 - th * th) / model.v_smooth * dv
+                Fc += dFc * dv
                 v += dv
                 converged = True
                 break

@@ -51,13 +51,14 @@ from __future__ import annotations
 
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from . import units
+from . import laws, units
 from ._validate import check_positive, check_range
 from .params import DATA_DIR, ParameterSet
 
@@ -256,14 +257,22 @@ def _theta(base: ParameterSet, mass_kg: float, rubber_damping: float) -> np.ndar
                      rg.n_springs, units.G])
 
 
-def _geom_factor_np(D1: float, eps2: float, H: float) -> float:
-    """Geometric factor of Eq 17: ``k_x = E delta G``."""
+def _geom_factor(D1, eps2, H):
+    """Geometric factor ``G`` of Eq 17, ``k_x = E delta G``: the stiffness (:mod:`pneustudy.laws`)
+    of a wall of unit modulus and thickness at ``H``, active (floats or casadi symbols)."""
     dm = eps2 * D1
-    return math.pi * (1.0 / eps2 - 1.0) * dm * H / ((H * H + ((D1 - dm) / 2.0) ** 2) * math.log(1.0 / eps2))
+    return -laws.rubber_elastic_dz(H, laws.rubber_constant(1.0, 1.0, eps2, dm), laws.rubber_c2(D1, dm), 0.0 * H)
+
+
+def _geom_factor_np(D1: float, eps2: float, H: float) -> float:
+    """:func:`_geom_factor` on floats."""
+    return float(_geom_factor(D1, eps2, H))
 
 
 def _spring_terms(ca, x, th):
-    """Casadi expressions of the spring at ``H = L2``: a dict of SI quantities (Eq 6, 10, 11, 17, 21)."""
+    """Casadi expressions of the spring at ``H = L2``: a dict of SI quantities (Eq 6, 10, 11, 17, 21).
+
+    The forces and stiffnesses are the laws of :mod:`pneustudy.laws` on casadi symbols."""
     D1, D2, L1, L2, e2, lm, P = (x[i] for i in range(7))
     m0, Mp, kc, cc, lam, P0, Ed, a, h0, b_fixed, b_per_G, k_s, n, g = (th[i] for i in range(14))
     A = math.pi * D1**2 / 4.0
@@ -272,17 +281,21 @@ def _spring_terms(ca, x, th):
     slope = A * shape / 3.0                                   # dV/dH (Eq 6)
     V_con = math.pi / 4.0 * (D1**2 * L1 + D2**2 * L2 - dm**2 * lm)   # Eq 3
     V = V_con + slope * L2                                    # Eq 6 at H = L2
-    kg_iso = P * A**2 * shape / (3.0 * V)                     # Eq 11 (corrected), lambda = 1
-    kg = lam * kg_iso
-    c2 = ((D1 - dm) / 2.0) ** 2
-    C = Ed * math.pi * (1.0 / e2 - 1.0) * dm / ca.log(1.0 / e2)
-    G = math.pi * (1.0 / e2 - 1.0) * dm * L2 / ((L2**2 + c2) * ca.log(1.0 / e2))
-    active = L2 > h0
-    kx = ca.if_else(active, Ed * G, 0.0)                      # Eq 17 (corrected), Eq 21
-    F_rub = ca.if_else(active, -0.5 * C * ca.log((L2**2 + c2) / (h0**2 + c2)), 0.0)
+    with warnings.catch_warnings():
+        # numpy ufuncs of pneustudy.laws on casadi symbols: casadi's numpy mode announces itself
+        warnings.filterwarnings("ignore", message="(?s).*numpy function was called on a casadi value",
+                                category=FutureWarning)
+        kg = -laws.gas_force_dz(P, V, lam, slope, A)             # Eq 11 (corrected)
+        kg_iso = -laws.gas_force_dz(P, V, 1.0, slope, A)         # lambda = 1
+        c2 = laws.rubber_c2(D1, dm)
+        C = laws.rubber_constant(Ed, 1.0, e2, dm)                # Ed = E delta
+        G = _geom_factor(D1, e2, L2)
+        kx = -laws.rubber_elastic_dz(L2, C, c2, h0)              # Eq 17 (corrected), Eq 21
+        F_rub = laws.rubber_elastic_force(L2, C, c2, h0)
+        F_gas = laws.gas_force(P, P0, A)
     b = n * (b_fixed + b_per_G * G)
     W = (m0 + Mp) * g
-    share = 1.0 - n * ((P - P0) * A + F_rub) / W
+    share = 1.0 - n * (F_gas + F_rub) / W
     k = n * (kg + kx) + k_s
     k_iso = n * (kg_iso + kx) + k_s
     return {"A": A, "V": V, "V_con": V_con, "slope": slope, "kg": kg, "kg_iso": kg_iso, "kx": kx,
@@ -480,20 +493,14 @@ def band_transmissibility(base: ParameterSet, design: Mapping[str, float], mass_
                           cons: Constraints | None = None) -> float:
     """Band-averaged ``|T|`` (a ratio): the mean on :func:`band_grid` of the exact linear model.
 
+    ``base``, ``design``, ``mass_kg`` and ``cons`` as in :func:`transmissibility`.
+
     Parameters
     ----------
-    base : ParameterSet
-        Reference set.
-    design : mapping
-        Values of :data:`VARIABLES` (SI).
-    mass_kg : float
-        Payload (kg).
     band : (float, float)
         Band (Hz).
     n : int
         Grid points.
-    cons : Constraints, optional
-        Only ``rubber_damping`` matters here.
     """
     from . import linear
 
@@ -505,16 +512,11 @@ def evaluate_constraints(base: ParameterSet, design: Mapping[str, float], mass_k
                          cons: Constraints | None = None):
     """Every constraint of a design: value of ``g >= 0`` in its own unit, and whether it holds.
 
-    Bounds of the box (envelope, eps2) are included as rows too.
+    Bounds of the box (envelope, eps2) are included as rows too. ``base``, ``design`` and
+    ``mass_kg`` as in :func:`transmissibility`.
 
     Parameters
     ----------
-    base : ParameterSet
-        Reference set.
-    design : mapping
-        Values of :data:`VARIABLES` (SI).
-    mass_kg : float
-        Payload (kg).
     cons : Constraints, optional
         Default :func:`load_constraints`.
 

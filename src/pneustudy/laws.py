@@ -31,7 +31,7 @@ import numpy as np
 
 __all__ = ["rubber_constant", "rubber_c2", "polytropic_pressure", "gas_force", "gas_force_dz",
            "rubber_elastic_force", "rubber_elastic_dz", "rubber_curvature_bound", "mount_force",
-           "friction_coulomb", "friction_smooth", "iso6358_psi", "valve_capacity", "delivered_flow"]
+           "friction_coulomb", "friction_smooth", "friction_smooth_dv", "iso6358_psi", "valve_capacity", "delivered_flow"]
 
 
 def rubber_constant(E: float, thickness: float, eps2: float, dm: float) -> float:
@@ -55,7 +55,7 @@ def rubber_constant(E: float, thickness: float, eps2: float, dm: float) -> float
     -------
     float
     """
-    return E * thickness * math.pi * (1.0 / eps2 - 1.0) * dm / math.log(1.0 / eps2)
+    return E * thickness * math.pi * (1.0 / eps2 - 1.0) * dm / np.log(1.0 / eps2)
 
 
 def rubber_c2(D1: float, dm: float) -> float:
@@ -146,14 +146,7 @@ def rubber_elastic_force(H, C, c2, h0):
 def rubber_elastic_dz(H, C, c2, h0):
     """``dF_rub,el / dH`` of one connector (N/m): ``-k_x(H)`` above ``h0``, else 0.
 
-    Parameters
-    ----------
-    H : float or array
-        Floating height (m).
-    C, c2 : float
-        Eq 17 constants.
-    h0 : float
-        Activation length (m).
+    Arguments as :func:`rubber_elastic_force`.
     """
     return -C * H / (H * H + c2) * (H > h0)
 
@@ -161,16 +154,8 @@ def rubber_elastic_dz(H, C, c2, h0):
 def rubber_curvature_bound(H, C, c2, h0):
     """``|d^2 F_rub,el / dH^2|`` of one connector above ``h0`` (N/m^2), else 0.
 
-    Used by the compiled step to bound the error of its one-correction solve.
-
-    Parameters
-    ----------
-    H : float or array
-        Floating height (m).
-    C, c2 : float
-        Eq 17 constants.
-    h0 : float
-        Activation length (m).
+    Used by the compiled step to bound the error of its one-correction solve. Arguments as
+    :func:`rubber_elastic_force`.
     """
     D = H * H + c2
     return np.abs(C * (c2 - H * H)) / (D * D) * (H > h0)
@@ -217,6 +202,15 @@ def friction_smooth(F_fric, v, v_smooth):
         Velocity scale (m/s).
     """
     return -F_fric * np.tanh(v / v_smooth)
+
+
+def friction_smooth_dv(F_fric, v, v_smooth):
+    """``d/dv`` of :func:`friction_smooth`: ``-F (1 - tanh^2(v / v_s)) / v_s`` (N s/m).
+
+    The implicit steps' Newton iterations need it. Arguments as :func:`friction_smooth`.
+    """
+    th = np.tanh(v / v_smooth)
+    return -F_fric * (1.0 - th * th) / v_smooth
 
 
 def iso6358_psi(r, b):

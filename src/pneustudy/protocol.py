@@ -148,13 +148,13 @@ def rig_transfer(p: ParameterSet, s: np.ndarray) -> np.ndarray:
 def mode_decay_rates(p: ParameterSet) -> np.ndarray:
     """Decay rates ``-Re s`` (1/s) of the linearised rig's oscillatory modes.
 
-    The roots of the denominator of :func:`rig_transfer` (``K(s) + m s^2``, or with a
-    compliant mount ``(K + M_p s^2)(Z_c + m s^2) + m s^2 Z_c``; ``K = k + n b s^a`` with the
-    principal branch of ``s^a``), found by Newton's method from each undamped mode
-    ``j w_i (1 - 0.01 j)``. A free motion of the linear rig decays at least as ``exp(-sigma t)``
-    with the smallest of them, apart from the slow algebraic tail of the fractional term,
-    which is small; friction only adds damping. A start that does not converge to a root with
-    ``Re s < 0`` is left out.
+    The poles of :func:`rig_transfer` (the zeros of ``1 / T(s)``, principal branch of
+    ``s^a``), found by Newton's method from each undamped mode ``j w_i (1 - 0.01 j)`` (one
+    mass: ``w^2 = k / m``; with a compliant mount the two roots of
+    ``(k + k_c - M_p w^2)(k_c - m w^2) = k_c^2``). A free motion of the linear rig decays at
+    least as ``exp(-sigma t)`` with the smallest of them, apart from the slow algebraic tail of
+    the fractional term, which is small; friction only adds damping. A start that does not
+    converge to a pole with ``Re s < 0`` is left out.
 
     Parameters
     ----------
@@ -166,44 +166,35 @@ def mode_decay_rates(p: ParameterSet) -> np.ndarray:
         One rate per mode found, ascending (empty if none).
     """
     k = spring.static_stiffness(p)
-    nb = p.rubber.b * p.rig.n_springs
-    a = p.rubber.alpha
     rig = p.rig
+
+    def inv_T(s: complex) -> complex:
+        with np.errstate(all="ignore"):
+            return complex(1.0 / rig_transfer(p, np.array([s]))[0])
+
     if not rig.has_mount:
-        m = rig.moving_mass
-
-        def D(s):
-            return k + nb * s**a + m * s * s
-
-        starts = [math.sqrt(k / m)] if k > 0 else []
+        w2 = [k / rig.moving_mass]
     else:
-        Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
-
-        def D(s):
-            K = k + nb * s**a
-            Zc = kc + cc * s
-            return (K + Mp * s * s) * (Zc + m * s * s) + m * s * s * Zc
-
-        # undamped two-mass modes: (k + kc - Mp w^2)(kc - m w^2) = kc^2
+        Mp, m, kc = rig.platform_mass, rig.payload, rig.mount_stiffness
         A2, B2, C2 = Mp * m, -(Mp * kc + m * (k + kc)), k * kc
-        disc = B2 * B2 - 4 * A2 * C2
-        starts = [math.sqrt(w2) for w2 in ((-B2 - math.sqrt(max(disc, 0.0))) / (2 * A2),
-                                           (-B2 + math.sqrt(max(disc, 0.0))) / (2 * A2)) if w2 > 0]
+        r = math.sqrt(max(B2 * B2 - 4 * A2 * C2, 0.0))
+        w2 = [(-B2 - r) / (2 * A2), (-B2 + r) / (2 * A2)]
     rates = []
-    for w0 in starts:
+    for w0 in (math.sqrt(x) for x in w2 if x > 0):
         s = complex(-0.01 * w0, w0)
+        ok = False
         for _ in range(100):
             e = 1e-7 * abs(s)
-            dD = (D(s + e) - D(s - e)) / (2 * e)  # holomorphic: the real-step derivative
-            if dD == 0:
+            f = inv_T(s)
+            df = (inv_T(s + e) - inv_T(s - e)) / (2 * e)  # holomorphic: the real-step derivative
+            if not (df != 0 and math.isfinite(abs(f)) and math.isfinite(abs(df))):
                 break
-            ds = -D(s) / dD
+            ds = -f / df
             s += ds
-            if not (abs(s) > 0 and math.isfinite(s.real)):
-                break
             if abs(ds) <= 1e-12 * abs(s):
+                ok = True
                 break
-        if math.isfinite(s.real) and s.real < 0 and abs(D(s)) <= 1e-8 * (abs(dD) * abs(s) + 1.0):
+        if ok and s.real < 0:
             rates.append(-s.real)
     return np.sort(np.array(rates, dtype=float))
 
