@@ -20,7 +20,7 @@ __version__ = "0.1.0"
 
 _SUBMODULES = {
     "units", "params", "spring", "fractional", "rig", "simulate", "linear",
-    "calibrate", "active", "studies", "plotting", "paperdata", "io", "cli",
+    "calibrate", "active", "studies", "plotting", "paperdata", "io", "cli", "casadi_rig", "protocol",
 }
 
 __all__ = sorted(_SUBMODULES) + ["__version__"]
