@@ -183,15 +183,18 @@ def mode_decay_rates(p: ParameterSet) -> np.ndarray:
     for w0 in (math.sqrt(x) for x in w2 if x > 0):
         s = complex(-0.01 * w0, w0)
         ok = False
+        last = math.inf
         for _ in range(100):
             e = 1e-7 * abs(s)
             f = inv_T(s)
             df = (inv_T(s + e) - inv_T(s - e)) / (2 * e)  # holomorphic: the real-step derivative
-            if not (df != 0 and math.isfinite(abs(f)) and math.isfinite(abs(df))):
+            if f == 0 or not (df != 0 and math.isfinite(abs(f)) and math.isfinite(abs(df))):
+                ok = last <= 1e-6 * abs(s)  # on the pole itself (T overflowed) after a small step
                 break
             ds = -f / df
             s += ds
-            if abs(ds) <= 1e-12 * abs(s):
+            last = abs(ds)
+            if last <= 1e-10 * abs(s):
                 ok = True
                 break
         if ok and s.real < 0:
