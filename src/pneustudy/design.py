@@ -493,10 +493,10 @@ def band_transmissibility(base: ParameterSet, design: Mapping[str, float], mass_
                           cons: Constraints | None = None) -> float:
     """Band-averaged ``|T|`` (a ratio): the mean on :func:`band_grid` of the exact linear model.
 
-    ``base``, ``design``, ``mass_kg`` and ``cons`` as in :func:`transmissibility`.
-
     Parameters
     ----------
+    base, design, mass_kg, cons
+        As :func:`transmissibility`.
     band : (float, float)
         Band (Hz).
     n : int
@@ -512,11 +512,12 @@ def evaluate_constraints(base: ParameterSet, design: Mapping[str, float], mass_k
                          cons: Constraints | None = None):
     """Every constraint of a design: value of ``g >= 0`` in its own unit, and whether it holds.
 
-    Bounds of the box (envelope, eps2) are included as rows too. ``base``, ``design`` and
-    ``mass_kg`` as in :func:`transmissibility`.
+    Bounds of the box (envelope, eps2) are included as rows too.
 
     Parameters
     ----------
+    base, design, mass_kg
+        As :func:`transmissibility`.
     cons : Constraints, optional
         Default :func:`load_constraints`.
 

@@ -146,7 +146,10 @@ def rubber_elastic_force(H, C, c2, h0):
 def rubber_elastic_dz(H, C, c2, h0):
     """``dF_rub,el / dH`` of one connector (N/m): ``-k_x(H)`` above ``h0``, else 0.
 
-    Arguments as :func:`rubber_elastic_force`.
+    Parameters
+    ----------
+    H, C, c2, h0
+        As :func:`rubber_elastic_force`.
     """
     return -C * H / (H * H + c2) * (H > h0)
 
@@ -154,8 +157,12 @@ def rubber_elastic_dz(H, C, c2, h0):
 def rubber_curvature_bound(H, C, c2, h0):
     """``|d^2 F_rub,el / dH^2|`` of one connector above ``h0`` (N/m^2), else 0.
 
-    Used by the compiled step to bound the error of its one-correction solve. Arguments as
-    :func:`rubber_elastic_force`.
+    Used by the compiled step to bound the error of its one-correction solve.
+
+    Parameters
+    ----------
+    H, C, c2, h0
+        As :func:`rubber_elastic_force`.
     """
     D = H * H + c2
     return np.abs(C * (c2 - H * H)) / (D * D) * (H > h0)
@@ -207,7 +214,12 @@ def friction_smooth(F_fric, v, v_smooth):
 def friction_smooth_dv(F_fric, v, v_smooth):
     """``d/dv`` of :func:`friction_smooth`: ``-F (1 - tanh^2(v / v_s)) / v_s`` (N s/m).
 
-    The implicit steps' Newton iterations need it. Arguments as :func:`friction_smooth`.
+    The implicit steps' Newton iterations need it.
+
+    Parameters
+    ----------
+    F_fric, v, v_smooth
+        As :func:`friction_smooth`.
     """
     th = np.tanh(v / v_smooth)
     return -F_fric * (1.0 - th * th) / v_smooth
