@@ -11,15 +11,31 @@ export PYTHONHASHSEED := 0
 # tests/conftest.py sets Agg too, for a bare `pytest`.
 unexport MPLBACKEND
 
-.PHONY: setup test unit book bench clean check-book check-book-if-possible
+.PHONY: setup test unit book bench clean check-book check-book-if-possible venv-owner
 
-$(STAMP): environment.txt pyproject.toml
+# Each checkout has its own .venv. A .venv that lies outside this checkout (a link to another
+# checkout's, or VENV=...), or whose editable install of pneustudy is another checkout's src/,
+# is refused before anything runs: `pip install -e .` would re-point it here (breaking the
+# other checkout), and using it as it is would test and build the other checkout's code.
+venv-owner:
+	@here=$$(pwd -P); \
+	if [ -e "$(VENV)" ]; then \
+	  own=$$(cd "$(VENV)" && pwd -P); \
+	  case "$$own/" in "$$here"/*) ;; *) echo "make: $(VENV) is $$own, outside this checkout ($$here); each checkout needs its own .venv: remove the link (or VENV=) and run make setup" >&2; exit 2;; esac; \
+	  for pth in "$(VENV)"/lib/python3*/site-packages/__editable__*pneustudy*.pth; do \
+	    [ -f "$$pth" ] || continue; \
+	    src=$$(head -n 1 "$$pth"); \
+	    case "$$src" in /*) [ "$$src" = "$$here/src" ] || { echo "make: $(VENV) runs the pneustudy of $$src, not of this checkout ($$here/src); rm -rf $(VENV) and run make setup" >&2; exit 2; };; esac; \
+	  done; \
+	fi
+
+$(STAMP): environment.txt pyproject.toml | venv-owner
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --disable-pip-version-check -q -r environment.txt
 	$(PY) -m pip install --disable-pip-version-check -q --no-deps -e .
 	touch $@
 
-setup: $(STAMP)
+setup: $(STAMP) | venv-owner
 
 $(MATHJAX): $(STAMP)
 	$(PY) -m pneustudy._mathjax book/_mathjax_static/mathjax
@@ -27,11 +43,11 @@ $(MATHJAX): $(STAMP)
 ## test: set up, run the whole test suite, the strict book build, then the browser check
 test: unit book check-book-if-possible
 
-unit: $(STAMP)
+unit: $(STAMP) | venv-owner
 	MPLBACKEND=Agg $(PY) -m pytest
 
 ## book: set up and build the HTML book, executing every chapter (a failing cell fails)
-book: $(STAMP) $(MATHJAX)
+book: $(STAMP) $(MATHJAX) | venv-owner
 	$(VENV)/bin/jupyter-book build --all -W -n --keep-going book/
 
 ## check-book: open every built page in headless Chromium (apt-get installs it as root if missing),
@@ -45,7 +61,7 @@ check-book-if-possible: book
 	$(PY) tools/check_book.py --install --if-possible book/_build/html
 	$(PY) tools/check_explorer.py --if-possible book/_build/html
 
-bench: $(STAMP)
+bench: $(STAMP) | venv-owner
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done
 
 clean:
@@ -54,17 +70,17 @@ clean:
 .PHONY: chapter lab
 ## chapter: rerun one chapter alone, e.g. `make chapter CH=sim1 SET=baseline` (or PARAMS=file.toml, OUT=dir);
 ## writes OUT/CH.html (with figures) and OUT/CH.ipynb, default OUT=chapter-CH; the book's build is untouched
-chapter: $(STAMP) $(MATHJAX)
+chapter: $(STAMP) $(MATHJAX) | venv-owner
 	@test -n "$(CH)" || { echo "make chapter: give CH=NAME (one of: $$($(PY) -c 'from pneustudy import chapter; print(" ".join(chapter.chapters()))'))" >&2; exit 2; }
 	env -u MPLBACKEND $(VENV)/bin/pneustudy chapter run $(CH) $(if $(SET),--set $(SET)) $(if $(PARAMS),--params $(PARAMS)) $(if $(OUT),--out $(OUT))
 
 ## lab: install the optional JupyterLab extra (environment-lab.txt) and open chapter CH as a notebook
-lab: $(STAMP)
+lab: $(STAMP) | venv-owner
 	$(PY) -m pip install --disable-pip-version-check -q -r environment-lab.txt
 	env -u MPLBACKEND $(VENV)/bin/pneustudy chapter open $(or $(CH),intro) $(if $(SET),--set $(SET)) $(if $(PARAMS),--params $(PARAMS))
 
 .PHONY: fuzz
 ## fuzz: the CLI fuzzer with a long budget (3000 random examples; make test runs 300 fixed ones);
 ## FUZZ_EXAMPLES=N to change it; a failure prints the blob that replays it
-fuzz: $(STAMP)
+fuzz: $(STAMP) | venv-owner
 	PNEUSTUDY_FUZZ_EXAMPLES=$(or $(FUZZ_EXAMPLES),3000) MPLBACKEND=Agg $(PY) -m pytest -q -x tests/test_fuzz_cli.py

@@ -135,3 +135,16 @@ def test_one_payload_written_as_a_range_is_one_payload(capsys):
     code2, out2, _ = run(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "40",
                          "--format", "csv")
     assert code == code2 == 0 and out == out2
+
+
+@pytest.mark.parametrize("value, shown", [("-1,20", "-1 kg"), ("-1e3", "-1000 kg"), ("-1:5:1", "-1 kg"),
+                                          ("-inf", "-inf kg"), ("-.5", "-0.5 kg")])
+def test_a_negative_value_is_a_value_not_an_option(capsys, value, shown):
+    """argparse knew only -3 and -0.5 as numbers: '--mass -1,20' said 'expected one argument'."""
+    code, out, err = run(capsys, "transmissibility", "--mass", value, "--pressure", "1.2", "--freq", "40")
+    assert code == 2 and err == f"pneustudy: error: --mass: {shown} is out of range; allowed (0, 1000] kg\n"
+
+
+def test_an_unknown_short_option_is_still_refused(capsys):
+    code, out, err = run(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "40", "-x")
+    assert code == 2 and "unrecognized arguments: -x" in err

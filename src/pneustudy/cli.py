@@ -41,6 +41,13 @@ class UsageError(ValueError):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # a value that starts with a minus and a number is a value, not an option: argparse
+        # knows only -3 and -0.5, so --mass -1,20 / -1e3 / -1:5:1 / -inf read "expected one
+        # argument" instead of the range error
+        self._negative_number_matcher = re.compile(r"^-(?:\d|\.\d|inf\b|nan\b)", re.IGNORECASE)
+
     def error(self, message: str) -> None:  # one line, exit 2
         raise UsageError(message)
 

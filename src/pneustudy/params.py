@@ -100,6 +100,17 @@ def _spec(unit, lo, hi, desc, *, lo_open=False, hi_open=False, display=None) -> 
 
 INF = math.inf
 
+#: Orders ``a`` of the rubber's fractional term the toolbox computes: ``[0.01, 1.99]``. The
+#: kernels are accurate on all of ``(0, 2)`` (Grunwald-Letnikov weights exact, exponential-sum
+#: tail within 1e-2 relative, Oustaloup fit within 1.3e-2), but the term's damping vanishes
+#: like ``sin(pi a / 2)`` at a pure spring (``a -> 0``) and ``sin(pi a)`` at a pure mass
+#: (``a -> 2``), and its transients decay algebraically: closer to 0 or 2 the simulator does
+#: not reach the steady state. Measured (nonlinear vs linear T, 1-200 Hz, baseline and
+#: adopted sets, b x 0.2/1/5): within 0.6 % for ``a`` in [0.01, 1.998] with the sets' friction
+#: and up to 1.998 without it; at 1.999 up to 14 % (adopted, 1 Hz), at 1.99999 up to 63 %,
+#: at 0.001 without friction up to 41 %. The Table 2 fits use [0.05, 1.95].
+ALPHA_MIN, ALPHA_MAX = 0.01, 1.99
+
 #: Field specifications by section; the single source of ranges and units.
 SPECS: dict[str, dict[str, FieldSpec]] = {
     "geometry": {
@@ -119,7 +130,7 @@ SPECS: dict[str, dict[str, FieldSpec]] = {
     "rubber": {
         "E": _spec("Pa", 0, 1e9, "Young's modulus of the rubber", lo_open=True, display="MPa"),
         "thickness": _spec("m", 0, 0.05, "rubber wall thickness delta", lo_open=True, display="mm"),
-        "alpha": _spec("-", 0, 2, "fractional order a of the Kelvin-Voigt element", lo_open=True, hi_open=True),
+        "alpha": _spec("-", ALPHA_MIN, ALPHA_MAX, "fractional order a of the Kelvin-Voigt element"),
         "b": _spec("N*s^a/m", 0, INF, "fractional damping coefficient b"),
         "h0": _spec("m", 0, 1, "activation length of the rubber elastic stiffness", display="mm"),
     },
@@ -174,7 +185,8 @@ class _Section:
         for f in dataclasses.fields(self):
             spec = SPECS[self._section][f.name]
             value = check_range(f"{self._section}.{f.name}", getattr(self, f.name), spec.lo, spec.hi,
-                                lo_open=spec.lo_open, hi_open=spec.hi_open, unit=spec.unit)
+                                lo_open=spec.lo_open, hi_open=spec.hi_open,
+                                unit="" if spec.unit == "-" else spec.unit)
             object.__setattr__(self, f.name, value)
         self._check_consistency()
 
