@@ -242,14 +242,8 @@ def dynamic_stiffness(kx: float, b: float, alpha: float, omega: ArrayLike) -> np
 
     Parameters
     ----------
-    kx : float
-        Elastic stiffness k_x (N/m).
-    b : float
-        Fractional damping coefficient (N s^a / m), >= 0.
-    alpha : float
-        Fractional order, in (0, 2).
-    omega : float or numpy.ndarray
-        Angular frequency (rad/s), >= 0.
+    kx, b, alpha, omega
+        As in :func:`fractional_kv`.
     """
     return np.abs(fractional_kv(kx, b, alpha, omega))
 
@@ -259,14 +253,8 @@ def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndar
 
     Parameters
     ----------
-    kx : float
-        Elastic stiffness k_x (N/m).
-    b : float
-        Fractional damping coefficient (N s^a / m), >= 0.
-    alpha : float
-        Fractional order, in (0, 2).
-    omega : float or numpy.ndarray
-        Angular frequency (rad/s), >= 0.
+    kx, b, alpha, omega
+        As in :func:`fractional_kv`.
     """
     k = fractional_kv(kx, b, alpha, omega)
     return k.imag / k.real
