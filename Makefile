@@ -25,7 +25,7 @@ venv-owner:
 	  for pth in "$(VENV)"/lib/python3*/site-packages/__editable__*pneustudy*.pth; do \
 	    [ -f "$$pth" ] || continue; \
 	    src=$$(head -n 1 "$$pth"); \
-	    case "$$src" in /*) [ "$$src" = "$$here/src" ] || { echo "make: $(VENV) runs the pneustudy of $$src, not of this checkout ($$here/src); rm -rf $(VENV) and run make setup" >&2; exit 2; };; esac; \
+	    case "$$src" in /*) [ "$$(cd "$$src" 2>/dev/null && pwd -P)" = "$$here/src" ] || { echo "make: $(VENV) runs the pneustudy of $$src, not of this checkout ($$here/src); rm -rf $(VENV) and run make setup" >&2; exit 2; };; esac; \
 	  done; \
 	fi
 

@@ -19,6 +19,7 @@ def _checkout(tmp_path: Path) -> Path:
     co = tmp_path / "checkout"
     co.mkdir()
     shutil.copy(ROOT / "Makefile", co / "Makefile")
+    (co / "src").mkdir()
     return co
 
 
@@ -67,3 +68,13 @@ def test_every_venv_target_checks_first():
         line = next(ln for ln in text.splitlines() if ln.startswith(f"{target}:"))
         assert "| venv-owner" in line, line
     assert "$(STAMP): environment.txt pyproject.toml | venv-owner" in text
+
+
+def test_checkout_reached_through_a_link_passes(tmp_path):
+    """pip may record the path as typed (through a symbolic link); it is the same checkout."""
+    co = _checkout(tmp_path)
+    link = tmp_path / "link"
+    link.symlink_to(co)
+    _venv(co / ".venv", str(link / "src"))
+    r = _make(link)
+    assert r.returncode == 0, r.stderr
