@@ -472,7 +472,8 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
 
     One row per quantity the paper quotes; the paper sits at 1 (a red star), each model's
     value at its ratio (log scale), joined to the paper by a line; the band marks
-    +-``band_pct`` %. The values themselves, with their unit, are written at the right.
+    +-``band_pct`` %. The values themselves, with their unit, are written under each
+    quantity's name (the figure keeps its width, so it is not shrunk on the page).
 
     Parameters
     ----------
@@ -490,7 +491,7 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
     quantities = list(dict.fromkeys(c["quantity"]))
     models = list(dict.fromkeys(c["model"]))
     n = len(quantities)
-    fig, ax = plt.subplots(figsize=(8.6, 0.55 * n + 1.3), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7.0, 0.62 * n + 1.4), constrained_layout=True)
     lo = min(c["ratio_"].min(), 1 / (1 + band_pct / 100)) / 1.6
     hi = max(c["ratio_"].max(), 1 + band_pct / 100) * 1.6
     ax.axvspan(1 / (1 + band_pct / 100), 1 + band_pct / 100, color="0.92", zorder=0,
@@ -498,6 +499,7 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
     ax.axvline(1.0, color="crimson", lw=0.8, zorder=1)
     markers = ["o", "s", "D", "^"]
     labelled: set[str] = set()
+    ticks = []
     for i, q in enumerate(quantities):
         y = n - 1 - i
         rows = c[c["quantity"] == q]
@@ -517,16 +519,15 @@ def paper_vs_ours(comparison: pd.DataFrame, *, band_pct: float = 20.0, title: st
         short = {"nonlinear": "nl", "linear": "lin", "linear (exact)": "exact"}
         ours = ", ".join(f"{_num(v)}" + (f" ({short.get(m, m)})" if len(rows) > 1 else "")
                          for v, m in zip(rows["ours"], rows["model"]))
-        ax.annotate(f"paper {_num(r0['paper'])}, ours {ours} {r0['unit']}", (1.0, y), xycoords=("axes fraction", "data"),
-                    xytext=(6, 0), textcoords="offset points", va="center", fontsize=8)
-    ax.set_yticks(range(n), [_wrap(q, 48) for q in reversed(quantities)], fontsize=8)
+        ticks.append(_wrap(q, 40) + "\n" + _wrap(f"paper {_num(r0['paper'])}, ours {ours} {r0['unit']}", 40))
+    ax.set_yticks(range(n), list(reversed(ticks)), fontsize=8)
     ax.set_xscale("log")
     ax.set_xlim(lo, hi)
     _plain_log_ticks(ax.xaxis)
     ax.set_ylim(-0.7, n - 0.3)
     ax.set_xlabel("ours / paper (-), log scale")
     ax.set_ylabel("quantity the paper quotes (-)")
-    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=len(models) + 2, frameon=False)
+    ax.legend(fontsize=7.5, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=2, frameon=False)
     if title:
         ax.set_title(title, fontsize=10, loc="right")
     return fig
