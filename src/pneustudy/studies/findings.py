@@ -592,7 +592,9 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
     ax.set_xscale("log")
     ax.set_xlim(lo, hi)
     ax.set_yticks(range(len(d)))
-    ax.set_yticklabels([textwrap.shorten(r["claim"], 52, placeholder="...") for _, r in d.iterrows()], fontsize=8.5)
+    # numbered as the rows of the findings table (the paper's order), so a shortened claim is found there
+    ax.set_yticklabels([f"{len(d) - i}. " + textwrap.shorten(r["claim"], 48, placeholder="...")
+                        for i, r in d.iterrows()], fontsize=8.5)
     ax.set_ylim(-0.7, len(d) - 0.3)
     ax.set_xlabel("ours / paper (-), log scale (for a bound: ours / bound)")
     handles = [Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in VERDICT_COLORS.items()
