@@ -142,3 +142,16 @@ def test_cli_design_bad_input(tmp_path, capsys, argv, code, needle):
     _, err = capsys.readouterr()
     assert err.count("\n") == 1 and needle in err and "Traceback" not in err
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_constraints_file_refuses_a_fifo_and_a_folder(tmp_path):
+    """The constraints file goes through the one TOML reader: a FIFO does not block, a folder
+    is one line naming the option."""
+    import os
+
+    fifo = tmp_path / "c.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="constraints: .*FIFO"):
+        design.load_constraints(fifo)
+    with pytest.raises(ValueError, match="constraints: .*folder"):
+        design.load_constraints(tmp_path)

@@ -50,7 +50,6 @@ Examples
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -59,6 +58,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import laws, units
+from ._files import read_toml
 from ._validate import check_positive, check_range
 from .params import DATA_DIR, ParameterSet
 
@@ -187,13 +187,9 @@ def load_constraints(path: str | Path | None = None, **overrides: float) -> Cons
     **overrides : float
         Field values in SI, e.g. ``stroke=2e-3``.
     """
-    path = Path(path) if path is not None else CONSTRAINTS_FILE
-    if not path.exists():
-        raise ValueError(f"constraints: file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"constraints: malformed TOML in {path.name}: {exc}") from None
+    # one reader of user TOML files: a folder, FIFO, device, missing file, non-UTF-8 or malformed
+    # TOML each gives one line naming the option (a FIFO no longer blocks)
+    data, path = read_toml(CONSTRAINTS_FILE if path is None else path, "constraints", "a constraints")
     table = data.get("constraints", {})
     if not isinstance(table, Mapping):
         raise ValueError("constraints: [constraints] must be a table")
