@@ -278,7 +278,7 @@ class SimulationSettings:
 
 #: Most steps one task of :func:`sweep` runs by default, counting the auto-extension: a
 #: fraction of a second of compiled work, what a Ctrl-C waits for.
-CHUNK_STEPS = 500_000
+CHUNK_STEPS = 1_000_000
 
 #: The defaults of :class:`SimulationSettings`.
 DEFAULT_SETTINGS = SimulationSettings()
