@@ -404,8 +404,12 @@ def test_browser_on_mutated_pages(built, tmp_path, capsys):
     def long(h):
         return h.replace("<p>Prose with math", "".join(f"<p>Paragraph {i}.</p>" for i in range(150)) + "<p>Prose with math", 1)
 
+    def code(h):  # a visible code line far wider than its block: a note, not a failure
+        return h.replace("<pre><span></span>", "<pre><span></span>x = " + "1 + " * 60 + "1\n", 1)
+
     results = {}
-    for name, edit in [("good", long), ("wide", widen), ("wrap", wrap), ("tex", tex), ("broken", broken)]:
+    for name, edit in [("good", long), ("wide", widen), ("wrap", wrap), ("tex", tex), ("broken", broken),
+                       ("code", code)]:
         html = mutated(built, tmp_path / name, edit_html=edit)
         if name == "broken":
             (html / "_images" / "not-a-png.png").write_bytes(b"not an image")
@@ -425,6 +429,9 @@ def test_browser_on_mutated_pages(built, tmp_path, capsys):
     assert results["wrap"][0] == 1 and "table cell wrapped over" in results["wrap"][1], results["wrap"][1]
     assert results["tex"][0] == 1 and "raw TeX left in the prose" in results["tex"][1], results["tex"][1]
     assert results["broken"][0] == 1 and "does not load in the browser" in results["broken"][1], results["broken"][1]
+    assert results["code"][0] == 0 and "1 visible line(s) wider than the code block" in results["code"][1], \
+        results["code"][1]
+    assert "wider than the code block" not in results["good"][1]
 
 
 def test_a_page_that_times_out_is_retried_once(tmp_path, monkeypatch):
