@@ -22,14 +22,17 @@ from pneustudy import active
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("actuators", nargs="*", default=["force", "valve"], choices=["force", "valve"])
+    ap.add_argument("actuators", nargs="*", help="force and/or valve (default both)")
     ap.add_argument("--duration", type=float, default=0.05, help="closed-loop time per run (s), default 0.05")
     ap.add_argument("--horizon", type=int, default=12, help="samples, default 12")
     args = ap.parse_args()
+    bad = [a for a in args.actuators if a not in ("force", "valve")]
+    if bad:
+        ap.error(f"actuators: {bad[0]!r} is not allowed; allowed force, valve")
     warnings.simplefilter("ignore")
     print("ms per 1 kHz control step (wall), 10 kg / 1.2 bar, 10 Hz, "
           f"horizon {args.horizon}, {args.duration:g} s closed loop")
-    for act in args.actuators:
+    for act in args.actuators or ["force", "valve"]:
         plant = active.make_plant(act, 10.0, 1.2)
         for name in ("nmpc", "rti"):
             med = {}
