@@ -58,8 +58,9 @@ def test_gain_range_is_where_the_poles_cross(plant):
     for k, stable in ((0.97 * hi, True), (1.03 * hi, False)):
         lc = active.LinearController(plant, Ac, Bc, np.asarray(Cc) * k, np.asarray(Dc) * k, clip=False)
         assert active.stability_margins(plant, lc)["stable"] is stable
+    # u = 5e5 z: a negative stiffness far above any set's spring (10-60 kN/m), unstable on every plant
     unstable = active.LinearController(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)),
-                                       [[-3.0, 0.0, 5000.0, 0.0]])
+                                       [[-3.0, 0.0, 5e5, 0.0]])
     m = active.stability_margins(plant, unstable)
     assert not m["stable"] and m["max_pole"] > 1 and all(math.isnan(x) for x in m["gain_range_db"])
     with pytest.raises(ValueError, match="unstable"):

@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from pneustudy import active
+from pneustudy.studies.active import CONTROL_SET   # the plant the controllers are tuned on
 
 LINEAR = ["passive", "skyhook", "pid", "lqr"]
 
 
 @pytest.fixture(scope="module", params=["force", "valve"])
 def plant(request):
-    return active.make_plant(request.param, 10.0, 1.2)
+    return active.make_plant(request.param, 10.0, 1.2, params=CONTROL_SET)
 
 
 @pytest.mark.parametrize("name", LINEAR + ["mpc"])
@@ -41,21 +42,21 @@ def test_hinf_poles_stable_force():
 
 
 def test_nmpc_linearisation_stable():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("nmpc", p, horizon=6)
     assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0
 
 
 @pytest.mark.parametrize("name", ["skyhook", "lqr", "pid"])
 def test_improves_T3_over_passive_force(name):
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     T_pas = active.closed_loop(p, active.Passive(p), 3.0).attrs["summary"]["T_pct"]
     T = active.closed_loop(p, active.make_controller(name, p), 3.0).attrs["summary"]["T_pct"]
     assert T < 0.5 * T_pas
 
 
 def test_skyhook_valve_improves_T3():
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     T_pas = active.closed_loop(p, active.Passive(p), 3.0).attrs["summary"]["T_pct"]
     T = active.closed_loop(p, active.make_controller("skyhook", p), 3.0).attrs["summary"]["T_pct"]
     assert T < 0.5 * T_pas
@@ -79,7 +80,7 @@ def test_limits_respected_nonlinear(plant, name):
 
 
 def test_plain_function_controller():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     state = {"v": 0.0}
 
     def my_skyhook(t, meas):
@@ -93,7 +94,7 @@ def test_plain_function_controller():
 
 
 def test_class_controller_reset_called():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
 
     class Counter:
         name = "counter"
@@ -116,7 +117,7 @@ def test_class_controller_reset_called():
 
 
 def test_bad_inputs():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with pytest.raises(ValueError, match="controller"):
         active.make_controller("fuzzy", p)
     with pytest.raises(ValueError, match="horizon"):
@@ -137,7 +138,7 @@ def test_bad_inputs():
 
 def test_mpc_fallback_counted():
     """A QP that cannot be solved keeps the previous input and is counted."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("mpc", p, horizon=10)
     # sabotage: make the rate constraint infeasible for the solver (lower > upper)
     ctl._lo_rate = ctl._lo_rate + 5.0
@@ -150,7 +151,7 @@ def test_mpc_fallback_counted():
 
 @pytest.mark.parametrize("plugin", ["daqp", "osqp", "qpoases"])
 def test_qp_plugins_agree(plugin):
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ref = active.make_controller("mpc", p, horizon=10, plugin="daqp")
     ctl = active.make_controller("mpc", p, horizon=10, plugin=plugin)
     x = np.zeros(ref.model.nx)
@@ -164,7 +165,7 @@ def test_qp_plugins_agree(plugin):
 
 
 def test_ocp_lower_bound_below_causal():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     from pneustudy.active._ocp import ocp_periodic
 
     for f in (3.0, 40.0):
@@ -177,7 +178,7 @@ def test_ocp_lower_bound_below_causal():
 def test_adopted_force_pid_meets_issue_targets():
     """Adopted set, 100 N, 10 kg / 1.2 bar: PID T(3) <= 10 %, <= 30 % at 1-10 Hz, 20/40 Hz
     no more than 1 point above passive (nonlinear, noisy, delayed loop)."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     f = [1.0, 3.0, 10.0, 20.0, 40.0]
     pas = active.evaluate(p, active.Passive(p), f).T_pct.to_numpy()
     T = active.evaluate(p, active.make_controller("pid", p), f).T_pct.to_numpy()
@@ -188,7 +189,7 @@ def test_adopted_force_pid_meets_issue_targets():
 
 def test_adopted_pid_robust_corners():
     """The PID designed at 10 kg / 1.2 bar, at the grid corners: T(3) <= 25 %, T(1) <= 40 %."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("pid", p)
     df = active.robustness(ctl, p, [10.0, 50.0], [1.2, 2.0], [1.0, 3.0])
     assert df[df.freq_hz == 3.0].T_pct.max() <= 25.0
@@ -197,7 +198,7 @@ def test_adopted_pid_robust_corners():
 
 def test_adopted_valve_mpc_T3():
     """Adopted set, +-3 g/s valve: the linear MPC reaches T(3 Hz) <= 15 %."""
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     s = active.closed_loop(p, active.make_controller("mpc", p), 3.0).attrs["summary"]
     assert s["T_pct"] <= 15.0 and s["violations"] == 0
 
@@ -205,7 +206,7 @@ def test_adopted_valve_mpc_T3():
 @pytest.mark.timeout(120)
 def test_hinf_adopted_beats_skyhook_at_3hz():
     """The mixed-sensitivity design on the two-mass rig beats skyhook at 3 Hz (linear loop)."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         h = active.make_controller("hinf", p)
@@ -224,7 +225,7 @@ def test_hinf_unverified_shift_rejected():
     |p| = 1.0001 (flo_hz 1.5, eps 20) fall back to a smaller shift that is verified stable."""
     from pneustudy.active._hinf import hinf
 
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         h = hinf(p, {"flo_hz": 1.5, "eps": 20.0})
@@ -236,7 +237,7 @@ def test_valve_lqr_10s_no_limit_violations():
     """Adopted set: 10 s nonlinear runs of the valve LQR at 1-100 Hz stay inside the stroke and
     the pressure range (at 100 Hz the unguarded law sank the platform 19.8 mm and the chamber
     below ambient)."""
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     ctl = active.make_controller("lqr", p)
     T = {}
     for f in (1.0, 3.0, 10.0, 40.0, 100.0):
@@ -252,7 +253,7 @@ def test_valve_lqr_10s_no_limit_violations():
 
 def test_valve_lqr_guard_is_what_keeps_limits():
     """Without the guard the 100 Hz run violates the limits (so the test above can fail)."""
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     ctl = active.make_controller("lqr", p, guard=None)
     s = active.closed_loop(p, ctl, 100.0, duration=3.0).attrs["summary"]
     assert s["violations"] > 0
@@ -260,7 +261,7 @@ def test_valve_lqr_guard_is_what_keeps_limits():
 
 def test_nmpc_failed_solve_follows_shifted_plan():
     """A failed NMPC solve is counted and falls back to the next command of the last plan."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("nmpc", p, horizon=6)
     ctl.reset()
     x = np.zeros(ctl.model.nx)
@@ -284,7 +285,7 @@ def test_nmpc_40hz_few_fallbacks_no_violations(actuator):
     """1 s at 40 Hz (the hardest of 3/10/40 Hz for IPOPT; the 10 s runs are in the chapter's
     closing note): no limit violation and fallbacks on under 10 % of the steps (the unscaled
     problem with hard stroke bounds fell back on ~25 % (force) and ~35 % (valve))."""
-    p = active.make_plant(actuator, 10.0, 1.2)
+    p = active.make_plant(actuator, 10.0, 1.2, params=CONTROL_SET)
     ctl = active.make_controller("nmpc", p)
     df = active.closed_loop(p, ctl, 40.0, duration=1.0, settle=0.2)
     s = df.attrs["summary"]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pneustudy import active, cli
+from pneustudy.studies.active import CONTROL_SET   # the plant the controllers are tuned on
 
 
 def _run(argv):
@@ -40,7 +41,7 @@ class _Recorder:
 @pytest.mark.timeout(240)
 @pytest.mark.parametrize("name, actuator", [("mpc", "force"), ("rti", "force"), ("mpc", "valve")])
 def test_compiled_export_matches_python(tmp_path, name, actuator):
-    plant = active.make_plant(actuator, 10.0, 1.2)
+    plant = active.make_plant(actuator, 10.0, 1.2, params=CONTROL_SET)
     opts = {"disturbance": "decay"} if name == "mpc" else {}  # what the C step implements
     ctl = active.make_controller(name, plant, **opts)
     rec = _Recorder(ctl)
@@ -102,12 +103,12 @@ def test_export_out_is_a_file_or_missing_parent(tmp_path):
 
 
 def test_export_refuses_the_harmonic_mpc():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with pytest.raises(ValueError, match="disturbance='decay'"):
         active.step_function(active.make_controller("mpc", p, horizon=10))
 
 
 def test_export_refuses_other_controllers():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with pytest.raises(ValueError, match="cannot be exported"):
         active.step_function(active.make_controller("lqr", p))

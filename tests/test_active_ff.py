@@ -10,6 +10,7 @@ import pytest
 from pneustudy.rig import RigError
 
 from pneustudy import active
+from pneustudy.studies.active import CONTROL_SET   # the plant the controllers are tuned on
 from pneustudy.active._controllers import BogieFeedforward
 
 FREQS = [1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0]
@@ -17,7 +18,7 @@ FREQS = [1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0]
 
 @pytest.fixture(scope="module")
 def force_tables():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     pas = active.evaluate(p, active.Passive(p), FREQS).T_pct.to_numpy()
     ff = active.evaluate(p, active.make_controller("ff", p), FREQS, extra=True)
     return pas, ff
@@ -37,7 +38,7 @@ def test_force_ff_meets_targets(force_tables):
 
 def test_valve_ff_never_loses_to_passive():
     """+-3 g/s valve: T(3) <= 3 % and no more than 0.5 point above passive at 1-100 Hz."""
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     pas = active.evaluate(p, active.Passive(p), FREQS).T_pct.to_numpy()
     ff = active.evaluate(p, active.make_controller("ff", p), FREQS, extra=True)
     T = ff.T_pct.to_numpy()
@@ -49,7 +50,7 @@ def test_valve_ff_never_loses_to_passive():
 def test_valve_ff_10s_holds_the_pressure():
     """10 s at 40 Hz: the pressure hold keeps the mean pressure (without it the rectified
     pumping drives the platform past the end stop)."""
-    p = active.valve_plant()
+    p = active.valve_plant(params=CONTROL_SET)
     s = active.closed_loop(p, active.make_controller("ff", p), 40.0, duration=10.0).attrs["summary"]
     assert s["violations"] == 0
     # without the hold the platform is driven past the stroke; the plant is the simulator's rig,
@@ -65,7 +66,7 @@ def test_valve_ff_10s_holds_the_pressure():
 @pytest.mark.timeout(300)
 def test_force_ff_robust_full_grid():
     """The design at 10 kg / 1.2 bar, unchanged, over the full 5 x 5 grid: T(3 Hz) <= 10 %."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("ff", p)
     df = active.robustness(ctl, p, [10, 20, 30, 40, 50], [1.2, 1.4, 1.6, 1.8, 2.0], [3.0])
     assert len(df) == 25
@@ -74,10 +75,10 @@ def test_force_ff_robust_full_grid():
 
 
 def test_ff_feedback_is_stable_and_ff_adds_no_poles():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     ctl = active.make_controller("ff", p)
     assert np.max(np.abs(active.closed_loop_poles(p, ctl))) < 1.0 - 1e-6
-    v = active.valve_plant()
+    v = active.valve_plant(params=CONTROL_SET)
     assert np.max(np.abs(active.closed_loop_poles(v, active.make_controller("ff", v)))) < 1.0 - 1e-6
 
 
@@ -86,7 +87,7 @@ def test_ff_feedback_is_stable_and_ff_adds_no_poles():
 def test_quadrature_gains_deliver_the_complex_gain(actuator, f):
     """On a sampled sinusoid the pair (filtered a_i, w v_i) with (g1, g2) gives exactly
     Re(G A e^{jwt}) for G = K(jw)/w^2 exp(jw tau) / actuator, after the filters settle."""
-    p = active.make_plant(actuator, 10.0, 1.2)
+    p = active.make_plant(actuator, 10.0, 1.2, params=CONTROL_SET)
     c = BogieFeedforward(p, None)
     w = 2 * math.pi * f
     g1, g2 = c.gains(w, p.P_eq)
@@ -112,14 +113,14 @@ def test_quadrature_gains_deliver_the_complex_gain(actuator, f):
 
 @pytest.mark.parametrize("f", [1.0, 3.0, 40.0])
 def test_frequency_estimate_from_zero_crossings(f):
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     c = active.make_controller("ff", p)
     active.closed_loop(p, c, f, duration=max(1.0, 4.0 / f))
     assert c.freq_hz == pytest.approx(f, rel=5e-3)
 
 
 def test_gas_stiffness_scheduled_on_the_tared_pressure():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     c = BogieFeedforward(p, None)
     k12 = c.stiffness(0.0 + 1e-9, p.P_eq).real
     k20 = c.stiffness(0.0 + 1e-9, 2.0 / 1.2 * p.P_eq).real
@@ -128,7 +129,7 @@ def test_gas_stiffness_scheduled_on_the_tared_pressure():
 
 def test_nonlinear_rest_is_second_order():
     """The cancelled remainder of the spring force has zero value and slope at equilibrium."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     c = BogieFeedforward(p, None)
     h = 1e-5
     assert abs(c._nonlinear_rest(0.0, p.P_eq)) < 1e-9
@@ -138,7 +139,7 @@ def test_nonlinear_rest_is_second_order():
 
 
 def test_ff_bad_options():
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     with pytest.raises(ValueError, match="budget"):
         BogieFeedforward(p, budget=0.0)
     with pytest.raises(ValueError, match="f_range"):
@@ -149,14 +150,14 @@ def test_ff_bad_options():
 
 def test_hinf_valve_removed():
     with pytest.raises(ValueError, match="force actuator only"):
-        active.make_controller("hinf", active.valve_plant())
+        active.make_controller("hinf", active.valve_plant(params=CONTROL_SET))
 
 
 @pytest.mark.timeout(300)
 def test_mpc_longer_horizon_does_not_hurt():
     """Force MPC at 10 Hz: with the harmonic disturbance prediction T does not grow with the
     horizon (the held/decaying acceleration gave 2.75 % at N = 30, 16 % at 60, 55 % at 150)."""
-    p = active.force_plant()
+    p = active.force_plant(params=CONTROL_SET)
     T = {N: active.closed_loop(p, active.make_controller("mpc", p, horizon=N), 10.0).attrs["summary"]["T_pct"]
          for N in (30, 60, 150)}
     assert max(T.values()) <= 3.5, T

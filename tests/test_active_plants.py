@@ -16,16 +16,25 @@ def fplant():
 
 
 @pytest.fixture(scope="module")
+def mplant():
+    """The first-pass set: payload on a compliant mount on a light platform."""
+    return active.force_plant(10.0, 1.2, params="two_mass_phys")
+
+
+@pytest.fixture(scope="module")
 def bplant():
     return active.force_plant(10.0, 1.2, params="baseline")
 
 
-def test_default_set_is_adopted(fplant):
+def test_default_set_is_adopted(fplant, mplant):
     assert fplant.params.name == "adopted"
-    assert fplant.has_mount and fplant.alpha < 1.0
-    assert fplant.m == pytest.approx(fplant.params.rig.platform_mass)
-    assert fplant.m_payload == pytest.approx(10.0)
+    assert fplant.alpha == pytest.approx(fplant.params.rubber.alpha)
     assert fplant.m_total == pytest.approx(fplant.params.rig.moving_mass)
+    if not fplant.has_mount:                       # a rigid payload moves with the platform
+        assert fplant.m == pytest.approx(fplant.m_total) and fplant.m_payload == 0.0
+    assert mplant.has_mount and mplant.alpha < 1.0 and mplant.m_payload == pytest.approx(10.0)
+    assert mplant.m == pytest.approx(mplant.params.rig.platform_mass)
+    assert mplant.m_total == pytest.approx(mplant.params.rig.moving_mass)
 
 
 def test_stiffness_matches_spring_module(fplant, bplant):
@@ -36,12 +45,13 @@ def test_stiffness_matches_spring_module(fplant, bplant):
 
 
 @pytest.mark.parametrize("f", [3.0, 7.0, 10.0, 40.0, 100.0])
-def test_passive_adopted_matches_linear_transmissibility(fplant, f):
-    """Adopted set (alpha ~ 0.91 on z, payload on its compliant mount, platform sensor): the
-    passive nonlinear loop (5 mm) lands within 2 % of linear.transmissibility."""
-    df = active.closed_loop(fplant, active.Passive(fplant), f, noise=False)
+def test_passive_mount_set_matches_linear_transmissibility(mplant, f):
+    """First-pass set (alpha ~ 0.91 on z, payload on its compliant mount, platform sensor): the
+    passive nonlinear loop (5 mm) lands within 2 % of linear.transmissibility. (Every set in
+    data/params is checked against the simulator in tests/test_crosscheck.py.)"""
+    df = active.closed_loop(mplant, active.Passive(mplant), f, noise=False)
     T = df.attrs["summary"]["T_pct"] / 100
-    T_lin = float(linear.transmissibility(fplant.params, [f])[0])
+    T_lin = float(linear.transmissibility(mplant.params, [f])[0])
     assert T == pytest.approx(T_lin, rel=0.02)
 
 
@@ -70,9 +80,9 @@ def test_any_alpha_matches_linear(alpha):
     assert T == pytest.approx(linear.transmissibility(pl.params, [3.0, 10.0, 40.0]), rel=0.02)
 
 
-def test_mount_resonance_in_plant(fplant):
+def test_mount_resonance_in_plant(mplant):
     """The platform sensor sees the payload's mount anti-resonance (~21 Hz): T there is small."""
-    T = active.linear_transmissibility(fplant, active.Passive(fplant), [fplant.mount_hz, 10.0])
+    T = active.linear_transmissibility(mplant, active.Passive(mplant), [mplant.mount_hz, 10.0])
     assert T[0] < 0.1 < T[1]
 
 

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from pneustudy import active
+from pneustudy.studies.active import CONTROL_SET   # the plant the controllers are tuned on
 
 
 @pytest.fixture(scope="module")
 def force():
-    return active.force_plant(10.0, 1.2)
+    return active.force_plant(10.0, 1.2, params=CONTROL_SET)
 
 
 def _short(plant, ctl, f=3.0):
@@ -63,7 +64,7 @@ def test_rti_linearisation_stable(force):
 
 
 def test_rti_valve_runs_within_limits():
-    p = active.valve_plant(10.0, 1.2)
+    p = active.valve_plant(10.0, 1.2, params=CONTROL_SET)
     s = _short(p, active.make_controller("rti", p))
     assert math.isfinite(s["T_pct"]) and s["violations"] == 0
 

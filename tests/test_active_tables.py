@@ -13,9 +13,10 @@ def stored():
     return tables.load_comparison()
 
 
-def test_stored_table_is_for_the_adopted_set():
-    """Regenerate with 'python -m pneustudy.studies.active' after changing data/params/adopted.toml."""
-    assert tables.is_current(), "data/active/comparison.csv predates data/params/adopted.toml: regenerate it"
+def test_stored_table_is_for_the_control_set():
+    """Regenerate with 'python -m pneustudy.studies.active' after changing the CONTROL_SET file."""
+    assert tables.is_current(), (f"data/active/comparison.csv predates data/params/{tables.CONTROL_SET}.toml: "
+                                 "regenerate it")
 
 
 def test_stored_table_complete(stored):

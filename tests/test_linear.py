@@ -204,11 +204,11 @@ def test_bad_inputs_raise_one_line_value_error(call, name):
 
 # ---------------------------------------------------------------------------- compliant mount
 
-ADOPTED = params.load("adopted")
+MOUNTED = params.load("two_mass_phys")   # the first-pass set: the study's mount example
 
 
 def mounted(mass=10.0, bar=1.2, **values):
-    p = ADOPTED.operating_point(mass_kg=mass, pressure_bar=bar)
+    p = MOUNTED.operating_point(mass_kg=mass, pressure_bar=bar)
     return p.with_values(values) if values else p
 
 
@@ -222,8 +222,8 @@ def _two_mass_closed_form(p, f):
     return np.abs(K / (K - p.rig.platform_mass * w**2 - m * w**2 * Hc))
 
 
-def test_adopted_set_has_a_mount():
-    assert ADOPTED.rig.has_mount and ADOPTED.rig.mount_stiffness > 1e5
+def test_first_pass_set_has_a_mount():
+    assert MOUNTED.rig.has_mount and MOUNTED.rig.mount_stiffness > 1e5
     assert not BASE.rig.has_mount and BASE.rig.mount_stiffness == 0
 
 

@@ -92,7 +92,7 @@ def test_mount_forces_and_derivative():
     from pneustudy import params, units
     from pneustudy.rig import RigModel, derivative, equilibrium, forces
 
-    q = params.load("adopted").operating_point(mass_kg=50, pressure_bar=2.0)
+    q = params.load("two_mass_phys").operating_point(mass_kg=50, pressure_bar=2.0)
     m = RigModel.from_params(q)
     assert m.has_mount and m.m_plat == q.rig.platform_mass and m.m_total == q.rig.moving_mass
     assert m.c_mount == pytest.approx(2 * q.rig.mount_damping_ratio * np.sqrt(q.rig.mount_stiffness * 50))

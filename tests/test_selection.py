@@ -149,13 +149,43 @@ def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fi
     assert row["loo_max_err_pct"] > 200 and row["in_sample_within20"] == 10 and row["loo_within20"] == 8
 
 
-def test_no_candidate_passes_every_gate_and_the_book_runs_on_the_working_set(stored):
-    """The chapter's claim: the rule adopts none; adopted.toml is the first-pass set, says so."""
-    assert selection.adoption_rule(stored) is None and not stored["adopted"].any()
+def test_the_rule_adopts_one_candidate_and_adopted_toml_is_it(stored):
+    """The chapter's claim: the rule adopts one candidate that passes every gate, and
+    data/params/adopted.toml is that candidate's fit (fitted values calibrated, fixed ones assumed)."""
+    winner = selection.adoption_rule(stored)
+    assert winner is not None and stored.set_index("candidate").loc[winner, "adopted"]
+    row = stored.set_index("candidate").loc[winner]
     meta = calibrate.read_meta("adopted")
-    assert meta["candidate"] == "two_mass_phys" and meta["selection"] == "none adopted"
-    best = stored.sort_values("loo_max_err_pct").iloc[0]
-    assert best["candidate"] == "liftoff" and not best["gate_runnable"]
+    assert meta["selection"] == meta["candidate"] == meta["model"] == winner
+    assert meta["protocol"] == selection.protocol_of(winner)
+    assert float(meta["loo_max_err_pct"]) == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
+    assert meta["rss"] == pytest.approx(row["rss"], rel=1e-6)
+    pset = params.load("adopted")
+    values = json.loads(row["values"])
+    cand = selection.all_candidates()[winner]
+    for k, v in values.items():
+        if k in cand.model.extras:
+            assert meta[f"extra_{k}"] == pytest.approx(v, rel=1e-6)
+        else:
+            assert pset.get(k) == pytest.approx(v, rel=1e-6) and pset.provenance[k].source == "calibrated"
+    for k, (v, reason) in selection.FIXED.items():
+        if k in cand.start:
+            assert pset.get(k) == pytest.approx(v) and pset.provenance[k].source == "assumed"
+            assert pset.provenance[k].note == reason
+    # no gate-passing candidate predicts its worst left-out row better
+    ok = stored[stored["gates_ok"].astype(bool)]
+    assert row["loo_max_err_pct"] == ok["loo_max_err_pct"].min()
+
+
+def test_the_adopted_candidate_refits_to_its_stored_row(stored):
+    """The adopted candidate's fit, LOO and gates recomputed from scratch reproduce its stored row."""
+    winner = selection.adoption_rule(stored)
+    row = stored.set_index("candidate").loc[winner]
+    r = selection.evaluate(winner, bootstrap=0).row()
+    assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
+    assert r["in_sample_within20"] == row["in_sample_within20"] and r["loo_within20"] == row["loo_within20"]
+    assert r["loo_max_err_pct"] == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
+    assert r["gates_ok"] and bool(row["gates_ok"])
 
 
 def test_cli_candidates_reads_and_says_so():

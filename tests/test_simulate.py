@@ -257,8 +257,8 @@ def test_bad_input_raises_value_error_naming_the_argument(p, call, needle):
 
 @pytest.fixture(scope="module")
 def pa():
-    """The adopted set: payload on a compliant mount on a 2.2 kg platform."""
-    q = params.load("adopted")
+    """The first-pass set: payload on a compliant mount on a 2.2 kg platform."""
+    q = params.load("two_mass_phys")
     assert q.rig.has_mount
     return q
 

@@ -2,8 +2,10 @@
 
 Each test states the claim its chapter makes, in the chapter's words, with the chapter's
 tolerance; if the numbers move so that a chapter's sentence stops being true, a test fails.
-Parameter set: adopted (the chapters' PARAM_SET); baseline where a chapter shows it as a
-contrast.
+Parameter set: two_mass_phys, the first-pass set on which these sentences' numbers were
+established (the chapters now run the adopted set and compute their sentences, with branches for
+a set without a payload mount, so these tests pin the study code on a named set); baseline where
+a chapter shows it as a contrast.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ NONLINEAR = "nonlinear" in sims.available_models()
 needs_nl = pytest.mark.skipif(not NONLINEAR, reason="pneustudy.simulate not importable")
 
 
-PARAM_SET = "adopted"
+PARAM_SET = "two_mass_phys"
 
 
 @pytest.fixture(scope="module")

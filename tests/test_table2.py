@@ -15,9 +15,10 @@ import pytest
 from pneustudy import calibrate, cli, paperdata
 from pneustudy.studies import table2 as t2
 
-#: Claims of the chapter about the adopted set.
+#: Claims of the chapter about the adopted set (its Table 2 as fitted: the rig under the paper
+#: protocol, seen through its measurement floor).
 ADOPTED_WITHIN_20_EXP = 10
-ADOPTED_WITHIN_10_SIM = 6
+ADOPTED_WITHIN_10_SIM = 4
 
 
 @pytest.fixture(scope="module")
@@ -31,61 +32,64 @@ def test_adopted_counts(adopted):
     err_sim = 100 * (adopted["model_pct"] - t["sim_pct"]) / t["sim_pct"]
     assert int((err_exp.abs() <= 20).sum()) == ADOPTED_WITHIN_20_EXP
     assert int((err_sim.abs() <= 10).sum()) == ADOPTED_WITHIN_10_SIM
-    # the one row outside 20 %: 3 Hz, under-predicted
+    # the one row outside 20 %: 10 Hz, over-predicted (the floor adds to the resonance's tail)
     bad = adopted[err_exp.abs() > 20]
-    assert bad["freq_hz"].tolist() == [3.0] and float(bad["err_vs_exp_pct"].iloc[0]) < -20
+    assert bad["freq_hz"].tolist() == [10.0] and float(bad["err_vs_exp_pct"].iloc[0]) > 20
     assert np.allclose(err_exp, adopted["err_vs_exp_pct"]) and np.allclose(err_sim, adopted["err_vs_sim_pct"])
+    # the set was fitted under the paper protocol: asking for it explicitly gives the same rows
+    assert np.allclose(t2.table2_frame("adopted", protocol="paper")["model_pct"], adopted["model_pct"], rtol=1e-9)
 
 
 def test_adopted_is_plausible_and_recorded():
-    meta = calibrate.read_meta("adopted")
-    assert meta["model"] == t2.ADOPTED
     from pneustudy import params
+    from pneustudy.studies import selection
 
+    meta = calibrate.read_meta("adopted")
+    cand = selection.all_candidates()[meta["model"]]
+    assert meta["model"] == meta["candidate"] == selection.adoption_rule(selection.candidates_table()[0])
     p = params.load("adopted")
-    keys = ("rubber.alpha", "rubber.b", "rubber.thickness", "rig.platform_mass", "rig.mount_stiffness",
-            "rig.mount_damping_ratio")
-    for key in keys:
-        lo, hi, _ = t2.PLAUSIBLE[key]
-        assert lo <= p.get(key) <= hi, key
-        assert p.provenance[key].source == "calibrated", key
-    assert not [k for k in meta if k.startswith("extra_")]  # the mount is a field, not an extra
-    assert meta["free"].split(", ") == list(t2.CANDIDATES[t2.ADOPTED].free)
+    for key in cand.free:
+        lo, hi, _ = selection.RANGES[key]
+        v = float(meta[f"extra_{key}"]) if key in cand.model.extras else p.get(key)
+        assert lo <= v <= hi, key
+        if key not in cand.model.extras:
+            assert p.provenance[key].source == "calibrated", key
+    assert meta["free"].split(", ") == list(cand.free)
     assert len(meta["residual_pct"]) == 11
     assert np.allclose(meta["model_pct"], t2.table2_frame("adopted")["model_pct"], rtol=1e-6)
 
 
-def test_adopted_table_is_the_linear_model_itself(adopted):
-    from pneustudy import linear, params
+def test_adopted_table_is_its_rig_through_the_floor(adopted):
+    """The rows are the linear rig's 1 s record (rational form, as fitted) through the floor of [meta]."""
+    from pneustudy import linear, mechanisms, params, protocol
 
     a = params.load("adopted")
-    T = [100 * linear.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
-                                       [r.freq_hz])[0] for r in adopted.itertuples()]
-    assert adopted["model_pct"].to_numpy() == pytest.approx(T, rel=1e-14)
+    meta = calibrate.read_meta("adopted")
+    rig = np.array([protocol.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
+                                              [r.freq_hz], protocol="paper", method="rational")[0]
+                    for r in adopted.itertuples()])
+    T = 100 * mechanisms.measurement_floor(rig, adopted["freq_hz"].to_numpy(float), float(meta["extra_floor_t40"]),
+                                           float(meta["extra_floor_beta"]))
+    assert adopted["model_pct"].to_numpy() == pytest.approx(T, rel=1e-12)
     lin = t2.table2_frame("adopted", model="linear")
-    assert lin["model_pct"].to_numpy() == pytest.approx(T, rel=1e-14)
+    T_lin = [100 * linear.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
+                                           [r.freq_hz])[0] for r in adopted.itertuples()]
+    assert lin["model_pct"].to_numpy() == pytest.approx(T_lin, rel=1e-14)
 
 
-#: Claims of the chapter about the adopted set simulated nonlinearly.
-NONLINEAR_WITHIN_20_EXP = 10
-NONLINEAR_WITHIN_10_SIM = 8
-
-
-def test_adopted_nonlinear_table_counts_and_closeness(adopted):
+def test_adopted_rig_alone_nonlinear_against_linear():
+    """The chapter's claims: the rig alone (no floor), steady state, misses every measured row by more
+    than 20 % in either model; the simulator stays within 11 % of the linear rows, the largest gap at
+    50 kg / 1.2 bar / 100 Hz where T is 0.04 % and bearing friction matters."""
+    lin = t2.table2_frame("adopted", model="linear")
     nl = t2.table2_frame("adopted", model="nonlinear")
     assert list(nl.columns) == t2.TABLE2_COLUMNS
-    assert int((nl["err_vs_exp_pct"].abs() <= 20).sum()) == NONLINEAR_WITHIN_20_EXP
-    assert int((nl["err_vs_sim_pct"].abs() <= 10).sum()) == NONLINEAR_WITHIN_10_SIM
-    d = (nl["model_pct"] / adopted["model_pct"] - 1).abs() * 100
-    assert 0.5 < d.max() < 2.5                       # the chapter prints it: friction lowers T a little
+    assert int((nl["err_vs_exp_pct"].abs() <= 20).sum()) == 0 and int((lin["err_vs_exp_pct"].abs() <= 20).sum()) == 0
+    d = (nl["model_pct"] / lin["model_pct"] - 1).abs() * 100
+    assert 5 < d.max() < 11
     i = int(d.idxmax())
-    assert adopted.loc[i, "mass_kg"] == 50           # "most for 50 kg"
-    from pneustudy import params
-
-    nl0 = t2.table2_frame(params.load("adopted").with_values({"rig.friction": 0.0}), model="nonlinear")
-    assert (nl0["model_pct"] / adopted["model_pct"] - 1).abs().max() < 0.002   # "within 0.2 %"
-    moved = (adopted["err_vs_sim_pct"].abs() > 10) & (nl["err_vs_sim_pct"].abs() <= 10)
-    assert adopted.loc[moved, "freq_hz"].tolist() == [40.0, 10.0]                # "two rows ... move"
+    assert (lin.loc[i, "mass_kg"], lin.loc[i, "pressure_bar"], lin.loc[i, "freq_hz"]) == (50, 1.2, 100)
+    assert d[lin["freq_hz"] < 40].max() < 0.5
 
 
 def test_h0_slack_candidate_cannot_lift_3hz():
@@ -94,7 +98,7 @@ def test_h0_slack_candidate_cannot_lift_3hz():
     row3 = res.rows[res.rows["freq_hz"] == 3.0]["err_pct"].iloc[0]
     assert row3 < -40                                      # still 44 % low
     assert res.rss >= t2.fit_candidate(t2.ADOPTED, "exp", starts=1).rss - 1e-3
-    prof = t2.h0_profile([0.048, 0.055])
+    prof = t2.h0_profile([0.048, 0.055], "two_mass_phys")
     e7 = prof.set_index(["h0_mm", "freq_hz"])["err_vs_exp_pct"]
     assert e7[(55.0, 7.0)] < e7[(48.0, 7.0)] - 15          # slack hits 7 Hz first
     assert e7[(55.0, 3.0)] < -35                           # ... while 3 Hz stays far off

@@ -28,11 +28,13 @@ def test_delta_method_matches_monte_carlo_for_a_small_covariance(cal):
     ln T equals sigma/100 within sampling error."""
     p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
     f = np.array([5.0, 40.0, 100.0])
-    small = uncertainty.Calibration(cal.name, cal.free, cal.log, cal.u, cal.cov * 1e-4, cal.stderr, cal.rows, cal.s)
+    import dataclasses
+
+    small = dataclasses.replace(cal, cov=cal.cov * 1e-4)
     sig = uncertainty.sigma_log_T(p, f, small)
     rng = np.random.default_rng(0)
     U = rng.multivariate_normal(cal.u, small.cov, size=300)
-    lnT = np.array([np.log(linear.transmissibility(p.with_values(small.values(u)), f)) for u in U])
+    lnT = np.array([np.log(linear.transmissibility(uncertainty.rig_at(p, small, u), f)) for u in U])
     assert np.allclose(lnT.std(axis=0, ddof=1), sig, rtol=0.15)
 
 

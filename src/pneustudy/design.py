@@ -775,7 +775,8 @@ def confirm(results: Sequence[DesignResult], *, n_grid: int = N_BAND, executor=N
     pandas.DataFrame
         One row per result: ``mass_kg``, ``band_T_paper_linear``, ``band_T_paper_nonlinear``,
         ``band_T_opt_linear``, ``band_T_opt_nonlinear`` (ratios) and ``nonlinear_rel_diff``
-        (opt nonlinear / linear - 1).
+        (opt nonlinear / linear - 1). A design whose run hits an end stop of the rig at some
+        frequency of the band has no nonlinear band average (NaN), not an error.
     """
     import pandas as pd
 
@@ -794,6 +795,7 @@ def confirm(results: Sequence[DesignResult], *, n_grid: int = N_BAND, executor=N
             psets.append(p)
             variants.append({k: p.get(k) for k in keys})
     base = results[0].base
+    options.setdefault("on_error", "flag")
     df = simulate.sweep(f, overrides=variants, params=base, progress=progress, executor=executor, **options)
     Tn = df["T_pct"].to_numpy().reshape(len(f), len(variants)) / 100.0
     rows = []

@@ -41,8 +41,9 @@ PROVENANCES = ("paper", "assumed", "calibrated")
 
 #: The default parameter set of the whole toolbox: :func:`load`, :func:`pneustudy.simulate.sweep`,
 #: :func:`pneustudy.calibrate.fit`, the active plants, the studies and the CLI start from it when
-#: no set is given. ``adopted`` is the model the chapter "Reconciling Table 2" adopts (payload on a
-#: compliant mount); ``baseline`` (the paper's one-mass model) is always named explicitly.
+#: no set is given. ``adopted`` is the model the selection rule of the chapter "Reconciling Table 2"
+#: adopts (its ``[meta]`` names the candidate); ``baseline`` (the paper's one-mass model) is always
+#: named explicitly.
 DEFAULT_SET = "adopted"
 
 

@@ -339,7 +339,8 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
     params : ParameterSet or str
         Set of the values that are not sampled (default ``'adopted'``).
     ranges : sequence of Range, path or None
-        Ranges, or a TOML path for :func:`load_ranges`; default ``RANGES_FILE``, ``data/sensitivity/ranges.toml``.
+        Ranges, or a TOML path for :func:`load_ranges`; default ``RANGES_FILE``, ``data/sensitivity/ranges.toml``
+        (its payload-mount ranges are left out for a set without a mount).
     model : {'nonlinear', 'linear'}
         Nonlinear simulator (default) or exact linear response.
     executor : concurrent.futures.Executor, optional
@@ -380,6 +381,8 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
     base = _params.load(params) if isinstance(params, str) else params
     base = base.operating_point(mass_kg=mass_kg, pressure_bar=pressure_bar)
     rs = list(ranges) if isinstance(ranges, (list, tuple)) else load_ranges(ranges)
+    if ranges is None and base.rig.mount_stiffness == 0:   # the default file's mount ranges would add a mount
+        rs = [r for r in rs if not r.key.startswith("rig.mount")]
     X = sample(rs, n, seed=seed, allow_large=allow_large)
     T = evaluate(base, rs, X, fs, model=model, executor=executor, batch=batch, progress=progress, **options)
     prob = _problem(rs)

@@ -260,6 +260,40 @@ def loss_tangent(kx: float, b: float, alpha: float, omega: ArrayLike) -> np.ndar
     return k.imag / k.real
 
 
+def damping_for_loss_factor(kx: float, alpha: float, eta: float, omega: float) -> float:
+    """The ``b`` of Eq 15 that gives the element the loss tangent ``eta`` at ``omega``.
+
+    ``eta = b w^a sin(a pi/2) / (k_x + b w^a cos(a pi/2))`` solved for ``b``:
+    ``b = eta k_x / (w^a (sin(a pi/2) - eta cos(a pi/2)))``. For ``0 < a <= 1`` the loss
+    tangent rises with frequency, so ``eta <= 1`` at the top of a band keeps it at most ``eta``
+    over the band.
+
+    Parameters
+    ----------
+    kx : float
+        Elastic stiffness k_x (N/m), > 0.
+    alpha : float
+        Fractional order, in (0, 2).
+    eta : float
+        Loss tangent, ``0 <= eta < tan(a pi/2)`` (for ``a < 1``).
+    omega : float
+        Angular frequency (rad/s), > 0.
+
+    Raises
+    ------
+    ValueError
+        ``eta`` is not reachable at this order.
+    """
+    check_positive("kx", kx)
+    check_positive("omega", omega)
+    check_range("alpha", alpha, 0.0, 2.0, lo_open=True, hi_open=True)
+    check_nonneg("eta", eta)
+    den = omega**alpha * (math.sin(alpha * math.pi / 2) - eta * math.cos(alpha * math.pi / 2))
+    if den <= 0:
+        raise ValueError(f"eta: {eta:g} is out of range for alpha = {alpha:g}; allowed [0, tan(a pi/2))")
+    return eta * kx / den
+
+
 def static_stiffness(p: ParameterSet, *, paper_form: bool = False) -> float:
     """Total static stiffness ``k = n (k_g + k_x) + k_support`` at equilibrium (N/m), Eq 27.
 

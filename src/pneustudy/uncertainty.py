@@ -11,6 +11,16 @@ the linear model (:func:`pneustudy.linear.transmissibility`), internal coordinat
 set must match the stored ones (else the file's record is stale and an error says so), so a
 re-adopted set brings its own covariance with it.
 
+A set fitted with a model of the measurement on top of the rig records it in ``[meta]``, and
+the residuals are rebuilt with it: ``protocol = "paper"`` (the rig's 1 s transient from rest,
+:func:`pneustudy.protocol.transmissibility`, rational form, as fitted), ``extra_rubber_eta100``
+(``rubber.b`` tied to the thickness and order by the loss factor at 100 Hz,
+:func:`pneustudy.spring.damping_for_loss_factor`), ``extra_floor_t40`` / ``extra_floor_beta``
+(the measurement floor, :func:`pneustudy.mechanisms.measurement_floor`); free extras are
+coordinates of the covariance like the set's fields. The band (:func:`band`) is that of the
+*rig's* steady-state ``T``: the extras of the measurement model do not enter it, so they are
+marginalised out (their derivative is zero); the tie of ``rubber.b`` is kept.
+
 :func:`band` propagates ``Sigma_u`` to ``ln T(f)`` by the delta method (first order):
 ``sigma_f^2 = g_f^T Sigma_u g_f`` with ``g_f = d ln T(f) / d u`` (central differences), and
 returns ``T exp(-+ z sigma_f)``, ``z`` the normal quantile of the level. The band is the
@@ -35,7 +45,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
@@ -44,7 +54,7 @@ import numpy as np
 from ._validate import check_range
 from .params import ParameterSet
 
-__all__ = ["Calibration", "calibration", "band", "sigma_log_T", "STEP"]
+__all__ = ["Calibration", "calibration", "band", "sigma_log_T", "rig_at", "STEP"]
 
 #: Central-difference step in the internal coordinates (log10 units or plain SI / value scale).
 STEP = 1e-5
@@ -72,6 +82,11 @@ class Calibration:
         ``freq_hz, mass_kg, pressure_bar, target_pct`` of the fit.
     s : float
         Residual scale ``sqrt(RSS / (n - k))`` of the log ratio.
+    extras : dict
+        The fit's extra parameters (``[meta] extra_*``: fixed and free), SI; empty for the
+        plain rig.
+    protocol : str
+        ``'steady'`` or ``'paper'``: how the fit computed the rows.
     """
 
     name: str
@@ -82,6 +97,8 @@ class Calibration:
     stderr: dict
     rows: object
     s: float
+    extras: dict = field(default_factory=dict)
+    protocol: str = "steady"
 
     def values(self, u: np.ndarray) -> dict[str, float]:
         """SI values of the free parameters at internal coordinates ``u``.
@@ -99,6 +116,51 @@ class Calibration:
         sd = np.sqrt(np.clip(np.diag(self.cov), 0, None))
         with np.errstate(divide="ignore", invalid="ignore"):
             return self.cov / np.outer(sd, sd)
+
+
+def rig_at(p: ParameterSet, cal: Calibration, u: np.ndarray) -> ParameterSet:
+    """``p`` with the calibration's set fields at internal coordinates ``u`` (extras left out),
+    and ``rubber.b`` re-tied to the fixed loss factor if the fit tied it.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        An operating point of the calibrated set.
+    cal : Calibration
+    u : numpy.ndarray
+        Internal coordinates, one per free parameter.
+    """
+    from . import spring
+
+    vals = {k: v for k, v in cal.values(u).items() if k not in cal.extras}
+    q = p.with_values(vals, source="calibrated", note="uncertainty") if vals else p
+    eta = cal.values(u).get("rubber_eta100", cal.extras.get("rubber_eta100"))
+    if eta is not None:
+        kx = spring.rubber_stiffness(q.geometry, q.rubber)
+        q = q.with_values({"rubber.b": spring.damping_for_loss_factor(kx, q.rubber.alpha, float(eta),
+                                                                       2 * math.pi * 100.0)},
+                          source="calibrated", note="uncertainty: tied to the loss factor at 100 Hz")
+    return q
+
+
+def _fit_rows_T(q: ParameterSet, ex: dict, rows, protocol_name: str) -> np.ndarray:
+    """The rows as the fit computed them: the rig (steady, or the paper's 1 s, rational form),
+    then the measurement floor if the fit had one."""
+    from . import calibrate, mechanisms, protocol
+
+    if protocol_name == "paper":
+        f = rows["freq_hz"].to_numpy(float)
+        T = np.empty(len(rows))
+        keys = list(zip(rows["mass_kg"].astype(float), rows["pressure_bar"].astype(float)))
+        for key in dict.fromkeys(keys):
+            idx = np.array([i for i, k in enumerate(keys) if k == key])
+            qq = q.operating_point(mass_kg=key[0], pressure_bar=key[1])
+            T[idx] = protocol.transmissibility(qq, f[idx], protocol="paper", method="rational")
+    else:
+        T = calibrate._predict_linear(q, {}, rows)
+    if "floor_t40" in ex:
+        T = mechanisms.measurement_floor(T, rows["freq_hz"].to_numpy(float), ex["floor_t40"], ex["floor_beta"])
+    return T
 
 
 def _steps(log: Sequence[bool], u: np.ndarray) -> np.ndarray:
@@ -137,22 +199,28 @@ def calibration(pset: ParameterSet | str | Path) -> Calibration:
         raise ValueError(f"set {p.name!r}: no calibration record in [meta] (missing {missing[0]!r}); "
                          "uncertainty needs a set written by calibrate.save")
     free = tuple(s.strip() for s in str(meta["free"]).split(",") if s.strip())
-    for k in free:
-        if k not in calibrate.PHYSICAL_BOUNDS:
-            raise ValueError(f"set {p.name!r}: free parameter {k!r} is not a set field; "
-                             "only ParameterSet fields can be propagated")
-    log = tuple(bool(calibrate.PHYSICAL_BOUNDS[k][2]) and p.get(k) > 0 for k in free)
+    extras = {k[len("extra_"):]: float(v) for k, v in meta.items() if k.startswith("extra_")}
+    known = {"rubber_eta100", "floor_t40", "floor_beta"}
+    for k in list(free) + list(extras):
+        if k not in calibrate.PHYSICAL_BOUNDS and not (k in extras and k in known):
+            raise ValueError(f"set {p.name!r}: free parameter {k!r} is neither a set field nor a recorded "
+                             f"extra of the measurement model ({', '.join(sorted(known))}); it cannot be propagated")
+    proto = str(meta.get("protocol", "steady"))
+    if proto not in ("steady", "paper"):
+        raise ValueError(f"set {p.name!r}: [meta] protocol {proto!r} is not allowed; allowed: 'steady', 'paper'")
+    value = {k: (extras[k] if k in extras else p.get(k)) for k in free}
+    log = tuple(k not in extras and bool(calibrate.PHYSICAL_BOUNDS[k][2]) and value[k] > 0 for k in free)
     rows = pd.DataFrame({c: [float(v) for v in meta[c]] for c in ("freq_hz", "mass_kg", "pressure_bar", "target_pct")})
     y = rows["target_pct"].to_numpy() / 100.0
     n, k = len(rows), len(free)
     if n <= k:
         raise ValueError(f"set {p.name!r}: {n} rows for {k} free parameters; the covariance needs n > k")
-    u0 = np.array([math.log10(p.get(key)) if lg else p.get(key) for key, lg in zip(free, log)])
+    u0 = np.array([math.log10(value[key]) if lg else value[key] for key, lg in zip(free, log)])
+    shell = Calibration(p.name, free, log, u0, np.zeros((k, k)), {}, rows, 0.0, extras, proto)
 
     def resid(u: np.ndarray) -> np.ndarray:
-        vals = {key: (10.0 ** ui if lg else float(ui)) for key, lg, ui in zip(free, log, u)}
-        q = p.with_values(vals, source="calibrated", note="uncertainty")
-        return np.log(calibrate._predict_linear(q, {}, rows) / y)
+        ex = {**extras, **{kk: v for kk, v in shell.values(u).items() if kk in extras}}
+        return np.log(_fit_rows_T(rig_at(p, shell, u), ex, rows, proto) / y)
 
     r0 = resid(u0)
     stored = np.array([float(v) for v in meta["log_residual"]])
@@ -170,9 +238,10 @@ def calibration(pset: ParameterSet | str | Path) -> Calibration:
     s2 = rss / (n - k)
     cov = s2 * np.linalg.pinv(J.T @ J)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
-    stderr = {key: float(p.get(key) * math.log(10) * s) if lg else float(s) for key, lg, s in zip(free, log, sd)}
+    stderr = {key: float(value[key] * math.log(10) * s) if lg else float(s) for key, lg, s in zip(free, log, sd)}
     del linear
-    return Calibration(name=p.name, free=free, log=log, u=u0, cov=cov, stderr=stderr, rows=rows, s=math.sqrt(s2))
+    return Calibration(name=p.name, free=free, log=log, u=u0, cov=cov, stderr=stderr, rows=rows, s=math.sqrt(s2),
+                       extras=extras, protocol=proto)
 
 
 def sigma_log_T(p: ParameterSet, freq_hz, cal: Calibration | None = None) -> np.ndarray:
@@ -194,14 +263,17 @@ def sigma_log_T(p: ParameterSet, freq_hz, cal: Calibration | None = None) -> np.
 
     cal = cal or calibration(p)
     f = np.atleast_1d(np.asarray(freq_hz, float))
-    u0 = np.array([math.log10(p.get(key)) if lg else p.get(key) for key, lg in zip(cal.free, cal.log)])
+    u0 = np.array([cal.u[j] if key in cal.extras else (math.log10(p.get(key)) if lg else p.get(key))
+                   for j, (key, lg) in enumerate(zip(cal.free, cal.log))])
     h = _steps(cal.log, u0)
-    G = np.empty((len(f), len(u0)))
-    for j in range(len(u0)):
+    G = np.zeros((len(f), len(u0)))
+    for j, key in enumerate(cal.free):
+        if key in cal.extras and key != "rubber_eta100":
+            continue  # a parameter of the measurement model: the rig's T does not depend on it
         e = np.zeros(len(u0))
         e[j] = h[j]
-        up = linear.transmissibility(p.with_values(cal.values(u0 + e), note="uncertainty"), f)
-        dn = linear.transmissibility(p.with_values(cal.values(u0 - e), note="uncertainty"), f)
+        up = linear.transmissibility(rig_at(p, cal, u0 + e), f)
+        dn = linear.transmissibility(rig_at(p, cal, u0 - e), f)
         G[:, j] = (np.log(up) - np.log(dn)) / (2 * h[j])
     var = np.einsum("fi,ij,fj->f", G, cal.cov, G)
     return np.sqrt(np.clip(var, 0, None))

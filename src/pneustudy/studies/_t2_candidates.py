@@ -145,6 +145,10 @@ class Candidate:
         Name of the base set whose other values are kept (``'baseline'`` or ``'adopted'``).
     slow : bool
         The model is the nonlinear simulator: :func:`compare` skips it unless named.
+    min_starts : int
+        Fewest starts of its fit and of every refit (LOO, LOFO) in the selection; 0 keeps the
+        selection's setting. A cheap candidate whose least squares has several local optima
+        is given more starts.
     """
 
     key: str
@@ -155,6 +159,7 @@ class Candidate:
     start: Mapping[str, float] = field(default_factory=dict)
     base: str = "baseline"
     slow: bool = False
+    min_starts: int = 0
 
 
 def _candidates() -> dict[str, Candidate]:
@@ -207,10 +212,10 @@ def _candidates() -> dict[str, Candidate]:
             }, "describing function of 2 mu m0 g sign(z'), Y = 5 mm"),
             BASE_FREE + ("friction_rel",), B),
         "h0_slack": Candidate(
-            "h0_slack", "(g) adopted + rubber slack below h0 near L2, bearing friction (nonlinear)",
+            "h0_slack", "(g) first-pass set + rubber slack below h0 near L2, bearing friction (nonlinear)",
             ModelSpec("h0_slack", NONLINEAR.predict, {}, NONLINEAR.description),
             ("rubber.h0", "rig.friction"), {"rubber.h0": (0.040, 0.056), "rig.friction": (0.0, 0.1)},
-            {"rubber.h0": 0.052}, base="adopted", slow=True),
+            {"rubber.h0": 0.052}, base="two_mass_phys", slow=True),
     }
 
 

@@ -27,7 +27,7 @@ def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, s
     target : {'exp', 'sim'} or pandas.DataFrame
         Fit target (see :func:`pneustudy.calibrate.target_rows`).
     starts, seed : int
-        Number of starts and their seed.
+        Number of starts (at least the candidate's ``min_starts``) and their seed.
     base : ParameterSet or str, optional
         Base set (default the candidate's ``Candidate.base``); the candidate's
         ``Candidate.start`` values are set on it first.
@@ -44,7 +44,7 @@ def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, s
     b = calibrate.resolve_base(c.base if base is None else base)
     if c.start:
         b = b.with_values(dict(c.start), note=f"start of the {c.key} fit")
-    return calibrate.fit(target, list(c.free), c.bounds, c.model, starts=starts, seed=seed, base=b,
+    return calibrate.fit(target, list(c.free), c.bounds, c.model, starts=max(starts, c.min_starts), seed=seed, base=b,
                          bootstrap=bootstrap, max_nfev=max_nfev,
                          note=f"fitted to Table 2 ({c.key} candidate, log-ratio least squares)")
 

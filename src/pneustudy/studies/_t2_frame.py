@@ -39,8 +39,29 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
         return NONLINEAR, extras
     if mname == "linear":
         return mname, extras
+    from .selection import all_candidates  # the selection's candidates (a set adopted from one of them)
+
+    cands = all_candidates()
+    if mname in cands:
+        return cands[mname].model, extras
     raise ValueError(f"set {name!r}: [meta] model {mname!r} is unknown; allowed: linear, nonlinear, "
-                     + ", ".join(CANDIDATES))
+                     + ", ".join(cands))
+
+
+def set_model(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
+    """The model and extra parameters a saved set's ``[meta]`` records (``'linear'`` when none).
+
+    Parameters
+    ----------
+    name : str
+        Set name in ``data/params`` (or a ``.toml`` path).
+
+    Returns
+    -------
+    (str or ModelSpec, dict)
+        For :func:`pneustudy.calibrate.predict_pct`.
+    """
+    return _model_of(name)
 
 
 def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: str | ModelSpec | None = None,

@@ -14,13 +14,14 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from .. import linear, protocol, spring
+from .. import linear, mechanisms, protocol, spring
 from ..calibrate import ModelSpec
 from ..params import ParameterSet
 from ._t2_candidates import AMPLITUDE_PRINTED, row_excitation
 
 __all__ = ["op_groups", "source_amplitude", "predict_linear_paper", "nonlinear_predictor", "rubber_b_from_eta",
-           "with_eta", "predict_lf", "predict_lf_paper", "protocol_model", "append_meta"]
+           "with_eta", "predict_lf", "predict_lf_paper", "predict_floor_lf", "predict_floor_lf_paper",
+           "FLOOR_LF_MODELS", "protocol_model", "append_meta"]
 
 
 def op_groups(pset: ParameterSet, rows: pd.DataFrame):
@@ -121,13 +122,11 @@ def rubber_b_from_eta(p: ParameterSet, eta100: float) -> float:
     eta100 : float
         Loss factor at 100 Hz, ``0 <= eta100 < tan(a pi/2)``.
     """
-    a = p.rubber.alpha
     kx = spring.rubber_stiffness(p.geometry, p.rubber)
-    w = 2 * math.pi * 100.0
-    den = w**a * (math.sin(a * math.pi / 2) - eta100 * math.cos(a * math.pi / 2))
-    if den <= 0:
-        raise ValueError(f"eta100: {eta100:g} is out of range for alpha = {a:g}; allowed [0, tan(a pi/2))")
-    return eta100 * kx / den
+    try:
+        return spring.damping_for_loss_factor(kx, p.rubber.alpha, eta100, 2 * math.pi * 100.0)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("eta:", "eta100:", 1)) from None
 
 
 def with_eta(pset: ParameterSet, ex: Mapping[str, float]) -> ParameterSet:
@@ -163,10 +162,32 @@ def predict_lf_paper(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataF
     return predict_linear_paper_rational(p, ex, rows)
 
 
+def _floor(T: np.ndarray, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    return mechanisms.measurement_floor(T, rows["freq_hz"].to_numpy(float), ex["floor_t40"], ex["floor_beta"])
+
+
+def predict_floor_lf(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """:func:`predict_lf` (steady state) seen through the measurement floor
+    (:func:`pneustudy.mechanisms.measurement_floor`, extras ``floor_t40``, ``floor_beta``)."""
+    return _floor(predict_lf(pset, ex, rows), ex, rows)
+
+
+def predict_floor_lf_paper(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """:func:`predict_lf_paper` (1 s from rest) seen through the measurement floor."""
+    return _floor(predict_lf_paper(pset, ex, rows), ex, rows)
+
+
+#: Candidate models that are the loss-factor rig plus the measurement floor, by name: the
+#: steady-state and the paper-protocol predictor (:func:`protocol_model` swaps them).
+FLOOR_LF_MODELS = ("floor_nr", "floor_nr_1s", "floor_lf_1s")
+
+
 def protocol_model(model, protocol_name: str, meta: Mapping | None = None):
     """The model that computes a set's Table 2 rows under ``protocol_name``.
 
-    ``steady`` returns ``model`` unchanged. ``paper`` (from rest, 1 s, Eq 28 over the record,
+    A loss-factor rig seen through the measurement floor (:data:`FLOOR_LF_MODELS`) becomes its
+    rig under ``protocol_name`` with the same floor. Otherwise ``steady`` returns ``model``
+    unchanged, and ``paper`` (from rest, 1 s, Eq 28 over the record,
     5 mm): the linear rig becomes its exact 1 s transient (:func:`pneustudy.protocol.transmissibility`);
     the nonlinear one, or a set whose ``[meta] friction_on`` is ``absolute``/``relative``
     (the readings), the simulator with :func:`pneustudy.protocol.simulate_options` and the
@@ -192,9 +213,13 @@ def protocol_model(model, protocol_name: str, meta: Mapping | None = None):
     """
     protocol.check_protocol(protocol_name)
     meta = dict(meta or {})
+    name = model if isinstance(model, str) else getattr(model, "name", "")
+    if isinstance(model, ModelSpec) and name in FLOOR_LF_MODELS:  # the rig under either protocol, then the floor
+        pred = predict_floor_lf_paper if protocol_name == "paper" else predict_floor_lf
+        return ModelSpec(f"{name}_{protocol_name}", pred, model.extras,
+                         f"loss-factor rig ({protocol_name} protocol) seen through the measurement floor")
     if protocol_name == "steady":
         return model
-    name = model if isinstance(model, str) else getattr(model, "name", "")
     fo = str(meta.get("friction_on", ""))
     if name == "nonlinear" or fo in ("absolute", "relative"):
         fo = fo if fo in ("absolute", "relative") else "absolute"

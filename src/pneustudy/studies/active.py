@@ -8,9 +8,14 @@ control step; regenerate it with::
     python -m pneustudy.studies.active            # writes data/active/comparison.csv
 
 A unit test recomputes a sample of its rows and compares them (the runs are deterministic:
-fixed noise seed); ``comparison.sha256`` records the adopted parameter file it was computed
-from (:func:`is_current`), and the chapter recomputes the table when that file has changed.
+fixed noise seed); ``comparison.sha256`` records the parameter file it was computed from
+(:func:`is_current`), and the chapter recomputes the table when that file has changed.
 Timings are wall clock on the machine that generated the file.
+
+The comparison runs on :data:`CONTROL_SET` (``two_mass_phys``), the plant the controllers were
+designed and tuned on, named explicitly: the set adopted for Table 2 is a lightly damped
+one-mass rig (chapter *Reconciling Table 2*) on which the tuned designs are not the same
+designs, and the study does not retune them.
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ import numpy as np
 
 from .. import active, params
 
+#: Parameter set of the comparison: the plant the controllers were designed and tuned on (module doc).
+CONTROL_SET = "two_mass_phys"
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
@@ -42,13 +49,13 @@ def data_path() -> Path:
     return Path(params.DATA_DIR) / "active" / "comparison.csv"
 
 
-def params_fingerprint(name: str = params.DEFAULT_SET) -> str:
+def params_fingerprint(name: str = CONTROL_SET) -> str:
     """SHA-256 of the parameter-set file the stored table was computed from.
 
     Parameters
     ----------
     name : str
-        Parameter set name (default the adopted one).
+        Parameter set name (default :data:`CONTROL_SET`).
     """
     import hashlib
 
@@ -56,7 +63,7 @@ def params_fingerprint(name: str = params.DEFAULT_SET) -> str:
 
 
 def is_current(path: str | Path | None = None) -> bool:
-    """Whether the stored table was computed from the current adopted parameter file.
+    """Whether the stored table was computed from the current :data:`CONTROL_SET` parameter file.
 
     Parameters
     ----------
@@ -83,7 +90,7 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
     mass_kg, pressure_bar : float
         Operating point (kg, bar absolute).
     params : ParameterSet or str, optional
-        Parameter set of the plant (default the adopted one).
+        Parameter set of the plant (default :data:`CONTROL_SET`).
     seed : int
         Sensor-noise seed.
     progress : bool
@@ -99,7 +106,7 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
 
     if controllers is None:
         controllers = FORCE_CONTROLLERS if actuator == "force" else VALVE_CONTROLLERS
-    plant = active.make_plant(actuator, mass_kg, pressure_bar, params=params)
+    plant = active.make_plant(actuator, mass_kg, pressure_bar, params=CONTROL_SET if params is None else params)
     rows = []
     for name in controllers:
         t0 = time.perf_counter()
@@ -120,7 +127,7 @@ def both(*, params=None, progress: bool = False):
     Parameters
     ----------
     params : ParameterSet or str, optional
-        Parameter set (default the adopted one).
+        Parameter set (default :data:`CONTROL_SET`).
     progress : bool
         Print one line per controller.
 

@@ -17,7 +17,7 @@ Sliders (:func:`slider_axes`)
 
 Encoding
     ``log10 T`` (``T`` as a ratio) quantised to ``uint16`` codes 1-65535 over
-    ``[LOG_MIN, LOG_MAX]`` (resolution 1e-4 decades, 0.02 %), little-endian, base64; code 0
+    ``[LOG_MIN, LOG_MAX]`` (resolution 1.1e-4 decades, 0.03 %), little-endian, base64; code 0
     means "no value" (NaN); the array is C-ordered over the sliders in :func:`slider_axes`
     order, then frequency.
 
@@ -48,7 +48,7 @@ __all__ = ["LOG_MIN", "LOG_MAX", "FREQ_HZ", "slider_axes", "explorer_data", "cal
            "decode", "figure", "explorer_html", "PLOTLY_JS"]
 
 #: Range of the quantised ``log10 T``.
-LOG_MIN, LOG_MAX = -4.0, 2.5
+LOG_MIN, LOG_MAX = -4.0, 3.5   # up to T = 3162 (a lightly damped resonance)
 #: Frequencies of the curves (Hz): 1-200 Hz log-spaced, 72 points a decade between 8 and 80 Hz
 #: (where the payload mount's notch and hump move with the sliders), 24 a decade elsewhere.
 FREQ_HZ = np.unique(np.round(np.concatenate([np.geomspace(1.0, 8.0, 23), np.geomspace(8.0, 80.0, 73),

@@ -27,11 +27,18 @@ The readings (:data:`READINGS`):
 ``steady_fric_rel``
     Relative friction by its describing function, steady state, 5 mm source.
 
+``1s_time_integral``
+    Eq 21-22 with their integrals read **over time** (a Simulink integrator on the force
+    terms): the spring force is ``integral (k z + n b D^a z) dt``, ``K_t(s) = (k + n b s^a)/s``,
+    ``T = K_t / (K_t + m s^2)``, characteristic equation ``m s^3 + n b s^a + k = 0``. With the
+    paper's kind of rubber the rig is unstable (baseline rubber, ``a`` = 1.45: poles at
+    +5.4 +- 10.2j 1/s; ``a <= 1``: the ``s^2`` term is missing and it always is); it is stable only
+    for ``1 < a < 2`` with a large ``b`` (:func:`time_integral_poles`). The reading has no steady
+    state in general, so only the 1 s record from rest is computed, exactly from the rational
+    (Oustaloup) state space, growing transient included (:func:`pneustudy.protocol.transient_ratio_ss`).
+
 Readings with friction on the moving mass instead of ``m0`` coincide with these, because the
-paper's moving mass *is* ``m0``. The "integral over time" reading of Eq 21-22 (force
-``k integral z dt``) is not among the fitted ones: it makes the rig unstable
-(``m s^3 + b s^a + k`` has roots in the right half-plane for every ``0 < a < 2``), see the
-errata chapter.
+paper's moving mass *is* ``m0``.
 
 :func:`fit_reading` fits one; :func:`compare_readings` all; :func:`save_paper` writes the best
 one to ``data/params/paper.toml`` with provenance ``calibrated`` against the simulated
@@ -55,7 +62,7 @@ from ._t2_frame import table2_frame
 from ._t2_protocol import append_meta, nonlinear_predictor, op_groups, predict_linear_paper_rational
 
 __all__ = ["Reading", "READINGS", "PAPER_SET", "fit_reading", "compare_readings", "save_paper",
-           "predict_reading"]
+           "predict_reading", "time_integral_ss", "time_integral_poles", "add_readings"]
 
 #: Name of the saved set.
 PAPER_SET = "paper"
@@ -78,6 +85,67 @@ def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataF
     for p, idx, w in op_groups(pset, rows):
         T[idx] = mechanisms.relative_friction_transmissibility(p, w / (2 * math.pi), pset.rig.friction,
                                                                np.full_like(w, AMPLITUDE_PRINTED))
+    return T
+
+
+def time_integral_ss(p: ParameterSet, *, order: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """State space ``(A, B, C, D)`` of the time-integral reading ``T = K_t / (K_t + m s^2)``.
+
+    ``K_t(s) = (k + n b s^a) / s`` (module doc), ``s^a = s^floor(a) s^r`` with ``s^r`` by
+    Oustaloup's filter on :data:`pneustudy.linear.DEFAULT_BAND`
+    (:func:`pneustudy.fractional.oustaloup`); one moving mass ``m = rig.moving_mass``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point (the paper's one-mass rig).
+    order : int
+        Oustaloup order.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray, float)
+        ``A (n, n)``, ``B (n,)``, ``C (n,)``, ``D``.
+    """
+    import control
+
+    from .. import fractional, spring
+
+    if p.rig.has_mount:
+        raise ValueError("p: the time-integral reading is the paper's one-mass rig; allowed: a set without a mount")
+    k = spring.static_stiffness(p)
+    a, nb, m = p.rubber.alpha, p.rig.n_springs * p.rubber.b, p.rig.moving_mass
+    s = control.tf("s")
+    ai = math.floor(a)
+    Sa = s**ai if ai > 0 else control.tf([1.0], [1.0])
+    if a - ai > 1e-12:
+        Sa = Sa * fractional.oustaloup(a - ai, *linear.DEFAULT_BAND, order=order)
+    Kt = k + nb * Sa
+    G = control.ss(control.minreal(Kt / (Kt + m * s**3), verbose=False))
+    return np.asarray(G.A), np.asarray(G.B)[:, 0], np.asarray(G.C)[0], float(np.asarray(G.D)[0, 0])
+
+
+def time_integral_poles(p: ParameterSet) -> np.ndarray:
+    """Poles of the time-integral reading (rational model); some have ``Re > 0`` (module doc).
+
+    Parameters
+    ----------
+    p : ParameterSet
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex poles (1/s), the largest real part first.
+    """
+    lam = np.linalg.eigvals(time_integral_ss(p)[0])
+    return lam[np.argsort(-lam.real)]
+
+
+def _time_integral_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    T = np.empty(len(rows))
+    for p, idx, w in op_groups(pset, rows):
+        A, B, C, D = time_integral_ss(p)
+        T[idx] = protocol.transient_ratio_ss(A, B, C, D, w / (2 * math.pi))
     return T
 
 
@@ -136,6 +204,10 @@ def _readings() -> dict[str, Reading]:
             "1s_fric_rel_vq", "nonlinear, 1 s, relative friction, quoted source velocities",
             ModelSpec("paper_1s_fric_rel_vq", nonlinear_predictor("relative", "velocity"), {}, "nonlinear, 1 s"), fr, "paper",
             "relative", "velocity", slow=True, bounds=BOUNDS),
+        "1s_time_integral": Reading(
+            "1s_time_integral", "Eq 21-22 integrated over time (unstable rig), 1 s from rest",
+            ModelSpec("paper_1s_time_integral", _time_integral_1s, {}, "K_t = (k + n b s^a)/s, 1 s from rest"),
+            RUBBER, "paper", "none", "amplitude"),
     }
 
 
@@ -255,6 +327,36 @@ def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
     if key not in READINGS:
         raise ValueError(f"set {name!r}: [meta] reading {key!r} is unknown; allowed: {', '.join(READINGS)}")
     return table2_frame(calibrate.resolve_base(name), model=READINGS[key].model)
+
+
+def add_readings(keys: Sequence[str], **kw) -> pd.DataFrame:
+    """Fit readings missing from :data:`STORE` and add their rows (the others are kept as stored).
+
+    Parameters
+    ----------
+    keys : sequence of str
+        Readings of :data:`READINGS`.
+    **kw
+        Passed to :func:`compare_readings` (default ``starts=4``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The stored table with the new rows, sorted as :func:`compare_readings` sorts.
+    """
+    import json
+
+    from ..io import write_atomic
+
+    kw.setdefault("starts", 4)
+    old = pd.read_csv(STORE)
+    df, fits = compare_readings(keys, **kw)
+    df["model_pct"] = [json.dumps([round(float(v), 6) for v in fits[k].rows["model_pct"]]) for k in df["reading"]]
+    df["starts"] = kw["starts"]
+    out = pd.concat([old[~old["reading"].isin(df["reading"])], df], ignore_index=True)
+    out = out.sort_values(["within_10", "aicc"], ascending=[False, True], kind="stable").reset_index(drop=True)
+    write_atomic(STORE, out.to_csv(index=False, float_format="%.10g"))
+    return out
 
 
 #: Stored comparison of the readings (:func:`readings_table`).

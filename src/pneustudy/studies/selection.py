@@ -61,14 +61,15 @@ from ..calibrate import Extra, ModelSpec
 from ..params import DATA_DIR, ParameterSet
 from ._t2_candidates import BASE_BOUNDS, BASE_FREE, CANDIDATES, PLAUSIBLE, Candidate
 from ._t2_fitting import fit_candidate
-from ._t2_protocol import (append_meta, op_groups, predict_lf, predict_lf_paper, predict_linear_paper_rational,
-                           rubber_b_from_eta, source_amplitude, with_eta)
+from ._t2_protocol import (append_meta, op_groups, predict_floor_lf, predict_floor_lf_paper, predict_lf,
+                           predict_lf_paper, predict_linear_paper_rational, rubber_b_from_eta, source_amplitude,
+                           with_eta)
 
 __all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
-           "STORE", "STORE_META", "CLI_COLUMNS", "new_candidates", "all_candidates", "loss_factor_max",
+           "STORE", "STORE_META", "CLI_COLUMNS", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
            "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
            "candidates_table", "recompute_command", "rubber_b_from_eta", "sdof_transient_pct",
-           "low_frequency_bound_paper", "protocol_of", "adopt_candidate", "Evaluation"]
+           "low_frequency_bound_paper", "protocol_of", "adopt_candidate", "Evaluation", "describe_set"]
 
 #: Largest admissible rubber loss factor over 1-100 Hz.
 LOSS_FACTOR_MAX = 1.0
@@ -80,6 +81,29 @@ BOOT_DRAWS = 200
 REFIT_NFEV = 30
 #: Rise of the profile negative log-likelihood that bounds a 95 % interval (chi-square(1)/2).
 PROFILE_RISE = 1.92
+
+#: Loss factor at 100 Hz of the fixed "natural rubber" connector of the ``*_nr*`` candidates.
+NR_ETA100 = 0.1
+#: Fractional order of that connector.
+NR_ALPHA = 0.5
+#: Damping ratio of the natural-rubber pad of ``two_mass_nr_1s`` (zeta = eta / 2).
+PAD_ZETA = 0.05
+
+#: Starts of every fit and refit of the ``*_nr*`` candidates (about 1 s per fit): with the
+#: selection's 3, floor_nr_1s stopped at a local optimum (thickness on its 10 mm bound, RSS
+#: 5.36); 8 and 16 starts find the same optimum (RSS 0.184).
+NR_STARTS = 8
+
+#: Values the ``*_nr*`` candidates fix instead of fitting: key -> (SI value, reason). They
+#: were chosen from the physics before those candidates were fitted; an adopted set records
+#: them with provenance ``assumed`` and this reason.
+FIXED: dict[str, tuple[float, str]] = {
+    "rubber_eta100": (NR_ETA100, "natural rubber at room temperature has a loss factor of about 0.05-0.15 "
+                      "(a rubber isolator's damping ratio about 0.05); 0.1 at 100 Hz, not fitted"),
+    "rubber.alpha": (NR_ALPHA, "mid value of the admissible fractional order (0, 1]: the loss factor then rises "
+                     "as about f^0.5 (0.01 at 1 Hz, 0.06 at 40 Hz, 0.1 at 100 Hz), not fitted"),
+    "rig.mount_damping_ratio": (PAD_ZETA, "a natural-rubber pad: damping ratio eta / 2 = 0.05, not fitted"),
+}
 
 #: Parameters the paper leaves unstated for elements it describes (not hypotheses).
 PAPER_UNKNOWNS = ("rubber.alpha", "rubber.b", "rubber_eta100", "rubber.thickness", "rubber.E", "rubber.h0", "rig.friction",
@@ -107,9 +131,12 @@ HYPOTHESES: dict[str, tuple[str, str]] = {
     "rig.support_stiffness": ("a parallel spring path bogie-platform", "static deflection under added payload "
                               "smaller than the gas stiffness alone predicts"),
     "c_par": ("a parallel viscous path bogie-platform", "T above resonance falling as 1/f, not 1/f^2"),
-    "floor_t40": ("a measurement floor of the platform accelerometer", "T with the spring removed "
-                  "(platform blocked) does not fall below the floor"),
-    "floor_beta": ("the floor's frequency law", "the same test at 40 and 100 Hz"),
+    "floor_t40": ("a measurement floor of the platform sensor (noise or cross-talk, uncorrelated with the "
+                  "platform's motion)", "that with the source running and the platform blocked (or the sensor on a "
+                  "quiet block) T reads the floor, about floor_t40 (40 Hz / f)^floor_beta, not nearly 0; and that "
+                  "between 10 and 40 Hz T does not fall below the floor at any payload or pressure"),
+    "floor_beta": ("the floor's frequency law", "the blocked-platform reading at 10, 20, 40 and 100 Hz falling as "
+                   "f^-floor_beta"),
     "zener_k1": ("the rubber relaxes as a standard linear solid (Zener)", "a loss-factor peak of the connector "
                  "alone at 1/(2 pi tau)"),
     "zener_tau": ("the rubber's relaxation time", "the frequency of that peak"),
@@ -127,7 +154,11 @@ HYPOTHESES: dict[str, tuple[str, str]] = {
 #: rig that linear/simulate/active run unchanged and counts as runnable; its parameters are
 #: kept as extras in the set's [meta] and used where measured T is compared.
 RUNNABLE = ("paper", "paper_1s", "two_mass", "two_mass_phys", "two_mass_phys_1s", "two_mass_lf", "two_mass_lf_1s",
-            "two_mass_kv_1s", "floor", "drive_path")
+            "two_mass_kv_1s", "floor", "drive_path", "paper_nr_1s", "floor_nr_1s", "floor_nr", "two_mass_nr_1s",
+            "floor_lf_1s")
+
+#: Runnable candidates whose model includes a model of the measurement (kept with the adopted set).
+MEASUREMENT_MODELS = ("floor", "drive_path", "floor_nr_1s", "floor_nr", "floor_lf_1s")
 
 #: Stored result of :func:`compute_table` (CSV, one row per candidate).
 STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
@@ -213,6 +244,42 @@ def _drive_path(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame)
     return T * np.abs(Hd)
 
 
+def _fixed_rubber_candidates(B: Mapping[str, tuple[float, float]]) -> dict[str, Candidate]:
+    """The candidates with a fixed natural-rubber connector (:data:`FIXED`): they fit only what the
+    data determine (the 4.5 Hz resonance through ``k_x``; the 40/100 Hz levels through a floor
+    or a payload mount)."""
+    nr_ex = {"rubber_eta100": Extra(NR_ETA100, 0.0, 1.0, "-", False, "rubber loss factor at 100 Hz (sets rubber.b)")}
+    fl_ex = {**nr_ex, **CANDIDATES["floor"].model.extras}
+    nr_start = {"rubber.alpha": NR_ALPHA}
+    thick = ("rubber.thickness",)
+    floor = ("floor_t40", "floor_beta")
+    return {
+        "paper_nr_1s": Candidate(
+            "paper_nr_1s", "(m) paper's model, paper protocol, fixed natural-rubber connector (eta100 0.1, a 0.5)",
+            ModelSpec("paper_nr_1s", predict_lf_paper, nr_ex, "one-mass rig, fixed rubber, 1 s"), thick, B, nr_start,
+            min_starts=NR_STARTS),
+        "floor_nr_1s": Candidate(
+            "floor_nr_1s", "(m1) the paper's one-mass rig with a fixed natural-rubber connector, paper protocol, seen "
+            "through a measurement floor",
+            ModelSpec("floor_nr_1s", predict_floor_lf_paper, fl_ex, "one-mass rig, fixed rubber, 1 s, floor"),
+            thick + floor, B, nr_start, min_starts=NR_STARTS),
+        "floor_nr": Candidate(
+            "floor_nr", "(m2) as (m1), steady state",
+            ModelSpec("floor_nr", predict_floor_lf, fl_ex, "one-mass rig, fixed rubber, steady, floor"),
+            thick + floor, B, nr_start, min_starts=NR_STARTS),
+        "floor_lf_1s": Candidate(
+            "floor_lf_1s", "(m3) as (m1), the rubber's loss factor at 100 Hz fitted (at most 1)",
+            ModelSpec("floor_lf_1s", predict_floor_lf_paper, fl_ex, "one-mass rig, bounded rubber, 1 s, floor"),
+            ("rubber_eta100",) + thick + floor, B, nr_start, min_starts=NR_STARTS),
+        "two_mass_nr_1s": Candidate(
+            "two_mass_nr_1s", "(n) payload on a natural-rubber pad (zeta 0.05), fixed rubber, paper protocol",
+            ModelSpec("two_mass_nr_1s", predict_lf_paper, nr_ex, "two-mass rig, fixed rubber and pad, 1 s"),
+            thick + ("rig.platform_mass", "rig.mount_stiffness"),
+            {**B, "rig.platform_mass": (0.0, 20.0), "rig.mount_stiffness": (1e5, 1e8)},
+            {**nr_start, "rig.mount_stiffness": 1e6, "rig.mount_damping_ratio": PAD_ZETA}, min_starts=NR_STARTS),
+    }
+
+
 def new_candidates() -> dict[str, Candidate]:
     """The candidates added to :data:`pneustudy.studies.table2.CANDIDATES` (see the module doc).
 
@@ -268,6 +335,7 @@ def new_candidates() -> dict[str, Candidate]:
                 "describing function of a loose payload; 40/100 Hz at the measured source velocity, 3-10 Hz at 5 mm"),
             BASE_FREE + ("rig.platform_mass", "liftoff_kappa"), {**B, "rig.platform_mass": (0.0, 20.0)},
             {"rig.platform_mass": 2.0}),
+        **_fixed_rubber_candidates(B),
         "drive_path": Candidate(
             "drive_path", "(k) drive-path resonance, source sensor off the bogie",
             ModelSpec("drive_path", _drive_path, {
@@ -608,7 +676,8 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: 
     cand : Candidate, optional
         The candidate (default looked up by ``key``).
     starts, seed : int
-        Starts of the full-data fit and their seed.
+        Starts of the full-data fit and of every refit (at least the candidate's
+        ``min_starts``), and their seed.
     bootstrap : int
         Bootstrap draws (0: none), run for candidates that pass every gate (or all, with
         ``boot_always``).
@@ -622,6 +691,7 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: 
     Evaluation
     """
     c = all_candidates()[key] if cand is None else cand
+    starts = max(starts, c.min_starts)
     res = fit_candidate(c, "exp", starts=starts, seed=seed)
     g = gates(key, c, res, with_profile=with_profile)
     if bootstrap and (g["gates_ok"] or boot_always):
@@ -899,11 +969,19 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     if starts is None:
         starts = int(json.loads(STORE_META.read_text())["settings"]["starts"]) if STORE_META.exists() else 3
     c = all_candidates()[key]
-    res = fit_candidate(c, "exp", starts=starts, seed=seed)
+    res = fit_candidate(c, "exp", starts=max(starts, c.min_starts), seed=seed)
     pset = res.pset
+    fixed = {k: v for k, v in FIXED.items() if k not in c.free and (k in c.model.extras or k in c.start)}
     if "rubber_eta100" in res.extras:
         pset = with_eta(pset, res.extras)
-    if key in ("floor", "drive_path"):
+        if "rubber_eta100" in fixed:
+            pset = pset.with_values({"rubber.b": pset.rubber.b}, source="assumed", note=(
+                f"from the assumed loss factor {res.extras['rubber_eta100']:g} at 100 Hz and the calibrated "
+                f"k_x (rubber.thickness), Eq 15 solved for b ({fixed['rubber_eta100'][1]})"))
+    for k, (v, reason) in fixed.items():
+        if k in c.start:
+            pset = pset.with_values({k: v}, source="assumed", note=reason)
+    if key in MEASUREMENT_MODELS:
         model = c.model
     else:
         model = calibrate.LINEAR
@@ -915,9 +993,69 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
         f"passing every gate): candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
         f"'{protocol_of(key)}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
     append_meta(path, {
-        "candidate": key, "protocol": protocol_of(key),
+        "selection": key, "candidate": key, "protocol": protocol_of(key),
         "rule": "smallest loo_max_err_pct among candidates passing every gate (studies.selection.adoption_rule)",
         "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}", "loo_within20": f"{int(row['loo_within20'])}",
         "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
         "in_sample_within20": f"{int(row['in_sample_within20'])}"})
     return res
+
+
+# --------------------------------------------------------------------------------------------
+# the adopted set in words
+# --------------------------------------------------------------------------------------------
+
+def describe_set(pset_or_name: ParameterSet | str = "adopted") -> str:
+    """One sentence (Markdown) saying what a Table 2 set's rig is, computed from the set.
+
+    The rig (one mass, or the payload on a compliant mount on a platform), the rubber (order,
+    loss factor at 10 and 100 Hz, ``k_x``) and, for a saved set whose ``[meta]`` model
+    includes one, the measurement floor (a hypothesis). Chapters glue it instead of typing a
+    set's values.
+
+    Parameters
+    ----------
+    pset_or_name : ParameterSet or str
+        A set, or a set name in ``data/params`` (default ``'adopted'``).
+
+    Returns
+    -------
+    str
+    """
+    meta: dict = {}
+    if isinstance(pset_or_name, str):
+        from .. import params as _params
+
+        meta = calibrate.read_meta(pset_or_name)
+        pset = _params.load(pset_or_name)
+    elif isinstance(pset_or_name, ParameterSet):
+        pset = pset_or_name
+    else:
+        raise ValueError(f"pset_or_name: expected a ParameterSet or a set name, got {type(pset_or_name).__name__}")
+    p, r = pset, pset.rig
+    kx = spring.rubber_stiffness(p.geometry, p.rubber) if p.geometry.L2 > p.rubber.h0 else 0.0
+    w = 2 * math.pi * np.array([10.0, 100.0])
+    K = kx + p.rubber.b * (1j * w) ** p.rubber.alpha
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(K.real > 0, K.imag / K.real, np.inf)
+    if r.has_mount:
+        rig_txt = (f"the payload on a compliant mount ({r.mount_stiffness / 1e3:.0f} kN/m, damping ratio "
+                   f"{100 * r.mount_damping_ratio:.1f} %) on a {r.platform_mass:.2f} kg platform")
+    else:
+        rig_txt = ("the paper's one-mass rig (the payload rigidly on the platform"
+                   + (f", platform {r.platform_mass:.2f} kg" if r.platform_mass > 0 else "") + ")")
+    if np.all(np.isfinite(eta)):
+        loss = f"loss factor {eta[0]:.2g} at 10 Hz, {eta[1]:.2g} at 100 Hz"
+    else:
+        loss = "a storage stiffness that turns negative with frequency (no loss factor)"
+    txt = (f"{rig_txt}, a fractional Kelvin-Voigt rubber of order $a$ = {p.rubber.alpha:.3g} with "
+           f"$k_x$ = {kx / 1e3:.2f} kN/m and {loss}")
+    if "extra_floor_t40" in meta:
+        txt += (f"; the measured $T$ is the rig's seen through a measurement floor of "
+                f"{100 * float(meta['extra_floor_t40']):.1f} % at 40 Hz falling as $f^{{-{float(meta['extra_floor_beta']):.2f}}}$ "
+                "(a hypothesis; the linear model and the simulator run the rig alone)")
+    if meta.get("candidate"):
+        proto = meta.get("protocol", "steady")
+        txt += (f" (candidate `{meta['candidate']}`, fitted to Table 2 under the `{proto}` protocol"
+                + (": 1 s from rest, Eq 28 over the record" if proto == "paper" else ": transient discarded") + ")")
+    return txt

@@ -262,7 +262,8 @@ def run_summary(p: ParameterSet, freq_hz: Sequence[float], *, model: str = "nonl
     DataFrame
         The columns of ``SUMMARY_COLUMNS``. ``vi_peak_m_s``/``v0_peak_m_s``: peak absolute velocity of the
         source and the platform over the run (nonlinear) or the steady-state amplitudes
-        (linear); ``T_pct``: Eq 28 in per cent.
+        (linear); ``T_pct``: Eq 28 in per cent. A nonlinear run that hits an end stop of the
+        rig has no T: its row is NaN (:class:`~pneustudy.rig.RigError` is not raised).
     """
     if model == "linear":
         return _linear_summary(p, freq_hz)
@@ -271,7 +272,7 @@ def run_summary(p: ParameterSet, freq_hz: Sequence[float], *, model: str = "nonl
     from .. import simulate
 
     f = np.atleast_1d(np.asarray(freq_hz, float))
-    df = simulate.sweep(freq_hz=f, params=p, duration=duration, progress=False)
+    df = simulate.sweep(freq_hz=f, params=p, duration=duration, progress=False, on_error="flag")
     return _from_sweep(df, p)
 
 
@@ -526,6 +527,7 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
     comp = []
     for m in models:
         d = scan[scan["model"] == m].sort_values("freq_hz")
+        d = d[np.isfinite(d["T_pct"])]          # runs that hit an end stop have no T (left out)
         fx = crossing_from_scan(d["freq_hz"], d["T_pct"])
         comp.append(_row("sim2.effective_above", "frequency where T falls below 100 %", "Hz",
                          _q("sim2.effective_above"), fx, m, "interpolated between 1 Hz steps"))

@@ -67,10 +67,11 @@ from ._t2_candidates import (AMPLITUDE_PRINTED, BASE_BOUNDS, BASE_FREE, CANDIDAT
                              candidate, row_excitation, source_vmax)
 from ._t2_checks import alpha_needed, low_frequency_bound, mass_ratio_check
 from ._t2_fitting import ADOPTED, adopt, compare, fit_candidate, h0_profile, plausibility
-from ._t2_frame import TABLE2_COLUMNS, table2_frame
+from ._t2_frame import TABLE2_COLUMNS, set_model, table2_frame
 from ._t2_plot import parity_plot
 
 __all__ = [
+    "set_model",
     "Candidate",
     "CANDIDATES",
     "NONLINEAR",
