@@ -157,7 +157,7 @@ def test_calibration_band_only_where_the_fitted_parameters_are_calibrated(pset):
     # in the page data: a band exactly at the grid points whose fitted sliders sit at the start
     sl = E.slider_axes(pset)
     d = E.explorer_data(pset, freq_hz=f[:2], band=band)
-    fitted = set(uncertainty.calibration(pset).free)
+    fitted = set(uncertainty.calibration(pset).rig_keys)
     starts = [a["start"] for a in sl]
     want = [n for n, idx in enumerate(np.ndindex(*d["shape"][:-1]))
             if all(i == s0 for a, i, s0 in zip(sl, idx, starts) if a["key"] in fitted)]

@@ -100,6 +100,15 @@ class Calibration:
     extras: dict = field(default_factory=dict)
     protocol: str = "steady"
 
+    @property
+    def rig_keys(self) -> tuple[str, ...]:
+        """The set fields the calibrated rig depends on through the fit: its free fields, and
+        ``rubber.alpha`` and ``rubber.b`` when ``b`` is tied to a fixed loss factor."""
+        keys = [k for k in self.free if k not in self.extras]
+        if "rubber_eta100" in self.extras:
+            keys += [k for k in ("rubber.alpha", "rubber.b") if k not in keys]
+        return tuple(keys)
+
     def values(self, u: np.ndarray) -> dict[str, float]:
         """SI values of the free parameters at internal coordinates ``u``.
 

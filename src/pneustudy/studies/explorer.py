@@ -234,7 +234,7 @@ def calibration_band(pset: ParameterSet, level: float = 0.95
 
     check_range("level", level, 0, 1, lo_open=True, hi_open=True)
     cal = uncertainty.calibration(pset)
-    fitted = {k: pset.get(k) for k in cal.free}
+    fitted = {k: pset.get(k) for k in cal.rig_keys}   # fitted fields (and b's tie, if any)
 
     def band(p: ParameterSet, freq_hz: np.ndarray):
         if any(not math.isclose(p.get(k), v, rel_tol=1e-9, abs_tol=1e-12) for k, v in fitted.items()):
