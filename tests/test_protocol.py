@@ -28,8 +28,10 @@ def test_steady_protocol_is_linear_transmissibility(op):
 
 
 #: Known misses on the adopted set (floor_nr_1s: a lightly damped 4 Hz mode whose 1 s start-up transient
-#: is most of the 40-100 Hz record), stated in the closing note and reported to the protocol's owner: the
-#: check still runs and passes if fixed; it xfails only for these sets and with the numbers it measured.
+#: is most of the 40-100 Hz record, where T is small): the 'exact' FFT convolution's rectangle rule at the
+#: input's jump at t = 0 is O(dt) off there (at 1/64 of the step it converges to the rational form and the
+#: simulator: 0.01567 vs 0.01566 at 10 kg/1.2 bar/40 Hz); stated in the closing note, fix left to the
+#: protocol's owner. The check still runs and passes if fixed; it xfails only for these sets, with numbers.
 KNOWN_MISS_SETS = ("adopted",)
 
 
