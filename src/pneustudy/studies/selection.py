@@ -840,8 +840,10 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
         raise ValueError(f"candidates: no stored result {STORE}; run `{recompute_command()}`")
     df = pd.read_csv(STORE)
     meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
+    commit = str(meta.get("git_commit", "?"))
+    commit = commit[:10] if len(commit) == 40 else commit
     return df, (f"candidates: read from data/candidates/{STORE.name} (computed {meta.get('computed_utc', '?')} "
-                f"at commit {meta.get('git_commit', '?')[:10]}; `{recompute_command()}` recomputes)")
+                f"at commit {commit}; `{recompute_command()}` recomputes)")
 
 
 # --------------------------------------------------------------------------------------------
