@@ -41,9 +41,13 @@ def _kinds(tmp_path):
 
 @pytest.mark.parametrize("kind", ["folder", "fifo", "missing", "latin", "malformed", "long", "empty"])
 def test_every_loader_refuses_the_same_way(tmp_path, kind):
-    """A FIFO used to block sensitivity.load_ranges forever (it read the file without looking)."""
+    """A FIFO used to block sensitivity.load_ranges and design.load_constraints forever (they read
+    the file without looking)."""
     path, message = _kinds(tmp_path)[kind]
-    for load, option in ((params.load_file, "params"), (sensitivity.load_ranges, "ranges")):
+    from pneustudy import design
+
+    for load, option in ((params.load_file, "params"), (sensitivity.load_ranges, "ranges"),
+                         (design.load_constraints, "constraints")):
         with pytest.raises(ValueError) as err:
             load(str(path))
         text = str(err.value)
@@ -87,3 +91,12 @@ def test_a_parameter_file_with_a_list_as_unit_names_the_field(tmp_path):
     f.write_text(text.replace('unit = "mm"', 'unit = ["mm"]', 1))
     with pytest.raises(ValueError, match=r"^parameter 'geometry\.\w+': unknown unit \['mm'\]"):
         params.load_file(f)
+
+
+def test_cli_constraints_fifo_is_exit_2_at_once(tmp_path, capsys):
+    fifo = tmp_path / "c.toml"
+    os.mkfifo(fifo)
+    code = cli.main(["design", "--mass", "10", "--constraints", str(fifo), "--no-check"])
+    out, err = capsys.readouterr()
+    assert code == 2 and err.startswith("pneustudy: error: --constraints: ") and "not a regular file" in err
+    assert err.count("\n") == 1 and out == ""

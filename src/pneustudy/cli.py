@@ -1,7 +1,8 @@
 """Command-line interface: ``pneustudy <command> ...``.
 
 Each command lives in :mod:`pneustudy.commands` as a module with ``NAME``, ``HELP``,
-``add_arguments(parser)`` and ``run(args)``. ``run`` returns a :class:`pandas.DataFrame`
+``add_arguments(parser)`` (declared with the shared option groups of
+``pneustudy.commands._common.arguments``) and ``run(args)``. ``run`` returns a :class:`pandas.DataFrame`
 (printed or written in ``--format table|csv|json``, atomically to ``--out``), a string, or
 ``None``. This module does the shared work: parsing, error handling, output.
 
