@@ -56,3 +56,14 @@ def test_one_nonlinear_model_for_calibration_and_table2():
     hi, lo = calibrate.row_excitation(p, 40.0), calibrate.row_excitation(p, 3.0)
     assert hi.excitation.amplitude == 0.0 and hi.excitation.peak_velocity > 1.0
     assert lo.excitation.amplitude == calibrate.AMPLITUDE_PRINTED
+
+
+def test_sweep_takes_the_same_settings_object():
+    s = simulate.SimulationSettings(friction_model="tanh", memory=24)
+    a = simulate.sweep([10.0], [10.0], [1.2], params="baseline", progress=False, settings=s)
+    b = simulate.sweep([10.0], [10.0], [1.2], params="baseline", progress=False, friction_model="tanh", memory=24)
+    one = simulate.simulate(_p(), 10.0, timeseries=False, settings=s).summary
+    assert a["T_pct"].iloc[0] == b["T_pct"].iloc[0] == pytest.approx(one["T_pct"], rel=1e-12)
+    with pytest.raises(ValueError, match="initial_velocity"):
+        simulate.sweep([10.0], [10.0], [1.2], params="baseline", progress=False,
+                       settings=simulate.SimulationSettings(initial_velocity=0.1))

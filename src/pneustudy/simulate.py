@@ -567,7 +567,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
           model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
           executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
           on_error: Literal["raise", "flag"] = "raise", protocol: Literal["steady", "paper"] = "steady",
-          **options: Any):
+          settings: SimulationSettings | None = None, **options: Any):
     """Transmissibility (Eq 28) over the product of operating points, one row per run.
 
     Parameters
@@ -607,10 +607,14 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     on_error : {'raise', 'flag'}
         A run that hits an end stop raises :class:`~pneustudy.rig.RigError` (default), or
         gives ``T_pct = NaN`` and a message in an ``error`` column.
+    settings : SimulationSettings, optional
+        As in :func:`simulate`: the fields that differ from :data:`DEFAULT_SETTINGS` apply to
+        every run (a sweep refuses the per-run ones: ``excitation_dt``, the initial state,
+        ``method``).
     **options
         ``dt``, ``steps_per_period``, ``tol``, ``discard``, ``start``, ``friction_on``,
         ``friction_model``, ``v_smooth``, ``inlet_damping``, ``stroke``, ``scheme``,
-        ``memory``, ``auto_extend`` as in :func:`simulate`.
+        ``memory``, ``auto_extend`` as in :func:`simulate`, applied on top of ``settings``.
 
     Returns
     -------
@@ -626,6 +630,14 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
 
     allowed = {"dt", "steps_per_period", "tol", "discard", "start", "friction_on", "friction_model",
                "v_smooth", "inlet_damping", "stroke", "scheme", "memory", "auto_extend"}
+    if settings is not None:
+        if not isinstance(settings, SimulationSettings):
+            raise TypeError(f"settings: expected a SimulationSettings, got {type(settings).__name__}")
+        from dataclasses import fields as _fields
+
+        changed = {f.name: getattr(settings, f.name) for f in _fields(settings)
+                   if getattr(settings, f.name) != getattr(DEFAULT_SETTINGS, f.name)}
+        options = {**changed, **options}
     unknown = set(options) - allowed
     if unknown:
         raise ValueError(f"options: unknown keyword {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(allowed))}")
