@@ -32,8 +32,9 @@ The readings (:data:`READINGS`):
     terms): the spring force is ``integral (k z + n b D^a z) dt``, ``K_t(s) = (k + n b s^a)/s``,
     ``T = K_t / (K_t + m s^2)``, characteristic equation ``m s^3 + n b s^a + k = 0``. With the
     paper's kind of rubber the rig is unstable (baseline rubber, ``a`` = 1.45: poles at
-    +5.4 +- 10.2j 1/s; ``a <= 1``: the ``s^2`` term is missing and it always is); it is stable only
-    for ``1 < a < 2`` with a large ``b`` (:func:`time_integral_poles`). The reading has no steady
+    +5.4 +- 10.2j 1/s; at ``a`` = 1 the ``s^2`` term is missing, and ``a`` = 0.5 was unstable too in
+    the cases tried); with ``a`` between 1.5 and 1.95 and a large ``b`` (2038 N s^a/m, the fit's) it
+    is stable, barely damped (:func:`time_integral_poles` gives the poles of any set). The reading has no steady
     state in general, so only the 1 s record from rest is computed, exactly from the rational
     (Oustaloup) state space, growing transient included (:func:`pneustudy.protocol.transient_ratio_ss`).
 
