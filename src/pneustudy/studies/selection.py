@@ -182,14 +182,7 @@ def _zener_K(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndar
 
 
 def _zener_H(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndarray:
-    K = _zener_K(p, ex, s)
-    rig = p.rig
-    if not rig.has_mount:
-        return K / (K + rig.moving_mass * s**2)
-    Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
-    Zc = kc + cc * s
-    D = Zc + m * s**2
-    return K * D / ((K + Mp * s**2) * D + m * s**2 * Zc)
+    return protocol.rig_transfer_of(_zener_K(p, ex, s), p.rig, s)
 
 
 def _zener(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
