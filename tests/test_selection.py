@@ -196,3 +196,13 @@ def test_cli_candidates_reads_and_says_so():
     df = pd.read_csv(io.StringIO(out.getvalue()))
     assert list(df.columns) == selection.CLI_COLUMNS and len(df) >= 12
     assert "read from data/candidates/" in err.getvalue() and "--recompute" in err.getvalue()
+
+
+def test_time_integral_reading_is_unstable_at_the_baseline_rubber():
+    """Eq 21-22 integrated over time (readings' time-integral reading) at the baseline rubber
+    (a = 1.45): a pole in the right half-plane, as the table2 chapter states."""
+    from pneustudy import params
+    from pneustudy.studies import readings
+
+    poles = readings.time_integral_poles(params.load("baseline"))
+    assert poles.real.max() > 1.0

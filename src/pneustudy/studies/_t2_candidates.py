@@ -57,22 +57,41 @@ def source_vmax() -> float:
     return float(ex.groupby("freq_hz")["source_peak_velocity_m_s"].first().mean())
 
 
-def _op_groups(pset: ParameterSet, rows: pd.DataFrame):
-    """Yield ``(p, idx, w)`` per operating point: the set at that payload/pressure, row indices,
-    angular frequencies."""
+def op_groups(pset: ParameterSet, rows: pd.DataFrame):
+    """Yield ``(p, idx, w)`` per operating point of ``rows``: the set there, row indices, rad/s.
+
+    Parameters
+    ----------
+    pset : ParameterSet
+    rows : pandas.DataFrame
+        Columns ``freq_hz``, ``mass_kg``, ``pressure_bar``.
+    """
     f = rows["freq_hz"].to_numpy(float)
-    keys = list(zip(rows["mass_kg"].astype(float), rows["pressure_bar"].astype(float)))
     groups: dict[tuple[float, float], list[int]] = {}
-    for i, k in enumerate(keys):
+    for i, k in enumerate(zip(rows["mass_kg"].astype(float), rows["pressure_bar"].astype(float))):
         groups.setdefault(k, []).append(i)
     for (m, pb), idx in groups.items():
-        p = pset.operating_point(mass_kg=m, pressure_bar=pb)
-        yield p, np.asarray(idx), 2.0 * math.pi * f[idx]
+        yield pset.operating_point(mass_kg=m, pressure_bar=pb), np.asarray(idx), 2.0 * math.pi * f[idx]
 
 
-def _predict_paper(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+def predict_linear(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """The linear rig's steady-state T of each row (:func:`pneustudy.linear.transmissibility`).
+
+    Parameters
+    ----------
+    pset : ParameterSet
+    ex : mapping
+        Extra parameters (unused).
+    rows : pandas.DataFrame
+        Columns ``freq_hz``, ``mass_kg``, ``pressure_bar``.
+
+    Returns
+    -------
+    numpy.ndarray
+        T (ratio) per row.
+    """
     T = np.empty(len(rows))
-    for p, idx, w in _op_groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         T[idx] = linear.transmissibility(p, w / (2.0 * math.pi))
     return T
 
@@ -80,7 +99,7 @@ def _predict_paper(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFra
 def _predict_mass(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     """Moving mass ``platform_mass + c * payload`` (the payload's coupling fraction ``c``)."""
     T = np.empty(len(rows))
-    for p, idx, w in _op_groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         T[idx] = mechanisms.coupled_mass_transmissibility(p, w / (2.0 * math.pi), ex["mass_coupling"])
     return T
 
@@ -88,14 +107,14 @@ def _predict_mass(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFram
 def _predict_parallel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     """``k_eff`` (which includes ``rig.support_stiffness``) plus a parallel dashpot ``j w c_par``."""
     T = np.empty(len(rows))
-    for p, idx, w in _op_groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         T[idx] = mechanisms.parallel_path_transmissibility(p, w / (2.0 * math.pi), ex["c_par"])
     return T
 
 
 def _predict_floor(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
     """``sqrt(T^2 + (T_fl40 (f/40)^-beta)^2)``: an additive floor uncorrelated with the motion."""
-    T = _predict_paper(pset, ex, rows)
+    T = predict_linear(pset, ex, rows)
     return mechanisms.measurement_floor(T, rows["freq_hz"].to_numpy(float), ex["floor_t40"], ex["floor_beta"])
 
 
@@ -104,7 +123,7 @@ def _friction_T(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame,
     """:func:`pneustudy.mechanisms.relative_friction_transmissibility` per operating point, the
     source ``Y = min(5 mm, vmax / w)`` (5 mm at every row when ``vmax`` is None)."""
     T = np.empty(len(rows))
-    for p, idx, w in _op_groups(pset, rows):
+    for p, idx, w in op_groups(pset, rows):
         Y = np.full_like(w, AMPLITUDE_PRINTED) if vmax is None else np.minimum(AMPLITUDE_PRINTED, vmax / w)
         T[idx] = mechanisms.relative_friction_transmissibility(p, w / (2.0 * math.pi), ex["friction_rel"], Y)
     return T
@@ -164,14 +183,14 @@ class Candidate:
 
 def _candidates() -> dict[str, Candidate]:
     B = dict(BASE_BOUNDS)
-    two_mass = ModelSpec("two_mass", _predict_paper, {},
+    two_mass = ModelSpec("two_mass", predict_linear, {},
                          "payload on a compliant mount on the platform (rig.mount_*); sensor on the platform")
     mount_free = BASE_FREE + ("rig.platform_mass", "rig.mount_stiffness", "rig.mount_damping_ratio")
     mount_start = {"rig.mount_stiffness": 1e6, "rig.mount_damping_ratio": 0.05}
     return {
         "paper": Candidate(
             "paper", "(a) paper's model, free alpha, b, thickness",
-            ModelSpec("paper", _predict_paper, {}, "linearised paper model"), BASE_FREE, B),
+            ModelSpec("paper", predict_linear, {}, "linearised paper model"), BASE_FREE, B),
         "mass": Candidate(
             "mass", "(b) moving mass = platform + c x payload",
             ModelSpec("mass", _predict_mass, {
@@ -183,7 +202,7 @@ def _candidates() -> dict[str, Candidate]:
             two_mass, mount_free, {**B, "rig.platform_mass": (0.0, 100.0)}, mount_start),
         "two_mass_phys": Candidate(
             "two_mass_phys", "(b') payload on a compliant mount, plausible bounds",
-            ModelSpec("two_mass_phys", _predict_paper, {}, two_mass.description), mount_free,
+            ModelSpec("two_mass_phys", predict_linear, {}, two_mass.description), mount_free,
             {**B, "rubber.alpha": (0.05, 1.0), "rig.platform_mass": (0.0, 20.0),
              "rig.mount_stiffness": (1e5, 1e8), "rig.mount_damping_ratio": (0.02, 0.5)}, mount_start),
         "parallel": Candidate(

@@ -17,28 +17,11 @@ import pandas as pd
 from .. import linear, mechanisms, protocol, spring
 from ..calibrate import ModelSpec
 from ..params import ParameterSet
-from ._t2_candidates import AMPLITUDE_PRINTED, row_excitation
+from ._t2_candidates import AMPLITUDE_PRINTED, op_groups, row_excitation
 
 __all__ = ["op_groups", "source_amplitude", "predict_linear_paper", "nonlinear_predictor", "rubber_b_from_eta",
            "with_eta", "predict_lf", "predict_lf_paper", "predict_floor_lf", "predict_floor_lf_paper",
            "FLOOR_LF_MODELS", "protocol_model", "append_meta"]
-
-
-def op_groups(pset: ParameterSet, rows: pd.DataFrame):
-    """Yield ``(p, idx, w)`` per operating point of ``rows``: the set there, row indices, rad/s.
-
-    Parameters
-    ----------
-    pset : ParameterSet
-    rows : pandas.DataFrame
-        Columns ``freq_hz``, ``mass_kg``, ``pressure_bar``.
-    """
-    f = rows["freq_hz"].to_numpy(float)
-    groups: dict[tuple[float, float], list[int]] = {}
-    for i, k in enumerate(zip(rows["mass_kg"].astype(float), rows["pressure_bar"].astype(float))):
-        groups.setdefault(k, []).append(i)
-    for (m, pb), idx in groups.items():
-        yield pset.operating_point(mass_kg=m, pressure_bar=pb), np.asarray(idx), 2.0 * math.pi * f[idx]
 
 
 def source_amplitude(freq_hz) -> np.ndarray:

@@ -58,7 +58,7 @@ import pandas as pd
 from .. import calibrate, linear, mechanisms, protocol
 from ..calibrate import ModelSpec
 from ..params import DATA_DIR, ParameterSet
-from ._t2_candidates import AMPLITUDE_PRINTED
+from ._t2_candidates import AMPLITUDE_PRINTED, predict_linear
 from ._t2_frame import table2_frame
 from ._t2_protocol import append_meta, nonlinear_predictor, op_groups, predict_linear_paper_rational
 
@@ -72,13 +72,6 @@ RUBBER = ("rubber.alpha", "rubber.b", "rubber.thickness")
 #: Fitting ranges of the readings (SI): the paper does not bound its own choices, so the
 #: physical bounds of :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`, thickness 0.05-20 mm.
 BOUNDS = {"rig.friction": (0.0, 1.0)}
-
-
-def _steady(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    T = np.empty(len(rows))
-    for p, idx, w in op_groups(pset, rows):
-        T[idx] = linear.transmissibility(p, w / (2 * math.pi))
-    return T
 
 
 def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
@@ -183,7 +176,7 @@ class Reading:
 
 
 def _readings() -> dict[str, Reading]:
-    lin = ModelSpec("paper_steady", _steady, {}, "linearised paper model, steady state")
+    lin = ModelSpec("paper_steady", predict_linear, {}, "linearised paper model, steady state")
     fr = RUBBER + ("rig.friction",)
     return {
         "steady": Reading("steady", "linear, steady state", lin, RUBBER, "steady", "none", "amplitude"),
