@@ -40,8 +40,9 @@ setup: $(STAMP) | venv-owner
 $(MATHJAX): $(STAMP)
 	$(PY) -m pneustudy._mathjax book/_mathjax_static/mathjax
 
-## test: set up, run the whole test suite, the strict book build, then the browser check
-test: unit book check-book-if-possible
+## test: set up, run the whole test suite, the short portability check, the strict book build,
+## then the browser check
+test: unit portability-short book check-book-if-possible
 
 unit: $(STAMP) | venv-owner
 	MPLBACKEND=Agg $(PY) -m pytest
@@ -60,6 +61,17 @@ check-book: book
 check-book-if-possible: book
 	$(PY) tools/check_book.py --install --if-possible book/_build/html
 	$(PY) tools/check_explorer.py --if-possible book/_build/html
+
+.PHONY: portability portability-short
+## portability: the numerically sensitive tests (designs, Kalman, LQR, H-infinity, MPC, export,
+## stored tables, fits) and the active/own_controller chapters under every OpenBLAS kernel the CPU
+## runs (Prescott, Nehalem, Sandybridge, Haswell, Zen, SkylakeX as its flags allow); any failure fails
+portability: $(STAMP) $(MATHJAX) | venv-owner
+	$(PY) tools/portability.py
+
+## portability-short: the short form that make test runs (Riccati tests and a few designs per kernel)
+portability-short: $(STAMP) | venv-owner
+	$(PY) tools/portability.py --short
 
 bench: $(STAMP) | venv-owner
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done

@@ -53,7 +53,8 @@ def test_compiled_export_matches_python(tmp_path, name, actuator):
     lib = active.compile_shared(ex, opt="-O0")
     c = active.CStep(lib, ex["stem"], ex["nmem"])
     u_c = np.array([c(y) for y in rec.y])
-    # SI units: N for the force actuator, kg/s for the valve (limit 3e-3 kg/s)
+    # SI units: N for the force actuator, kg/s for the valve (limit 3e-3 kg/s); both sides use the
+    # same gains, so the BLAS kernel cancels out (the C step does its own arithmetic, -O0)
     assert np.max(np.abs(u_c - u_py)) <= 1e-6
     c.reset()
     assert abs(c(rec.y[0]) - u_py[0]) <= 1e-6  # init() restarts from rest

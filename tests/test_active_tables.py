@@ -34,7 +34,12 @@ def test_stored_table_complete(stored):
                                                   ("valve", "ff", 7.0), ("valve", "lqr", 3.0),
                                                   ("force", "passive", 40.0)])
 def test_recomputed_sample_matches(stored, actuator, name, freq):
-    """Deterministic runs (fixed seed): the recomputed row equals the stored one (6 digits)."""
+    """Deterministic runs (fixed seed): the recomputed row equals the stored one (6 digits).
+
+    Tolerance rel 1e-5: the stored table keeps 6 significant digits (rounding up to 5e-6 relative).
+    Measured spread of the recomputed values across OpenBLAS kernels (Katmai, Nehalem, Sandybridge,
+    Haswell; tools/portability.py) is at most 3e-9 relative (T of valve mpc at 3 Hz), far inside it.
+    """
     new = tables.comparison(actuator, [name], [freq]).iloc[0]
     old = stored[(stored.actuator == actuator) & (stored.controller == name) & (stored.freq_hz == freq)].iloc[0]
     for col in ("T_pct", "peak_force_n", "peak_stroke_mm", "peak_flow_g_s", "violations"):

@@ -24,6 +24,7 @@ import scipy.linalg
 
 from .. import laws
 from .._validate import check_nonneg, check_positive, check_range
+from ._riccati import solve_dare
 from ._plants import R_AIR, T_SUPPLY, DesignModel, Plant, design_model, valve_capacity
 
 
@@ -404,7 +405,12 @@ def _meas_rows(model: DesignModel, actuator: str) -> tuple[np.ndarray, list[int]
 
 def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac: float = 1e-10,
                   q_p: float = 1e4) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """Stationary Kalman gain (current-estimate form) for the design model, via ``control.dlqe``.
+    """Stationary Kalman gain (current-estimate form) for the design model.
+
+    The filter's Riccati equation is solved by :func:`pneustudy.active._riccati.solve_dare`
+    (the first accurate of scipy's balanced solver, slycot and scipy's plain one, judged by
+    the residual and the estimator's spectral radius), so the gain does not depend on the
+    BLAS kernel.
 
     The measured bogie acceleration is an input of the model; its sensor noise becomes
     process noise on ``vi``. Other process noise: ``q_v`` on the platform acceleration (model
@@ -427,8 +433,6 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
     idx : list of int
         Which entries of ``y = [a0, ai, z, dp]`` these rows are.
     """
-    import control
-
     C, idx = _meas_rows(model, plant.actuator)
     s = plant.sensors
     rn = [s.acc_noise**2, s.z_noise**2] + ([s.p_noise**2] if plant.actuator == "valve" else [])
@@ -448,15 +452,16 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
     Si = 1.0 / S
     As = model.A * Si[:, None] * S[None, :]
     Cs = C * S[None, :]
-    _, Ps, _ = control.dlqe(As, np.eye(nx), Cs, np.diag(qn * Si**2), np.diag(rn))
-    P = Ps * S[:, None] * S[None, :]
+    sol = solve_dare(As.T, Cs.T, np.diag(qn * Si**2), np.diag(rn),
+                     design=f"Kalman filter of the {plant.actuator} plant")
+    P = sol.X * S[:, None] * S[None, :]
     M = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.diag(rn))
     return M, C, idx
 
 
 def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z: float = 0.0,
              q_extra: dict | None = None, r_du: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """LQR gain ``u = -K x`` on the design model with ``control.dlqr``.
+    """LQR gain ``u = -K x`` on the design model (Riccati equation by ``solve_dare``, as the filter).
 
     Cost per sample: ``q_v v0^2 + q_a a0^2 + q_z z^2 + r u^2 + r_du (u - u_prev)^2``
     (+ ``q_extra`` on named rows of ``model.out``); ``v0`` is the absolute platform velocity.
@@ -484,8 +489,6 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
     Q : numpy.ndarray
         State weight used.
     """
-    import control
-
     o = model.out
     Q = q_v * np.outer(o["v0"], o["v0"]) + q_a * np.outer(o["a0"], o["a0"]) + q_z * np.outer(o["z"], o["z"])
     for k, wgt in (q_extra or {}).items():
@@ -506,7 +509,8 @@ def lqr_gain(model: DesignModel, *, q_v: float, r: float, q_a: float = 0.0, q_z:
         Qs[iu, iu] += wd
         Rs[0, 0] += wd
         Ns[iu, 0] = -wd
-    Ks, Ss, _ = control.dlqr(As, Bs, Qs, Rs, Ns)
+    sol = solve_dare(As, Bs, Qs, Rs, Ns, design=f"LQR on the design model ({model.names[model.npx - 1]} input)")
+    Ks, Ss = sol.K, sol.X
     K = np.asarray(Ks) * su / Sc[None, :]
     S = np.asarray(Ss) / Sc[:, None] / Sc[None, :]
     return K, S, Q
@@ -636,7 +640,7 @@ LQR_VALVE_GUARD = dict(p_margin=1.0e4, p_width=1.5e4, z_margin=5.0e-3, z_width=4
 
 
 class LQR(ObserverController):
-    """LQR with a Kalman filter, fractional rubber by Oustaloup states (``control.dlqr``, ``dlqe``).
+    """LQR with a Kalman filter, fractional rubber by Oustaloup states.
 
     The design model (:func:`pneustudy.active.design_model`) includes the one-sample delay,
     the actuator lag and the measured bogie acceleration as a held disturbance state, so the

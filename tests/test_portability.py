@@ -1,0 +1,43 @@
+"""tools/portability.py: which OpenBLAS kernels a CPU can run, and its refusals."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("portability", ROOT / "tools" / "portability.py")
+portability = importlib.util.module_from_spec(spec)
+sys.modules["portability"] = portability
+spec.loader.exec_module(portability)
+
+
+@pytest.mark.parametrize("flags, expected", [
+    ({"pni"}, ["Prescott"]),
+    ({"pni", "sse4_2", "avx"}, ["Prescott", "Nehalem", "Sandybridge"]),
+    ({"pni", "sse4_2", "avx", "avx2", "fma"}, ["Prescott", "Nehalem", "Sandybridge", "Haswell", "Zen"]),
+    ({"pni", "sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq"},
+     ["Prescott", "Nehalem", "Sandybridge", "Haswell", "Zen", "SkylakeX"]),
+    (set(), []),
+])
+def test_supported_kernels_follow_the_flags(flags, expected):
+    assert portability.supported_kernels(flags) == expected
+
+
+def test_every_listed_test_file_exists():
+    for t in portability.FULL_TESTS + portability.SHORT_TESTS:
+        assert (ROOT / t.split("::")[0]).is_file(), t
+
+
+def test_unknown_kernel_refused(capsys):
+    assert portability.main(["--kernels", "Pentium9"]) == 2
+    err = capsys.readouterr().err
+    assert "--kernels" in err and "Pentium9" in err and "Haswell" in err
+
+
+def test_kernel_env_forces_the_kernel():
+    env = portability.kernel_env("Sandybridge")
+    assert env["OPENBLAS_CORETYPE"] == "Sandybridge" and env["MPLBACKEND"] == "Agg"
