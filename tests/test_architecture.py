@@ -122,3 +122,83 @@ def test_no_module_imports_a_private_name_of_another():
 
 def test_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]
+
+
+# --------------------------------------------------------------------------------------------
+# the layer order the README states
+# --------------------------------------------------------------------------------------------
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_layers(text: str | None = None) -> dict[str, int]:
+    """``{top-level module: line number}`` from the README's architecture block.
+
+    Each line names its modules before the first double space (comma separated); a private
+    module (``_name``) belongs to the line that names it anywhere.
+    """
+    import re
+
+    text = README.read_text(encoding="utf-8") if text is None else text
+    block = text.split("## Architecture", 1)[1].split("```", 2)[1]
+    layers: dict[str, int] = {}
+    for i, line in enumerate(l for l in block.splitlines() if l.strip()):
+        head = re.split(r"\s{2,}", line.strip(), maxsplit=1)[0]
+        for name in (n.strip() for n in head.split(",")):
+            layers[name] = i
+        for name in re.findall(r"(?<![\w.])(_[a-z]\w*)", line):
+            layers.setdefault(name, i)
+    return layers
+
+
+def _top(mod: str) -> str:
+    parts = mod.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def layer_violations(edges: dict[str, set[str]], layers: dict[str, int]) -> list[str]:
+    """Imports of a higher line's module (the package root itself is exempt)."""
+    bad = []
+    for u, vs in sorted(edges.items()):
+        for v in sorted(vs):
+            a, b = _top(u), _top(v)
+            if a == b or "pneustudy" in (a, b):
+                continue
+            if layers[b] > layers[a]:
+                bad.append(f"{u} (line {layers[a]}) imports {v} (line {layers[b]})")
+    return bad
+
+
+def test_every_module_is_on_the_readme_map():
+    layers = readme_layers()
+    tops = {_top(m) for m in _modules()} - {"pneustudy"}
+    missing = sorted(tops - set(layers))
+    assert not missing, f"modules the README's architecture block does not name: {missing}"
+
+
+def test_imports_follow_the_readme_layer_order():
+    edges, _ = _imports(_modules())
+    bad = layer_violations(edges, readme_layers())
+    assert not bad, "\n".join(bad)
+
+
+def test_layer_check_finds_an_upward_import():
+    text = "## Architecture\n\n```\nlow, _helper  the bottom\nhigh  the top\n```\n"
+    layers = readme_layers(text)
+    assert layers == {"low": 0, "_helper": 0, "high": 1}
+    edges = {"pneustudy.low": {"pneustudy.high"}, "pneustudy._helper": set(), "pneustudy.high": {"pneustudy.low"}}
+    assert layer_violations(edges, layers) == ["pneustudy.low (line 0) imports pneustudy.high (line 1)"]
+
+
+def test_every_public_submodule_is_reachable_from_the_package():
+    import importlib
+
+    import pneustudy
+
+    names = sorted(p.stem if p.is_file() else p.name for p in ROOT.iterdir()
+                   if not p.name.startswith("_") and (p.suffix == ".py" or (p / "__init__.py").is_file()))
+    for name in names:
+        mod = getattr(pneustudy, name)
+        assert mod is importlib.import_module(f"pneustudy.{name}"), name
+        assert name in pneustudy.__all__
+

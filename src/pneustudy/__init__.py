@@ -7,9 +7,11 @@ pulls in python-control only when first used::
     p = pneustudy.params.load("baseline")
     T = pneustudy.linear.transmissibility(p, [40.0, 100.0])
 
-Layers, lowest first: ``units``, ``params``, ``spring``, ``fractional``, ``rig``, ``simulate``,
-``linear``, ``calibrate``, ``active``, then ``studies``, ``plotting`` and ``cli``,
-which only the book and the command line call.
+Layers, lowest first, as the README's architecture block states them (a test checks every
+import against it): ``units``/``io``, ``params``/``paperdata``, ``laws``, ``spring``/``fractional``/
+``linear``, ``rig``/``protocol``, ``simulate``/``casadi_rig``, ``active``/``calibrate``/
+``mechanisms``/``design``/``uncertainty``/``sensitivity``, then ``studies``, ``plotting``,
+``chapter``, ``commands`` and ``cli``, which only the book and the command line call.
 """
 
 from __future__ import annotations
@@ -18,10 +20,11 @@ import importlib
 
 __version__ = "0.1.0"
 
-_SUBMODULES = {
-    "units", "params", "spring", "fractional", "rig", "simulate", "linear",
-    "calibrate", "active", "studies", "plotting", "paperdata", "io", "cli", "casadi_rig", "protocol",
-}
+from pathlib import Path as _Path
+
+#: Every public module and subpackage of the package (found on disk, so a new one is reachable).
+_SUBMODULES = {p.stem if p.is_file() else p.name for p in _Path(__file__).parent.iterdir()
+               if not p.name.startswith("_") and (p.suffix == ".py" or (p / "__init__.py").is_file())}
 
 __all__ = sorted(_SUBMODULES) + ["__version__"]
 
