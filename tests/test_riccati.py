@@ -100,7 +100,7 @@ def test_builtin_designs_are_accurate_on_every_set(set_name, actuator, monkeypat
         seen.append(sol)
         return sol
 
-    import pneustudy.active._controllers as ctl
+    import pneustudy.active._controllers._design as ctl
 
     monkeypatch.setattr(ctl, "solve_dare", spy)
     plant = active.make_plant(actuator, mass_kg=10, pressure_bar=1.2, params=set_name)

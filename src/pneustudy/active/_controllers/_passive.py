@@ -1,0 +1,46 @@
+"""The passive spring (no actuation) and the valve's slow pressure hold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..._validate import check_positive
+from .._plants import R_AIR, T_SUPPLY, Plant
+from ._base import LinearController
+
+class Passive(LinearController):
+    """No actuation: ``u = 0`` (the valve stays shut, the voice coil idle): the passive spring.
+
+    Parameters
+    ----------
+    plant : Plant
+    """
+
+    def __init__(self, plant: Plant) -> None:
+        super().__init__(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), np.zeros((1, 4)),
+                         name="passive")
+
+
+def pressure_hold(plant: Plant, bandwidth_hz: float = 0.5) -> LinearController:
+    """Valve: a slow proportional loop that holds the chamber at its static (tared) pressure.
+
+    ``mdot = -(V_eq / (lambda R T)) 2 pi f_p (P - P_0)``: the chamber pressure returns to
+    ``P_0`` with the time constant ``1 / (2 pi f_p)``, which keeps the mean pressure (and
+    the platform's height) from drifting when the valve's capacity clips the flow
+    asymmetrically; well above ``f_p`` the sealed spring is unchanged.
+
+    Parameters
+    ----------
+    plant : Plant
+        Valve plant.
+    bandwidth_hz : float
+        ``f_p`` (Hz).
+    """
+    if plant.actuator != "valve":
+        raise ValueError("plant: pressure_hold needs the valve actuator; allowed actuator 'valve'")
+    kp = plant.V_eq / (plant.lam * R_AIR * T_SUPPLY) * 2 * math.pi * check_positive(
+        "bandwidth_hz", bandwidth_hz, unit="Hz")
+    return LinearController(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)),
+                            np.array([[0.0, 0.0, 0.0, -kp]]), name="pressure_hold")
