@@ -44,8 +44,11 @@ $(MATHJAX): $(STAMP)
 ## then the browser check
 test: unit portability-short book check-book-if-possible
 
+## unit: the whole test suite on two workers (pytest-xdist); UNIT_WORKERS=0 runs it in one process,
+## UNIT_ARGS="-m 'not slow'" skips the tests marked slow (make test runs them all)
+UNIT_WORKERS ?= 2
 unit: $(STAMP) | venv-owner
-	MPLBACKEND=Agg $(PY) -m pytest
+	MPLBACKEND=Agg $(PY) -m pytest $(if $(filter 0,$(UNIT_WORKERS)),,-n $(UNIT_WORKERS)) $(UNIT_ARGS)
 
 ## book: set up and build the HTML book, executing every chapter (a failing cell fails)
 book: $(STAMP) $(MATHJAX) | venv-owner

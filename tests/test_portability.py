@@ -41,3 +41,16 @@ def test_unknown_kernel_refused(capsys):
 def test_kernel_env_forces_the_kernel():
     env = portability.kernel_env("Sandybridge")
     assert env["OPENBLAS_CORETYPE"] == "Sandybridge" and env["MPLBACKEND"] == "Agg"
+
+
+def test_every_slow_test_name_exists():
+    """tests/conftest.py marks tests slow by name: each name must still be a test function."""
+    import ast
+
+    from conftest import SLOW_TESTS
+
+    for key in SLOW_TESTS:
+        fname, func = key.split("::")
+        tree = ast.parse((ROOT / "tests" / fname).read_text(encoding="utf-8"))
+        names = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+        assert func in names, key
