@@ -60,6 +60,8 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_BAND",
     "k_eff",
+    "mass_transfer",
+    "body_transfer",
     "transmissibility_complex",
     "transmissibility",
     "frd",
@@ -92,17 +94,62 @@ def _mount(p: ParameterSet) -> tuple[float, float, float, float] | None:
     return rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
 
 
-def _platform_payload(p: ParameterSet, w: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Complex platform and payload transmissibility at angular frequencies ``w``."""
-    mt = _mount(p)
-    if mt is None:
-        T = K / (K - p.rig.moving_mass * w**2)
-        return T, T
-    Mp, m, kc, cc = mt
-    Zc = kc + 1j * w * cc
-    D = Zc - m * w**2
-    T = K * D / ((K - Mp * w**2) * D - m * w**2 * Zc)
-    return T, T * Zc / D
+def mass_transfer(K, m: float, s):
+    """``T(s) = K / (K + m s^2)``: a mass ``m`` on the spring impedance ``K(s)``, base-driven.
+
+    The one-mass body transfer that every transmissibility of the toolbox is built on
+    (:func:`body_transfer`, the Table 2 mechanisms, the protocol readings). Plain arithmetic, so
+    ``K`` and ``s`` may be numpy arrays (complex) or anything with ``+``, ``*``, ``/`` and ``**``.
+
+    Parameters
+    ----------
+    K : array of complex
+        Spring impedance at ``s`` (N/m).
+    m : float
+        Moving mass (kg).
+    s : array of complex
+        Laplace variable (rad/s); ``1j * w`` for the frequency response.
+
+    Returns
+    -------
+    array of complex
+    """
+    return K / (K + m * s**2)
+
+
+def body_transfer(K, rig, s, output: Literal["platform", "payload"] = "platform"):
+    """``T(s)`` of the rig's bodies for a given spring impedance ``K(s)`` (N/m), written once.
+
+    One mass: :func:`mass_transfer` with ``rig.moving_mass``. With a compliant mount the platform
+    (sensor) response ``T = K (Z_c + m s^2) / ((K + M_p s^2)(Z_c + m s^2) + m s^2 Z_c)``,
+    ``Z_c = k_c + c_c s``, and the payload's ``T Z_c / (Z_c + m s^2)``. Candidate spring laws (a
+    Zener rubber, a parallel path) reuse it with their own ``K``.
+
+    Parameters
+    ----------
+    K : array of complex
+        Spring impedance at ``s`` (N/m), broadcastable with ``s``.
+    rig : Rig
+        The rig's bodies (``moving_mass``; with a mount ``platform_mass``, ``payload``,
+        ``mount_stiffness``, ``mount_damping``).
+    s : array of complex
+        Laplace variable (rad/s).
+    output : {'platform', 'payload'}
+        Whose motion over the base motion; identical without a mount.
+
+    Returns
+    -------
+    array of complex
+    """
+    if output not in ("platform", "payload"):
+        raise ValueError(f"output: {output!r} is not allowed; allowed 'platform', 'payload'")
+    if not rig.has_mount:
+        return mass_transfer(K, rig.moving_mass, s)
+    Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
+    Zc = kc + cc * s
+    D = Zc + m * s**2
+    T = K * D / ((K + Mp * s**2) * D + m * s**2 * Zc)
+    return T if output == "platform" else T * Zc / D
 
 
 def _freq(name: str, values) -> np.ndarray:
@@ -159,13 +206,9 @@ def transmissibility_complex(p: ParameterSet, freq_hz, output: Literal["platform
     """
     if output not in ("platform", "payload"):
         raise ValueError(f"output: {output!r} is not allowed; allowed 'platform', 'payload'")
-    m, _, _, _ = _coefficients(p)
+    _coefficients(p)  # validates p
     w = 2 * math.pi * _freq("freq_hz", freq_hz)
-    K = k_eff(p, w)
-    if _mount(p) is None:
-        return K / (K - m * w**2)
-    T, Tp = _platform_payload(p, w, K)
-    return T if output == "platform" else Tp
+    return body_transfer(k_eff(p, w), p.rig, 1j * w, output)
 
 
 def transmissibility(p: ParameterSet, freq_hz, output: Literal["platform", "payload"] = "platform"

@@ -48,7 +48,7 @@ def transmissibility_of(K: np.ndarray, m: float, w: np.ndarray) -> np.ndarray:
     -------
     numpy.ndarray
     """
-    return np.abs(K / (K - m * w**2))
+    return np.abs(linear.mass_transfer(K, m, 1j * w))
 
 
 def _w(freq_hz) -> np.ndarray:

@@ -136,39 +136,9 @@ def rig_transfer(p: ParameterSet, s: np.ndarray) -> np.ndarray:
     s = np.asarray(s, dtype=complex)
     k = spring.static_stiffness(p)
     K = k + p.rubber.b * p.rig.n_springs * s**p.rubber.alpha
-    return rig_transfer_of(K, p.rig, s)
+    from . import linear  # lazily: linear imports python-control
 
-
-def rig_transfer_of(K, rig, s: np.ndarray) -> np.ndarray:
-    """``T(s)`` of the rig's bodies for a given spring impedance ``K(s)`` (N/m).
-
-    The body part of :func:`rig_transfer`, written once: one mass ``T = K / (K + m s^2)``, or
-    with a compliant mount ``T = K (Z_c + m s^2) / ((K + M_p s^2)(Z_c + m s^2) + m s^2 Z_c)``,
-    ``Z_c = k_c + c_c s``. Candidate spring laws (a Zener rubber, say) reuse it with their
-    own ``K``.
-
-    Parameters
-    ----------
-    K : array of complex
-        Spring impedance at ``s`` (N/m), broadcastable with ``s``.
-    rig : Rig
-        The rig's bodies (``moving_mass``; with a mount ``platform_mass``, ``payload``,
-        ``mount_stiffness``, ``mount_damping``).
-    s : array of complex
-        Laplace variable (rad/s).
-
-    Returns
-    -------
-    numpy.ndarray
-        Complex ``T(s)``.
-    """
-    s = np.asarray(s, dtype=complex)
-    if not rig.has_mount:
-        return K / (K + rig.moving_mass * s**2)
-    Mp, m, kc, cc = rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
-    Zc = kc + cc * s
-    D = Zc + m * s**2
-    return K * D / ((K + Mp * s**2) * D + m * s**2 * Zc)
+    return linear.body_transfer(K, p.rig, s)
 
 
 def mode_decay_rates(p: ParameterSet) -> np.ndarray:

@@ -182,7 +182,7 @@ def _zener_K(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndar
 
 
 def _zener_H(p: ParameterSet, ex: Mapping[str, float], s: np.ndarray) -> np.ndarray:
-    return protocol.rig_transfer_of(_zener_K(p, ex, s), p.rig, s)
+    return linear.body_transfer(_zener_K(p, ex, s), p.rig, s)
 
 
 def _zener(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
