@@ -86,6 +86,14 @@ def _check_band(w_low: float, w_high: float) -> tuple[float, float]:
     return lo, hi
 
 
+def _checked_zpk_inputs(alpha, w_low, w_high, order):
+    """Validated ``(alpha, w_low, w_high, order)`` and ``(k, r)``, ``alpha = k + r``, of a zpk fit."""
+    alpha = _check_alpha(alpha)
+    w_low, w_high = _check_band(w_low, w_high)
+    order = _check_order(order)
+    return (alpha, w_low, w_high, order, *_split(alpha))
+
+
 def _split(alpha: float) -> tuple[int, float]:
     """``alpha = k + r`` with integer ``k = floor(alpha)`` and ``r`` in ``[0, 1)``."""
     k = math.floor(alpha)
@@ -257,10 +265,7 @@ def oustaloup_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
     --------
     oustaloup : the same as a TransferFunction, with the formulas.
     """
-    alpha = _check_alpha(alpha)
-    w_low, w_high = _check_band(w_low, w_high)
-    order = _check_order(order)
-    k, r = _split(alpha)
+    alpha, w_low, w_high, order, k, r = _checked_zpk_inputs(alpha, w_low, w_high, order)
     if r == 0.0:
         return np.empty(0), np.empty(0), 1.0, k
     N = order
@@ -333,21 +338,14 @@ def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
 
     Returns
     -------
-    zeros, poles : numpy.ndarray
-        Real and negative for a fractional part in ``(0, 1)``; empty for integer ``alpha``.
-    gain : float
-        Leading-coefficient ratio.
-    k : int
-        ``floor(alpha)``: ``s^alpha ~ s^k * gain * prod(s - zeros) / prod(s - poles)``.
+    zeros, poles, gain, k
+        As :func:`oustaloup_zpk` (``gain`` here the leading-coefficient ratio).
 
     See Also
     --------
     matsuda : the same as a TransferFunction, with the method.
     """
-    alpha = _check_alpha(alpha)
-    w_low, w_high = _check_band(w_low, w_high)
-    order = _check_order(order)
-    k, r = _split(alpha)
+    alpha, w_low, w_high, order, k, r = _checked_zpk_inputs(alpha, w_low, w_high, order)
     if r == 0.0:
         return np.empty(0), np.empty(0), 1.0, k
     x = np.geomspace(w_low, w_high, 2 * order + 1)

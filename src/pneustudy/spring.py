@@ -121,14 +121,10 @@ def gas_force(geom: Geometry, gas: Gas, H: ArrayLike | None = None, H_eq: float 
 
     Parameters
     ----------
-    geom : Geometry
-        Chamber and connector geometry.
-    gas : Gas
-        Polytropic index and equilibrium pressure.
+    geom, gas, H_eq
+        As in :func:`gas_pressure`.
     H : float or numpy.ndarray, optional
         Floating height (m); default ``geom.L2``, the equilibrium height.
-    H_eq : float, optional
-        Height (m) at which the chamber holds ``gas.pressure_abs``; default ``geom.L2``.
     """
     H = geom.L2 if H is None else H
     return laws.gas_force(gas_pressure(geom, gas, H, H_eq), gas.p_atm, geom.A_ef)
@@ -142,12 +138,8 @@ def gas_stiffness(geom: Geometry, gas: Gas, H: ArrayLike | None = None, *, paper
 
     Parameters
     ----------
-    geom : Geometry
-        Chamber and connector geometry.
-    gas : Gas
-        Polytropic index and equilibrium pressure.
-    H : float or numpy.ndarray, optional
-        Floating height (m); default ``geom.L2``, the equilibrium height.
+    geom, gas, H
+        As in :func:`gas_force`.
     paper_form : bool
         Use the printed equation (see the module doc) instead of the corrected one.
     """
