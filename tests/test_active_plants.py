@@ -122,7 +122,7 @@ def test_valve_capacity_iso6358():
 ])
 def test_infeasible_limits_raise(kw, match):
     with pytest.raises(ValueError, match=match):
-        active.force_plant(**kw)
+        active.make_plant("valve" if set(kw) & {"mdot_max", "p_supply"} else "force", **kw)
 
 
 def test_bad_actuator_and_alpha():
@@ -137,3 +137,26 @@ def test_bad_actuator_and_alpha():
     assert active.force_plant(params=p).frac_input == 0  # allowed now: s^a on z
     with pytest.raises(ValueError, match="params"):
         active.force_plant(params=42)
+
+
+def test_the_plant_holds_the_rig_and_copies_none_of_it():
+    """Plant(rig, actuator add-on, sensors): every physical number is read from plant.rig."""
+    from pneustudy import rig as rig_mod
+
+    for make, klass in ((active.force_plant, rig_mod.ForceActuator), (active.valve_plant, rig_mod.Valve)):
+        p = make(mass_kg=10, pressure_bar=1.2)
+        assert isinstance(p.rig, rig_mod.RigModel) and isinstance(p.rig.actuator, klass)
+        ref = rig_mod.RigModel.from_params(p.params)
+        for name in ("n", "L2", "A_ef", "V_con", "V_slope", "P_eq", "V_eq", "lam", "C_rub", "alpha", "F_fric"):
+            assert getattr(p, name) == getattr(ref, name), name
+        assert p.m == ref.m_plat and p.rig_model() is p.rig
+        assert set(p.__dataclass_fields__) == {"rig", "params", "stroke", "sensors", "truth_order", "truth_band"}
+
+
+def test_other_actuators_limit_refused():
+    with pytest.raises(ValueError, match="mdot_max: not a limit of the force actuator"):
+        active.force_plant(mdot_max=1e-3)
+    with pytest.raises(ValueError, match="f_max: not a limit of the valve actuator"):
+        active.valve_plant(f_max=50.0)
+    p = active.force_plant(f_max=50.0)
+    assert p.with_(f_max=20.0).f_max == 20.0 and p.at(20, 1.4).f_max == 50.0

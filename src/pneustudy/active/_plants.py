@@ -100,41 +100,48 @@ class Sensors:
             raise ValueError(f"delay_steps: {self.delay_steps!r} is not allowed; allowed 0, 1, 2, 3")
 
 
+#: Plant options that belong to the force actuator (``tau_force`` is its ``tau``) or to the
+#: valve (``tau_valve`` is its ``tau``), by the name the plant reads them under.
+_FORCE_FIELDS = {"f_max": "f_max", "rate_max": "rate_max", "tau_force": "tau"}
+_VALVE_FIELDS = {"mdot_max": "mdot_max", "tau_valve": "tau", "C_valve": "C_valve", "b_valve": "b_valve",
+                 "p_supply": "p_supply"}
+#: Physics the plant reads from its rig (:class:`pneustudy.rig.RigModel`), by name.
+_RIG_FIELDS = ("n", "L2", "A_ef", "V_con", "V_slope", "P_eq", "V_eq", "lam", "p_atm", "C_rub", "c2_rub",
+               "h0", "b", "alpha", "k_support", "F_fric", "F_pre", "g", "v_smooth", "k_mount", "c_mount")
+
+
+def _rig_property(name: str) -> property:
+    return property(lambda self: getattr(self.rig, name), doc=f"``rig.{name}`` (see :class:`pneustudy.rig.RigModel`).")
+
+
+def _actuator_property(name: str, fields: dict[str, str], klass) -> property:
+    attr = fields[name]
+
+    def get(self):
+        act = self.rig.actuator
+        # the limits of an actuator the plant does not have read as that actuator's defaults
+        return getattr(act if isinstance(act, klass) else klass(), attr)
+
+    return property(get, doc=f"{klass.__name__} ``{attr}`` of the plant's actuator add-on.")
+
+
 @dataclass(frozen=True)
 class Plant:
-    """An actuated rig at one operating point: SI numbers, actuator limits, sensors.
+    """An actuated rig at one operating point: the rig itself, its actuator and its sensors.
 
     Build it with :func:`force_plant` or :func:`valve_plant`; change a field with
-    :meth:`with_`. All quantities SI; pressures absolute.
+    :meth:`with_`. All quantities SI; pressures absolute. The plant holds the one rig model
+    (:class:`pneustudy.rig.RigModel`, with the actuator as its add-on) and copies none of its
+    numbers: ``plant.P_eq``, ``plant.alpha``, ``plant.f_max`` ... read ``plant.rig`` and
+    ``plant.rig.actuator``.
 
     Attributes
     ----------
-    actuator : {'force', 'valve'}
-        Which actuator drives the platform.
+    rig : RigModel
+        The rig at the operating point with its actuator add-on (:class:`pneustudy.rig.ForceActuator`
+        or :class:`pneustudy.rig.Valve`): what the closed loop steps.
     params : ParameterSet
-        The operating point (payload and pressure already set).
-    m, n : float
-        Mass in the platform equation (kg): the moving mass ``payload + platform_mass`` for a
-        rigid mount, the platform's own mass with a compliant one; number of springs.
-    L2, A_ef, V_con, V_slope : float
-        Equilibrium height (m), effective area (m^2), volume law ``V = V_con + V_slope H``.
-    P_eq, V_eq, lam, p_atm : float
-        Sealed pressure at ``H = L2`` (Pa), its volume (m^3), polytropic index, ambient (Pa).
-    C_rub, c2_rub, h0 : float
-        Rubber elastic stiffness ``k_x(h) = C_rub h / (h^2 + c2_rub)`` above ``h0`` (Eq 17, 21).
-    b, alpha : float
-        Fractional Kelvin-Voigt coefficient (per spring) and order (Eq 12), ``0 < alpha < 2``.
-    k_support, F_fric, F_pre, g : float
-        Support stiffness (N/m), Coulomb friction limit ``2 f m0 g`` (N, Eq 19), preload that
-        balances the static load (N), gravity (m/s^2).
-    v_smooth : float
-        Velocity scale of a tanh-smoothed friction (m/s); the evaluated plant uses Coulomb
-        friction (the rig's convention), so this is kept for the design models' callers only.
-    f_max, rate_max, tau_force : float
-        Force actuator: limit (N), slew-rate limit (N/s), current-loop time constant (s).
-    mdot_max, tau_valve, C_valve, b_valve, p_supply : float
-        Valve: commanded flow limit (kg/s), spool time constant (s), ISO 6358 sonic
-        conductance (m^3/(s Pa)) and critical pressure ratio, supply pressure (Pa abs).
+        The operating point (payload and pressure already set) the rig was resolved from.
     stroke : float
         Largest allowed ``|z|`` (m): the end-stop margin that controllers must respect.
     sensors : Sensors
@@ -142,60 +149,41 @@ class Plant:
     truth_order, truth_band : int, tuple of float
         Oustaloup order and band (rad/s) of the fractional term in the linear closed loop
         (:func:`pneustudy.active.linear_loop`).
-    m_payload, k_mount, c_mount : float
-        Compliant mount: payload mass (kg), mount stiffness (N/m) and viscous coefficient
-        (N s/m); ``k_mount = 0`` (default) is a rigid mount and ``m_payload`` is then 0.
+
+    Notes
+    -----
+    Read-only views of the rig (SI): ``actuator`` (``'force'`` or ``'valve'``, the add-on's
+    name); ``m`` the mass in the platform equation (the moving mass for a rigid mount, the
+    platform's own with a compliant one) and ``m_payload`` the mounted payload (0 when rigid);
+    ``n, L2, A_ef, V_con, V_slope, P_eq, V_eq, lam, p_atm, C_rub, c2_rub, h0, b, alpha,
+    k_support, F_fric, F_pre, g, v_smooth, k_mount, c_mount`` as in the rig; the force actuator's
+    ``f_max, rate_max, tau_force`` and the valve's ``mdot_max, tau_valve, C_valve, b_valve,
+    p_supply`` (those of an actuator the plant does not have read as that actuator's defaults).
     """
 
-    actuator: str
+    rig: RigModel
     params: ParameterSet
-    m: float
-    n: float
-    L2: float
-    A_ef: float
-    V_con: float
-    V_slope: float
-    P_eq: float
-    V_eq: float
-    lam: float
-    p_atm: float
-    C_rub: float
-    c2_rub: float
-    h0: float
-    b: float
-    alpha: float
-    k_support: float
-    F_fric: float
-    F_pre: float
-    g: float
-    v_smooth: float = 1e-3
-    f_max: float = 100.0
-    rate_max: float = 2e5
-    tau_force: float = 3e-4
-    mdot_max: float = 3e-3
-    tau_valve: float = 5e-3
-    C_valve: float = 2.8e-8
-    b_valve: float = 0.3
-    p_supply: float = 7e5
     stroke: float = 15e-3
     sensors: Sensors = field(default_factory=Sensors)
     truth_order: int = 5
     truth_band: tuple[float, float] = (2 * math.pi * 0.005, 4.0e4)
-    m_payload: float = 0.0
-    k_mount: float = 0.0
-    c_mount: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.actuator not in ACTUATORS:
-            raise ValueError(f"actuator: {self.actuator!r} is not allowed; allowed: {', '.join(ACTUATORS)}")
-        check_range("f_max", self.f_max, 0, 1e5, lo_open=True, unit="N")
-        check_range("rate_max", self.rate_max, 0, 1e9, lo_open=True, unit="N/s")
-        check_range("tau_force", self.tau_force, 1e-6, 0.1, unit="s")
-        check_range("mdot_max", self.mdot_max, 0, 1.0, lo_open=True, unit="kg/s")
-        check_range("tau_valve", self.tau_valve, 1e-5, 1.0, unit="s")
-        check_range("C_valve", self.C_valve, 0, 1e-5, lo_open=True, unit="m^3/(s Pa)")
-        check_range("b_valve", self.b_valve, 0, 1, hi_open=True)
-        check_range("p_supply", self.p_supply, self.P_eq, 1e7, lo_open=True, unit="Pa (absolute)")
+        if not isinstance(self.rig, RigModel):
+            raise ValueError(f"rig: expected a RigModel, got {type(self.rig).__name__}")
+        act = self.rig.actuator
+        if not isinstance(act, (ForceActuator, Valve)):
+            raise ValueError(f"rig.actuator: expected a ForceActuator or a Valve, got {type(act).__name__}")
+        if isinstance(act, ForceActuator):
+            check_range("f_max", act.f_max, 0, 1e5, lo_open=True, unit="N")
+            check_range("rate_max", act.rate_max, 0, 1e9, lo_open=True, unit="N/s")
+            check_range("tau_force", act.tau, 1e-6, 0.1, unit="s")
+        else:
+            check_range("mdot_max", act.mdot_max, 0, 1.0, lo_open=True, unit="kg/s")
+            check_range("tau_valve", act.tau, 1e-5, 1.0, unit="s")
+            check_range("C_valve", act.C_valve, 0, 1e-5, lo_open=True, unit="m^3/(s Pa)")
+            check_range("b_valve", act.b_valve, 0, 1, hi_open=True)
+            check_range("p_supply", act.p_supply, self.rig.P_eq, 1e7, lo_open=True, unit="Pa (absolute)")
         check_range("stroke", self.stroke, 0, self.L2, lo_open=True, hi_open=True, unit="m")
         if not 0.0 < self.alpha < 2.0:
             raise ValueError(f"alpha: {self.alpha:g} is out of range for the active plants; allowed (0, 2)")
@@ -212,6 +200,29 @@ class Plant:
         if self.truth_band[1] * self.dt_sub > 2.5:
             raise ValueError(f"truth_band: upper edge {self.truth_band[1]:g} rad/s is too fast for "
                              f"the integration sub-step {self.dt_sub:g} s; allowed <= {2.5 / self.dt_sub:g}")
+
+    for _name in _RIG_FIELDS:
+        locals()[_name] = _rig_property(_name)
+    for _name in _FORCE_FIELDS:
+        locals()[_name] = _actuator_property(_name, _FORCE_FIELDS, ForceActuator)
+    for _name in _VALVE_FIELDS:
+        locals()[_name] = _actuator_property(_name, _VALVE_FIELDS, Valve)
+    del _name
+
+    @property
+    def actuator(self) -> str:
+        """Name of the actuator add-on: ``'force'`` (:class:`~pneustudy.rig.ForceActuator`) or ``'valve'``."""
+        return "force" if isinstance(self.rig.actuator, ForceActuator) else "valve"
+
+    @property
+    def m(self) -> float:
+        """Mass in the platform equation (kg): ``rig.m_plat``."""
+        return self.rig.m_plat
+
+    @property
+    def m_payload(self) -> float:
+        """The payload on a compliant mount (kg, ``rig.m0``); 0 for a rigid mount."""
+        return self.rig.m0 if self.rig.has_mount else 0.0
 
     # ---------------------------------------------------------------------------------------
     @property
@@ -291,9 +302,23 @@ class Plant:
         Parameters
         ----------
         **changes
-            Field names and new values.
+            Plant fields (``stroke``, ``sensors``, ``truth_order``, ``truth_band``), the
+            actuator's limits by their plant names (``f_max``, ``tau_valve`` ...) or fields of the
+            rig (``alpha``, ``b``, ...: :class:`pneustudy.rig.RigModel`).
         """
-        return replace(self, **changes)
+        own = {k: changes.pop(k) for k in list(changes) if k in ("stroke", "sensors", "truth_order", "truth_band")}
+        fields = _FORCE_FIELDS if self.actuator == "force" else _VALVE_FIELDS
+        act = {fields[k]: changes.pop(k) for k in list(changes) if k in fields}
+        other = _VALVE_FIELDS if self.actuator == "force" else _FORCE_FIELDS
+        for k in changes:
+            if k in other:
+                raise ValueError(f"{k}: not a limit of the {self.actuator} actuator; allowed: {', '.join(fields)}")
+            if k in ("rig", "params") or k not in RigModel.__dataclass_fields__:
+                raise ValueError(f"{k}: unknown plant field")
+        rig = replace(self.rig, **changes) if changes else self.rig
+        if act:
+            rig = rig.with_actuator(replace(rig.actuator, **act))
+        return replace(self, rig=rig, **own)
 
     def at(self, mass_kg: float, pressure_bar: float) -> "Plant":
         """The same actuator, limits and sensors at another payload (kg) and absolute pressure (bar).
@@ -303,8 +328,11 @@ class Plant:
         mass_kg, pressure_bar : float
             Operating point.
         """
+        fields = _FORCE_FIELDS if self.actuator == "force" else _VALVE_FIELDS
         return make_plant(self.actuator, mass_kg, pressure_bar, params=self.params,
-                          **{k: getattr(self, k) for k in _ACTUATOR_FIELDS})
+                          v_smooth=self.v_smooth, stroke=self.stroke, sensors=self.sensors,
+                          truth_order=self.truth_order, truth_band=self.truth_band,
+                          **{k: getattr(self, k) for k in fields})
 
     # ---------------------------------------------------------------------------------------
     def truth_filter(self) -> tuple[np.ndarray, np.ndarray, float]:
@@ -319,17 +347,12 @@ class Plant:
         return _filter_zpk(self.alpha, self.truth_order, self.truth_band)
 
     def actuator_model(self) -> ForceActuator | Valve:
-        """The actuator add-on of the one rig model (:class:`pneustudy.rig.ForceActuator` or
-        :class:`pneustudy.rig.Valve`) with this plant's limits."""
-        if self.actuator == "force":
-            return ForceActuator(f_max=self.f_max, rate_max=self.rate_max, tau=self.tau_force)
-        return Valve(mdot_max=self.mdot_max, tau=self.tau_valve, C_valve=self.C_valve, b_valve=self.b_valve,
-                     p_supply=self.p_supply, RT=R_AIR * T_SUPPLY, rho_anr=RHO_ANR)
+        """The actuator add-on of the rig (``plant.rig.actuator``)."""
+        return self.rig.actuator
 
     def rig_model(self) -> RigModel:
-        """The rig this plant is (:meth:`pneustudy.rig.RigModel.from_params` of ``params``,
-        with :meth:`actuator_model` as its add-on): what the closed loop steps."""
-        return RigModel.from_params(self.params).with_actuator(self.actuator_model())
+        """The rig this plant is (``plant.rig``): what the closed loop steps."""
+        return self.rig
 
     def kernel_params(self) -> np.ndarray:
         """Packed rig vector of the compiled step (:func:`pneustudy._packing.pack_rig`)."""
@@ -346,9 +369,8 @@ class Plant:
         }
 
 
-_ACTUATOR_FIELDS = ("f_max", "rate_max", "tau_force", "mdot_max", "tau_valve", "C_valve",
-                    "b_valve", "p_supply", "stroke", "sensors", "truth_order", "truth_band",
-                    "v_smooth")
+_ACTUATOR_FIELDS = tuple(_FORCE_FIELDS) + tuple(_VALVE_FIELDS) + ("stroke", "sensors", "truth_order",
+                                                                     "truth_band", "v_smooth")
 
 
 def _filter_zpk(alpha: float, order: int, band: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, float]:
@@ -405,13 +427,16 @@ def make_plant(actuator: Literal["force", "valve"], mass_kg: float = 10.0, press
     if p.rig.has_mount and not p.rig.platform_mass > 0:
         raise ValueError("params: rig.platform_mass must be > 0 with a compliant mount "
                          "(rig.mount_stiffness > 0); allowed (0, 1000] kg")
-    rm = RigModel.from_params(p)  # the one resolution of the physics (pneustudy.rig)
-    mount = dict(m_payload=rm.m0, k_mount=rm.k_mount, c_mount=rm.c_mount) if rm.has_mount else {}
-    return Plant(
-        actuator=actuator, params=p, m=rm.m_plat, n=rm.n, L2=rm.L2, A_ef=rm.A_ef, V_con=rm.V_con,
-        V_slope=rm.V_slope, P_eq=rm.P_eq, V_eq=rm.V_eq, lam=rm.lam, p_atm=rm.p_atm, C_rub=rm.C_rub,
-        c2_rub=rm.c2_rub, h0=rm.h0, b=rm.b, alpha=rm.alpha, k_support=rm.k_support, F_fric=rm.F_fric,
-        F_pre=rm.F_pre, g=rm.g, **mount, **limits)
+    fields, klass = (_FORCE_FIELDS, ForceActuator) if actuator == "force" else (_VALVE_FIELDS, Valve)
+    act = klass(**{fields[k]: limits.pop(k) for k in list(limits) if k in fields})
+    other = _VALVE_FIELDS if actuator == "force" else _FORCE_FIELDS
+    for k in limits:
+        if k in other:
+            raise ValueError(f"{k}: not a limit of the {actuator} actuator; allowed: {', '.join(fields)}")
+    v_smooth = limits.pop("v_smooth", 1e-3)
+    # the one resolution of the physics (pneustudy.rig), with the actuator as its add-on
+    rm = RigModel.from_params(p, v_smooth=v_smooth).with_actuator(act)
+    return Plant(rig=rm, params=p, **limits)
 
 
 def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,
