@@ -20,7 +20,7 @@ def test_figures_have_labelled_axes(base):
     figs = [beyond.plot_sections([("paper", design.paper_design(base, 10.0)), ("optimum", r.design)]),
             beyond.plot_curves([r], base, n_nonlinear=3),
             beyond.plot_tradeoff(pd.DataFrame({"payload_kg": [10.0, 10.0], "stroke_mm": [2.0, 5.0],
-                                               "factor": [2.0, 5.0]})),
+                                               "band_T_opt_pct": [7.0, 5.0]})),
             beyond.plot_sobol(sensitivity.sobol([3.0, 40.0], 10, 1.2, n=4, model="linear", progress=False))]
     for fig in figs:
         assert plotting.unlabelled_axes(fig) == []

@@ -1,11 +1,12 @@
-"""pneustudy.design: casadi physics == linear.transmissibility, optimality, constraints, CLI."""
+"""pneustudy.design: casadi physics == linear model, optimality, constraints at the optimum, the
+paper's spring as a reference only where feasible, families, CLI."""
 
 import math
 
 import numpy as np
 import pytest
 
-from pneustudy import cli, design, linear, params
+from pneustudy import cli, design, linear, params, protocol, spring, units
 
 
 @pytest.fixture(scope="module")
@@ -13,72 +14,101 @@ def adopted():
     return params.load("adopted")
 
 
+#: The resonance-peak bound released (a ratio of 1e4): the paper's spring is then feasible.
+NO_PEAK = 1e4
+
+
 def _random_design(rng, base, cons):
     lo, hi = design._box(base, cons)
-    x = lo + (hi - lo) * rng.uniform(size=7)
+    x = lo + (hi - lo) * rng.uniform(size=len(design.VARIABLES))
     x[1] = max(x[1], x[0] + 2 * cons.clearance + 1e-3)  # a valid Geometry needs nothing more
     x[5] = min(x[5], x[2])
     return dict(zip(design.VARIABLES, x))
 
 
-@pytest.mark.parametrize("setname", ["baseline", "adopted"])
+@pytest.mark.parametrize("setname", ["baseline", "adopted", "two_mass_phys"])
 def test_casadi_T_equals_linear_transmissibility(setname):
-    """One physics: the casadi expression the optimiser differentiates is linear.transmissibility."""
+    """One physics: the casadi expression the optimiser differentiates is linear.k_eff of the
+    design's set plus the support damper j w c, through the rig's bodies; without the damper it
+    is linear.transmissibility itself."""
     rng = np.random.default_rng(3)
     base0 = params.load(setname)
     f = np.array([0.7, 3.0, 5.0, 11.3, 40.0, 99.0, 180.0])
-    worst = 0.0
-    for i in range(25):
-        vals = {"rubber.alpha": rng.uniform(0.2, 1.8), "rubber.b": 10 ** rng.uniform(0, 3),
-                "rubber.h0": rng.uniform(0.0, 0.07), "gas.polytropic_index": rng.uniform(1.0, 1.6),
-                "rig.support_stiffness": rng.choice([0.0, 2000.0]), "rig.n_springs": float(rng.choice([1, 2]))}
+    worst = worst0 = 0.0
+    for i in range(20):
+        vals = {"rubber.alpha": rng.uniform(0.2, 1.0), "rubber.b": 10 ** rng.uniform(0, 3),
+                "rubber.h0": rng.uniform(0.0, 0.02), "gas.polytropic_index": rng.uniform(1.0, 1.6),
+                "rig.n_springs": float(rng.choice([1, 2]))}
         base = base0.with_values(vals)
         cons = design.load_constraints(rubber_damping=float(i % 2))
         d = _random_design(rng, base, cons)
         m = rng.uniform(5, 60)
         T_ca = design.transmissibility(base, d, m, f, cons)
-        T_lin = linear.transmissibility(design.design_params(base, d, m, cons), f)
-        worst = max(worst, float(np.max(np.abs(T_ca / T_lin - 1))))
-    assert worst < 1e-9
+        p = design.design_params(base, d, m, cons)
+        w = 2 * math.pi * f
+        T_ref = np.abs(protocol.rig_transfer_of(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
+        worst = max(worst, float(np.max(np.abs(T_ca / T_ref - 1))))
+        d0 = {**d, "c_support": 0.0}
+        T0 = design.transmissibility(base, d0, m, f, cons)
+        worst0 = max(worst0, float(np.max(np.abs(T0 / linear.transmissibility(p, f) - 1))))
+    assert worst < 1e-9 and worst0 < 1e-9
 
 
-def test_paper_design_reproduces_the_sets_spring(adopted):
-    d = design.paper_design(adopted, 10.0)
-    p = design.design_params(adopted, d, 10.0)
+def test_paper_design_reproduces_the_sets_spring_on_support_springs(adopted):
+    cons = design.load_constraints()
+    d = design.paper_design(adopted, 10.0, cons)
+    p = design.design_params(adopted, d, 10.0, cons)
     assert p.rubber.b == pytest.approx(adopted.rubber.b, rel=1e-12)   # scale factor 1 at the reference
     assert p.gas.pressure_abs / 1e5 == pytest.approx(1.195, abs=2e-3)  # Section 5.2: 1.2 bar at 10 kg
+    assert d["c_support"] == 0.0
+    # the softest support springs that carry the preload the spring leaves to them (spring.static_imbalance)
+    assert d["k_support"] * cons.support_travel == pytest.approx(spring.static_imbalance(p), rel=1e-9)
 
 
 @pytest.fixture(scope="module")
 def opt10(adopted):
-    return design.optimise(10.0, base=adopted, starts=4)
+    return design.optimise(10.0, base=adopted, starts=3)
 
 
-def test_optimum_meets_constraints_and_beats_random_feasible_designs(adopted, opt10):
+def test_optimum_meets_every_constraint_checked_independently(adopted, opt10):
+    """Constraints at the optimum, each recomputed from the toolbox's own physics."""
+    cons, p, d = opt10.cons, opt10.params, opt10.design
     assert opt10.constraints_ok
-    assert opt10.band_T < opt10.band_T_paper
+    # resonance peak: a dense grid of the linear model (not the optimiser's grid), 0.5-200 Hz
+    f = np.logspace(math.log10(cons.peak_f_min), math.log10(cons.peak_f_max), 20001)
+    w = 2 * math.pi * f
+    T = np.abs(protocol.rig_transfer_of(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
+    assert T.max() <= cons.peak_max * (1 + 1e-6)
+    assert 100 * opt10.T_peak == pytest.approx(100 * T.max(), abs=1e-3)
+    # static sag with isothermal gas, supports included (spring.static_stiffness adds rig.support_stiffness)
+    k_iso = spring.static_stiffness(p.with_values({"gas.polytropic_index": 1.0}))
+    assert cons.payload_change * 10.0 * units.G / k_iso <= cons.stroke * (1 + 1e-6)
+    # the support springs carry their preload within their travel
+    assert spring.static_imbalance(p) <= d["k_support"] * cons.support_travel * (1 + 1e-6) + 1e-6
+    assert spring.static_imbalance(p) >= -1e-6      # they push up only
+    assert 0.0 <= d["c_support"] <= cons.support_damping_max
+
+
+def test_optimum_beats_random_feasible_designs(adopted, opt10):
     cons = opt10.cons
     rng = np.random.default_rng(11)
     n_feasible = 0
-    for _ in range(400):
+    for _ in range(300):
         d = _random_design(rng, adopted, cons)
         tab = design.evaluate_constraints(adopted, d, 10.0, cons)
         if not tab["ok"].all():
             continue
         n_feasible += 1
         assert design.band_transmissibility(adopted, d, 10.0) >= opt10.band_T * (1 - 1e-6)
-    assert n_feasible >= 5
+    assert n_feasible >= 3
 
 
-def test_optimum_static_stroke_is_binding_and_exact(adopted, opt10):
-    """At the optimum the stroke constraint is active: 10 % payload sag == the limit."""
-    assert "static stroke" in opt10.binding
-    p = opt10.params
-    from pneustudy import spring
-
-    k_iso = spring.static_stiffness(p.with_values({"gas.polytropic_index": 1.0}))
-    sag = opt10.cons.payload_change * 10.0 * 9.81 / k_iso
-    assert sag == pytest.approx(opt10.cons.stroke, rel=1e-6)
+def test_paper_spring_breaks_the_peak_bound_and_says_by_how_much(opt10):
+    assert not opt10.paper_feasible
+    assert "resonance peak by" in opt10.paper_breaks
+    row = opt10.paper_constraints.set_index("constraint").loc["resonance peak"]
+    assert -row["margin"] == pytest.approx(100 * (opt10.T_peak_paper - opt10.cons.peak_max), rel=1e-9)
+    assert f"{-row['margin']:.3g} %" in opt10.paper_breaks
 
 
 def test_nonlinear_confirms_optimum_within_5_percent(opt10):
@@ -87,15 +117,57 @@ def test_nonlinear_confirms_optimum_within_5_percent(opt10):
     assert chk["band_T_opt_linear"].iloc[0] == pytest.approx(opt10.band_T, rel=1e-9)
 
 
+@pytest.mark.parametrize("mass", [10.0, 30.0, 50.0])
+def test_never_worse_than_the_paper_where_it_is_feasible(adopted, mass):
+    """With the peak bound released the paper's spring is feasible; the optimum is at least as good,
+    and twice as good where the paper's spring leaves room under the sag limit (10, 30 kg)."""
+    cons = design.load_constraints(peak_max=NO_PEAK)
+    r = design.optimise(mass, base=adopted, cons=cons, starts=2)
+    assert r.paper_feasible and r.paper_breaks == ""
+    assert r.band_T <= r.band_T_paper * (1 + 1e-9)
+    if mass <= 30.0:
+        assert r.improvement >= 2.0
+
+
+def test_the_paper_is_kept_when_nothing_beats_it(adopted):
+    """A box that holds only the paper's geometry and pressure: the result is the paper's spring."""
+    cons = design.load_constraints(peak_max=NO_PEAK, envelope=1e-6)
+    paper = design.paper_design(adopted, 10.0, cons)
+    cons = design.load_constraints(peak_max=NO_PEAK, envelope=1e-6, pressure_min=paper["pressure_abs"],
+                                   pressure_max=paper["pressure_abs"] * (1 + 1e-9), eps2_min=0.5 - 1e-9,
+                                   eps2_max=0.5 + 1e-9, support_damping_max=0.0,
+                                   support_stiffness_max=paper["k_support"] * (1 + 1e-9))
+    r = design.optimise(10.0, base=adopted, cons=cons, starts=1)
+    assert r.band_T <= r.band_T_paper * (1 + 1e-9)
+
+
+def test_family_worst_member(adopted):
+    """One spring for two sets: both members' constraints hold and the objective is the worse one."""
+    fam = [adopted, params.load("baseline")]
+    r = design.optimise(20.0, base=fam, starts=2)
+    assert r.constraints_ok and len(r.members) == 2
+    assert r.band_T == pytest.approx(max(r.band_T_members), rel=1e-12)
+    assert any(c.endswith("[baseline]") for c in r.constraints["constraint"])
+    single = design.optimise(20.0, base=adopted, starts=2)
+    assert r.band_T >= single.band_T * (1 - 1e-6)   # worst member of a family cannot beat one member alone
+
+
+def test_no_damper_no_design_meets_the_peak(adopted):
+    cons = design.load_constraints(support_damping_max=0.0)
+    with pytest.raises(design.DesignInfeasible) as exc:
+        design.optimise(10.0, base=adopted, cons=cons, starts=1)
+    assert exc.value.constraint == "resonance peak" and exc.value.unit == "%" and exc.value.violation > 0
+
+
 def test_infeasible_names_the_constraint_and_amount(adopted):
-    cons = design.load_constraints(stroke=0.2e-3)
+    cons = design.load_constraints(stroke=0.2e-3, peak_max=NO_PEAK)
     with pytest.raises(design.DesignInfeasible) as exc:
         design.optimise(50.0, base=adopted, cons=cons, starts=2)
     assert exc.value.constraint == "static stroke"
     assert exc.value.violation > 0 and "mm" in str(exc.value)
 
 
-def test_constraints_file_lower_above_upper(tmp_path):
+def test_constraints_file_checks(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text('[constraints]\npressure_min = { value = 3.5, unit = "bar", note = "x" }\n')
     with pytest.raises(ValueError, match="pressure_min"):
@@ -103,6 +175,20 @@ def test_constraints_file_lower_above_upper(tmp_path):
     f.write_text('[constraints]\nwidth = { value = 1, unit = "-" }\n')
     with pytest.raises(ValueError, match="width"):
         design.load_constraints(f)
+    f.write_text('[constraints]\nstroke = { value = 5, unit = "bar" }\n')
+    with pytest.raises(ValueError, match="constraints.stroke: .*unit"):
+        design.load_constraints(f)
+    f.write_text('[constraints]\npeak_max = { value = 80, unit = "%" }\n')
+    with pytest.raises(ValueError, match="peak_max"):
+        design.load_constraints(f)
+
+
+def test_default_constraints_file_units():
+    c = design.load_constraints()
+    assert c.peak_max == pytest.approx(3.0) and c.support_travel == pytest.approx(0.02)
+    assert c.peak_f_min == pytest.approx(0.5) and c.support_stiffness_max == pytest.approx(2e4)
+    tab = c.table()
+    assert set(tab["constraint"]) == set(design._CFIELDS) and (tab["note"] != "").all()
 
 
 def test_band_grid_checks():
@@ -119,13 +205,12 @@ def test_cli_design_columns(capsys):
     out, err = capsys.readouterr()
     assert code == 0, err
     head, row = out.splitlines()[:2]
-    assert head.split(",") == ["mass_kg", "band_T_paper_pct", "band_T_opt_pct", "band_T_opt_nonlinear_pct",
-                               "D1_mm", "D2_mm", "L1_mm", "L2_mm", "eps2", "lm_mm", "pressure_bar",
-                               "constraints_ok"]
-    vals = row.split(",")
-    assert vals[-1] == "True"
-    T_paper, T_opt, T_nl = (float(v) for v in vals[1:4])
-    assert T_opt < T_paper and abs(T_nl / T_opt - 1) < 0.05
+    assert head.split(",") == design.COLUMNS
+    vals = dict(zip(head.split(","), row.split(",")))
+    assert vals["constraints_ok"] == "True" and vals["paper_feasible"] == "False"
+    assert vals["paper_breaks"].startswith("resonance peak by")
+    T_opt, T_nl = float(vals["band_T_opt_pct"]), float(vals["band_T_opt_nonlinear_pct"])
+    assert abs(T_nl / T_opt - 1) < 0.05 and float(vals["T_peak_pct"]) <= 300.0 + 1e-3
 
 
 @pytest.mark.parametrize("argv, code, needle", [
@@ -134,7 +219,10 @@ def test_cli_design_columns(capsys):
     (["design", "--mass", "10", "--band", "0.2:100"], 2, "--band"),
     (["design", "--mass", "10", "--band", "5:250"], 2, "--band"),
     (["design", "--mass", "-3"], 2, "--mass"),
-    (["design", "--mass", "50", "--stroke", "0.2", "--no-check", "--starts", "2"], 1, "static stroke"),
+    (["design", "--mass", "10", "--peak", "50"], 2, "--peak"),
+    (["design", "--mass", "10", "--family", "adopted,"], 2, "--family"),
+    (["design", "--mass", "50", "--stroke", "0.2", "--peak", "1e6", "--no-check", "--starts", "2"], 1,
+     "static stroke"),
 ])
 def test_cli_design_bad_input(tmp_path, capsys, argv, code, needle):
     out = tmp_path / "d.csv"

@@ -113,7 +113,8 @@ COLUMNS = ["mass_kg", "band_T_paper_pct", "paper_feasible", "paper_breaks", "ban
            "band_T_opt_nonlinear_pct", "T_peak_pct", "D1_mm", "D2_mm", "L1_mm", "L2_mm", "eps2", "lm_mm",
            "pressure_bar", "k_support_N_mm", "c_support_Ns_m", "constraints_ok"]
 #: Extra columns of :func:`results_frame` with ``details=True``.
-DETAIL_COLUMNS = ["improvement", "T_peak_paper_pct", "f_peak_hz", "support_share", "sag_mm", "binding"]
+DETAIL_COLUMNS = ["improvement", "T_peak_paper_pct", "sag_paper_mm", "f_peak_hz", "support_share", "sag_mm",
+                  "binding"]
 
 
 @dataclass(frozen=True)
@@ -863,7 +864,14 @@ class DesignResult:
     @property
     def sag(self) -> float:
         """Static sag (m) for the payload change of the stroke check (first member)."""
-        tab = self.constraints
+        return self._sag(self.constraints)
+
+    @property
+    def sag_paper(self) -> float:
+        """Same for the paper's spring on its support springs."""
+        return self._sag(self.paper_constraints)
+
+    def _sag(self, tab) -> float:
         margin = float(tab.loc[tab["constraint"].str.startswith("static stroke"), "margin"].iloc[0])
         return self.cons.stroke - margin * 1e-3
 
@@ -1138,7 +1146,8 @@ def results_frame(results: Sequence[DesignResult], check=None, *, details: bool 
                      "L1_mm": 1e3 * d["L1"], "L2_mm": 1e3 * d["L2"], "eps2": d["eps2"], "lm_mm": 1e3 * d["lm"],
                      "pressure_bar": 1e-5 * d["pressure_abs"], "k_support_N_mm": 1e-3 * d["k_support"],
                      "c_support_Ns_m": d["c_support"], "constraints_ok": r.constraints_ok,
-                     "improvement": r.improvement, "T_peak_paper_pct": 100 * r.T_peak_paper, "f_peak_hz": r.f_peak,
+                     "improvement": r.improvement, "T_peak_paper_pct": 100 * r.T_peak_paper,
+                     "sag_paper_mm": 1e3 * r.sag_paper, "f_peak_hz": r.f_peak,
                      "support_share": 0.0 if abs(r.support_share) < 1e-7 else r.support_share,
                      "sag_mm": 1e3 * r.sag, "binding": "; ".join(r.binding)})
     return pd.DataFrame(rows, columns=COLUMNS + DETAIL_COLUMNS)[COLUMNS + (DETAIL_COLUMNS if details else [])]

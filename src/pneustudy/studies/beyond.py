@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from .. import design, linear, paperdata, params as _params, sensitivity, simulate, uncertainty
+from .. import design, paperdata, params as _params, sensitivity, simulate, uncertainty
 from ..params import ParameterSet
 
 __all__ = ["optimal_springs", "stroke_tradeoff", "fig12_band", "table2_band", "sobol_map",
@@ -31,14 +31,14 @@ def _calibrated(p: ParameterSet | str, cal: uncertainty.Calibration | None
     return base, cal or uncertainty.calibration(base)
 
 
-def optimal_springs(p: ParameterSet | str, masses: Sequence[float], band=(5.0, 100.0), *, starts: int = 6,
-                    cons: design.Constraints | None = None):
+def optimal_springs(p, masses: Sequence[float], band=(5.0, 100.0), *, starts: int = 6,
+                    cons: design.Constraints | None = None, check: bool = True):
     """Optimum per payload and its nonlinear check.
 
     Parameters
     ----------
-    p : ParameterSet or str
-        Reference set.
+    p : ParameterSet, str or sequence of them
+        Reference set, or a family (:func:`pneustudy.design.optimise`).
     masses : sequence of float
         Payloads (kg).
     band : (float, float)
@@ -47,22 +47,25 @@ def optimal_springs(p: ParameterSet | str, masses: Sequence[float], band=(5.0, 1
         IPOPT starts.
     cons : Constraints, optional
         Default :func:`pneustudy.design.load_constraints`.
+    check : bool
+        Run the nonlinear check (:func:`pneustudy.design.confirm`); without it the nonlinear
+        column is NaN.
 
     Returns
     -------
     (list of DesignResult, pandas.DataFrame)
         The results and :func:`pneustudy.design.results_frame` with the nonlinear check and details.
     """
-    base = _base(p)
+    base = p if isinstance(p, (list, tuple)) else _base(p)
     cons = cons or design.load_constraints()
     results = [design.optimise(float(m), band, base=base, cons=cons, starts=starts) for m in masses]
-    check = design.confirm(results)
-    return results, design.results_frame(results, check, details=True)
+    chk = design.confirm(results) if check else None
+    return results, design.results_frame(results, chk, details=True)
 
 
 def stroke_tradeoff(p: ParameterSet | str, masses: Sequence[float], strokes_mm: Sequence[float],
-                    band=(5.0, 100.0), *, starts: int = 3) -> pd.DataFrame:
-    """Improvement factor of the optimum over the paper's spring against the static-stroke limit.
+                    band=(5.0, 100.0), *, starts: int = 3, cons: design.Constraints | None = None) -> pd.DataFrame:
+    """Band-averaged T of the optimum (and the paper's spring) against the static-stroke limit.
 
     Parameters
     ----------
@@ -70,23 +73,33 @@ def stroke_tradeoff(p: ParameterSet | str, masses: Sequence[float], strokes_mm: 
         As in :func:`optimal_springs`.
     strokes_mm : sequence of float
         Stroke limits (mm).
+    cons : Constraints, optional
+        The other constraints (default :func:`pneustudy.design.load_constraints`).
 
     Returns
     -------
     pandas.DataFrame
-        ``payload_kg, stroke_mm, factor`` (NaN where infeasible), ``binding``.
+        ``payload_kg, stroke_mm, band_T_opt_pct`` (NaN where infeasible), ``band_T_paper_pct``,
+        ``paper_feasible``, ``factor`` (paper / optimum, NaN where the paper's spring is not
+        feasible) and ``binding``.
     """
+    from dataclasses import replace
+
     base = _base(p)
+    cons = cons or design.load_constraints()
     rows = []
     for m in masses:
         for s in strokes_mm:
-            c = design.load_constraints(stroke=float(s) * 1e-3)
+            c = replace(cons, stroke=float(s) * 1e-3)
             try:
                 r = design.optimise(float(m), band, base=base, cons=c, starts=starts)
-                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "factor": r.improvement,
+                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "band_T_opt_pct": 100 * r.band_T,
+                             "band_T_paper_pct": 100 * r.band_T_paper, "paper_feasible": r.paper_feasible,
+                             "factor": r.improvement if r.paper_feasible else np.nan,
                              "binding": "; ".join(r.binding)})
             except design.DesignInfeasible as exc:
-                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "factor": np.nan,
+                rows.append({"payload_kg": float(m), "stroke_mm": float(s), "band_T_opt_pct": np.nan,
+                             "band_T_paper_pct": np.nan, "paper_feasible": False, "factor": np.nan,
                              "binding": f"infeasible: {exc.constraint}"})
     return pd.DataFrame(rows)
 
@@ -224,7 +237,7 @@ def plot_sections(designs: Sequence[tuple[str, dict]]):
 
 
 def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: int = 12):
-    """T of the paper's spring and of the optimum, linear lines and nonlinear circles.
+    """T of the paper's spring and of the optimum, linear lines and nonlinear circles, the peak bound dotted.
 
     Parameters
     ----------
@@ -237,18 +250,23 @@ def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: 
     n_nonlinear : int
         Nonlinear points per optimum.
     """
-    f = np.logspace(np.log10(2), np.log10(150), 300)
+    f = np.logspace(np.log10(1), np.log10(150), 600)
     fb = design.band_grid(band, n_nonlinear)
     fig, ax = _subplots(figsize=(8, 4.5))
     for i, r in enumerate(results):
         col = f"C{i}"
-        pp = design.design_params(base, design.paper_design(base, r.mass_kg), r.mass_kg, r.cons)
-        ax.loglog(f, 100 * linear.transmissibility(pp, f), color=col, ls="--", lw=1, label=f"paper, {r.mass_kg:g} kg")
-        ax.loglog(f, 100 * linear.transmissibility(r.params, f), color=col, label=f"optimum, {r.mass_kg:g} kg")
-        Tn = simulate.sweep(fb, params=r.params, progress=False)["T_pct"]
+        paper = design.paper_design(r.base, r.mass_kg, r.cons)
+        ax.loglog(f, 100 * design.linear_transmissibility(r.base, paper, r.mass_kg, f, r.cons), color=col, ls="--",
+                  lw=1, label=f"paper, {r.mass_kg:g} kg")
+        ax.loglog(f, 100 * design.linear_transmissibility(r.base, r.design, r.mass_kg, f, r.cons), color=col,
+                  label=f"optimum, {r.mass_kg:g} kg")
+        Tn = simulate.sweep(fb, params=r.params, progress=False, on_error="flag",
+                            inlet_damping=r.design["c_support"])["T_pct"]
         ax.loglog(fb, Tn, "o", color=col, ms=4, mfc="none")
     ax.axvspan(*band, color="0.95", zorder=0)
     ax.axhline(100, color="0.6", lw=0.8)
+    if results:
+        ax.axhline(100 * results[0].cons.peak_max, color="k", lw=0.8, ls=":", label="peak bound")
     ax.set(xlabel="frequency (Hz)", ylabel="transmissibility T (%)",
            title="lines: linear model; circles: nonlinear simulator (optimum); shaded: the band")
     ax.legend(fontsize=8, ncol=2)
@@ -256,19 +274,18 @@ def plot_curves(results, base: ParameterSet, *, band=(5.0, 100.0), n_nonlinear: 
 
 
 def plot_tradeoff(trade: pd.DataFrame):
-    """Improvement factor against the stroke limit, one line per payload.
+    """Band-averaged T of the optimum against the stroke limit, one line per payload.
 
     Parameters
     ----------
     trade : pandas.DataFrame
-        Columns ``payload_kg``, ``stroke_mm`` and ``factor``, as :func:`stroke_tradeoff` returns.
+        Columns ``payload_kg``, ``stroke_mm`` and ``band_T_opt_pct``, as :func:`stroke_tradeoff`
+        returns.
     """
     fig, ax = _subplots(figsize=(6, 3.8))
     for m, d in trade.groupby("payload_kg"):
-        ax.plot(d["stroke_mm"], d["factor"], "o-", label=f"{m:g} kg")
-    ax.axhline(1, color="0.5", lw=0.8)
-    ax.axhline(2, color="0.5", lw=0.8, ls=":")
-    ax.set(xlabel="static stroke limit for a 10 % payload change (mm)", ylabel="band T paper / optimum (-)")
+        ax.plot(d["stroke_mm"], d["band_T_opt_pct"], "o-", label=f"{m:g} kg")
+    ax.set(xlabel="static stroke limit for a 10 % payload change (mm)", ylabel="band-averaged T, optimum (%)")
     ax.legend()
     return _laid_out(fig)
 
