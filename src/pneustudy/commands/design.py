@@ -33,7 +33,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stroke", default=None, type=float, metavar="MM",
                    help="override the static-stroke limit (mm) for the payload change, in (0, inf) mm")
     p.add_argument("--peak", default=None, type=float, metavar="PCT",
-                   help="override the resonance-peak bound (largest T, %%), in (100, 1e8] %%")
+                   help="override the constraints file's resonance-peak bound (largest T, %%), in (100, 1e8] %%")
     p.add_argument("--family", default=None, metavar="SETS",
                    help="comma-separated set names or files: one design for all of them (every member's "
                         "constraints, the worst member's band average); replaces --set/--params")
@@ -41,7 +41,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-check", action="store_true",
                    help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
     p.add_argument("--details", action="store_true",
-                   help="add the columns improvement, T_peak_paper_pct, f_peak_hz, support_share, sag_mm "
+                   help="add the columns improvement, T_peak_paper_pct, sag_paper_mm, f_peak_hz, support_share, sag_mm "
                         "and binding (the active constraints)")
 
 
