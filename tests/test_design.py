@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from pneustudy import cli, design, linear, params, protocol, spring, units
+from pneustudy import cli, design, linear, params, spring, units
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def test_casadi_T_equals_linear_transmissibility(setname):
         T_ca = design.transmissibility(base, d, m, f, cons)
         p = design.design_params(base, d, m, cons)
         w = 2 * math.pi * f
-        T_ref = np.abs(protocol.rig_transfer_of(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
+        T_ref = np.abs(linear.body_transfer(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
         worst = max(worst, float(np.max(np.abs(T_ca / T_ref - 1))))
         d0 = {**d, "c_support": 0.0}
         T0 = design.transmissibility(base, d0, m, f, cons)
@@ -77,7 +77,7 @@ def test_optimum_meets_every_constraint_checked_independently(adopted, opt10):
     # resonance peak: a dense grid of the linear model (not the optimiser's grid), 0.5-200 Hz
     f = np.logspace(math.log10(cons.peak_f_min), math.log10(cons.peak_f_max), 20001)
     w = 2 * math.pi * f
-    T = np.abs(protocol.rig_transfer_of(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
+    T = np.abs(linear.body_transfer(linear.k_eff(p, w) + 1j * w * d["c_support"], p.rig, 1j * w))
     assert T.max() <= cons.peak_max * (1 + 1e-6)
     assert 100 * opt10.T_peak == pytest.approx(100 * T.max(), abs=1e-3)
     # static sag with isothermal gas, supports included (spring.static_stiffness adds rig.support_stiffness)

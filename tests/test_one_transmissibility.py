@@ -55,3 +55,24 @@ def test_mechanisms_reduce_to_the_linear_model(op):
 def test_body_transfer_refuses_an_unknown_output(op):
     with pytest.raises(ValueError, match="output: 'base'"):
         linear.body_transfer(1.0, op.rig, 1j, output="base")
+
+
+def test_real_pair_body_transfer_equals_the_complex_one(op):
+    """The casadi path of the spring optimiser (RealPair arithmetic) is the same body transfer."""
+    w = 2 * np.pi * FREQS
+    K = linear.k_eff(op, w)
+    T = linear.body_transfer(K, op.rig, 1j * w)
+    Tp = linear.body_transfer(linear.RealPair(K.real, K.imag), op.rig, linear.RealPair(0.0, w))
+    assert np.allclose(Tp.to_complex(), T, rtol=1e-12)
+    assert np.allclose(Tp.abs2(), np.abs(T) ** 2, rtol=1e-12)
+
+
+def test_real_pair_arithmetic_against_complex():
+    rng = np.random.default_rng(1)
+    a, b = complex(*rng.normal(size=2)), complex(*rng.normal(size=2))
+    A, B = linear.RealPair(a.real, a.imag), linear.RealPair(b.real, b.imag)
+    for got, want in ((A + B, a + b), (A - B, a - b), (A * B, a * b), (A / B, a / b), (2.0 - A, 2 - a),
+                      (3.0 / A, 3 / a), (A ** 3, a**3), (2.0 * A + 1.0, 2 * a + 1)):
+        assert got.to_complex() == pytest.approx(want, rel=1e-12)
+    with pytest.raises(ValueError, match="k: 0.5"):
+        A ** 0.5

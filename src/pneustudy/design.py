@@ -36,7 +36,7 @@ m w^2 Z_c)``. The stiffnesses ``k_g`` (Eq 11, corrected), ``k_x`` (Eq 17, correc
 volume (Eq 6) are the laws of :mod:`pneustudy.laws`; a test checks that
 :func:`transmissibility` (this casadi expression) equals :func:`linear_transmissibility`
 (:func:`pneustudy.linear.k_eff` of :func:`design_params` plus ``j w c_s`` through
-:func:`pneustudy.protocol.rig_transfer_of`, and :func:`pneustudy.linear.transmissibility`
+:func:`pneustudy.linear.body_transfer`, and :func:`pneustudy.linear.transmissibility`
 itself when ``c_s = 0``) to 1e-9 at random points. With ``rubber_damping = 1`` the connector's
 damping coefficient scales with the geometric factor of its elastic stiffness (a fractional
 Kelvin-Voigt rubber ``sigma = E eps + eta D^a eps`` in the same connector: ``b / k_x`` is a
@@ -67,6 +67,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -370,25 +371,19 @@ def _spring_terms(ca, x, th):
             "F_rub": F_rub, "b": b, "k": k, "k_iso": k_iso, "share": share, "W": W, "k_s": k_s, "c_s": c_s}
 
 
-def _cmul(a, b):
-    return (a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
-
-
 def _T2(ca, x, th, w, mount: bool):
-    """``|T(j w)|^2`` in real arithmetic (:func:`linear_transmissibility`)."""
+    """``|T(j w)|^2`` of one member: :func:`pneustudy.linear.body_transfer` in real arithmetic
+    (:class:`pneustudy.linear.RealPair` on casadi symbols), the spring impedance from
+    :func:`_spring_terms` plus the support damper."""
+    from . import linear  # lazily: python-control is imported only when a problem is built
     s = _spring_terms(ca, x, th)
     m0, Mp, kc, cc, a = th[0], th[1], th[2], th[3], th[7]
     wa = w**a
-    K = (s["k"] + s["b"] * wa * ca.cos(a * math.pi / 2.0), s["b"] * wa * ca.sin(a * math.pi / 2.0) + w * s["c_s"])
-    if not mount:
-        m = m0 + Mp
-        return (K[0]**2 + K[1]**2) / ((K[0] - m * w**2) ** 2 + K[1] ** 2)
-    Zc = (kc, w * cc)
-    D = (kc - m0 * w**2, w * cc)
-    num = _cmul(K, D)
-    left = _cmul((K[0] - Mp * w**2, K[1]), D)
-    den = (left[0] - m0 * w**2 * Zc[0], left[1] - m0 * w**2 * Zc[1])
-    return (num[0]**2 + num[1]**2) / (den[0]**2 + den[1]**2)
+    K = linear.RealPair(s["k"] + s["b"] * wa * ca.cos(a * math.pi / 2.0),
+                        s["b"] * wa * ca.sin(a * math.pi / 2.0) + w * s["c_s"])
+    bodies = SimpleNamespace(has_mount=mount, moving_mass=m0 + Mp, platform_mass=Mp, payload=m0,
+                             mount_stiffness=kc, mount_damping=cc)
+    return linear.body_transfer(K, bodies, linear.RealPair(0.0, w)).abs2()
 
 
 def _has_mount(base: ParameterSet, mass_kg: float) -> bool:
@@ -621,7 +616,7 @@ def linear_transmissibility(base: ParameterSet, design: Mapping[str, float], mas
                             cons: Constraints | None = None) -> np.ndarray:
     """``|T|`` of a design from :mod:`pneustudy.linear`: ``k_eff`` of :func:`design_params` plus ``j w c_support``.
 
-    The rig's bodies are :func:`pneustudy.protocol.rig_transfer_of`; with ``c_support = 0``
+    The rig's bodies are :func:`pneustudy.linear.body_transfer`; with ``c_support = 0``
     this is :func:`pneustudy.linear.transmissibility` of :func:`design_params`.
 
     Parameters
@@ -629,12 +624,12 @@ def linear_transmissibility(base: ParameterSet, design: Mapping[str, float], mas
     base, design, mass_kg, freq_hz, cons
         As :func:`transmissibility`.
     """
-    from . import linear, protocol
+    from . import linear
 
     p = design_params(base, design, mass_kg, cons)
     w = 2 * math.pi * np.atleast_1d(np.asarray(freq_hz, float))
     K = linear.k_eff(p, w) + 1j * w * float(design["c_support"])
-    return np.abs(protocol.rig_transfer_of(K, p.rig, 1j * w))
+    return np.abs(linear.body_transfer(K, p.rig, 1j * w))
 
 
 def band_transmissibility(base: ParameterSet, design: Mapping[str, float], mass_kg: float,

@@ -60,6 +60,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_BAND",
     "k_eff",
+    "RealPair",
     "mass_transfer",
     "body_transfer",
     "transmissibility_complex",
@@ -92,6 +93,73 @@ def _mount(p: ParameterSet) -> tuple[float, float, float, float] | None:
     if not rig.has_mount:
         return None
     return rig.platform_mass, rig.payload, rig.mount_stiffness, rig.mount_damping
+
+
+class RealPair:
+    """A complex number as two reals ``re + j im``, for arithmetic on casadi symbols.
+
+    casadi has no complex type; :func:`body_transfer` written on ``RealPair`` operands is the same
+    transfer function on floats, numpy arrays or casadi expressions (the spring optimiser,
+    :mod:`pneustudy.design`, builds ``|T|^2`` this way). Supports ``+ - * /`` with reals and
+    pairs, integer powers, :meth:`abs2` and :meth:`to_complex`.
+
+    Parameters
+    ----------
+    re, im : float, numpy.ndarray or casadi expression
+        Real and imaginary parts.
+    """
+
+    __slots__ = ("re", "im")
+
+    def __init__(self, re, im=0.0):
+        self.re, self.im = re, im
+
+    @staticmethod
+    def _of(x) -> "RealPair":
+        return x if isinstance(x, RealPair) else RealPair(x, 0.0)
+
+    def __add__(self, o):
+        o = self._of(o)
+        return RealPair(self.re + o.re, self.im + o.im)
+
+    __radd__ = __add__
+
+    def __sub__(self, o):
+        o = self._of(o)
+        return RealPair(self.re - o.re, self.im - o.im)
+
+    def __rsub__(self, o):
+        return self._of(o) - self
+
+    def __mul__(self, o):
+        o = self._of(o)
+        return RealPair(self.re * o.re - self.im * o.im, self.re * o.im + self.im * o.re)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, o):
+        o = self._of(o)
+        d = o.abs2()
+        return RealPair((self.re * o.re + self.im * o.im) / d, (self.im * o.re - self.re * o.im) / d)
+
+    def __rtruediv__(self, o):
+        return self._of(o) / self
+
+    def __pow__(self, k: int):
+        if not isinstance(k, int) or k < 0:
+            raise ValueError(f"k: {k!r} is not allowed; allowed a non-negative integer power")
+        out = RealPair(1.0, 0.0)
+        for _ in range(k):
+            out = out * self
+        return out
+
+    def abs2(self):
+        """``|z|^2 = re^2 + im^2``."""
+        return self.re * self.re + self.im * self.im
+
+    def to_complex(self):
+        """``re + 1j im`` (numpy values only)."""
+        return np.asarray(self.re) + 1j * np.asarray(self.im)
 
 
 def mass_transfer(K, m: float, s):
