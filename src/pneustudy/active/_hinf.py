@@ -124,25 +124,44 @@ def _mixsyn_worker(args, queue):  # pragma: no cover - runs in a child process
 
 
 def _mixsyn_guarded(G, W1, W2, W3, *, timeout: float):
-    """``control.mixsyn`` in a child process that is killed after ``timeout`` seconds.
+    """``control.mixsyn`` in a child process that is killed once it has used ``timeout`` s of CPU.
 
     python-control's ``mixsyn`` can spin for many minutes on an ill-posed problem instead
-    of raising; the guard turns that into a ``RuntimeError``.
+    of raising; the guard turns that into a ``RuntimeError``. The budget is the child's CPU
+    time (user + system), not the wall clock, so a loaded machine (other jobs, parallel test
+    workers) does not trip it; the wall clock is capped at ten times the budget.
     """
     import multiprocessing as mp
+    import queue as _queue
+    import time
 
     import control
+    import psutil
 
     ctx = mp.get_context("fork")
     queue = ctx.Queue()
     proc = ctx.Process(target=_mixsyn_worker, args=((G, W1, W2, W3), queue), daemon=True)
     proc.start()
-    try:
-        status, payload, gamma = queue.get(timeout=timeout)
-    except Exception:  # queue.Empty
-        proc.kill()
-        proc.join(5)
-        raise RuntimeError(f"hinf: mixsyn did not finish within {timeout:g} s (ill-posed weights?)") from None
+    child = psutil.Process(proc.pid)
+    t0 = time.monotonic()
+    while True:
+        try:
+            status, payload, gamma = queue.get(timeout=0.25)
+            break
+        except _queue.Empty:
+            if not proc.is_alive() and queue.empty():
+                raise RuntimeError(f"hinf: mixsyn's process ended without an answer "
+                                   f"(exit code {proc.exitcode})") from None
+            try:
+                ct = child.cpu_times()
+                cpu = ct.user + ct.system
+            except psutil.Error:  # the child is gone without an answer
+                cpu = math.inf
+            if cpu > timeout or time.monotonic() - t0 > 10 * timeout:
+                proc.kill()
+                proc.join(5)
+                raise RuntimeError(f"hinf: mixsyn did not finish within {timeout:g} s of CPU time "
+                                   "(ill-posed weights?)") from None
     proc.join(5)
     if status != "ok":
         raise RuntimeError(f"hinf: mixsyn failed: {payload}")
