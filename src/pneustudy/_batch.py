@@ -78,7 +78,8 @@ def batch(specs: Sequence[tuple[ParameterSet, float, dict]],
     specs : sequence of (ParameterSet, float, dict)
         Operating point, frequency (Hz) and label of each run.
     opts : mapping
-        Run options.
+        Run options (``decay_rerun=False``: no rerun of a run still unsettled after the
+        extensions).
 
     Returns
     -------
@@ -149,9 +150,10 @@ def batch(specs: Sequence[tuple[ParameterSet, float, dict]],
         i0s[todo] = nsteps[todo]
         nblk[todo] *= 2
         nsteps[todo] = nper[todo] * nblk[todo]
-    if extend > 0:
+    if extend > 0 and opts.get("decay_rerun", True):
         # still not settled after the extensions: run again for as long as the slowest mode
-        # needs to decay (a lightly damped rig), if that is longer than what was run
+        # needs to decay (a lightly damped rig), if that is longer than what was run;
+        # ``decay_rerun=False`` (the Sobol analysis) leaves the run flagged not settled
         for i, (p, f, label) in enumerate(specs):
             code, s = out[i]
             if code != 0 or s["settled"]:

@@ -1,8 +1,11 @@
 """``pneustudy sensitivity``: Sobol indices of T to the unreported parameters, at chosen frequencies.
 
-One row per frequency and parameter: ``freq_hz, parameter, S1, S1_conf, ST, ST_conf``
-(:func:`pneustudy.sensitivity.sobol`; ranges from ``data/sensitivity/ranges.toml`` or
-``--ranges FILE``). ``N (k + 2)`` nonlinear runs per frequency for ``k`` parameters and
+One row per frequency and parameter: :data:`pneustudy.sensitivity.COLUMNS` (``freq_hz,
+parameter, S1, S1_conf, ST, ST_conf`` and the counts of end-stop and unsettled runs;
+:func:`pneustudy.sensitivity.sobol`). Ranges from ``data/sensitivity/ranges.toml`` (the ranges
+of parts the set does not have left out) or ``--ranges FILE`` (a range for an absent part is
+refused). ``--family A,B`` runs the analysis on each member set, with a ``member`` column
+first. ``N (k + 2)`` nonlinear runs per frequency for ``k`` parameters and
 ``--samples N`` (a power of two; above :data:`pneustudy.sensitivity.MAX_SAMPLES` only with
 ``--yes``). ``--executor dask`` starts a local cluster of ``--workers`` processes, or uses the
 scheduler at ``--scheduler tcp://host:port`` (exit status 1, one line, when it cannot be
@@ -35,6 +38,9 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", default=2, type=int, metavar="K", help="worker processes, in [1, 256] (default 2)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running dask scheduler, tcp://host:8786 (implies --executor dask)")
+    p.add_argument("--family", default=None, metavar="NAMES",
+                   help="run on each member: set names separated by commas (a 'member' column first; "
+                        "instead of --set/--params)")
     p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
@@ -55,12 +61,23 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        :attr:`pneustudy.sensitivity.SobolResult.indices`, one row per frequency and parameter.
+        :attr:`pneustudy.sensitivity.SobolResult.indices`, one row per frequency and parameter
+        (and member, with ``--family``).
     """
     from .. import sensitivity
 
+    import pandas as pd
+
     base, m, pressure, f = inputs(args)
-    ranges = sensitivity.load_ranges(args.ranges)
+    given = getattr(args, "_given", set())
+    if args.family is not None and given & {"set", "params"}:
+        raise ValueError("--family: give either --family or --set/--params, not both")
+    members = sensitivity.family_members(args.family) if args.family is not None else [(None, base)]
+    ranges = sensitivity.load_ranges(args.ranges) if args.ranges is not None else None
+    # structure first, for every member: a range for a part a member lacks fails before any run
+    for _, mb in members:
+        if ranges is not None:
+            sensitivity.resolve(ranges, mb.operating_point(mass_kg=m, pressure_bar=pressure), strict=True)
     sensitivity._check_samples(args.samples, args.yes)
     kind = args.executor or ("dask" if args.scheduler else "serial")
     if args.scheduler is not None and kind != "dask":
@@ -73,12 +90,19 @@ def run(args: argparse.Namespace):
         from .. import simulate
 
         simulate.warm_up()
+    frames, runs = [], 0
     with sensitivity.executor(kind, args.workers, args.scheduler) as ex:
         t0 = time.perf_counter()
-        res = sensitivity.sobol(f, m, pressure, args.samples, params=base, ranges=ranges,
-                                model=args.model, executor=ex, seed=args.seed, progress=True,
-                                allow_large=args.yes)
+        for name, mb in members:
+            res = sensitivity.sobol(f, m, pressure, args.samples, params=mb, ranges=ranges,
+                                    model=args.model, executor=ex, seed=args.seed, progress=True,
+                                    allow_large=args.yes)
+            runs += res.T_pct.size
+            frames.append(res.indices if name is None else res.indices.assign(member=name))
         elapsed = time.perf_counter() - t0
     if args.timing:
-        print(f"sensitivity: {res.T_pct.size} runs in {elapsed:.3f} s", file=sys.stderr)
-    return res.indices
+        print(f"sensitivity: {runs} runs in {elapsed:.3f} s", file=sys.stderr)
+    if args.family is None:
+        return frames[0]
+    out = pd.concat(frames, ignore_index=True)
+    return out[["member"] + [c for c in out.columns if c != "member"]]
