@@ -1,28 +1,42 @@
-"""Benchmark: the same Sobol analysis (nonlinear simulator) serial, on a process pool and on dask.
+"""Benchmark: the Sobol analysis (nonlinear simulator) against a plain serial loop of ``simulate.simulate``.
 
-Default: 1024 base samples over the parameters of ``data/sensitivity/ranges.toml`` (8: 10240
-points) at 3, 10, 20, 40 and 100 Hz, 10 kg / 1.2 bar on the adopted set: 51 200 nonlinear runs
-per executor. Prints the three times side by side, the runs per second, the speed-up of each
-parallel executor over the serial baseline measured in the same run, and the largest
-difference of the indices between executors (0: every run is deterministic). Start-up (the
-cluster, loading the compiled kernel in each worker) is timed separately from the compute.
+Default: 1024 base samples over the ranges of ``data/sensitivity/ranges.toml`` that apply to the
+default set (8 on ``adopted``: 10240 points) at 3, 10, 20, 40 and 100 Hz, 10 kg / 1.2 bar:
+51 200 nonlinear runs per executor. In one run it measures
+
+* the plain loop: ``simulate.simulate(point, f, timeseries=False)`` one run after the other, on
+  the first ``--loop-points`` points of the same design at every frequency (the simulator as a
+  user calls it, with its own last resort for unsettled runs), in runs per second;
+* the analysis, ``sensitivity.sobol``, serial, on a process pool and on dask (``--workers``
+  processes each), in runs per second; the median of ``--repeats``;
+
+and prints the runs per second side by side, each executor's speed-up over the plain loop and
+over the serial analysis, dask's time over the process pool's, the counts of flagged runs and
+the largest difference of the indices between executors (0: every run is deterministic).
+Start-up (the cluster, loading the compiled kernel in each worker) is timed apart from the
+compute. ``--settle decay`` runs the analysis with the simulator's last resort too (what the
+analysis did before unsettled runs were flagged), for a before/after on the same design.
 
 Run: ``.venv/bin/python benchmarks/bench_sensitivity.py [--samples N] [--workers K] [--freq SPEC]
-[--repeats R] [--skip serial,process,dask]``; ``--samples 128`` for a quick look.
+[--repeats R] [--skip serial,process,dask] [--loop-points M] [--set NAME] [--settle flag|decay]``;
+``--samples 128`` for a quick look. Timings on a shared machine move with its load: compare the
+ratios measured in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
 import numpy as np
 
-from pneustudy import sensitivity, simulate
+from pneustudy import params, sensitivity, simulate
 
 
 def timed(kind, args, freqs):
+    """(result, median compute seconds, start-up seconds) of the analysis on one executor."""
     t0 = time.perf_counter()
     with sensitivity.executor(kind, args.workers) as ex:
         if ex is not None:   # start-up: workers import pneustudy and load the compiled kernel
@@ -31,10 +45,29 @@ def timed(kind, args, freqs):
         times, res = [], None
         for _ in range(args.repeats):
             t1 = time.perf_counter()
-            res = sensitivity.sobol(freqs, args.mass, args.pressure, args.samples, executor=ex, progress=True,
-                                    allow_large=True)
+            res = sensitivity.sobol(freqs, args.mass, args.pressure, args.samples, params=args.set, executor=ex,
+                                    progress=True, allow_large=True, settle=args.settle)
             times.append(time.perf_counter() - t1)
     return res, statistics.median(times), t_start
+
+
+def plain_loop(args, freqs) -> tuple[float, int]:
+    """Seconds and runs of a serial loop of ``simulate.simulate`` over the first points of the design."""
+    base = params.load(args.set).operating_point(mass_kg=args.mass, pressure_bar=args.pressure)
+    rs, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
+    X = sensitivity.sample(rs, args.samples, allow_large=True)[: args.loop_points]
+    pts = [base.with_values({r.field: float(r.field_values(np.array([x]), base)[0]) for r, x in zip(rs, row)})
+           for row in X]
+    runs = 0
+    t0 = time.perf_counter()
+    for p in pts:
+        for f in freqs:
+            try:
+                simulate.simulate(p, f, timeseries=False)
+            except Exception:   # an end stop: the loop counts the run, as the analysis does
+                pass
+            runs += 1
+    return time.perf_counter() - t0, runs
 
 
 def _warm(_):
@@ -48,38 +81,59 @@ def main() -> None:
     ap.add_argument("--freq", default="3,10,20,40,100")
     ap.add_argument("--mass", type=float, default=10.0)
     ap.add_argument("--pressure", type=float, default=1.2)
+    ap.add_argument("--set", default=params.DEFAULT_SET)
     ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--skip", default="", help="comma-separated executors to skip")
+    ap.add_argument("--loop-points", type=int, default=32, help="points of the plain simulate loop")
+    ap.add_argument("--settle", default="flag", choices=["flag", "decay"])
+    ap.add_argument("--skip", default="", help="comma-separated executors to skip (serial, process, dask, loop)")
     args = ap.parse_args()
     freqs = [float(x) for x in args.freq.split(",")]
     simulate.warm_up()
-    k = len(sensitivity.load_ranges())
+    base = params.load(args.set).operating_point(mass_kg=args.mass, pressure_bar=args.pressure)
+    k = len(sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)[0])
     runs = args.samples * (k + 2) * len(freqs)
-    print(f"Sobol: {args.samples} base samples x ({k} parameters + 2) x {len(freqs)} frequencies = {runs} "
-          f"nonlinear runs; {args.workers} workers; median of {args.repeats}")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"Sobol on {args.set!r}: {args.samples} base samples x ({k} parameters + 2) x {len(freqs)} frequencies = "
+          f"{runs} nonlinear runs; {args.workers} workers; settle={args.settle}; median of {args.repeats}; "
+          f"load average {load:.1f} on {os.cpu_count()} cores")
     skip = {s for s in args.skip.split(",") if s}
+    rate_loop = None
+    if "loop" not in skip:
+        t, n = plain_loop(args, freqs)
+        rate_loop = n / t
+        print(f"  plain loop of simulate.simulate: {n} runs in {t:.2f} s ({rate_loop:7.1f} runs/s, serial)", flush=True)
     out = {}
     for kind in ("serial", "process", "dask"):
         if kind in skip:
             continue
         res, t, t_start = timed(kind, args, freqs)
         out[kind] = (res, t, t_start)
-        print(f"  {kind:8s} compute {t:8.2f} s  ({runs / t:7.0f} runs/s)   start-up {t_start:6.2f} s", flush=True)
+        line = f"  {kind:8s} compute {t:8.2f} s  ({runs / t:7.1f} runs/s)   start-up {t_start:6.2f} s"
+        if rate_loop:
+            line += f"   x{runs / t / rate_loop:.2f} the plain loop"
+        print(line, flush=True)
     if "serial" in out:
         t0 = out["serial"][1]
         for kind in ("process", "dask"):
             if kind in out:
                 print(f"  speed-up {kind} / serial: {t0 / out[kind][1]:.2f}x")
+    if "process" in out and "dask" in out:
+        print(f"  dask time / process-pool time: {out['dask'][1] / out['process'][1]:.2f} (goal <= 1.3)")
     kinds = list(out)
+    if kinds:
+        fl = out[kinds[0]][0].flagged()
+        print("  flagged runs per frequency (end stop / unsettled of " + f"{int(fl.n_runs.iloc[0])}): "
+              + ", ".join(f"{r.freq_hz:g} Hz {r.n_endstop}/{r.n_unsettled}" for r in fl.itertuples()))
     for kind in kinds[1:]:
         d = np.nanmax(np.abs(out[kind][0].indices[["S1", "ST"]].to_numpy()
                              - out[kinds[0]][0].indices[["S1", "ST"]].to_numpy()))
         print(f"  largest |index difference| {kind} vs {kinds[0]}: {d:.3g}")
-    best = min(v[1] for v in out.values())
-    full = best * 1024 / args.samples
-    print(f"  goal: the 1024-sample analysis in <= 60 s; best executor here {best:.1f} s"
-          + ("" if args.samples == 1024 else f", {full:.0f} s scaled to 1024 samples")
-          + f" ({'met' if full <= 60 else 'not met'}; timings on a shared machine are under load)")
+    if out:
+        best = min(v[1] for v in out.values())
+        full = best * 1024 / args.samples
+        print(f"  goal: the 1024-sample analysis in <= 60 s; best executor here {best:.1f} s"
+              + ("" if args.samples == 1024 else f", {full:.0f} s scaled to 1024 samples")
+              + f" ({'met' if full <= 60 else 'not met'} at load average {load:.1f})")
 
 
 if __name__ == "__main__":

@@ -437,6 +437,25 @@ def step_weights(alpha: float, n: int, scheme: Literal["wsgd", "gl"] = "wsgd") -
     return w
 
 
+def _weights_at(alpha: float, j: np.ndarray, scheme: str) -> np.ndarray:
+    """The weights of :func:`step_weights` at the indices ``j`` (all ``> alpha``) only, from
+    ``g_j = Gamma(j - a) / (Gamma(-a) Gamma(j + 1))`` in logarithms: the same values as the
+    recurrence to about 1e-9 relative (the rounding of the logarithms), without forming the ``j[-1]`` weights before them."""
+    from scipy.special import gammaln, gammasgn
+
+    a = float(alpha)
+    if a == 1.0:   # Gamma(-1) is infinite: g_j = 0 for j >= 2
+        return np.zeros(j.shape)
+
+    def g(jj: np.ndarray) -> np.ndarray:
+        jj = jj.astype(float)
+        return gammasgn(-a) * np.exp(gammaln(jj - a) - gammaln(jj + 1.0) - gammaln(-a))
+
+    if scheme == "gl":
+        return g(j)
+    return (1.0 + a / 2.0) * g(j) - (a / 2.0) * g(j - 1)
+
+
 @functools.lru_cache(maxsize=256)
 def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
              dx: float = SOE_DX) -> tuple[np.ndarray, np.ndarray, float]:
@@ -476,7 +495,7 @@ def soe_tail(alpha: float, memory: int, n_max: int, scheme: str = "wsgd",
         c = c * (1.0 + a / 2.0 - (a / 2.0) * np.exp(s))
     d = c * r ** (K + 1)
     j = np.unique(np.round(np.geomspace(K + 1, n_max, 400)).astype(np.int64))
-    w = step_weights(a, int(j[-1]) + 1, scheme)[j]
+    w = _weights_at(a, j, scheme)
     if not np.any(w != 0.0):
         # an integer order (a = 1): the weights past the first few are exactly zero, the
         # history is finite and needs no tail
