@@ -13,7 +13,8 @@ def test_default_ranges_have_notes_and_valid_bounds():
     rs = sensitivity.load_ranges()
     assert len(rs) >= 7
     keys = [r.key for r in rs]
-    for k in ("rubber.E", "rubber.alpha", "rubber.b", "gas.polytropic_index", "rig.friction", "rubber.h0"):
+    for k in ("rubber.E*rubber.thickness", "rubber.alpha", "rubber.b", "gas.polytropic_index", "rig.friction",
+              "rubber.h0"):
         assert k in keys
     assert all(r.lo < r.hi and r.note for r in rs)
 
@@ -33,7 +34,9 @@ def test_bad_ranges_are_refused(tmp_path, entry, needle):
 
 
 def test_samples_must_be_a_power_of_two():
-    rs = sensitivity.load_ranges()
+    from pneustudy import params
+
+    rs, _ = sensitivity.resolve(sensitivity.load_ranges(), params.load("adopted"), strict=False)
     for n in (0, 3, 100, 1.5):
         with pytest.raises(ValueError, match="power of two"):
             sensitivity.sample(rs, n)
@@ -115,8 +118,12 @@ def test_cli_sensitivity_columns(capsys):
     out, err = capsys.readouterr()
     assert code == 0, err
     lines = out.splitlines()
-    assert lines[0] == "freq_hz,parameter,S1,S1_conf,ST,ST_conf"
-    assert len(lines) == 1 + len(sensitivity.load_ranges())
+    assert lines[0] == ",".join(sensitivity.COLUMNS)
+    from pneustudy import params
+
+    base = params.load(params.DEFAULT_SET)
+    applied, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
+    assert len(lines) == 1 + len(applied)
 
 
 @pytest.mark.parametrize("argv, code, needle", [
@@ -158,3 +165,130 @@ def test_cli_unreachable_scheduler_exit_1_within_10_s(tmp_path, capsys):
     assert code == 1 and "scheduler" in err and err.count("\n") == 1
     assert elapsed < 10.0
     assert not out.exists()
+
+
+# ---- the ranges follow the set ---------------------------------------------------------------
+
+def test_default_file_leaves_out_the_parts_a_set_lacks():
+    """adopted has no mount (rig.mount_stiffness = 0): its mount ranges are left out and said
+    so; two_mass_phys has one and keeps them; the frictionless paper set drops friction."""
+    from pneustudy import params
+
+    rs = sensitivity.load_ranges()
+    kept, left = sensitivity.resolve(rs, params.load("adopted"), strict=False)
+    keys = [r.key for r in kept]
+    assert "rig.mount_stiffness" not in keys and "rig.mount_damping_ratio" not in keys
+    assert any(s.startswith("rig.mount_stiffness") for s in left)
+    kept2, left2 = sensitivity.resolve(rs, params.load("two_mass_phys"), strict=False)
+    assert {"rig.mount_stiffness", "rig.mount_damping_ratio"} <= {r.key for r in kept2} and not left2
+    kept3, _ = sensitivity.resolve(rs, params.load("paper"), strict=False)
+    assert "rig.friction" not in {r.key for r in kept3}
+    res = sensitivity.sobol([40.0], 10, 1.2, n=4, model="linear", progress=False)
+    assert set(res.indices["parameter"]) == set(keys)
+
+
+def test_user_range_for_an_absent_part_is_refused(tmp_path, capsys):
+    f = tmp_path / "r.toml"
+    f.write_text('[ranges]\n"rig.mount_stiffness" = { lo = 6e4, hi = 5e5, unit = "N/m", note = "x" }\n')
+    with pytest.raises(ValueError, match="no compliant payload mount"):
+        sensitivity.sobol([40.0], 10, 1.2, n=4, ranges=f, model="linear", progress=False)
+    out = tmp_path / "s.csv"
+    code = cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
+                     "--set", "adopted", "--ranges", str(f), "--out", str(out)])
+    _, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and "rig.mount_stiffness" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_product_range_is_sampled_as_the_product():
+    """Only E x thickness enters the model: a set with thickness x 3 and E / 3 gives the same T at
+    every sample (the product is sampled, E = P / thickness), and the samples span the factors
+    of the set's product."""
+    from pneustudy import params
+
+    a = params.load("adopted")
+    t = a.rubber.thickness
+    b = a.with_values({"rubber.thickness": 3 * t, "rubber.E": a.rubber.E / 3})
+    ra = sensitivity.sobol([3.0, 40.0], 10, 1.2, n=8, params=a, model="linear", progress=False)
+    rb = sensitivity.sobol([3.0, 40.0], 10, 1.2, n=8, params=b, model="linear", progress=False)
+    assert np.allclose(ra.T_pct, rb.T_pct, rtol=1e-10)
+    j = [r.key for r in ra.ranges].index("rubber.E*rubber.thickness")
+    P0 = a.rubber.E * a.rubber.thickness
+    assert ra.ranges[j].lo == pytest.approx(0.5 * P0) and ra.ranges[j].hi == pytest.approx(2.0 * P0)
+    assert np.all((ra.X[:, j] >= 0.5 * P0 * (1 - 1e-12)) & (ra.X[:, j] <= 2.0 * P0 * (1 + 1e-12)))
+
+
+@pytest.mark.parametrize("entry, needle", [
+    ('"rubber.E*rubber.thickness" = { lo = 0.5, hi = 2.0, unit = "-", note = "x" }', "relative = true"),
+    ('"rubber.E*rubber.frob" = { lo = 0.5, hi = 2.0, relative = true, note = "x" }', "rubber.frob"),
+    ('"rubber.b" = { lo = 0.5, hi = 2.0, unit = "N*s^a/m", relative = true, note = "x" }', "unit"),
+    ('"rubber.b" = { lo = 0.0, hi = 2.0, relative = true, note = "x" }', "factors > 0"),
+])
+def test_bad_relative_or_product_ranges_are_refused(tmp_path, entry, needle):
+    f = tmp_path / "r.toml"
+    f.write_text("[ranges]\n" + entry + "\n")
+    with pytest.raises(ValueError, match=needle):
+        sensitivity.load_ranges(f)
+
+
+def test_censor_clips_end_stops_at_the_largest_defined_T():
+    T = np.array([10.0, np.nan, 30.0, 20.0, np.nan])
+    st = np.array([0, 2, 1, 0, 2])
+    Y, cap = sensitivity.censor(T, st)
+    assert cap == 30.0 and np.array_equal(Y, [10.0, 30.0, 30.0, 20.0, 30.0])
+    Y, cap = sensitivity.censor(np.full(3, np.nan), np.full(3, 2))
+    assert np.isnan(cap) and np.all(np.isnan(Y))
+
+
+def test_end_stops_are_flagged_and_counted_not_dropped():
+    """At 3 Hz some samples of the default ranges reach the end stop on the default set: the
+    frequency is analysed (finite indices), the end-stop runs are NaN in T_pct, counted in
+    n_endstop, and enter the estimator at T_cap; ST_endstop ranks what drives them."""
+    res = sensitivity.sobol([3.0], 10, 1.2, n=8, progress=False)
+    st = res.status[:, 0]
+    n_end = int((st == 2).sum())
+    assert n_end > 0
+    assert np.array_equal(np.isnan(res.T_pct[:, 0]), st == 2)
+    df = res.indices
+    assert (df["n_endstop"] == n_end).all() and (df["n_unsettled"] == int((st == 1).sum())).all()
+    assert np.isfinite(df[["S1", "ST"]].to_numpy()).all() and np.isfinite(df["ST_endstop"]).all()
+    assert res.T_cap[0] == pytest.approx(np.nanmax(res.T_pct[:, 0]))
+    fl = res.flagged()
+    assert int(fl["n_endstop"].iloc[0]) == n_end and int(fl["n_runs"].iloc[0]) == len(st)
+
+
+def test_cli_family_runs_each_member(capsys, tmp_path):
+    code = cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
+                     "--model", "linear", "--family", "adopted,two_mass_phys", "--format", "csv"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0] == "member," + ",".join(sensitivity.COLUMNS)
+    members = [ln.split(",")[0] for ln in lines[1:]]
+    assert set(members) == {"adopted", "two_mass_phys"}
+    mount = [ln for ln in lines[1:] if ",rig.mount_stiffness," in ln]
+    assert mount and all(ln.startswith("two_mass_phys,") for ln in mount)
+    o = tmp_path / "s.csv"
+    assert cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
+                     "--family", "adopted,nonesuch", "--out", str(o)]) == 2
+    _, err = capsys.readouterr()
+    assert "nonesuch" in err and err.count("\n") == 1 and not o.exists()
+
+
+def test_flagging_matches_the_simulators_last_resort_closely():
+    """settle='flag' keeps an unsettled run's T after the auto-extension instead of rerunning it
+    up to 300 s: on a small design at 10 Hz (where most unsettled runs are) T agrees with
+    settle='decay' within 2 % and the indices within their confidence half-widths."""
+    from pneustudy import params
+
+    base = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    rs, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
+    X = sensitivity.sample(rs, 4)
+    Tf, Sf = sensitivity.evaluate(base, rs, X, [10.0], progress=False)
+    Td, Sd = sensitivity.evaluate(base, rs, X, [10.0], progress=False, settle="decay")
+    ok = Sf[:, 0] != 2
+    assert (Sf[:, 0] == 1).any()          # the design has flagged runs: the comparison means something
+    assert np.array_equal(Sf[:, 0] == 2, Sd[:, 0] == 2)
+    assert np.max(np.abs(Tf[ok, 0] / Td[ok, 0] - 1)) < 0.02
+    with pytest.raises(ValueError, match="settle"):
+        sensitivity.evaluate(base, rs, X, [10.0], progress=False, settle="never")

@@ -605,7 +605,7 @@ def band(p: ParameterSet, freq_hz, level: float = 0.95, *, cal: Calibration | No
 
 def family_band(members, freq_hz, mass_kg: float, pressure_bar: float, level: float = 0.95, *,
                 measurement: bool = False, noise: bool | None = None, n_boot: int = 100, seed: int = 0,
-                method: str = "auto"):
+                method: str = "auto", cals: dict | None = None):
     """The band across a family: the envelope of the members' bands (module doc, Bands).
 
     Parameters
@@ -624,6 +624,9 @@ def family_band(members, freq_hz, mass_kg: float, pressure_bar: float, level: fl
         Bootstrap refits per member.
     seed : int
         Seed of the bootstrap.
+    cals : dict, optional
+        ``{member: Calibration}`` (e.g. built with the members' fit bounds); default
+        :func:`calibration` of each member.
 
     Returns
     -------
@@ -642,7 +645,7 @@ def family_band(members, freq_hz, mass_kg: float, pressure_bar: float, level: fl
         pset = _params.load(pset) if isinstance(pset, str) else pset
         q = pset.operating_point(mass_kg=mass_kg, pressure_bar=pressure_bar)
         try:
-            cal = calibration(pset)
+            cal = (cals or {}).get(name) or calibration(pset)
         except ValueError:
             T = linear.transmissibility(q, f)
             lo, hi, banded = T, T, False

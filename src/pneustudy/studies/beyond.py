@@ -17,18 +17,112 @@ from .. import design, linear, paperdata, params as _params, sensitivity, simula
 from ..params import ParameterSet
 
 __all__ = ["optimal_springs", "stroke_tradeoff", "fig12_band", "table2_band", "sobol_map",
-           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "plot_sobol"]
+           "fit_bounds", "calibrated", "parameter_intervals", "family_band",
+           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "plot_sobol",
+           "plot_family_band"]
 
 
 def _base(p: ParameterSet | str) -> ParameterSet:
     return _params.load(p) if isinstance(p, str) else p
 
 
-def _calibrated(p: ParameterSet | str, cal: uncertainty.Calibration | None
-                ) -> tuple[ParameterSet, uncertainty.Calibration]:
-    """The set and its calibration (``cal``, else :func:`pneustudy.uncertainty.calibration` of the set)."""
+def fit_bounds(p: ParameterSet | str) -> dict | None:
+    """The bounds the set's fit had: those of the Table 2 candidate its ``[meta]`` names
+    (:func:`pneustudy.studies.selection.all_candidates`), or None.
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        A calibrated set.
+    """
+    from .. import calibrate
+    from . import selection
+
     base = _base(p)
-    return base, cal or uncertainty.calibration(base)
+    try:
+        cand = calibrate.read_meta(base.name).get("candidate")
+    except (ValueError, OSError):
+        return None
+    c = selection.all_candidates().get(str(cand)) if cand else None
+    return dict(c.bounds) if c is not None else None
+
+
+def calibrated(p: ParameterSet | str, cal: uncertainty.Calibration | None = None
+               ) -> tuple[ParameterSet, uncertainty.Calibration]:
+    """The set and its calibration (``cal``, else :func:`pneustudy.uncertainty.calibration` of
+    the set with the bounds of its fit, :func:`fit_bounds`).
+
+    Parameters
+    ----------
+    p : ParameterSet or str
+        A calibrated set.
+    cal : Calibration, optional
+        Given calibration.
+    """
+    base = _base(p)
+    return base, cal or uncertainty.calibration(base, bounds=fit_bounds(base))
+
+
+_calibrated = calibrated
+
+
+def parameter_intervals(cal: uncertainty.Calibration, boot: uncertainty.Bootstrap, level: float = 0.95
+                        ) -> pd.DataFrame:
+    """The free parameters: value, standard error (delta method), bootstrap interval, bound.
+
+    Parameters
+    ----------
+    cal : Calibration
+    boot : Bootstrap
+    level : float
+        Coverage of the bootstrap interval.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`pneustudy.uncertainty.intervals` with the fit's bounds ``bound_lo``, ``bound_hi``.
+    """
+    df = uncertainty.intervals(cal, boot, level)
+    df["bound_lo"] = [cal.bounds[k][0] for k in df.index]
+    df["bound_hi"] = [cal.bounds[k][1] for k in df.index]
+    return df
+
+
+def family_band(members: Sequence[tuple[str, ParameterSet | str]], level: float = 0.95, *,
+                n_boot: int = 100, freq_hz: Sequence[float] | None = None) -> pd.DataFrame:
+    """The Fig 12 setting's band across a family of sets: each member's band and their envelope.
+
+    Parameters
+    ----------
+    members : sequence of (str, ParameterSet or str)
+        Named members.
+    level : float
+        Coverage of each member's band.
+    n_boot : int
+        Bootstrap refits per member.
+    freq_hz : sequence of float, optional
+        Frequencies (Hz); default 1-100 Hz in 1 Hz steps.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`pneustudy.uncertainty.family_band` (rig's ``T``), the setting in ``attrs``.
+    """
+    from . import simulations as sims
+
+    s2 = sims.paper_settings("sim2")
+    f = np.arange(1.0, 101.0) if freq_hz is None else np.asarray(freq_hz, float)
+    named, cals = [], {}
+    for name, m in members:
+        base = _base(m)
+        try:
+            cals[name] = calibrated(base)[1]
+        except ValueError:   # no fit record: the member contributes its curve
+            pass
+        named.append((name, base.with_values({"geometry.eps2": s2["eps2"]}, note="Fig 12 setting")))
+    df = uncertainty.family_band(named, f, s2["payload"], s2["pressure"] / 1e5, level, n_boot=n_boot, cals=cals)
+    df.attrs.update(payload=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"], level=level)
+    return df
 
 
 def optimal_springs(p: ParameterSet | str, masses: Sequence[float], band=(5.0, 100.0), *, starts: int = 6,
@@ -92,7 +186,7 @@ def stroke_tradeoff(p: ParameterSet | str, masses: Sequence[float], strokes_mm: 
 
 
 def fig12_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.Calibration | None = None,
-               nonlinear_every: int = 3) -> pd.DataFrame:
+               boot: uncertainty.Bootstrap | None = None, nonlinear_every: int = 3) -> pd.DataFrame:
     """T with its calibration band at the Fig 12 setting (the paper's Simulation 2), 1-100 Hz.
 
     Parameters
@@ -102,60 +196,81 @@ def fig12_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.C
     level : float
         Band coverage.
     cal : Calibration, optional
-        Default :func:`pneustudy.uncertainty.calibration` of the set.
+        Default :func:`calibrated` of the set.
+    boot : Bootstrap, optional
+        Refits (default :func:`pneustudy.uncertainty.bootstrap` of ``cal`` when the band needs them).
     nonlinear_every : int
         Simulate every n-th frequency with the nonlinear rig (the others NaN).
 
     Returns
     -------
     pandas.DataFrame
-        ``freq_hz, T_pct, T_lo_pct, T_hi_pct, sigma_lnT, T_nonlinear_pct``; the setting in
-        ``attrs``.
+        ``freq_hz, T_pct, T_lo_pct, T_hi_pct, sigma_lnT, T_nonlinear_pct``; the setting and the
+        band's method (``'bootstrap'`` where a parameter sits at a bound, else ``'delta'``) in ``attrs``.
     """
     from . import simulations as sims
 
-    base, cal = _calibrated(p, cal)
+    base, cal = calibrated(p, cal)
+    method = "bootstrap" if cal.at_bound else "delta"
+    if method == "bootstrap" and boot is None:
+        boot = uncertainty.bootstrap(cal)
     s2 = sims.paper_settings("sim2")
     q = base.operating_point(mass_kg=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"])
     f = np.arange(1.0, 101.0)
-    lo, T, hi = uncertainty.band(q, f, level, cal=cal)
+    lo, T, hi = uncertainty.band(q, f, level, cal=cal, boot=boot, method=method)
     Tn = np.full(f.size, np.nan)
     Tn[::nonlinear_every] = simulate.sweep(f[::nonlinear_every], params=q, progress=False)["T_pct"].to_numpy()
     df = pd.DataFrame({"freq_hz": f, "T_pct": 100 * T, "T_lo_pct": 100 * lo, "T_hi_pct": 100 * hi,
                        "sigma_lnT": uncertainty.sigma_log_T(q, f, cal), "T_nonlinear_pct": Tn})
-    df.attrs.update(payload=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"], level=level)
+    df.attrs.update(payload=s2["payload"], pressure_bar=s2["pressure"] / 1e5, eps2=s2["eps2"], level=level,
+                    method=method)
     return df
 
 
-def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.Calibration | None = None
-                ) -> pd.DataFrame:
-    """Table 2's experimental column against the model with its calibration band.
+def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.Calibration | None = None,
+                boot: uncertainty.Bootstrap | None = None) -> pd.DataFrame:
+    """Table 2's experimental column against the model *as measured*, with its bands.
+
+    The model is the set's measurement model (the rig under the fit's protocol, seen through
+    its fitted floor, :func:`pneustudy.uncertainty.measured_at`); ``fit_lo_pct``,
+    ``fit_hi_pct`` is the band of that curve over the bootstrap refits, ``lo_pct``, ``hi_pct``
+    adds the scatter of one measurement (the prediction band), and ``covered`` says whether
+    the measurement lies inside the prediction band (``covered_fit``: inside the curve's band).
+    ``rig_pct`` is the rig alone (steady, linear).
 
     Parameters
     ----------
     p, level, cal
         As in :func:`fig12_band`.
+    boot : Bootstrap, optional
+        Default :func:`pneustudy.uncertainty.bootstrap` of ``cal``.
 
     Returns
     -------
     pandas.DataFrame
-        ``freq_hz, mass_kg, pressure_bar, exp_pct, model_pct, lo_pct, hi_pct, covered``.
+        ``freq_hz, mass_kg, pressure_bar, exp_pct, rig_pct, model_pct, fit_lo_pct, fit_hi_pct,
+        lo_pct, hi_pct, covered_fit, covered``.
     """
-    base, cal = _calibrated(p, cal)
+    base, cal = calibrated(p, cal)
+    boot = boot or uncertainty.bootstrap(cal)
     out = []
     for r in paperdata.table2().itertuples():
         q = base.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar)
-        lo, T, hi = uncertainty.band(q, [r.freq_hz], level, cal=cal)
+        flo, T, fhi = uncertainty.band(q, [r.freq_hz], level, cal=cal, boot=boot, measurement=True, noise=False)
+        lo, _, hi = uncertainty.band(q, [r.freq_hz], level, cal=cal, boot=boot, measurement=True, noise=True)
         out.append({"freq_hz": r.freq_hz, "mass_kg": r.mass_kg, "pressure_bar": r.pressure_bar,
-                    "exp_pct": r.exp_pct, "model_pct": 100 * T[0], "lo_pct": 100 * lo[0], "hi_pct": 100 * hi[0]})
+                    "exp_pct": r.exp_pct, "rig_pct": 100 * float(linear.transmissibility(q, [r.freq_hz])[0]),
+                    "model_pct": 100 * T[0], "fit_lo_pct": 100 * flo[0], "fit_hi_pct": 100 * fhi[0],
+                    "lo_pct": 100 * lo[0], "hi_pct": 100 * hi[0]})
     df = pd.DataFrame(out)
+    df["covered_fit"] = (df.exp_pct >= df.fit_lo_pct) & (df.exp_pct <= df.fit_hi_pct)
     df["covered"] = (df.exp_pct >= df.lo_pct) & (df.exp_pct <= df.hi_pct)
     return df
 
 
 def sobol_map(p: ParameterSet | str, freq_hz: Sequence[float], n: int, *, mass_kg: float = 10.0,
               pressure_bar: float = 1.2, **kwargs) -> sensitivity.SobolResult:
-    """Sobol indices at several frequencies; the mount ranges are dropped for a rigid-mount set.
+    """Sobol indices at several frequencies; the ranges follow the set (:func:`pneustudy.sensitivity.resolve`).
 
     Parameters
     ----------
@@ -170,11 +285,7 @@ def sobol_map(p: ParameterSet | str, freq_hz: Sequence[float], n: int, *, mass_k
     **kwargs
         Passed to :func:`pneustudy.sensitivity.sobol`.
     """
-    base = _base(p)
-    ranges = sensitivity.load_ranges(kwargs.pop("ranges", None))
-    if base.rig.mount_stiffness == 0:   # sampling k_c would add a mount the set does not have
-        ranges = [r for r in ranges if not r.key.startswith("rig.mount")]
-    return sensitivity.sobol(freq_hz, mass_kg, pressure_bar, n, params=base, ranges=ranges, **kwargs)
+    return sensitivity.sobol(freq_hz, mass_kg, pressure_bar, n, params=_base(p), **kwargs)
 
 
 # --------------------------------------------------------------------------------------------
@@ -285,7 +396,7 @@ def plot_band(df: pd.DataFrame):
     a = df.attrs
     fig, ax = _subplots(figsize=(8, 4))
     ax.fill_between(df.freq_hz, df.T_lo_pct, df.T_hi_pct, color="tab:blue", alpha=0.25,
-                    label=f"{100 * a.get('level', 0.95):g} % band (calibration)")
+                    label=f"{100 * a.get('level', 0.95):g} % band (calibration, {a.get('method', 'delta')})")
     ax.semilogy(df.freq_hz, df.T_pct, color="tab:blue", label="linear model")
     ax.semilogy(df.freq_hz, df.T_nonlinear_pct, "k.", label="nonlinear simulator")
     ax.fill_between(df.freq_hz, 1, 1000, where=df.sigma_lnT > 0.5, color="0.85", zorder=0,
@@ -299,21 +410,55 @@ def plot_band(df: pd.DataFrame):
 
 
 def plot_parity(df: pd.DataFrame):
-    """Table 2 parity plot with the model's band as error bars.
+    """Table 2 parity plot: the measurement model with its prediction band (bars) and the
+    band of the fitted curve (thick bars); the rig alone as grey points when given.
 
     Parameters
     ----------
     df : pandas.DataFrame
         One row per Table 2 point with ``exp_pct``, ``model_pct``, ``lo_pct`` and ``hi_pct``
-        (:func:`table2_band`).
+        (and optionally ``fit_lo_pct``, ``fit_hi_pct``, ``rig_pct``; :func:`table2_band`).
     """
-    fig, ax = _subplots(figsize=(5.2, 5))
+    fig, ax = _subplots(figsize=(5.4, 5.2))
     ax.errorbar(df.exp_pct, df.model_pct, yerr=[df.model_pct - df.lo_pct, df.hi_pct - df.model_pct],
-                fmt="o", capsize=3, label="model, 95 % band")
-    lim = [8, 400]
+                fmt="o", capsize=3, label="measurement model, 95 % prediction band")
+    if {"fit_lo_pct", "fit_hi_pct"} <= set(df.columns):
+        ax.errorbar(df.exp_pct, df.model_pct, yerr=[df.model_pct - df.fit_lo_pct, df.fit_hi_pct - df.model_pct],
+                    fmt="none", elinewidth=4, alpha=0.5, color="tab:blue", label="95 % band of the fitted curve")
+    if "rig_pct" in df.columns:
+        ax.plot(df.exp_pct, df.rig_pct, "x", color="0.5", label="rig alone (no measurement model)")
+    lo = 0.5 * min(df.exp_pct.min(), df.lo_pct.min(), df.get("rig_pct", df.lo_pct).min())
+    hi = 2.0 * max(df.exp_pct.max(), df.hi_pct.max())
+    lim = [max(lo, 1e-2), hi]
     ax.loglog(lim, lim, color="0.5", lw=0.8, label="parity")
     ax.set(xlim=lim, ylim=lim, xlabel="Table 2, experiment (%)", ylabel="model (%)")
-    ax.legend()
+    ax.legend(fontsize=8)
+    return _laid_out(fig)
+
+
+def plot_family_band(df: pd.DataFrame):
+    """Each member's band and the family's envelope (:func:`family_band`).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        :func:`family_band`'s rows (members and ``'envelope'``) and its setting in ``attrs``.
+    """
+    a = df.attrs
+    fig, ax = _subplots(figsize=(8, 4))
+    env = df[df.member == "envelope"]
+    ax.fill_between(env.freq_hz, env.T_lo_pct, env.T_hi_pct, color="0.85", label="envelope of the members' bands")
+    for i, (name, d) in enumerate((k, g) for k, g in df.groupby("member", sort=False) if k != "envelope"):
+        col = f"C{i}"
+        ax.semilogy(d.freq_hz, d.T_pct, color=col, label=f"{name}" + ("" if d.banded.all() else " (no fit record)"))
+        if d.banded.all():
+            ax.semilogy(d.freq_hz, d.T_lo_pct, color=col, lw=0.6, ls="--")
+            ax.semilogy(d.freq_hz, d.T_hi_pct, color=col, lw=0.6, ls="--")
+    ax.axhline(100, color="0.6", lw=0.8)
+    ax.set(yscale="log", xlabel="frequency (Hz)", ylabel="transmissibility T (%)",
+           title=f"{a.get('payload', 0):g} kg, {a.get('pressure_bar', 0):g} bar, eps2 = {a.get('eps2', 0):g}: "
+                 f"{100 * a.get('level', 0.95):g} % bands (dashed) and their envelope (grey)")
+    ax.legend(fontsize=8)
     return _laid_out(fig)
 
 
