@@ -91,3 +91,74 @@ def test_cli_uncertainty_bad_input(tmp_path, capsys, argv, needle):
     _, err = capsys.readouterr()
     assert code == 2 and err.count("\n") == 1 and needle in err
     assert not out.exists()
+
+
+# ---- bootstrap, bounds, the measurement model, families ----------------------------------------
+
+THICKNESS_BOUNDS = {"rubber.thickness": (0.5e-3, 10e-3)}   # the adopted candidate's fit bounds
+
+
+@pytest.fixture(scope="module")
+def bounded():
+    cal = uncertainty.calibration("adopted", bounds=THICKNESS_BOUNDS)
+    return cal, uncertainty.bootstrap(cal, 20, seed=1)
+
+
+def test_parameter_at_a_bound_is_found_and_bootstrap_respects_it(bounded):
+    """The adopted thickness sits on its 0.5 mm bound: at_bound says so, every refit stays inside
+    the bounds, and the bootstrap interval starts at the bound (one-sided) while the delta
+    method's value +- 1.96 SE would reach below it."""
+    cal, boot = bounded
+    assert "rubber.thickness" in cal.at_bound
+    assert uncertainty.calibration("adopted").at_bound == ()        # the physical bounds are wider
+    lo, hi = cal.u_bounds()
+    assert np.all(boot.U >= lo - 1e-12) and np.all(boot.U <= hi + 1e-12)
+    iv = uncertainty.intervals(cal, boot)
+    t = iv.loc["rubber.thickness"]
+    assert t.at_bound and t.lo == pytest.approx(0.5e-3, rel=1e-9) and t.hi >= t.value
+    assert t.value - 1.96 * t.stderr < 0.5e-3
+    for k in cal.free:
+        assert iv.loc[k, "lo"] <= iv.loc[k, "value"] * (1 + 1e-9) or k in cal.at_bound
+
+
+def test_measurement_model_reproduces_the_fit_rows(bounded):
+    """measured_at (the fit's protocol and floor) at the set's values gives the model_pct that
+    the fit stored in [meta] at each Table 2 row."""
+    cal, _ = bounded
+    meta = calibrate.read_meta("adopted")
+    p = params.load("adopted")
+    for f, m, pr, want in zip(meta["freq_hz"], meta["mass_kg"], meta["pressure_bar"], meta["model_pct"]):
+        q = p.operating_point(mass_kg=m, pressure_bar=pr)
+        got = 100 * uncertainty.measured_at(q, cal, cal.u, [f])[0]
+        assert got == pytest.approx(want, rel=1e-5)
+
+
+def test_auto_band_uses_the_bootstrap_at_a_bound(bounded):
+    cal, boot = bounded
+    p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    f = [3.0, 10.0, 40.0]
+    auto = uncertainty.band(p, f, 0.95, cal=cal, boot=boot)
+    bs = uncertainty.band(p, f, 0.95, cal=cal, boot=boot, method="bootstrap")
+    assert all(np.array_equal(a, b) for a, b in zip(auto, bs))
+    lo, T, hi = auto
+    assert np.all(lo <= T) and np.all(T <= hi)
+    # the measured curve is the measurement model (far above the rig at 40 Hz, where the floor
+    # dominates), and its band brackets it
+    mlo, mT, mhi = uncertainty.band(p, f, 0.95, cal=cal, boot=boot, measurement=True, noise=False)
+    assert np.allclose(mT, uncertainty.measured_at(p, cal, cal.u, f), rtol=1e-12)
+    assert mT[2] > 5 * T[2] and np.all(mlo <= mT) and np.all(mT <= mhi)
+    with pytest.raises(ValueError, match="bootstrap"):
+        uncertainty.band(p, f, 0.95, cal=cal, method="delta", measurement=True)
+
+
+def test_family_band_is_the_envelope_of_the_members():
+    members = [("adopted", params.load("adopted")), ("baseline", params.load("baseline"))]
+    f = np.array([5.0, 40.0])
+    df = uncertainty.family_band(members, f, 10.0, 1.2, 0.9, n_boot=10)
+    env = df[df.member == "envelope"].set_index("freq_hz")
+    mem = df[df.member != "envelope"]
+    assert not mem[mem.member == "baseline"].banded.any()            # no fit record: its curve only
+    for fr in f:
+        d = mem[mem.freq_hz == fr]
+        assert env.loc[fr, "T_lo_pct"] == d.T_lo_pct.min() and env.loc[fr, "T_hi_pct"] == d.T_hi_pct.max()
+        assert (d.T_lo_pct <= d.T_pct + 1e-12).all() and (d.T_pct <= d.T_hi_pct + 1e-12).all()
