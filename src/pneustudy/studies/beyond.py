@@ -236,7 +236,8 @@ def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.
     ``fit_hi_pct`` is the band of that curve over the bootstrap refits, ``lo_pct``, ``hi_pct``
     adds the scatter of one measurement (the prediction band), and ``covered`` says whether
     the measurement lies inside the prediction band (``covered_fit``: inside the curve's band).
-    ``rig_pct`` is the rig alone (steady, linear).
+    ``rig_pct`` is the rig alone (steady, linear) and ``rig_lo_pct``, ``rig_hi_pct`` its band,
+    ``covered_rig`` whether that band (no measurement model) covers the measurement.
 
     Parameters
     ----------
@@ -248,8 +249,8 @@ def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.
     Returns
     -------
     pandas.DataFrame
-        ``freq_hz, mass_kg, pressure_bar, exp_pct, rig_pct, model_pct, fit_lo_pct, fit_hi_pct,
-        lo_pct, hi_pct, covered_fit, covered``.
+        ``freq_hz, mass_kg, pressure_bar, exp_pct, rig_pct, rig_lo_pct, rig_hi_pct, model_pct,
+        fit_lo_pct, fit_hi_pct, lo_pct, hi_pct, covered_fit, covered, covered_rig``.
     """
     base, cal = calibrated(p, cal)
     boot = boot or uncertainty.bootstrap(cal)
@@ -258,13 +259,16 @@ def table2_band(p: ParameterSet | str, level: float = 0.95, *, cal: uncertainty.
         q = base.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar)
         flo, T, fhi = uncertainty.band(q, [r.freq_hz], level, cal=cal, boot=boot, measurement=True, noise=False)
         lo, _, hi = uncertainty.band(q, [r.freq_hz], level, cal=cal, boot=boot, measurement=True, noise=True)
+        rlo, rT, rhi = uncertainty.band(q, [r.freq_hz], level, cal=cal, boot=boot)
         out.append({"freq_hz": r.freq_hz, "mass_kg": r.mass_kg, "pressure_bar": r.pressure_bar,
-                    "exp_pct": r.exp_pct, "rig_pct": 100 * float(linear.transmissibility(q, [r.freq_hz])[0]),
+                    "exp_pct": r.exp_pct, "rig_pct": 100 * rT[0], "rig_lo_pct": 100 * rlo[0],
+                    "rig_hi_pct": 100 * rhi[0],
                     "model_pct": 100 * T[0], "fit_lo_pct": 100 * flo[0], "fit_hi_pct": 100 * fhi[0],
                     "lo_pct": 100 * lo[0], "hi_pct": 100 * hi[0]})
     df = pd.DataFrame(out)
     df["covered_fit"] = (df.exp_pct >= df.fit_lo_pct) & (df.exp_pct <= df.fit_hi_pct)
     df["covered"] = (df.exp_pct >= df.lo_pct) & (df.exp_pct <= df.hi_pct)
+    df["covered_rig"] = (df.exp_pct >= df.rig_lo_pct) & (df.exp_pct <= df.rig_hi_pct)
     return df
 
 
