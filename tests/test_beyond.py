@@ -27,11 +27,28 @@ def test_figures_have_labelled_axes(base):
 
 
 def test_table2_band_frame(base):
-    df = beyond.table2_band(base)
-    assert list(df.columns) == ["freq_hz", "mass_kg", "pressure_bar", "exp_pct", "model_pct", "lo_pct", "hi_pct",
-                                "covered"]
-    assert (df.lo_pct < df.model_pct).all() and (df.model_pct < df.hi_pct).all()
+    from pneustudy import calibrate, uncertainty
+
+    b, cal = beyond.calibrated(base)
+    df = beyond.table2_band(b, cal=cal, boot=uncertainty.bootstrap(cal, 12))
+    assert list(df.columns) == ["freq_hz", "mass_kg", "pressure_bar", "exp_pct", "rig_pct", "rig_lo_pct", "rig_hi_pct",
+                                "model_pct", "fit_lo_pct", "fit_hi_pct", "lo_pct", "hi_pct", "covered_fit", "covered",
+                                "covered_rig"]
+    assert (df.lo_pct <= df.model_pct).all() and (df.model_pct <= df.hi_pct).all()
+    assert (df.fit_lo_pct <= df.model_pct).all() and (df.model_pct <= df.fit_hi_pct).all()
+    # the model is the measurement model the set was fitted with: its [meta] model_pct, row by row
+    meta = calibrate.read_meta(base.name)
+    got = df.set_index(["freq_hz", "mass_kg", "pressure_bar"])["model_pct"]
+    for f, m, p, want in zip(meta["freq_hz"], meta["mass_kg"], meta["pressure_bar"], meta["model_pct"]):
+        assert got.loc[(f, m, p)] == pytest.approx(want, rel=1e-5)
     assert plotting.unlabelled_axes(beyond.plot_parity(df)) == []
+
+
+def test_family_band_figure_and_envelope():
+    fam = beyond.family_band([("adopted", "adopted"), ("baseline", "baseline")], n_boot=10, freq_hz=[5.0, 40.0])
+    env = fam[fam.member == "envelope"]
+    assert len(env) == 2 and (env.T_lo_pct <= env.T_hi_pct).all()
+    assert plotting.unlabelled_axes(beyond.plot_family_band(fam)) == []
 
 
 def test_sobol_map_drops_mount_for_rigid_set():
