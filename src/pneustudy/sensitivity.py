@@ -55,9 +55,9 @@ say little; :func:`sobol` still returns them and the count says so.
 
 ``settle='flag'`` (default) keeps an unsettled run after the auto-extension; the simulator's
 own last resort (running again for as long as the rig's slowest linear mode needs to decay,
-up to 300 s; ``settle='decay'``) costs about four times the whole analysis and changes ``T``
-of the flagged runs by a median 0 and at most about 10 % (measured on the default ranges at
-3, 10 and 20 Hz, see the benchmark).
+up to 300 s; ``settle='decay'``) made the whole analysis about 3.3 times slower and changed
+``T`` of the flagged runs by at most 0.5 % (measured on the default ranges and set, 16 base
+samples at 3, 10, 20, 40 and 100 Hz; a test checks 2 % at 10 Hz).
 
 Execution
 ---------
@@ -112,9 +112,11 @@ STATUS = {0: "settled", 1: "unsettled", 2: "endstop"}
 #: Aimed compiled work of one task (s): long enough that shipping it costs little, short
 #: enough that two workers end together and Ctrl-C does not wait long.
 TASK_SECONDS = 0.1
-#: Measured cost of one compiled step of the rig (s), for sizing the tasks; a task is sized
-#: from it, its accuracy only shifts the task length.
-STEP_SECONDS = 1.0e-7
+#: Cost of one nominal step of the rig (s) for sizing the tasks, the auto-extension of the
+#: unsettled runs included (measured on the default ranges: a point at 3, 10, 20, 40 and 100 Hz,
+#: about 33 000 nominal steps, costs 10-40 ms of compiled work depending on the machine's load);
+#: its accuracy only shifts the task length.
+STEP_SECONDS = 3.0e-7
 #: Run options :func:`evaluate` passes on to the simulator (those of :func:`pneustudy.simulate.sweep`).
 RUN_OPTIONS = frozenset({"duration", "dt", "steps_per_period", "tol", "discard", "start", "friction_on",
                          "friction_model", "v_smooth", "inlet_damping", "stroke", "scheme", "memory", "auto_extend"})
