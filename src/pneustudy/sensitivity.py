@@ -713,6 +713,7 @@ def family_members(spec: str | Sequence[str]) -> list[tuple[str, ParameterSet]]:
             except (KeyError, ValueError, FileNotFoundError):
                 fam = None
             if fam is not None:
+                fam = getattr(fam, "members", fam)
                 items = fam.items() if isinstance(fam, Mapping) else ((m.name, m) for m in fam)
                 return [(str(k), v) for k, v in items]
         names = [s.strip() for s in spec.split(",")]
