@@ -232,6 +232,13 @@ def test_exponential_sum_weights_are_accurate():
     from pneustudy import fractional
 
     assert np.allclose(S.step_weights(1.45, 50, "gl"), fractional.gl_weights(1.45, 50), rtol=1e-14)
+    # soe_tail checks its error on weights taken from log-gamma at the check points: the same
+    # as the recurrence's
+    j = np.unique(np.round(np.geomspace(33, 200_000, 400)).astype(np.int64))
+    for a in (0.05, 0.5, 1.45, 1.95):
+        for scheme in ("wsgd", "gl"):
+            assert np.allclose(fractional._weights_at(a, j, scheme), S.step_weights(a, int(j[-1]) + 1, scheme)[j],
+                               rtol=1e-8, atol=0)
 
 
 @pytest.mark.parametrize("call, needle", [
