@@ -10,7 +10,8 @@ default set (8 on ``adopted``: 10240 points) at 3, 10, 20, 40 and 100 Hz, 10 kg 
 * the analysis, ``sensitivity.sobol``, serial, on a process pool and on dask (``--workers``
   processes each), in runs per second; the median of ``--repeats``;
 
-and prints the runs per second side by side, each executor's speed-up over the plain loop and
+and prints the runs per second side by side (and per CPU-second for the serial ones, which
+moves less with the machine's load), each executor's speed-up over the plain loop and
 over the serial analysis, dask's time over the process pool's, the counts of flagged runs and
 the largest difference of the indices between executors (0: every run is deterministic).
 Start-up (the cluster, loading the compiled kernel in each worker) is timed apart from the
@@ -42,24 +43,25 @@ def timed(kind, args, freqs):
         if ex is not None:   # start-up: workers import pneustudy and load the compiled kernel
             list(ex.map(_warm, range(args.workers)))
         t_start = time.perf_counter() - t0
-        times, res = [], None
+        times, cpus, res = [], [], None
         for _ in range(args.repeats):
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             res = sensitivity.sobol(freqs, args.mass, args.pressure, args.samples, params=args.set, executor=ex,
                                     progress=True, allow_large=True, settle=args.settle)
             times.append(time.perf_counter() - t1)
-    return res, statistics.median(times), t_start
+            cpus.append(time.process_time() - c1)
+    return res, statistics.median(times), t_start, statistics.median(cpus)
 
 
-def plain_loop(args, freqs) -> tuple[float, int]:
-    """Seconds and runs of a serial loop of ``simulate.simulate`` over the first points of the design."""
+def plain_loop(args, freqs) -> tuple[float, int, float]:
+    """Wall seconds, runs and CPU seconds of a serial loop of ``simulate.simulate`` over the first points of the design."""
     base = params.load(args.set).operating_point(mass_kg=args.mass, pressure_bar=args.pressure)
     rs, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
     X = sensitivity.sample(rs, args.samples, allow_large=True)[: args.loop_points]
     pts = [base.with_values({r.field: float(r.field_values(np.array([x]), base)[0]) for r, x in zip(rs, row)})
            for row in X]
     runs = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for p in pts:
         for f in freqs:
             try:
@@ -67,7 +69,7 @@ def plain_loop(args, freqs) -> tuple[float, int]:
             except Exception:   # an end stop: the loop counts the run, as the analysis does
                 pass
             runs += 1
-    return time.perf_counter() - t0, runs
+    return time.perf_counter() - t0, runs, time.process_time() - c0
 
 
 def _warm(_):
@@ -97,20 +99,24 @@ def main() -> None:
           f"{runs} nonlinear runs; {args.workers} workers; settle={args.settle}; median of {args.repeats}; "
           f"load average {load:.1f} on {os.cpu_count()} cores")
     skip = {s for s in args.skip.split(",") if s}
-    rate_loop = None
+    rate_loop = cpu_loop = None
     if "loop" not in skip:
-        t, n = plain_loop(args, freqs)
-        rate_loop = n / t
-        print(f"  plain loop of simulate.simulate: {n} runs in {t:.2f} s ({rate_loop:7.1f} runs/s, serial)", flush=True)
+        t, n, c = plain_loop(args, freqs)
+        rate_loop, cpu_loop = n / t, n / c
+        print(f"  plain loop of simulate.simulate: {n} runs in {t:.2f} s ({rate_loop:7.1f} runs/s, serial; "
+              f"{cpu_loop:.1f} runs per CPU-second)", flush=True)
     out = {}
     for kind in ("serial", "process", "dask"):
         if kind in skip:
             continue
-        res, t, t_start = timed(kind, args, freqs)
+        res, t, t_start, cpu = timed(kind, args, freqs)
         out[kind] = (res, t, t_start)
         line = f"  {kind:8s} compute {t:8.2f} s  ({runs / t:7.1f} runs/s)   start-up {t_start:6.2f} s"
         if rate_loop:
             line += f"   x{runs / t / rate_loop:.2f} the plain loop"
+        if kind == "serial":
+            line += f"   ({runs / cpu:.1f} runs per CPU-second" + (f", x{runs / cpu / cpu_loop:.2f} the loop's)"
+                                                                 if cpu_loop else ")")
         print(line, flush=True)
     if "serial" in out:
         t0 = out["serial"][1]
