@@ -5,7 +5,7 @@ default set (8 on ``adopted``: 10240 points) at 3, 10, 20, 40 and 100 Hz, 10 kg 
 51 200 nonlinear runs per executor. In one run it measures
 
 * the plain loop: ``simulate.simulate(point, f, timeseries=False)`` one run after the other, on
-  the first ``--loop-points`` points of the same design at every frequency (the simulator as a
+  ``--loop-points`` points spread evenly over the same design, at every frequency (the simulator as a
   user calls it, with its own last resort for unsettled runs), in runs per second;
 * the analysis, ``sensitivity.sobol``, serial, on a process pool and on dask (``--workers``
   processes each), in runs per second; the median of ``--repeats``;
@@ -54,10 +54,11 @@ def timed(kind, args, freqs):
 
 
 def plain_loop(args, freqs) -> tuple[float, int, float]:
-    """Wall seconds, runs and CPU seconds of a serial loop of ``simulate.simulate`` over the first points of the design."""
+    """Wall seconds, runs and CPU seconds of a serial loop of ``simulate.simulate`` over points spread over the design."""
     base = params.load(args.set).operating_point(mass_kg=args.mass, pressure_bar=args.pressure)
     rs, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
-    X = sensitivity.sample(rs, args.samples, allow_large=True)[: args.loop_points]
+    X = sensitivity.sample(rs, args.samples, allow_large=True)
+    X = X[np.unique(np.linspace(0, len(X) - 1, min(args.loop_points, len(X))).astype(int))]   # spread over the design
     pts = [base.with_values({r.field: float(r.field_values(np.array([x]), base)[0]) for r, x in zip(rs, row)})
            for row in X]
     runs = 0
