@@ -246,8 +246,8 @@ def calibration(pset: ParameterSet | str | Path, bounds: dict | None = None) -> 
         ``data/params``).
     bounds : dict, optional
         ``{free: (lo, hi)}`` (SI): the bounds the fit had (a candidate's, narrower than the
-        physical ones); the others default to :data:`pneustudy.calibrate.PHYSICAL_BOUNDS` and
-        :data:`EXTRA_BOUNDS`. They decide :attr:`Calibration.at_bound` and bound the
+        physical ones); the others come from the record's ``bound_<key> = [lo, hi]`` if it has
+        them, else :data:`pneustudy.calibrate.PHYSICAL_BOUNDS` and :data:`EXTRA_BOUNDS`. They decide :attr:`Calibration.at_bound` and bound the
         bootstrap refits.
 
     Raises
@@ -293,6 +293,9 @@ def calibration(pset: ParameterSet | str | Path, bounds: dict | None = None) -> 
     bd = {}
     for key in free:
         b = (bounds or {}).get(key)
+        rec = meta.get(f"bound_{key.replace('.', '_')}")   # a fit record may carry its bounds
+        if b is None and isinstance(rec, (list, tuple)) and len(rec) == 2:
+            b = (float(rec[0]), float(rec[1]))
         if b is None:
             b = EXTRA_BOUNDS.get(key) if key in extras else calibrate.PHYSICAL_BOUNDS[key][:2]
         if b is None:
