@@ -202,3 +202,39 @@ def test_every_public_submodule_is_reachable_from_the_package():
         assert mod is importlib.import_module(f"pneustudy.{name}"), name
         assert name in pneustudy.__all__
 
+
+
+def private_attribute_uses(mods: dict[str, Path]) -> list[str]:
+    """``module._name`` where ``module`` is another pneustudy module bound by an import."""
+    found = []
+    for mod, f in mods.items():
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        pkg = mod if f.name == "__init__.py" else mod.rpartition(".")[0]
+        bound: dict[str, str] = {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                for a in node.names:
+                    if f"{target}.{a.name}" in mods:
+                        bound[a.asname or a.name] = f"{target}.{a.name}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in mods and a.asname:
+                        bound[a.asname] = a.name
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in bound and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                target = bound[node.value.id]
+                if target != mod and not target.startswith(mod + "."):
+                    found.append(f"{mod}:{node.lineno} uses {target}.{node.attr}")
+    return found
+
+
+def test_no_module_uses_a_private_name_of_another_by_attribute():
+    found = private_attribute_uses(_modules())
+    assert not found, "\n".join(found)

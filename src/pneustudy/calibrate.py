@@ -157,7 +157,23 @@ def _groups(rows: pd.DataFrame):
     return out
 
 
-def _predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+def predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
+    """Steady-state linear ``|T|`` of ``pset`` at Table 2 rows (the :data:`LINEAR` model's predictor).
+
+    Parameters
+    ----------
+    pset : ParameterSet
+        The model (each row's payload and pressure are set on it).
+    extras : mapping
+        Extra fitted quantities of the model (none for the linear model).
+    rows : pandas.DataFrame
+        Rows with ``freq_hz``, ``mass_kg``, ``pressure_bar``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``|T|`` (ratio) per row.
+    """
     f = rows["freq_hz"].to_numpy(float)
     T = np.empty(len(rows))
     for (m, pb), idx in _groups(rows).items():
@@ -218,7 +234,7 @@ def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd
 
 
 #: The paper's model linearised: exact fractional frequency response (:mod:`pneustudy.linear`).
-LINEAR = ModelSpec("linear", _predict_linear, {},
+LINEAR = ModelSpec("linear", predict_linear, {},
                    "linearised rig, k_eff = n(k_g + k_x) + k_s + n b (j w)^a, mass payload + platform "
                    "(or the payload on its compliant mount)")
 #: The nonlinear rig of Eq 18-25 (with the payload mount if the set has one) integrated in
@@ -363,8 +379,24 @@ class _Free:
         return 10.0**u if self.log else u
 
 
-def _parse_free(spec: ModelSpec, free: Sequence[str],
-                bounds: Mapping[str, tuple[float, float]] | None) -> list[_Free]:
+def parse_free(spec: ModelSpec, free: Sequence[str],
+               bounds: Mapping[str, tuple[float, float]] | None) -> list[_Free]:
+    """Validated free parameters of a fit with their bounds (what :func:`fit` refines).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model (its extras may be free too).
+    free : sequence of str
+        Dotted parameter keys (or the model's extras) to fit.
+    bounds : mapping, optional
+        ``{key: (lo, hi)}`` overriding the default bounds.
+
+    Returns
+    -------
+    list
+        One entry per free parameter (key, bounds, scale).
+    """
     if isinstance(free, str):
         free = [free]
     free = list(free)
@@ -590,7 +622,7 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
     spec = _resolve_model(model)
     base_p = resolve_base(base)
     rows = target_rows(target, column)
-    frees = _parse_free(spec, free, bounds)
+    frees = parse_free(spec, free, bounds)
     fixed = _extras_values(spec, extras)
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
         raise ValueError(f"starts: {starts!r} is out of range; allowed integers >= 1")

@@ -357,7 +357,20 @@ def _problem(ranges: Sequence[Range]) -> dict[str, Any]:
             "bounds": [list(r.to_internal()) for r in ranges]}
 
 
-def _check_samples(n: int, allow_large: bool) -> int:
+def check_samples(n: int, allow_large: bool) -> int:
+    """The sample count ``n`` if it is a power of two >= 2 (and at most :data:`MAX_SAMPLES` unless allowed).
+
+    Parameters
+    ----------
+    n : int
+        Base samples of the Saltelli design.
+    allow_large : bool
+        Accept ``n > MAX_SAMPLES`` (the CLI's ``--yes``).
+
+    Returns
+    -------
+    int
+    """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2 or (int(n) & (int(n) - 1)):
         raise ValueError(f"samples: {n!r} is not allowed; allowed a power of two >= 2 (e.g. 64, 1024)")
     if n > MAX_SAMPLES and not allow_large:
@@ -381,7 +394,7 @@ def sample(ranges: Sequence[Range], n: int, *, seed: int = 0, allow_large: bool 
     """
     from SALib.sample import sobol as sobol_sample
 
-    n = _check_samples(n, allow_large)
+    n = check_samples(n, allow_large)
     U = sobol_sample.sample(_problem(ranges), n, calc_second_order=False, scramble=True, seed=seed)
     return np.column_stack([r.from_internal(U[:, j]) for j, r in enumerate(ranges)])
 
@@ -798,7 +811,7 @@ def executor(kind: Literal["serial", "process", "dask"] = "serial", workers: int
     if scheduler is not None:
         if kind != "dask":
             raise ValueError(f"scheduler: needs the dask executor, not {kind!r}")
-        _check_address(scheduler)
+        check_address(scheduler)
     if kind == "serial":
         yield None
         return
@@ -837,7 +850,13 @@ def executor(kind: Literal["serial", "process", "dask"] = "serial", workers: int
         cluster.close()
 
 
-def _check_address(address: str) -> None:
+def check_address(address: str) -> None:
+    """Refuse a dask scheduler address that is not ``tcp://host:port`` or ``tls://host:port``.
+
+    Parameters
+    ----------
+    address : str
+    """
     import re
 
     if not isinstance(address, str) or not re.fullmatch(r"(tcp|tls)://[A-Za-z0-9._\-\[\]:]+:\d{1,5}", address):

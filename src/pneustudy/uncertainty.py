@@ -226,7 +226,7 @@ def _fit_rows_T(q: ParameterSet, ex: dict, rows, protocol_name: str) -> np.ndarr
             qq = q.operating_point(mass_kg=key[0], pressure_bar=key[1])
             T[idx] = protocol.transmissibility(qq, f[idx], protocol="paper", method="rational")
     else:
-        T = calibrate._predict_linear(q, {}, rows)
+        T = calibrate.predict_linear(q, {}, rows)
     if "floor_t40" in ex:
         T = mechanisms.measurement_floor(T, rows["freq_hz"].to_numpy(float), ex["floor_t40"], ex["floor_beta"])
     return T

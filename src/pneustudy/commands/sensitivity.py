@@ -78,14 +78,14 @@ def run(args: argparse.Namespace):
     for _, mb in members:
         if ranges is not None:
             sensitivity.resolve(ranges, mb.operating_point(mass_kg=m, pressure_bar=pressure), strict=True)
-    sensitivity._check_samples(args.samples, args.yes)
+    sensitivity.check_samples(args.samples, args.yes)
     kind = args.executor or ("dask" if args.scheduler else "serial")
     if args.scheduler is not None and kind != "dask":
         raise ValueError(f"--scheduler: needs --executor dask, not {kind!r}")
     if not 1 <= args.workers <= 256:
         raise ValueError(f"--workers: {args.workers} is out of range; allowed [1, 256]")
     if args.scheduler is not None:
-        sensitivity._check_address(args.scheduler)
+        sensitivity.check_address(args.scheduler)
     if args.model == "nonlinear":
         from .. import simulate
 

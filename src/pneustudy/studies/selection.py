@@ -415,7 +415,7 @@ def profile(cand: Candidate, result: calibrate.FitResult, key: str, *, points: i
         ``value``, ``nll`` (``n/2 ln(RSS/n)``), ``rise`` (above the optimum's); a grid value at
         which no refit is admissible (every start raises) is left out.
     """
-    frees = calibrate._parse_free(cand.model, list(cand.free), cand.bounds)
+    frees = calibrate.parse_free(cand.model, list(cand.free), cand.bounds)
     fr = next(f for f in frees if f.key == key)
     others = [f.key for f in frees if f.key != key]
     u_opt = fr.to_u(result.values[key])
