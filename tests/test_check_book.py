@@ -276,6 +276,7 @@ def built(tmp_path_factory):
     (src / "_config.yml").write_text(FIXTURE_CONFIG)
     (src / "_toc.yml").write_text("format: jb-book\nroot: page\n")
     (src / "page.md").write_text(FIXTURE_PAGE)
+    shutil.copy(ROOT / "book" / "matplotlibrc", src / "matplotlibrc")  # figures record their text size
     _mathjax.install(src / "_mathjax_static" / "mathjax")
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}  # the kernel draws inline
     r = subprocess.run([str(jb), "build", "-W", "-q", str(src)], env=env, capture_output=True, text=True,
@@ -348,8 +349,11 @@ def test_chapter_without_answer_box_fails(built, tmp_path):
 
 
 def test_words_about_the_making_fail(built, tmp_path):
-    for words in ("the closing note of the issue", "the colleague's route", "the reading notes", "see issue 12"):
-        probs = static(mutated(built, tmp_path / words.split()[1], edit_html=lambda h, w=words: h.replace(
+    for words in ("the closing note of the issue", "the colleague's route", "the reading notes", "see issue 12",
+                  "commit 1c331c93c8 of branch h10, rebased before landing", "the first-pass set",
+                  "the second pass", "a mount that used to hurt", "the model now predicts",
+                  "hash 309b8d7"):
+        probs = static(mutated(built, tmp_path / re.sub(r"\W", "_", words), edit_html=lambda h, w=words: h.replace(
             "Prose with math", f"As in {w}, prose with math")))
         assert any(p.startswith("the prose speaks of how the book was made") for p in probs), (words, probs)
 
@@ -477,3 +481,138 @@ def test_known_problems_are_reported_not_failed(tmp_path, capsys):
     assert "no longer found" not in out  # static only: a layout problem cannot be seen, so it is not stale
     known.write_text("broken.html: math\n")  # the missing image is not listed any more
     assert cb.main([str(html), "--static-only", "--toc", str(tmp_path / "none.yml"), "--known", str(known)]) == 1
+
+
+def test_ordinary_words_are_not_about_the_making(built, tmp_path):
+    """'used to' as 'employed to', a pass of a gate, 'passes' are the study's own words."""
+    for words in ("the set used to compute T", "the rows used to fit it", "four candidates pass every gate",
+                  "the frequencies 1e5 and 20"):
+        probs = static(mutated(built, tmp_path / re.sub(r"\W", "_", words), edit_html=lambda h, w=words: h.replace(
+            "Prose with math", f"As in {w}, prose with math")))
+        assert not any("how the book was made" in p for p in probs), (words, probs)
+
+
+# ------------------------------------------------------------------ figure text size
+def _png_with_text(data: bytes, pt: str, dpi: str = "100") -> bytes:
+    """``data`` (a PNG) with its figure-text chunks replaced by ``pt`` and ``dpi``."""
+    import struct
+    import zlib
+
+    out, pos = [data[:8]], 8
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        chunk = data[pos:pos + 12 + n]
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"tEXt" and body.split(b"\0")[0].decode() in (cb.TEXT_SIZE_KEY, cb.DPI_KEY):
+            pass
+        elif kind == b"IEND":
+            for k, v in ((cb.TEXT_SIZE_KEY, pt), (cb.DPI_KEY, dpi)):
+                b = k.encode() + b"\0" + v.encode()
+                out.append(struct.pack(">I", len(b)) + b"tEXt" + b + struct.pack(">I", zlib.crc32(b"tEXt" + b)))
+            out.append(chunk)
+        else:
+            out.append(chunk)
+        pos += 12 + n
+    return b"".join(out)
+
+
+def test_figure_text_px_of_real_figures(tmp_path):
+    """A 12-inch figure of 6 pt text shrunk into the column reads below 9 px; a 6-inch one of 11 pt passes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pneustudy import plotting
+
+    for name, (w, size, ok) in {"wide": (12, 6, False), "fits": (6, 11, True)}.items():
+        fig, ax = plt.subplots(figsize=(w, 3), dpi=100)
+        plotting.record_text_sizes(fig)
+        ax.plot([0, 1], [0, 1])
+        ax.set_xlabel("x (m)", fontsize=size + 2)
+        ax.tick_params(labelsize=size)
+        fig.savefig(tmp_path / f"{name}.png", dpi=100)
+        plt.close(fig)
+        width, _, text = cb.png_info((tmp_path / f"{name}.png").read_bytes())
+        assert float(text[cb.TEXT_SIZE_KEY]) == size and float(text[cb.DPI_KEY]) == 100
+        assert width == w * 100
+        html = write_site(tmp_path / name, {"p.html": page(
+            f'<div class="cell_output"><img src="f.png"></div>')})
+        (html / "f.png").write_bytes((tmp_path / f"{name}.png").read_bytes())
+        probs = cb.static_check(html / "p.html")[0]
+        expect = size / 72 * 100 * min(1.0, cb.COLUMN_PX / (w * 100))
+        assert (probs == []) == ok, probs
+        if not ok:
+            assert probs[0].startswith("figure text too small") and f"{expect:.1f} px" in probs[0], probs
+    assert cb.figure_text_px(9, 72, 800, 400) == 4.5
+
+
+def test_fixture_figure_records_its_text(built):
+    """The fixture kernel read book/matplotlibrc: its inline figure carries its smallest font size."""
+    pngs = sorted((built / "html" / "_images").glob("*.png"))
+    infos = [cb.png_info(p.read_bytes()) for p in pngs]
+    assert any(cb.TEXT_SIZE_KEY in t for _, _, t in infos), [t for _, _, t in infos]
+
+
+def test_small_figure_text_fails(built, tmp_path):
+    """The fixture's figure with its recorded font size lowered to 4 pt, or with no record at all."""
+    html = mutated(built, tmp_path / "a")
+    img = next(p for p in (html / "_images").glob("*.png") if cb.TEXT_SIZE_KEY in cb.png_info(p.read_bytes())[2])
+    data = img.read_bytes()
+    img.write_bytes(_png_with_text(data, "4"))
+    probs = static(html)
+    assert any(p.startswith("figure text too small") and "4 pt" in p for p in probs), probs
+    img.write_bytes(_png_with_text(data, "12"))
+    assert not any(p.startswith("figure text") for p in static(html)), static(html)
+    import struct
+    import zlib
+    bare, pos = [data[:8]], 8
+    while pos < len(data):  # the chunks without the record
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        if kind != b"tEXt":
+            bare.append(data[pos:pos + 12 + n])
+        pos += 12 + n
+    img.write_bytes(b"".join(bare))
+    assert zlib.crc32(b"") == 0
+    assert any(p.startswith("figure text size unknown") for p in static(html)), static(html)
+
+
+# ------------------------------------------------------------------ typed numbers in the sources
+CHAPTER_MD = """---
+kernelspec:
+  name: python3
+---
+# Simulation 2: a chapter (Fig 11-12)
+
+Fig 12 and Eq 28 at 40 and 100 Hz, 10 kg / 1.2 bar, as in Section 5.1; $x_2 = 2\\pi f$.
+
+```{code-cell} ipython3
+x = 5.9  # a number in code is not prose
+```
+
+$$
+T = 100 \\cdot 3.5
+$$
+
+The result is {glue:md}`t20` at 20 Hz.
+"""
+
+
+def test_typed_result_number_fails(tmp_path):
+    """A typed result in the prose of a chapter source fails; references, inputs, code and glue do not."""
+    (tmp_path / "ch.md").write_text(CHAPTER_MD)
+    assert cb.typed_number_problems(tmp_path, []) == []
+    (tmp_path / "ch.md").write_text(CHAPTER_MD + "\nIt transmits 1.8 % at 20 Hz, $a = 1.45$ against 5.9 %.\n")
+    probs = cb.typed_number_problems(tmp_path, [])
+    assert [p.split("typed number ")[1].split(" ")[0] for p in probs] == ["'1.8'", "'1.45'", "'5.9'"], probs
+    allowed = [("ch.md", "against 5.9 %", "the paper's value")]
+    assert len(cb.typed_number_problems(tmp_path, allowed)) == 2
+    stale = allowed + [("ch.md", "no such phrase", "old")]
+    assert any("stale entry" in p for p in cb.typed_number_problems(tmp_path, stale))
+
+
+def test_book_sources_have_no_typed_result_numbers():
+    """Every number typed in a chapter's prose is a reference, an operating point or listed with its reason."""
+    entries = cb.read_typed_allowed()
+    assert all(reason for _, _, reason in entries), [e for e in entries if not e[2]]
+    probs = cb.typed_number_problems(ROOT / "book")
+    assert probs == [], "\n".join(probs[:40]) + (f"\n... {len(probs)} in all" if len(probs) > 40 else "")

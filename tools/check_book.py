@@ -110,7 +110,18 @@ DUMP_PATTERNS = [
     (re.compile(r"\d+%\|[^|\n]{0,100}\||\d+(?:\.\d+)?\s?it/s\]"), "a progress bar"),
 ]
 #: The book speaks of the study, not of how it was made.
-MAKING_RE = re.compile(r"\b(closing note|the colleague|reading notes|the issue's|issue #?\d+)\b", re.I)
+MAKING_RE = re.compile(
+    r"\b(closing note|the colleague|reading notes|the issue's|issue #?\d+"
+    # passes of the work, its branches, commits and rebases
+    r"|(?:first|second|third|last|earlier|next)[- ]pass(?:es)?|re-?adopt(?:ed|ion)?|rebased?|cherry-picked"
+    r"|(?:on|of|from|in) (?:the )?branch(?:es)? [\w./-]+|(?:git )?commits? (?=[0-9a-f]{7})|merged into main"
+    # hex commit hashes: 7 to 40 hex digits with a letter and a digit
+    r"|(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,40}"
+    # what the study was before: "used to" as a past habit, "now predicts", "previously"
+    r"|(?:it|this|that|which|they|we|these|those|there|what)\s+used to"
+    r"|used to (?:be|hurt|give|say|predict|fail|pass|read|show)"
+    r"|now (?:predicts|gives|passes|fails|matches|agrees|says|reads|shows)|previously|in an earlier version"
+    r"|no longer (?:says|reads|shows|predicts|gives|fails|passes))\b", re.I)
 #: Most lines a table cell may wrap over.
 MAX_CELL_LINES = 4
 #: Problems the book is known to have, one ``PAGE: problem prefix`` a line (see the file).
@@ -303,6 +314,228 @@ def figure_problems(soup, nb_path: Path | None) -> list[str]:
     return sorted(set(problems), key=problems.index)
 
 
+# --------------------------------------------------------------------------- figure text size
+#: Smallest text a figure may show, in CSS px at the reading width (:data:`WIDTH`).
+MIN_FIGURE_TEXT_PX = 9.0
+#: Width (CSS px) of the book's text column at 1280 px: 62rem article (book/_css/pneustudy.css)
+#: between a 16rem and a 13rem sidebar leaves about 790 px for a figure. The static check
+#: shows an image at min(its natural width, its ``width`` attribute, this); the browser run
+#: measures the width the page really shows it at and uses that instead.
+COLUMN_PX = 790
+#: PNG text keys written by :func:`pneustudy.plotting.record_text_sizes` (book/matplotlibrc).
+TEXT_SIZE_KEY = "pneustudy:min_text_pt"
+DPI_KEY = "pneustudy:dpi"
+
+
+def png_info(data: bytes) -> tuple[int, int, dict[str, str]] | None:
+    """(width px, height px, text chunks) of a PNG, or None when ``data`` is not a PNG."""
+    import struct
+    import zlib
+
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        return None
+    pos, width, height, text = 8, 0, 0, {}
+    while pos + 8 <= len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            width, height = struct.unpack(">II", body[:8])
+        elif kind == b"tEXt" and b"\0" in body:
+            k, v = body.split(b"\0", 1)
+            text[k.decode("latin-1")] = v.decode("latin-1")
+        elif kind == b"zTXt" and b"\0" in body:
+            k, v = body.split(b"\0", 1)
+            try:
+                text[k.decode("latin-1")] = zlib.decompress(v[1:]).decode("latin-1")
+            except zlib.error:
+                pass
+        elif kind == b"iTXt" and b"\0" in body:
+            k, rest = body.split(b"\0", 1)
+            parts = rest[2:].split(b"\0", 2)
+            if len(parts) == 3 and rest[:1] == b"\0":
+                text[k.decode("latin-1")] = parts[2].decode("utf-8", "replace")
+        elif kind == b"IEND":
+            break
+        pos += 12 + n
+    return width, height, text
+
+
+def _image_bytes(page: Path, src: str) -> bytes | None:
+    if src.startswith("data:image/png;base64,"):
+        try:
+            return base64.b64decode(src.split(",", 1)[1])
+        except ValueError:
+            return None
+    target = _local_target(page, src)
+    if target is None or not target.is_file():
+        return None
+    return target.read_bytes()
+
+
+def figure_text_px(pt: float, dpi: float, natural_px: float, shown_px: float) -> float:
+    """Height (CSS px) of ``pt``-point text of a figure drawn at ``dpi`` and shown ``shown_px``
+    wide out of its ``natural_px``: ``pt / 72 * dpi`` image pixels times the scale."""
+    return pt / 72.0 * dpi * (shown_px / natural_px)
+
+
+def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None) -> list[str]:
+    """Figures of the page's output cells whose smallest text is below :data:`MIN_FIGURE_TEXT_PX`.
+
+    ``shown`` maps an image's ``src`` to the width (CSS px) the browser showed it at; without
+    it an image is shown at min(natural width, ``width`` attribute, :data:`COLUMN_PX`). A PNG
+    figure that does not record its smallest font size (a figure made outside pyplot, or a
+    kernel that did not read book/matplotlibrc) fails too: its text cannot be measured.
+    """
+    problems = []
+    for i, img in enumerate(soup.select("div.cell_output img"), 1):
+        src = (img.get("src") or "").strip()
+        data = _image_bytes(page, src) if src else None
+        info = png_info(data) if data else None
+        if info is None:
+            continue  # missing images are reported elsewhere; SVG text scales with the page
+        natural, _, text = info
+        name = "figure %d (%s)" % (i, src.rsplit("/", 1)[-1][:40] if not src.startswith("data:") else "inline")
+        try:
+            pt, dpi = float(text[TEXT_SIZE_KEY]), float(text[DPI_KEY])
+        except (KeyError, ValueError):
+            problems.append(f"figure text size unknown: {name} does not record its smallest font size "
+                            f"(made outside pyplot, or the kernel did not read book/matplotlibrc)")
+            continue
+        if not natural or pt != pt:  # no text at all
+            continue
+        if shown and src in shown:
+            width, how = float(shown[src]), "measured"
+        else:
+            attr = re.match(r"\s*(\d+(?:\.\d+)?)\s*(?:px)?\s*$", str(img.get("width") or ""))
+            width = min(float(natural), float(attr.group(1)) if attr else float("inf"), float(COLUMN_PX))
+            how = "column estimate"
+        px = figure_text_px(pt, dpi, natural, width)
+        if px < MIN_FIGURE_TEXT_PX - 1e-9:
+            problems.append(f"figure text too small: {name}: smallest text {px:.1f} px at {WIDTH} px "
+                            f"(at least {MIN_FIGURE_TEXT_PX:g}): {pt:g} pt at {dpi:g} dpi, {natural} px wide "
+                            f"shown {width:.0f} px ({how})")
+    return problems
+
+
+# --------------------------------------------------------------------------- typed numbers
+#: Numbers a chapter's prose may type: what the numbers name, not what the study found.
+ALLOWED_NUMBER_RES = [
+    # equation, figure, table, section ... numbers and ranges of them ("Fig 9-10", "Eq 18-25", "E4")
+    re.compile(r"\b(?:Eqs?|Equations?|Figs?|Figures?|Tables?|Sections?|Secs?|Sect|Chapters?|Parts?|Steps?|Simulations?|"
+               r"Appendix|Claims?|rows?|E|S|D)\.?\s*\(?\d+[a-z]?\)?(?:\.\d+)*"
+               r"(?:\s*(?:-|–|—|and|,|to|&|or)\s*\(?\d+[a-z]?\)?(?:\.\d+)*)*", re.I),
+    re.compile(r"\bISO\s*\d+(?:-\d+)?"),                      # standards
+    re.compile(r"\b(?:et al\.?,?\s*|Materials\s*|\()(?:19|20)\d\d\b"),  # citations' years
+    re.compile(r"\b\d+(?:st|nd|rd|th)\b"),                     # ordinals
+    re.compile(r"\b\d+\s*[x×]\s*\d+\b"),                       # layouts: "2 x 1" figures
+    # operating points and bands, the design inputs of the paper's runs: frequencies, payloads,
+    # pressures ("40 and 100 Hz", "10 kg / 1.2 bar", "3/7/10 Hz", "5-100 Hz")
+    re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?:\s*(?:-|–|/|,|and|or|to)\s*\d+(?:\.\d+)?)*\s*(?:Hz|kg|bar)\b"),
+]
+NUMBER_RE = re.compile(r"(?<![\w.\\])[-+−]?\d+(?:[.,]\d+)*(?![\w])")
+#: Numbers a page types on purpose (design inputs, the paper's stated settings), with the reason.
+TYPED_ALLOWED_FILE = Path(__file__).with_name("typed_numbers_allowed.txt")
+
+
+def prose_lines(md: str) -> list[tuple[int, str]]:
+    """``(line number, text)`` of a MyST chapter's prose: no front matter, code cells, code
+    fences, display math, directive options or labels; inline code, roles (``{glue}``...),
+    link targets and the sub/superscripts of inline math blanked."""
+    lines = md.splitlines()
+    i = 0
+    if lines and lines[0].strip() == "---":
+        i = next((k for k in range(1, len(lines)) if lines[k].strip() == "---"), len(lines) - 1) + 1
+    out, fence, display = [], None, False
+    for n in range(i, len(lines)):
+        raw = lines[n]
+        st = raw.strip()
+        if fence:
+            if st.startswith(fence) and not st.strip(fence[0]):
+                fence = None
+            continue
+        m = re.match(r"(`{3,}|~{3,}|:{3,})(.*)$", st)
+        if m:
+            info = m.group(2).strip()
+            if m.group(1)[0] == ":":  # colon fence: a directive whose body is prose
+                continue
+            if not info.startswith("{") or info.split("}")[0] in ("{code-cell", "{math", "{code", "{code-block",
+                                                                    "{literalinclude", "{raw", "{list-table"):
+                if info.startswith("{list-table"):
+                    continue
+                fence = m.group(1)
+                continue
+            continue  # opening of a prose directive (admonition, note, ...)
+        if st.startswith("$$"):
+            if not (len(st) > 2 and st.endswith("$$")):
+                display = not display
+            continue
+        if display or re.match(r"^:[\w-]+:", st) or re.match(r"^\(.+\)=\s*$", st) or st.startswith("+++"):
+            continue
+        t = re.sub(r"\{[\w:-]+\}`[^`]*`", " ", raw)           # roles
+        t = re.sub(r"`[^`]*`", " ", t)                        # inline code
+        t = re.sub(r"\]\([^)]*\)", "] ", t)                   # link targets
+        t = re.sub(r"<https?://[^>]*>|https?://\S+", " ", t)  # URLs
+        t = re.sub(r"<!--.*?-->", " ", t)
+        # inline math: its sub/superscripts and integers are notation (2\pi, 1/3, x^2); decimals count
+        t = re.sub(r"\$[^$]+\$", lambda mm: re.sub(r"(?<![\d.])\d+(?![\d.])", " ", re.sub(
+            r"[_^](?:\{[^}]*\}|\\?\w)", " ", mm.group(0))), t)
+        out.append((n + 1, t))
+    return out
+
+
+def read_typed_allowed(path: Path | None = None) -> list[tuple[str, str, str]]:
+    """``(page, phrase, reason)`` of the typed-numbers allow-list (``PAGE: phrase | reason``)."""
+    path = TYPED_ALLOWED_FILE if path is None else path
+    out = []
+    if not path.is_file():
+        return out
+    for ln in path.read_text(encoding="utf-8").splitlines():
+        if not ln.strip() or ln.lstrip().startswith("#") or ":" not in ln:
+            continue
+        page, rest = ln.split(":", 1)
+        phrase, _, reason = rest.partition(" | ")
+        out.append((page.strip(), phrase.strip(), reason.strip()))
+    return out
+
+
+def typed_numbers(md: str, allowed_phrases: list[str] = ()) -> list[tuple[int, str, str]]:
+    """``(line, number, context)`` of every number typed in the prose of a MyST page that is
+    not an equation/figure/table/section number (:data:`ALLOWED_NUMBER_RES`) nor inside one of
+    ``allowed_phrases`` (the page's entries of the allow-list)."""
+    found = []
+    for n, text in prose_lines(md):
+        t = text
+        for ph in allowed_phrases:
+            if ph and ph in t:
+                t = t.replace(ph, " " * len(ph))
+        for rx in ALLOWED_NUMBER_RES:
+            t = rx.sub(lambda m: " " * len(m.group(0)), t)
+        for m in NUMBER_RE.finditer(t):
+            ctx = " ".join(text[max(0, m.start() - 40):m.end() + 30].split())
+            found.append((n, m.group(0), ctx))
+    return found
+
+
+def typed_number_problems(sources: Path, allowed: list[tuple[str, str, str]] | None = None) -> list[str]:
+    """Typed result numbers in the prose of every ``*.md`` chapter under ``sources``, and
+    allow-list entries that match nothing (stale)."""
+    allowed = read_typed_allowed() if allowed is None else allowed
+    problems = []
+    for md in sorted(Path(sources).glob("*.md")):
+        text = md.read_text(encoding="utf-8")
+        if "{code-cell}" not in text:
+            continue  # a page without code cells states no computed result
+        mine = [ph for page, ph, _ in allowed if page == md.name]
+        for n, num, ctx in typed_numbers(text, mine):
+            problems.append(f"{md.name}:{n}: typed number {num!r} in the prose (glue it, or list it in "
+                            f"{TYPED_ALLOWED_FILE.name} with its reason): {ctx!r}")
+        lines = [t for _, t in prose_lines(text)]
+        for ph in mine:
+            if not any(ph in t for t in lines):
+                problems.append(f"{md.name}: stale entry of {TYPED_ALLOWED_FILE.name} (matches no prose): {ph!r}")
+    return problems
+
+
 # --------------------------------------------------------------------------- static checks
 def static_check(page: Path, html: str | None = None, *, html_dir: Path | None = None,
                  roots: list[str] | None = None) -> tuple[list[str], list[str]]:
@@ -362,6 +595,7 @@ def static_check(page: Path, html: str | None = None, *, html_dir: Path | None =
         problems.append("no answer box: a chapter opens with an 'In short' admonition of class answer "
                         "(what it asks, what it found)")
     problems += figure_problems(soup, nb)
+    problems += figure_text_problems(page, soup)
     problems += dump_problems(soup)
     if roots is None:
         roots = [str(ROOT)] + ([str(html_dir.resolve().parent)] if html_dir is not None else [])
@@ -461,6 +695,10 @@ MEASURE_JS = r"""
     const fits = Math.floor(inner / ((pre.scrollWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight)) / longest));
     lines.filter((l) => l.length > fits).forEach((l) => out.code_wide.push({fits: fits, text: l.trim().slice(0, 60), n: l.length}));
   }
+  // the width each figure is shown at (its text size scales with it)
+  out.imgs = Array.from(main.querySelectorAll('div.cell_output img'))
+    .filter((i) => i.getClientRects().length > 0)
+    .map((i) => ({src: i.getAttribute('src'), w: i.getBoundingClientRect().width}));
   for (const img of document.images) {
     if (img.closest('nav, .bd-sidebar, header')) continue;
     if (!img.complete || img.naturalWidth === 0) out.broken.push(img.getAttribute('src'));
@@ -835,6 +1073,12 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
                 res.notes.append(f"browser: first attempt failed, passed on retry {attempts - 1}")
             if not measured.get("text", "").strip():
                 res.problems.append("browser: the page shows no text")
+            shown = {i["src"]: i["w"] for i in measured.get("imgs", []) if i.get("src") and i.get("w")}
+            if shown:  # the measured widths replace the column estimate
+                res.problems = [p for p in res.problems if not p.startswith("figure text too small")]
+                html = page.read_text(encoding="utf-8", errors="replace")
+                res.problems += [p for p in figure_text_problems(page, _soup(html), shown)
+                                 if p.startswith("figure text too small")]
             for p in rendered_problems(measured, roots) + layout_problems(measured):
                 if p not in res.problems:
                     res.problems.append(p)

@@ -609,6 +609,84 @@ def _wrap(text: str, width: int) -> str:
 
 
 # --------------------------------------------------------------------------------------------
+#: PNG text keys under which :func:`record_text_sizes` stores the smallest font size (pt) of a
+#: figure and the dots per inch it was drawn at; tools/check_book.py reads them to compute the
+#: size of the smallest text as the reader sees it (px at the page's width).
+TEXT_SIZE_KEY = "pneustudy:min_text_pt"
+DPI_KEY = "pneustudy:dpi"
+
+
+def smallest_text_pt(fig: Figure) -> float:
+    """Font size (pt) of the smallest visible, non-empty text of ``fig`` (NaN when it has none).
+
+    Every :class:`matplotlib.text.Text` counts: tick labels, axis labels, titles, legend
+    entries, annotations, colour-bar labels, cell labels of a heat map.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+
+    Returns
+    -------
+    float
+    """
+    from matplotlib.text import Text
+
+    sizes = [t.get_fontsize() for t in fig.findobj(Text)
+             if t.get_text().strip() and t.get_visible() and (t.axes is None or t.axes.get_visible())]
+    return float(min(sizes)) if sizes else float("nan")
+
+
+def record_text_sizes(fig: Figure) -> Figure:
+    """Make every PNG of ``fig`` carry its smallest font size and dpi as text chunks.
+
+    The book's ``matplotlibrc`` (``figure.hooks``) calls this on every pyplot figure, so the
+    inline figures of the executed chapters carry :data:`TEXT_SIZE_KEY` and :data:`DPI_KEY`;
+    tools/check_book.py turns them into the rendered size of the smallest text: ``pt / 72 *
+    dpi`` image pixels, scaled by the width the page shows the image at over its natural width.
+
+    Parameters
+    ----------
+    fig : Figure
+        A figure; its canvas's ``print_figure`` is wrapped (once).
+
+    Returns
+    -------
+    Figure
+        ``fig``.
+    """
+    canvas = fig.canvas
+    if getattr(canvas, "_pneustudy_text_sizes", False):
+        return fig
+    orig = canvas.print_figure
+
+    def print_figure(filename, *args, **kwargs):
+        fmt = kwargs.get("format")
+        if fmt is None and isinstance(filename, (str, os.PathLike)):
+            fmt = Path(filename).suffix.lstrip(".")
+        if str(fmt or "png").lower() == "png":
+            dpi = kwargs.get("dpi")
+            dpi = fig.dpi if dpi in (None, "figure") else float(dpi)
+            meta = dict(kwargs.get("metadata") or {})
+            meta[DPI_KEY] = f"{dpi:.4g}"
+            meta[TEXT_SIZE_KEY] = f"{smallest_text_pt(fig):.4g}"
+
+            def measured(_event):  # tick labels get their text when drawn: measure after each draw
+                meta[TEXT_SIZE_KEY] = f"{smallest_text_pt(fig):.4g}"
+
+            kwargs["metadata"] = meta  # the PNG writer reads this dict after drawing
+            cid = fig.canvas.mpl_connect("draw_event", measured)
+            try:
+                return orig(filename, *args, **kwargs)
+            finally:
+                fig.canvas.mpl_disconnect(cid)
+        return orig(filename, *args, **kwargs)
+
+    canvas.print_figure = print_figure
+    canvas._pneustudy_text_sizes = True
+    return fig
+
 
 def save_figure(fig: Figure, path: str | os.PathLike, **kwargs) -> Path:
     """Save ``fig`` atomically: to a temporary file in the same folder, then ``os.replace``.

@@ -165,3 +165,57 @@ def pa_to_bar(p_pa: float) -> float:
         Pressure (Pa), absolute or gauge.
     """
     return float(p_pa) / BAR
+
+
+_SUP = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def fmt_sig(value: float, unit: str = "", sig: int = 3) -> str:
+    """``value`` with ``sig`` significant figures and its unit: the one number formatter of the book.
+
+    A value that is not zero never prints as ``0``, ``0.0`` or ``0.00``: 0.0004 gives ``0.0004``,
+    3e-7 gives ``3×10⁻⁷``; values of ``10**sig`` and more print whole (``12345``). Zero prints
+    ``0``; NaN and None print ``n/a``. The unit follows after a space (``%`` too: ``5.9 %``);
+    ``""`` or ``"-"`` prints none.
+
+    Parameters
+    ----------
+    value : float
+        The number.
+    unit : str
+        Its unit, as written after the number.
+    sig : int
+        Significant figures (1 to 15).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        When ``sig`` is outside 1 to 15.
+    """
+    if not 1 <= int(sig) <= 15:
+        raise ValueError(f"sig: {sig!r} is outside the allowed range 1 to 15")
+    sig = int(sig)
+    suffix = "" if unit in ("", "-", None) else f" {unit}"
+    if value is None or not math.isfinite(float(value)):
+        return "n/a" if value is None or math.isnan(float(value)) else f"{'-' if float(value) < 0 else ''}inf{suffix}"
+    v = float(value)
+    if v == 0.0:
+        return f"0{suffix}"
+    exp = math.floor(math.log10(abs(v)))
+    mant = round(v / 10.0 ** exp, sig - 1)
+    if abs(mant) >= 10.0:  # 9.995 -> 10.0
+        exp += 1
+    if exp >= sig:
+        text = f"{v:.0f}"
+    elif exp < -4:
+        m = f"{v / 10.0 ** exp:.{sig - 1}f}".rstrip("0").rstrip(".")
+        text = f"{m}\u00d710{str(exp).translate(_SUP)}"
+    else:
+        text = f"{v:.{max(0, sig - 1 - exp)}f}"
+        if "." in text:
+            text = text.rstrip("0").rstrip(".")
+    return text + suffix
