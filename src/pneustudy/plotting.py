@@ -38,6 +38,9 @@ SOURCE_STYLE = {"color": "0.55", "lw": 0.8}
 PAPER_STYLE = {"marker": "*", "s": 140, "color": "crimson", "edgecolor": "k", "zorder": 5}
 
 _UNIT = re.compile(r"\(.+\)|\[.+\]")
+#: Fig 11 draws a platform trace a second time, magnified by a power of ten, when its peak
+#: is below this fraction of the source's.
+MAGNIFY_BELOW = 0.08
 
 LABELS = {
     "t": "time t (s)",
@@ -113,8 +116,13 @@ def _dissolve(values: Iterable[float]) -> list[float]:
 # Simulation 1 (Fig 9-10)
 
 def fig9_traces(traces: pd.DataFrame, *, eps2: Sequence[float] | None = None,
-                window_s: float | None = 0.25) -> Figure:
+                window_s: float | None = 0.25, head_s: float | None = None) -> Figure:
     """Fig 9a: platform velocity for each eps2, with the source velocity behind it.
+
+    The runs of a sweep may last differently long (each runs until its T is steady), so
+    the two panels use time axes that hold for every run: (a) the first ``head_s`` seconds
+    of each run from rest, (a') the last ``window_s`` seconds of each run, against the time
+    before its end. The titles say how long the runs lasted.
 
     Parameters
     ----------
@@ -123,23 +131,39 @@ def fig9_traces(traces: pd.DataFrame, *, eps2: Sequence[float] | None = None,
     eps2 : sequence of float, optional
         The eps2 values to draw (default all).
     window_s : float, optional
-        Show only the last ``window_s`` seconds (steady state); ``None`` shows the whole run.
+        Panel (a'): the last ``window_s`` seconds of each run; ``None`` leaves it out.
+    head_s : float, optional
+        Panel (a): the first ``head_s`` seconds of each run (default: the shortest run).
     """
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
     keys = _dissolve(traces["eps2"]) if eps2 is None else [float(e) for e in eps2]
+    ends = {e: float(traces.loc[traces["eps2"] == e, "t"].max()) for e in keys}
+    head = min(ends.values()) if head_s is None else float(head_s)
+    ncol = 2 if window_s is not None else 1
+    fig, axes = plt.subplots(1, ncol, figsize=(8.0 if ncol == 2 else 5.5, 3.6), constrained_layout=True,
+                             squeeze=False)
+    axes = axes[0]
     cmap = plt.get_cmap("viridis")
-    first = _thin(traces[traces["eps2"] == keys[0]])
+    first = traces[traces["eps2"] == keys[0]]
+    first = _thin(first[first["t"] <= head])
     axes[0].plot(first["t"], first["vi"], label="source", **SOURCE_STYLE)
     for j, e in enumerate(keys):
-        d = _thin(traces[traces["eps2"] == e])
-        axes[0].plot(d["t"], d["v0"], color=cmap(j / max(1, len(keys) - 1)), lw=0.9, label=f"eps2 = {e:g}")
+        d = traces[traces["eps2"] == e]
+        colour = cmap(j / max(1, len(keys) - 1))
+        dh = _thin(d[d["t"] <= head])
+        axes[0].plot(dh["t"], dh["v0"], color=colour, lw=0.9, label=f"eps2 = {e:g}")
         if window_s is not None:
-            dd = d[d["t"] >= d["t"].max() - window_s]
-            axes[1].plot(dd["t"], dd["v0"], color=cmap(j / max(1, len(keys) - 1)), lw=0.9)
-    axes[0].set_title("(a) whole run")
-    axes[1].set_title(f"(a') platform only, last {window_s:g} s" if window_s else "(a')")
-    _label_outer(axes, LABELS["t"], LABELS["v"])
-    axes[0].legend(fontsize=7, ncol=2, loc="upper right")
+            dd = _thin(d[d["t"] >= ends[e] - window_s])
+            axes[1].plot(dd["t"] - ends[e], dd["v0"], color=colour, lw=0.9)
+    lo, hi = min(ends.values()), max(ends.values())
+    runs = f"{lo:.3g} s" if np.isclose(lo, hi) else f"{lo:.3g}-{hi:.3g} s"
+    axes[0].set_title(f"(a) first {head:.3g} s of each run (runs: {runs})", fontsize=10)
+    axes[0].set_xlabel(LABELS["t"])
+    axes[0].set_ylabel(LABELS["v"])
+    if window_s is not None:
+        axes[1].set_title(f"(a') platform only, last {window_s:g} s of each run", fontsize=10)
+        axes[1].set_xlabel("time before the end of the run (s)")
+        axes[1].set_ylabel(LABELS["v"])
+    axes[0].legend(fontsize=8, ncol=2, loc="upper right")
     return fig
 
 
@@ -153,7 +177,7 @@ def fig10_vs_eps2(summary: pd.DataFrame, *, models: Sequence[str] | None = None)
     models : sequence of str, optional
         Models to draw (default all in ``summary``).
     """
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.4), constrained_layout=True)
     models = list(dict.fromkeys(summary["model"])) if models is None else list(models)
     for m in models:
         d = summary[summary["model"] == m].sort_values("eps2")
@@ -198,9 +222,9 @@ def fig11_traces(traces: pd.DataFrame, *, models: Sequence[str] | None = None, p
         shows the whole run.
     """
     freqs = _dissolve(traces["freq_hz"])
-    ncol = 3
+    ncol = 2
     nrow = int(np.ceil(len(freqs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(12, 3.3 * nrow), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(8.0, 3.0 * nrow), constrained_layout=True, squeeze=False)
     models = list(dict.fromkeys(traces["model"])) if models is None else list(models)
     letters = "abcdefghij"
     for j, f in enumerate(freqs):
@@ -215,8 +239,8 @@ def fig11_traces(traces: pd.DataFrame, *, models: Sequence[str] | None = None, p
         vi_peak = max(float(dm["vi"].abs().max()) for dm in shown.values()) or 1.0
         v0_peak = max(float(dm["v0"].abs().max()) for dm in shown.values())
         gain = 1.0
-        if 0 < v0_peak < 0.08 * vi_peak:  # magnified by 10, 100, ... to 8-80 % of the source
-            gain = 10.0 ** np.floor(np.log10(0.8 * vi_peak / v0_peak))
+        if 0 < v0_peak < MAGNIFY_BELOW * vi_peak:  # magnified by 10, 100, ... to 8-80 % of the source
+            gain = 10.0 ** np.floor(np.log10(10 * MAGNIFY_BELOW * vi_peak / v0_peak))
         for k, m in enumerate(models):
             dm = shown[m]
             st = MODEL_STYLE.get(m, {})
@@ -226,11 +250,13 @@ def fig11_traces(traces: pd.DataFrame, *, models: Sequence[str] | None = None, p
             if gain > 1:
                 ax.plot(dm["t"], gain * dm["v0"], lw=0.8, color=st.get("color"), ls=":",
                         label=f"platform x {gain:g}, {m}")
-        ax.set_title(f"({letters[j]}) {f:g} Hz: platform peak {100 * v0_peak / vi_peak:.2g} % of source",
-                     fontsize=10)
+        end = max(float(d[d["model"] == m]["t"].max()) for m in models)
+        ax.set_title(f"({letters[j]}) {f:g} Hz, {end:.3g} s run: platform peak {100 * v0_peak / vi_peak:.2g} % "
+                     "of source", fontsize=9)
         ax.set_xlabel(LABELS["t"])
         ax.set_ylabel(LABELS["v"])
-        ax.legend(fontsize=7, loc="lower left", ncol=2 if gain > 1 else 1)
+        # the legend below the panel: over the traces it hid them, beside them it overlapped the next panel
+        ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.28), ncol=2, frameon=False)
     for ax in axes.ravel()[len(freqs):]:
         ax.set_visible(False)
     return fig
@@ -395,8 +421,10 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
     d = traces[np.isclose(traces["freq_hz"], freq_hz)]
     masses = _dissolve(d["mass_kg"])
     pressures = _dissolve(d["pressure_bar"])
-    fig, axes = plt.subplots(len(masses), len(pressures), figsize=(5.0 * len(pressures), 2.9 * len(masses)),
-                             constrained_layout=True, squeeze=False, sharex=True, sharey=True)
+    # runs last differently long (each until steady): with a window, every panel's time axis is
+    # the time before the end of its run, so the shared axis fits every run
+    fig, axes = plt.subplots(len(masses), len(pressures), figsize=(4.0 * len(pressures), 2.8 * len(masses)),
+                             constrained_layout=True, squeeze=False, sharex=window_s is not None, sharey=True)
     for j, m in enumerate(masses):
         for k, pb in enumerate(pressures):
             ax = axes[j, k]
@@ -404,11 +432,13 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
             if dm.empty:
                 ax.set_visible(False)
                 continue
+            end = float(dm["t"].max())
             if window_s is not None:
-                dm = dm[dm["t"] >= dm["t"].max() - window_s]
+                dm = dm[dm["t"] >= end - window_s]
             dd = _thin(dm)
-            ax.plot(dd["t"], dd["vi"], label="source", **SOURCE_STYLE)
-            ax.plot(dd["t"], dd["v0"], lw=1.1, color="C0", label="platform (simulated)")
+            tt = dd["t"] - end if window_s is not None else dd["t"]
+            ax.plot(tt, dd["vi"], label="source", **SOURCE_STYLE)
+            ax.plot(tt, dd["v0"], lw=1.1, color="C0", label="platform (simulated)")
             if paper is not None:
                 row = paper[np.isclose(paper["freq_hz"], freq_hz) & np.isclose(paper["mass_kg"], m)
                             & np.isclose(paper["pressure_bar"], pb)]
@@ -417,13 +447,13 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
                     ax.axhline(v, color="crimson", ls=":", lw=1.2, label=f"paper's peak: {v:.3g} m/s")
                     ax.axhline(-v, color="crimson", ls=":", lw=1.2)
             peak = float(dm["v0"].abs().max())
-            ax.set_title(f"({'ab'[j] if j < 2 else j}) {m:g} kg, {pb:g} bar, {freq_hz:g} Hz: "
+            ax.set_title(f"({'ab'[j] if j < 2 else j}) {m:g} kg, {pb:g} bar, {end:.3g} s run:\n"
                          f"our peak {peak:.3g} m/s", fontsize=9)
             if j == len(masses) - 1:
-                ax.set_xlabel(LABELS["t"])
+                ax.set_xlabel("time before the end of the run (s)" if window_s is not None else LABELS["t"])
             if k == 0:
                 ax.set_ylabel(LABELS["v"])
-            ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
+            ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
     return fig
 
 
