@@ -445,7 +445,7 @@ def prose_lines(md: str) -> list[tuple[int, str]]:
     i = 0
     if lines and lines[0].strip() == "---":
         i = next((k for k in range(1, len(lines)) if lines[k].strip() == "---"), len(lines) - 1) + 1
-    out, fence, display = [], None, False
+    out, fence, display, opened = [], None, False, []
     for n in range(i, len(lines)):
         raw = lines[n]
         st = raw.strip()
@@ -455,16 +455,16 @@ def prose_lines(md: str) -> list[tuple[int, str]]:
             continue
         m = re.match(r"(`{3,}|~{3,}|:{3,})(.*)$", st)
         if m:
-            info = m.group(2).strip()
-            if m.group(1)[0] == ":":  # colon fence: a directive whose body is prose
+            mark, info = m.group(1), m.group(2).strip()
+            if not info and opened and opened[-1] == mark:
+                opened.pop()  # the end of a prose directive
                 continue
-            if not info.startswith("{") or info.split("}")[0] in ("{code-cell", "{math", "{code", "{code-block",
-                                                                    "{literalinclude", "{raw", "{list-table"):
-                if info.startswith("{list-table"):
-                    continue
-                fence = m.group(1)
+            if mark[0] == ":" or (info.startswith("{") and info.split("}")[0] not in (
+                    "{code-cell", "{math", "{code", "{code-block", "{literalinclude", "{raw")):
+                opened.append(mark)  # a directive whose body is prose (admonition, note, list-table ...)
                 continue
-            continue  # opening of a prose directive (admonition, note, ...)
+            fence = mark  # code, or math: not prose
+            continue
         if st.startswith("$$"):
             if not (len(st) > 2 and st.endswith("$$")):
                 display = not display

@@ -219,3 +219,50 @@ def fmt_sig(value: float, unit: str = "", sig: int = 3) -> str:
         if "." in text:
             text = text.rstrip("0").rstrip(".")
     return text + suffix
+
+
+def round_sig(values, sig: int = 3):
+    """``values`` (a number, array, Series or DataFrame) rounded to ``sig`` significant figures.
+
+    Unlike ``round(n)``, a small value that is not zero keeps its leading digits (0.0004 stays
+    0.0004, not 0.0); non-numeric columns of a DataFrame are returned unchanged.
+
+    Parameters
+    ----------
+    values : float, array_like, pandas.Series or pandas.DataFrame
+        The numbers.
+    sig : int
+        Significant figures (1 to 15).
+
+    Returns
+    -------
+    Same type as ``values``.
+
+    Raises
+    ------
+    ValueError
+        When ``sig`` is outside 1 to 15.
+    """
+    import numpy as np
+
+    if not 1 <= int(sig) <= 15:
+        raise ValueError(f"sig: {sig!r} is outside the allowed range 1 to 15")
+
+    def one(a):
+        a = np.asarray(a, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mag = np.where((a == 0) | ~np.isfinite(a), 0, np.floor(np.log10(np.abs(np.where(a == 0, 1, a)))))
+            scale = 10.0 ** (int(sig) - 1 - mag)
+            return np.where(np.isfinite(a) & (a != 0), np.round(a * scale) / scale, a)
+
+    if hasattr(values, "select_dtypes"):  # DataFrame
+        out = values.copy()
+        for c in out.columns:
+            kind = getattr(out[c].dtype, "kind", "O")
+            if kind == "f":
+                out[c] = one(out[c].to_numpy())
+        return out
+    if hasattr(values, "to_numpy"):  # Series
+        return values.copy().__class__(one(values.to_numpy()), index=values.index, name=values.name)
+    r = one(values)
+    return float(r) if r.ndim == 0 else r
