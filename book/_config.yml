@@ -3,6 +3,10 @@ author: pneustudy developers
 copyright: "2026"
 only_build_toc_files: true
 
+# the bibliography (book/references.md): sphinxcontrib-bibtex
+bibtex_bibfiles:
+  - references.bib
+
 execute:
   execute_notebooks: cache
   allow_errors: false
@@ -50,7 +54,10 @@ sphinx:
     mathjax_path: mathjax/tex-chtml.js
     html_static_path: ["_mathjax_static", "_css"]  # copied to _static/; not book/_static, whose every .js Jupyter Book loads on each page
     html_css_files: ["pneustudy.css"]
+    bibtex_reference_style: author_year
     html_theme_options:
-      use_download_button: false
+      # every chapter offers its source notebook (MyST .md, opens in JupyterLab with jupytext)
+      # and a print-to-PDF; both are files of the built site, so the button works offline
+      use_download_button: true
       use_repository_button: false
     suppress_warnings: ["mystnb.unknown_mime_type"]

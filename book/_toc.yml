@@ -29,6 +29,8 @@ parts:
       - file: errata
   - caption: Reference
     chapters:
+      - file: references
+      - file: status
       - file: api
         sections:
           - file: api/params

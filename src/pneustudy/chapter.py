@@ -280,6 +280,9 @@ def _render(name: str, nb, work: Path, dest: Path) -> None:
     sph["config"] = {k: v for k, v in sph.get("config", {}).items() if not k.startswith(("autodoc_", "numpydoc_"))}
     (src / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
     (src / "_toc.yml").write_text(f"format: jb-book\nroot: {name}\n", encoding="utf-8")
+    for extra in ("references.bib", "matplotlibrc"):  # the bibliography of {cite} roles; figure settings
+        if (BOOK_DIR / extra).is_file():
+            shutil.copy(BOOK_DIR / extra, src / extra)
     mj = BOOK_DIR / "_mathjax_static"
     if (mj / "mathjax" / "tex-chtml.js").exists():
         shutil.copytree(mj, src / "_mathjax_static")
