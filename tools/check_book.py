@@ -498,21 +498,30 @@ def read_typed_allowed(path: Path | None = None) -> list[tuple[str, str, str]]:
     return out
 
 
-def typed_numbers(md: str, allowed_phrases: list[str] = ()) -> list[tuple[int, str, str]]:
+def typed_numbers(md: str, allowed_phrases: list[str] = (), *, spans: bool = False) -> list[tuple]:
     """``(line, number, context)`` of every number typed in the prose of a MyST page that is
     not an equation/figure/table/section number (:data:`ALLOWED_NUMBER_RES`) nor inside one of
-    ``allowed_phrases`` (the page's entries of the allow-list)."""
+    ``allowed_phrases`` (the page's entries of the allow-list); with ``spans``, ``(line, start,
+    end, line text)`` instead."""
     found = []
-    for n, text in prose_lines(md):
-        t = text
-        for ph in allowed_phrases:
-            if ph and ph in t:
-                t = t.replace(ph, " " * len(ph))
+    lines = prose_lines(md)
+    for k, (n, text) in enumerate(lines):
+        keep = [True] * len(text)
+        for ph in allowed_phrases:  # every occurrence in the line as written (phrases may overlap)
+            for m in re.finditer(re.escape(ph), text) if ph else ():
+                keep[m.start():m.end()] = [False] * len(ph)
+        # references and operating points, found in the line as written; they may run on to the
+        # next line ("3, 7,\n10 Hz")
+        nxt = lines[k + 1][1][:60] if k + 1 < len(lines) and lines[k + 1][0] == n + 1 else ""
         for rx in ALLOWED_NUMBER_RES:
-            t = rx.sub(lambda m: " " * len(m.group(0)), t)
+            for m in rx.finditer(text + " " + nxt):
+                a, b = m.start(), min(m.end(), len(text))
+                if a < b:
+                    keep[a:b] = [False] * (b - a)
+        t = "".join(c if k_ else " " for c, k_ in zip(text, keep))
         for m in NUMBER_RE.finditer(t):
             ctx = " ".join(text[max(0, m.start() - 40):m.end() + 30].split())
-            found.append((n, m.group(0), ctx))
+            found.append((n, m.group(0), ctx) if not spans else (n, m.start(), m.end(), text))
     return found
 
 
