@@ -231,7 +231,7 @@ def _candidates() -> dict[str, Candidate]:
             }, "describing function of 2 mu m0 g sign(z'), Y = 5 mm"),
             BASE_FREE + ("friction_rel",), B),
         "h0_slack": Candidate(
-            "h0_slack", "(g) first-pass set + rubber slack below h0 near L2, bearing friction (nonlinear)",
+            "h0_slack", "(g) two_mass_phys set + rubber slack below h0 near L2, bearing friction (nonlinear)",
             ModelSpec("h0_slack", NONLINEAR.predict, {}, NONLINEAR.description),
             ("rubber.h0", "rig.friction"), {"rubber.h0": (0.040, 0.056), "rig.friction": (0.0, 0.1)},
             {"rubber.h0": 0.052}, base="two_mass_phys", slow=True),
