@@ -422,8 +422,10 @@ def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None
 ALLOWED_NUMBER_RES = [
     # equation, figure, table, section ... numbers and ranges of them ("Fig 9-10", "Eq 18-25", "E4")
     re.compile(r"\b(?:Eqs?|Equations?|Figs?|Figures?|Tables?|Sections?|Secs?|Sect|Chapters?|Parts?|Steps?|Simulations?|"
-               r"Appendix|Claims?|rows?|E|S|D)\.?\s*\(?\d+[a-z]?\)?(?:\.\d+)*"
+               r"Appendix|Claims?|rows?)\.?\s*\(?\d+[a-z]?\)?(?:\.\d+)*"
                r"(?:\s*(?:-|–|—|and|,|to|&|or)\s*\(?\d+[a-z]?\)?(?:\.\d+)*)*", re.I),
+    # the errata's and the duplicates' ids: E4, E12-E23, D4
+    re.compile(r"\b[EDS]\d+(?:\s*[-–]\s*[EDS]?\d+)*\b"),
     re.compile(r"\bISO\s*\d+(?:-\d+)?"),                      # standards
     re.compile(r"\b(?:et al\.?,?\s*|Materials\s*|\()(?:19|20)\d\d\b"),  # citations' years
     re.compile(r"\b\d+(?:st|nd|rd|th)\b"),                     # ordinals
