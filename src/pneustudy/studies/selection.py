@@ -833,10 +833,9 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
         raise ValueError(f"candidates: no stored result {STORE}; run `{recompute_command()}`")
     df = pd.read_csv(STORE)
     meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
-    commit = str(meta.get("git_commit", "?"))
-    commit = commit[:10] if len(commit) == 40 else commit
-    return df, (f"candidates: read from data/candidates/{STORE.name} (computed {meta.get('computed_utc', '?')} "
-                f"at commit {commit}; `{recompute_command()}` recomputes)")
+    # the commit stays in the metadata file for provenance; the book speaks of the study, not of its history
+    return df, (f"candidates: read from data/candidates/{STORE.name} (computed {meta.get('computed_utc', '?')}; "
+                f"`{recompute_command()}` recomputes)")
 
 
 # --------------------------------------------------------------------------------------------
