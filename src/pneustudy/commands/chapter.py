@@ -108,6 +108,8 @@ def _open(chapter, name: str, source: str | None) -> str:
         env = chapter.kernel_env(chosen)
         env["JUPYTERLAB_SETTINGS_DIR"] = settings
         cmd = [sys.executable, "-m", "jupyterlab", f"--ServerApp.root_dir={chapter.BOOK_DIR}", f"{name}.md"]
+        if hasattr(os, "geteuid") and os.geteuid() == 0:  # a container's root: JupyterLab refuses without it
+            cmd.insert(3, "--allow-root")
         print(f"pneustudy: opening {chapter.BOOK_DIR / (name + '.md')} in JupyterLab"
               + (f" with the parameter set {chosen}" if chosen else "") + "; Ctrl-C stops it", file=sys.stderr)
         rc = subprocess.call(cmd, env=env, cwd=chapter.BOOK_DIR)
