@@ -27,6 +27,23 @@ Usage::
 * **an output cell shows a dump**: a Python repr (``dtype: bool``, a printed ``{'...': ...}``
   dict, ``<... object at 0x...>``), a timing line ("computation time"), a solver log or a
   progress bar; or a Python traceback / an ``...Error:`` line on stderr.
+* **the prose speaks of how the book was made**: the closing note, issues, passes of the work
+  ("first pass", "second-pass"), branches, commits and hex commit hashes, rebases, "used to"
+  as a past habit ("it used to hurt"; "the set used to compute" is fine), "now predicts",
+  "previously";
+* **a figure's text is too small**: the smallest text of every PNG figure of an output cell is
+  at least :data:`MIN_FIGURE_TEXT_PX` (9 px) as shown at 1280 px. The figure records its
+  smallest font size (pt) and dpi in PNG text chunks (:func:`pneustudy.plotting.record_text_sizes`,
+  hooked on every pyplot figure by ``book/matplotlibrc``); the rendered size is ``pt / 72 *
+  dpi * shown / natural`` px, with ``natural`` the PNG's width and ``shown`` the width the
+  browser measured (the static check, without a browser: min(natural, :data:`COLUMN_PX`)).
+  A figure that records nothing fails too.
+
+Typed result numbers are checked on the sources, not the HTML: :func:`typed_number_problems`
+(run by tests/test_check_book.py) fails on a number typed in a chapter's prose (markdown
+outside code cells, glue roles and display math) that is not an equation, figure, table or
+section number, an operating point (Hz, kg, bar) or an entry of ``typed_numbers_allowed.txt``
+(each with its reason: a design input, the paper's printed number ...).
 
 The static part reads the HTML file (and the executed notebook); the browser part opens the
 page with the network off (every host name resolves to nothing) in one headless Chromium per
