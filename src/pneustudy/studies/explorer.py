@@ -297,11 +297,18 @@ def figure(data: dict[str, Any]) -> Any:
                              marker={"color": "rgba(120,120,120,0.45)", "size": 7},
                              hovertemplate="experiment %{x:g} Hz: %{y:.1f} %<extra></extra>"))
     fig.add_hline(y=100, line={"color": "#999", "width": 1})
+    # the y axis holds every curve the sliders can show and every Table 2 point (a fixed 1-1000 %
+    # axis hid a model that transmits less than 1 % at 100 Hz)
+    finite = 100 * T[np.isfinite(T) & (T > 0)]
+    pts = [v for v in list(t2["exp_pct"]) + list(t2["sim_pct"]) if v and v > 0]
+    y_lo = math.floor(math.log10(max(min([float(finite.min())] + pts), 10 ** (LOG_MIN + 2))))
+    y_hi = math.ceil(math.log10(min(max([float(finite.max())] + pts), 10 ** (LOG_MAX + 2))))
+    ticks = [m * 10.0 ** e for e in range(y_lo, y_hi + 1) for m in (1, 2, 5) if y_lo <= math.log10(m) + e <= y_hi]
     fig.update_layout(
         xaxis={"type": "log", "title": {"text": "excitation frequency (Hz)"}, "range": [0, math.log10(200)],
                "tickvals": [1, 2, 5, 10, 20, 50, 100, 200]},
-        yaxis={"type": "log", "title": {"text": "transmissibility T (%)"}, "range": [0, 3],
-               "tickvals": [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000]},
+        yaxis={"type": "log", "title": {"text": "transmissibility T (%)"}, "range": [y_lo, y_hi],
+               "tickvals": ticks, "ticktext": [f"{v:g}" for v in ticks]},
         margin={"l": 70, "r": 20, "t": 30, "b": 60}, height=480, template="plotly_white",
         legend={"x": 0.99, "y": 0.99, "xanchor": "right", "font": {"size": 11}, "bgcolor": "rgba(255,255,255,0.8)"},
     )
