@@ -82,7 +82,7 @@ def ran_with(chosen: str, book_default: str) -> str:
     lines = [
         ":::{important}",
         f"**This is a rerun, not the study's result.** This chapter ran with the parameter set "
-        f"`{new.name}` (file `{path.resolve()}`){': ' + new.description.rstrip('. ') if new.description else ''}. "
+        f"`{new.name}` (file `{_shown_path(path)}`){': ' + new.description.rstrip('. ') if new.description else ''}. "
         f"Provenance of its values: {summary}. The book runs this chapter with the set `{book_default}`.",
         "",
     ]
@@ -94,6 +94,15 @@ def ran_with(chosen: str, book_default: str) -> str:
         lines.append(f"Every value equals the book's set `{book_default}`.")
     lines.append(":::")
     return "\n".join(lines) + "\n"
+
+
+def _shown_path(path: Path) -> str:
+    """A set file as a page shows it: relative to the repository, else its name (no machine path)."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return path.resolve().relative_to(root).as_posix()
+    except ValueError:
+        return path.name
 
 
 # --------------------------------------------------------------------------------------------
