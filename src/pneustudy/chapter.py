@@ -288,7 +288,11 @@ def _render(name: str, nb, work: Path, dest: Path) -> None:
     sph["extra_extensions"] = [e for e in sph.get("extra_extensions", []) if e not in ("sphinx.ext.autodoc", "numpydoc")]
     sph["config"] = {k: v for k, v in sph.get("config", {}).items() if not k.startswith(("autodoc_", "numpydoc_"))}
     (src / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
-    (src / "_toc.yml").write_text(f"format: jb-book\nroot: {name}\n", encoding="utf-8")
+    toc = f"format: jb-book\nroot: {name}\n"
+    if (BOOK_DIR / "references.bib").is_file() and (BOOK_DIR / "references.md").is_file() and name != "references":
+        shutil.copy(BOOK_DIR / "references.md", src / "references.md")  # the {cite} roles resolve there
+        toc += "chapters:\n  - file: references\n"
+    (src / "_toc.yml").write_text(toc, encoding="utf-8")
     for extra in ("references.bib", "matplotlibrc"):  # the bibliography of {cite} roles; figure settings
         if (BOOK_DIR / extra).is_file():
             shutil.copy(BOOK_DIR / extra, src / extra)
