@@ -616,3 +616,46 @@ def test_book_sources_have_no_typed_result_numbers():
     assert all(reason for _, _, reason in entries), [e for e in entries if not e[2]]
     probs = cb.typed_number_problems(ROOT / "book")
     assert probs == [], "\n".join(probs[:40]) + (f"\n... {len(probs)} in all" if len(probs) > 40 else "")
+
+
+def test_browser_measured_width_replaces_the_column_estimate(tmp_path, monkeypatch):
+    """A figure that passes at its natural width fails when the page shows it at half of it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pneustudy import plotting
+
+    fig, ax = plt.subplots(figsize=(6, 3), dpi=100)
+    plotting.record_text_sizes(fig)
+    ax.plot([0, 1], [0, 1])
+    ax.set(xlabel="x (m)", ylabel="y (m)")
+    ax.tick_params(labelsize=11)
+    html = write_site(tmp_path, {"p.html": page('<div class="cell_output"><img src="f.png"></div>')})
+    fig.savefig(html / "f.png", dpi=100)
+    plt.close(fig)
+    assert cb.static_check(html / "p.html")[0] == []
+    shown = {}
+
+    class FakeBrowser:
+        def __init__(self, chromium):
+            pass
+
+        def alive(self):
+            return True
+
+        def close(self):
+            pass
+
+        def open(self, url, shot, timeout=30.0, want_dom=True):
+            shot.write_bytes(PNG)
+            return "", {"height": 100, "text": "fine", "prose": "fine", "imgs": [{"src": "f.png", "w": shown["w"]}]}, []
+
+    monkeypatch.setattr(cb, "Browser", FakeBrowser)
+    pool = cb.BrowserPool("chromium")
+    natural = cb.png_info((html / "f.png").read_bytes())[0]
+    shown["w"] = natural
+    assert cb.check_page(html, html / "p.html", tmp_path, pool).problems == []
+    shown["w"] = natural / 2
+    probs = cb.check_page(html, html / "p.html", tmp_path, pool).problems
+    assert len(probs) == 1 and probs[0].startswith("figure text too small") and "(measured)" in probs[0], probs
