@@ -449,7 +449,7 @@ def fig_experiment_traces(traces: pd.DataFrame, freq_hz: float, *, window_s: flo
             peak = float(dm["v0"].abs().max())
             ax.set_title(f"({'ab'[j] if j < 2 else j}) {m:g} kg, {pb:g} bar, {end:.3g} s run:\n"
                          f"our peak {peak:.3g} m/s", fontsize=9)
-            if j == len(masses) - 1:
+            if j == len(masses) - 1 or window_s is None:  # unshared time axes: each labelled
                 ax.set_xlabel("time before the end of the run (s)" if window_s is not None else LABELS["t"])
             if k == 0:
                 ax.set_ylabel(LABELS["v"])
