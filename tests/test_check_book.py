@@ -659,3 +659,26 @@ def test_browser_measured_width_replaces_the_column_estimate(tmp_path, monkeypat
     shown["w"] = natural / 2
     probs = cb.check_page(html, html / "p.html", tmp_path, pool).problems
     assert len(probs) == 1 and probs[0].startswith("figure text too small") and "(measured)" in probs[0], probs
+
+
+# ------------------------------------------------------------------ numbers with meaning
+def test_fmt_sig_keeps_significant_figures_and_never_prints_zero_for_a_value():
+    from pneustudy.units import fmt_sig, round_sig
+
+    assert fmt_sig(0.0004, "%") == "0.0004 %" and fmt_sig(0.045, "m/s", 2) == "0.045 m/s"
+    assert fmt_sig(1.154, "m/s", 4) == "1.154 m/s" and fmt_sig(5.9, "%") == "5.9 %" and fmt_sig(12345.6) == "12346"
+    assert fmt_sig(3e-7) == "3\u00d710\u207b\u2077" and fmt_sig(0.0) == "0" and fmt_sig(float("nan")) == "n/a"
+    assert fmt_sig(9.996, "Hz") == "10 Hz" and fmt_sig(-0.03) == "-0.03" and fmt_sig(2.0, "-") == "2"
+    rng = __import__("numpy").random.default_rng(0)
+    for v in 10.0 ** rng.uniform(-9, 6, 500) * rng.choice([-1, 1], 500):
+        s = fmt_sig(v)
+        assert s.strip("-") not in ("0", "0.0", "0.00"), (v, s)
+        back = float(s.replace("\u00d710", "e").translate(str.maketrans("\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079", "-0123456789")))
+        assert abs(back / v - 1) <= 5e-3, (v, s)  # three significant figures
+    with pytest.raises(ValueError, match="sig: 0 is outside the allowed range 1 to 15"):
+        fmt_sig(1.0, sig=0)
+    import pandas as pd
+
+    df = round_sig(pd.DataFrame({"T (%)": [0.000456, 12.345, 0.0], "case": ["a", "b", "c"]}))
+    assert list(df["T (%)"]) == [0.000456, 12.3, 0.0] and list(df["case"]) == ["a", "b", "c"]
+    assert round_sig(0.0012345, 2) == 0.0012
