@@ -225,7 +225,7 @@ def plot_comparison(table, ax=None):
 
     groups = list(table.groupby("actuator", sort=False))
     if ax is None:
-        fig, ax = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 4.5), sharey=True, squeeze=False)
+        fig, ax = plt.subplots(1, len(groups), figsize=(min(5.5 * len(groups), 8.0), 4.5), sharey=True, squeeze=False)
         ax = ax[0]
     fig = ax[0].figure
     titles = {"force": "100 N force actuator", "valve": "±3 g/s valve"}
@@ -262,7 +262,7 @@ def plot_grid(grid, freqs=(1.0, 3.0), *, title: str = "ff designed at 10 kg / 1.
     """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, len(freqs), figsize=(5 * len(freqs), 3.6), sharey=True, squeeze=False)
+    fig, ax = plt.subplots(1, len(freqs), figsize=(min(5 * len(freqs), 8.0), 3.6), sharey=True, squeeze=False)
     ax = ax[0]
     vmax = float(grid[grid.freq_hz.isin(freqs)].T_pct.max()) if vmax is None else vmax
     for a, f in zip(ax, freqs):

@@ -204,7 +204,8 @@ def plot_sections(designs: Sequence[tuple[str, dict]]):
     """
     from matplotlib.patches import Polygon, Rectangle
 
-    fig, axes = _subplots(1, len(designs), figsize=(2.3 * len(designs), 4.2), sharey=True, squeeze=False)
+    # at most 8 in wide, so that the page shows it near its natural size (text >= 9 px at 1280 px)
+    fig, axes = _subplots(1, len(designs), figsize=(min(2.3 * len(designs), 8.0), 4.2), sharey=True, squeeze=False)
     top = max(1e3 * d["L2"] for _, d in designs) + 5
     width = max(1e3 * d["D2"] / 2 for _, d in designs) + 5
     bottom = -max(1e3 * d["L1"] for _, d in designs) - 5
@@ -219,7 +220,7 @@ def plot_sections(designs: Sequence[tuple[str, dict]]):
                                    label="floating part l_m"))
         ax.set(title=title, xlim=(0, width), ylim=(bottom, top), aspect="equal", xlabel="radius (mm)")
     axes[0, 0].set_ylabel("height above the step (mm)")
-    axes[0, -1].legend(fontsize=7, loc="lower right")
+    axes[0, -1].legend(fontsize=8, loc="lower right")
     return _laid_out(fig)
 
 
@@ -328,7 +329,7 @@ def plot_sobol(res: sensitivity.SobolResult):
     idx = res.indices
     keys = [r.key for r in res.ranges]
     fs = list(res.freq_hz)
-    fig, axes = _subplots(1, 2, figsize=(12, 0.45 * len(keys) + 1.8), sharey=True)
+    fig, axes = _subplots(1, 2, figsize=(8.0, 0.45 * len(keys) + 1.8), sharey=True)
     im = None
     for ax, col in zip(axes, ("S1", "ST")):
         M = idx.pivot(index="parameter", columns="freq_hz", values=col).loc[keys].to_numpy()
