@@ -82,7 +82,7 @@ def ran_with(chosen: str, book_default: str) -> str:
     lines = [
         ":::{important}",
         f"**This is a rerun, not the study's result.** This chapter ran with the parameter set "
-        f"`{new.name}` (file `{path.resolve()}`){': ' + new.description.rstrip('. ') if new.description else ''}. "
+        f"`{new.name}` (file `{_shown_path(path)}`){': ' + new.description.rstrip('. ') if new.description else ''}. "
         f"Provenance of its values: {summary}. The book runs this chapter with the set `{book_default}`.",
         "",
     ]
@@ -94,6 +94,15 @@ def ran_with(chosen: str, book_default: str) -> str:
         lines.append(f"Every value equals the book's set `{book_default}`.")
     lines.append(":::")
     return "\n".join(lines) + "\n"
+
+
+def _shown_path(path: Path) -> str:
+    """A set file as a page shows it: relative to the repository, else its name (no machine path)."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return path.resolve().relative_to(root).as_posix()
+    except ValueError:
+        return path.name
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,7 +288,14 @@ def _render(name: str, nb, work: Path, dest: Path) -> None:
     sph["extra_extensions"] = [e for e in sph.get("extra_extensions", []) if e not in ("sphinx.ext.autodoc", "numpydoc")]
     sph["config"] = {k: v for k, v in sph.get("config", {}).items() if not k.startswith(("autodoc_", "numpydoc_"))}
     (src / "_config.yml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
-    (src / "_toc.yml").write_text(f"format: jb-book\nroot: {name}\n", encoding="utf-8")
+    toc = f"format: jb-book\nroot: {name}\n"
+    if (BOOK_DIR / "references.bib").is_file() and (BOOK_DIR / "references.md").is_file() and name != "references":
+        shutil.copy(BOOK_DIR / "references.md", src / "references.md")  # the {cite} roles resolve there
+        toc += "chapters:\n  - file: references\n"
+    (src / "_toc.yml").write_text(toc, encoding="utf-8")
+    for extra in ("references.bib", "matplotlibrc"):  # the bibliography of {cite} roles; figure settings
+        if (BOOK_DIR / extra).is_file():
+            shutil.copy(BOOK_DIR / extra, src / extra)
     mj = BOOK_DIR / "_mathjax_static"
     if (mj / "mathjax" / "tex-chtml.js").exists():
         shutil.copytree(mj, src / "_mathjax_static")
