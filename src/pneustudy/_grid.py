@@ -42,15 +42,41 @@ DECAY_EFOLDS = 7.0
 MAX_AUTO_DURATION = 300.0
 
 
+def transient_time(p) -> float:
+    """Seconds the linearised rig's slowest mode needs to decay by :data:`DECAY_EFOLDS` e-folds.
+
+    ``DECAY_EFOLDS / sigma`` with ``sigma`` the slowest decay rate of
+    :func:`pneustudy.protocol.mode_decay_rates`, at most :data:`MAX_AUTO_DURATION`; 0 when
+    no mode is found. The simulator's :func:`decay_duration` adds its measuring window to it;
+    the active closed loop (:func:`pneustudy.active.closed_loop`) settles at least this long
+    before its window.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Operating point.
+
+    Returns
+    -------
+    float
+    """
+    from .protocol import mode_decay_rates
+
+    rates = mode_decay_rates(p)
+    if rates.size == 0 or not rates[0] > 0:
+        return 0.0
+    return float(min(MAX_AUTO_DURATION, DECAY_EFOLDS / rates[0]))
+
+
 def decay_duration(p, freq_hz: float) -> float:
     """Duration (s) a sine run at ``freq_hz`` needs for the rig's own free motion to decay.
 
-    ``DECAY_EFOLDS / sigma`` with ``sigma`` the slowest decay rate of the linearised rig's
-    modes (:func:`pneustudy.protocol.mode_decay_rates`), plus the default duration as the
-    measuring window, at most :data:`MAX_AUTO_DURATION`; 0 when no mode is found. The
-    simulator asks for it only when a run with the automatic duration has not settled after
-    its extensions: a lightly damped rig (a small fractional order with little damping)
-    rings at its natural frequency for longer than the default run.
+    :func:`transient_time` (``DECAY_EFOLDS / sigma`` with ``sigma`` the slowest decay rate
+    of the linearised rig's modes, :func:`pneustudy.protocol.mode_decay_rates`), plus the
+    default duration as the measuring window, at most :data:`MAX_AUTO_DURATION`; 0 when no
+    mode is found. The simulator asks for it only when a run with the automatic duration has
+    not settled after its extensions: a lightly damped rig (a small fractional order with
+    little damping) rings at its natural frequency for longer than the default run.
 
     Parameters
     ----------
@@ -63,13 +89,11 @@ def decay_duration(p, freq_hz: float) -> float:
     -------
     float
     """
-    from .protocol import mode_decay_rates
-
-    rates = mode_decay_rates(p)
-    if rates.size == 0 or not rates[0] > 0:
+    settle = transient_time(p)
+    if not settle > 0:
         return 0.0
     window = max(1.0, MIN_PERIODS / float(freq_hz))
-    return float(min(MAX_AUTO_DURATION, DECAY_EFOLDS / rates[0] + window))
+    return float(min(MAX_AUTO_DURATION, settle + window))
 
 
 def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = None, *,
@@ -155,6 +179,40 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     return k_auto, bool(settled)
 
 
+def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = None, tol: float = 1e-3, *,
+                  discard_blocks: int | None = None) -> tuple[int, bool]:
+    """The steady-state window of a run: :func:`steady_window` of the platform, and of the payload too.
+
+    With a compliant mount the payload's per-block RMS velocity ratio must have settled as
+    well (its lightly damped mount mode can ring longer than the platform's transient), so the
+    window starts at the later of the two and the run is settled only if both are. Used by the
+    simulator (:func:`summarize`) and by the active closed loop
+    (:func:`pneustudy.active.closed_loop`).
+
+    Parameters
+    ----------
+    T_blocks : numpy.ndarray
+        Per-block platform transmissibility.
+    T_payload_blocks : numpy.ndarray, optional
+        Per-block payload velocity ratio (compliant mount); ``None`` or equal to ``T_blocks``
+        for a rigid mount.
+    tol : float
+        Relative change that counts as steady.
+    discard_blocks : int, optional
+        Manual start of the window.
+
+    Returns
+    -------
+    k0 : int
+    settled : bool
+    """
+    k0, settled = steady_window(T_blocks, tol, discard_blocks=discard_blocks)
+    if T_payload_blocks is not None and not np.array_equal(T_payload_blocks, T_blocks):
+        k0p, settled_p = steady_window(T_payload_blocks, tol, discard_blocks=discard_blocks)
+        k0, settled = max(k0, k0p), settled and settled_p
+    return k0, bool(settled)
+
+
 def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,
                discard: float | None) -> tuple[dict[str, Any], np.ndarray]:
     """Eq 28 over the steady-state window and the run's peaks, from the kernels' accumulators.
@@ -186,10 +244,7 @@ def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float
         Tpk = np.sqrt(msp / msi)
     block = nper * h
     db = None if discard is None else int(math.ceil(discard / block - 1e-9))
-    k0, settled = steady_window(Tk, tol, discard_blocks=db)
-    if not np.array_equal(Tpk, Tk):  # compliant mount: the payload must have settled too
-        k0p, settled_p = steady_window(Tpk, tol, discard_blocks=db)
-        k0, settled = max(k0, k0p), settled and settled_p
+    k0, settled = settle_window(Tk, Tpk, tol, discard_blocks=db)
     s0, si = float(ms0[k0:].mean()), float(msi[k0:].mean())
     T = math.sqrt(s0 / si) if si > 0 else math.nan
     out = {
@@ -211,6 +266,31 @@ def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float
     return out, Tk
 
 
+#: Values of the ``status`` column of a scan (:func:`pneustudy.simulate.sweep`,
+#: :func:`pneustudy.active.evaluate`): T was measured; the rig reached an end stop; the run did
+#: not settle (no steady window, T is not reported); another guard of the rig stopped it.
+ROW_STATUS = ("ok", "end stop", "not settled", "failed")
+
+
+def status_of(error: BaseException | int) -> str:
+    """The scan status (:data:`ROW_STATUS`) of a kernel status code or a :class:`~pneustudy.rig.RigError`.
+
+    Parameters
+    ----------
+    error : RigError or int
+        The error a run raised, or a kernel status code (:data:`STATUS`; 0 is ``ok``).
+
+    Returns
+    -------
+    str
+        ``'end stop'`` for the height limits, ``'failed'`` for the other guards.
+    """
+    code = getattr(error, "status", error)
+    if isinstance(code, (int, np.integer)):
+        return "ok" if code == 0 else ("end stop" if code in (1, 2) else "failed")
+    return "end stop" if "end stop" in str(error) else "failed"
+
+
 def rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
     """The :class:`~pneustudy.rig.RigError` for a kernel status code, with the time.
 
@@ -229,5 +309,7 @@ def rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
     -------
     pneustudy.rig.RigError
     """
-    return RigError(f"simulate: {STATUS.get(status, f'status {status}')} at t = {step * h:.6g} s "
-                    f"(step {step}){extra}")
+    err = RigError(f"simulate: {STATUS.get(status, f'status {status}')} at t = {step * h:.6g} s "
+                   f"(step {step}){extra}")
+    err.status = int(status)
+    return err

@@ -49,8 +49,8 @@ from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, Bo
                            ControllerProtocol, FunctionController, HarmonicTracker, LinearController, Measurement,
                            ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
                            pressure_hold, skyhook)
-from ._evaluate import (COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare, default_times,
-                        evaluate, robustness)
+from ._evaluate import (CLOSED_LOOP_TOL, COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare,
+                        default_times, evaluate, period_ratios, robustness, scan_row)
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
@@ -67,7 +67,7 @@ __all__ = [
     "T_SUPPLY", "Controller", "ControllerProtocol", "DesignModel", "FunctionController",
     "LinearController", "Measurement", "ObserverController", "Passive", "Plant", "Sensors", "Sine",
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",
-    "default_times", "ocp_periodic", "robustness",
+    "default_times", "ocp_periodic", "robustness", "scan_row", "period_ratios", "CLOSED_LOOP_TOL",
     "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
     "linear_transmissibility", "lqr_gain", "make_controller", "make_plant", "pid", "skyhook",
     "pressure_hold", "valve_capacity", "valve_plant",

@@ -332,7 +332,11 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
         of ``T / T_passive`` over ``freqs_hz``; lower is better), ``worst_ratio`` (largest
         ``T / T_passive``), ``T_pct@<f>`` per frequency, ``rms_force_n`` and ``peak_stroke_mm``
         (largest over the frequencies), ``violations`` (limit violations, summed) and
-        ``violations_at_hz`` (the frequencies with any, comma-separated),
+        ``violations_at_hz`` (the frequencies with any, comma-separated), ``failed_at_hz``
+        (the frequencies whose run reached an end stop or did not settle, with the status:
+        no T there; the score and ``worst_ratio`` use the frequencies where both the controller
+        and the passive reference have a T, and a controller failing where the passive
+        reference did not ranks after all that do not),
         ``stable`` and ``gain_margin_db``, ``phase_margin_deg``, ``modulus_margin``
         (:func:`stability_margins`; NaN for a law without ``linear_system()``), ``rank``.
     """
@@ -350,14 +354,22 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
     f = [float(x) for x in freqs_hz]
     runs = {n: evaluate(plant, c, f, seed=seed, extra=True, name=n) for n, c in ctrls.items()}
     Tp = runs["passive"]["T_pct"].to_numpy()
+    ref_ok = np.isfinite(Tp)
     rows = []
     for n, r in runs.items():
-        ratio = r["T_pct"].to_numpy() / Tp
-        row = {"controller": n, "score": float(np.exp(np.mean(np.log(ratio)))), "worst_ratio": float(ratio.max())}
-        row.update({f"T_pct@{fi:g}": float(t) for fi, t in zip(f, r["T_pct"])})
-        row.update({"rms_force_n": float(r["rms_force_n"].max()), "peak_stroke_mm": float(r["peak_stroke_mm"].max()),
-                    "violations": int(r["violations"].sum()),
-                    "violations_at_hz": ", ".join(f"{fi:g}" for fi, v in zip(f, r["violations"]) if v > 0)})
+        T = r["T_pct"].to_numpy(float)
+        use = ref_ok & np.isfinite(T)
+        ratio = T[use] / Tp[use]
+        row = {"controller": n,
+               "score": float(np.exp(np.mean(np.log(ratio)))) if ratio.size else float("nan"),
+               "worst_ratio": float(ratio.max()) if ratio.size else float("nan")}
+        row.update({f"T_pct@{fi:g}": float(t) for fi, t in zip(f, T)})
+        row.update({"rms_force_n": float(np.nanmax(r["rms_force_n"])) if r["rms_force_n"].notna().any() else float("nan"),
+                    "peak_stroke_mm": float(np.nanmax(r["peak_stroke_mm"])) if r["peak_stroke_mm"].notna().any()
+                    else float("nan"),
+                    "violations": int(np.nansum(r["violations"].to_numpy(float))),
+                    "violations_at_hz": ", ".join(f"{fi:g}" for fi, v in zip(f, r["violations"]) if v > 0),
+                    "failed_at_hz": ", ".join(f"{fi:g} ({s})" for fi, s in zip(f, r["status"]) if s != "ok")})
         try:
             sm = stability_margins(plant, ctrls[n])
             row.update({"stable": sm["stable"], "gain_margin_db": sm["gain_margin_db"],
@@ -367,7 +379,9 @@ def score(plant: Plant, controller: Any, freqs_hz: Sequence[float] = SCORE_FREQS
                         "modulus_margin": float("nan")})
         rows.append(row)
     df = pd.DataFrame(rows)
-    bad = (df["violations"] > 0) | (df["stable"] == False)  # noqa: E712 (None: unknown, not bad)
+    # a controller that fails a point the passive reference measured ranks after those that do not
+    own_fail = [any(s != "ok" for s, ok in zip(runs[n]["status"], ref_ok) if ok) for n in df["controller"]]
+    bad = (df["violations"] > 0) | (df["stable"] == False) | np.array(own_fail, bool)  # noqa: E712 (None: unknown)
     order = df.assign(_bad=bad).sort_values(["_bad", "score"]).index
     df["rank"] = 0
     df.loc[order, "rank"] = np.arange(1, len(df) + 1)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import laws
 from .._validate import check_array, check_nonneg, check_positive
-from .._grid import rig_error
+from .._grid import AUTO_EXTEND, MIN_WINDOW, rig_error, settle_window, status_of, transient_time
 from .._packing import pack_actuator
 from .._stepper import RigStepper
 from . import _kernel
@@ -24,9 +24,15 @@ from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
 COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct", "peak_force_n",
-           "peak_stroke_mm", "solve_ms_median"]
+           "peak_stroke_mm", "solve_ms_median", "status"]
 EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "saturated_pct",
                  "solve_ms_p95", "failures", "violations", "settle_s", "measure_s"]
+#: Period-to-period relative change of T that counts as steady in the closed loop (the
+#: simulator's test, :func:`pneustudy._grid.steady_window`, with a wider tolerance): the sensor
+#: noise and the beat between the excitation period and the 1 kHz control samples move a
+#: controlled run's per-period T by up to about 1 % (measured for the built-ins at 3-40 Hz,
+#: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4.
+CLOSED_LOOP_TOL = 0.05
 
 
 @dataclass(frozen=True)
@@ -176,7 +182,18 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         Total simulated time (s); default ``settle`` + the measuring window of
         :func:`default_times`.
     settle : float, optional
-        Time (s) excluded from the transmissibility; default from :func:`default_times`.
+        Time (s) excluded from the transmissibility. Default: the simulator's rule
+        (:mod:`pneustudy.simulate`, Steady-state window): at least the settling time of
+        :func:`default_times` and the time the rig's slowest linear mode needs to decay
+        (:func:`pneustudy._grid.transient_time`, 7 e-folds of
+        :func:`pneustudy.protocol.mode_decay_rates`); the per-period T is then tested by the
+        simulator's steady-state window (:func:`pneustudy._grid.settle_window`, tolerance
+        :data:`CLOSED_LOOP_TOL`; steady over at least the default measuring window, and its
+        two halves within that tolerance); a run that fails is run again for twice as long, up to
+        ``2**AUTO_EXTEND`` times, as the simulator continues its runs, and is reported with
+        ``status = 'not settled'`` if it never passes. The window starts at the later of the
+        settling time and the start of the steady window. Giving ``settle`` or ``duration``
+        turns the automatic choice off (``status`` is then ``'ok'``).
     seed : int
         Seed of the sensor noise.
     noise : bool
@@ -192,20 +209,75 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         platform, N), ``flow_kg_s`` (delivered valve flow), ``p_abs`` (Pa), ``vp`` (payload
         velocity, m/s; equal to ``v0`` with a rigid mount); ``summary``: the row of
         :func:`evaluate` (T_pct over the window after ``settle``, peaks, timings, failures and
-        limit violations).
+        limit violations, ``status``: ``'ok'`` or ``'not settled'``).
     """
-    import pandas as pd
-
     ctl = as_controller(controller)
     exc = Sine(float(excitation)) if isinstance(excitation, (int, float)) else excitation
     if not isinstance(plant, Plant):
         raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
     f = exc.freq_hz
     s_def, m_def = default_times(f)
-    settle = s_def if settle is None else check_nonneg("settle", settle, unit="s")
+    auto = settle is None and duration is None
+    if settle is None:
+        # the simulator's rule (pneustudy._grid): the rig's own free motion must have decayed
+        settle = max(s_def, transient_time(plant.params))
+    else:
+        settle = check_nonneg("settle", settle, unit="s")
     duration = settle + m_def if duration is None else check_positive("duration", duration, unit="s")
     if duration <= settle:
         raise ValueError(f"duration: {duration:g} s must exceed settle = {settle:g} s")
+    for attempt in range(AUTO_EXTEND + 1 if auto else 1):
+        res, settled = _run(plant, ctl, exc, settle, duration, seed, noise, name, auto)
+        if settled or not auto:
+            break
+        duration = 2.0 * duration  # the simulator's extension: twice the periods
+    return res
+
+
+def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) -> np.ndarray:
+    """RMS velocity ratio of each whole excitation period of a sampled run.
+
+    The squared velocities are integrated by the trapezoidal rule and the integral is
+    interpolated at the period boundaries (the control samples need not fall on them).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times (s), from 0.
+    v, vi : numpy.ndarray
+        Platform (or payload) and bogie velocity at ``t`` (m/s).
+    freq_hz : float
+        Excitation frequency (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        One ratio per whole period.
+    """
+    t = np.asarray(t, float)
+    P = 1.0 / freq_hz
+    n = int(math.floor(t[-1] / P + 1e-9))
+    if n < 1:
+        return np.zeros(0)
+    b = np.minimum(np.arange(n + 1) * P, t[-1])
+
+    def cum(x):
+        x2 = np.asarray(x, float) ** 2
+        c = np.concatenate([[0.0], np.cumsum(0.5 * (x2[1:] + x2[:-1]) * np.diff(t))])
+        return np.diff(np.interp(b, t, c))
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.sqrt(cum(v) / cum(vi))
+
+
+def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed: int, noise: bool,
+         name: str | None, auto: bool):
+    """One closed-loop run of ``duration`` s and whether it settled (the simulator's steady window
+    of its per-period transmissibility); T over the samples after ``settle``, or, with ``auto``,
+    after the start of the steady window if that is later."""
+    import pandas as pd
+
+    f = exc.freq_hz
     Ts, nsub, dt = plant.Ts, plant.substeps, plant.dt_sub
     N = int(round(duration / Ts))
     # the plant is the simulator's rig (pneustudy.rig) stepped by its compiled step, with the
@@ -289,6 +361,20 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         VP = V0
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
+    Tk = period_ratios(t, V0, vi, f)
+    k0, settled = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL)
+    # the closed loop's tolerance is wider, so the test asks more: steady for at least the
+    # default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
+    # its two halves within the tolerance: a slow growth passes the period-to-period test)
+    n_win = max(MIN_WINDOW, int(round(default_times(f)[1] * f)))
+    settled = settled and Tk.size - k0 >= n_win
+    if settled:
+        tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
+        h = tail.size // 2
+        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
+        settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
+    if auto and settled and k0 / f > settle * (1 + 1e-9):
+        settle = k0 / f  # the steady window starts after the settling time: measure from there
     i0 = int(round(settle / Ts))
     w = slice(i0 + 1, N + 1)
     T = math.sqrt(np.mean(V0[w] ** 2) / np.mean(vi[w] ** 2))
@@ -314,8 +400,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         "failures": int(getattr(ctl, "failures", 0) or 0) + bad, "violations": viol,
         "settle_s": settle, "measure_s": duration - settle,
     }
+    summary["status"] = "ok" if settled or not auto else "not settled"
     df.attrs["summary"] = summary
-    return ClosedLoopResult(df, summary, plant)
+    return ClosedLoopResult(df, summary, plant), settled
 
 
 def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, amplitude: float = 5e-3,
@@ -342,14 +429,54 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency.
+        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency, every frequency: a run that
+        reaches an end stop or does not settle has ``T_pct`` NaN and says so in ``status``
+        (``'ok'``, ``'end stop'``, ``'not settled'``, ``'failed'``; see :func:`scan_row`).
     """
     import pandas as pd
 
     f = check_array("freqs_hz", freqs_hz, positive=True)
-    rows = [closed_loop(plant, controller, Sine(float(fi), amplitude), seed=seed, noise=noise,
-                        name=name).summary for fi in f]
+    rows = [scan_row(plant, controller, Sine(float(fi), amplitude), seed=seed, noise=noise, name=name)
+            for fi in f]
     return pd.DataFrame(rows)[COLUMNS + (EXTRA_COLUMNS if extra else [])]
+
+
+def scan_row(plant: Plant, controller: Any, excitation: Sine | float, **options: Any) -> dict:
+    """The summary of :func:`closed_loop` as one row of a scan: every point gives a row.
+
+    A run that stops at a guard of the rig (:class:`~pneustudy.rig.RigError`) gives a row
+    with ``status`` ``'end stop'`` (or ``'failed'`` for the other guards) and NaN values; a
+    run that did not settle keeps its effort columns but its ``T_pct`` is NaN (status
+    ``'not settled'``): it has no steady transmissibility to report.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller or callable
+    excitation : Sine or float
+    **options
+        Keywords of :func:`closed_loop` (``seed``, ``noise``, ``name`` ...).
+
+    Returns
+    -------
+    dict
+        ``COLUMNS`` and ``EXTRA_COLUMNS`` (and ``error``, the message, for a failed run).
+    """
+    from ..rig import RigError
+
+    exc = Sine(float(excitation)) if isinstance(excitation, (int, float)) else excitation
+    try:
+        row = dict(closed_loop(plant, controller, exc, **options).summary)
+    except RigError as err:
+        ctl = as_controller(controller)
+        row = {c: math.nan for c in COLUMNS + EXTRA_COLUMNS}
+        row.update({"freq_hz": exc.freq_hz, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
+                    "controller": options.get("name") or getattr(ctl, "name", "controller"),
+                    "actuator": plant.actuator, "status": status_of(err), "error": str(err)})
+        return row
+    if row["status"] != "ok":
+        row["T_pct"] = math.nan
+    return row
 
 
 def compare(plant: Plant, controllers: Sequence[str] | dict, freqs_hz: Sequence[float], *,
@@ -404,7 +531,8 @@ def robustness(controller: Any, plant: Plant, masses_kg: Sequence[float], pressu
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS`` and ``EXTRA_COLUMNS``, one row per grid point and frequency.
+        ``COLUMNS`` and ``EXTRA_COLUMNS``, one row per grid point and frequency (every point:
+        a failing one has ``T_pct`` NaN and its ``status``, as in :func:`evaluate`).
     """
     import pandas as pd
 

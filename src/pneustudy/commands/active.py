@@ -21,12 +21,13 @@ import signal
 import numpy as np
 
 from ._common import add_freq, arguments, horizon_options, inputs
+from ._status import add_strict, check_status
 
 NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
 TABULAR = True
 COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct", "peak_force_n",
-           "peak_stroke_mm"]
+           "peak_stroke_mm", "status"]
 #: Columns added by ``--timing`` (ms per control step; wall clock, not reproducible).
 TIMING_COLUMNS = ["solve_ms_median", "solve_ms_p99"]
 CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
@@ -61,6 +62,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timing", action="store_true",
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")
+    add_strict(p)
 
 
 add_arguments = arguments(_controller, "actuator", "point", _own, "source", "output")
@@ -166,13 +168,12 @@ def run(args: argparse.Namespace):
     with _Interrupt() as intr:
         timed = _Guarded(ctl)
         for fi in f:
-            trace = active.closed_loop(plant, timed, active.Sine(float(fi)), seed=args.seed)
-            row = dict(trace.attrs["summary"])
-            if not math.isfinite(row["T_pct"]):
+            row = active.scan_row(plant, timed, active.Sine(float(fi)), seed=args.seed)
+            if row["status"] == "ok" and not math.isfinite(row["T_pct"]):
                 raise RuntimeError(f"controller {args.controller!r}: T is not finite at {fi:g} Hz")
             st = np.asarray(timed.solve_times, float) * 1e3
-            row["solve_ms_median"] = float(np.median(st))
-            row["solve_ms_p99"] = float(np.percentile(st, 99))
+            row["solve_ms_median"] = float(np.median(st)) if st.size else math.nan
+            row["solve_ms_p99"] = float(np.percentile(st, 99)) if st.size else math.nan
             rows.append(row)
     cols = COLUMNS + (TIMING_COLUMNS if args.timing else [])
-    return pd.DataFrame(rows)[cols]
+    return check_status(pd.DataFrame(rows)[cols], args)
