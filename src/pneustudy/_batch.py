@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import linear, params as _params, units
-from ._grid import AUTO_EXTEND, MEMORY, decay_duration, rig_error, summarize, time_grid
+from ._grid import AUTO_EXTEND, MEMORY, decay_duration, rig_error, status_of, summarize, time_grid
 from ._packing import model_kwargs, pack_rig
 from .fractional import exact_weights, soe_tail
 from .params import ParameterSet
@@ -48,21 +48,27 @@ def run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[s
     """
     results = batch(specs, opts)
     rows = []
-    on_error = opts.get("on_error", "raise")
+    on_error = opts.get("on_error", "flag")
     for (p, f, label), res in zip(specs, results):
         head = {"freq_hz": float(f), "mass_kg": p.rig.payload,
                 "pressure_bar": p.gas.pressure_abs / units.BAR, "eps2": p.geometry.eps2,
                 "model": "nonlinear", **label}
         code, s = res
+        where = f" at {f:g} Hz, {p.rig.payload:g} kg, {p.gas.pressure_abs / units.BAR:g} bar"
         if code != 0:
-            err = rig_error(code, s["step"], s["dt_s"],
-                             f" at {f:g} Hz, {p.rig.payload:g} kg, {p.gas.pressure_abs / units.BAR:g} bar")
+            err = rig_error(code, s["step"], s["dt_s"], where)
             if on_error == "raise":
                 raise err
-            rows.append({**head, "T_pct": math.nan, "error": str(err)})
+            rows.append({**head, "T_pct": math.nan, "status": status_of(code), "error": str(err)})
             continue
         row = {**head, **s}
-        if on_error == "flag":
+        if s["status"] != "ok":  # no steady window: no T to report
+            msg = (f"simulate: not settled{where}: the per-period T still changed by more than "
+                   f"tol = {float(opts.get('tol', 1e-3)):g} after {s['duration_s']:.6g} s")
+            if on_error == "raise":
+                raise RuntimeError(msg)
+            row.update({"T_pct": math.nan, "error": msg})
+        elif on_error == "flag":
             row["error"] = ""
         rows.append(row)
     return rows
@@ -186,5 +192,5 @@ def linear_rows(specs: Sequence[tuple[ParameterSet, float, dict]]) -> list[dict[
                      "v_source_rms_mps": vs / math.sqrt(2), "v_platform_rms_mps": T * vs / math.sqrt(2),
                      "pressure_peak_bar": math.nan, "pressure_min_bar": math.nan,
                      "stroke_mm": math.nan, "settled": True, "window_start_s": math.nan,
-                     "window_end_s": math.nan, "duration_s": math.nan, "dt_s": math.nan})
+                     "window_end_s": math.nan, "duration_s": math.nan, "dt_s": math.nan, "status": "ok"})
     return rows

@@ -258,6 +258,8 @@ def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float
         "pressure_min_bar": float(scal[2]) / units.BAR,
         "stroke_mm": 1e3 * float(scal[0]),
         "settled": settled,
+        # a manual window (discard, the paper protocol's whole record) is what was asked for
+        "status": "ok" if settled or discard is not None else "not settled",
         "window_start_s": k0 * block,
         "window_end_s": Tk.size * block,
         "duration_s": Tk.size * block,

@@ -91,8 +91,11 @@ mount the payload's per-period RMS velocity ratio must have settled too (its lig
 mount mode can ring longer than the platform's transient), so the window starts at the later
 of the two. If fewer than
 ``MIN_WINDOW = 3`` periods qualify the run is flagged ``settled = False`` and the last
-``MIN_WINDOW`` periods (or the last half of the run, if longer) are used. ``discard=t``
-overrides the automatic choice (seconds, rounded up to whole periods).
+``MIN_WINDOW`` periods (or the last half of the run, if longer) are used, and its summary's
+``status`` is ``'not settled'``: :func:`sweep` then reports no T for it (NaN). ``discard=t``
+overrides the automatic choice (seconds, rounded up to whole periods; the window is then the
+one asked for and ``status`` is ``'ok'``). The active closed loop
+(:func:`pneustudy.active.closed_loop`) uses the same window test and the same decay rule.
 """
 
 from __future__ import annotations
@@ -130,7 +133,7 @@ TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction
 TS_MOUNT_COLUMNS = ["q", "vp"]
 SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_payload_peak_mps", "v_source_rms_mps",
                    "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
-                   "settled", "window_start_s", "window_end_s", "duration_s", "dt_s"]
+                   "settled", "window_start_s", "window_end_s", "duration_s", "dt_s", "status"]
 SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
 
 
@@ -566,7 +569,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
           params: ParameterSet | str | None = None, duration: float | None = None, *,
           model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
           executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
-          on_error: Literal["raise", "flag"] = "raise", protocol: Literal["steady", "paper"] = "steady",
+          on_error: Literal["raise", "flag"] = "flag", protocol: Literal["steady", "paper"] = "steady",
           settings: SimulationSettings | None = None, **options: Any):
     """Transmissibility (Eq 28) over the product of operating points, one row per run.
 
@@ -604,9 +607,13 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         Threads of the default executor (default 2, both cores of this machine).
     chunk_size : int, optional
         Runs per task (default: about four tasks per job).
-    on_error : {'raise', 'flag'}
-        A run that hits an end stop raises :class:`~pneustudy.rig.RigError` (default), or
-        gives ``T_pct = NaN`` and a message in an ``error`` column.
+    on_error : {'flag', 'raise'}
+        ``flag`` (default): every point gives a row; a run that hits an end stop (or another
+        guard of the rig) or does not settle (automatic window only: no steady window even
+        after the extensions) has ``T_pct = NaN``, its ``status`` (``'end stop'``,
+        ``'not settled'``, ``'failed'``; ``'ok'`` otherwise) and a message in an ``error``
+        column (present when some point is not ``ok``). ``raise``: such a run raises,
+        :class:`~pneustudy.rig.RigError` for a guard, :class:`RuntimeError` when not settled.
     settings : SimulationSettings, optional
         As in :func:`simulate`: the fields that differ from :data:`DEFAULT_SETTINGS` apply to
         every run (a sweep refuses the per-run ones: ``excitation_dt``, the initial state,
@@ -619,8 +626,8 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
     Returns
     -------
     pandas.DataFrame
-        :data:`SWEEP_COLUMNS` (plus override columns), one row per run in the order of the
-        product: frequency outermost, then mass, pressure, eps2, overrides.
+        :data:`SWEEP_COLUMNS` (plus override columns, and ``error`` as above), one row per run
+        in the order of the product: frequency outermost, then mass, pressure, eps2, overrides.
 
     Examples
     --------
@@ -714,7 +721,8 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
             rows[j] = row
     df = pd.DataFrame(rows)
     cols = SWEEP_COLUMNS[:5] + [k for k in (variants[0] if variants else {})] + SWEEP_COLUMNS[5:]
-    if on_error == "flag" and "error" in df.columns:
+    if on_error == "flag" and "error" in df.columns and (df["status"] != "ok").any():
+        df["error"] = df["error"].fillna("")
         cols = cols + ["error"]
     for c in cols:
         if c not in df.columns:

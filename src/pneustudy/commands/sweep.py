@@ -14,6 +14,7 @@ import sys
 import time
 
 from ._common import MAX_POINTS, arguments, check_grid_size, inputs, parse_spec
+from ._status import add_strict, check_status
 
 #: Largest nonlinear sweep accepted without ``--yes``.
 MAX_NONLINEAR_RUNS = 5000
@@ -35,6 +36,7 @@ def _own(p: argparse.ArgumentParser) -> None:
                         "record, 5 mm source (Section 5.1)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
+    add_strict(p)
 
 
 add_arguments = arguments("grid", "freq", _own, "source", "output")
@@ -51,7 +53,9 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`.
+        One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`; a run that
+        reaches an end stop or does not settle has ``T_pct`` empty and its ``status`` (counted
+        on stderr; an error with ``--strict``).
     """
     base, m, ps, f = inputs(args, point="grid", limit=None)
     e = None if args.eps2 is None else parse_spec(args.eps2, "--eps2", lo=0.0, lo_open=True, hi=0.999999)
@@ -66,6 +70,7 @@ def run(args: argparse.Namespace):
     df = simulate.sweep(f, m, ps, e, params=base, model=args.model, progress=True,
                         protocol=getattr(args, "protocol", "steady"))
     elapsed = time.perf_counter() - t0
+    df = check_status(df.drop(columns=["error"], errors="ignore"), args)
     if args.timing:  # the table goes to stdout (or --out); nothing follows this on stderr
         print(f"sweep: {len(df)} runs in {elapsed:.3f} s", file=sys.stderr)
     return df

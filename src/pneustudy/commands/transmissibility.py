@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 
 from ._common import arguments, inputs
+from ._status import add_strict, check_status
 
 NAME = "transmissibility"
 HELP = "vibration transmissibility T in % at one payload and absolute pressure"
 TABULAR = True
-COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct", "status"]
 
 
 def _own(p: argparse.ArgumentParser) -> None:
@@ -24,6 +25,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
                    help="steady: transient discarded (default); paper: from rest, 1 s, Eq 28 over the whole "
                         "record, 5 mm source (Section 5.1)")
+    add_strict(p)
 
 
 add_arguments = arguments("point", "freq", _own, "source", "output")
@@ -41,7 +43,9 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS``, one row per frequency (+ ``T_lo_pct``, ``T_hi_pct`` with ``--uncertainty``).
+        ``COLUMNS``, one row per frequency (+ ``T_lo_pct``, ``T_hi_pct`` with ``--uncertainty``);
+        a nonlinear run that reaches an end stop or does not settle has ``T_pct`` empty and its
+        ``status`` (counted on stderr; an error with ``--strict``).
     """
     import pandas as pd
 
@@ -57,13 +61,15 @@ def run(args: argparse.Namespace):
     if args.model == "nonlinear":
         from .. import simulate
 
-        T = simulate.sweep(f, params=p, progress=True, protocol=proto)["T_pct"].to_numpy() / 100.0
+        runs = simulate.sweep(f, params=p, progress=True, protocol=proto)
+        T, status = runs["T_pct"].to_numpy() / 100.0, runs["status"].to_numpy()
     else:
         from .. import protocol
 
-        T = protocol.transmissibility(p, f, protocol=proto)
+        T, status = protocol.transmissibility(p, f, protocol=proto), "ok"
     df = pd.DataFrame({"freq_hz": f, "mass_kg": m, "pressure_bar": pressure,
-                       "model": args.model, "T_pct": 100.0 * T})[COLUMNS]
+                       "model": args.model, "T_pct": 100.0 * T, "status": status})[COLUMNS]
+    check_status(df, args)
     if level is not None:
         from .. import uncertainty
 
