@@ -30,14 +30,16 @@ def test_columns_json():
     rows = json.loads(out)
     assert [r["freq_hz"] for r in rows] == [3, 20]
     assert list(rows[0]) == ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct",
-                             "peak_force_n", "peak_stroke_mm"]
+                             "peak_force_n", "peak_stroke_mm", "status"]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
     assert rows[0]["T_pct"] < 20 and rows[0]["peak_force_n"] <= 100
 
 
 @pytest.mark.parametrize("controller", ["pid", "rti"])
 def test_output_byte_identical_without_timing(controller):
+    # two_mass_phys: its slowest mode decays in 0.9 s (the default set's takes 57 s to settle)
     argv = ["active", "--controller", controller, "--freq", "10", "--mass", "10", "--pressure", "1.2",
-            "--format", "csv"]
+            "--set", "two_mass_phys", "--format", "csv"]
     rc1, out1, _ = _run(argv)
     rc2, out2, _ = _run(argv)
     assert rc1 == rc2 == 0 and out1 == out2
@@ -46,7 +48,7 @@ def test_output_byte_identical_without_timing(controller):
 
 def test_timing_columns():
     rc, out, err = _run(["active", "--controller", "rti", "--freq", "10", "--mass", "10", "--pressure",
-                         "1.2", "--format", "json", "--timing"])
+                         "1.2", "--set", "two_mass_phys", "--format", "json", "--timing"])
     assert rc == 0, err
     (row,) = json.loads(out)
     assert list(row)[-2:] == ["solve_ms_median", "solve_ms_p99"]

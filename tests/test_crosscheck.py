@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from pneustudy import _grid, _kernel, _packing, active, laws, linear, params, protocol, rig, simulate
+from pneustudy import _kernel, _packing, active, laws, linear, params, rig, simulate
 from pneustudy.active import _kernel as active_kernel
 
 GRID = list(itertools.product([10.0, 30.0, 50.0], [1.2, 2.0], [3.0, 10.0, 40.0, 100.0]))
@@ -30,18 +30,13 @@ def _simulate(p, f):
         return None, exc
 
 
-def _active(name, p, m, pb, f, window_start):
+def _active(name, p, m, pb, f):
     plant = active.force_plant(m, pb, params=name)
-    # the active run measures a fixed window after its settling time: the rig's own free
-    # motion (excited by the start) must have decayed by then, DECAY_EFOLDS of its slowest
-    # linear mode (the paper set, frictionless, rings for ~10 s at 50 kg / 1.2 bar)
-    rates = protocol.mode_decay_rates(p)
-    decay = _grid.DECAY_EFOLDS / rates[0] if rates.size else 0.0
-    settle = max(active.default_times(f)[0], 2.0 * window_start, 1.0, decay)
-    periods = max(5, math.ceil(0.5 * f))
+    # the closed loop's automatic timing is the simulator's rule (pneustudy._grid): it settles
+    # until the rig's slowest linear mode has decayed, then tests the steady window
     try:
         res = active.closed_loop(plant, active.Passive(plant), active.Sine(f, p.excitation.amplitude_at(f)),
-                                 noise=False, settle=settle, duration=settle + periods / f)
+                                 noise=False)
     except rig.RigError as exc:
         return None, exc
     return res.attrs["summary"], None
@@ -65,7 +60,7 @@ def test_active_plant_under_passive_control_equals_the_simulator(name):
     for m, pb, f in GRID:
         p = base.operating_point(mass_kg=m, pressure_bar=pb)
         s, s_err = _simulate(p, f)
-        a, a_err = _active(name, p, m, pb, f, 1.0 if s is None else s["window_start_s"])
+        a, a_err = _active(name, p, m, pb, f)
         assert (s_err is None) == (a_err is None), (name, m, pb, f, s_err, a_err)
         if s_err is not None:
             assert str(s_err).split(" at t =")[0] == str(a_err).split(" at t =")[0], (s_err, a_err)
