@@ -37,7 +37,7 @@ def test_transmissibility_nonlinear_close_to_linear(capsys):
     assert code == 0
     code, out_l, _ = run(capsys, *args)
     nl, lin = pd.read_csv(io.StringIO(out_nl)), pd.read_csv(io.StringIO(out_l))
-    assert list(nl.columns) == list(lin.columns)
+    assert list(nl.columns) == list(lin.columns) + ["status"] and (nl.status == "ok").all()
     assert (abs(nl.T_pct / lin.T_pct - 1) < 0.02).all()
 
 

@@ -10,7 +10,7 @@ from ._status import add_strict, check_status
 NAME = "transmissibility"
 HELP = "vibration transmissibility T in % at one payload and absolute pressure"
 TABULAR = True
-COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct", "status"]
+COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
 
 
 def _own(p: argparse.ArgumentParser) -> None:
@@ -43,9 +43,10 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS``, one row per frequency (+ ``T_lo_pct``, ``T_hi_pct`` with ``--uncertainty``);
-        a nonlinear run that reaches an end stop or does not settle has ``T_pct`` empty and its
-        ``status`` (counted on stderr; an error with ``--strict``).
+        ``COLUMNS``, one row per frequency (+ ``status`` with ``--model nonlinear``, + ``T_lo_pct``,
+        ``T_hi_pct`` with ``--uncertainty``); a nonlinear run that reaches an end stop or does
+        not settle has ``T_pct`` empty and its ``status`` (counted on stderr; an error with
+        ``--strict``).
     """
     import pandas as pd
 
@@ -68,8 +69,10 @@ def run(args: argparse.Namespace):
 
         T, status = protocol.transmissibility(p, f, protocol=proto), "ok"
     df = pd.DataFrame({"freq_hz": f, "mass_kg": m, "pressure_bar": pressure,
-                       "model": args.model, "T_pct": 100.0 * T, "status": status})[COLUMNS]
+                       "model": args.model, "T_pct": 100.0 * T, "status": status})
     check_status(df, args)
+    # the linear model's exact response has no failing point: its table has no status column
+    df = df[COLUMNS + (["status"] if args.model == "nonlinear" else [])]
     if level is not None:
         from .. import uncertainty
 
