@@ -143,9 +143,10 @@ class ClosedLoopResult:
 
 
 def default_times(freq_hz: float) -> tuple[float, float]:
-    """Settling and measuring time (s) used for a transmissibility point at ``freq_hz``.
+    """Shortest settling time and the measuring time (s) of a transmissibility point at ``freq_hz``.
 
-    Settling ``max(0.6 s, 3 periods)``; measuring an integer number of periods of at least
+    Settling at least ``max(0.6 s, 3 periods)`` (:func:`closed_loop` settles longer when the
+    rig's slowest mode needs it); measuring an integer number of periods of at least
     ``max(0.4 s, 2 periods)``.
 
     Parameters
