@@ -54,7 +54,7 @@ KNOWN_MISSES = {
 
 
 # the lightly damped adopted set settles for 57-205 s of simulated time per point (seven e-folds
-# of its slowest mode, the simulator's rule): about a minute per set on an idle core
+# of its slowest mode, the simulator's rule): 331 s for this set measured on the shared machine
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("name", params.available())
 def test_active_plant_under_passive_control_equals_the_simulator(name):
