@@ -11,9 +11,10 @@ from ._nmpc import NMPC
 from ._ocp import OpenLoopOCP
 from ._plants import Plant
 from ._rti import RTI
+from ._robust import RobustFeedforward
 
 #: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
+CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp", "robust")
 
 
 def make_controller(name: str, plant: Plant, **options: Any):
@@ -57,12 +58,15 @@ def make_controller(name: str, plant: Plant, **options: Any):
         return NMPC(plant, **options)
     if name == "rti":
         return RTI(plant, **options)
+    if name == "robust":
+        return RobustFeedforward(plant, **options)
     return OpenLoopOCP(plant, **options)
 
 
 def _constructor(name: str):
     return {"passive": Passive, "skyhook": skyhook, "pid": pid, "lqr": LQR, "ff": BogieFeedforward, "hinf": hinf,
-            "mpc": LinearMPC, "nmpc": NMPC, "rti": RTI}.get(name, OpenLoopOCP)
+            "mpc": LinearMPC, "nmpc": NMPC, "rti": RTI,
+            "robust": RobustFeedforward}.get(name, OpenLoopOCP)
 
 
 def _check_options(name: str, options: dict) -> None:

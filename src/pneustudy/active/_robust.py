@@ -1,0 +1,197 @@
+"""The robust controller: the bogie feed-forward with the spring's impedance identified online (private module).
+
+:class:`~pneustudy.active.BogieFeedforward` cancels the force the bogie transmits with the
+design model's dynamic stiffness ``K(jw)``; its residual is about ``T_passive |dK / K|``, so
+a 10 % error in the rubber undoes it. :class:`RobustFeedforward` measures ``K`` at the
+tracked tone instead. Newton's law on the moving bodies,
+
+``m_p a_0 + m a_p = F_act + n A_ef dP - K_r z``
+
+(platform and payload accelerations ``a_0``, ``a_p``, actuator force ``F_act``, the gas force
+from the measured chamber pressure, the relative displacement ``z``), demodulated at the
+tracked frequency gives the complex impedance of everything between bogie and platform that
+is not gas (rubber, support, the friction's fundamental) as a ratio of two phasors, free of
+the model: ``K_r = (F_act + n A_ef dP - m_p a_0 - m a_p) / z``. The masses enter only through
+``a_0`` and ``a_p``, which the cancellation drives towards zero, so a wrong platform mass costs
+little. The feed-forward then uses ``K = k_gas(p_0) + K_r``, blended with the design model's
+``K_r`` while the estimate is young.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+
+from .._validate import check_positive, check_range
+from ._controllers import BogieFeedforward, Measurement
+from ._plants import Plant
+
+
+class RobustFeedforward(BogieFeedforward):
+    """Feed-forward of the bogie motion with the spring's complex impedance identified at the tone.
+
+    Every sample the platform force balance ``r = n A_ef dP - m_p a_0 - m a_p``, the
+    command ``u``, the relative displacement ``z`` and the accelerations are fitted, by least
+    squares with exponential forgetting (``memory`` periods), as ``Re(X e^{j phi}) + offset``
+    with ``phi`` the integral of the tracked frequency ``w``: their phasors at the tone (the
+    offset takes the drift of the mean position). With the actuator's own response
+    ``H(jw) = e^{-jw tau} / (1 + jw tau_force)`` (delay, hold, current loop) and the bearing's
+    Coulomb friction by its describing function ``F_f = -(4/pi) F_fric V_0 / |V_0|`` (while
+    the platform slides faster than ``v_slip``) the impedance estimate is
+    ``K_r = (R + H U + F_f) / Z`` (force actuator; on the valve ``H = 0``: the pressure carries
+    the actuator). It is blended with the design model's ``K_r`` with weight
+    ``n_id / (n_id + prior)`` (``n_id`` the periods of data since the tone was found), and the
+    feed-forward's gains are re-solved with it every ``update_every`` samples. A change of the
+    tracked frequency by more than ``retune`` (relative) restarts the estimate. The feedback (skyhook on the force actuator, pressure hold on the
+    valve) and the notch are those of :class:`BogieFeedforward`.
+
+    Parameters
+    ----------
+    plant : Plant
+        The design plant (the nominal member).
+    memory : float
+        Forgetting time of the phasor fit, in periods of the tone (> 0).
+    prior : float
+        Weight of the design model, in periods of data (>= 0; 0: the estimate alone).
+    update_every : int
+        Samples between re-solving the gains (>= 1).
+    retune : float
+        Relative frequency change that restarts the estimate, in (0, 1).
+    v_slip : float
+        Platform velocity amplitude (m/s) above which the friction is taken as sliding, in [0, 1].
+    budget : float
+        Share of the actuator limit the feed-forward may use, in (0, 1] (as :class:`BogieFeedforward`).
+    **options
+        Other options of :class:`BogieFeedforward` (``feedback``, ``leak_hz``, ``lp_hz``,
+        ``lp_ratio``, ``f_range``, ``linearise``, ``notch_q``).
+
+    Attributes
+    ----------
+    K_id : complex
+        The identified ``K_r`` (N/m) at the end of the last run (nan before the tone is found).
+    """
+
+    name = "robust"
+
+    def __init__(self, plant: Plant, *, memory: float = 0.5, prior: float = 0.5,
+                 update_every: int = 5, retune: float = 0.05, v_slip: float = 1e-3, budget: float = 0.95,
+                 **options) -> None:
+        self.v_slip = check_range("v_slip", v_slip, 0, 1, unit="m/s")
+        self.memory = check_positive("memory", memory, unit="periods")
+        self.prior = check_range("prior", prior, 0, 1e6)
+        if isinstance(update_every, bool) or int(update_every) != update_every or update_every < 1:
+            raise ValueError(f"update_every: {update_every!r} is out of range; allowed an integer >= 1")
+        self.update_every = int(update_every)
+        self.retune = check_range("retune", retune, 0, 1, lo_open=True, hi_open=True)
+        super().__init__(plant, budget=budget, **options)
+        pl = self.plant
+        self._m_pay = pl.mass_kg
+        self._m_plat = pl.m_total - pl.mass_kg
+        self._nA = pl.n * pl.A_ef
+        self._f_df = 4.0 / math.pi * pl.F_fric
+
+    # -- model ------------------------------------------------------------------------------
+    def model_rubber(self, omega: float) -> complex:
+        """The design model's non-gas impedance ``k_rubber + k_support + n b (jw)^a`` (N/m).
+
+        Parameters
+        ----------
+        omega : float
+            Angular frequency (rad/s).
+        """
+        pl = self.plant
+        return pl.k_rubber + pl.k_support + pl.n * pl.b * (1j * omega) ** pl.alpha
+
+    def actuator_response(self, omega: float) -> complex:
+        """Force on the platform per newton commanded at ``omega``: delay, hold and current loop.
+
+        Parameters
+        ----------
+        omega : float
+            Angular frequency (rad/s).
+        """
+        return cmath.exp(-1j * omega * self._tau) / (1 + 1j * omega * self.plant.tau_force)
+
+    def stiffness(self, omega: float, p0: float | None = None) -> complex:
+        """``k_gas(p0)`` plus the blended non-gas impedance at ``omega`` (N/m).
+
+        Parameters
+        ----------
+        omega : float
+            Angular frequency (rad/s).
+        p0 : float, optional
+            Static chamber pressure (Pa, absolute); default the design plant's.
+        """
+        pl = self.plant
+        kg = pl.k_gas * (pl.P_eq if p0 is None else p0) / pl.P_eq
+        Km = self.model_rubber(omega)
+        w_id = getattr(self, "_w_id", math.nan)
+        if self._n_id > 0 and math.isfinite(w_id) and abs(omega - w_id) <= self.retune * w_id:
+            a = self._n_id / (self._n_id + self.prior) if self.prior > 0 else 1.0
+            return kg + (1 - a) * Km + a * self._K_est
+        return kg + Km
+
+    # -- run ----------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the estimate, the frequency, the integrators and the tare."""
+        self._n_id = 0.0
+        self._w_id = math.nan
+        self._K_est = complex(math.nan, math.nan)
+        self.K_id = complex(math.nan, math.nan)
+        super().reset()
+        self._restart(math.nan)
+
+    def _restart(self, w: float) -> None:
+        self._w_id = w
+        self._phi = 0.0
+        self._S = np.eye(3) * 1e-9
+        self._B = np.zeros((3, 5))
+        self._theta = np.zeros((3, 5))  # rows: cos, sin, offset; columns: z, r, u, a_p, a_i
+
+        self._n_id = 0.0
+        self._t_id = 0.0
+        self._k = 0
+
+    def phasors(self) -> tuple[complex, ...]:
+        """The current complex amplitudes at the tone of ``z`` (m), ``r`` (N), ``u`` (command), ``a_p`` and ``a_i`` (m/s^2).
+
+        ``x(t) ~ Re(X e^{j phi(t)}) + offset``, fitted by least squares with exponential forgetting.
+        """
+        th = self._theta
+        return tuple(complex(th[0, i], -th[1, i]) for i in range(th.shape[1]))
+
+    def __call__(self, t: float, meas: Measurement) -> float:
+        u = super().__call__(t, meas)
+        w = self._omega
+        if not math.isfinite(w):
+            return u
+        if not math.isfinite(self._w_id) or abs(w - self._w_id) > self.retune * self._w_id:
+            self._restart(w)
+        Ts = self.plant.Ts
+        self._phi += w * Ts
+        r = self._nA * (meas.p - self._p0) - self._m_plat * meas.a0 - self._m_pay * meas.ap
+        phi = np.array([math.cos(self._phi), math.sin(self._phi), 1.0])
+        period = 2 * math.pi / w
+        lam = math.exp(-Ts / (self.memory * period))
+        # exponentially weighted least squares, as sums (the covariance form drifts numerically)
+        self._S = lam * self._S + np.outer(phi, phi)
+        self._B = lam * self._B + np.outer(phi, (meas.z, r, u, meas.ap, meas.ai))
+        self._t_id += Ts
+        self._k += 1
+        if self._t_id >= self.memory * period and self._k % self.update_every == 0:
+            self._theta = np.linalg.solve(self._S, self._B)
+            Z, R, U, Ap, Ai = self.phasors()
+            H = self.actuator_response(w) if self.plant.actuator == "force" else 0.0
+            if abs(Z) > 0:
+                # the bearing's Coulomb friction on the platform, by its describing function
+                V0 = 1j * w * (Z - Ai / (w * w))
+                Ff = -self._f_df * V0 / abs(V0) if abs(V0) > self.v_slip else 0.0
+                self._K_est = (R + H * U + Ff) / Z
+                self.K_id = self._K_est
+                self._n_id += self.update_every * Ts / period
+            if self._p0 is not None:
+                self._g = self.gains(w, self._p0)
+                self._G = self.stiffness(w, self._p0) / w**2 * self.actuator_inverse(w)
+        return u
