@@ -17,7 +17,12 @@ Controllers
     actuator), ``ff`` (adaptive feed-forward of the measured bogie motion plus feedback),
     ``mpc`` (linear MPC as a QP, casadi ``conic``), ``nmpc`` (casadi ``nlpsol``/IPOPT,
     multiple shooting), ``rti`` (the NMPC's problem, one SQP iteration per sample) and ``ocp`` (the open-loop optimum with the disturbance known: a
-    lower bound, not a causal controller).
+    lower bound, not a causal controller) and ``robust`` (the feed-forward with the spring's
+    impedance identified online, :class:`RobustFeedforward`).
+Across plants
+    :func:`evaluate_family` (one design run on every member of a family of parameter sets and
+    on the rubber's mismatch corners, in a process pool; ``evaluate(..., family=, mismatch=)``)
+    and :func:`worst_case`.
 Export
     :func:`export_controller` writes the MPC's or the RTI's control step as C (casadi code
     generation) with a header and a README; :func:`compile_shared` and :class:`CStep` build
@@ -58,6 +63,10 @@ from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_
                       margins_from_response, score, stability_margins)
 from ._ocp import OpenLoopOCP, ocp_periodic
 from ._registry import CONTROLLERS, make_controller
+from ._robust import RobustFeedforward
+from ._family import (FAMILY_COLUMNS, FAMILY_SETTLE_S, MISMATCH_FIELDS, PROVISIONAL_FAMILIES, WORST_COLUMNS,
+                      design_plant, evaluate_family, family_sets, limit_report, mismatch_points, payload_T,
+                      plants_for, worst_case)
 from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
 from ._timing import TIMING_COLUMNS, Timed, timing_table
 
@@ -73,4 +82,7 @@ __all__ = [
     "pressure_hold", "valve_capacity", "valve_plant",
     "SCORE_AGAINST", "SCORE_FREQS", "fixed_modes", "gain_range", "loop_response", "loop_transfer",
     "margins_from_response", "score", "stability_margins",
+    "RobustFeedforward", "FAMILY_COLUMNS", "FAMILY_SETTLE_S", "MISMATCH_FIELDS", "PROVISIONAL_FAMILIES",
+    "WORST_COLUMNS", "design_plant", "evaluate_family", "family_sets", "limit_report", "mismatch_points",
+    "payload_T", "plants_for", "worst_case",
 ]

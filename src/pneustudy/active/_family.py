@@ -33,6 +33,10 @@ PROVISIONAL_FAMILIES = {"experiment": ("adopted", "two_mass_phys", "paper")}
 #: The rubber fields the mismatch moves, and the short names of their columns.
 MISMATCH_FIELDS = {"rubber.E": "dE", "rubber.b": "db", "rubber.alpha": "dalpha"}
 
+#: Least settling time (s) of a family evaluation, for every controller alike: an adaptive
+#: design needs a few periods to identify the plant, and a real vibration lasts.
+FAMILY_SETTLE_S = 3.0
+
 #: Largest mismatch fraction accepted.
 MAX_MISMATCH = 0.9
 
@@ -258,7 +262,7 @@ def run_point(task: dict) -> dict:
     Parameters
     ----------
     task : dict
-        ``plant``, ``spec`` (the controller), ``freq``, ``amplitude``, ``seed``, ``noise`` and the
+        ``plant``, ``spec`` (the controller), ``freq``, ``amplitude``, ``seed``, ``noise``, ``settle`` and the
         row labels ``member``, ``mismatch``, ``changes``.
 
     Returns
@@ -266,7 +270,7 @@ def run_point(task: dict) -> dict:
     dict
         A row of :data:`FAMILY_COLUMNS` without the passive columns.
     """
-    from ._evaluate import Sine, closed_loop
+    from ._evaluate import Sine, closed_loop, default_times
     from ..rig import RigError
 
     plant = task["plant"]
@@ -275,8 +279,10 @@ def run_point(task: dict) -> dict:
            "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar, "controller": task["name"],
            "actuator": plant.actuator}
     try:
+        s_def, m_def = default_times(task["freq"])
+        settle = max(s_def, task["settle"])
         res = closed_loop(plant, ctl, Sine(task["freq"], task["amplitude"]), seed=task["seed"], noise=task["noise"],
-                          name=task["name"])
+                          name=task["name"], settle=settle, duration=settle + m_def)
     except (RigError, RuntimeError, FloatingPointError) as e:
         row.update(T_pct=math.nan, T_payload_pct=math.nan, peak_force_n=math.nan, peak_stroke_mm=math.nan,
                    solve_ms_median=math.nan, violations=-1, fallbacks=int(getattr(ctl, "failures", 0) or 0),
@@ -316,7 +322,8 @@ def default_jobs() -> int:
 
 def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, family: Any = None,
                     mismatch: float | None = None, amplitude: float = 5e-3, seed: int = 0, noise: bool = True,
-                    options: dict | None = None, n_jobs: int | None = None, passive: bool = True):
+                    options: dict | None = None, n_jobs: int | None = None, passive: bool = True,
+                    settle: float = FAMILY_SETTLE_S):
     """One controller, designed once on the nominal member, run on every member and mismatch corner.
 
     Parameters
@@ -345,6 +352,9 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
         Worker processes (default :func:`default_jobs`); 1 runs in this process.
     passive : bool
         Also run the passive spring at every point (``passive_T_pct``, ``above_passive_pt``).
+    settle : float
+        Least settling time (s) before the measuring window, for every run alike (the window
+        itself and a longer settling at low frequencies from :func:`pneustudy.active.default_times`).
 
     Returns
     -------
@@ -362,6 +372,7 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
         n_jobs = default_jobs()
     if isinstance(n_jobs, bool) or int(n_jobs) != n_jobs or n_jobs < 1:
         raise ValueError(f"n_jobs: {n_jobs!r} is out of range; allowed an integer >= 1")
+    settle = check_range("settle", settle, 0, 60, unit="s")
     dplant = design_plant(plant, family)
     spec, name = _spec(controller, dplant, options)
     points = plants_for(plant, family, mismatch)
@@ -369,7 +380,7 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
     for member, label, ch, pl in points:
         for fi in f:
             base = dict(plant=pl, freq=float(fi), amplitude=amplitude, seed=seed, noise=noise, member=member,
-                        mismatch=label, changes=ch)
+                        mismatch=label, changes=ch, settle=settle)
             tasks.append(dict(base, spec=spec, name=name))
             if passive:
                 tasks.append(dict(base, spec=("name", ("passive", {}, dplant)), name="passive"))

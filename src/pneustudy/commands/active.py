@@ -8,6 +8,14 @@ run to run; without them the CSV/JSON output is byte-identical for the same comm
 shared machine the wall-clock tail is preemption: run under ``chrt -f 10`` (real-time
 priority, as a real-time target runs its loop) to see the controller's own.
 
+With ``--family NAME`` and/or ``--mismatch FRAC`` the controller is designed once on the
+nominal member and run on every member of the family and on the nominal set with the
+rubber's stiffness, damping coefficient and order each moved by ``+-FRAC`` (the 8 corners),
+with the passive spring beside it at every point, in ``--jobs`` worker processes: one row per
+point and frequency (``member``, ``mismatch`` columns; ``--worst``: the worst point per
+frequency instead). A run with a limit violation, a controller fallback or an end stop is
+marked ``failed`` (``violations``, ``fallbacks``, ``limit_hit`` say which).
+
 Ctrl-C stops the run (also inside an IPOPT solve, which would otherwise swallow it) with
 exit status 130 and no output file.
 """
@@ -26,12 +34,35 @@ NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
 TABULAR = True
 COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct", "peak_force_n",
-           "peak_stroke_mm"]
+           "peak_stroke_mm", "T_payload_pct", "violations", "fallbacks", "limit_hit", "failed"]
 #: Columns added by ``--timing`` (ms per control step; wall clock, not reproducible).
 TIMING_COLUMNS = ["solve_ms_median", "solve_ms_p99"]
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
+
+
+class _Registry:
+    """The controller names of :data:`pneustudy.active.CONTROLLERS`, read when first needed
+    (``--help`` or a parsed ``--controller``), so that building the parser does not import
+    the controllers."""
+
+    def _names(self) -> tuple[str, ...]:
+        from ..active import CONTROLLERS
+
+        return tuple(CONTROLLERS)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+
+#: ``--controller`` choices: the one registry (:data:`pneustudy.active.CONTROLLERS`).
+CONTROLLERS = _Registry()
 #: Controllers that take ``--horizon``.
 HORIZON_CONTROLLERS = ("mpc", "nmpc", "rti")
+
+#: Largest ``--mismatch`` fraction.
+MAX_MISMATCH = 0.9
 
 #: Most frequencies one call accepts (each is a closed-loop simulation of about 1-10 s).
 MAX_FREQS = 200
@@ -61,6 +92,15 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timing", action="store_true",
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")
+    p.add_argument("--family", default=None, metavar="NAME",
+                   help="run on every member of this family of parameter sets (designed on its nominal member)")
+    p.add_argument("--mismatch", type=float, default=None, metavar="FRAC",
+                   help=f"also run on the nominal set with rubber E, b and alpha each moved by +-FRAC "
+                        f"(the 8 corners), FRAC in (0, {MAX_MISMATCH:g}]")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes for --family/--mismatch, an integer >= 1 (default: the usable CPUs)")
+    p.add_argument("--worst", action="store_true",
+                   help="with --family/--mismatch: the worst point per frequency instead of every point")
 
 
 add_arguments = arguments(_controller, "actuator", "point", _own, "source", "output")
@@ -128,7 +168,9 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS`` (+ ``TIMING_COLUMNS`` with ``--timing``), one row per frequency.
+        ``COLUMNS`` (+ ``TIMING_COLUMNS`` with ``--timing``), one row per frequency; with
+        ``--family``/``--mismatch`` :data:`pneustudy.active.FAMILY_COLUMNS` (one row per point
+        and frequency) or, with ``--worst``, :data:`pneustudy.active.WORST_COLUMNS`.
     """
     import pandas as pd
 
@@ -147,10 +189,29 @@ def run(args: argparse.Namespace):
             raise ValueError(f"--mdot-max: {args.mdot_max:g} g/s is out of range; allowed (0, 1000] g/s")
         limits["mdot_max"] = args.mdot_max * 1e-3
     opts = horizon_options(args, HORIZON_CONTROLLERS)
+    across = args.family is not None or args.mismatch is not None
+    if args.mismatch is not None and not (0 < args.mismatch <= MAX_MISMATCH):
+        raise ValueError(f"--mismatch: {args.mismatch:g} is out of range; allowed (0, {MAX_MISMATCH:g}]")
+    if args.jobs is not None and not across:
+        raise ValueError("--jobs: only with --family or --mismatch")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs: {args.jobs} is out of range; allowed an integer >= 1")
+    if args.worst and not across:
+        raise ValueError("--worst: only with --family or --mismatch")
+    if args.family is not None and ({"set", "params"} & set(getattr(args, "_given", set()))):
+        raise ValueError("--family: not with --set/--params (the family's nominal member is the design set)")
+    if across and args.timing:
+        raise ValueError("--timing: not with --family/--mismatch (solve_ms_median is in the table)")
     from .. import active
 
+    if args.family is not None:
+        active.family_sets(args.family)  # an unknown family: one line before any run
     plant = active.make_plant(args.actuator, m, pressure, params=base, **limits)
     check_freqs(f, plant.Ts)
+    if across:
+        table = active.evaluate_family(plant, args.controller, f, family=args.family, mismatch=args.mismatch,
+                                       seed=args.seed, options=opts, n_jobs=args.jobs)
+        return active.worst_case(table) if args.worst else table
     ctl = active.make_controller(args.controller, plant, **opts)
 
     class _Guarded(active.Timed):
@@ -173,6 +234,9 @@ def run(args: argparse.Namespace):
             st = np.asarray(timed.solve_times, float) * 1e3
             row["solve_ms_median"] = float(np.median(st))
             row["solve_ms_p99"] = float(np.percentile(st, 99))
+            viol, which = active.limit_report(plant, trace.timeseries)
+            row.update(T_payload_pct=active.payload_T(trace), violations=viol, fallbacks=int(row["failures"]),
+                       limit_hit=which, failed=bool(viol or row["failures"]))
             rows.append(row)
     cols = COLUMNS + (TIMING_COLUMNS if args.timing else [])
     return pd.DataFrame(rows)[cols]
