@@ -72,6 +72,7 @@ parts:
           - file: api/commands_reproduce
           - file: api/active
           - file: api/commands_active
+          - file: api/commands_floor
           - file: api/commands_chapter
           - file: api/commands_design
           - file: api/commands_export

@@ -67,3 +67,53 @@ def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple
         raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
+
+
+#: Largest text input (CSV) accepted (bytes).
+MAX_TEXT_BYTES = 10_000_000
+
+
+def read_text(path: str | os.PathLike, option: str, what: str = "a CSV") -> str:
+    """The UTF-8 text of the file ``path``; refuse a folder, FIFO, device, missing or large file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    option : str
+        Name that starts every message (``spectrum``; the CLI shows ``--spectrum``).
+    what : str
+        What the file holds, for the messages.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        One line naming ``option`` and what is wrong.
+    """
+    text = str(path)
+    shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
+    if not text.strip():
+        raise ValueError(f"{option}: empty file name; give {what} file")
+    p = Path(text)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ValueError(f"{option}: file {shown} does not exist") from None
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{option}: {shown} is a folder; give {what} file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give {what} file")
+    if st.st_size > MAX_TEXT_BYTES:
+        raise ValueError(f"{option}: {shown} is {st.st_size} bytes; {what} file is at most 10 MB")
+    try:
+        return p.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None

@@ -30,6 +30,7 @@ COMMANDS = [
     "table2",
     "reproduce",
     "active",
+    "floor",
     "chapter",
     "design",
     "export",

@@ -23,6 +23,10 @@ Across plants
     :func:`evaluate_family` (one design run on every member of a family of parameter sets and
     on the rubber's mismatch corners, in a process pool; ``evaluate(..., family=, mismatch=)``)
     and :func:`worst_case`.
+Floor vibration
+    :class:`FloorMotion` (broadband bogie motion from a one-third-octave velocity spectrum),
+    :func:`floor_table` (band by band, passive and active, with and without friction),
+    :func:`vibration_criteria` and :func:`vc_class` (VC-A ... VC-E, data/active).
 Export
     :func:`export_controller` writes the MPC's or the RTI's control step as C (casadi code
     generation) with a header and a README; :func:`compile_shared` and :class:`CStep` build
@@ -64,6 +68,9 @@ from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_
 from ._ocp import OpenLoopOCP, ocp_periodic
 from ._registry import CONTROLLERS, make_controller
 from ._robust import RobustFeedforward
+from ._floor import (BANDS_HZ, FLOOR_COLUMNS, FLOOR_MEASURE_S, FLOOR_SENSORS, FLOOR_SETTLE_S, FloorMotion,
+                     band_edges, band_velocities, floor_table, spectrum, vc_class, vibration_criteria,
+                     worst_band_db)
 from ._family import (FAMILY_COLUMNS, FAMILY_SETTLE_S, MISMATCH_FIELDS, PROVISIONAL_FAMILIES, WORST_COLUMNS,
                       design_plant, evaluate_family, family_sets, limit_report, mismatch_points, payload_T,
                       plants_for, worst_case)
@@ -85,4 +92,6 @@ __all__ = [
     "RobustFeedforward", "FAMILY_COLUMNS", "FAMILY_SETTLE_S", "MISMATCH_FIELDS", "PROVISIONAL_FAMILIES",
     "WORST_COLUMNS", "design_plant", "evaluate_family", "family_sets", "limit_report", "mismatch_points",
     "payload_T", "plants_for", "worst_case",
+    "BANDS_HZ", "FLOOR_COLUMNS", "FLOOR_MEASURE_S", "FLOOR_SENSORS", "FLOOR_SETTLE_S", "FloorMotion",
+    "band_edges", "band_velocities", "floor_table", "spectrum", "vc_class", "vibration_criteria", "worst_band_db",
 ]

@@ -154,7 +154,7 @@ def default_times(freq_hz: float) -> tuple[float, float]:
 
 def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, duration: float | None = None,
                 settle: float | None = None, seed: int = 0, noise: bool = True,
-                name: str | None = None):
+                name: str | None = None, friction_on: str = "absolute"):
     """Run ``controller`` on the nonlinear plant under ``excitation``; return the trace.
 
     Every control period ``Ts`` the controller gets the noisy :class:`Measurement` and
@@ -171,7 +171,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         Anything :func:`as_controller` accepts; ``prepare(excitation)`` is called first if
         the controller has it (the open-loop OCP does), then ``reset()``.
     excitation : Sine or float
-        Bogie motion; a float is a frequency (Hz) with the default 5 mm amplitude.
+        Bogie motion; a float is a frequency (Hz) with the default 5 mm amplitude. Any
+        object with ``freq_hz`` and ``xi``, ``vi``, ``ai`` of a time array works too
+        (:class:`pneustudy.active.FloorMotion`).
     duration : float, optional
         Total simulated time (s); default ``settle`` + the measuring window of
         :func:`default_times`.
@@ -183,6 +185,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         Add sensor noise (default True).
     name : str, optional
         Controller name in the summary; default its ``name`` attribute.
+    friction_on : {'absolute', 'relative'}
+        What the bearing's friction acts on: the platform's velocity (default, the rig's
+        fixed frame) or its velocity relative to the bogie (a guide standing on the floor).
 
     Returns
     -------
@@ -210,7 +215,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     N = int(round(duration / Ts))
     # the plant is the simulator's rig (pneustudy.rig) stepped by its compiled step, with the
     # actuator add-on in between (see _kernel)
-    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10)
+    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10, friction_on=friction_on)
     arr = stepper.kernel_arrays()
     prm, out = arr["prm"], arr["out"]
     act = pack_actuator(plant.actuator_model())

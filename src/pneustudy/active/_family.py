@@ -399,13 +399,18 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
 
 
 def _run_all(tasks: list[dict], n_jobs: int) -> list[dict]:
-    if n_jobs == 1 or len(tasks) == 1:
-        return [run_point(t) for t in tasks]
     # the slowest runs (lowest frequencies) first, so the pool ends together
-    order = sorted(range(len(tasks)), key=lambda i: tasks[i]["freq"])
+    return _run_all_fn(run_point, tasks, n_jobs, key=lambda t: t["freq"])
+
+
+def _run_all_fn(fn, tasks: list[dict], n_jobs: int, key=None) -> list[dict]:
+    """``[fn(t) for t in tasks]`` in a process pool of ``n_jobs`` (in order; ``key`` orders the submission)."""
+    if n_jobs == 1 or len(tasks) == 1:
+        return [fn(t) for t in tasks]
+    order = sorted(range(len(tasks)), key=(lambda i: key(tasks[i])) if key else None)
     out: list[dict | None] = [None] * len(tasks)
     with ProcessPoolExecutor(max_workers=n_jobs) as ex:
-        futs = {ex.submit(run_point, tasks[i]): i for i in order}
+        futs = {ex.submit(fn, tasks[i]): i for i in order}
         try:
             for fut in as_completed(futs):
                 out[futs[fut]] = fut.result()

@@ -26,7 +26,7 @@ import numpy as np
 
 from .._validate import check_positive, check_range
 from ._controllers import BogieFeedforward, Measurement
-from ._plants import Plant
+from ._plants import R_AIR, T_SUPPLY, Plant
 
 
 class RobustFeedforward(BogieFeedforward):
@@ -61,6 +61,14 @@ class RobustFeedforward(BogieFeedforward):
         Relative frequency change that restarts the estimate, in (0, 1).
     v_slip : float
         Platform velocity amplitude (m/s) above which the friction is taken as sliding, in [0, 1].
+    tonal_min, tonal_memory : float
+        Least share of the bogie acceleration's variance that the tracked tone must explain
+        (fitted over ``tonal_memory`` periods, judged after half of them) for the feed-forward
+        and the notch to act, in [0, 1]; below it (a broadband floor) only the feedback acts.
+    z_hold_hz : float
+        Valve: bandwidth (Hz) of a position loop on the low-passed height ``z`` (corner twice
+        that), in [0, 5]; the pressure hold keeps the pressure, not the height, which the
+        feed-forward's rectified pumping moves. Unused on the force actuator.
     budget : float
         Share of the actuator limit the feed-forward may use, in (0, 1] (as :class:`BogieFeedforward`).
     **options
@@ -71,13 +79,18 @@ class RobustFeedforward(BogieFeedforward):
     ----------
     K_id : complex
         The identified ``K_r`` (N/m) at the end of the last run (nan before the tone is found).
+    tonal : bool
+        Whether the bogie motion is dominated by the tracked tone (the feed-forward acts).
     """
 
     name = "robust"
 
     def __init__(self, plant: Plant, *, memory: float = 0.5, prior: float = 0.5,
                  update_every: int = 5, retune: float = 0.05, v_slip: float = 1e-3, budget: float = 0.95,
-                 **options) -> None:
+                 z_hold_hz: float = 0.2, tonal_min: float = 0.6, tonal_memory: float = 4.0, **options) -> None:
+        self.tonal_min = check_range("tonal_min", tonal_min, 0, 1)
+        self.tonal_memory = check_range("tonal_memory", tonal_memory, 0.5, 100, unit="periods")
+        self.z_hold_hz = check_range("z_hold_hz", z_hold_hz, 0, 5, unit="Hz")
         self.v_slip = check_range("v_slip", v_slip, 0, 1, unit="m/s")
         self.memory = check_positive("memory", memory, unit="periods")
         self.prior = check_range("prior", prior, 0, 1e6)
@@ -91,6 +104,10 @@ class RobustFeedforward(BogieFeedforward):
         self._m_plat = pl.m_total - pl.mass_kg
         self._nA = pl.n * pl.A_ef
         self._f_df = 4.0 / math.pi * pl.F_fric
+        # valve: flow per metre of mean height error that closes a position loop at z_hold_hz
+        # (at constant pressure dz/dt = R T mdot / (p A_ef n)); the pressure hold alone lets it drift
+        self._kz = 2 * math.pi * self.z_hold_hz * pl.P_eq * pl.n * pl.A_ef / (R_AIR * T_SUPPLY)
+        self._alz = math.exp(-2 * math.pi * 2 * max(self.z_hold_hz, 1e-3) * pl.Ts)
 
     # -- model ------------------------------------------------------------------------------
     def model_rubber(self, omega: float) -> complex:
@@ -140,6 +157,7 @@ class RobustFeedforward(BogieFeedforward):
         self._w_id = math.nan
         self._K_est = complex(math.nan, math.nan)
         self.K_id = complex(math.nan, math.nan)
+        self._zf = 0.0
         super().reset()
         self._restart(math.nan)
 
@@ -153,6 +171,17 @@ class RobustFeedforward(BogieFeedforward):
         self._n_id = 0.0
         self._t_id = 0.0
         self._k = 0
+        self._St = np.eye(3) * 1e-9
+        self._bt = np.zeros(3)
+        self._q = 0.0
+        self._W = 0.0
+        self.tonal = False
+
+    def _frequency_changed(self) -> None:
+        super()._frequency_changed()
+        if not getattr(self, "tonal", False):  # no feed-forward (and no notch) until the tone is confirmed
+            self._g = None
+            self._nb = None
 
     def phasors(self) -> tuple[complex, ...]:
         """The current complex amplitudes at the tone of ``z`` (m), ``r`` (N), ``u`` (command), ``a_p`` and ``a_i`` (m/s^2).
@@ -164,6 +193,10 @@ class RobustFeedforward(BogieFeedforward):
 
     def __call__(self, t: float, meas: Measurement) -> float:
         u = super().__call__(t, meas)
+        if self.plant.actuator == "valve" and self._kz > 0:
+            self._zf = self._alz * self._zf + (1 - self._alz) * meas.z
+            lo, hi = self.command_bounds(meas)
+            u = min(hi, max(lo, u - self._kz * self._zf))
         w = self._omega
         if not math.isfinite(w):
             return u
@@ -178,11 +211,28 @@ class RobustFeedforward(BogieFeedforward):
         # exponentially weighted least squares, as sums (the covariance form drifts numerically)
         self._S = lam * self._S + np.outer(phi, phi)
         self._B = lam * self._B + np.outer(phi, (meas.z, r, u, meas.ap, meas.ai))
+        lt = math.exp(-Ts / (self.tonal_memory * period))
+        self._St = lt * self._St + np.outer(phi, phi)
+        self._bt = lt * self._bt + phi * meas.ai
+        self._q = lt * self._q + meas.ai * meas.ai
+        self._W = lt * self._W + 1.0
         self._t_id += Ts
         self._k += 1
         if self._t_id >= self.memory * period and self._k % self.update_every == 0:
             self._theta = np.linalg.solve(self._S, self._B)
             Z, R, U, Ap, Ai = self.phasors()
+            # share of the bogie acceleration's variance that the tone explains (over
+            # tonal_memory periods, judged after half of them)
+            th = np.linalg.solve(self._St, self._bt)
+            var = self._q / self._W - th[2] ** 2
+            was = self.tonal
+            self.tonal = (self._t_id >= 0.5 * self.tonal_memory * period and var > 0
+                          and 0.5 * (th[0] ** 2 + th[1] ** 2) >= self.tonal_min * var)
+            if not self.tonal:
+                self._g, self._nb = None, None
+                return u
+            if not was:
+                self._set_notch(w)
             H = self.actuator_response(w) if self.plant.actuator == "force" else 0.0
             if abs(Z) > 0:
                 # the bearing's Coulomb friction on the platform, by its describing function
