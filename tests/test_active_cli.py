@@ -30,7 +30,9 @@ def test_columns_json():
     rows = json.loads(out)
     assert [r["freq_hz"] for r in rows] == [3, 20]
     assert list(rows[0]) == ["freq_hz", "mass_kg", "pressure_bar", "controller", "actuator", "T_pct",
-                             "peak_force_n", "peak_stroke_mm"]
+                             "peak_force_n", "peak_stroke_mm", "T_payload_pct", "violations", "fallbacks",
+                             "limit_hit", "failed"]
+    assert rows[0]["failed"] is False and rows[0]["violations"] == 0
     assert rows[0]["T_pct"] < 20 and rows[0]["peak_force_n"] <= 100
 
 

@@ -381,16 +381,18 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
         for fi in f:
             base = dict(plant=pl, freq=float(fi), amplitude=amplitude, seed=seed, noise=noise, member=member,
                         mismatch=label, changes=ch, settle=settle)
-            tasks.append(dict(base, spec=spec, name=name))
+            tasks.append(dict(base, spec=spec, name=name, role="ctl"))
             if passive:
-                tasks.append(dict(base, spec=("name", ("passive", {}, dplant)), name="passive"))
+                tasks.append(dict(base, spec=("name", ("passive", {}, dplant)), name="passive", role="ref"))
     rows = _run_all(tasks, int(n_jobs))
+    for r, t in zip(rows, tasks):
+        r["_role"] = t["role"]
     df = pd.DataFrame(rows)
     if passive:
         key = ["member", "mismatch", "freq_hz"]
-        pas = df[df["controller"] == "passive"][key + ["T_payload_pct"]].rename(
+        pas = df[df["_role"] == "ref"][key + ["T_payload_pct"]].rename(
             columns={"T_payload_pct": "passive_T_pct"})
-        df = df[df["controller"] != "passive"].merge(pas, on=key, how="left")
+        df = df[df["_role"] == "ctl"].merge(pas, on=key, how="left")
         df["above_passive_pt"] = df["T_payload_pct"] - df["passive_T_pct"]
     else:
         df["passive_T_pct"] = math.nan
