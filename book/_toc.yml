@@ -59,6 +59,7 @@ parts:
           - file: api/studies_reproduce
           - file: api/studies_beyond
           - file: api/studies_active
+          - file: api/studies_robust
           - file: api/plotting
           - file: api/paperdata
           - file: api/io

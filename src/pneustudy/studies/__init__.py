@@ -20,4 +20,7 @@ explorer
     of sliders, drawn by plotly.
 table2
     Table 2 reconciled and regenerated (the calibration itself is :mod:`pneustudy.calibrate`).
+robust
+    Active control across plants: the robust controller over a family and the rubber's
+    mismatch corners, the vibrating floor, the feed-forward's mismatch curve (stored tables).
 """
