@@ -63,10 +63,14 @@ def test_evaluate_family_rows_and_passive_reference():
     worst = active.worst_case(df)
     assert list(worst.columns) == active.WORST_COLUMNS
     assert worst["T_worst_pct"].iloc[0] == pytest.approx(df["T_payload_pct"].max())
-    with pytest.raises(ValueError, match="^extra"):
+    with pytest.raises(ValueError, match="^extra: not with family"):
         active.evaluate(plant, "passive", [20.0], family=FAM, extra=True)
     with pytest.raises(ValueError, match="^n_jobs"):
-        active.evaluate(plant, "passive", [20.0], n_jobs=2)
+        active.evaluate(plant, active.make_controller("passive", plant), [20.0], n_jobs=2)
+    with pytest.raises(ValueError, match="^controller"):
+        active.evaluate(plant, "passive", [20.0])
+    one = active.evaluate(plant, active.make_controller("passive", plant), [20.0])
+    assert list(one.columns) == active.COLUMNS
 
 
 def test_limit_report_names_the_limit():

@@ -59,7 +59,7 @@ from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, Bo
                            ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
                            pressure_hold, skyhook)
 from ._evaluate import (COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare, default_times,
-                        evaluate, robustness)
+                        robustness)
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
 from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
                       design_model, force_plant, make_plant, valve_capacity, valve_plant)
@@ -72,7 +72,7 @@ from ._floor import (BANDS_HZ, FLOOR_COLUMNS, FLOOR_MEASURE_S, FLOOR_SENSORS, FL
                      band_edges, band_velocities, floor_table, spectrum, vc_class, vibration_criteria,
                      worst_band_db)
 from ._family import (FAMILY_COLUMNS, FAMILY_SETTLE_S, MISMATCH_FIELDS, PROVISIONAL_FAMILIES, WORST_COLUMNS,
-                      design_plant, evaluate_family, family_sets, limit_report, mismatch_points, payload_T,
+                      design_plant, evaluate, evaluate_family, family_sets, limit_report, mismatch_points, payload_T,
                       plants_for, worst_case)
 from ._codegen import EXPORTABLE, CStep, compile_shared, export_controller, step_function
 from ._timing import TIMING_COLUMNS, Timed, timing_table

@@ -324,8 +324,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
 
 
 def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, amplitude: float = 5e-3,
-             seed: int = 0, noise: bool = True, extra: bool = False, name: str | None = None,
-             family: Any = None, mismatch: float | None = None, **across: Any):
+             seed: int = 0, noise: bool = True, extra: bool = False, name: str | None = None):
     """Transmissibility and effort of one controller at each frequency (nonlinear closed loop).
 
     Parameters
@@ -344,36 +343,13 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
         Also return ``EXTRA_COLUMNS``.
     name : str, optional
         Controller name in the table.
-    family : optional
-        Evaluate across plants: a family name, a mapping ``name -> ParameterSet`` or a list
-        of sets (see :func:`pneustudy.active.family_sets`); the controller (best given by
-        name) is designed once on the nominal member and run on every member.
-    mismatch : float, optional
-        Evaluate across plants: also run on the nominal set with the rubber's ``E``, ``b`` and
-        ``alpha`` each moved by ``+-mismatch`` (the 8 corners).
-    **across
-        With ``family`` or ``mismatch``: ``options``, ``n_jobs``, ``passive``, ``settle`` of
-        :func:`pneustudy.active.evaluate_family`.
 
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency; with ``family`` or
-        ``mismatch`` the table of :func:`pneustudy.active.evaluate_family` (one row per
-        point and frequency, ``member`` and ``mismatch`` columns).
+        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency.
     """
     import pandas as pd
-
-    if family is not None or mismatch is not None:
-        from ._family import evaluate_family
-
-        if extra or name is not None:
-            raise ValueError("extra: not with family/mismatch (the table has its own columns); name: "
-                             "the controller's own name is used")
-        return evaluate_family(plant, controller, freqs_hz, family=family, mismatch=mismatch, amplitude=amplitude,
-                               seed=seed, noise=noise, **across)
-    if across:
-        raise ValueError(f"{sorted(across)[0]}: only with family or mismatch")
 
     f = check_array("freqs_hz", freqs_hz, positive=True)
     rows = [closed_loop(plant, controller, Sine(float(fi), amplitude), seed=seed, noise=noise,

@@ -10,6 +10,7 @@ a process pool.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import os
@@ -22,6 +23,7 @@ import numpy as np
 
 from .. import params as _params
 from .._validate import check_array, check_range
+from . import _evaluate
 from ._plants import Plant, make_plant
 
 #: Families known before :func:`pneustudy.params.load_family` exists: name -> member set
@@ -137,10 +139,21 @@ def mismatch_points(pset: _params.ParameterSet, frac: float) -> list[tuple[str, 
     return out
 
 
-def _limits(plant: Plant) -> dict:
-    from ._plants import _ACTUATOR_FIELDS
+#: The structural fields of a plant that a family member brings (a compliant mount); every other
+#: field with a default is a limit or a sensor, kept from the given plant.
+_STRUCTURAL = ("m_payload", "k_mount", "c_mount")
 
-    return {k: getattr(plant, k) for k in _ACTUATOR_FIELDS}
+
+def plant_limits(plant: Plant) -> dict:
+    """The actuator, limit and sensor fields of ``plant`` (what :func:`pneustudy.active.make_plant` takes).
+
+    Parameters
+    ----------
+    plant : Plant
+    """
+    return {f.name: getattr(plant, f.name) for f in dataclasses.fields(plant)
+            if (f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING)
+            and f.name not in _STRUCTURAL}
 
 
 def plants_for(plant: Plant, family: Any = None, mismatch: float | None = None
@@ -162,7 +175,7 @@ def plants_for(plant: Plant, family: Any = None, mismatch: float | None = None
     list of tuple
         The nominal member first (mismatch ``"0"``), then the other members, then the corners.
     """
-    m, pb, lim = plant.mass_kg, plant.pressure_bar, _limits(plant)
+    m, pb, lim = plant.mass_kg, plant.pressure_bar, plant_limits(plant)
     zero = {v: 0.0 for v in MISMATCH_FIELDS.values()}
     if family is None:
         members, nominal = {plant.params.name: plant.params}, plant.params.name
@@ -188,7 +201,7 @@ def design_plant(plant: Plant, family: Any = None) -> Plant:
     if family is None:
         return plant
     members, nominal = family_sets(family)
-    return make_plant(plant.actuator, plant.mass_kg, plant.pressure_bar, params=members[nominal], **_limits(plant))
+    return make_plant(plant.actuator, plant.mass_kg, plant.pressure_bar, params=members[nominal], **plant_limits(plant))
 
 
 # -------------------------------------------------------------------------------------------
@@ -198,7 +211,14 @@ def design_plant(plant: Plant, family: Any = None) -> Plant:
 _DESIGNED: dict = {}
 
 
-def _controller_in_worker(spec):
+def controller_in_worker(spec):
+    """The controller of a task: designed (by name) or unpickled once per worker process.
+
+    Parameters
+    ----------
+    spec : tuple
+        ``("name", (name, options, design plant))`` or ``("object", pickled controller)``.
+    """
     kind, payload = spec
     if kind == "object":
         key = ("object", payload)
@@ -270,11 +290,12 @@ def run_point(task: dict) -> dict:
     dict
         A row of :data:`FAMILY_COLUMNS` without the passive columns.
     """
-    from ._evaluate import Sine, closed_loop, default_times
     from ..rig import RigError
 
+    Sine, closed_loop, default_times = _evaluate.Sine, _evaluate.closed_loop, _evaluate.default_times
+
     plant = task["plant"]
-    ctl = _controller_in_worker(task["spec"])
+    ctl = controller_in_worker(task["spec"])
     row = {"member": task["member"], "mismatch": task["mismatch"], **task["changes"], "freq_hz": task["freq"],
            "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar, "controller": task["name"],
            "actuator": plant.actuator}
@@ -299,7 +320,7 @@ def run_point(task: dict) -> dict:
     return row
 
 
-def _spec(controller: Any, dplant: Plant, options: dict | None) -> tuple[tuple, str]:
+def controller_spec(controller: Any, dplant: Plant, options: dict | None) -> tuple[tuple, str]:
     if isinstance(controller, str):
         return ("name", (controller, dict(options or {}), dplant)), controller
     if options:
@@ -374,7 +395,7 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
         raise ValueError(f"n_jobs: {n_jobs!r} is out of range; allowed an integer >= 1")
     settle = check_range("settle", settle, 0, 60, unit="s")
     dplant = design_plant(plant, family)
-    spec, name = _spec(controller, dplant, options)
+    spec, name = controller_spec(controller, dplant, options)
     points = plants_for(plant, family, mismatch)
     tasks = []
     for member, label, ch, pl in points:
@@ -400,13 +421,74 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
     return df[FAMILY_COLUMNS].reset_index(drop=True)
 
 
+def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *, family: Any = None,
+             mismatch: float | None = None, **options: Any):
+    """Transmissibility and effort of one controller at each frequency, on one plant or across plants.
+
+    Without ``family`` and ``mismatch``: the one-plant table (nonlinear closed loop, one row
+    per frequency; keywords ``amplitude``, ``seed``, ``noise``, ``extra``, ``name``).
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller, callable or str
+        Across plants best a built-in name: it is designed once on the nominal member.
+    freqs_hz : array_like
+        Excitation frequencies (Hz).
+    family : optional
+        Evaluate across plants: a family name, a mapping ``name -> ParameterSet`` or a list
+        of sets (see :func:`family_sets`); the controller runs on every member.
+    mismatch : float, optional
+        Evaluate across plants: also on the nominal set with the rubber's ``E``, ``b`` and
+        ``alpha`` each moved by ``+-mismatch`` (the 8 corners).
+    **options
+        One plant: ``amplitude``, ``seed``, ``noise``, ``extra``, ``name``. Across plants:
+        the keywords of :func:`evaluate_family` (``amplitude``, ``seed``, ``noise``,
+        ``options``, ``n_jobs``, ``passive``, ``settle``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency; across plants
+        :data:`FAMILY_COLUMNS`, one row per point and frequency (``member``, ``mismatch``).
+    """
+    if family is None and mismatch is None:
+        if isinstance(controller, str):
+            raise ValueError(f"controller: a name ({controller!r}) only with family or mismatch; "
+                             "allowed a designed controller (pneustudy.active.make_controller)")
+        bad = sorted(set(options) - {"amplitude", "seed", "noise", "extra", "name"})
+        if bad:
+            raise ValueError(f"{bad[0]}: only with family or mismatch; allowed here amplitude, seed, noise, extra, name")
+        return _evaluate.evaluate(plant, controller, freqs_hz, **options)
+    bad = sorted(set(options) - {"amplitude", "seed", "noise", "options", "n_jobs", "passive", "settle"})
+    if bad:
+        raise ValueError(f"{bad[0]}: not with family/mismatch; allowed amplitude, seed, noise, options, n_jobs, "
+                         "passive, settle")
+    return evaluate_family(plant, controller, freqs_hz, family=family, mismatch=mismatch, **options)
+
+
 def _run_all(tasks: list[dict], n_jobs: int) -> list[dict]:
     # the slowest runs (lowest frequencies) first, so the pool ends together
-    return _run_all_fn(run_point, tasks, n_jobs, key=lambda t: t["freq"])
+    return run_all(run_point, tasks, n_jobs, key=lambda t: t["freq"])
 
 
-def _run_all_fn(fn, tasks: list[dict], n_jobs: int, key=None) -> list[dict]:
-    """``[fn(t) for t in tasks]`` in a process pool of ``n_jobs`` (in order; ``key`` orders the submission)."""
+def run_all(fn, tasks: list[dict], n_jobs: int, key=None) -> list[dict]:
+    """``[fn(t) for t in tasks]`` in a process pool of ``n_jobs`` (results in order).
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is sent to the workers).
+    tasks : list of dict
+    n_jobs : int
+        Worker processes; 1 runs here.
+    key : callable, optional
+        Orders the submission (the slowest first).
+
+    Returns
+    -------
+    list
+    """
     if n_jobs == 1 or len(tasks) == 1:
         return [fn(t) for t in tasks]
     order = sorted(range(len(tasks)), key=(lambda i: key(tasks[i])) if key else None)

@@ -303,12 +303,12 @@ def _floor_run(task: dict) -> dict:
     """One floor run (worker): band velocities of the floor and the payload; ``failed`` on an end stop."""
     from ..rig import RigError
     from ._evaluate import closed_loop
-    from ._family import _controller_in_worker
+    from ._family import controller_in_worker
 
     plant = task["plant"]
     exc = FloorMotion(task["band_hz"], task["velocity"], seed=task["seed"], tones=task["tones"],
                       multitone=task["multitone"], period=task["measure"])
-    ctl = _controller_in_worker(task["spec"])
+    ctl = controller_in_worker(task["spec"])
     settle, measure = task["settle"], task["measure"]
     try:
         res = closed_loop(plant, ctl, exc, settle=settle, duration=settle + measure, seed=task["seed"],
@@ -368,14 +368,14 @@ def floor_table(plant: Plant, controller: Any = None, spectrum_name: str | Path 
     """
     import pandas as pd
 
-    from ._family import _limits, _run_all_fn, _spec, default_jobs, design_plant, family_sets
+    from ._family import controller_spec, default_jobs, design_plant, family_sets, plant_limits, run_all
 
     if not isinstance(plant, Plant):
         raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
     settle = check_range("settle", settle, 0, 60, unit="s")
     measure = check_range("measure", measure, 1, 600, unit="s")
     b, v = spectrum(spectrum_name)
-    lim = _limits(plant)
+    lim = plant_limits(plant)
     if sensors is not None:
         lim["sensors"] = sensors
     base = make_plant(plant.actuator, plant.mass_kg, plant.pressure_bar, params=plant.params, **lim)
@@ -384,7 +384,7 @@ def floor_table(plant: Plant, controller: Any = None, spectrum_name: str | Path 
     dplant = design_plant(base, family)
     specs = {"passive": (("name", ("passive", {}, dplant)), "passive")}
     if controller is not None:
-        specs["active"] = _spec(controller, dplant, options)
+        specs["active"] = controller_spec(controller, dplant, options)
     order = [nominal] + [k for k in members if k != nominal]
     tasks = []
     for mem in order:
@@ -396,7 +396,7 @@ def floor_table(plant: Plant, controller: Any = None, spectrum_name: str | Path 
                 tasks.append(dict(plant=pl, spec=spec, band_hz=b, velocity=v, seed=seed, tones=tones,
                                   multitone=multitone, settle=settle, measure=measure,
                                   key=dict(member=mem, linear=lin, role=role, name=name)))
-    res = _run_all_fn(_floor_run, tasks, default_jobs() if n_jobs is None else int(n_jobs))
+    res = run_all(_floor_run, tasks, default_jobs() if n_jobs is None else int(n_jobs))
     um = 1e6
     rows = []
     cname = specs["active"][1] if "active" in specs else ""
