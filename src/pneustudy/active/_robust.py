@@ -38,8 +38,8 @@ class RobustFeedforward(BogieFeedforward):
     with ``phi`` the integral of the tracked frequency ``w``: their phasors at the tone (the
     offset takes the drift of the mean position). With the actuator's own response
     ``H(jw) = e^{-jw tau} / (1 + jw tau_force)`` (delay, hold, current loop) and the bearing's
-    Coulomb friction by its describing function ``F_f = -(4/pi) F_fric V_0 / |V_0|`` (while
-    the platform slides faster than ``v_slip``) the impedance estimate is
+    Coulomb friction by its describing function ``F_f = -(4/pi) F_fric V_0 / |V_0|`` (the
+    design model's ``F_fric``, while the platform slides faster than ``v_slip``) the impedance estimate is
     ``K_r = (R + H U + F_f) / Z`` (force actuator; on the valve ``H = 0``: the pressure carries
     the actuator). It is blended with the design model's ``K_r`` with weight
     ``n_id / (n_id + prior)`` (``n_id`` the periods of data since the tone was found), and the

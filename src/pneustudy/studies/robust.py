@@ -43,6 +43,8 @@ OPERATING_POINT = (10.0, 1.2)
 FAMILY_CONTROLLERS = ("robust", "ff")
 #: Controllers of the floor table.
 FLOOR_CONTROLLERS = ("robust", "skyhook")
+#: Measuring record of the stored floor table (s): 8 s resolves the 1 Hz band with 2 bins.
+FLOOR_MEASURE_S = 8.0
 #: Scale factors of the rubber's E and b for the ff mismatch curve.
 SCALES = (0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2)
 #: Frequency of the ff mismatch curve (Hz).
@@ -97,7 +99,7 @@ def family_table(actuators: Sequence[str] = ("force", "valve"), controllers: Seq
 
 
 def floor_results(controllers: Sequence[str] = FLOOR_CONTROLLERS, *, family=FAMILY, spectrum: str = "vc-a",
-                  n_jobs: int | None = None):
+                  measure: float = FLOOR_MEASURE_S, n_jobs: int | None = None):
     """The floor table of each controller (force actuator) on every member.
 
     Parameters
@@ -108,6 +110,8 @@ def floor_results(controllers: Sequence[str] = FLOOR_CONTROLLERS, *, family=FAMI
         See :func:`pneustudy.active.family_sets`.
     spectrum : str
         See :func:`pneustudy.active.spectrum`.
+    measure : float
+        Measuring record (s).
     n_jobs : int, optional
         Worker processes.
 
@@ -119,8 +123,8 @@ def floor_results(controllers: Sequence[str] = FLOOR_CONTROLLERS, *, family=FAMI
     import pandas as pd
 
     plant = active.force_plant(*OPERATING_POINT)
-    return pd.concat([active.floor_table(plant, c, spectrum, family=family, n_jobs=n_jobs) for c in controllers],
-                     ignore_index=True)
+    return pd.concat([active.floor_table(plant, c, spectrum, family=family, measure=measure, n_jobs=n_jobs)
+                      for c in controllers], ignore_index=True)
 
 
 def stiffness_error(plant, scale: float, freq_hz: float = CURVE_HZ) -> float:
