@@ -63,7 +63,7 @@ class RobustFeedforward(BogieFeedforward):
         Platform velocity amplitude (m/s) above which the friction is taken as sliding, in [0, 1].
     tonal_min, tonal_memory : float
         Least share of the bogie acceleration's variance that the tracked tone must explain
-        (fitted over ``tonal_memory`` periods, judged after half of them) for the feed-forward
+        (fitted over ``tonal_memory`` periods, judged after half a period) for the feed-forward
         and the notch to act, in [0, 1]; below it (a broadband floor) only the feedback acts.
     z_hold_hz : float
         Valve: bandwidth (Hz) of a position loop on the low-passed height ``z`` (corner twice
@@ -87,7 +87,7 @@ class RobustFeedforward(BogieFeedforward):
 
     def __init__(self, plant: Plant, *, memory: float = 0.5, prior: float = 0.5,
                  update_every: int = 5, retune: float = 0.05, v_slip: float = 1e-3, budget: float = 0.95,
-                 z_hold_hz: float = 0.2, tonal_min: float = 0.6, tonal_memory: float = 4.0, **options) -> None:
+                 z_hold_hz: float = 0.2, tonal_min: float = 0.85, tonal_memory: float = 4.0, **options) -> None:
         self.tonal_min = check_range("tonal_min", tonal_min, 0, 1)
         self.tonal_memory = check_range("tonal_memory", tonal_memory, 0.5, 100, unit="periods")
         self.z_hold_hz = check_range("z_hold_hz", z_hold_hz, 0, 5, unit="Hz")
@@ -226,7 +226,7 @@ class RobustFeedforward(BogieFeedforward):
             th = np.linalg.solve(self._St, self._bt)
             var = self._q / self._W - th[2] ** 2
             was = self.tonal
-            self.tonal = (self._t_id >= 0.5 * self.tonal_memory * period and var > 0
+            self.tonal = (self._t_id >= min(0.5 * self.tonal_memory, 0.5) * period and var > 0
                           and 0.5 * (th[0] ** 2 + th[1] ** 2) >= self.tonal_min * var)
             if not self.tonal:
                 self._g, self._nb = None, None
