@@ -499,8 +499,12 @@ def run_all(fn, tasks: list[dict], n_jobs: int, key=None) -> list[dict]:
             for fut in as_completed(futs):
                 out[futs[fut]] = fut.result()
         except BaseException:
+            # Ctrl-C or a failed run: drop what is pending and end the running workers (a run
+            # can take seconds; they must not outlive the command)
             for fut in futs:
                 fut.cancel()
+            for proc in list(getattr(ex, "_processes", {}).values()):
+                proc.terminate()
             ex.shutdown(wait=False, cancel_futures=True)
             raise
     return out  # type: ignore[return-value]

@@ -93,14 +93,15 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")
     p.add_argument("--family", default=None, metavar="NAME",
-                   help="run on every member of this family of parameter sets (designed on its nominal member)")
+                   help="run on every member of this family of parameter sets (designed on its nominal member; "
+                        "default: the one set of --set/--params)")
     p.add_argument("--mismatch", type=float, default=None, metavar="FRAC",
                    help=f"also run on the nominal set with rubber E, b and alpha each moved by +-FRAC "
-                        f"(the 8 corners), FRAC in (0, {MAX_MISMATCH:g}]")
+                        f"(the 8 corners), FRAC in (0, {MAX_MISMATCH:g}] (default: none)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="worker processes for --family/--mismatch, an integer >= 1 (default: the usable CPUs)")
     p.add_argument("--worst", action="store_true",
-                   help="with --family/--mismatch: the worst point per frequency instead of every point")
+                   help="with --family/--mismatch: the worst point per frequency instead of every point (default: every point)")
 
 
 add_arguments = arguments(_controller, "actuator", "point", _own, "source", "output")

@@ -35,17 +35,18 @@ def _own(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--spectrum", required=True, metavar="vc-a|FILE",
                    help="floor spectrum: vc-a (50 um/s in every 1/3-octave band, 1-100 Hz) or a CSV "
-                        "with columns band_hz, velocity_um_s")
+                        "with columns band_hz, velocity_um_s (required)")
     p.add_argument("--controller", default=None, choices=CONTROLLERS, metavar="NAME",
-                   help="controller to run beside the passive spring (a built-in name)")
+                   help="controller to run beside the passive spring (a built-in name; default: passive only)")
     p.add_argument("--family", default=None, metavar="NAME",
-                   help="run on every member of this family (the controller designed on its nominal member)")
+                   help="run on every member of this family (the controller designed on its nominal member; "
+                        "default: the one set of --set/--params)")
     p.add_argument("--duration", type=float, default=16.0, metavar="S",
                    help=f"measuring record in s, in [4, {MAX_DURATION_S:g}] (default 16; sets the "
                         "lowest band's resolution)")
     p.add_argument("--tones", type=int, default=8, metavar="N", help="tones per band, in [1, 64] (default 8)")
-    p.add_argument("--multitone", action="store_true", help="one tone at each band centre instead")
-    p.add_argument("--seed", type=int, default=0, help="seed of the floor motion and the sensor noise (default 0)")
+    p.add_argument("--multitone", action="store_true", help="one tone at each band centre instead (default: random tones)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the floor motion and the sensor noise, an integer in [0, 2**32) (default 0)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="worker processes, an integer >= 1 (default: the usable CPUs)")
 
