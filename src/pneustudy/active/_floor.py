@@ -320,7 +320,8 @@ def _floor_run(task: dict) -> dict:
     bands = task["band_hz"]
     return dict(task["key"], failed=bool(res.summary["violations"] or res.summary["failures"]), error="",
                 vp=band_velocities(ts["vp"].to_numpy()[w], plant.Ts, bands),
-                vi=band_velocities(ts["vi"].to_numpy()[w], plant.Ts, bands))
+                # the floor motion is periodic in the record: its bands exactly, without a window
+                vi=band_velocities(ts["vi"].to_numpy()[w], plant.Ts, bands, window="rect"))
 
 
 def floor_table(plant: Plant, controller: Any = None, spectrum_name: str | Path = "vc-a", *, family: Any = None,

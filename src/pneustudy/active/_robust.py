@@ -65,6 +65,8 @@ class RobustFeedforward(BogieFeedforward):
         Least share of the bogie acceleration's variance that the tracked tone must explain
         (fitted over ``tonal_memory`` periods, judged after half a period) for the feed-forward
         and the notch to act, in [0, 1]; below it (a broadband floor) only the feedback acts.
+    tonal_hold : float
+        Time (s) the tone must keep that share before the feed-forward acts, in [0, 10].
     z_hold_hz : float
         Valve: bandwidth (Hz) of a position loop on the low-passed height ``z`` (corner twice
         that), in [0, 5]; the pressure hold keeps the pressure, not the height, which the
@@ -87,7 +89,9 @@ class RobustFeedforward(BogieFeedforward):
 
     def __init__(self, plant: Plant, *, memory: float = 0.5, prior: float = 0.5,
                  update_every: int = 5, retune: float = 0.05, v_slip: float = 1e-3, budget: float = 0.95,
-                 z_hold_hz: float = 0.2, tonal_min: float = 0.85, tonal_memory: float = 4.0, **options) -> None:
+                 z_hold_hz: float = 0.2, tonal_min: float = 0.85, tonal_memory: float = 4.0,
+                 tonal_hold: float = 0.2, **options) -> None:
+        self.tonal_hold = check_range("tonal_hold", tonal_hold, 0, 10, unit="s")
         self.tonal_min = check_range("tonal_min", tonal_min, 0, 1)
         self.tonal_memory = check_range("tonal_memory", tonal_memory, 0.5, 100, unit="periods")
         self.z_hold_hz = check_range("z_hold_hz", z_hold_hz, 0, 5, unit="Hz")
@@ -175,6 +179,7 @@ class RobustFeedforward(BogieFeedforward):
         self._bt = np.zeros(3)
         self._q = 0.0
         self._W = 0.0
+        self._t_tonal = 0.0
         self.tonal = False
 
     def _frequency_changed(self) -> None:
@@ -226,8 +231,11 @@ class RobustFeedforward(BogieFeedforward):
             th = np.linalg.solve(self._St, self._bt)
             var = self._q / self._W - th[2] ** 2
             was = self.tonal
-            self.tonal = (self._t_id >= min(0.5 * self.tonal_memory, 0.5) * period and var > 0
-                          and 0.5 * (th[0] ** 2 + th[1] ** 2) >= self.tonal_min * var)
+            looks = (self._t_id >= min(0.5 * self.tonal_memory, 0.5) * period and var > 0
+                     and 0.5 * (th[0] ** 2 + th[1] ** 2) >= self.tonal_min * var)
+            # the tone must hold for tonal_hold seconds (a broadband motion looks tonal briefly)
+            self._t_tonal = self._t_tonal + self.update_every * Ts if looks else 0.0
+            self.tonal = looks and self._t_tonal >= self.tonal_hold
             if not self.tonal:
                 self._g, self._nb = None, None
                 return u
