@@ -31,6 +31,7 @@ def test_vibration_criteria_from_data_halve_per_class():
     assert active.vc_class([40e-6, 10e-6]) == "VC-A"
     assert active.vc_class([3e-6]) == "VC-E"
     assert active.vc_class([60e-6]) == "above VC-A"
+    assert active.vc_class([50e-6 * (1 + 1e-9)]) == "VC-A"
 
 
 def test_band_edges_third_octave():

@@ -62,6 +62,8 @@ def vibration_criteria() -> dict[str, float]:
 def vc_class(band_velocity: Sequence[float]) -> str:
     """The most stringent vibration criterion every band meets, or ``"above VC-A"``.
 
+    A band at a class limit (within a relative 1e-6) meets that class.
+
     Parameters
     ----------
     band_velocity : array_like
@@ -74,7 +76,7 @@ def vc_class(band_velocity: Sequence[float]) -> str:
     v = float(np.nanmax(np.asarray(band_velocity, float)))
     reached = "above " + next(iter(vibration_criteria()))
     for name, lim in vibration_criteria().items():
-        if v <= lim:
+        if v <= lim * (1 + 1e-6):  # a floor given at a class limit meets it (rounding)
             reached = name
     return reached
 
