@@ -61,6 +61,7 @@ parts:
           - file: api/studies_reproduce
           - file: api/studies_beyond
           - file: api/studies_active
+          - file: api/studies_robust
           - file: api/plotting
           - file: api/paperdata
           - file: api/io
@@ -74,6 +75,7 @@ parts:
           - file: api/commands_reproduce
           - file: api/active
           - file: api/commands_active
+          - file: api/commands_floor
           - file: api/commands_chapter
           - file: api/commands_design
           - file: api/commands_export

@@ -161,7 +161,7 @@ def default_times(freq_hz: float) -> tuple[float, float]:
 
 def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, duration: float | None = None,
                 settle: float | None = None, seed: int = 0, noise: bool = True,
-                name: str | None = None):
+                name: str | None = None, friction_on: str = "absolute"):
     """Run ``controller`` on the nonlinear plant under ``excitation``; return the trace.
 
     Every control period ``Ts`` the controller gets the noisy :class:`Measurement` and
@@ -178,7 +178,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         Anything :func:`as_controller` accepts; ``prepare(excitation)`` is called first if
         the controller has it (the open-loop OCP does), then ``reset()``.
     excitation : Sine or float
-        Bogie motion; a float is a frequency (Hz) with the default 5 mm amplitude.
+        Bogie motion; a float is a frequency (Hz) with the default 5 mm amplitude. Any
+        object with ``freq_hz`` and ``xi``, ``vi``, ``ai`` of a time array works too
+        (:class:`pneustudy.active.FloorMotion`).
     duration : float, optional
         Total simulated time (s); default ``settle`` + the measuring window of
         :func:`default_times`.
@@ -201,6 +203,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         Add sensor noise (default True).
     name : str, optional
         Controller name in the summary; default its ``name`` attribute.
+    friction_on : {'absolute', 'relative'}
+        What the bearing's friction acts on: the platform's velocity (default, the rig's
+        fixed frame) or its velocity relative to the bogie (a guide standing on the floor).
 
     Returns
     -------
@@ -228,7 +233,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     if duration <= settle:
         raise ValueError(f"duration: {duration:g} s must exceed settle = {settle:g} s")
     for attempt in range(AUTO_EXTEND + 1 if auto else 1):
-        res, settled = _run(plant, ctl, exc, settle, duration, seed, noise, name, auto)
+        res, settled = _run(plant, ctl, exc, settle, duration, seed, noise, name, auto, friction_on)
         if settled or not auto:
             break
         duration = 2.0 * duration  # the simulator's extension: twice the periods
@@ -272,7 +277,7 @@ def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) 
 
 
 def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed: int, noise: bool,
-         name: str | None, auto: bool):
+         name: str | None, auto: bool, friction_on: str = "absolute"):
     """One closed-loop run of ``duration`` s and whether it settled (the simulator's steady window
     of its per-period transmissibility); T over the samples after ``settle``, or, with ``auto``,
     after the start of the steady window if that is later."""
@@ -283,7 +288,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     N = int(round(duration / Ts))
     # the plant is the simulator's rig (pneustudy.rig) stepped by its compiled step, with the
     # actuator add-on in between (see _kernel)
-    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10)
+    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10, friction_on=friction_on)
     arr = stepper.kernel_arrays()
     prm, out = arr["prm"], arr["out"]
     act = pack_actuator(plant.actuator_model())
@@ -442,7 +447,8 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
     return pd.DataFrame(rows)[COLUMNS + (EXTRA_COLUMNS if extra else [])]
 
 
-def scan_row(plant: Plant, controller: Any, excitation: Sine | float, **options: Any) -> dict:
+def scan_row(plant: Plant, controller: Any, excitation: Sine | float, *, with_result: bool = False,
+             **options: Any) -> dict | tuple[dict, ClosedLoopResult | None]:
     """The summary of :func:`closed_loop` as one row of a scan: every point gives a row.
 
     A run that stops at a guard of the rig (:class:`~pneustudy.rig.RigError`) gives a row
@@ -455,29 +461,33 @@ def scan_row(plant: Plant, controller: Any, excitation: Sine | float, **options:
     plant : Plant
     controller : controller or callable
     excitation : Sine or float
+    with_result : bool
+        Also return the :class:`ClosedLoopResult` (None for a run stopped by a guard).
     **options
         Keywords of :func:`closed_loop` (``seed``, ``noise``, ``name`` ...).
 
     Returns
     -------
     dict
-        ``COLUMNS`` and ``EXTRA_COLUMNS`` (and ``error``, the message, for a failed run).
+        ``COLUMNS`` and ``EXTRA_COLUMNS`` (and ``error``, the message, for a failed run);
+        with ``with_result`` the pair ``(row, result)``.
     """
     from ..rig import RigError
 
     exc = Sine(float(excitation)) if isinstance(excitation, (int, float)) else excitation
     try:
-        row = dict(closed_loop(plant, controller, exc, **options).summary)
+        res = closed_loop(plant, controller, exc, **options)
+        row = dict(res.summary)
     except RigError as err:
         ctl = as_controller(controller)
         row = {c: math.nan for c in COLUMNS + EXTRA_COLUMNS}
         row.update({"freq_hz": exc.freq_hz, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
                     "controller": options.get("name") or getattr(ctl, "name", "controller"),
                     "actuator": plant.actuator, "status": status_of(err), "error": str(err)})
-        return row
+        return (row, None) if with_result else row
     if row["status"] != "ok":
         row["T_pct"] = math.nan
-    return row
+    return (row, res) if with_result else row
 
 
 def compare(plant: Plant, controllers: Sequence[str] | dict, freqs_hz: Sequence[float], *,
