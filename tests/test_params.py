@@ -89,3 +89,105 @@ def test_operating_point_and_units():
     with pytest.raises(ValueError, match="unit"):
         units.to_si(1.0, "furlong")
     assert units.to_si(23, "mm") == pytest.approx(0.023)
+
+
+# --------------------------------------------------------------------------------------------
+# families
+# --------------------------------------------------------------------------------------------
+
+def test_experiment_family_loads_in_order_with_a_record_per_member():
+    fam = params.load_family("experiment")
+    assert "experiment" in params.families()
+    assert list(fam) == list(fam.members) and len(fam) >= 3
+    assert fam.nominal in fam and fam.nominal_set is fam[fam.nominal]
+    for name, pset in fam.items():
+        info = fam.info[name]
+        assert isinstance(pset, params.ParameterSet) and info.set_name in params.available()
+        assert pset.name == params.load(info.set_name).name
+        assert info.provenance and info.explains and info.misses and info.falsified_by
+    # members are different hypotheses: no two run the same set
+    assert len(set(fam.set_names().values())) == len(fam)
+    with pytest.raises(AttributeError):
+        fam.nominal = "x"
+    with pytest.raises(KeyError, match="no member"):
+        fam["nope"]
+    tab = fam.table()
+    assert list(tab["member"]) == list(fam) and tab["nominal"].sum() == 1
+
+
+_FAMILY = textwrap.dedent("""\
+    [meta]
+    name = "f"
+    nominal = "a"
+    [[member]]
+    name = "a"
+    set = "baseline"
+    provenance = "p"
+    explains = "e"
+    misses = "m"
+    falsified_by = ["x"]
+    """)
+
+
+def test_family_file_errors_name_the_field(tmp_path):
+    f = tmp_path / "f.toml"
+    f.write_text(_FAMILY)
+    assert list(params.load_family(f)) == ["a"]
+    cases = [
+        (_FAMILY.replace('set = "baseline"', 'set = "nope"'), "unknown parameter set"),
+        (_FAMILY.replace('misses = "m"\n', ""), "'misses' is missing"),
+        (_FAMILY.replace('falsified_by = ["x"]', "falsified_by = []"), "falsified_by"),
+        (_FAMILY.replace('nominal = "a"', 'nominal = "b"'), "nominal 'b' is not a member"),
+        (_FAMILY + _FAMILY[_FAMILY.index("[[member]]"):], "appears twice"),
+        (_FAMILY.replace('explains = "e"', 'explains = "e"\ncolour = "red"'), "'colour' is unknown"),
+        (_FAMILY.replace('name = "a"', 'name = "a b"'), "name 'a b' is not allowed"),
+    ]
+    for text, needle in cases:
+        f.write_text(text)
+        with pytest.raises(ValueError) as exc:
+            params.load_family(f)
+        assert needle in str(exc.value) and "\n" not in str(exc.value)
+    with pytest.raises(ValueError, match="unknown family 'nope'; available: experiment"):
+        params.load_family("nope")
+
+
+def _cli(capsys, *argv):
+    from pneustudy import cli
+
+    rc = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_cli_family_gives_one_row_per_member_per_point(capsys):
+    import io
+
+    import pandas as pd
+
+    fam = params.load_family("experiment")
+    rc, out, _ = _cli(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "10,40",
+                      "--family", "experiment", "--format", "csv")
+    df = pd.read_csv(io.StringIO(out))
+    assert rc in (0, None) and df.columns[0] == "member" and len(df) == 2 * len(fam)
+    assert list(dict.fromkeys(df["member"])) == list(fam)
+    for name in fam:   # each member's rows are that member's set run alone
+        rc, one, _ = _cli(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "10,40",
+                          "--set", fam.info[name].set_name, "--format", "csv")
+        alone = pd.read_csv(io.StringIO(one))
+        assert df[df["member"] == name]["T_pct"].to_numpy() == pytest.approx(alone["T_pct"].to_numpy(), rel=1e-12)
+    rc, out, _ = _cli(capsys, "sweep", "--mass", "10,50", "--pressure", "1.2", "--freq", "40", "--model", "linear",
+                      "--family", "experiment", "--format", "csv")
+    sw = pd.read_csv(io.StringIO(out))
+    assert sw.columns[0] == "member" and len(sw) == 2 * len(fam)
+    rc, out, _ = _cli(capsys, "params", "list", "--format", "csv")
+    lst = pd.read_csv(io.StringIO(out))
+    assert set(lst["kind"]) == {"set", "family"} and "experiment" in set(lst[lst["kind"] == "family"]["name"])
+
+
+def test_cli_family_refuses_set_and_unknown_names(capsys):
+    for argv, needle in [(["transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--family",
+                           "experiment", "--set", "baseline"], "--family"),
+                         (["sweep", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--family", "nope"],
+                          "unknown family 'nope'")]:
+        rc, out, err = _cli(capsys, *argv)
+        assert rc == 2 and needle in err and err.count("\n") == 1 and not out

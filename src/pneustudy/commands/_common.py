@@ -142,6 +142,67 @@ def load_params(args: argparse.Namespace):
     return params.load(name if name is not None else _params.DEFAULT_SET)
 
 
+def add_family(p: argparse.ArgumentParser) -> None:
+    """Add ``--family NAME`` to ``p``: run every member of a family of sets (``data/params/families``).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--family", default=None, metavar="NAME",
+                   help="run every member of a family of parameter sets in data/params/families ("
+                        + ", ".join(_params.families()) + "): one row per member per point, with a member column; "
+                        "not with --set/--params")
+
+
+def family_or_set(args: argparse.Namespace, base=None) -> list:
+    """The sets a command runs: ``[(member, ParameterSet), ...]`` of ``--family``, else ``[(None, set)]``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments (``args.family``, ``--set``/``--params``).
+    base : pneustudy.params.ParameterSet, optional
+        The set already loaded from ``--set``/``--params`` (default: loaded here); used only
+        without ``--family``.
+
+    Returns
+    -------
+    list of (str or None, ParameterSet)
+        In the family's order; the member name is None without ``--family``.
+    """
+    name = getattr(args, "family", None)
+    if name is None:
+        return [(None, base if base is not None else load_params(args))]
+    if getattr(args, "params", None) is not None or "set" in getattr(args, "_given", set()):
+        raise ValueError("--family: runs the family's own sets; remove --set/--params")
+    fam = _params.load_family(name)
+    return list(fam.items())
+
+
+def with_member(frames: list, column: str = "member"):
+    """Concatenate per-member tables of :func:`family_or_set`, a ``member`` column first.
+
+    Parameters
+    ----------
+    frames : list of (str or None, pandas.DataFrame)
+        Member name and its table; a single ``(None, df)`` is returned as ``df`` unchanged.
+    column : str
+        Name of the added column.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+
+    if len(frames) == 1 and frames[0][0] is None:
+        return frames[0][1]
+    out = [df.assign(**{column: m})[[column] + [c for c in df.columns if c != column]] for m, df in frames]
+    return pd.concat(out, ignore_index=True)
+
+
 def add_output(p: argparse.ArgumentParser) -> None:
     """Add ``--format`` and ``--out`` to ``p`` (the rules of every tabular command).
 
@@ -342,6 +403,7 @@ SHARED: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "freq": add_freq,                                           # --freq, --freq-unit, --yes
     "actuator": add_actuator,                                   # --actuator force|valve
     "source": add_param_source,                                 # --set NAME | --params FILE
+    "family": add_family,                                       # --family NAME (family_or_set)
     "output": add_output,                                       # --format, --out FILE
 }
 

@@ -13,7 +13,7 @@ import argparse
 import sys
 import time
 
-from ._common import MAX_POINTS, arguments, check_grid_size, inputs, parse_spec
+from ._common import MAX_POINTS, arguments, check_grid_size, family_or_set, inputs, parse_spec, with_member
 
 #: Largest nonlinear sweep accepted without ``--yes``.
 MAX_NONLINEAR_RUNS = 5000
@@ -37,7 +37,7 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
 
 
-add_arguments = arguments("grid", "freq", _own, "source", "output")
+add_arguments = arguments("grid", "freq", _own, "source", "family", "output")
 
 
 def run(args: argparse.Namespace):
@@ -51,11 +51,13 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`.
+        One row per run, columns of :data:`pneustudy.simulate.SWEEP_COLUMNS`; with ``--family``,
+        a ``member`` column first and the grid once per member.
     """
     base, m, ps, f = inputs(args, point="grid", limit=None)
     e = None if args.eps2 is None else parse_spec(args.eps2, "--eps2", lo=0.0, lo_open=True, hi=0.999999)
-    n = len(f) * len(m) * len(ps) * (1 if e is None else len(e))
+    sets = family_or_set(args, base)
+    n = len(sets) * len(f) * len(m) * len(ps) * (1 if e is None else len(e))
     # a nonlinear run costs about 1-10 ms of compute; 5000 of them is already a minute
     check_grid_size(n, args, limit=MAX_POINTS if args.model == "linear" else MAX_NONLINEAR_RUNS)
     from .. import simulate
@@ -63,8 +65,8 @@ def run(args: argparse.Namespace):
     if args.model == "nonlinear":
         simulate.warm_up()  # start-up (loading the compiled kernel) is not compute time
     t0 = time.perf_counter()
-    df = simulate.sweep(f, m, ps, e, params=base, model=args.model, progress=True,
-                        protocol=getattr(args, "protocol", "steady"))
+    df = with_member([(member, simulate.sweep(f, m, ps, e, params=b, model=args.model, progress=True,
+                                              protocol=getattr(args, "protocol", "steady"))) for member, b in sets])
     elapsed = time.perf_counter() - t0
     if args.timing:  # the table goes to stdout (or --out); nothing follows this on stderr
         print(f"sweep: {len(df)} runs in {elapsed:.3f} s", file=sys.stderr)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import arguments, inputs
+from ._common import arguments, family_or_set, inputs, with_member
 
 NAME = "transmissibility"
 HELP = "vibration transmissibility T in % at one payload and absolute pressure"
@@ -26,7 +26,7 @@ def _own(p: argparse.ArgumentParser) -> None:
                         "record, 5 mm source (Section 5.1)")
 
 
-add_arguments = arguments("point", "freq", _own, "source", "output")
+add_arguments = arguments("point", "freq", _own, "source", "family", "output")
 
 
 def run(args: argparse.Namespace):
@@ -41,19 +41,26 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        ``COLUMNS``, one row per frequency (+ ``T_lo_pct``, ``T_hi_pct`` with ``--uncertainty``).
+        ``COLUMNS``, one row per frequency (+ ``T_lo_pct``, ``T_hi_pct`` with ``--uncertainty``);
+        with ``--family``, a ``member`` column first and one row per member per frequency.
     """
-    import pandas as pd
-
     level = args.uncertainty
     if level is not None and not 0.0 < level < 1.0:
         raise ValueError(f"--uncertainty: {level:g} is out of range; allowed (0, 1), e.g. 0.95")
     base, m, pressure, f = inputs(args, hint=" (use `pneustudy sweep` for grids)")
-    p = base.operating_point(mass_kg=m, pressure_bar=pressure)
     proto = getattr(args, "protocol", "steady")
     if level is not None and proto != "steady":
         raise ValueError("--uncertainty: the calibration band is a steady-state band; allowed only with "
                          "--protocol steady")
+    return with_member([(member, _one(args, b, m, pressure, f, proto, level))
+                        for member, b in family_or_set(args, base)])
+
+
+def _one(args, base, m, pressure, f, proto, level):
+    """The table of one set (see :func:`run`)."""
+    import pandas as pd
+
+    p = base.operating_point(mass_kg=m, pressure_bar=pressure)
     if args.model == "nonlinear":
         from .. import simulate
 
