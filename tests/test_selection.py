@@ -26,12 +26,33 @@ def stored() -> pd.DataFrame:
     return selection.candidates_table()[0]
 
 
-def test_adoption_rule_picks_the_best_predictor_among_gated_candidates():
+def test_adoption_rule_scores_loo_and_lofo_and_reports_ties():
     tab = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "gates_ok": [False, True, True, True],
-                        "loo_max_err_pct": [1.0, 30.0, 20.0, 20.0], "n_params": [2, 3, 5, 4],
-                        "aicc": [0.0, 0.0, -5.0, 1.0]})
-    assert selection.adoption_rule(tab) == "d"              # 20 % ties: fewer parameters wins
+                        "loo_max_err_pct": [1.0, 30.0, 20.0, 25.0], "lofo_max_err_pct": [1.0, 31.0, 90.0, 26.0],
+                        "n_params": [2, 3, 5, 4], "aicc": [0.0, 0.0, -5.0, 1.0]})
+    # c has the best LOO but its LOFO (90 %) is its score; d (26 %) beats b (31 %) by more than the tolerance
+    assert list(selection.score(tab)) == [1.0, 31.0, 90.0, 26.0]
+    assert selection.adoption_rule(tab) == "d" and "adopts `d`" in selection.outcome(tab)
+    # within TIE_PCT: a tie, reported, and nothing adopted
+    tied = tab.assign(loo_max_err_pct=[1.0, 20.0, 20.0, 25.0],
+                      lofo_max_err_pct=[1.0, 26.0 + 0.9 * selection.TIE_PCT, 90.0, 26.0])
+    r = selection.ranking(tied)
+    assert list(r["candidate"]) == ["d", "b", "c"] and list(r["tied_with_best"]) == [True, True, False]
+    assert selection.adoption_rule(tied) is None and "tie" in selection.outcome(tied)
     assert selection.adoption_rule(tab.assign(gates_ok=False)) is None
+    assert "no single candidate is adopted" in selection.outcome(tab.assign(gates_ok=False))
+
+
+def test_a_parameter_on_its_bound_goes_to_the_profile_and_fails():
+    """floor_nr_1s with rubber.thickness fixed on its lower fitting bound: the Jacobian standard
+    error is small, but the profile has no side below the bound, so the gate fails."""
+    c = selection.all_candidates()["floor_nr_1s"]
+    lo, hi = c.bounds["rubber.thickness"]
+    assert selection.at_bound(c, {"rubber.thickness": lo, "floor_t40": 0.2, "floor_beta": 0.4}) == \
+        ["rubber.thickness"]
+    assert selection.at_bound(c, {"rubber.thickness": 0.5 * (lo + hi), "floor_t40": 0.2, "floor_beta": 0.4}) == []
+    assert selection.at_bound(c, {"rubber.thickness": hi * (1 - 1e-6), "floor_t40": 0.2, "floor_beta": 0.4}) == \
+        ["rubber.thickness"]
 
 
 def test_loss_factor_of_a_kelvin_voigt_rubber_is_b_w_over_kx_at_100hz():
@@ -122,6 +143,19 @@ def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
     # every gate column is consistent with gates_ok
     g = stored[["gate_loss", "gate_ranges", "gate_hypotheses", "gate_identifiable", "gate_runnable"]].all(axis=1)
     assert (g == stored["gates_ok"]).all()
+    # the gates are uniform: a parameter at a bound passes only through a bounded profile
+    for r in stored.itertuples():
+        if isinstance(r.at_bound, str) and r.at_bound:
+            assert (not r.gate_identifiable) or r.profile_ok is True
+        cand = selection.all_candidates()[r.candidate]
+        assert (r.at_bound if isinstance(r.at_bound, str) else "") == \
+            ", ".join(selection.at_bound(cand, json.loads(r.values)))
+    # the provenance says which rows are stale (fewer starts than the budget, or older gates)
+    meta = json.loads(selection.STORE_META.read_text())
+    stale = {k for k, v in meta["candidates"].items()
+             if v["gates"] != selection.GATES_VERSION or v["n_starts"] < selection.STARTS}
+    assert set(meta["stale"]) == stale and set(meta["candidates"]) == set(stored["candidate"])
+    assert dict(zip(stored["candidate"], stored["n_starts"])) == {k: v["n_starts"] for k, v in meta["candidates"].items()}
     assert (stored["loo_max_err_pct"] >= 0).all()
     for r in stored.itertuples():
         e = np.abs(json.loads(r.loo_err_pct))
@@ -131,8 +165,7 @@ def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
 def test_a_refit_reproduces_the_stored_row(stored):
     """`paper` (3 parameters, linear): the full fit, LOO and LOFO recomputed from scratch."""
     row = stored.set_index("candidate").loc["paper"]
-    ev = selection.evaluate("paper", bootstrap=0, starts=int(json.loads(selection.STORE_META.read_text())
-                                                             ["settings"]["starts"]))
+    ev = selection.evaluate("paper", bootstrap=0, starts=int(row["n_starts"]))
     r = ev.row()
     assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
     assert r["aicc"] == pytest.approx(row["aicc"], rel=1e-6, abs=1e-6)
@@ -149,20 +182,22 @@ def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fi
     assert row["loo_max_err_pct"] > 200 and row["in_sample_within20"] == 10 and row["loo_within20"] == 8
 
 
-def test_the_rule_adopts_one_candidate_and_adopted_toml_is_it(stored):
-    """The chapter's claim: the rule adopts one candidate that passes every gate, and
-    data/params/adopted.toml is that candidate's fit (fitted values calibrated, fixed ones assumed)."""
+def test_adopted_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(stored):
+    """data/params/adopted.toml is the fit of the candidate its [meta] names (fitted values
+    calibrated, fixed ones assumed), and its [meta] selection is what the rule gives now: that
+    candidate, or 'none' when no single candidate is adopted."""
     winner = selection.adoption_rule(stored)
-    assert winner is not None and stored.set_index("candidate").loc[winner, "adopted"]
-    row = stored.set_index("candidate").loc[winner]
     meta = calibrate.read_meta("adopted")
-    assert meta["selection"] == meta["candidate"] == meta["model"] == winner
-    assert meta["protocol"] == selection.protocol_of(winner)
+    assert meta["selection"] == (winner if winner is not None else "none")
+    key = meta["candidate"]
+    assert meta["model"] == key and (winner is None or key == winner)
+    row = stored.set_index("candidate").loc[key]
+    assert meta["protocol"] == selection.protocol_of(key)
     assert float(meta["loo_max_err_pct"]) == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
     assert meta["rss"] == pytest.approx(row["rss"], rel=1e-6)
     pset = params.load("adopted")
     values = json.loads(row["values"])
-    cand = selection.all_candidates()[winner]
+    cand = selection.all_candidates()[key]
     for k, v in values.items():
         if k in cand.model.extras:
             assert meta[f"extra_{k}"] == pytest.approx(v, rel=1e-6)
@@ -172,20 +207,23 @@ def test_the_rule_adopts_one_candidate_and_adopted_toml_is_it(stored):
         if k in cand.start:
             assert pset.get(k) == pytest.approx(v) and pset.provenance[k].source == "assumed"
             assert pset.provenance[k].note == reason
-    # no gate-passing candidate predicts its worst left-out row better
-    ok = stored[stored["gates_ok"].astype(bool)]
-    assert row["loo_max_err_pct"] == ok["loo_max_err_pct"].min()
+    if winner is not None:  # no gate-passing candidate scores better
+        ok = stored[stored["gates_ok"].astype(bool)]
+        assert float(selection.score(stored[stored["candidate"] == key]).iloc[0]) == selection.score(ok).min()
 
 
-def test_the_adopted_candidate_refits_to_its_stored_row(stored):
-    """The adopted candidate's fit, LOO and gates recomputed from scratch reproduce its stored row."""
-    winner = selection.adoption_rule(stored)
-    row = stored.set_index("candidate").loc[winner]
-    r = selection.evaluate(winner, bootstrap=0).row()
+def test_the_adopted_sets_candidate_refits_to_its_stored_row(stored):
+    """The candidate of adopted.toml: its fit, LOO, LOFO and gates recomputed from scratch
+    (same starts) reproduce its stored row."""
+    key = calibrate.read_meta("adopted")["candidate"]
+    row = stored.set_index("candidate").loc[key]
+    r = selection.evaluate(key, bootstrap=0, starts=int(row["n_starts"])).row()
     assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
     assert r["in_sample_within20"] == row["in_sample_within20"] and r["loo_within20"] == row["loo_within20"]
     assert r["loo_max_err_pct"] == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
-    assert r["gates_ok"] and bool(row["gates_ok"])
+    assert r["lofo_max_err_pct"] == pytest.approx(row["lofo_max_err_pct"], rel=1e-4)
+    assert r["gates_ok"] == bool(row["gates_ok"])
+    assert r["at_bound"] == (row["at_bound"] if isinstance(row["at_bound"], str) else "")
 
 
 def test_cli_candidates_reads_and_says_so():

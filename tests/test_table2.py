@@ -46,7 +46,8 @@ def test_adopted_is_plausible_and_recorded():
 
     meta = calibrate.read_meta("adopted")
     cand = selection.all_candidates()[meta["model"]]
-    assert meta["model"] == meta["candidate"] == selection.adoption_rule(selection.candidates_table()[0])
+    winner = selection.adoption_rule(selection.candidates_table()[0])
+    assert meta["model"] == meta["candidate"] and meta["selection"] == (winner or "none")
     p = params.load("adopted")
     for key in cand.free:
         lo, hi, _ = selection.RANGES[key]
@@ -172,3 +173,18 @@ def test_bad_inputs():
         t2.fit_candidate("astrology")
     with pytest.raises(ValueError, match="column"):
         t2.low_frequency_bound("both")
+
+
+def test_cli_table2_family_gives_every_members_rows(tmp_path):
+    from pneustudy import cli, params
+
+    fam = params.load_family("experiment")
+    out = tmp_path / "fam.csv"
+    assert cli.main(["table2", "--family", "experiment", "--format", "csv", "--out", str(out)]) in (0, None)
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["member"] + t2.TABLE2_COLUMNS and len(df) == 11 * len(fam)
+    for name, set_name in fam.set_names().items():   # each member's set with its own [meta] model
+        one = df[df["member"] == name]
+        assert one["model_pct"].to_numpy() == pytest.approx(t2.table2_frame(set_name)["model_pct"].to_numpy(),
+                                                            rel=1e-8)
+    assert cli.main(["table2", "--family", "experiment", "--candidates"]) == 2

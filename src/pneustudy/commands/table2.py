@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import arguments, prepare_out, source_name
+from ._common import arguments, family_or_set, prepare_out, source_name, with_member
 
 NAME = "table2"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
@@ -22,7 +22,8 @@ DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pr
                "computes T as the paper states it (from rest, 1 s, Eq 28 over the whole record, 5 mm source). "
                "--candidates prints the model-selection table instead (candidate, n_params, rss, aicc, bic, "
                "in_sample_within20, loo_within20, loo_max_err_pct, gates_ok, adopted), read from "
-               "data/candidates/ unless --recompute is given (minutes).")
+               "data/candidates/ unless --recompute is given (minutes). --family NAME gives the 11 rows once per "
+               "member of the family, with a member column first.")
 TABULAR = True
 
 
@@ -39,9 +40,12 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--recompute", action="store_true",
                    help="with --candidates: refit every candidate (LOO, LOFO, bootstrap; minutes) and store "
                         "the result in data/candidates/, instead of reading it")
+    p.add_argument("--only", default=None, metavar="KEYS",
+                   help="with --recompute: recompute only these candidates (comma-separated keys) and merge them "
+                        "into the stored table; the stored provenance lists the rows left stale")
 
 
-add_arguments = arguments("source", _own, "output")
+add_arguments = arguments("source", "family", _own, "output")
 
 
 def run(args: argparse.Namespace):
@@ -56,21 +60,41 @@ def run(args: argparse.Namespace):
     -------
     pandas.DataFrame
         Table 2 (:data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows) or, with
-        ``--candidates``, :data:`pneustudy.studies.selection.CLI_COLUMNS`, one row per candidate.
+        ``--candidates``, :data:`pneustudy.studies.selection.CLI_COLUMNS`, one row per candidate;
+        with ``--family``, a ``member`` column first and the 11 rows once per member (each
+        member's set brings its own model).
     """
     prepare_out(args)
     if getattr(args, "recompute", False) and not getattr(args, "candidates", False):
         raise ValueError("--recompute: only with --candidates")
+    if getattr(args, "only", None) is not None and not getattr(args, "recompute", False):
+        raise ValueError("--only: only with --candidates --recompute")
     if getattr(args, "candidates", False):
         from ..studies import selection
 
+        if getattr(args, "family", None) is not None:
+            raise ValueError("--family: the candidates table covers every candidate; drop --family with --candidates")
         if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
             raise ValueError("--candidates: the candidates carry their own model and protocol; "
                              "drop --model/--protocol")
-        df, status = selection.candidates_table(recompute=bool(getattr(args, "recompute", False)))
+        kw = {}
+        if getattr(args, "only", None) is not None:
+            allowed = list(selection.all_candidates())
+            keys = [k.strip() for k in args.only.split(",") if k.strip()]
+            bad = [k for k in keys if k not in allowed]
+            if not keys or bad:
+                raise ValueError(f"--only: {(bad or [args.only])[0][:40]!r} is not a candidate; allowed: "
+                                 + ", ".join(allowed))
+            kw["keys"] = keys
+        df, status = selection.candidates_table(recompute=bool(getattr(args, "recompute", False)), **kw)
         print(status, file=sys.stderr)
         return df[selection.CLI_COLUMNS]
+    from .. import params
     from ..studies import table2
 
-    return table2.table2_frame(source_name(args), model=getattr(args, "model", None),
-                               protocol=getattr(args, "protocol", "steady"))
+    kw = dict(model=getattr(args, "model", None), protocol=getattr(args, "protocol", "steady"))
+    if getattr(args, "family", None) is None:
+        return table2.table2_frame(source_name(args), **kw)
+    family_or_set(args)  # refuses --set/--params beside --family
+    fam = params.load_family(args.family)
+    return with_member([(member, table2.table2_frame(set_name, **kw)) for member, set_name in fam.set_names().items()])

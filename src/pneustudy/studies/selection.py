@@ -26,19 +26,28 @@ Every candidate (:data:`pneustudy.studies.table2.CANDIDATES` and the new ones of
       :data:`PAPER_UNKNOWNS`) is declared as a hypothesis with a falsifiable prediction
       (:data:`HYPOTHESES`);
   ``identifiable``
-      each free parameter has a Jacobian standard error below its value, or, failing that, a
-      bounded profile likelihood: refitted with the parameter fixed on a grid over its
-      fitting range, ``n/2 ln(RSS/n)`` rises by at least 1.92 (the 95 % chi-square(1)
-      half-width) on both sides of the optimum within that range;
+      each free parameter that is off its fitting bounds has a Jacobian standard error below
+      its value; a parameter at a bound (within :data:`AT_BOUND_REL` of its fitting range,
+      in the fitting coordinates: the Jacobian there says nothing about the other side) or
+      with a larger standard error needs a bounded profile likelihood instead: refitted with
+      the parameter fixed on a grid over its fitting range, ``n/2 ln(RSS/n)`` rises by at
+      least 1.92 (the 95 % chi-square(1) half-width) on both sides of the optimum within that
+      range (a parameter on its bound has no side beyond it, so it fails);
   ``runnable``
       the rig is the toolbox's rig (:mod:`pneustudy.linear`, :mod:`pneustudy.simulate`,
       :mod:`pneustudy.active` run it from the parameter set alone), so that the chapters
       and controllers can use the adopted set; a model of the measurement on top of it (a
       sensor floor, the source sensor's drive path) is allowed (:data:`RUNNABLE`).
 
-**The adoption rule** (:func:`adoption_rule`, written before any of the fits were run): among
-the candidates that pass every gate, adopt the one with the smallest ``loo_max_err_pct``;
-ties by fewer parameters, then lower AICc. If none passes, nothing is adopted.
+Every candidate gets the same effort: :data:`STARTS` starts for its full-data fit and for every
+LOO and LOFO refit (the table's ``n_starts``).
+
+**The adoption rule** (:func:`adoption_rule`): among the candidates that pass every gate, the
+score is the worse of the two out-of-sample worst errors, ``max(loo_max_err_pct,
+lofo_max_err_pct)`` (:func:`score`); the candidate with the smallest score is adopted if no
+other passing candidate scores within :data:`TIE_PCT` of it. Scores within that tolerance are
+a tie (:func:`ranking` reports it) and no single candidate is adopted; if none passes, nothing
+is adopted. :func:`outcome` states the result in one sentence.
 
 The full computation takes minutes (it refits every candidate 11 + 5 + 200 times); its
 result is stored in :data:`STORE` (CSV, with the command that regenerates it and the git
@@ -66,7 +75,8 @@ from ._t2_protocol import (append_meta, op_groups, predict_floor_lf, predict_flo
                            with_eta)
 
 __all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
-           "STORE", "STORE_META", "CLI_COLUMNS", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
+           "STORE", "STORE_META", "CLI_COLUMNS", "STARTS", "TIE_PCT", "AT_BOUND_REL", "at_bound", "score",
+           "ranking", "outcome", "update_store", "record_outcome", "GATES_VERSION", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
            "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
            "candidates_table", "recompute_command", "rubber_b_from_eta", "sdof_transient_pct",
            "low_frequency_bound_paper", "protocol_of", "adopt_candidate", "Evaluation", "describe_set"]
@@ -81,6 +91,17 @@ BOOT_DRAWS = 200
 REFIT_NFEV = 30
 #: Rise of the profile negative log-likelihood that bounds a 95 % interval (chi-square(1)/2).
 PROFILE_RISE = 1.92
+#: A fitted value within this fraction of its fitting range (fitting coordinates: log10 for a
+#: log-scaled parameter) from a bound is "at the bound" and goes to the profile test.
+AT_BOUND_REL = 1e-3
+#: Starts of every fit and refit of every candidate (the same budget for all; the ``*_nr*``
+#: candidates needed 8: with 3, floor_nr_1s stopped at a local optimum, RSS 5.36, where 8 and
+#: 16 starts find RSS 0.184).
+STARTS = 8
+#: Two out-of-sample scores (percentage points of the worst error) closer than this are a tie:
+#: the worst error of every leading candidate sits on one row, and a difference of a couple
+#: of points there is below what 11 rows of one rig resolve.
+TIE_PCT = 2.0
 
 #: Loss factor at 100 Hz of the fixed "natural rubber" connector of the ``*_nr*`` candidates.
 NR_ETA100 = 0.1
@@ -89,9 +110,9 @@ NR_ALPHA = 0.5
 #: Damping ratio of the natural-rubber pad of ``two_mass_nr_1s`` (zeta = eta / 2).
 PAD_ZETA = 0.05
 
-#: Starts of every fit and refit of the ``*_nr*`` candidates (about 1 s per fit): with the
-#: selection's 3, floor_nr_1s stopped at a local optimum (thickness on its 10 mm bound, RSS
-#: 5.36); 8 and 16 starts find the same optimum (RSS 0.184).
+#: Least starts of the ``*_nr*`` candidates' fits (about 1 s per fit): with 3, floor_nr_1s
+#: stopped at a local optimum (thickness on its 10 mm bound, RSS 5.36); 8 and 16 starts find
+#: the same optimum (RSS 0.184). :data:`STARTS` gives every candidate that budget.
 NR_STARTS = 8
 
 #: Values the ``*_nr*`` candidates fix instead of fitting: key -> (SI value, reason). They
@@ -166,8 +187,9 @@ STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
 STORE_META = DATA_DIR / "candidates" / "table2_candidates.json"
 
 #: Columns of ``pneustudy table2 --candidates`` (fixed).
-CLI_COLUMNS = ["candidate", "n_params", "rss", "aicc", "bic", "in_sample_within20", "loo_within20",
-               "loo_max_err_pct", "gates_ok", "adopted"]
+CLI_COLUMNS = ["candidate", "n_params", "n_starts", "rss", "aicc", "bic", "in_sample_within20", "loo_within20",
+               "loo_max_err_pct", "lofo_within20", "lofo_max_err_pct", "at_bound", "profile_ok", "gates_ok",
+               "adopted"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -451,6 +473,34 @@ def _fixed(result: calibrate.FitResult, key: str, value: float) -> tuple[Paramet
     return base, ex
 
 
+def at_bound(cand: Candidate, values: Mapping[str, float]) -> list[str]:
+    """Free parameters of ``cand`` whose fitted value sits at a fitting bound.
+
+    At a bound means within :data:`AT_BOUND_REL` of the fitting range from ``lo`` or ``hi``,
+    in the fitting coordinates (log10 for a log-scaled parameter).
+
+    Parameters
+    ----------
+    cand : Candidate
+    values : mapping
+        Fitted value (SI) of every free parameter (``FitResult.values``).
+
+    Returns
+    -------
+    list of str
+        The keys, in the candidate's order.
+    """
+    out = []
+    for fr in calibrate._parse_free(cand.model, list(cand.free), cand.bounds):
+        if fr.key not in values:
+            continue
+        u, lo, hi = fr.to_u(float(values[fr.key])), fr.to_u(fr.lo), fr.to_u(fr.hi)
+        tol = AT_BOUND_REL * (hi - lo)
+        if u - lo <= tol or hi - u <= tol:
+            out.append(fr.key)
+    return out
+
+
 def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profile: bool = True
           ) -> dict[str, Any]:
     """The plausibility gates of the module doc for one fitted candidate.
@@ -463,16 +513,18 @@ def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profil
     result : pneustudy.calibrate.FitResult
         Its full-data fit.
     with_profile : bool
-        Compute the profile likelihood of parameters whose standard error exceeds their value
-        (only when every other gate passes: otherwise the candidate fails anyway, and the
-        identifiability gate reports the standard errors alone).
+        Compute the profile likelihood of parameters at a bound (:func:`at_bound`) or whose
+        standard error is not below their value (only when every other gate passes: otherwise
+        the candidate fails anyway, and the identifiability gate names them alone).
 
     Returns
     -------
     dict
         ``loss_factor`` (the maximum), ``gate_loss``, ``gate_ranges``, ``gate_hypotheses``,
         ``gate_identifiable``, ``gate_runnable`` (bools), ``gates_ok`` and ``why`` (one line per
-        failure), ``hypotheses`` (the declared elements).
+        failure), ``hypotheses`` (the declared elements), ``at_bound`` (the parameters at a
+        bound, comma-separated) and ``profile_ok`` (True/False when a profile was computed,
+        None when none was needed or another gate fails).
     """
     why = []
     eta = loss_factor_max(result)
@@ -494,29 +546,40 @@ def gates(key: str, cand: Candidate, result: calibrate.FitResult, *, with_profil
     g_run = key in RUNNABLE
     if not g_run:
         why.append("not the toolbox's rig (linear/simulate/active cannot run it from a parameter set)")
-    g_id, checked = True, "stderr"
-    weak = [k for k in result.free
-            if not (math.isfinite(result.stderr[k]) and result.stderr[k] < abs(result.values[k]))]
+    g_id, checked, prof_ok = True, "stderr", None
+    bound = at_bound(cand, result.values)
+    big = [k for k in result.free
+           if not (math.isfinite(result.stderr[k]) and result.stderr[k] < abs(result.values[k]))]
+    weak = [k for k in result.free if k in bound or k in big]
     others_ok = g_loss and g_rng and g_hyp and g_run
     if weak and with_profile and others_ok:
-        checked = "profile"
+        checked, prof_ok = "profile", True
         for k in weak:
             prof = profile(cand, result, k)
             v0 = result.values[k]
             left = prof[prof["value"] < v0]["rise"]
             right = prof[prof["value"] > v0]["rise"]
             if not (len(left) and len(right) and left.max() >= PROFILE_RISE and right.max() >= PROFILE_RISE):
-                g_id = False
-                why.append(f"{k}: standard error {result.stderr[k]:.3g} >= value {v0:.3g} and the profile "
-                           "likelihood is not bounded within the fitting range")
+                g_id = prof_ok = False
+                rise = [f"{x.max():.3g}" if len(x) else "none" for x in (left, right)]
+                why.append(f"{k}: " + ("at its fitting bound" if k in bound else
+                                       f"standard error {result.stderr[k]:.3g} >= value {v0:.3g}")
+                           + f" and the profile likelihood is not bounded within the fitting range (largest rise "
+                           f"below / above the optimum {rise[0]} / {rise[1]}, needed {PROFILE_RISE:g})")
     elif weak:
         g_id = False
-        why.append("standard error >= value for " + ", ".join(weak)
+        parts = []
+        if bound:
+            parts.append("at a fitting bound: " + ", ".join(bound))
+        if [k for k in big if k not in bound]:
+            parts.append("standard error >= value for " + ", ".join(k for k in big if k not in bound))
+        why.append("; ".join(parts)
                    + (" (profile likelihood not computed: another gate fails)" if with_profile else ""))
     ok = bool(g_loss and g_rng and g_hyp and g_id and g_run)
     return {"loss_factor": eta, "gate_loss": bool(g_loss), "gate_ranges": bool(g_rng),
             "gate_hypotheses": bool(g_hyp), "gate_identifiable": bool(g_id), "gate_runnable": bool(g_run),
-            "gates_ok": ok, "identifiable_by": checked, "why": "; ".join(why), "hypotheses": ", ".join(hyp)}
+            "gates_ok": ok, "identifiable_by": checked, "why": "; ".join(why), "hypotheses": ", ".join(hyp),
+            "at_bound": ", ".join(bound), "profile_ok": prof_ok}
 
 
 # --------------------------------------------------------------------------------------------
@@ -591,25 +654,97 @@ def lofo(cand: Candidate, result: calibrate.FitResult, **kw) -> np.ndarray:
 # the rule and the table
 # --------------------------------------------------------------------------------------------
 
-def adoption_rule(table: pd.DataFrame) -> str | None:
-    """The candidate to adopt: smallest ``loo_max_err_pct`` among those with ``gates_ok``.
-
-    Ties are broken by fewer parameters (``n_params``), then lower ``aicc``. ``None`` when no
-    candidate passes every gate.
+def score(table: pd.DataFrame) -> pd.Series:
+    """The rule's out-of-sample score (%): the worse of ``loo_max_err_pct`` and ``lofo_max_err_pct``.
 
     Parameters
     ----------
     table : pandas.DataFrame
-        Columns ``candidate``, ``gates_ok``, ``loo_max_err_pct``, ``n_params``, ``aicc``.
+        Columns ``loo_max_err_pct`` and (if present) ``lofo_max_err_pct``.
+
+    Returns
+    -------
+    pandas.Series
+    """
+    loo_ = table["loo_max_err_pct"].astype(float)
+    if "lofo_max_err_pct" not in table:
+        return loo_
+    return np.maximum(loo_, table["lofo_max_err_pct"].astype(float))
+
+
+def ranking(table: pd.DataFrame, tie_pct: float = TIE_PCT) -> pd.DataFrame:
+    """The candidates passing every gate, ranked by :func:`score`, with the ties marked.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``candidate``, ``gates_ok``, ``loo_max_err_pct`` (and ``lofo_max_err_pct``),
+        ``n_params``, ``aicc``.
+    tie_pct : float
+        Tie tolerance (percentage points of the score), default :data:`TIE_PCT`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``candidate``, ``score_pct``, ``n_params``, ``aicc`` and ``tied_with_best`` (score
+        within ``tie_pct`` of the best), best first; empty when none passes.
+    """
+    ok = table[table["gates_ok"].astype(bool)]
+    out = pd.DataFrame({"candidate": ok["candidate"].astype(str), "score_pct": score(ok),
+                        "n_params": ok["n_params"], "aicc": ok["aicc"]})
+    out = out.sort_values(["score_pct", "n_params", "aicc"], kind="stable").reset_index(drop=True)
+    out["tied_with_best"] = out["score_pct"] - (out["score_pct"].iloc[0] if len(out) else 0.0) <= tie_pct
+    return out
+
+
+def adoption_rule(table: pd.DataFrame, tie_pct: float = TIE_PCT) -> str | None:
+    """The candidate to adopt: the best :func:`score` among those with ``gates_ok``, if alone.
+
+    ``None`` when no candidate passes every gate, or when another passing candidate scores
+    within ``tie_pct`` of the best (a tie: :func:`ranking` names the tied ones).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``candidate``, ``gates_ok``, ``loo_max_err_pct`` (and ``lofo_max_err_pct``),
+        ``n_params``, ``aicc``.
+    tie_pct : float
+        Tie tolerance (percentage points), default :data:`TIE_PCT`.
 
     Returns
     -------
     str or None
     """
-    ok = table[table["gates_ok"].astype(bool)]
-    if ok.empty:
+    r = ranking(table, tie_pct)
+    if r.empty or int(r["tied_with_best"].sum()) > 1:
         return None
-    return str(ok.sort_values(["loo_max_err_pct", "n_params", "aicc"], kind="stable").iloc[0]["candidate"])
+    return str(r.iloc[0]["candidate"])
+
+
+def outcome(table: pd.DataFrame, tie_pct: float = TIE_PCT) -> str:
+    """The rule's result in one sentence (Markdown), as computed from ``table``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The candidates table.
+    tie_pct : float
+        Tie tolerance (percentage points).
+
+    Returns
+    -------
+    str
+    """
+    r = ranking(table, tie_pct)
+    if r.empty:
+        return (f"No candidate of the {len(table)} passes every gate: no single candidate is adopted.")
+    tied = r[r["tied_with_best"]]
+    names = ", ".join(f"`{c}` ({v:.1f} %)" for c, v in zip(tied["candidate"], tied["score_pct"]))
+    if len(tied) > 1:
+        return (f"{len(r)} of the {len(table)} candidates pass every gate and the best scores tie within "
+                f"{tie_pct:g} points ({names}): no single candidate is adopted.")
+    return (f"{len(r)} of the {len(table)} candidates pass every gate; the rule adopts {names}, the next "
+            + (f"scoring {r['score_pct'].iloc[1]:.1f} %." if len(r) > 1 else "candidate failing a gate."))
 
 
 @dataclass
@@ -626,6 +761,8 @@ class Evaluation:
         Leave-one-out and leave-one-frequency-out prediction errors (%), per row.
     gates : dict
         Output of :func:`gates`.
+    n_starts : int
+        Starts of the full-data fit and of every refit.
     """
 
     key: str
@@ -633,19 +770,21 @@ class Evaluation:
     loo_err: np.ndarray
     lofo_err: np.ndarray
     gates: dict[str, Any]
+    n_starts: int = 0
 
     def row(self) -> dict[str, Any]:
         """One row of the candidates table (all columns, CLI ones first)."""
         r, g = self.result, self.gates
-        out = {"candidate": self.key, "n_params": r.k, "rss": r.rss, "aicc": r.aicc, "bic": r.bic,
+        out = {"candidate": self.key, "n_params": r.k, "n_starts": int(self.n_starts), "rss": r.rss, "aicc": r.aicc, "bic": r.bic,
                "in_sample_within20": r.count_within(20),
                "loo_within20": int(np.sum(np.abs(self.loo_err) <= 20 + 1e-9)),
                "loo_max_err_pct": float(np.max(np.abs(self.loo_err))),
-               "gates_ok": g["gates_ok"], "adopted": False,
-               "aic": r.aic, "in_sample_max_err_pct": r.max_abs_err_pct,
                "lofo_within20": int(np.sum(np.abs(self.lofo_err) <= 20 + 1e-9)),
                "lofo_max_err_pct": float(np.max(np.abs(self.lofo_err))),
-               **{k: v for k, v in g.items() if k != "gates_ok"},
+               "at_bound": g["at_bound"], "profile_ok": g["profile_ok"],
+               "gates_ok": g["gates_ok"], "adopted": False,
+               "aic": r.aic, "in_sample_max_err_pct": r.max_abs_err_pct,
+               **{k: v for k, v in g.items() if k not in ("gates_ok", "at_bound", "profile_ok")},
                "values": json.dumps({k: float(v) for k, v in r.values.items()}),
                "stderr": json.dumps({k: float(v) for k, v in r.stderr.items()}),
                "loo_err_pct": json.dumps([round(float(e), 4) for e in self.loo_err]),
@@ -658,7 +797,7 @@ class Evaluation:
         return out
 
 
-def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: int = 0,
+def evaluate(key: str, cand: Candidate | None = None, *, starts: int = STARTS, seed: int = 0,
              bootstrap: int = BOOT_DRAWS, with_profile: bool = True, boot_always: bool = False) -> Evaluation:
     """Fit one candidate to the experimental column and compute its LOO, LOFO and gates.
 
@@ -669,8 +808,8 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: 
     cand : Candidate, optional
         The candidate (default looked up by ``key``).
     starts, seed : int
-        Starts of the full-data fit and of every refit (at least the candidate's
-        ``min_starts``), and their seed.
+        Starts of the full-data fit and of every refit (default :data:`STARTS`; at least the
+        candidate's ``min_starts``), and their seed.
     bootstrap : int
         Bootstrap draws (0: none), run for candidates that pass every gate (or all, with
         ``boot_always``).
@@ -697,12 +836,24 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = 3, seed: 
         finally:
             calibrate.BOOT_NFEV = prev
         res.boot = again.boot
-    return Evaluation(key, res, loo(c, res, starts=starts, seed=seed), lofo(c, res, starts=starts, seed=seed), g)
+    return Evaluation(key, res, loo(c, res, starts=starts, seed=seed), lofo(c, res, starts=starts, seed=seed), g,
+                      starts)
 
 
-def recompute_command() -> str:
-    """The command that regenerates :data:`STORE`."""
-    return "pneustudy table2 --candidates --recompute"
+def recompute_command(keys: Sequence[str] | None = None) -> str:
+    """The command that regenerates :data:`STORE` (all candidates, or only ``keys``).
+
+    Parameters
+    ----------
+    keys : sequence of str, optional
+        The candidates recomputed (default all).
+    """
+    return "pneustudy table2 --candidates --recompute" + (f" --only {','.join(keys)}" if keys else "")
+
+
+#: Version of the gates and the rule a stored row was computed with: ``uniform`` is this
+#: module's (at-bound parameters profiled, one start budget, LOFO in the score).
+GATES_VERSION = "uniform"
 
 
 def _evaluate_row(args: tuple) -> dict[str, Any]:
@@ -712,7 +863,7 @@ def _evaluate_row(args: tuple) -> dict[str, Any]:
     import time
     from pathlib import Path
 
-    tag = f"{key}_s{starts}_seed{seed}_b{bootstrap}_{int(boot_always)}_n{REFIT_NFEV}.json"
+    tag = f"{key}_s{starts}_seed{seed}_b{bootstrap}_{int(boot_always)}_n{REFIT_NFEV}_{GATES_VERSION}.json"
     if cache is not None and (Path(cache) / tag).exists():
         return json.loads((Path(cache) / tag).read_text())
     t0 = time.perf_counter()
@@ -725,7 +876,7 @@ def _evaluate_row(args: tuple) -> dict[str, Any]:
     return row
 
 
-def compute_table(keys: Sequence[str] | None = None, *, starts: int = 3, seed: int = 0,
+def compute_table(keys: Sequence[str] | None = None, *, starts: int = STARTS, seed: int = 0,
                   bootstrap: int = BOOT_DRAWS, boot_also: Sequence[str] = ("two_mass_phys",),
                   n_jobs: int = 2, progress: bool = False, cache: str | None = None) -> pd.DataFrame:
     """Evaluate every candidate and apply :func:`adoption_rule`.
@@ -783,24 +934,117 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = 3, seed: i
     return df
 
 
-def _store(df: pd.DataFrame, settings: Mapping[str, Any]) -> None:
-    import datetime
+_RULE_TEXT = (f"adoption_rule: among candidates passing every gate (a parameter at a bound profiled), the smallest "
+              f"max(loo_max_err_pct, lofo_max_err_pct); scores within {TIE_PCT:g} points are a tie and adopt nothing")
+
+
+def _git_commit() -> str:
     import subprocess
 
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=DATA_DIR, capture_output=True, text=True,
+                              check=False).stdout.strip()
+    except OSError:  # pragma: no cover
+        return ""
+
+
+def _now() -> str:
+    import datetime
+
+    return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M")
+
+
+def _store(df: pd.DataFrame, settings: Mapping[str, Any], per: Mapping[str, Any] | None = None,
+           command: str | None = None) -> None:
     from ..io import write_atomic
 
     STORE.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=DATA_DIR, capture_output=True, text=True,
-                                check=False).stdout.strip()
-    except OSError:  # pragma: no cover
-        commit = ""
-    meta = {"command": recompute_command(), "settings": dict(settings), "git_commit": commit,
-            "computed_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"),
+    commit, now = _git_commit(), _now()
+    if per is None:
+        per = {k: {"computed_utc": now, "git_commit": commit, "n_starts": int(n), "gates": GATES_VERSION}
+               for k, n in zip(df["candidate"], df["n_starts"])}
+    stale = [k for k, v in per.items() if v.get("gates") != GATES_VERSION or int(v.get("n_starts", 0)) < STARTS]
+    meta = {"command": command or recompute_command(), "settings": dict(settings), "git_commit": commit,
+            "computed_utc": now,
             "target": "Table 2 experimental column (data/paper/table2.csv), log-ratio least squares",
-            "rule": "adoption_rule: smallest loo_max_err_pct among candidates passing every gate"}
+            "rule": _RULE_TEXT, "stale": stale, "candidates": dict(per)}
     write_atomic(STORE_META, json.dumps(meta, indent=1) + "\n")
+
+
+def _restale(row: dict[str, Any], old_meta: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A stored row computed before :data:`GATES_VERSION`, with the columns the uniform gates add
+    (``n_starts`` from its settings, ``at_bound`` from its fitted values) and its identifiability
+    gate failed if a parameter sits at a bound that no profile test cleared; and its provenance."""
+    key = str(row["candidate"])
+    per = dict((old_meta.get("candidates") or {}).get(key, {}))
+    if per.get("gates") == GATES_VERSION:
+        return row, per
+    settings = old_meta.get("settings", {})
+    c = all_candidates()[key]
+    n = max(int(settings.get("starts", 3)), int((settings.get("min_starts") or {}).get(key, c.min_starts)))
+    row = dict(row)
+    row["n_starts"] = n
+    bound = at_bound(c, json.loads(row["values"]))
+    row["at_bound"] = ", ".join(bound)
+    row["profile_ok"] = None
+    if bound:
+        row["gate_identifiable"] = False
+        row["gates_ok"] = False
+        row["why"] = "; ".join(x for x in (str(row.get("why") or ""), "at a fitting bound: " + ", ".join(bound)
+                               + " (profile likelihood not computed in this stored row)") if x and x != "nan")
+    per = {"computed_utc": old_meta.get("computed_utc", "?"), "git_commit": old_meta.get("git_commit", "?"),
+           "n_starts": n, "gates": "before the uniform gates (at-bound parameters not profiled; the rule on LOO alone)"}
+    return row, per
+
+
+def update_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, bootstrap: int = BOOT_DRAWS,
+                 n_jobs: int = 2, progress: bool = True, cache: str | None = None) -> pd.DataFrame:
+    """Recompute the candidates ``keys`` and merge them into :data:`STORE`; reapply the rule.
+
+    The other stored rows are kept as they were computed, with ``n_starts`` and ``at_bound``
+    added from their own settings and values (a row with a parameter at a bound and no profile
+    test fails the identifiability gate); :data:`STORE_META` records, per candidate, when, at
+    which commit, with how many starts and under which gates it was computed, and lists the
+    stale ones (fewer starts than :data:`STARTS`, or older gates).
+
+    Parameters
+    ----------
+    keys : sequence of str
+        Candidates to recompute.
+    starts, seed, bootstrap, n_jobs, progress, cache
+        As :func:`compute_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The merged table (every candidate of :func:`all_candidates` that is stored or recomputed).
+    """
+    keys = list(keys)
+    new = (compute_table(keys, starts=starts, seed=seed, bootstrap=bootstrap, n_jobs=n_jobs, progress=progress,
+                         cache=cache) if keys else pd.DataFrame({"candidate": []}))
+    old_meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
+    rows: dict[str, dict] = {}
+    per: dict[str, dict] = {}
+    if STORE.exists():
+        old = pd.read_csv(STORE, keep_default_na=False, na_values=[""])
+        for r in old.to_dict("records"):
+            if str(r["candidate"]) in all_candidates():
+                rows[str(r["candidate"])], per[str(r["candidate"])] = _restale(r, old_meta)
+    commit, now = _git_commit(), _now()
+    for r in new.to_dict("records"):
+        rows[r["candidate"]] = r
+        per[r["candidate"]] = {"computed_utc": now, "git_commit": commit, "n_starts": int(r["n_starts"]),
+                               "gates": GATES_VERSION}
+    order = [k for k in all_candidates() if k in rows]
+    df = pd.DataFrame([rows[k] for k in order])
+    df = df[CLI_COLUMNS + [c for c in df.columns if c not in CLI_COLUMNS]]
+    winner = adoption_rule(df)
+    df["adopted"] = df["candidate"] == winner
+    settings = {"starts": starts, "seed": seed, "bootstrap": bootstrap, "refit_nfev": REFIT_NFEV,
+                "tie_pct": TIE_PCT, "at_bound_rel": AT_BOUND_REL}
+    _store(df, settings, {k: per[k] for k in order}, recompute_command(keys))
+    return df
 
 
 def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tuple[pd.DataFrame, str]:
@@ -822,21 +1066,29 @@ def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tu
         provenance).
     """
     if recompute:
-        settings = {"starts": kw.get("starts", 3), "seed": kw.get("seed", 0),
-                    "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV}
+        settings = {"starts": kw.get("starts", STARTS), "seed": kw.get("seed", 0),
+                    "bootstrap": kw.get("bootstrap", BOOT_DRAWS), "refit_nfev": REFIT_NFEV,
+                    "tie_pct": TIE_PCT, "at_bound_rel": AT_BOUND_REL}
         kw.setdefault("progress", True)
+        if kw.get("keys") is not None and store:
+            df = update_store(**kw)
+            return df, f"candidates: recomputed {len(kw['keys'])} candidates, merged into {STORE.name}"
         df = compute_table(**kw)
         if store:
             _store(df, settings)
         return df, f"candidates: recomputed ({len(df)} candidates)" + (f", stored in {STORE.name}" if store else "")
     if not STORE.exists():
         raise ValueError(f"candidates: no stored result {STORE}; run `{recompute_command()}`")
-    df = pd.read_csv(STORE)
+    df = pd.read_csv(STORE, keep_default_na=False, na_values=[""])
     meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
     commit = str(meta.get("git_commit", "?"))
     commit = commit[:10] if len(commit) == 40 else commit
+    stale = meta.get("stale") or []
     return df, (f"candidates: read from data/candidates/{STORE.name} (computed {meta.get('computed_utc', '?')} "
-                f"at commit {commit}; `{recompute_command()}` recomputes)")
+                f"at commit {commit}"
+                + (f"; {len(stale)} stale rows, computed with fewer starts or older gates: {', '.join(stale)}"
+                   if stale else "")
+                + f"; `{recompute_command()}` recomputes)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -994,6 +1246,62 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
         "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
         "in_sample_within20": f"{int(row['in_sample_within20'])}"})
     return res
+
+
+def record_outcome(name: str = "adopted", table: pd.DataFrame | None = None) -> str:
+    """Write the rule's current outcome into a saved candidate set's ``[meta]``.
+
+    Replaces ``selection`` (the adopted candidate, or ``none``), ``rule``, ``outcome`` (the
+    sentence of :func:`outcome`) and the set's own row of the table (``loo_*``, ``lofo_*``,
+    ``in_sample_within20``, ``n_starts``, ``at_bound``, ``profile_ok``); the fitted values are
+    left as they are. When the rule adopts another candidate or none, the description says so.
+
+    Parameters
+    ----------
+    name : str
+        Set name in ``data/params`` whose ``[meta] candidate`` is a row of the table.
+    table : pandas.DataFrame, optional
+        The candidates table (default the stored one).
+
+    Returns
+    -------
+    str
+        The outcome sentence.
+    """
+    from .. import params as _params
+    from ..io import write_atomic
+
+    if table is None:
+        table = candidates_table()[0]
+    path = _params.PARAMS_DIR / f"{name}.toml"
+    meta = calibrate.read_meta(name)
+    key = meta.get("candidate")
+    if not key or key not in set(table["candidate"]):
+        raise ValueError(f"name: set {name!r} names no candidate of the table ([meta] candidate = {key!r})")
+    winner = adoption_rule(table)
+    row = table.set_index("candidate").loc[key]
+    said = outcome(table)
+    new = {"selection": winner if winner is not None else "none", "rule": _RULE_TEXT, "outcome": said,
+           "n_starts": f"{int(row['n_starts'])}", "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}",
+           "loo_within20": f"{int(row['loo_within20'])}", "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
+           "lofo_within20": f"{int(row['lofo_within20'])}",
+           "in_sample_within20": f"{int(row['in_sample_within20'])}",
+           "at_bound": row["at_bound"] if isinstance(row["at_bound"], str) else "",
+           "profile_ok": "" if row["profile_ok"] is None or (isinstance(row["profile_ok"], float)
+                                                            and math.isnan(row["profile_ok"])) else str(row["profile_ok"])}
+    if winner != key:
+        c = all_candidates()[key]
+        new["description"] = (f"candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
+                              f"'{protocol_of(key)}' protocol (log-ratio least squares); not adopted by the selection "
+                              f"rule as it stands ({said[0].lower() + said[1:].rstrip('.')}); see the chapter 'Reconciling Table 2'")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    start = lines.index("[meta]")
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("[")), len(lines))
+    keep = [ln for ln in lines[start + 1:end] if ln.split("=", 1)[0].strip() not in new]
+    q = {k: v.replace("\\", "\\\\").replace('"', '\\"') for k, v in new.items()}
+    body = [f'{k} = "{v}"' for k, v in q.items()] + keep
+    write_atomic(path, "\n".join(lines[:start + 1] + body + lines[end:]) + "\n")
+    return said
 
 
 # --------------------------------------------------------------------------------------------
