@@ -244,3 +244,49 @@ def test_time_integral_reading_is_unstable_at_the_baseline_rubber():
 
     poles = readings.time_integral_poles(params.load("baseline"))
     assert poles.real.max() > 1.0
+
+
+def test_floor_size_is_the_floor_times_the_quoted_source_velocity():
+    meta = calibrate.read_meta("adopted")
+    fl = selection.floor_size("adopted").set_index("freq_hz")
+    src = paperdata_experiments_source()
+    t40, beta = float(meta["extra_floor_t40"]), float(meta["extra_floor_beta"])
+    for f, r in fl.iterrows():
+        assert r.floor_pct == pytest.approx(100 * t40 * (f / 40) ** -beta, rel=1e-12)
+        v = r.floor_pct / 100 * src[f] / math.sqrt(2)          # peak -> RMS
+        assert r.floor_rms_m_s == pytest.approx(v, rel=1e-12)
+        assert r.floor_rms_g == pytest.approx(2 * math.pi * f * v / 9.81, rel=1e-9)     # units.G
+    assert (fl.floor_rms_g > 1).all()   # the chapter's claim: several g, not a sensor's noise
+    with pytest.raises(ValueError, match="no measurement floor"):
+        selection.floor_size("two_mass_phys")
+
+
+def paperdata_experiments_source():
+    from pneustudy import paperdata
+
+    return paperdata.experiments().groupby("freq_hz")["source_peak_velocity_m_s"].first()
+
+
+def test_protocol_assumption_rows_are_the_set_as_fitted_and_its_steady_twin():
+    pa = selection.protocol_assumption("adopted")
+    assert pa["paper_pct"].to_numpy() == pytest.approx(t2.table2_frame("adopted")["model_pct"].to_numpy(), rel=1e-9)
+    hi = pa[pa.freq_hz >= 40]                      # far above the resonance the transient is gone in 1 s
+    assert hi["steady_pct"].to_numpy() == pytest.approx(hi["paper_pct"].to_numpy(), rel=0.01)
+    lo = pa[pa.freq_hz < 40]
+    assert (np.abs(lo["steady_pct"] / lo["paper_pct"] - 1) > 0.05).all()   # the low rows hang on the protocol
+    with pytest.raises(ValueError, match="steady-state twin"):
+        selection.protocol_assumption("two_mass_phys")
+
+
+def test_family_summary_rows_are_the_members_candidates_and_sets(stored):
+    fam = params.load_family("experiment")
+    fs = selection.family_summary("experiment", stored, with_claims=False)
+    assert list(fs["member"]) == list(fam)
+    by = stored.set_index("candidate")
+    for r in fs.itertuples():
+        info = fam.info[r.member]
+        c = by.loc[info.candidate]
+        assert (r.loo_max_err_pct, r.lofo_max_err_pct, r.loo_within20) == \
+            (c.loo_max_err_pct, c.lofo_max_err_pct, c.loo_within20)
+        t = t2.table2_frame(info.set_name, protocol=info.protocol)
+        assert r.exp_within20 == int((t.err_vs_exp_pct.abs() <= 20).sum())

@@ -188,3 +188,28 @@ def test_cli_table2_family_gives_every_members_rows(tmp_path):
         assert one["model_pct"].to_numpy() == pytest.approx(t2.table2_frame(set_name)["model_pct"].to_numpy(),
                                                             rel=1e-8)
     assert cli.main(["table2", "--family", "experiment", "--candidates"]) == 2
+
+
+def test_no_one_mass_spring_beats_the_pair_bound():
+    """The pair bound is a bound: random springs K and the toolbox's own one-mass rig do no better."""
+    from pneustudy import linear, params
+
+    pb = t2.one_mass_pair_bound("sim")
+    t = paperdata.table2()
+    rng = np.random.default_rng(0)
+    a = rng.uniform(-300, 300, 20000)
+    b = np.abs(rng.standard_cauchy(20000)) * 10
+    base = params.load("baseline")
+    for r in pb.itertuples():
+        g = t[(t.freq_hz == r.freq_hz) & (t.pressure_bar == r.pressure_bar)].sort_values("mass_kg")
+        T10, T50 = g.sim_pct.to_numpy() / 100
+        e = np.maximum(np.abs(np.hypot(a, b) / np.hypot(a - 10, b) / T10 - 1),
+                       np.abs(np.hypot(a, b) / np.hypot(a - 50, b) / T50 - 1))
+        assert e.min() >= r.bound_pct / 100 - 1e-9
+        # the best spring's errors are the bound (one of the two rows at it)
+        em = max(abs(r.model_T10_pct / r.T10_pct - 1), abs(r.model_T50_pct / r.T50_pct - 1))
+        assert 100 * em == pytest.approx(r.bound_pct, rel=1e-9)
+        Tr = [linear.transmissibility(base.operating_point(mass_kg=m, pressure_bar=r.pressure_bar), [r.freq_hz])[0]
+              for m in (10.0, 50.0)]
+        assert max(abs(Tr[0] / T10 - 1), abs(Tr[1] / T50 - 1)) >= r.bound_pct / 100 - 1e-9
+    assert (pb.bound_pct > 10).all()     # the chapter's finding: no pair both within 10 % in steady state

@@ -135,3 +135,52 @@ def low_frequency_bound(column: str = "exp", seed: int = 0) -> pd.DataFrame:
         row["max_abs_err_pct"] = float(100 * np.max(np.abs(T / Tt - 1)))
         out.append(row)
     return pd.DataFrame(out)
+
+
+def one_mass_pair_bound(column: str = "sim") -> pd.DataFrame:
+    """The best any one-mass rig does on the 10 kg / 50 kg pair of rows at one frequency and pressure.
+
+    At a fixed pressure and frequency the spring of a one-mass rig is one complex number
+    ``K(j w)`` whatever its law (gas, rubber of any order, viscous or fractional damping,
+    parallel paths), the same for both payloads; in steady state ``T_m = |K| / |K - m w^2|``
+    (the payload ``m`` alone changes). With ``K = w^2 (a + j b)`` (``a``, ``b`` in kg) this
+    is ``|a + j b| / |a - m + j b|``, so the pair bound is the smallest, over every ``a`` and
+    ``b >= 0``, of the larger relative error of the two rows: found on a dense grid and
+    polished by Nelder-Mead. No one-mass reading in steady state does better on that pair.
+
+    Parameters
+    ----------
+    column : {'sim', 'exp'}
+        Table 2 column.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per 40/100 Hz frequency and pressure: ``T10_pct``, ``T50_pct`` (the column), their
+        ratio, ``a_kg``, ``b_kg`` of the best spring, the model's ``T10``/``T50`` and
+        ``bound_pct`` (the larger relative error, %).
+    """
+    if column not in ("exp", "sim"):
+        raise ValueError(f"column: {column!r} is not allowed; allowed: 'exp', 'sim'")
+    t2 = paperdata.table2()
+    A, B = np.meshgrid(np.linspace(-300.0, 300.0, 1201), np.concatenate([[0.0], np.geomspace(1e-3, 1e4, 281)]))
+    out = []
+    for (f, pb), g in t2[t2["freq_hz"] >= 40].groupby(["freq_hz", "pressure_bar"]):
+        m = g["mass_kg"].to_numpy(float)
+        Tt = g[f"{column}_pct"].to_numpy(float) / 100.0
+
+        def err(a, b, m=m, Tt=Tt):
+            with np.errstate(all="ignore"):
+                e = [np.abs(np.hypot(a, b) / np.hypot(a - mi, b) / ti - 1.0) for mi, ti in zip(m, Tt)]
+            return np.nan_to_num(np.maximum(*e), nan=np.inf)
+
+        E = err(A, B)
+        i = np.unravel_index(np.argmin(E), E.shape)
+        nm = minimize(lambda th: float(err(th[0], abs(th[1]))), [A[i], B[i]], method="Nelder-Mead",
+                      options=dict(xatol=1e-10, fatol=1e-12, maxiter=4000))
+        a, b = (nm.x[0], abs(nm.x[1])) if nm.fun <= E[i] else (A[i], B[i])
+        Tm = [float(np.hypot(a, b) / np.hypot(a - mi, b)) for mi in m]
+        out.append({"freq_hz": f, "pressure_bar": pb, "column": column, "T10_pct": 100 * Tt[0], "T50_pct": 100 * Tt[1],
+                    "ratio_50_10": Tt[1] / Tt[0], "a_kg": a, "b_kg": b, "model_T10_pct": 100 * Tm[0],
+                    "model_T50_pct": 100 * Tm[1], "bound_pct": 100 * float(err(a, b))})
+    return pd.DataFrame(out)

@@ -3,7 +3,8 @@
 Table 2 of the paper lists 11 transmission rates (simulated and experimental). This module
 
 * quantifies the three inconsistencies of Table 2 with a spring-mass isolator
-  (:func:`mass_ratio_check`, :func:`alpha_needed`, :func:`low_frequency_bound`);
+  (:func:`mass_ratio_check`, :func:`alpha_needed`, :func:`low_frequency_bound`), and the
+  best any one-mass rig does on a 10 kg / 50 kg pair of rows (:func:`one_mass_pair_bound`);
 * defines candidate models (:data:`CANDIDATES`, each a :class:`pneustudy.calibrate.ModelSpec`
   plus the free parameters it fits) and fits and compares them (:func:`compare`);
 * regenerates Table 2 for any parameter set (:func:`table2_frame`) and draws the parity plot
@@ -65,7 +66,7 @@ from __future__ import annotations
 
 from ._t2_candidates import (AMPLITUDE_PRINTED, BASE_BOUNDS, BASE_FREE, CANDIDATES, NONLINEAR, PLAUSIBLE, Candidate,
                              candidate, row_excitation, source_vmax)
-from ._t2_checks import alpha_needed, low_frequency_bound, mass_ratio_check
+from ._t2_checks import alpha_needed, low_frequency_bound, mass_ratio_check, one_mass_pair_bound
 from ._t2_fitting import ADOPTED, adopt, compare, fit_candidate, h0_profile, plausibility
 from ._t2_frame import TABLE2_COLUMNS, set_model, table2_frame
 from ._t2_plot import parity_plot
@@ -84,6 +85,7 @@ __all__ = [
     "mass_ratio_check",
     "alpha_needed",
     "low_frequency_bound",
+    "one_mass_pair_bound",
     "fit_candidate",
     "compare",
     "h0_profile",
