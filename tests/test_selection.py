@@ -280,7 +280,7 @@ def test_protocol_assumption_rows_are_the_set_as_fitted_and_its_steady_twin():
 
 def test_family_summary_rows_are_the_members_candidates_and_sets(stored):
     fam = params.load_family("experiment")
-    fs = selection.family_summary("experiment", stored, with_claims=False)
+    fs = t2.family_summary("experiment", stored, with_claims=False)
     assert list(fs["member"]) == list(fam)
     by = stored.set_index("candidate")
     for r in fs.itertuples():

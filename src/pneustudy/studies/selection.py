@@ -77,7 +77,7 @@ from ._t2_protocol import (append_meta, op_groups, predict_floor_lf, predict_flo
 __all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
            "STORE", "STORE_META", "CLI_COLUMNS", "STARTS", "TIE_PCT", "AT_BOUND_REL", "at_bound", "score",
            "ranking", "outcome", "update_store", "record_outcome", "GATES_VERSION", "floor_size",
-           "protocol_assumption", "family_summary", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
+           "protocol_assumption", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
            "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
            "candidates_table", "recompute_command", "rubber_b_from_eta", "sdof_transient_pct",
            "low_frequency_bound_paper", "protocol_of", "adopt_candidate", "Evaluation", "describe_set"]
@@ -1386,60 +1386,6 @@ def protocol_assumption(name: str = "adopted") -> pd.DataFrame:
     out["err_paper_pct"] = 100 * (out["paper_pct"] / out["exp_pct"] - 1)
     out["err_steady_pct"] = 100 * (out["steady_pct"] / out["exp_pct"] - 1)
     return out.reset_index(drop=True)
-
-
-def family_summary(name: str = "experiment", table: pd.DataFrame | None = None, *,
-                   with_claims: bool = True) -> pd.DataFrame:
-    """Each member of a family of sets with its numbers: fit, out-of-sample tests, gates, claims.
-
-    Parameters
-    ----------
-    name : str
-        Family in ``data/params/families``.
-    table : pandas.DataFrame, optional
-        The candidates table (default the stored one).
-    with_claims : bool
-        Recompute the paper's Fig 9-13 claims for every member (:func:`pneustudy.studies.claims.paper_claims`,
-        seconds per member).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per member: ``member, set, candidate, protocol``; the member's own set on Table 2
-        (its ``[meta]`` model, under the member's protocol): ``exp_within20`` (of 11 rows within 20 % of the experiment),
-        ``sim_within10`` (within 10 % of the paper's simulation); its candidate's row of the
-        selection: ``loo_within20, loo_max_err_pct, lofo_within20, lofo_max_err_pct, at_bound,
-        gates_ok, n_starts, stale``; and ``claims_held``, ``claims_total`` (Fig 9-13).
-    """
-    from .. import params as _params
-    from ._t2_frame import table2_frame
-
-    fam = _params.load_family(name)
-    if table is None:
-        table = candidates_table()[0]
-    by = table.set_index("candidate")
-    stale = set(json.loads(STORE_META.read_text()).get("stale", [])) if STORE_META.exists() else set()
-    rows = []
-    for member, info in fam.info.items():
-        t = table2_frame(info.set_name, protocol=info.protocol or "steady")
-        r: dict[str, Any] = {"member": member, "set": info.set_name, "candidate": info.candidate,
-                             "protocol": info.protocol,
-                             "exp_within20": int((t["err_vs_exp_pct"].abs() <= 20 + 1e-9).sum()),
-                             "sim_within10": int((t["err_vs_sim_pct"].abs() <= 10 + 1e-9).sum())}
-        if info.candidate in by.index:
-            c = by.loc[info.candidate]
-            r.update({"loo_within20": int(c["loo_within20"]), "loo_max_err_pct": float(c["loo_max_err_pct"]),
-                      "lofo_within20": int(c["lofo_within20"]), "lofo_max_err_pct": float(c["lofo_max_err_pct"]),
-                      "at_bound": c["at_bound"] if isinstance(c["at_bound"], str) else "",
-                      "gates_ok": bool(c["gates_ok"]), "n_starts": int(c["n_starts"]),
-                      "stale": info.candidate in stale})
-        if with_claims:
-            from .claims import paper_claims
-
-            cl = paper_claims(info.set_name)
-            r.update({"claims_held": int(cl["holds"].sum()), "claims_total": int(len(cl))})
-        rows.append(r)
-    return pd.DataFrame(rows)
 
 
 # --------------------------------------------------------------------------------------------

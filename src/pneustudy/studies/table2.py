@@ -66,6 +66,7 @@ from __future__ import annotations
 
 from ._t2_candidates import (AMPLITUDE_PRINTED, BASE_BOUNDS, BASE_FREE, CANDIDATES, NONLINEAR, PLAUSIBLE, Candidate,
                              candidate, row_excitation, source_vmax)
+from ._t2_family import family_summary
 from ._t2_checks import alpha_needed, low_frequency_bound, mass_ratio_check, one_mass_pair_bound
 from ._t2_fitting import ADOPTED, adopt, compare, fit_candidate, h0_profile, plausibility
 from ._t2_frame import TABLE2_COLUMNS, set_model, table2_frame
@@ -86,6 +87,7 @@ __all__ = [
     "alpha_needed",
     "low_frequency_bound",
     "one_mass_pair_bound",
+    "family_summary",
     "fit_candidate",
     "compare",
     "h0_profile",
