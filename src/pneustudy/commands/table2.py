@@ -20,8 +20,9 @@ DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pr
                "relative errors err_vs_sim_pct, err_vs_exp_pct = (model - paper)/paper in %. A saved set "
                "brings its model (recorded in its [meta]); default: the adopted set. --protocol paper "
                "computes T as the paper states it (from rest, 1 s, Eq 28 over the whole record, 5 mm source). "
-               "--candidates prints the model-selection table instead (candidate, n_params, rss, aicc, bic, "
-               "in_sample_within20, loo_within20, loo_max_err_pct, gates_ok, adopted), read from "
+               "--candidates prints the model-selection table instead (candidate, n_params, n_starts, rss, aicc, bic, "
+               "in_sample_within20, loo_within20, loo_max_err_pct, lofo_within20, lofo_max_err_pct, at_bound, "
+               "profile_ok, gates_ok, adopted), read from "
                "data/candidates/ unless --recompute is given (minutes). --family NAME gives the 11 rows once per "
                "member of the family, with a member column first.")
 TABULAR = True
