@@ -1438,9 +1438,13 @@ def describe_set(pset_or_name: ParameterSet | str = "adopted") -> str:
     txt = (f"{rig_txt}, a fractional Kelvin-Voigt rubber of order $a$ = {p.rubber.alpha:.3g} with "
            f"$k_x$ = {kx / 1e3:.2f} kN/m and {loss}")
     if "extra_floor_t40" in meta:
-        txt += (f"; the measured $T$ is the rig's seen through a measurement floor of "
-                f"{100 * float(meta['extra_floor_t40']):.1f} % at 40 Hz falling as $f^{{-{float(meta['extra_floor_beta']):.2f}}}$ "
-                "(a hypothesis; the linear model and the simulator run the rig alone)")
+        fl = floor_size(pset_or_name).set_index("freq_hz")
+        g = ", ".join(f"{r.floor_rms_g:.1f} g at {f:g} Hz" for f, r in fl.iterrows())
+        txt += (f"; the measured $T$ is the rig's combined in power with an unmeasured additive path of "
+                f"{100 * float(meta['extra_floor_t40']):.1f} % of the source at 40 Hz falling as "
+                f"$f^{{-{float(meta['extra_floor_beta']):.2f}}}$, at the quoted source velocities a platform motion of "
+                f"{g} RMS (frame flanking, payload-plate chatter or the data processing, not sensor noise: a "
+                "hypothesis; the linear model and the simulator run the rig alone)")
     if meta.get("candidate"):
         proto = meta.get("protocol", "steady")
         txt += (f" (candidate `{meta['candidate']}`, fitted to Table 2 under the `{proto}` protocol"
