@@ -76,7 +76,7 @@ from ._t2_protocol import (append_meta, op_groups, predict_floor_lf, predict_flo
 
 __all__ = ["LOSS_FACTOR_MAX", "BOOT_DRAWS", "PAPER_UNKNOWNS", "RANGES", "HYPOTHESES", "RUNNABLE",
            "STORE", "STORE_META", "CLI_COLUMNS", "STARTS", "TIE_PCT", "AT_BOUND_REL", "at_bound", "score",
-           "ranking", "outcome", "update_store", "record_outcome", "GATES_VERSION", "floor_size",
+           "ranking", "outcome", "update_store", "screen_store", "record_outcome", "GATES_VERSION", "floor_size",
            "protocol_assumption", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "FIXED", "MEASUREMENT_MODELS", "new_candidates", "all_candidates", "loss_factor_max",
            "gates", "loo", "lofo", "profile", "evaluate", "adoption_rule", "compute_table",
            "candidates_table", "recompute_command", "rubber_b_from_eta", "sdof_transient_pct",
@@ -965,7 +965,8 @@ def _store(df: pd.DataFrame, settings: Mapping[str, Any], per: Mapping[str, Any]
     if per is None:
         per = {k: {"computed_utc": now, "git_commit": commit, "n_starts": int(n), "gates": GATES_VERSION}
                for k, n in zip(df["candidate"], df["n_starts"])}
-    stale = [k for k, v in per.items() if v.get("gates") != GATES_VERSION or int(v.get("n_starts", 0)) < STARTS]
+    stale = [k for k, v in per.items() if v.get("gates") != GATES_VERSION or int(v.get("n_starts", 0)) < STARTS
+             or int(v.get("loo_lofo_starts", STARTS)) < STARTS]
     meta = {"command": command or recompute_command(), "settings": dict(settings), "git_commit": commit,
             "computed_utc": now,
             "target": "Table 2 experimental column (data/paper/table2.csv), log-ratio least squares",
@@ -983,7 +984,10 @@ def _restale(row: dict[str, Any], old_meta: Mapping[str, Any]) -> tuple[dict[str
         return row, per
     settings = old_meta.get("settings", {})
     c = all_candidates()[key]
-    n = max(int(settings.get("starts", 3)), int((settings.get("min_starts") or {}).get(key, c.min_starts)))
+    if "n_starts" in per:       # re-gated already: its own record
+        n = int(per["n_starts"])
+    else:
+        n = max(int(settings.get("starts", 3)), int((settings.get("min_starts") or {}).get(key, c.min_starts)))
     row = dict(row)
     row["n_starts"] = n
     bound = at_bound(c, json.loads(row["values"]))
@@ -994,9 +998,82 @@ def _restale(row: dict[str, Any], old_meta: Mapping[str, Any]) -> tuple[dict[str
         row["gates_ok"] = False
         row["why"] = "; ".join(x for x in (str(row.get("why") or ""), "at a fitting bound: " + ", ".join(bound)
                                + " (profile likelihood not computed in this stored row)") if x and x != "nan")
-    per = {"computed_utc": old_meta.get("computed_utc", "?"), "git_commit": old_meta.get("git_commit", "?"),
+    per = {"computed_utc": per.get("computed_utc", old_meta.get("computed_utc", "?")),
+           "git_commit": per.get("git_commit", old_meta.get("git_commit", "?")),
            "n_starts": n, "gates": "before the uniform gates (at-bound parameters not profiled; the rule on LOO alone)"}
     return row, per
+
+
+def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Refit stored candidates with ``starts`` starts and re-apply the gates, keeping their LOO and LOFO.
+
+    A candidate that fails a gate on its full-data fit cannot be adopted whatever its
+    out-of-sample errors, so this decides the rule's outcome for a fraction of the cost of
+    :func:`update_store` (one fit and the profiles instead of 17 refits). Each row gets the
+    new fit's values, RSS, information criteria and gates, ``n_starts`` = ``starts``; its LOO
+    and LOFO columns are kept from the stored row, and :data:`STORE_META` records, per
+    candidate, with how many starts those were computed (``loo_lofo_starts``): a row whose
+    LOO and LOFO used fewer starts than :data:`STARTS` stays listed as stale. The store is
+    written after every candidate.
+
+    Parameters
+    ----------
+    keys : sequence of str
+        Stored candidates to screen.
+    starts, seed : int
+        Starts of the full-data fit and the seed.
+    progress : bool
+        One line per candidate on stderr.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The stored table after the last candidate.
+    """
+    import sys
+    import time
+
+    cands = all_candidates()
+    for k in keys:
+        if k not in cands:
+            raise ValueError(f"keys: candidate {k!r} is unknown; allowed: {', '.join(cands)}")
+    df = None
+    for k in keys:
+        old_meta = json.loads(STORE_META.read_text()) if STORE_META.exists() else {}
+        tab = pd.read_csv(STORE, keep_default_na=False, na_values=[""])
+        rows, per = {}, {}
+        for r in tab.to_dict("records"):
+            rows[str(r["candidate"])], per[str(r["candidate"])] = _restale(r, old_meta)
+        if k not in rows:
+            raise ValueError(f"keys: candidate {k!r} is not in the stored table; recompute it with update_store")
+        t0 = time.perf_counter()
+        c = cands[k]
+        n = max(starts, c.min_starts)
+        res = fit_candidate(c, "exp", starts=n, seed=seed)
+        g = gates(k, c, res)
+        old = rows[k]
+        loo_starts = int(per[k].get("loo_lofo_starts", per[k].get("n_starts", old.get("n_starts", 0))))
+        ev = Evaluation(k, res, np.array(json.loads(old["loo_err_pct"])), np.array(json.loads(old["lofo_err_pct"])), g, n)
+        new = ev.row()
+        new = {kk: (v.item() if hasattr(v, "item") else v) for kk, v in new.items()}
+        new["seconds"] = time.perf_counter() - t0
+        rows[k] = new
+        per[k] = {"computed_utc": _now(), "git_commit": _git_commit(), "n_starts": n, "gates": GATES_VERSION,
+                  "loo_lofo_starts": loo_starts,
+                  "loo_lofo_computed_utc": per[k].get("loo_lofo_computed_utc", per[k].get("computed_utc", "?"))}
+        order = [kk for kk in cands if kk in rows]
+        df = pd.DataFrame([rows[kk] for kk in order])
+        df = df[CLI_COLUMNS + [cc for cc in df.columns if cc not in CLI_COLUMNS]]
+        winner = adoption_rule(df)
+        df["adopted"] = df["candidate"] == winner
+        settings = dict(old_meta.get("settings", {}))
+        _store(df, settings, {kk: per[kk] for kk in order},
+               f"python -c 'from pneustudy.studies import selection; selection.screen_store({list(keys)!r})'")
+        if progress:
+            print(f"screen: {k} refitted with {n} starts in {new['seconds']:.0f} s: gates "
+                  f"{'pass' if g['gates_ok'] else 'fail'}; rss {res.rss:.4g} (stored {old['rss']:.4g})",
+                  file=sys.stderr, flush=True)
+    return df
 
 
 def update_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, bootstrap: int = BOOT_DRAWS,
