@@ -290,3 +290,28 @@ def test_family_summary_rows_are_the_members_candidates_and_sets(stored):
             (c.loo_max_err_pct, c.lofo_max_err_pct, c.loo_within20)
         t = t2.table2_frame(info.set_name, protocol=info.protocol)
         assert r.exp_within20 == int((t.err_vs_exp_pct.abs() <= 20).sum())
+
+
+def test_screen_keeps_loo_lofo_and_marks_them_stale(tmp_path, monkeypatch):
+    """screen_store refits with the full budget and re-gates; the LOO/LOFO it keeps were computed
+    with their own starts, and the provenance keeps the row stale if those were fewer."""
+    import shutil
+
+    store, meta = tmp_path / "c.csv", tmp_path / "c.json"
+    shutil.copy(selection.STORE, store)
+    shutil.copy(selection.STORE_META, meta)
+    monkeypatch.setattr(selection, "STORE", store)
+    monkeypatch.setattr(selection, "STORE_META", meta)
+    before = selection.candidates_table()[0].set_index("candidate").loc["paper"]
+    old = json.loads(meta.read_text())["candidates"]["paper"]
+    df = selection.screen_store(["paper"], progress=False).set_index("candidate")
+    r = df.loc["paper"]
+    assert r["n_starts"] == selection.STARTS and r["loo_err_pct"] == before["loo_err_pct"]
+    assert r["lofo_max_err_pct"] == before["lofo_max_err_pct"] and r["rss"] <= before["rss"] * (1 + 1e-9)
+    m = json.loads(meta.read_text())
+    assert m["candidates"]["paper"]["loo_lofo_starts"] == min(old["n_starts"], old.get("loo_lofo_starts", 99))
+    assert ("paper" in m["stale"]) == (m["candidates"]["paper"]["loo_lofo_starts"] < selection.STARTS)
+    # re-merging without recomputing keeps every row's own record
+    selection.update_store([], progress=False)
+    again = json.loads(meta.read_text())["candidates"]
+    assert again == m["candidates"]

@@ -1056,6 +1056,9 @@ def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, pr
         ev = Evaluation(k, res, np.array(json.loads(old["loo_err_pct"])), np.array(json.loads(old["lofo_err_pct"])), g, n)
         new = ev.row()
         new = {kk: (v.item() if hasattr(v, "item") else v) for kk, v in new.items()}
+        for kk in ("loo_within20", "loo_max_err_pct", "lofo_within20", "lofo_max_err_pct", "loo_err_pct",
+                   "lofo_err_pct"):
+            new[kk] = old[kk]           # kept exactly as stored
         new["seconds"] = time.perf_counter() - t0
         rows[k] = new
         per[k] = {"computed_utc": _now(), "git_commit": _git_commit(), "n_starts": n, "gates": GATES_VERSION,
