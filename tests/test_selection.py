@@ -163,9 +163,13 @@ def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
 
 
 def test_a_refit_reproduces_the_stored_row(stored):
-    """`paper` (3 parameters, linear): the full fit, LOO and LOFO recomputed from scratch."""
-    row = stored.set_index("candidate").loc["paper"]
-    ev = selection.evaluate("paper", bootstrap=0, starts=int(row["n_starts"]))
+    """The quickest row that is not stale: the full fit, LOO and LOFO recomputed from scratch."""
+    stale = set(json.loads(selection.STORE_META.read_text())["stale"])
+    fresh = stored[~stored["candidate"].isin(stale)].sort_values(["n_params", "seconds"])
+    assert len(fresh), "every stored row is stale"
+    key = fresh.iloc[0]["candidate"]
+    row = stored.set_index("candidate").loc[key]
+    ev = selection.evaluate(key, bootstrap=0, starts=int(row["n_starts"]))
     r = ev.row()
     assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
     assert r["aicc"] == pytest.approx(row["aicc"], rel=1e-6, abs=1e-6)
