@@ -153,7 +153,10 @@ def test_stored_table_has_every_candidate_the_rule_and_the_cli_columns(stored):
     # the provenance says which rows are stale (fewer starts than the budget, or older gates)
     meta = json.loads(selection.STORE_META.read_text())
     stale = {k for k, v in meta["candidates"].items()
-             if v["gates"] != selection.GATES_VERSION or v["n_starts"] < selection.STARTS}
+             if v["gates"] != selection.GATES_VERSION or v["n_starts"] < selection.STARTS
+             or v.get("loo_lofo_starts", v["n_starts"]) < selection.STARTS}
+    assert dict(zip(stored["candidate"], stored["loo_lofo_starts"])) == \
+        {k: v.get("loo_lofo_starts", v["n_starts"]) for k, v in meta["candidates"].items()}
     assert set(meta["stale"]) == stale and set(meta["candidates"]) == set(stored["candidate"])
     assert dict(zip(stored["candidate"], stored["n_starts"])) == {k: v["n_starts"] for k, v in meta["candidates"].items()}
     assert (stored["loo_max_err_pct"] >= 0).all()

@@ -188,7 +188,7 @@ STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
 STORE_META = DATA_DIR / "candidates" / "table2_candidates.json"
 
 #: Columns of ``pneustudy table2 --candidates`` (fixed).
-CLI_COLUMNS = ["candidate", "n_params", "n_starts", "rss", "aicc", "bic", "in_sample_within20", "loo_within20",
+CLI_COLUMNS = ["candidate", "n_params", "n_starts", "loo_lofo_starts", "rss", "aicc", "bic", "in_sample_within20", "loo_within20",
                "loo_max_err_pct", "lofo_within20", "lofo_max_err_pct", "at_bound", "profile_ok", "gates_ok",
                "adopted"]
 
@@ -776,7 +776,8 @@ class Evaluation:
     def row(self) -> dict[str, Any]:
         """One row of the candidates table (all columns, CLI ones first)."""
         r, g = self.result, self.gates
-        out = {"candidate": self.key, "n_params": r.k, "n_starts": int(self.n_starts), "rss": r.rss, "aicc": r.aicc, "bic": r.bic,
+        out = {"candidate": self.key, "n_params": r.k, "n_starts": int(self.n_starts),
+               "loo_lofo_starts": int(self.n_starts), "rss": r.rss, "aicc": r.aicc, "bic": r.bic,
                "in_sample_within20": r.count_within(20),
                "loo_within20": int(np.sum(np.abs(self.loo_err) <= 20 + 1e-9)),
                "loo_max_err_pct": float(np.max(np.abs(self.loo_err))),
@@ -960,11 +961,16 @@ def _store(df: pd.DataFrame, settings: Mapping[str, Any], per: Mapping[str, Any]
     from ..io import write_atomic
 
     STORE.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
     commit, now = _git_commit(), _now()
     if per is None:
         per = {k: {"computed_utc": now, "git_commit": commit, "n_starts": int(n), "gates": GATES_VERSION}
                for k, n in zip(df["candidate"], df["n_starts"])}
+    # the starts of the LOO/LOFO refits, beside n_starts (those of the full-data fit and gates)
+    df = df.drop(columns=[c for c in ("loo_lofo_starts",) if c in df.columns])
+    at = list(df.columns).index("n_starts") + 1 if "n_starts" in df.columns else len(df.columns)
+    df.insert(at, "loo_lofo_starts", [int(per.get(k, {}).get("loo_lofo_starts", per.get(k, {}).get("n_starts", 0)))
+                                      for k in df["candidate"]])
+    write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
     stale = [k for k, v in per.items() if v.get("gates") != GATES_VERSION or int(v.get("n_starts", 0)) < STARTS
              or int(v.get("loo_lofo_starts", STARTS)) < STARTS]
     meta = {"command": command or recompute_command(), "settings": dict(settings), "git_commit": commit,
@@ -981,6 +987,8 @@ def _restale(row: dict[str, Any], old_meta: Mapping[str, Any]) -> tuple[dict[str
     key = str(row["candidate"])
     per = dict((old_meta.get("candidates") or {}).get(key, {}))
     if per.get("gates") == GATES_VERSION:
+        row = dict(row)
+        row["loo_lofo_starts"] = int(per.get("loo_lofo_starts", per.get("n_starts", 0)))
         return row, per
     settings = old_meta.get("settings", {})
     c = all_candidates()[key]
@@ -990,6 +998,7 @@ def _restale(row: dict[str, Any], old_meta: Mapping[str, Any]) -> tuple[dict[str
         n = max(int(settings.get("starts", 3)), int((settings.get("min_starts") or {}).get(key, c.min_starts)))
     row = dict(row)
     row["n_starts"] = n
+    row["loo_lofo_starts"] = n
     bound = at_bound(c, json.loads(row["values"]))
     row["at_bound"] = ", ".join(bound)
     row["profile_ok"] = None
@@ -1060,6 +1069,7 @@ def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, pr
                    "lofo_err_pct"):
             new[kk] = old[kk]           # kept exactly as stored
         new["seconds"] = time.perf_counter() - t0
+        new["loo_lofo_starts"] = loo_starts
         rows[k] = new
         per[k] = {"computed_utc": _now(), "git_commit": _git_commit(), "n_starts": n, "gates": GATES_VERSION,
                   "loo_lofo_starts": loo_starts,
@@ -1071,7 +1081,7 @@ def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, pr
         df["adopted"] = df["candidate"] == winner
         settings = dict(old_meta.get("settings", {}))
         _store(df, settings, {kk: per[kk] for kk in order},
-               f"python -c 'from pneustudy.studies import selection; selection.screen_store({list(keys)!r})'")
+               f"python -c 'from pneustudy.studies import selection; selection.screen_store({json.dumps(list(keys))})'")
         if progress:
             print(f"screen: {k} refitted with {n} starts in {new['seconds']:.0f} s: gates "
                   f"{'pass' if g['gates_ok'] else 'fail'}; rss {res.rss:.4g} (stored {old['rss']:.4g})",
