@@ -186,7 +186,9 @@ def test_a_refit_reproduces_the_stored_row(stored):
 def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fits(stored):
     row = stored.set_index("candidate").loc["two_mass_phys"]
     assert row["loss_factor"] > 1 and not row["gate_loss"]
-    assert row["loo_max_err_pct"] > 200 and row["in_sample_within20"] == 10 and row["loo_within20"] == 8
+    assert row["in_sample_within20"] == 10 and row["loo_within20"] == 8
+    # it predicts worse than it fits, and worst when a whole frequency is left out
+    assert row["in_sample_max_err_pct"] < row["loo_max_err_pct"] < row["lofo_max_err_pct"]
 
 
 def test_adopted_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(stored):
