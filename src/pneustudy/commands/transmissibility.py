@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import arguments, inputs
+from ._common import arguments, family_or_set, inputs, with_member
 from ._status import add_strict, check_status
 
 NAME = "transmissibility"
@@ -28,7 +28,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     add_strict(p)
 
 
-add_arguments = arguments("point", "freq", _own, "source", "output")
+add_arguments = arguments("point", "freq", _own, "source", "family", "output")
 
 
 def run(args: argparse.Namespace):
@@ -46,19 +46,26 @@ def run(args: argparse.Namespace):
         ``COLUMNS``, one row per frequency (+ ``status`` with ``--model nonlinear``, + ``T_lo_pct``,
         ``T_hi_pct`` with ``--uncertainty``); a nonlinear run that reaches an end stop or does
         not settle has ``T_pct`` empty and its ``status`` (counted on stderr; an error with
-        ``--strict``).
+        ``--strict``);
+        with ``--family``, a ``member`` column first and one row per member per frequency.
     """
-    import pandas as pd
-
     level = args.uncertainty
     if level is not None and not 0.0 < level < 1.0:
         raise ValueError(f"--uncertainty: {level:g} is out of range; allowed (0, 1), e.g. 0.95")
     base, m, pressure, f = inputs(args, hint=" (use `pneustudy sweep` for grids)")
-    p = base.operating_point(mass_kg=m, pressure_bar=pressure)
     proto = getattr(args, "protocol", "steady")
     if level is not None and proto != "steady":
         raise ValueError("--uncertainty: the calibration band is a steady-state band; allowed only with "
                          "--protocol steady")
+    return with_member([(member, _one(args, b, m, pressure, f, proto, level))
+                        for member, b in family_or_set(args, base)])
+
+
+def _one(args, base, m, pressure, f, proto, level):
+    """The table of one set (see :func:`run`)."""
+    import pandas as pd
+
+    p = base.operating_point(mass_kg=m, pressure_bar=pressure)
     if args.model == "nonlinear":
         from .. import simulate
 
