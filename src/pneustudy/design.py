@@ -490,6 +490,10 @@ def _members(base) -> list[ParameterSet]:
     """A set, a set name, or a non-empty sequence of them, as a list of sets."""
     from . import params as _params
 
+    if isinstance(base, str) and base in _params.families():
+        base = list(_params.load_family(base).values())  # a named family: its members
+    elif isinstance(base, _params.Family):
+        base = list(base.values())
     if isinstance(base, (ParameterSet, str)):
         base = [base]
     out = [_params.load(b) if isinstance(b, str) else b for b in base]

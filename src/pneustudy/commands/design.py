@@ -6,7 +6,7 @@ band-averaged T of the optimum (exact linear model, mean of T on a log-spaced gr
 ``--band``) and from the nonlinear simulator on the same grid, the optimum's resonance peak
 ``T_peak_pct``, its geometry, pressure and supports (spring rate and damper), and whether
 every constraint holds (:mod:`pneustudy.design`; constraints from
-``data/design/constraints.toml`` or ``--constraints FILE``). ``--family A,B`` designs one
+``data/design/constraints.toml`` or ``--constraints FILE``). ``--family NAME`` (a family of ``params.families()``) or ``--family A,B`` (sets) designs one
 spring for several sets (every member's constraints, the worst member's band average).
 Constraints that no design can meet: exit status 1 and one line naming the constraint and by
 how much it must be relaxed.
@@ -35,7 +35,8 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--peak", default=None, type=float, metavar="PCT",
                    help="override the constraints file's resonance-peak bound (largest T, %%), in (100, 1e8] %%")
     p.add_argument("--family", default=None, metavar="SETS",
-                   help="comma-separated set names or files: one design for all of them (every member's "
+                   help="a family name (params list) or comma-separated set names or files: one design for all "
+                        "of them (every member's "
                         "constraints, the worst member's band average); replaces --set/--params")
     p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
     p.add_argument("--no-check", action="store_true",
@@ -101,7 +102,10 @@ def run(args: argparse.Namespace):
         if not all(names):
             raise ValueError(f"--family: {args.family!r} has an empty name; expected NAME,NAME,... "
                              f"(sets: {', '.join(params.available())})")
-        base = [params.load(n) for n in names]
+        if len(names) == 1 and names[0] in params.families():
+            base = list(params.load_family(names[0]).values())  # a named family: every member
+        else:
+            base = [params.load(n) for n in names]
     else:
         base = load_params(args)
 
