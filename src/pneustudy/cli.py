@@ -7,8 +7,16 @@ Each command lives in :mod:`pneustudy.commands` as a module with ``NAME``, ``HEL
 ``None``. This module does the shared work: parsing, error handling, output.
 
 Exit status: 0 success, 2 bad input (one line on stderr naming the option and the allowed
-range), 1 runtime failure (e.g. a solver that did not converge). ``--debug`` shows the
-traceback.
+range), 1 runtime failure (e.g. a solver that did not converge), 130 interrupted (Ctrl-C),
+143 terminated (SIGTERM; 129 for SIGHUP). ``--debug`` shows the traceback.
+
+Rules every command follows, checked here before any work: an option is given at most once
+(:func:`_once`); an output (``--out``) is never one of the command's inputs nor inside the
+study's data folder (:func:`pneustudy.commands._common.check_outputs`); standard output is
+open when the result goes there (:func:`pneustudy.io.check_stdout`). Messages go to standard
+error only (never to standard output, even when standard error is closed). SIGTERM and SIGHUP
+end the command as Ctrl-C does: temporary files and folders are removed, an output is
+written whole or not at all.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import errno
 import importlib
 import os
 import re
+import signal
 import sys
 import warnings
 from typing import Sequence
@@ -41,6 +50,64 @@ class UsageError(ValueError):
     """Bad command-line input (exit status 2)."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP received: the command stops as on Ctrl-C (cleanup runs), exit 128 + signal.
+
+    A subclass of :class:`KeyboardInterrupt`, so that every cleanup written for Ctrl-C (the
+    temporary output files and folders, the chapter kernel, the worker pools) runs for it too.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _say(text: str) -> None:
+    """Write one line to standard error; nothing when standard error is closed (a message never
+    goes to standard output, where ``print(file=None)`` would put it)."""
+    err = sys.stderr
+    if err is None:
+        return
+    try:
+        err.write(text + "\n")
+        err.flush()
+    except (OSError, ValueError):  # closed or unwritable stderr: nowhere to say it
+        pass
+
+
+#: Action classes whose option may legitimately be given more than once.
+_REPEATABLE = (argparse._AppendAction, argparse._AppendConstAction, argparse._CountAction,
+               argparse._ExtendAction, argparse._HelpAction, argparse._VersionAction)
+
+
+class _OnceMixin:
+    """Refuse a second occurrence of the option (argparse would silently keep the last one) and
+    record every option given in ``namespace._given`` (their ``dest``)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = set(getattr(namespace, "_given", set()))
+        if self.dest in given:
+            shown = max(self.option_strings, key=len)
+            parser.error(f"{shown}: given more than once; give it once")
+        super().__call__(parser, namespace, values, option_string)
+        given.add(self.dest)
+        namespace._given = given
+
+
+_ONCE_CLASSES: dict[type, type] = {}
+
+
+def _once(parser: argparse.ArgumentParser) -> None:
+    """Make every option of ``parser`` refuse a second occurrence (see :class:`_OnceMixin`)."""
+    for action in parser._actions:
+        if not action.option_strings or isinstance(action, _REPEATABLE) or isinstance(action, _OnceMixin):
+            continue
+        cls = type(action)
+        if cls not in _ONCE_CLASSES:
+            _ONCE_CLASSES[cls] = type(f"_Once{cls.__name__}", (_OnceMixin, cls), {})
+        action.__class__ = _ONCE_CLASSES[cls]
+
+
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -50,7 +117,8 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-(?:\d|\.\d|inf\b|nan\b)", re.IGNORECASE)
 
     def error(self, message: str) -> None:  # one line, exit 2
-        raise UsageError(message)
+        # "argument --seed: ..." -> "--seed: ...", as every other message names the option
+        raise UsageError(re.sub(r"^argument (-[^:\s]+(?:/-[^:\s]+)*): ", r"\1: ", message))
 
 
 #: API argument names that commands pass through, and the CLI option a user typed for each.
@@ -68,6 +136,7 @@ _PATH_ERRNOS = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ENOENT, e
 def build_parser() -> argparse.ArgumentParser:
     """The ``pneustudy`` argument parser with one sub-command per module in :data:`COMMANDS`."""
     from . import __version__
+    from .commands._common import strict_types
 
     parser = _Parser(
         prog="pneustudy",
@@ -77,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pneustudy {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    _once(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         mod = importlib.import_module(f"pneustudy.commands.{name}")
@@ -86,6 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
         mod.add_arguments(p)
         _state_defaults(p)
+        strict_types(p)
+        _once(p)
         p.set_defaults(_run=mod.run, _tabular=getattr(mod, "TABULAR", False), _parser=p)
     return parser
 
@@ -156,6 +228,43 @@ def one_line(exc: BaseException, args: argparse.Namespace | None = None) -> str:
     return msg if len(msg) <= 400 else msg[:397] + "..."
 
 
+#: Signals that end a command as Ctrl-C does (cleanup runs); the exit status is 128 + the signal.
+_STOP_SIGNALS = ("SIGTERM", "SIGHUP")
+
+
+class _StopSignals:
+    """While a command runs: SIGTERM and SIGHUP raise :class:`Terminated` in this process (a
+    worker process that inherited the handler dies of the signal as before)."""
+
+    def __enter__(self) -> "_StopSignals":
+        self.pid = os.getpid()
+        self.old = {}
+        for name in _STOP_SIGNALS:
+            sig = getattr(signal, name, None)
+            if sig is None:  # pragma: no cover - not POSIX
+                continue
+            try:
+                self.old[sig] = signal.signal(sig, self._handler)
+            except (ValueError, OSError):  # not the main thread: leave the handlers alone
+                pass
+        return self
+
+    def _handler(self, signum, frame) -> None:
+        if os.getpid() != self.pid:  # a forked child: the default action
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        raise Terminated(signum)
+
+    def __exit__(self, *exc) -> bool:
+        for sig, old in self.old.items():
+            try:
+                signal.signal(sig, old)
+            except (ValueError, OSError, TypeError):  # pragma: no cover
+                pass
+        return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``pneustudy`` console script; returns the exit status.
 
@@ -167,41 +276,49 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 success, 2 bad input, 1 runtime failure, 130 interrupted.
+        0 success, 2 bad input, 1 runtime failure, 130 interrupted, 143 terminated (129: SIGHUP).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     args = None
     caught: list[warnings.WarningMessage] = []
     try:
-        parser = build_parser()
-        try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help, --version
-            return exc.code if isinstance(exc.code, int) else 0
-        if args.command is None:
-            parser.print_help(sys.stderr)
-            return 2
-        from .io import check_out_path, resolve_format
+        with _StopSignals():
+            parser = build_parser()
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, --version
+                return exc.code if isinstance(exc.code, int) else 0
+            if args.command is None:
+                if sys.stderr is not None:
+                    parser.print_help(sys.stderr)
+                return 2
+            from .commands._common import check_outputs
+            from .io import check_out_path, check_stdout, emit, resolve_format
 
-        # shared by every command: --out and --format are checked before any work
-        if hasattr(args, "out"):
-            check_out_path(args.out)
-        if hasattr(args, "format"):
-            args.format = resolve_format(args.format, getattr(args, "out", None))
-        from .io import emit
+            # shared by every command: --out and --format are checked before any work
+            if hasattr(args, "out"):
+                check_out_path(args.out)
+            if hasattr(args, "format"):
+                args.format = resolve_format(args.format, getattr(args, "out", None))
+            check_outputs(args)  # no output is an input, none inside the data folder
+            out = getattr(args, "out", None)
+            if out is None or str(out) == "-":  # the result (or the summary) goes to stdout
+                check_stdout()
 
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("default")
-            result = args._run(args)
-            if result is not None and not (isinstance(result, str) and result == ""):
-                emit(result, fmt=getattr(args, "format", None), out=getattr(args, "out", None))
-        for w in {str(w.message): w for w in caught}.values():  # success: show them, once each
-            print(f"pneustudy: warning: {one_line(w.message, args) if isinstance(w.message, BaseException) else w.message}",
-                  file=sys.stderr)
-        return 0
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("default")
+                result = args._run(args)
+                if result is not None and not (isinstance(result, str) and result == ""):
+                    emit(result, fmt=getattr(args, "format", None), out=out)
+            for w in {str(w.message): w for w in caught}.values():  # success: show them, once each
+                _say(f"pneustudy: warning: {one_line(w.message, args) if isinstance(w.message, BaseException) else w.message}")
+            return 0
+    except Terminated as exc:
+        _say(f"pneustudy: terminated ({signal.Signals(exc.signum).name})")
+        return 128 + int(exc.signum)
     except KeyboardInterrupt:
-        print("pneustudy: interrupted", file=sys.stderr)
+        _say("pneustudy: interrupted")
         return 130
     except BrokenPipeError:  # the reader went away (| head): stop quietly
         try:
@@ -212,20 +329,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ValueError, TypeError, LookupError) as exc:
         if debug:
             raise
-        print(f"pneustudy: error: {one_line(exc, args)}", file=sys.stderr)
+        _say(f"pneustudy: error: {one_line(exc, args)}")
         return 2
     except OSError as exc:
         if debug:
             raise
         if exc.errno in _PATH_ERRNOS:
-            print(f"pneustudy: error: {one_line(exc, args)}", file=sys.stderr)
+            _say(f"pneustudy: error: {one_line(exc, args)}")
             return 2
-        print(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}", file=sys.stderr)
+        _say(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}")
         return 1
     except Exception as exc:  # runtime failure
         if debug:
             raise
-        print(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}", file=sys.stderr)
+        _say(f"pneustudy: failed: {type(exc).__name__}: {one_line(exc, args)}")
         return 1
 
 

@@ -18,7 +18,7 @@ import sys
 import stat
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 FORMATS = ("table", "csv", "json")
 
@@ -132,6 +132,72 @@ def check_out_path(out: str | os.PathLike | None, option: str = "--out") -> Path
     return path
 
 
+def _real(path: str | os.PathLike) -> Path:
+    return Path(os.path.realpath(os.fsdecode(os.fspath(path))))
+
+
+def _within(child: Path, parent: Path) -> bool:
+    return child == parent or parent in child.parents
+
+
+def check_not_input(out: str | os.PathLike, inputs: Sequence[tuple[str, str | os.PathLike]], *,
+                    folder: bool = False, protected: Sequence[tuple[str, str | os.PathLike]] = (),
+                    option: str = "--out") -> None:
+    """Refuse an output path that would overwrite an input, before any work.
+
+    A file output is refused when it is an input: the same path after following symbolic
+    links, or the same file by device and inode (a hard link). A folder output (replaced
+    whole) is refused when an input lies inside it. Either is refused inside (a folder also:
+    around) a ``protected`` folder.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The output as given.
+    inputs : sequence of (str, path)
+        ``(option, path)`` of every input file, e.g. ``("--params", "p.toml")``.
+    folder : bool
+        ``out`` is a folder.
+    protected : sequence of (str, path)
+        ``(description, folder)`` that no output may touch, e.g. the study's data folder.
+    option : str
+        Option named in the message.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``option`` and the input it would overwrite.
+    """
+    try:
+        target = _real(out)
+    except (OSError, ValueError):  # a name the system refuses: check_out_path says so
+        return
+    for opt, inp in inputs:
+        try:
+            src = _real(inp)
+        except (OSError, ValueError):
+            continue
+        same = src == target
+        if not same and not folder:
+            try:
+                same = os.path.samefile(inp, out)
+            except (OSError, ValueError):
+                same = False
+        if same:
+            raise ValueError(f"{option}: {_short(str(out))} is the {opt} input file; write the output elsewhere")
+        if folder and _within(src, target):
+            raise ValueError(f"{option}: folder {_short(str(out))} holds the {opt} input {_short(str(inp))} "
+                             "(the folder is replaced whole); write the output elsewhere")
+    for what, root in protected:
+        r = _real(root)
+        if _within(target, r):
+            raise ValueError(f"{option}: {_short(str(out))} is inside {what} ({r}), an input of every command; "
+                             "write the output elsewhere")
+        if folder and _within(r, target):
+            raise ValueError(f"{option}: folder {_short(str(out))} contains {what} ({r}), an input of every "
+                             "command; write the output elsewhere")
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path``, else it is removed.
@@ -223,6 +289,38 @@ def format_frame(df: Any, fmt: str = "table") -> str:
     return df.to_string(index=False, float_format=lambda x: f"{x:.6g}") + "\n"
 
 
+def check_stdout() -> None:
+    """Refuse, before any work, a standard output that cannot take the result: closed
+    (``>&-``: Python's ``sys.stdout`` is None, or its descriptor is not open) or open for
+    reading only.
+
+    Raises
+    ------
+    ValueError
+        One line naming standard output and what to do.
+    """
+    hint = "redirect it to a file or give --out FILE"
+    out = sys.stdout
+    if out is None:
+        raise ValueError(f"standard output: closed; {hint}")
+    try:
+        fd = out.fileno()
+    except (AttributeError, OSError, ValueError):  # a StringIO or the like: in-process use
+        return
+    try:
+        os.fstat(fd)
+    except OSError:
+        raise ValueError(f"standard output: closed; {hint}") from None
+    try:
+        import fcntl
+
+        flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+    except (ImportError, OSError):  # pragma: no cover - not POSIX
+        return
+    if flags & os.O_ACCMODE == os.O_RDONLY:
+        raise ValueError(f"standard output: open for reading only; {hint}")
+
+
 def emit(result: Any, *, fmt: str | None = None, out: str | None = None) -> None:
     """Print ``result`` (DataFrame or text) or write it atomically to ``out``.
 
@@ -243,6 +341,7 @@ def emit(result: Any, *, fmt: str | None = None, out: str | None = None) -> None
     if target is not None:
         write_atomic(target, text)
     else:
+        check_stdout()
         sys.stdout.write(text)
         sys.stdout.flush()
 

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from typing import Callable, NamedTuple
 
 import numpy as np
 
 from .. import params as _params, units
-from ..io import FORMATS, check_out_path
+from ..io import FORMATS, check_not_input, check_out_path
 from ..io import shorten as _short
 
 #: Largest number of grid points a command accepts without ``--yes``.
@@ -83,6 +84,122 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
             left = "(" if lo_open else "["
             raise ValueError(f"{option}: {v:g}{u} is out of range; allowed {left}{lo:g}, {hi:g}]{u}")
     return values
+
+
+def integer(lo: int | None = None, hi: int | None = None, *, allowed: str | None = None,
+            unit: str = "") -> Callable[[str], int]:
+    """An argparse ``type`` for an integer option: decimal ASCII digits with an optional sign,
+    in ``[lo, hi]``; anything else (``1e3``, ``2.0``, ``0x10``, ``1_000``, other scripts'
+    digits) is refused with a message that states the allowed range (the CLI names the option).
+
+    Parameters
+    ----------
+    lo, hi : int, optional
+        Inclusive bounds (None: unbounded on that side).
+    allowed : str, optional
+        The range as the message states it, e.g. ``"an integer in [0, 2**32)"``; default from
+        ``lo`` and ``hi``.
+    unit : str
+        Unit shown after the value.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> int``, raising :class:`argparse.ArgumentTypeError`.
+
+    Examples
+    --------
+    >>> integer(0, 2**32 - 1)("7")
+    7
+    """
+    if allowed is None:
+        if lo is not None and hi is not None:
+            allowed = f"an integer in [{lo}, {hi}]"
+        elif lo is not None:
+            allowed = f"an integer >= {lo}"
+        elif hi is not None:
+            allowed = f"an integer <= {hi}"
+        else:
+            allowed = "an integer"
+    u = f" {unit}" if unit else ""
+
+    def parse(text: str) -> int:
+        t = str(text).strip()
+        if not re.fullmatch(r"[+-]?[0-9]+", t, flags=re.ASCII):
+            raise argparse.ArgumentTypeError(f"{_short(str(text))} is not an integer; allowed {allowed}{u}")
+        if len(t.lstrip("+-")) > 30:  # beyond any bound here (and int() of 4301+ digits raises)
+            raise argparse.ArgumentTypeError(f"{_short(t)} is out of range; allowed {allowed}{u}")
+        v = int(t)
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"{v}{u} is out of range; allowed {allowed}{u}")
+        return v
+
+    parse.__name__ = "integer"
+    parse.integer_range = (lo, hi)  # type: ignore[attr-defined]
+    return parse
+
+
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
+                     re.ASCII | re.IGNORECASE)
+
+
+def number(allowed: str = "a number") -> Callable[[str], float]:
+    """An argparse ``type`` for a real option: a decimal number in ASCII (``nan`` and ``inf``
+    pass, for the command's range check to name); ``0x10``, ``1_000``, other scripts' digits
+    or a word are refused with a message that states ``allowed``.
+
+    Parameters
+    ----------
+    allowed : str
+        The allowed values as the message states them, e.g. ``"(0, 1e5] N"``.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> float``, raising :class:`argparse.ArgumentTypeError`.
+
+    Examples
+    --------
+    >>> number("(0, 1)")("0.95")
+    0.95
+    """
+    def parse(text: str) -> float:
+        t = str(text).strip()
+        if not _NUMBER.fullmatch(t):
+            raise argparse.ArgumentTypeError(f"{_short(str(text))} is not a number; allowed {allowed}")
+        return float(t)
+
+    parse.__name__ = "number"
+    return parse
+
+
+#: The allowed range an option's ``--help`` states, e.g. ``in (0, 1e5]`` or ``>= 1``.
+_HELP_RANGE = re.compile(r"[\[(]\s*-?[\w.*+-]+\s*,\s*[\w.*+-]+\s*[\])](?:\s*[a-zA-Z/%]+\b)?|[<>]=\s*[\w.]+")
+
+
+def strict_types(parser: argparse.ArgumentParser) -> None:
+    """Give every option of ``parser`` declared with ``type=int`` or ``type=float`` the strict
+    parsers :func:`integer` and :func:`number`, whose messages state the range its ``--help``
+    gives (the command still checks the range itself).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        A command's sub-parser.
+    """
+    for action in parser._actions:
+        if action.type not in (int, float):
+            continue
+        m = _HELP_RANGE.search(action.help or "")
+        shown = m.group(0).strip() if m else None
+        if action.type is int:
+            action.type = integer(allowed=f"an integer {shown}" if shown else None)
+        else:
+            action.type = number(shown or "a number")
+
+
+#: ``--seed``: a NumPy seed, ``[0, 2**32)``.
+seed = integer(0, 2**32 - 1, allowed="an integer in [0, 2**32)")
 
 
 def add_param_source(p: argparse.ArgumentParser, default: str | None = None, *, unset: str | None = None) -> None:
@@ -321,6 +438,52 @@ def horizon_options(args: argparse.Namespace, controllers: tuple[str, ...] | Non
     if args.horizon < 1:
         raise ValueError(f"--horizon: {args.horizon} is out of range; allowed an integer >= 1")
     return {"horizon": args.horizon}
+
+
+def given(args: argparse.Namespace, dest: str) -> bool:
+    """Whether the user typed the option whose ``dest`` is ``dest`` (not just its default).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments (the CLI records the options given in ``args._given``).
+    dest : str
+        The option's ``dest``, e.g. ``"workers"``.
+    """
+    return dest in getattr(args, "_given", set())
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse an output that is one of the command's inputs, before any work.
+
+    The outputs are the values of ``--out`` (a file, or a folder when its metavar is ``DIR``);
+    the inputs are the values of the command's other ``FILE`` options (``--params``,
+    ``--ranges``, ``--constraints``) and the study's data folder (the stored sets ``--set``
+    names, the paper's data, the default ranges and constraints). Paths are compared after
+    following symbolic links, and by inode (a hard link), see :func:`pneustudy.io.check_not_input`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command-line arguments (``args._parser`` is the command's parser).
+    """
+    sub = getattr(args, "_parser", None)
+    if sub is None:
+        return
+    outs, ins = [], []
+    for a in sub._actions:
+        if not a.option_strings:
+            continue
+        v = getattr(args, a.dest, None)
+        if v is None or isinstance(v, bool):
+            continue
+        if "--out" in a.option_strings:
+            if str(v) != "-" and str(v).strip():
+                outs.append((str(v), a.metavar == "DIR"))
+        elif a.metavar == "FILE":
+            ins.append((max(a.option_strings, key=len), str(v)))
+    for out, folder in outs:
+        check_not_input(out, ins, folder=folder, protected=[("the study's data folder", _params.DATA_DIR)])
 
 
 def source_name(args: argparse.Namespace) -> str | None:

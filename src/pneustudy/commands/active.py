@@ -20,7 +20,7 @@ import signal
 
 import numpy as np
 
-from ._common import add_freq, arguments, horizon_options, inputs
+from ._common import add_freq, arguments, horizon_options, inputs, integer, seed
 
 NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
@@ -52,12 +52,12 @@ def _controller(p: argparse.ArgumentParser) -> None:
 def _own(p: argparse.ArgumentParser) -> None:
     """``--freq`` (at most :data:`MAX_FREQS` without ``--yes``), ``--horizon``, the limits, ``--seed``, ``--timing``."""
     add_freq(p, limit=MAX_FREQS)
-    p.add_argument("--horizon", type=int, default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
+    p.add_argument("--horizon", type=integer(1), default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
     p.add_argument("--f-max", type=float, default=None, metavar="N",
                    help="force actuator limit in N, in (0, 1e5] (default 100; --actuator force only)")
     p.add_argument("--mdot-max", type=float, default=None, metavar="G_PER_S",
                    help="valve flow limit in g/s, in (0, 1000] (default 3; --actuator valve only)")
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed, an integer in [0, 2**32) (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="sensor noise seed, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="add solve_ms_median and solve_ms_p99 (controller time per step, ms; wall "
                         "clock, so these columns differ from run to run)")

@@ -19,7 +19,7 @@ import sys
 import tempfile
 from functools import partial
 
-from ._common import add_param_source, arguments, source_name
+from ._common import add_param_source, arguments, given, integer, source_name
 
 NAME = "chapter"
 HELP = "rerun one chapter with another parameter set (HTML page + executed notebook), or open it in JupyterLab"
@@ -40,7 +40,7 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", dest="out_dir", default=None, metavar="DIR",
                    help="output folder for run (default: ./chapter-NAME); replaced whole, so it must be new, "
                         "empty or written by an earlier run")
-    p.add_argument("--timeout", type=int, default=600, metavar="S",
+    p.add_argument("--timeout", type=integer(1, 86400, unit="s"), default=600, metavar="S",
                    help="longest time one cell may take, in s, in [1, 86400] (default 600)")
 
 
@@ -66,8 +66,8 @@ def run(args: argparse.Namespace):
     if args.action == "list":
         import pandas as pd
 
-        for opt, dest in (("set", "set"), ("params", "params"), ("out", "out_dir")):
-            if getattr(args, dest) is not None:
+        for opt, dest in (("set", "set"), ("params", "params"), ("out", "out_dir"), ("timeout", "timeout")):
+            if getattr(args, dest) is not None and (dest != "timeout" or given(args, dest)):
                 raise ValueError(f"--{opt}: not used by `chapter list`")
         if args.name is not None:
             raise ValueError("NAME: not used by `chapter list`")
@@ -83,6 +83,8 @@ def run(args: argparse.Namespace):
     if args.action == "open":
         if args.out_dir is not None:
             raise ValueError("--out: not used by `chapter open`")
+        if given(args, "timeout"):
+            raise ValueError("--timeout: not used by `chapter open` (JupyterLab runs the cells)")
         return _open(chapter, args.name, source)
     res = chapter.run(args.name, source, args.out_dir, timeout=args.timeout)
     n_img = sum(1 for _ in (res["out"] / "_images").glob("*")) if (res["out"] / "_images").exists() else 0

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ._common import arguments, load_params, masses, prepare_out
+from ._common import arguments, integer, load_params, masses, prepare_out
 
 NAME = "design"
 HELP = "optimal spring geometry and pressure per payload (casadi/IPOPT), checked by the nonlinear simulator"
@@ -28,7 +28,7 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="constraints TOML (default data/design/constraints.toml)")
     p.add_argument("--stroke", default=None, type=float, metavar="MM",
                    help="override the static-stroke limit (mm) for the payload change, in (0, inf) mm")
-    p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
+    p.add_argument("--starts", default=6, type=integer(1, 100), metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
     p.add_argument("--details", action="store_true",

@@ -13,7 +13,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ._common import arguments, horizon_options, inputs, source_name
+from ._common import arguments, horizon_options, inputs, integer, source_name
 
 NAME = "export"
 HELP = "write a controller's step (MPC or real-time NMPC) as C source, header and README"
@@ -29,7 +29,7 @@ def _controller(p: argparse.ArgumentParser) -> None:
 
 def _own(p: argparse.ArgumentParser) -> None:
     """``--horizon``, ``--out DIR``, ``--compile``."""
-    p.add_argument("--horizon", type=int, default=None, help="horizon in samples (>= 1)")
+    p.add_argument("--horizon", type=integer(1), default=None, help="horizon in samples (>= 1)")
     p.add_argument("--out", dest="out_dir", required=True, metavar="DIR",
                    help="output folder, created if absent; its parent must exist")
     p.add_argument("--compile", action="store_true",

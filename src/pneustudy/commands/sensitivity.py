@@ -15,7 +15,7 @@ import argparse
 import sys
 import time
 
-from ._common import arguments, inputs
+from ._common import arguments, given, inputs, integer, seed
 
 NAME = "sensitivity"
 HELP = "Sobol first-order and total indices of T (%) to the unreported parameters (nonlinear simulator)"
@@ -24,7 +24,7 @@ TABULAR = True
 
 def _own(p: argparse.ArgumentParser) -> None:
     """``--samples``, ``--ranges``, ``--model``, the executor options, ``--seed``, ``--timing``."""
-    p.add_argument("--samples", required=True, type=int, metavar="N",
+    p.add_argument("--samples", required=True, type=integer(2, allowed="a power of two >= 2 (e.g. 64, 1024)"), metavar="N",
                    help="Sobol base samples N, a power of two (N (k+2) runs per frequency)")
     p.add_argument("--ranges", default=None, metavar="FILE",
                    help="ranges TOML (default data/sensitivity/ranges.toml)")
@@ -32,10 +32,10 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="nonlinear simulator (default) or the exact linear response")
     p.add_argument("--executor", default=None, choices=["serial", "process", "dask"],
                    help="where the runs go (default serial; dask with --scheduler)")
-    p.add_argument("--workers", default=2, type=int, metavar="K", help="worker processes, in [1, 256] (default 2)")
+    p.add_argument("--workers", default=2, type=integer(1, 256), metavar="K", help="worker processes of --executor process or a local dask cluster, in [1, 256] (default 2)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running dask scheduler, tcp://host:8786 (implies --executor dask)")
-    p.add_argument("--seed", default=0, type=int, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
+    p.add_argument("--seed", default=0, type=seed, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
 
@@ -67,6 +67,9 @@ def run(args: argparse.Namespace):
         raise ValueError(f"--scheduler: needs --executor dask, not {kind!r}")
     if not 1 <= args.workers <= 256:
         raise ValueError(f"--workers: {args.workers} is out of range; allowed [1, 256]")
+    if given(args, "workers") and (kind == "serial" or args.scheduler is not None):
+        raise ValueError("--workers: only with --executor process or dask without --scheduler (a local cluster); "
+                         f"{'--scheduler uses its own workers' if args.scheduler is not None else '--executor serial runs in this process'}")
     if args.scheduler is not None:
         sensitivity._check_address(args.scheduler)
     if args.model == "nonlinear":
