@@ -67,3 +67,32 @@ def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple
         raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
+
+
+def check_keys(table: Any, allowed: tuple[str, ...] | list[str], where: str) -> None:
+    """Refuse a key of the TOML table ``table`` that is not in ``allowed``, naming it.
+
+    Parameters
+    ----------
+    table : Mapping
+        A parsed TOML table (anything else is left to the caller's own check).
+    allowed : sequence of str
+        The keys the table may hold.
+    where : str
+        What starts the message, e.g. ``"parameter 'geometry.L1'"``.
+
+    Raises
+    ------
+    ValueError
+        ``<where>: unknown key 'typo'; allowed: value, unit, provenance, note``.
+
+    Examples
+    --------
+    >>> check_keys({"value": 1}, ("value", "unit"), "x")
+    """
+    if not hasattr(table, "keys"):
+        return
+    extra = sorted(str(k) for k in table.keys() if k not in allowed)
+    if extra:
+        shown = extra[0] if len(extra[0]) <= 40 else extra[0][:37] + "..."
+        raise ValueError(f"{where}: unknown key {shown!r}; allowed: {', '.join(allowed)}")

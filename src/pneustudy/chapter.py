@@ -236,27 +236,112 @@ def kernel_env(chosen: str | None) -> dict[str, str]:
     return env
 
 
+def _kill_kernel(client, pids: list[int]) -> None:
+    """Stop the kernel of an interrupted run and its children (it leads its own process group)."""
+    import signal
+
+    km = getattr(client, "km", None)
+    prov = getattr(km, "provisioner", None)
+    pid = getattr(prov, "pid", None)
+    for p in {*pids, *([pid] if pid else [])}:
+        try:
+            os.killpg(p, signal.SIGKILL)
+        except OSError:
+            pass
+
+
 def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
+    """Execute ``nb`` in a fresh kernel; a failing or too slow cell raises :class:`ChapterError`.
+
+    nbclient runs in a worker thread, so that Ctrl-C (and SIGTERM, which the CLI turns into an
+    exception) reaches this thread as the exception itself: nbclient's own handlers, which it
+    installs only in the main thread, would turn it into a dead-kernel error. On such an
+    exception the kernel is killed and the exception goes on (exit status 130 or 143).
+    """
+    import subprocess
+    import threading
+
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError
 
+    state: dict = {"index": None, "stop": False, "exc": None}
+    pids: list[int] = []
+
+    def started(notebook=None, **_):
+        pid = getattr(getattr(client.km, "provisioner", None), "pid", None)
+        if pid:
+            pids.append(pid)
+        if state["stop"]:  # interrupted while the kernel started
+            _kill_kernel(client, pids)
+            raise KeyboardInterrupt
+
+    def cell_started(cell=None, cell_index=None, **_):
+        state["index"] = cell_index
+        if state["stop"]:
+            raise KeyboardInterrupt
+
     client = NotebookClient(nb, timeout=timeout, kernel_name="python3", allow_errors=False,
-                            resources={"metadata": {"path": str(BOOK_DIR)}})
+                            resources={"metadata": {"path": str(BOOK_DIR)}},
+                            on_notebook_start=started, on_cell_start=cell_started)
+    # the kernel's own log (its warnings, its tracebacks when it is stopped) is not ours to show
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+
+    def work() -> None:
+        import asyncio
+
+        loop = asyncio.new_event_loop()  # this thread's own loop, closed when done
+        asyncio.set_event_loop(loop)
+        try:
+            loop.run_until_complete(client.async_execute(env=env, **quiet))
+        except BaseException as exc:  # handed to the main thread
+            state["exc"] = exc
+        finally:
+            try:
+                pending = asyncio.all_tasks(loop)
+                for task in pending:
+                    task.cancel()
+                loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+                loop.run_until_complete(loop.shutdown_asyncgens())
+            finally:
+                asyncio.set_event_loop(None)
+                loop.close()
+
+    worker = threading.Thread(target=work, name="pneustudy-chapter", daemon=True)
+    worker.start()
     try:
-        client.execute(env=env)
-    except (CellExecutionError, CellTimeoutError) as exc:
-        n = 0
-        for cell in nb.cells:
-            if cell.cell_type != "code":
-                continue
-            n += 1
-            errs = [o for o in cell.get("outputs", []) if o.get("output_type") == "error"]
-            if errs:
-                first = next((ln for ln in cell.source.splitlines() if ln.strip()), "")[:60]
-                evalue = " ".join(str(errs[0].get("evalue", "")).split())[:200]
-                raise ChapterError(f"chapter {name}: code cell {n} ({first!r}) raised "
-                                   f"{errs[0].get('ename', 'Error')}: {evalue}") from None
-        raise ChapterError(f"chapter {name}: " + " ".join(str(exc).split())[:200]) from None
+        while worker.is_alive():
+            worker.join(0.1)
+    except BaseException:  # Ctrl-C, SIGTERM: stop the kernel, let the worker fail, go on
+        state["stop"] = True
+        _kill_kernel(client, pids)
+        worker.join(10)
+        raise
+    exc = state["exc"]
+    if exc is None:
+        return
+    if isinstance(exc, CellTimeoutError):
+        i = state["index"]
+        where = "a code cell"
+        if i is not None:
+            n = sum(1 for c in nb.cells[: i + 1] if c.cell_type == "code")
+            first = next((ln for ln in nb.cells[i].source.splitlines() if ln.strip()), "")[:60]
+            where = f"code cell {n} ({first!r})"
+        raise ChapterError(f"chapter {name}: {where} did not finish within --timeout {timeout} s; "
+                           "give a larger --timeout") from None
+    if not isinstance(exc, CellExecutionError):
+        raise exc
+    n = 0
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        n += 1
+        errs = [o for o in cell.get("outputs", []) if o.get("output_type") == "error"]
+        if errs:
+            first = next((ln for ln in cell.source.splitlines() if ln.strip()), "")[:60]
+            evalue = " ".join(str(errs[0].get("evalue", "")).split())[:200]
+            raise ChapterError(f"chapter {name}: code cell {n} ({first!r}) raised "
+                               f"{errs[0].get('ename', 'Error')}: {evalue}") from None
+    raise ChapterError(f"chapter {name}: " + " ".join(str(exc).split())[:200]) from None
 
 
 def _render(name: str, nb, work: Path, dest: Path) -> None:

@@ -31,6 +31,8 @@ import sys
 import warnings
 from typing import Sequence
 
+from .io import Terminated, note_stop
+
 #: Command modules, in the order ``--help`` lists them.
 COMMANDS = [
     "params",
@@ -48,18 +50,6 @@ COMMANDS = [
 
 class UsageError(ValueError):
     """Bad command-line input (exit status 2)."""
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM or SIGHUP received: the command stops as on Ctrl-C (cleanup runs), exit 128 + signal.
-
-    A subclass of :class:`KeyboardInterrupt`, so that every cleanup written for Ctrl-C (the
-    temporary output files and folders, the chapter kernel, the worker pools) runs for it too.
-    """
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
 
 
 def _say(text: str) -> None:
@@ -228,13 +218,15 @@ def one_line(exc: BaseException, args: argparse.Namespace | None = None) -> str:
     return msg if len(msg) <= 400 else msg[:397] + "..."
 
 
-#: Signals that end a command as Ctrl-C does (cleanup runs); the exit status is 128 + the signal.
-_STOP_SIGNALS = ("SIGTERM", "SIGHUP")
+#: Signals that end a command (cleanup runs): Ctrl-C exits 130, the others 128 + the signal.
+_STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 
 
 class _StopSignals:
-    """While a command runs: SIGTERM and SIGHUP raise :class:`Terminated` in this process (a
-    worker process that inherited the handler dies of the signal as before)."""
+    """While a command runs: SIGINT raises :class:`KeyboardInterrupt`, SIGTERM and SIGHUP raise
+    :class:`Terminated`, each recorded first (:func:`pneustudy.io.note_stop`) so that no output
+    is put in place after it; a worker process that inherited the handler dies of the signal as
+    before. A signal ignored when the command started (``nohup``, ``&`` in a script) stays ignored."""
 
     def __enter__(self) -> "_StopSignals":
         self.pid = os.getpid()
@@ -244,9 +236,12 @@ class _StopSignals:
             if sig is None:  # pragma: no cover - not POSIX
                 continue
             try:
+                if signal.getsignal(sig) is signal.SIG_IGN:
+                    continue
                 self.old[sig] = signal.signal(sig, self._handler)
             except (ValueError, OSError):  # not the main thread: leave the handlers alone
                 pass
+        note_stop(None)
         return self
 
     def _handler(self, signum, frame) -> None:
@@ -254,6 +249,9 @@ class _StopSignals:
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
             return
+        note_stop(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
         raise Terminated(signum)
 
     def __exit__(self, *exc) -> bool:
@@ -262,6 +260,7 @@ class _StopSignals:
                 signal.signal(sig, old)
             except (ValueError, OSError, TypeError):  # pragma: no cover
                 pass
+        note_stop(None)
         return False
 
 

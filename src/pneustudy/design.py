@@ -58,7 +58,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import laws, units
-from ._files import read_toml
+from ._files import check_keys, read_toml
 from ._validate import check_positive, check_range
 from .params import DATA_DIR, ParameterSet
 
@@ -190,24 +190,28 @@ def load_constraints(path: str | Path | None = None, **overrides: float) -> Cons
     # one reader of user TOML files: a folder, FIFO, device, missing file, non-UTF-8 or malformed
     # TOML each gives one line naming the option (a FIFO no longer blocks)
     data, path = read_toml(CONSTRAINTS_FILE if path is None else path, "constraints", "a constraints")
-    table = data.get("constraints", {})
+    unknown = sorted(set(data) - {"meta", "constraints"})
+    if unknown:
+        raise ValueError(f"constraints: unknown table [{unknown[0][:40]}] in {path.name[:60]}; allowed: [meta], "
+                         "[constraints]")
+    table = data.get("constraints")
     if not isinstance(table, Mapping):
-        raise ValueError("constraints: [constraints] must be a table")
+        raise ValueError(f"constraints: {path.name[:60]} needs a [constraints] table")
     values: dict[str, float] = {}
     notes: dict[str, str] = {}
     for key, entry in table.items():
         if key not in _CFIELDS:
             raise ValueError(f"constraints.{key}: unknown; allowed: {', '.join(_CFIELDS)}")
+        check_keys(entry, ("value", "unit", "note"), f"constraints.{key}")
         if not isinstance(entry, Mapping) or "value" not in entry:
             raise ValueError(f"constraints.{key}: must be a table {{ value, unit, note }}")
         raw = entry["value"]
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             raise ValueError(f"constraints.{key}: value must be a number, got {raw!r}")
         unit = entry.get("unit", _CFIELDS[key])
-        try:
-            values[key] = units.to_si(float(raw), unit)
-        except ValueError:
-            raise ValueError(f"constraints.{key}: unknown unit {unit!r}") from None
+        # a unit of the field's own dimension only (kg for a clearance is refused, not read as m)
+        units.check_unit(unit, units.si_unit(_CFIELDS[key]), f"constraints.{key}")
+        values[key] = units.to_si(float(raw), unit)
         notes[key] = str(entry.get("note", ""))
     for key in overrides:
         if key not in _CFIELDS:

@@ -30,6 +30,55 @@ SUFFIX_FORMATS = {".csv": "csv", ".json": "json"}
 STDOUT = "-"
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP received: the command stops as on Ctrl-C (cleanup runs), exit 128 + signal.
+
+    A subclass of :class:`KeyboardInterrupt`, so that every cleanup written for Ctrl-C (the
+    temporary output files and folders, the chapter kernel, the worker pools) runs for it too.
+
+    Parameters
+    ----------
+    signum : int
+        The signal.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+#: Stop signals received (see :func:`note_stop`); an output is not put in place after one.
+_STOPS: list[int] = []
+
+
+def note_stop(signum: int | None) -> None:
+    """Record that a stop signal (SIGINT, SIGTERM, SIGHUP) arrived, or forget them (None).
+
+    The CLI's handlers call it before raising; :func:`atomic_path` and :func:`staged_dir`
+    check it before they put an output in place, so an output is never completed after a stop
+    even when the exception the handler raised was swallowed (a signal that lands in a
+    ``__del__`` or a C callback is printed and ignored by Python).
+
+    Parameters
+    ----------
+    signum : int or None
+        The signal, or None to clear the record.
+    """
+    if signum is None:
+        _STOPS.clear()
+    else:
+        _STOPS.append(int(signum))
+
+
+def _check_stop() -> None:
+    if _STOPS:
+        import signal
+
+        if _STOPS[0] == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise Terminated(_STOPS[0])
+
+
 def resolve_format(fmt: str | None, out: str | os.PathLike | None) -> str:
     """The output format: ``fmt`` if given, else from the suffix of ``out`` (``.csv``,
     ``.json``, any case), else ``table``.
@@ -234,6 +283,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
+        _check_stop()
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -445,6 +495,7 @@ def staged_dir(dest: str | os.PathLike, option: str = "--out", ours: tuple[str, 
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)
+        _check_stop()
         if dest.exists():
             if not _exchange(tmp, dest):
                 old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".old", dir=parent))

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from . import units
-from ._files import read_toml
+from ._files import check_keys, read_toml
 from ._validate import check_range
 
 PROVENANCES = ("paper", "assumed", "calibrated")
@@ -578,8 +578,8 @@ def from_dict(data: Mapping[str, Any], *, name: str = "custom") -> ParameterSet:
             entry = entries.get(fname)
             if entry is None:
                 raise ValueError(f"parameter {key!r}: missing; every field of [{section}] is required")
-            if not isinstance(entry, Mapping) or set(entry) - {"value", "unit", "provenance", "note"} \
-                    or "value" not in entry or "provenance" not in entry:
+            check_keys(entry, ("value", "unit", "provenance", "note"), f"parameter {key!r}")
+            if not isinstance(entry, Mapping) or "value" not in entry or "provenance" not in entry:
                 raise ValueError(f"parameter {key!r}: must be a table "
                                  "{ value, unit, provenance, note }")
             unit = entry.get("unit", spec.unit)

@@ -46,7 +46,7 @@ import numpy as np
 
 from . import units
 from ._validate import check_range
-from ._files import read_toml
+from ._files import check_keys, read_toml
 from .params import DATA_DIR, SPECS, ParameterSet
 
 __all__ = ["Range", "SobolResult", "RANGES_FILE", "COLUMNS", "EXECUTORS", "MAX_SAMPLES", "load_ranges",
@@ -126,6 +126,7 @@ def load_ranges(path: str | Path | None = None) -> list[Range]:
         section, _, name = key.partition(".")
         if section not in SPECS or name not in SPECS[section]:
             raise ValueError(f"ranges.{key}: unknown parameter; allowed section.field of pneustudy.params.SPECS")
+        check_keys(e, ("lo", "hi", "unit", "scale", "note"), f"ranges.{key}")
         if not isinstance(e, Mapping) or "lo" not in e or "hi" not in e:
             raise ValueError(f"ranges.{key}: must be a table {{ lo, hi, unit, scale, note }}")
         spec = SPECS[section][name]
