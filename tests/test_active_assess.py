@@ -84,3 +84,47 @@ def test_score_ranks_against_the_builtins(plant):
     t = active.evaluate(plant, active.make_controller("skyhook", plant), [3.0, 10.0])["T_pct"].to_numpy()
     tp = active.evaluate(plant, active.make_controller("passive", plant), [3.0, 10.0])["T_pct"].to_numpy()
     assert r.loc["skyhook", "score"] == pytest.approx(float(np.exp(np.mean(np.log(t / tp)))), rel=1e-12)
+
+
+def test_phase_margin_of_a_leading_crossover_is_positive():
+    """L = K (jw)^2 / (jw + a)^2 (a high-pass loop, stable closed loop for K > 0) crosses
+    |L| = 1 with a leading phase: the margin is the lead 180 - arg L > 0, which python-control
+    reports as remainder(arg L, 360) - 180 < 0 (the same magnitude, lag convention)."""
+    import control
+
+    K, a = 4.0, 2 * np.pi
+    f = np.geomspace(0.01, 100, 100000)
+    w = 2 * np.pi * f
+    L = K * (1j * w) ** 2 / (1j * w + a) ** 2
+    m = active.margins_from_response(f, L)
+    wc = a / math.sqrt(K - 1)  # |L| = K w^2 / (w^2 + a^2) = 1
+    arg = 180 - 2 * math.degrees(math.atan(wc / a))
+    assert m["f_gain_crossover_hz"] == pytest.approx(wc / (2 * np.pi), rel=1e-4)
+    assert m["phase_margin_deg"] == pytest.approx(180 - arg, abs=0.01) and m["phase_margin_deg"] > 0
+    assert m["phase_margin_lead"] is True
+    _, pm, *_ = control.stability_margins(control.frd(L, w, smooth=True), returnall=True)
+    assert np.min(np.abs(pm)) == pytest.approx(m["phase_margin_deg"], abs=0.05) and np.all(pm < 0)
+
+
+@pytest.mark.parametrize("name", ["skyhook", "pid", "lqr"])
+def test_stable_loops_report_a_positive_phase_margin(plant, name):
+    """Every built-in loop on the force plant is stable (its poles) and its phase margin is
+    positive; its magnitude is python-control's smallest |PM| on the same loop response."""
+    import control
+
+    ctl = active.make_controller(name, plant)
+    sm = active.stability_margins(plant, ctl)
+    f, L = active.loop_response(plant, ctl)
+    _, pm, *_ = control.stability_margins(control.frd(L, 2 * np.pi * f, smooth=True), returnall=True)
+    assert sm["stable"] and sm["phase_margin_deg"] > 0
+    assert sm["phase_margin_deg"] == pytest.approx(np.min(np.abs(pm)), abs=0.1)
+
+
+def test_unstable_loop_reports_a_negative_phase_margin(plant):
+    sky = active.make_controller("skyhook", plant)
+    hi = active.gain_range(plant, sky)[1]
+    Ac, Bc, Cc, Dc = sky.linear_system()
+    k = 1.3 * hi
+    lc = active.LinearController(plant, Ac, Bc, np.asarray(Cc) * k, np.asarray(Dc) * k, clip=False)
+    sm = active.stability_margins(plant, lc)
+    assert not sm["stable"] and sm["phase_margin_deg"] < 0

@@ -131,8 +131,17 @@ def loop_response(plant: Plant, controller: Any, n: int = 6000, f_lo_hz: float =
 def margins_from_response(f_hz: np.ndarray, L: np.ndarray) -> dict[str, float]:
     """Gain, phase and modulus margins of a loop response (negative feedback, ``1 + L``).
 
-    Gain crossovers (``|L| = 1``) give the phase margin ``180 deg + arg L`` (the smallest);
-    phase crossovers (``L`` real and negative) give the gain margin ``-20 log10 |L|`` in dB
+    Gain crossovers (``|L| = 1``) give the phase margin: at each, the smallest phase change
+    that puts ``L`` on -1, ``180 deg - |arg L|`` with ``arg L`` in (-180, 180] deg; the
+    smallest over the crossovers is reported, with ``phase_margin_lead`` True when that change
+    is a lead (``L`` in the upper half-plane there: a loop that crosses ``|L| = 1`` upwards at
+    low frequency with a leading phase, as an acceleration-fed loop does below its band).
+    python-control's :func:`control.stability_margins` reports the same crossover as
+    ``remainder(arg L, 360) - 180``, the lag convention, which is negative at a leading
+    crossover even when the loop is stable; the magnitude is the same.
+    :func:`stability_margins`, which knows whether the loop is stable, gives the margin a
+    minus sign for an unstable loop. Phase crossovers (``L`` real and negative) give the gain
+    margin ``-20 log10 |L|`` in dB
     (the one nearest 0 dB: positive means the gain may grow by that much, negative that it
     may only shrink by that much: a conditionally stable loop); the modulus margin is
     ``min |1 + L|``. Crossings are located by linear interpolation between grid points.
@@ -147,21 +156,24 @@ def margins_from_response(f_hz: np.ndarray, L: np.ndarray) -> dict[str, float]:
     Returns
     -------
     dict
-        ``gain_margin_db``, ``phase_margin_deg`` (``inf`` without a crossover),
+        ``gain_margin_db``, ``phase_margin_deg`` (>= 0; ``inf`` without a crossover),
+        ``phase_margin_lead`` (the margin is to a phase lead; False without a crossover),
         ``modulus_margin``, ``f_phase_crossover_hz``, ``f_gain_crossover_hz``, ``f_modulus_hz``.
     """
     f = np.asarray(f_hz, float)
     L = np.asarray(L, complex)
     mag = np.abs(L)
-    out = {"gain_margin_db": float("inf"), "phase_margin_deg": float("inf"),
+    out = {"gain_margin_db": float("inf"), "phase_margin_deg": float("inf"), "phase_margin_lead": False,
            "f_phase_crossover_hz": float("nan"), "f_gain_crossover_hz": float("nan")}
     lm = np.log(np.maximum(mag, 1e-300))
     for i in np.flatnonzero(np.sign(lm[:-1]) != np.sign(lm[1:])):
         w = lm[i] / (lm[i] - lm[i + 1])
         Li = L[i] + w * (L[i + 1] - L[i])
-        pm = float(np.degrees(np.angle(-Li)))  # 180 deg + arg L, wrapped to (-180, 180]
-        if abs(pm) < abs(out["phase_margin_deg"]):
+        arg = float(np.degrees(np.angle(Li)))  # (-180, 180]
+        pm = 180.0 - abs(arg)  # the smaller of the lag (180 + arg) and the lead (180 - arg) to -1
+        if pm < out["phase_margin_deg"]:
             out["phase_margin_deg"] = pm
+            out["phase_margin_lead"] = bool(arg > 0)
             out["f_gain_crossover_hz"] = float(f[i] + w * (f[i + 1] - f[i]))
     im = L.imag
     for i in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (im[:-1] != 0)):
@@ -266,7 +278,10 @@ def stability_margins(plant: Plant, controller: Any) -> dict[str, Any]:
         ``stable`` (bool: every pole but the fixed ones inside the unit circle), ``max_pole``
         (largest ``|p|`` of those), ``fixed_poles`` (the controller-independent poles set
         apart), ``gain_margin_db`` (``inf`` if the phase never crosses -180 deg),
-        ``phase_margin_deg`` (``inf`` if ``|L|`` never crosses 1), ``modulus_margin``
+        ``phase_margin_deg`` (:func:`margins_from_response`: the smallest phase change, lag or
+        lead, that puts ``L`` on -1 at a gain crossover; positive for a stable loop, negative
+        for an unstable one; ``inf`` if ``|L|`` never crosses 1), ``phase_margin_lead`` (that
+        change is a lead), ``modulus_margin``
         (``min |1 + L|`` over the frequency axis; 1/it is the peak sensitivity), and the
         frequencies (Hz) of the phase crossover, the gain crossover and the modulus minimum,
         and ``gain_range_db`` (:func:`gain_range` in dB: the loop stays stable for output
@@ -277,8 +292,8 @@ def stability_margins(plant: Plant, controller: Any) -> dict[str, Any]:
     >>> from pneustudy import active
     >>> plant = active.force_plant(mass_kg=10, pressure_bar=1.2)
     >>> sm = active.stability_margins(plant, active.make_controller("skyhook", plant))
-    >>> bool(sm["stable"]), bool(sm["gain_margin_db"] > 0)
-    (True, True)
+    >>> bool(sm["stable"]), bool(sm["gain_margin_db"] > 0), bool(sm["phase_margin_deg"] > 0)
+    (True, True, True)
     """
     from ._linear_loop import linear_loop
 
@@ -291,6 +306,8 @@ def stability_margins(plant: Plant, controller: Any) -> dict[str, Any]:
     f, Lw = loop_response(plant, controller)
     m = margins_from_response(f, Lw)
     stable = bool(np.max(np.abs(poles)) < 1.0) if poles.size else True
+    if not stable and math.isfinite(m["phase_margin_deg"]):
+        m["phase_margin_deg"] = -m["phase_margin_deg"]
     if stable:
         k_lo, k_hi = gain_range(plant, controller)
         m["gain_range_db"] = (20 * math.log10(k_lo) if k_lo > 0 else -float("inf"),
