@@ -44,6 +44,8 @@ def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple
     shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
     if not text.strip():
         raise ValueError(f"{option}: empty file name; give a .toml file")
+    if text == "-":
+        raise ValueError(f"{option}: '-' (standard input) is not read; give {what} .toml file")
     p = Path(text)
     try:
         st = os.stat(p)

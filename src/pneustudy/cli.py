@@ -92,6 +92,8 @@ def _once(parser: argparse.ArgumentParser) -> None:
     for action in parser._actions:
         if not action.option_strings or isinstance(action, _REPEATABLE) or isinstance(action, _OnceMixin):
             continue
+        if action.dest == "debug":  # before and after the command name alike: harmless twice
+            continue
         cls = type(action)
         if cls not in _ONCE_CLASSES:
             _ONCE_CLASSES[cls] = type(f"_Once{cls.__name__}", (_OnceMixin, cls), {})
@@ -326,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return 1
     except (UsageError, ValueError, TypeError, LookupError) as exc:
-        if debug:
+        if debug and not isinstance(exc, UsageError):  # a command-line error has no useful traceback
             raise
         _say(f"pneustudy: error: {one_line(exc, args)}")
         return 2

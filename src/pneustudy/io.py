@@ -423,6 +423,9 @@ def check_out_dir(out: str | os.PathLike | None, option: str = "--out", ours: tu
     """
     if out is None or str(out).strip() == "":
         raise ValueError(f"{option}: empty path; give a folder")
+    if str(out) == STDOUT:
+        raise ValueError(f"{option}: '-' (standard output) cannot take a folder of files; give a folder path "
+                         "(./- for a folder named '-')")
     check_name_length(str(out), option)
     path = Path(out)
     try:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import arguments, prepare_out, source_name
+from ._common import arguments, given, prepare_out, source_name
 
 NAME = "table2"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
@@ -67,6 +67,10 @@ def run(args: argparse.Namespace):
         if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
             raise ValueError("--candidates: the candidates carry their own model and protocol; "
                              "drop --model/--protocol")
+        for opt in ("--set", "--params"):
+            if given(args, opt.lstrip("-")):
+                raise ValueError(f"{opt}: not used with --candidates (one table of the study's candidate "
+                                 "models, whatever the set); remove it")
         df, status = selection.candidates_table(recompute=bool(getattr(args, "recompute", False)))
         print(status, file=sys.stderr)
         return df[selection.CLI_COLUMNS]
