@@ -23,6 +23,9 @@ from ..io import shorten as _short
 
 #: Largest number of grid points a command accepts without ``--yes``.
 MAX_POINTS = 20000
+#: Longest ``--horizon`` (samples) a command accepts: the linear MPC's own limit, for every
+#: predictive controller (an NMPC or RTI horizon of 10^5 builds an NLP for minutes).
+MAX_HORIZON = 400
 #: Highest excitation frequency a command accepts (Hz), whatever ``--freq-unit``.
 FREQ_MAX_HZ = 1e5
 
@@ -256,7 +259,15 @@ def load_params(args: argparse.Namespace):
     if getattr(args, "params", None) is not None:
         return params.load_file(args.params)
     name = getattr(args, "set", None)
+    if name is not None and _is_path(name):  # a file given to --set: its messages name --set
+        return params.load_file(name, option="set")
     return params.load(name if name is not None else _params.DEFAULT_SET)
+
+
+def _is_path(name: str) -> bool:
+    """``--set`` given a file path (as :func:`pneustudy.params.load` reads it), not a set name."""
+    text = str(name)
+    return text.endswith(".toml") or "/" in text
 
 
 def add_output(p: argparse.ArgumentParser) -> None:
@@ -458,7 +469,7 @@ def check_outputs(args: argparse.Namespace) -> None:
 
     The outputs are the values of ``--out`` (a file, or a folder when its metavar is ``DIR``);
     the inputs are the values of the command's other ``FILE`` options (``--params``,
-    ``--ranges``, ``--constraints``) and the study's data folder (the stored sets ``--set``
+    ``--ranges``, ``--constraints``), a file given to ``--set``, and the study's data folder (the stored sets ``--set``
     names, the paper's data, the default ranges and constraints). Paths are compared after
     following symbolic links, and by inode (a hard link), see :func:`pneustudy.io.check_not_input`.
 
@@ -480,7 +491,7 @@ def check_outputs(args: argparse.Namespace) -> None:
         if "--out" in a.option_strings:
             if str(v) != "-" and str(v).strip():
                 outs.append((str(v), a.metavar == "DIR"))
-        elif a.metavar == "FILE":
+        elif a.metavar == "FILE" or (a.dest == "set" and _is_path(str(v))):
             ins.append((max(a.option_strings, key=len), str(v)))
     for out, folder in outs:
         check_not_input(out, ins, folder=folder, protected=[("the study's data folder", _params.DATA_DIR)])

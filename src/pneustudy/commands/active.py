@@ -20,7 +20,7 @@ import signal
 
 import numpy as np
 
-from ._common import add_freq, arguments, horizon_options, inputs, integer, seed
+from ._common import MAX_HORIZON, add_freq, arguments, horizon_options, inputs, integer, seed
 
 NAME = "active"
 HELP = "closed-loop transmissibility of an active spring (force actuator or valve)"
@@ -52,7 +52,8 @@ def _controller(p: argparse.ArgumentParser) -> None:
 def _own(p: argparse.ArgumentParser) -> None:
     """``--freq`` (at most :data:`MAX_FREQS` without ``--yes``), ``--horizon``, the limits, ``--seed``, ``--timing``."""
     add_freq(p, limit=MAX_FREQS)
-    p.add_argument("--horizon", type=integer(1), default=None, help="MPC/NMPC/RTI horizon in samples (>= 1)")
+    p.add_argument("--horizon", type=integer(1, MAX_HORIZON), default=None,
+                   help=f"MPC/NMPC/RTI horizon in samples, in [1, {MAX_HORIZON}]")
     p.add_argument("--f-max", type=float, default=None, metavar="N",
                    help="force actuator limit in N, in (0, 1e5] (default 100; --actuator force only)")
     p.add_argument("--mdot-max", type=float, default=None, metavar="G_PER_S",

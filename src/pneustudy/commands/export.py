@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import arguments, horizon_options, inputs, integer, source_name
+from ._common import MAX_HORIZON, arguments, horizon_options, inputs, integer, source_name
 
 NAME = "export"
 HELP = "write a controller's step (MPC or real-time NMPC) as C source, header and README"
@@ -30,7 +30,8 @@ def _controller(p: argparse.ArgumentParser) -> None:
 
 def _own(p: argparse.ArgumentParser) -> None:
     """``--horizon``, ``--out DIR``, ``--compile``."""
-    p.add_argument("--horizon", type=integer(1), default=None, help="horizon in samples (>= 1)")
+    p.add_argument("--horizon", type=integer(1, MAX_HORIZON), default=None,
+                   help=f"horizon in samples, in [1, {MAX_HORIZON}]")
     p.add_argument("--out", dest="out_dir", required=True, metavar="DIR",
                    help="output folder, replaced whole: absent, empty or an earlier export; its parent must exist")
     p.add_argument("--compile", action="store_true",
