@@ -172,3 +172,259 @@ def test_loader_rejects_bad_values(old, new, needle, tmp_path, capsys):
 
 def test_at_least_fifty_bad_inputs():
     assert len(CASES) + len(TOML_CASES) + len(TOML_EDITS) >= 50
+
+
+# --------------------------------------------------------------------------------------------
+# third pass (issue 19, item 5): rules of the shared CLI layer, one test per class
+
+def _one_line_2(code, err, *needles):
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    for n in needles:
+        assert n in err, err
+
+
+REPEATED = [
+    OK_T + ["--freq", "50"],
+    OK_T + ["--mas", "20"],  # an abbreviation of the same option
+    OK_T + ["--model", "linear", "--model", "nonlinear"],
+    OK_T + ["--set", "baseline", "--set", "adopted"],
+    ["params", "show", "--format", "csv", "--format", "json"],
+    ["reproduce", "--quick", "--quick"],
+    ["design", "--mass", "10", "--band", "5:100", "--band", "5:50"],
+    ["sweep", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--eps2", "0.5", "--eps2", "0.6"],
+]
+
+
+@pytest.mark.parametrize("argv", REPEATED, ids=[" ".join(a)[-40:] for a in REPEATED])
+def test_an_option_given_twice_is_refused_naming_it(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = cli.main(argv)
+    err = capsys.readouterr().err
+    twice = next(a for a in reversed(argv) if a.startswith("--") and (argv.count(a) > 1 or a == "--mas"))
+    _one_line_2(code, err, "given more than once", "--mass" if twice == "--mas" else twice)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_debug_may_come_before_and_after_the_command(capsys):
+    assert cli.main(["--debug", "params", "--debug", "list"]) == 0
+
+
+def _inputs(tmp_path):
+    p = tmp_path / "p.toml"
+    p.write_text(params.to_toml(params.load("baseline")), encoding="utf-8")
+    (tmp_path / "link.toml").symlink_to(p)
+    os.link(p, tmp_path / "hard.toml")
+    return p
+
+
+@pytest.mark.parametrize("out", ["p.toml", "./p.toml", "link.toml", "hard.toml", "{abs}"])
+def test_out_naming_the_params_input_is_refused(out, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    p = _inputs(tmp_path)
+    before = p.read_bytes()
+    out = out.format(abs=str(p))
+    for argv in (["params", "show", "--params", "p.toml"], OK_T + ["--params", "p.toml"],
+                 OK_T + ["--set", "./p.toml"], ["table2", "--params", "p.toml"]):
+        code = cli.main(argv + ["--out", out])
+        _one_line_2(code, capsys.readouterr().err, "--out", "input")
+        assert p.read_bytes() == before
+
+
+def test_out_naming_the_ranges_or_constraints_input_is_refused(tmp_path, capsys, monkeypatch):
+    from pneustudy import design, sensitivity
+
+    monkeypatch.chdir(tmp_path)
+    r, c = tmp_path / "r.toml", tmp_path / "c.toml"
+    r.write_bytes(sensitivity.RANGES_FILE.read_bytes())
+    c.write_bytes(design.CONSTRAINTS_FILE.read_bytes())
+    code = cli.main(["sensitivity", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--samples", "4",
+                     "--model", "linear", "--ranges", "r.toml", "--out", "r.toml"])
+    _one_line_2(code, capsys.readouterr().err, "--out", "--ranges")
+    code = cli.main(["design", "--mass", "10", "--constraints", "c.toml", "--out", "c.toml"])
+    _one_line_2(code, capsys.readouterr().err, "--out", "--constraints")
+    assert r.read_bytes() == sensitivity.RANGES_FILE.read_bytes()
+    assert c.read_bytes() == design.CONSTRAINTS_FILE.read_bytes()
+
+
+def test_no_output_inside_the_data_folder(tmp_path, capsys):
+    stored = params.PARAMS_DIR / "baseline.toml"
+    before = stored.read_bytes()
+    code = cli.main(OK_T + ["--set", "baseline", "--out", str(stored), "--format", "csv"])
+    _one_line_2(code, capsys.readouterr().err, "--out", "data folder")
+    code = cli.main(["reproduce", "--quick", "--out", str(params.DATA_DIR / "new-folder")])
+    _one_line_2(code, capsys.readouterr().err, "--out", "data folder")
+    assert stored.read_bytes() == before and not (params.DATA_DIR / "new-folder").exists()
+
+
+def test_folder_output_holding_an_input_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "index.csv").write_text("earlier reproduce\n")  # an earlier output
+    p = tmp_path / "old" / "p.toml"
+    p.write_text(params.to_toml(params.load("baseline")), encoding="utf-8")
+    for argv in (["reproduce", "--quick"], ["chapter", "run", "model"],
+                 ["export", "--controller", "mpc", "--mass", "10", "--pressure", "1.2"]):
+        code = cli.main(argv + ["--params", "old/p.toml", "--out", "old"])
+        _one_line_2(code, capsys.readouterr().err, "--out", "--params")
+    assert sorted(x.name for x in (tmp_path / "old").iterdir()) == ["index.csv", "p.toml"]
+
+
+def test_folder_output_is_not_standard_output(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for argv in (["reproduce", "--quick"], ["chapter", "run", "model"],
+                 ["export", "--controller", "mpc", "--mass", "10", "--pressure", "1.2"]):
+        _one_line_2(cli.main(argv + ["--out", "-"]), capsys.readouterr().err, "--out", "standard output")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_export_refuses_a_foreign_folder_and_replaces_an_earlier_export(tmp_path, capsys):
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "README.md").write_text("my notes\n")
+    (foreign / "notes.txt").write_text("keep\n")
+    argv = ["export", "--controller", "mpc", "--mass", "10", "--pressure", "1.2", "--horizon", "5"]
+    _one_line_2(cli.main(argv + ["--out", str(foreign)]), capsys.readouterr().err, "--out", "not empty")
+    assert sorted(x.name for x in foreign.iterdir()) == ["README.md", "notes.txt"]
+    assert (foreign / "README.md").read_text() == "my notes\n"
+    out = tmp_path / "ex"
+    assert cli.main(argv + ["--out", str(out)]) == 0
+    first = sorted(x.name for x in out.iterdir())
+    assert ".pneustudy-output" in first and "pneustudy_mpc.c" in first
+    (out / ".pneustudy-output").unlink()  # an export written before folders carried the marker
+    assert cli.main(argv + ["--out", str(out)]) == 0, capsys.readouterr().err
+    assert sorted(x.name for x in out.iterdir()) == first
+    assert [x.name for x in tmp_path.iterdir() if x.name.startswith(".")] == []
+
+
+SEEDS = [("4294967296", "out of range"), ("1e23", "not an integer"), ("-1", "out of range"),
+         ("2.0", "not an integer"), ("0x10", "not an integer"), ("1_0", "not an integer"),
+         ("\u0663", "not an integer"), ("9" * 5000, "out of range")]
+
+
+@pytest.mark.parametrize("value, what", SEEDS, ids=[s[:12] for s, _ in SEEDS])
+@pytest.mark.parametrize("command", ["active", "sensitivity"])
+def test_seed_is_an_integer_in_0_2_32(command, value, what, capsys):
+    argv = {"active": ["active", "--controller", "passive", "--mass", "10", "--pressure", "1.2", "--freq", "40"],
+            "sensitivity": ["sensitivity", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--samples", "4",
+                            "--model", "linear"]}[command]
+    code = cli.main(argv + ["--seed", value])
+    err = capsys.readouterr().err
+    _one_line_2(code, err, "--seed", what, "[0, 2**32)")
+    assert err.startswith("pneustudy: error: --seed:") and len(err) < 200
+
+
+def test_seed_accepts_the_largest_value(capsys):
+    from pneustudy.commands._common import seed
+
+    assert seed("4294967295") == 2**32 - 1 and seed("0") == 0
+
+
+@pytest.mark.parametrize("opt, value, needle", [
+    ("--starts", "1e2", "[1, 100]"), ("--starts", "0", "[1, 100]"), ("--stroke", "ten", "(0, inf) mm"),
+    ("--stroke", "1_0", "(0, inf) mm")])
+def test_numeric_options_state_their_range(opt, value, needle, capsys):
+    code = cli.main(["design", "--mass", "10", opt, value])
+    _one_line_2(code, capsys.readouterr().err, opt, needle)
+
+
+@pytest.mark.parametrize("extra", [["--workers", "4"], ["--executor", "serial", "--workers", "2"],
+                                   ["--scheduler", "tcp://127.0.0.1:9", "--workers", "2"]])
+def test_workers_without_a_pool_is_refused(extra, capsys):
+    code = cli.main(["sensitivity", "--mass", "10", "--pressure", "1.2", "--freq", "40", "--samples", "4",
+                     "--model", "linear", *extra])
+    err = capsys.readouterr().err
+    _one_line_2(code, err, "--workers", "--executor" if "--scheduler" not in extra else "--scheduler")
+
+
+@pytest.mark.parametrize("argv, opt", [(["chapter", "list", "--timeout", "5"], "--timeout"),
+                                       (["chapter", "open", "model", "--timeout", "5"], "--timeout"),
+                                       (["table2", "--candidates", "--set", "baseline"], "--set"),
+                                       (["active", "--controller", "nmpc", "--mass", "10", "--pressure", "1.2",
+                                         "--freq", "40", "--horizon", "100000"], "--horizon"),
+                                       (["export", "--controller", "rti", "--mass", "10", "--pressure", "1.2",
+                                         "--out", "x", "--horizon", "401"], "--horizon")])
+def test_ignored_or_unbounded_options_refused(argv, opt, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _one_line_2(cli.main(argv), capsys.readouterr().err, opt)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_params_field_with_an_unknown_key_names_it(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(_edit('L1 = { value = 23.0,', 'L1 = { value = 23.0, typo = 1,'))
+    with pytest.raises(ValueError, match=r"^parameter 'geometry\.L1': unknown key 'typo'; allowed: value, unit"):
+        params.load(f)
+
+
+def _constraints(tmp_path, old, new):
+    from pneustudy import design
+
+    text = design.CONSTRAINTS_FILE.read_text(encoding="utf-8")
+    assert old in text
+    f = tmp_path / "c.toml"
+    f.write_text(text.replace(old, new, 1), encoding="utf-8")
+    return f
+
+
+@pytest.mark.parametrize("old, new, needle", [
+    ('clearance = { value = 2.0, unit = "mm"', 'clearance = { value = 2.0, unit = "kg"',
+     r"^constraints\.clearance: unit 'kg' is not a unit of m"),
+    ('pressure_max = { value = 3.0, unit = "bar"', 'pressure_max = { value = 3.0, unit = "mm"',
+     r"^constraints\.pressure_max: unit 'mm' is not a unit of Pa"),
+    ('stroke = { value = 5.0, unit = "mm"', 'stroke = { value = 5.0, unit = "mm", typo = 1',
+     r"^constraints\.stroke: unknown key 'typo'"),
+    ('[constraints]', '[constraint]', r"^constraints: unknown table \[constraint\]"),
+])
+def test_constraints_file_checked_field_by_field(old, new, needle, tmp_path, capsys):
+    from pneustudy import design
+
+    f = _constraints(tmp_path, old, new)
+    with pytest.raises(ValueError, match=needle):
+        design.load_constraints(f)
+    code = cli.main(["design", "--mass", "10", "--constraints", str(f)])
+    err = capsys.readouterr().err
+    _one_line_2(code, err, "constraints")
+
+
+def test_a_parameter_set_given_as_constraints_is_refused(tmp_path):
+    from pneustudy import design
+
+    with pytest.raises(ValueError, match=r"unknown table \["):
+        design.load_constraints(params.PARAMS_DIR / "baseline.toml")
+
+
+def test_ranges_entry_with_an_unknown_key_names_it(tmp_path):
+    from pneustudy import sensitivity
+
+    text = sensitivity.RANGES_FILE.read_text(encoding="utf-8")
+    f = tmp_path / "r.toml"
+    f.write_text(text.replace('scale = "linear",', 'scale = "linear", typo = 2,', 1), encoding="utf-8")
+    with pytest.raises(ValueError, match=r"^ranges\.[\w.]+: unknown key 'typo'"):
+        sensitivity.load_ranges(f)
+
+
+def test_standard_output_closed_or_read_only(tmp_path, capsys, monkeypatch):
+    """Python sets sys.stdout to None when descriptor 1 is closed at start (``>&-``)."""
+    import sys
+
+    monkeypatch.setattr(sys, "stdout", None)
+    code = cli.main(OK_T)
+    _one_line_2(code, capsys.readouterr().err, "standard output", "closed")
+    code = cli.main(OK_T + ["--out", str(tmp_path / "t.csv")])  # nothing goes to stdout: fine
+    assert code == 0 and (tmp_path / "t.csv").exists()
+    ro = tmp_path / "ro.txt"
+    ro.write_text("")
+    with open(ro, "r") as fh:
+        monkeypatch.setattr(sys, "stdout", fh)
+        code = cli.main(["params", "list"])
+    _one_line_2(code, capsys.readouterr().err, "standard output", "reading only")
+
+
+def test_messages_never_go_to_standard_output_when_stderr_is_closed(capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys, "stderr", None)
+    code = cli.main(_swap(OK_T, "--mass", "-1"))
+    assert code == 2
+    assert capsys.readouterr().out == ""

@@ -250,3 +250,54 @@ def test_connector_wider_than_bore_refused_by_api_and_cli(tmp_path, capsys):
     code, out, err = run(capsys, "transmissibility", "--mass", "10", "--pressure", "1.2", "--freq", "40",
                          "--params", str(f))
     assert code == 2 and "geometry.D2" in err and "allowed" in err and err.count("\n") == 1
+
+
+def _cli_process(argv, cwd, **kw):
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    return subprocess.Popen([sys.executable, "-m", "pneustudy.cli", *argv], stderr=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True, env=env, cwd=cwd, start_new_session=True, **kw)
+
+
+def test_sigterm_during_reproduce_leaves_no_partial_folder(tmp_path):
+    """SIGTERM once the folder is being written (its staging folder exists): status 143, one
+    line, and neither the output folder nor the staging folder is left."""
+    proc = _cli_process(["reproduce", "--quick", "--no-progress", "--out", "rep"], tmp_path)
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".rep.*")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert list(tmp_path.glob(".rep.*")), "reproduce never started writing"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.strip() == "pneustudy: terminated (SIGTERM)"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_closed_standard_output_one_line(tmp_path):
+    """``pneustudy params list >&-``: exit 2, one line, no AttributeError."""
+    proc = _cli_process(["params", "list"], tmp_path, preexec_fn=lambda: os.close(1))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1 and "standard output" in err and "AttributeError" not in err
+
+
+def test_chapter_timeout_is_reported_as_a_timeout(tmp_path):
+    proc = _cli_process(["chapter", "run", "model", "--timeout", "1", "--out", "ch"], tmp_path)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 1, err
+    assert err.count("\n") == 1 and "did not finish within --timeout 1 s" in err, err
+    assert "KeyboardInterrupt" not in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("delay", [1.0, 6.0])
+def test_ctrl_c_during_chapter_run_exits_130_one_line(tmp_path, delay):
+    """Ctrl-C while the kernel starts (1 s) or runs a cell (6 s): 130, one line, no folder."""
+    proc = _cli_process(["chapter", "run", "model", "--out", "ch"], tmp_path)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip() == "pneustudy: interrupted", err
+    assert list(tmp_path.iterdir()) == []
