@@ -8,9 +8,18 @@ empty and very long strings, value specs with odd separators, paths of every kin
 parameter files with random bad fields) and runs it in-process in a scratch folder, with a
 timer that interrupts it as Ctrl-C would (SIGINT) after a random delay. For every example:
 
-- the exit status is 0, 1, 2 or 130;
+- the exit status is 0, 1, 2, 130 or 143;
 - a non-zero status prints exactly one line on stderr, and never a traceback;
-- no file in the scratch folder is created, removed or changed unless the status is 0.
+- no file in the scratch folder is created, removed or changed unless the status is 0;
+- an input file (``--params``, ``--ranges``, ``--constraints``, a file given to ``--set``) is
+  never changed, whatever the status, also when ``--out`` names it, a symbolic link to it or
+  a hard link of it (some examples draw exactly that);
+- an option given twice (some examples repeat one) gives status 2;
+- the simulated stop is Ctrl-C (KeyboardInterrupt, status 130) or SIGTERM sent to the process
+  (status 143, ``pneustudy: terminated (SIGTERM)``);
+- with standard output closed (``sys.stdout`` None, as ``>&-`` leaves it) only a tabular
+  command writing to ``--out FILE`` (or ``--help``) succeeds; with standard error closed no
+  message goes to standard output.
 
 ``PNEUSTUDY_FUZZ_EXAMPLES`` sets the number of examples (300 in ``make test``, more in
 ``make fuzz``); a failure prints the blob that replays it (``@reproduce_failure``).
@@ -115,7 +124,8 @@ def _option_values(action: argparse.Action) -> st.SearchStrategy[str]:
 
 # no path outside the scratch folder: a regression that replaced a device would replace the
 # system's /dev/null (the old code did exactly that); "device" is a copy of it made with mknod
-PATH_KINDS = ["new.csv", "new.json", "new.txt", "new", "-", "existing.csv", "existing.json", "dir", "fifo",
+PATH_KINDS = ["link-to-good.toml", "hard-good.toml",
+              "new.csv", "new.json", "new.txt", "new", "-", "existing.csv", "existing.json", "dir", "fifo",
               "device", "socket", "link-to-existing.csv", "dangling-link.csv", "link-to-dir", "missing/dir/x.csv",
               "x" * 300 + ".csv", "y" * 5000, "", "good.toml", "bad.toml", "malformed.toml", "latin1.toml",
               "empty.toml", "fifo.toml", "dir.toml", "reproduced-old", "\u00e9t\u00e9.csv", "new.CSV",
@@ -171,6 +181,8 @@ def _make(root: Path, edits) -> None:
     (root / "dangling-link.csv").symlink_to(root / "nowhere" / "x.csv")
     (root / "link-to-dir").symlink_to(root / "dir")
     (root / "good.toml").write_text(params.to_toml(params.load("baseline")), encoding="utf-8")
+    (root / "link-to-good.toml").symlink_to(root / "good.toml")
+    os.link(root / "good.toml", root / "hard-good.toml")
     _write_bad_toml(root / "bad.toml", edits)
     (root / "malformed.toml").write_text("[geometry\nL1 = = 3\n")
     (root / "latin1.toml").write_bytes("# caf\xe9\n".encode("latin-1"))
@@ -248,6 +260,18 @@ def argvs(draw):
             argv.append(opt)
         else:
             argv += [opt, draw(values(action))]
+    outs = [a for a in sub._actions if "--out" in a.option_strings]
+    ins = [a for a in sub._actions if a.option_strings and a.metavar == "FILE" and "--out" not in a.option_strings]
+    if outs and ins and draw(st.integers(0, 7)) == 0:  # an input as the output
+        inp = draw(st.sampled_from(ins)).option_strings[0]
+        argv = _without(_without(argv, inp), "--out")
+        argv += [inp, "good.toml", "--out",
+                 draw(st.sampled_from(["good.toml", "./good.toml", "link-to-good.toml", "hard-good.toml"]))]
+    opts = [i for i, a in enumerate(argv) if a.startswith("--") and a not in ("--debug", "--help")]
+    if opts and draw(st.integers(0, 9)) == 0:  # an option given twice
+        i = draw(st.sampled_from(opts))
+        takes = i + 1 < len(argv) and not argv[i + 1].startswith("--")
+        argv += argv[i:i + 2] if takes else [argv[i]]
     if not plausible and draw(st.integers(0, 19)) == 0:  # an unknown option or a stray word
         argv.insert(draw(st.integers(1, len(argv))), draw(st.sampled_from(["--bogus", "extra", "--out", "-x"])))
     if draw(st.integers(0, 49)) == 0:
@@ -255,18 +279,42 @@ def argvs(draw):
     return argv
 
 
-class _Interrupt:
-    """Raise KeyboardInterrupt in the main thread after ``delay`` s, as Ctrl-C would."""
+def _without(argv: list[str], opt: str) -> list[str]:
+    """``argv`` without ``opt`` and its value."""
+    out, skip = [], False
+    for i, a in enumerate(argv):
+        if skip:
+            skip = False
+            continue
+        if a == opt:
+            skip = i + 1 < len(argv) and not argv[i + 1].startswith("--")
+            continue
+        out.append(a)
+    return out
 
-    def __init__(self, delay: float):
-        self.delay, self.armed = delay, False
+
+def _term(signum, frame):
+    """The test's SIGTERM handler outside ``cli.main`` (the default would end pytest)."""
+    raise cli.Terminated(signum)
+
+
+class _Interrupt:
+    """After ``delay`` s: raise KeyboardInterrupt in the main thread, as Ctrl-C would, or send
+    SIGTERM to this process (``sig="TERM"``), as ``kill`` would."""
+
+    def __init__(self, delay: float, sig: str = "INT"):
+        self.delay, self.sig, self.armed = delay, sig, False
 
     def _fire(self, signum, frame):
         if self.armed:
+            if self.sig == "TERM":
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
             raise KeyboardInterrupt
 
     def __enter__(self):
         self.old = signal.signal(signal.SIGALRM, self._fire)
+        self.old_term = signal.signal(signal.SIGTERM, _term)
         self.armed = True
         signal.setitimer(signal.ITIMER_REAL, self.delay)
         return self
@@ -275,13 +323,18 @@ class _Interrupt:
         self.armed = False
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, self.old)
+        signal.signal(signal.SIGTERM, self.old_term)
         return False
 
 
-def run_in_process(argv: list[str]) -> tuple[int, str, str]:
-    """``cli.main(argv)`` with stdout/stderr captured; SystemExit becomes its status."""
+def run_in_process(argv: list[str], streams: str = "open") -> tuple[int, str, str]:
+    """``cli.main(argv)`` with stdout/stderr captured; SystemExit becomes its status.
+    ``streams="stdout-closed"`` / ``"stderr-closed"`` sets that stream to None, as Python does
+    when its descriptor is closed at start."""
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    o = None if streams == "stdout-closed" else out
+    e = None if streams == "stderr-closed" else err
+    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
         try:
             rc = cli.main(argv)
         except SystemExit as exc:  # argparse's --help (a defect if it escapes main; counted)
@@ -315,8 +368,10 @@ def warm():
 @pytest.mark.timeout(0)
 @settings(max_examples=N_EXAMPLES, deadline=None, database=None, derandomize=not LONG,
           suppress_health_check=list(HealthCheck), print_blob=True)
-@given(argv=argvs(), delay=st.one_of(st.just(None), st.floats(0.01, MAX_DELAY)), edits=bad_toml)
-def test_cli_fuzz(warm, tmp_path_factory, argv, delay, edits):
+@given(argv=argvs(), delay=st.one_of(st.just(None), st.floats(0.01, MAX_DELAY)), edits=bad_toml,
+       sig=st.sampled_from(["INT", "INT", "TERM"]),
+       streams=st.sampled_from(["open"] * 8 + ["stdout-closed", "stderr-closed"]))
+def test_cli_fuzz(warm, tmp_path_factory, argv, delay, edits, sig, streams):
     root = tmp_path_factory.mktemp("fuzz")
     _ROOT[:] = [root]
     _make(root, edits)
@@ -324,15 +379,17 @@ def test_cli_fuzz(warm, tmp_path_factory, argv, delay, edits):
     cwd = os.getcwd()
     os.chdir(root)
     try:
-        with _Interrupt(delay if delay is not None else MAX_DELAY):
-            rc, out, err = run_in_process(argv)
+        with _Interrupt(delay if delay is not None else MAX_DELAY, sig):
+            rc, out, err = run_in_process(argv, streams)
+    except cli.Terminated:  # SIGTERM outside cli.main's handling
+        rc, out, err = 143, "", "pneustudy: terminated (SIGTERM)\n"
     except KeyboardInterrupt:  # the interrupt fired outside cli.main's handling
         rc, out, err = 130, "", "pneustudy: interrupted\n"
     finally:
         os.chdir(cwd)
         # the kernel of an interrupted `chapter run` and stray children must not outlive it
     after = _snapshot(root)
-    found = problems(argv, rc, out, err, before, after)
+    found = problems(argv, rc, out, err, before, after, streams=streams, root=root)
     if SURVEY:
         _survey(argv, delay, rc, err, found)
         return
@@ -351,17 +408,70 @@ def _out_value(argv: list[str]) -> str | None:
     return vals[-1] if vals else None
 
 
-def problems(argv, rc, out, err, before, after) -> list[str]:
+#: Options whose value is an input file of the command.
+INPUT_OPTIONS = ("--params", "--ranges", "--constraints", "--set")
+
+
+def _input_files(argv, root) -> list[str]:
+    """The scratch files (relative names) that ``argv`` reads as inputs, links followed."""
+    names = []
+    for i, a in enumerate(argv[:-1]):
+        if a in INPUT_OPTIONS and root is not None:
+            v = argv[i + 1]
+            if a == "--set" and not (v.endswith(".toml") or "/" in v):
+                continue
+            try:
+                real = Path(os.path.realpath(root / v))
+                names.append(str(real.relative_to(Path(os.path.realpath(root)))))
+            except (ValueError, OSError):
+                continue
+    return names
+
+
+def _twice(argv) -> str | None:
+    """An option (not --debug) that ``argv`` gives twice after the command name, if any."""
+    if any(a in ("--help", "-h", "--version") for a in argv):
+        return None
+    seen = set()
+    for a in argv[1:]:
+        if a.startswith("--") and a != "--debug":
+            if a in seen:
+                return a
+            seen.add(a)
+    return None
+
+
+def problems(argv, rc, out, err, before, after, streams="open", root=None) -> list[str]:
     """Every property an example breaks (empty: it passed)."""
     found = []
-    if rc not in (0, 1, 2, 130):
+    if rc not in (0, 1, 2, 130, 143):
         found.append(f"exit status {rc}")
-    if "Traceback" in err:
+    if "Traceback" in err or "Traceback" in out:
         found.append("traceback on stderr")
     changed = sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k))
+    for name in _input_files(argv, root):  # an input never changes, whatever the status
+        if name in before and before[name] != after.get(name):
+            found.append(f"input file {name[:40]} changed")
+        if name == "good.toml" and before.get("hard-good.toml") != after.get("hard-good.toml"):
+            found.append("input file good.toml changed through its hard link")
+    twice = _twice(argv)
+    if twice and rc not in (2, 130, 143):
+        found.append(f"{twice} given twice gave status {rc}")
+    if rc == 143 and streams != "stderr-closed" and err.strip() != "pneustudy: terminated (SIGTERM)":
+        found.append(f"SIGTERM: stderr {err.strip()[:80]!r}")
+    if streams == "stderr-closed":
+        if any(m in out for m in ("pneustudy: error", "pneustudy: failed", "pneustudy: interrupted",
+                                  "pneustudy: terminated", "pneustudy: warning")):
+            found.append("a message went to standard output (stderr closed)")
+    if streams == "stdout-closed" and rc == 0 and not any(a in ("--help", "-h", "--version") for a in argv):
+        target = _out_value(argv)
+        cmd = COMMANDS.get(argv[0]) if argv else None
+        tabular = cmd is not None and any(a.option_strings == ["--format"] for a in cmd._actions)
+        if not (tabular and target not in (None, "-")):
+            found.append("status 0 with standard output closed and the result meant for it")
     if rc != 0:
         n = len(err.strip("\n").splitlines())
-        if n != 1:
+        if n != 1 and streams != "stderr-closed":
             found.append(f"{n} lines on stderr")
         if changed:
             found.append("files changed: " + ", ".join(c[:40] for c in changed[:3]))
