@@ -292,7 +292,9 @@ def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
         loop = asyncio.new_event_loop()  # this thread's own loop, closed when done
         asyncio.set_event_loop(loop)
         try:
-            loop.run_until_complete(client.async_execute(env=env, **quiet))
+            task = loop.create_task(client.async_execute(env=env, **quiet))
+            state["loop"], state["task"] = loop, task
+            loop.run_until_complete(task)
         except BaseException as exc:  # handed to the main thread
             state["exc"] = exc
         finally:
@@ -311,10 +313,18 @@ def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
     try:
         while worker.is_alive():
             worker.join(0.1)
-    except BaseException:  # Ctrl-C, SIGTERM: stop the kernel, let the worker fail, go on
+    except BaseException:  # Ctrl-C, SIGTERM: stop the kernel and the worker's loop, go on
         state["stop"] = True
         _kill_kernel(client, pids)
-        worker.join(10)
+        loop, task = state.get("loop"), state.get("task")
+        if loop is not None and task is not None:
+            try:
+                loop.call_soon_threadsafe(task.cancel)  # also a kernel that is still starting
+            except RuntimeError:  # the loop already closed
+                pass
+        # a worker still inside zmq when the interpreter exits would abort it (status -6)
+        worker.join(60)
+        _kill_kernel(client, pids)
         raise
     exc = state["exc"]
     if exc is None:

@@ -201,8 +201,28 @@ def strict_types(parser: argparse.ArgumentParser) -> None:
             action.type = number(shown or "a number")
 
 
-#: ``--seed``: a NumPy seed, ``[0, 2**32)``.
-seed = integer(0, 2**32 - 1, allowed="an integer in [0, 2**32)")
+_seed = integer(0, 2**32 - 1, allowed="an integer in [0, 2**32)")
+
+
+def seed(text: str) -> int:
+    """The argparse ``type`` of ``--seed``: a NumPy seed, an integer in ``[0, 2**32)``.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    int
+        The seed; :class:`argparse.ArgumentTypeError` for anything else (``1e23``, ``2**32``, ``-1``).
+
+    Examples
+    --------
+    >>> seed("7")
+    7
+    """
+    return _seed(text)
 
 
 def add_param_source(p: argparse.ArgumentParser, default: str | None = None, *, unset: str | None = None) -> None:
