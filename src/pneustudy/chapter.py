@@ -250,6 +250,16 @@ def _kill_kernel(client, pids: list[int]) -> None:
             pass
 
 
+def _forget_cleanup(client) -> None:
+    """Drop nbclient's exit hook (an interrupted run leaves it registered, and at exit it
+    would print a traceback about the kernel it already cleaned up)."""
+    import atexit
+
+    hook = getattr(client, "_cleanup_kernel", None)
+    if hook is not None:
+        atexit.unregister(hook)
+
+
 def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
     """Execute ``nb`` in a fresh kernel; a failing or too slow cell raises :class:`ChapterError`.
 
@@ -325,7 +335,9 @@ def _execute(name: str, nb, env: dict[str, str], timeout: int) -> None:
         # a worker still inside zmq when the interpreter exits would abort it (status -6)
         worker.join(60)
         _kill_kernel(client, pids)
+        _forget_cleanup(client)
         raise
+    _forget_cleanup(client)
     exc = state["exc"]
     if exc is None:
         return
