@@ -65,7 +65,8 @@ def test_export_cli_files_header_readme(tmp_path):
                           "--out", str(out)])
     assert rc == 0, err
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["README.md", "pneustudy_mpc.c", "pneustudy_mpc.h", "pneustudy_mpc_casadi.c",
+    # the marker lets a later export replace the folder whole (a folder without it is refused)
+    assert names == [".pneustudy-output", "README.md", "pneustudy_mpc.c", "pneustudy_mpc.h", "pneustudy_mpc_casadi.c",
                      "pneustudy_mpc_casadi.h"]
     h = (out / "pneustudy_mpc.h").read_text()
     assert "int pneustudy_mpc_step(const double y[4], double mem[PNEUSTUDY_MPC_NMEM], double *u);" in h

@@ -134,7 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="pneustudy",
         description="Pneumatic vibration isolator study (Sun et al., Materials 2022): models, "
         "transmissibility, simulation and active control. Pressures are ABSOLUTE, in bar. "
-        "Exit status: 0 success, 2 bad input, 1 runtime failure, 130 interrupted.",
+        "Exit status: 0 success, 2 bad input, 1 runtime failure, 130 interrupted (Ctrl-C), 143 terminated "
+        "(SIGTERM). An option is given once; --out is never one of the inputs.",
     )
     parser.add_argument("--version", action="version", version=f"pneustudy {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
