@@ -18,7 +18,7 @@ import sys
 import stat
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 FORMATS = ("table", "csv", "json")
 
@@ -28,6 +28,55 @@ SUFFIX_FORMATS = {".csv": "csv", ".json": "json"}
 
 #: ``--out`` value meaning standard output.
 STDOUT = "-"
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP received: the command stops as on Ctrl-C (cleanup runs), exit 128 + signal.
+
+    A subclass of :class:`KeyboardInterrupt`, so that every cleanup written for Ctrl-C (the
+    temporary output files and folders, the chapter kernel, the worker pools) runs for it too.
+
+    Parameters
+    ----------
+    signum : int
+        The signal.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+#: Stop signals received (see :func:`note_stop`); an output is not put in place after one.
+_STOPS: list[int] = []
+
+
+def note_stop(signum: int | None) -> None:
+    """Record that a stop signal (SIGINT, SIGTERM, SIGHUP) arrived, or forget them (None).
+
+    The CLI's handlers call it before raising; :func:`atomic_path` and :func:`staged_dir`
+    check it before they put an output in place, so an output is never completed after a stop
+    even when the exception the handler raised was swallowed (a signal that lands in a
+    ``__del__`` or a C callback is printed and ignored by Python).
+
+    Parameters
+    ----------
+    signum : int or None
+        The signal, or None to clear the record.
+    """
+    if signum is None:
+        _STOPS.clear()
+    else:
+        _STOPS.append(int(signum))
+
+
+def _check_stop() -> None:
+    if _STOPS:
+        import signal
+
+        if _STOPS[0] == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise Terminated(_STOPS[0])
 
 
 def resolve_format(fmt: str | None, out: str | os.PathLike | None) -> str:
@@ -132,6 +181,72 @@ def check_out_path(out: str | os.PathLike | None, option: str = "--out") -> Path
     return path
 
 
+def _real(path: str | os.PathLike) -> Path:
+    return Path(os.path.realpath(os.fsdecode(os.fspath(path))))
+
+
+def _within(child: Path, parent: Path) -> bool:
+    return child == parent or parent in child.parents
+
+
+def check_not_input(out: str | os.PathLike, inputs: Sequence[tuple[str, str | os.PathLike]], *,
+                    folder: bool = False, protected: Sequence[tuple[str, str | os.PathLike]] = (),
+                    option: str = "--out") -> None:
+    """Refuse an output path that would overwrite an input, before any work.
+
+    A file output is refused when it is an input: the same path after following symbolic
+    links, or the same file by device and inode (a hard link). A folder output (replaced
+    whole) is refused when an input lies inside it. Either is refused inside (a folder also:
+    around) a ``protected`` folder.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The output as given.
+    inputs : sequence of (str, path)
+        ``(option, path)`` of every input file, e.g. ``("--params", "p.toml")``.
+    folder : bool
+        ``out`` is a folder.
+    protected : sequence of (str, path)
+        ``(description, folder)`` that no output may touch, e.g. the study's data folder.
+    option : str
+        Option named in the message.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``option`` and the input it would overwrite.
+    """
+    try:
+        target = _real(out)
+    except (OSError, ValueError):  # a name the system refuses: check_out_path says so
+        return
+    for opt, inp in inputs:
+        try:
+            src = _real(inp)
+        except (OSError, ValueError):
+            continue
+        same = src == target
+        if not same and not folder:
+            try:
+                same = os.path.samefile(inp, out)
+            except (OSError, ValueError):
+                same = False
+        if same:
+            raise ValueError(f"{option}: {_short(str(out))} is the {opt} input file; write the output elsewhere")
+        if folder and _within(src, target):
+            raise ValueError(f"{option}: folder {_short(str(out))} holds the {opt} input {_short(str(inp))} "
+                             "(the folder is replaced whole); write the output elsewhere")
+    for what, root in protected:
+        r = _real(root)
+        if _within(target, r):
+            raise ValueError(f"{option}: {_short(str(out))} is inside {what} ({r}), an input of every command; "
+                             "write the output elsewhere")
+        if folder and _within(r, target):
+            raise ValueError(f"{option}: folder {_short(str(out))} contains {what} ({r}), an input of every "
+                             "command; write the output elsewhere")
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path``, else it is removed.
@@ -168,6 +283,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
+        _check_stop()
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -223,6 +339,38 @@ def format_frame(df: Any, fmt: str = "table") -> str:
     return df.to_string(index=False, float_format=lambda x: f"{x:.6g}") + "\n"
 
 
+def check_stdout() -> None:
+    """Refuse, before any work, a standard output that cannot take the result: closed
+    (``>&-``: Python's ``sys.stdout`` is None, or its descriptor is not open) or open for
+    reading only.
+
+    Raises
+    ------
+    ValueError
+        One line naming standard output and what to do.
+    """
+    hint = "redirect it to a file or give --out FILE"
+    out = sys.stdout
+    if out is None:
+        raise ValueError(f"standard output: closed; {hint}")
+    try:
+        fd = out.fileno()
+    except (AttributeError, OSError, ValueError):  # a StringIO or the like: in-process use
+        return
+    try:
+        os.fstat(fd)
+    except OSError:
+        raise ValueError(f"standard output: closed; {hint}") from None
+    try:
+        import fcntl
+
+        flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+    except (ImportError, OSError):  # pragma: no cover - not POSIX
+        return
+    if flags & os.O_ACCMODE == os.O_RDONLY:
+        raise ValueError(f"standard output: open for reading only; {hint}")
+
+
 def emit(result: Any, *, fmt: str | None = None, out: str | None = None) -> None:
     """Print ``result`` (DataFrame or text) or write it atomically to ``out``.
 
@@ -243,6 +391,7 @@ def emit(result: Any, *, fmt: str | None = None, out: str | None = None) -> None
     if target is not None:
         write_atomic(target, text)
     else:
+        check_stdout()
         sys.stdout.write(text)
         sys.stdout.flush()
 
@@ -274,6 +423,9 @@ def check_out_dir(out: str | os.PathLike | None, option: str = "--out", ours: tu
     """
     if out is None or str(out).strip() == "":
         raise ValueError(f"{option}: empty path; give a folder")
+    if str(out) == STDOUT:
+        raise ValueError(f"{option}: '-' (standard output) cannot take a folder of files; give a folder path "
+                         "(./- for a folder named '-')")
     check_name_length(str(out), option)
     path = Path(out)
     try:
@@ -346,6 +498,7 @@ def staged_dir(dest: str | os.PathLike, option: str = "--out", ours: tuple[str, 
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)
+        _check_stop()
         if dest.exists():
             if not _exchange(tmp, dest):
                 old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".old", dir=parent))

@@ -93,7 +93,7 @@ import numpy as np
 
 from . import units
 from ._validate import check_range
-from ._files import read_toml
+from ._files import check_keys, read_toml
 from .params import DATA_DIR, SPECS, ParameterSet
 
 __all__ = ["Range", "SobolResult", "RANGES_FILE", "COLUMNS", "EXECUTORS", "MAX_SAMPLES", "PARTS", "STATUS",
@@ -252,6 +252,7 @@ def load_ranges(path: str | Path | None = None) -> list[Range]:
                                  "pneustudy.params.SPECS, or a product of them joined by '*'")
         if len(set(factors)) != len(factors):
             raise ValueError(f"ranges.{key}: a product names a field twice")
+        check_keys(e, ("lo", "hi", "unit", "scale", "note", "relative"), f"ranges.{key}")
         if not isinstance(e, Mapping) or "lo" not in e or "hi" not in e:
             raise ValueError(f"ranges.{key}: must be a table {{ lo, hi, unit, scale, note }}")
         relative = e.get("relative", False)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ._common import arguments, load_params, masses, prepare_out
+from ._common import arguments, integer, load_params, masses, prepare_out
 
 NAME = "design"
 HELP = "optimal spring geometry and pressure per payload (casadi/IPOPT), checked by the nonlinear simulator"
@@ -38,7 +38,7 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="a family name (params list) or comma-separated set names or files: one design for all "
                         "of them (every member's "
                         "constraints, the worst member's band average); replaces --set/--params")
-    p.add_argument("--starts", default=6, type=int, metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
+    p.add_argument("--starts", default=6, type=integer(1, 100), metavar="N", help="IPOPT starts per payload, in [1, 100] (default 6)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the nonlinear check (band_T_opt_nonlinear_pct is NaN)")
     p.add_argument("--details", action="store_true",

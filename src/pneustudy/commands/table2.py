@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import arguments, family_or_set, prepare_out, source_name, with_member
+from ._common import arguments, family_or_set, given, prepare_out, source_name, with_member
 
 NAME = "table2"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
@@ -79,6 +79,10 @@ def run(args: argparse.Namespace):
         if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
             raise ValueError("--candidates: the candidates carry their own model and protocol; "
                              "drop --model/--protocol")
+        for opt in ("--set", "--params"):
+            if given(args, opt.lstrip("-")):
+                raise ValueError(f"{opt}: not used with --candidates (one table of the study's candidate "
+                                 "models, whatever the set); remove it")
         kw = {}
         if getattr(args, "only", None) is not None:
             allowed = list(selection.all_candidates())
