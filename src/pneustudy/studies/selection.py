@@ -492,7 +492,7 @@ def at_bound(cand: Candidate, values: Mapping[str, float]) -> list[str]:
         The keys, in the candidate's order.
     """
     out = []
-    for fr in calibrate._parse_free(cand.model, list(cand.free), cand.bounds):
+    for fr in calibrate.parse_free(cand.model, list(cand.free), cand.bounds):
         if fr.key not in values:
             continue
         u, lo, hi = fr.to_u(float(values[fr.key])), fr.to_u(fr.lo), fr.to_u(fr.hi)
