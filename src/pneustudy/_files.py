@@ -40,10 +40,21 @@ def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple
     ValueError
         One line naming ``option`` and what is wrong.
     """
+    text, p = _read_utf8(path, option, what, ("a .toml file", f"{what} .toml file", "a .toml file"),
+                         MAX_TOML_BYTES)
+    try:
+        return tomllib.loads(text), p
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
+
+
+def _read_utf8(path, option: str, what: str, give: tuple[str, str, str], max_bytes: int) -> tuple[str, Path]:
+    """The UTF-8 text of a regular file and its path, or one line naming ``option``; ``give`` is
+    what to ask for after an empty name, a folder and a FIFO/device."""
     text = str(path)
     shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
     if not text.strip():
-        raise ValueError(f"{option}: empty file name; give a .toml file")
+        raise ValueError(f"{option}: empty file name; give {give[0]}")
     p = Path(text)
     try:
         st = os.stat(p)
@@ -52,21 +63,17 @@ def read_toml(path: str | os.PathLike, option: str, what: str = "TOML") -> tuple
     except OSError as exc:
         raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
     if stat.S_ISDIR(st.st_mode):
-        raise ValueError(f"{option}: {shown} is a folder; give {what} .toml file")
+        raise ValueError(f"{option}: {shown} is a folder; give {give[1]}")
     if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give a .toml file")
-    if st.st_size > MAX_TOML_BYTES:
+        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give {give[2]}")
+    if st.st_size > max_bytes:
         raise ValueError(f"{option}: {shown} is {st.st_size} bytes; {what} file is at most 10 MB")
     try:
-        raw = p.read_bytes()
+        return p.read_bytes().decode("utf-8"), p
     except OSError as exc:
         raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
-    try:
-        return tomllib.loads(raw.decode("utf-8")), p
     except UnicodeDecodeError:
         raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{option}: malformed TOML in {p.name[:60]}: {str(exc).splitlines()[0]}") from None
 
 
 #: Largest text input (CSV) accepted (bytes).
@@ -94,29 +101,7 @@ def read_text(path: str | os.PathLike, option: str, what: str = "a CSV") -> str:
     ValueError
         One line naming ``option`` and what is wrong.
     """
-    text = str(path)
-    shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:76] + "...'"
-    if not text.strip():
-        raise ValueError(f"{option}: empty file name; give {what} file")
-    p = Path(text)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise ValueError(f"{option}: file {shown} does not exist") from None
-    except OSError as exc:
-        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ValueError(f"{option}: {shown} is a folder; give {what} file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{option}: {shown} is not a regular file (a FIFO or device); give {what} file")
-    if st.st_size > MAX_TEXT_BYTES:
-        raise ValueError(f"{option}: {shown} is {st.st_size} bytes; {what} file is at most 10 MB")
-    try:
-        return p.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise ValueError(f"{option}: {shown}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{option}: {p.name[:60]} is not UTF-8 text") from None
+    return _read_utf8(path, option, what, (f"{what} file",) * 3, MAX_TEXT_BYTES)[0]
 
 
 def check_keys(table: Any, allowed: tuple[str, ...] | list[str], where: str) -> None:

@@ -140,10 +140,8 @@ class RobustFeedforward(BogieFeedforward):
 
         Parameters
         ----------
-        omega : float
-            Angular frequency (rad/s).
-        p0 : float, optional
-            Static chamber pressure (Pa, absolute); default the design plant's.
+        omega, p0
+            As :meth:`BogieFeedforward.stiffness`.
         """
         pl = self.plant
         kg = pl.k_gas * (pl.P_eq if p0 is None else p0) / pl.P_eq
