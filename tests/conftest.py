@@ -15,7 +15,7 @@ import pytest  # noqa: E402
 #: runs them all. A name that no longer matches any test is reported (tests/test_portability.py).
 SLOW_TESTS = (
     "test_crosscheck.py::test_active_plant_under_passive_control_equals_the_simulator",
-    "test_selection.py::test_the_adopted_candidate_refits_to_its_stored_row",
+    "test_selection.py::test_the_adopted_sets_candidate_refits_to_its_stored_row",
     "test_fuzz_cli.py::test_cli_fuzz",
     "test_sensitivity.py::test_dask_worker_that_dies_is_retried_and_result_unchanged",
     "test_sensitivity.py::test_dask_two_worker_local_cluster_equals_serial",

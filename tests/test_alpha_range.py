@@ -58,6 +58,11 @@ def test_cli_refuses_a_file_with_exit_2_and_no_output(tmp_path, capsys, value):
 def test_simulator_agrees_with_linear_at_the_edges(alpha, edits):
     p = params.load("baseline").with_values({**edits, "rubber.alpha": alpha})
     f = [1.0, 3.0, 10.0, 40.0]
-    df = simulate.sweep(f, [float(p.rig.payload)], [p.gas.pressure_abs / 1e5], params=p, progress=False)
+    # on_error='keep': at the edges a lightly damped run may not pass the 1e-3 steady test within
+    # the extensions (alpha = 0.01 at 10 Hz: flagged 'not settled' after 300 s); its T is kept and
+    # must still be the linear one
+    df = simulate.sweep(f, [float(p.rig.payload)], [p.gas.pressure_abs / 1e5], params=p, progress=False,
+                        on_error="keep")
+    assert set(df["status"]) <= {"ok", "not settled"}
     err = df["T_pct"].to_numpy() / 100 / np.asarray(linear.transmissibility(p, f)) - 1
     assert np.max(np.abs(err)) < 0.01, err

@@ -283,7 +283,8 @@ def test_closed_standard_output_one_line(tmp_path):
 
 
 def test_chapter_timeout_is_reported_as_a_timeout(tmp_path):
-    proc = _cli_process(["chapter", "run", "model", "--timeout", "1", "--out", "ch"], tmp_path)
+    # beyond: its design and Sobol cells take tens of seconds, so a 1 s limit fails on any machine
+    proc = _cli_process(["chapter", "run", "beyond", "--timeout", "1", "--out", "ch"], tmp_path)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 1, err
     assert err.count("\n") == 1 and "did not finish within --timeout 1 s" in err, err

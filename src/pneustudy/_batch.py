@@ -67,8 +67,11 @@ def run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[s
                    f"tol = {float(opts.get('tol', 1e-3)):g} after {s['duration_s']:.6g} s")
             if on_error == "raise":
                 raise RuntimeError(msg)
-            row.update({"T_pct": math.nan, "error": msg})
-        elif on_error == "flag":
+            if on_error == "keep":  # the caller judges steadiness itself: T of the last periods, flagged
+                row["error"] = ""
+            else:
+                row.update({"T_pct": math.nan, "error": msg})
+        elif on_error in ("flag", "keep"):
             row["error"] = ""
         rows.append(row)
     return rows

@@ -411,7 +411,7 @@ def _run_block(base: ParameterSet, keys: Sequence[str], values: np.ndarray, freq
     if model == "linear":
         rows = _batch.linear_rows(specs)
     else:
-        rows = _batch.run_chunk(specs, {**options, "on_error": "flag"})
+        rows = _batch.run_chunk(specs, {**options, "on_error": "keep"})  # unsettled: flagged, T kept
     T = np.array([r["T_pct"] for r in rows], float).reshape(len(pts), len(freqs))
     st = np.array([2 if r.get("error") else (0 if r.get("settled", True) else 1) for r in rows],
                   np.int8).reshape(len(pts), len(freqs))

@@ -569,7 +569,7 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
           params: ParameterSet | str | None = None, duration: float | None = None, *,
           model: Literal["nonlinear", "linear"] = "nonlinear", progress: bool = True,
           executor: Executor | None = None, n_jobs: int = 2, chunk_size: int | None = None,
-          on_error: Literal["raise", "flag"] = "flag", protocol: Literal["steady", "paper"] = "steady",
+          on_error: Literal["raise", "flag", "keep"] = "flag", protocol: Literal["steady", "paper"] = "steady",
           settings: SimulationSettings | None = None, **options: Any):
     """Transmissibility (Eq 28) over the product of operating points, one row per run.
 
@@ -607,8 +607,10 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         Threads of the default executor (default 2, both cores of this machine).
     chunk_size : int, optional
         Runs per task (default: about four tasks per job).
-    on_error : {'flag', 'raise'}
-        ``flag`` (default): every point gives a row; a run that hits an end stop (or another
+    on_error : {'flag', 'raise', 'keep'}
+        ``keep``: as ``flag``, but a run that does not settle keeps the T of its last periods
+        (its ``status`` still says ``'not settled'``), for callers that judge steadiness
+        themselves (the Sobol analysis counts such runs). ``flag`` (default): every point gives a row; a run that hits an end stop (or another
         guard of the rig) or does not settle (automatic window only: no steady window even
         after the extensions) has ``T_pct = NaN``, its ``status`` (``'end stop'``,
         ``'not settled'``, ``'failed'``; ``'ok'`` otherwise) and a message in an ``error``
@@ -650,8 +652,8 @@ def sweep(freq_hz: Iterable[float] | float | None = None, mass_kg: Iterable[floa
         raise ValueError(f"options: unknown keyword {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(allowed))}")
     if model not in ("nonlinear", "linear"):
         raise ValueError(f"model: {model!r} is not allowed; allowed 'nonlinear', 'linear'")
-    if on_error not in ("raise", "flag"):
-        raise ValueError(f"on_error: {on_error!r} is not allowed; allowed 'raise', 'flag'")
+    if on_error not in ("raise", "flag", "keep"):
+        raise ValueError(f"on_error: {on_error!r} is not allowed; allowed 'raise', 'flag', 'keep'")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs < 1:
         raise ValueError(f"n_jobs: expected an integer >= 1, got {n_jobs!r}")
     if duration is not None:
