@@ -11,8 +11,8 @@ range), 1 runtime failure (e.g. a solver that did not converge), 130 interrupted
 143 terminated (SIGTERM; 129 for SIGHUP). ``--debug`` shows the traceback.
 
 Rules every command follows, checked here before any work: an option is given at most once
-(:func:`_once`); an output (``--out``) is never one of the command's inputs nor inside the
-study's data folder (:func:`pneustudy.commands._common.check_outputs`); standard output is
+(``_once``); an output (``--out``) is never one of the command's inputs nor inside the
+study's data folder (``pneustudy.commands._common.check_outputs``); standard output is
 open when the result goes there (:func:`pneustudy.io.check_stdout`). Messages go to standard
 error only (never to standard output, even when standard error is closed). SIGTERM and SIGHUP
 end the command as Ctrl-C does: temporary files and folders are removed, an output is

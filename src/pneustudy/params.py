@@ -741,7 +741,7 @@ class Family(_abc.Mapping):
     """A named, ordered family of parameter sets: hypotheses that explain the same data.
 
     A read-only mapping member name -> :class:`ParameterSet`, in the file's order, plus the
-    record of each member (:attr:`info`).
+    record of each member (``info``).
 
     Parameters
     ----------
@@ -814,8 +814,9 @@ class Family(_abc.Mapping):
         return {k: m.set_name for k, m in self.info.items()}
 
     def table(self) -> "Any":
-        """A :class:`pandas.DataFrame`, one row per member: ``member, set, candidate, protocol,
-        nominal, provenance, explains, misses, falsified_by`` (the last joined by ``; ``)."""
+        """A :class:`pandas.DataFrame`, one row per member: ``member``, ``set``, ``candidate``,
+        ``protocol``, ``nominal``, ``provenance``, ``explains``, ``misses`` and ``falsified_by``
+        (its entries joined by semicolons)."""
         import pandas as pd
 
         return pd.DataFrame([{"member": k, "set": m.set_name, "candidate": m.candidate, "protocol": m.protocol,
@@ -907,7 +908,7 @@ def load_family(name_or_path: str | Path) -> Family:
     -------
     Family
         Ordered mapping member name -> :class:`ParameterSet`, each member's record in
-        :attr:`Family.info`.
+        ``Family.info``.
 
     Raises
     ------

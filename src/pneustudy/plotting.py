@@ -672,7 +672,7 @@ def record_text_sizes(fig: Figure) -> Figure:
     """Make every PNG of ``fig`` carry its smallest font size and dpi as text chunks.
 
     The book's ``matplotlibrc`` (``figure.hooks``) calls this on every pyplot figure, so the
-    inline figures of the executed chapters carry :data:`TEXT_SIZE_KEY` and :data:`DPI_KEY`;
+    inline figures of the executed chapters carry :data:`TEXT_SIZE_KEY` and ``DPI_KEY``;
     tools/check_book.py turns them into the rendered size of the smallest text: ``pt / 72 *
     dpi`` image pixels, scaled by the width the page shows the image at over its natural width.
 

@@ -191,7 +191,7 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         (:func:`pneustudy._grid.transient_time`, 7 e-folds of
         :func:`pneustudy.protocol.mode_decay_rates`); the per-period T is then tested by the
         simulator's steady-state window (:func:`pneustudy._grid.settle_window`, tolerance
-        :data:`CLOSED_LOOP_TOL`; steady over at least the default measuring window, and its
+        ``CLOSED_LOOP_TOL``; steady over at least the default measuring window, and its
         two halves within that tolerance); a run that fails is run again for twice as long, up to
         ``2**AUTO_EXTEND`` times, as the simulator continues its runs, and is reported with
         ``status = 'not settled'`` if it never passes. The window starts at the later of the

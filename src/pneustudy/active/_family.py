@@ -59,7 +59,7 @@ def family_sets(family: Any) -> tuple[dict[str, _params.ParameterSet], str]:
     ----------
     family : str, Mapping or sequence
         A family name (read by ``pneustudy.params.load_family`` when it exists, else one of
-        :data:`PROVISIONAL_FAMILIES`); a mapping ``name -> ParameterSet`` (its ``nominal``
+        ``PROVISIONAL_FAMILIES``); a mapping ``name -> ParameterSet`` (its ``nominal``
         attribute names the nominal member, else the first key); or a sequence of set names
         and/or :class:`~pneustudy.params.ParameterSet` (the first is nominal).
 
@@ -288,7 +288,7 @@ def run_point(task: dict) -> dict:
     Returns
     -------
     dict
-        A row of :data:`FAMILY_COLUMNS` without the passive columns.
+        A row of ``FAMILY_COLUMNS`` without the passive columns.
     """
     from ..rig import RigError
 
@@ -370,7 +370,7 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
     options : dict, optional
         Keyword arguments of a built-in controller.
     n_jobs : int, optional
-        Worker processes (default :func:`default_jobs`); 1 runs in this process.
+        Worker processes (default ``default_jobs``); 1 runs in this process.
     passive : bool
         Also run the passive spring at every point (``passive_T_pct``, ``above_passive_pt``).
     settle : float
@@ -380,7 +380,7 @@ def evaluate_family(plant: Plant, controller: Any, freqs_hz: Sequence[float] | f
     Returns
     -------
     pandas.DataFrame
-        :data:`FAMILY_COLUMNS`, one row per point and frequency; ``T_payload_pct`` is T at
+        ``FAMILY_COLUMNS``, one row per point and frequency; ``T_payload_pct`` is T at
         the payload (at the platform without a mount); ``failed`` is True for a run with a
         limit violation, a fallback of the controller or an end stop (never a result).
     """
@@ -450,7 +450,7 @@ def evaluate(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float, *
     -------
     pandas.DataFrame
         ``COLUMNS`` (+ ``EXTRA_COLUMNS``), one row per frequency; across plants
-        :data:`FAMILY_COLUMNS`, one row per point and frequency (``member``, ``mismatch``).
+        ``FAMILY_COLUMNS``, one row per point and frequency (``member``, ``mismatch``).
     """
     if family is None and mismatch is None:
         if isinstance(controller, str):
@@ -521,7 +521,7 @@ def worst_case(table) -> Any:
     Returns
     -------
     pandas.DataFrame
-        :data:`WORST_COLUMNS`: the largest ``T_payload_pct`` over the points that did not fail
+        ``WORST_COLUMNS``: the largest ``T_payload_pct`` over the points that did not fail
         and where it is, the largest excess over passive, the number of points and of failed ones.
     """
     import pandas as pd

@@ -94,7 +94,7 @@ def band_edges(centre_hz: float) -> tuple[float, float]:
 def spectrum(name_or_path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """A floor's one-third-octave velocity spectrum: ``vc-a`` (VC-A, 50 um/s in every band) or a CSV file.
 
-    The CSV has the columns ``band_hz`` (a band centre, 1-100 Hz, one of :data:`BANDS_HZ`
+    The CSV has the columns ``band_hz`` (a band centre, 1-100 Hz, one of ``BANDS_HZ``
     within 2 %) and ``velocity_um_s`` (RMS velocity in the band, >= 0, at most 1e5 um/s).
 
     Parameters
@@ -361,12 +361,12 @@ def floor_table(plant: Plant, controller: Any = None, spectrum_name: str | Path 
     n_jobs : int, optional
         Worker processes (default: the usable CPUs).
     sensors : Sensors or None
-        Sensors of every plant (default :data:`FLOOR_SENSORS`; None: the plant's own).
+        Sensors of every plant (default ``FLOOR_SENSORS``; None: the plant's own).
 
     Returns
     -------
     pandas.DataFrame
-        :data:`FLOOR_COLUMNS`: one row per member and band, velocities in um/s; ``vc_*`` the
+        ``FLOOR_COLUMNS``: one row per member and band, velocities in um/s; ``vc_*`` the
         class the whole spectrum meets (the same on every row of a member).
     """
     import pandas as pd

@@ -41,7 +41,7 @@ TIMING_COLUMNS = ["solve_ms_median", "solve_ms_p99"]
 
 
 class _Registry:
-    """The controller names of :data:`pneustudy.active.CONTROLLERS`, read when first needed
+    """The controller names of ``pneustudy.active.CONTROLLERS``, read when first needed
     (``--help`` or a parsed ``--controller``), so that building the parser does not import
     the controllers."""
 
@@ -57,7 +57,7 @@ class _Registry:
         return iter(self._names())
 
 
-#: ``--controller`` choices: the one registry (:data:`pneustudy.active.CONTROLLERS`).
+#: ``--controller`` choices: the one registry (``pneustudy.active.CONTROLLERS``).
 CONTROLLERS = _Registry()
 #: Controllers that take ``--horizon``.
 HORIZON_CONTROLLERS = ("mpc", "nmpc", "rti")
@@ -173,8 +173,8 @@ def run(args: argparse.Namespace):
     -------
     pandas.DataFrame
         ``COLUMNS`` (+ ``TIMING_COLUMNS`` with ``--timing``), one row per frequency; with
-        ``--family``/``--mismatch`` :data:`pneustudy.active.FAMILY_COLUMNS` (one row per point
-        and frequency) or, with ``--worst``, :data:`pneustudy.active.WORST_COLUMNS`.
+        ``--family``/``--mismatch`` ``pneustudy.active.FAMILY_COLUMNS`` (one row per point
+        and frequency) or, with ``--worst``, ``pneustudy.active.WORST_COLUMNS``.
     """
     import pandas as pd
 

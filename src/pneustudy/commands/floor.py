@@ -65,7 +65,7 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        :data:`pneustudy.active.FLOOR_COLUMNS` (without the active columns when no
+        ``pneustudy.active.FLOOR_COLUMNS`` (without the active columns when no
         ``--controller`` is given).
     """
     base, m, pressure, _ = inputs(args, freq=False)

@@ -85,7 +85,7 @@ def family_table(actuators: Sequence[str] = ("force", "valve"), controllers: Seq
     Returns
     -------
     pandas.DataFrame
-        :data:`pneustudy.active.FAMILY_COLUMNS`, both actuators.
+        ``pneustudy.active.FAMILY_COLUMNS``, both actuators.
     """
     import pandas as pd
 
@@ -118,7 +118,7 @@ def floor_results(controllers: Sequence[str] = FLOOR_CONTROLLERS, *, family=FAMI
     Returns
     -------
     pandas.DataFrame
-        :data:`pneustudy.active.FLOOR_COLUMNS`, one block per controller.
+        ``pneustudy.active.FLOOR_COLUMNS``, one block per controller.
     """
     import pandas as pd
 
@@ -255,7 +255,7 @@ def summary(table):
     Returns
     -------
     pandas.DataFrame
-        ``actuator`` and :data:`pneustudy.active.WORST_COLUMNS`.
+        ``actuator`` and ``pneustudy.active.WORST_COLUMNS``.
     """
     import pandas as pd
 

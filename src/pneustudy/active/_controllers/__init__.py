@@ -3,7 +3,7 @@
 - ``_base``: the interface (:class:`Measurement`, :class:`Controller`, :class:`LinearController`,
   :func:`as_controller`);
 - ``_design``: the Kalman filter and the LQR gain on the design model (Riccati equations by
-  :func:`pneustudy.active._riccati.solve_dare`);
+  ``pneustudy.active._riccati.solve_dare``);
 - ``_force_law``: a force law composed with the actuator (directly, or through the valve's
   pressure servo);
 - one module per controller: ``_passive`` (and the valve's pressure hold), ``_skyhook``, ``_pid``,

@@ -22,7 +22,7 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
                   q_p: float = 1e4) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """Stationary Kalman gain (current-estimate form) for the design model.
 
-    The filter's Riccati equation is solved by :func:`pneustudy.active._riccati.solve_dare`
+    The filter's Riccati equation is solved by ``pneustudy.active._riccati.solve_dare``
     (the first accurate of scipy's balanced solver, slycot and scipy's plain one, judged by
     the residual and the estimator's spectral radius), so the gain does not depend on the
     BLAS kernel.
