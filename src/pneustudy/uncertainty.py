@@ -9,7 +9,7 @@ the linear model (:func:`pneustudy.linear.transmissibility`), internal coordinat
 (``log10`` of the parameters that span decades, :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`),
 ``Sigma_u = s^2 (J^T J)^+`` with ``s^2 = RSS / (n - k)``. The residuals recomputed from the
 set must match the stored ones (else the file's record is stale and an error says so), so a
-re-adopted set brings its own covariance with it.
+set fitted anew brings its own covariance with it.
 
 A set fitted with a model of the measurement on top of the rig records it in ``[meta]``, and
 the residuals are rebuilt with it: ``protocol = "paper"`` (the rig's 1 s transient from rest,

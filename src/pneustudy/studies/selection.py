@@ -890,7 +890,7 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = STARTS, se
     starts, seed, bootstrap : int
         As :func:`evaluate`.
     boot_also : sequence of str
-        Candidates bootstrapped even if they fail a gate (default the previously adopted one).
+        Candidates bootstrapped even if they fail a gate (default the default set's own candidate).
     n_jobs : int
         Worker processes (one candidate each at a time); 1 runs in this process.
     progress : bool
