@@ -55,6 +55,14 @@ def _modules() -> dict[str, Path]:
     return out
 
 
+def _import_target(node: ast.ImportFrom, pkg: str) -> str:
+    """The absolute module a ``from ... import`` statement of package ``pkg`` names."""
+    if not node.level:
+        return node.module or ""
+    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def _imports(mods: dict[str, Path]):
     """``{module: {imported pneustudy module}}`` over every import statement (also inside
     functions), and the private names imported from other modules."""
@@ -66,11 +74,7 @@ def _imports(mods: dict[str, Path]):
         out = set()
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
-                if node.level:
-                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
-                    target = ".".join(base + ([node.module] if node.module else []))
-                else:
-                    target = node.module or ""
+                target = _import_target(node, pkg)
                 if not target.startswith("pneustudy"):
                     continue
                 for a in node.names:
@@ -213,11 +217,7 @@ def private_attribute_uses(mods: dict[str, Path]) -> list[str]:
         bound: dict[str, str] = {}
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
-                if node.level:
-                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
-                    target = ".".join(base + ([node.module] if node.module else []))
-                else:
-                    target = node.module or ""
+                target = _import_target(node, pkg)
                 for a in node.names:
                     if f"{target}.{a.name}" in mods:
                         bound[a.asname or a.name] = f"{target}.{a.name}"
