@@ -137,12 +137,23 @@ def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = 
 
 
 def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
-                  min_window: int = MIN_WINDOW) -> tuple[int, bool]:
+                  min_window: int = MIN_WINDOW, with_group: bool = False):
     """First block of the steady-state window and whether the run settled.
 
     ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
     first block ``k0 >= 1`` from which every change ``|T_k - T_{k-1}| <= tol T_k``; settled
-    if at least ``min_window`` blocks remain. ``discard_blocks`` overrides ``k0``.
+    if at least ``min_window`` blocks remain. A run whose per-period T does not pass this test
+    may still be in a steady state that is not periodic (the forcing beating with a second
+    tone, a stick-slip cycle of the bearing, sensor noise in a closed loop): it is judged on the
+    RMS over groups of ``L = 2, 4, 8 ...`` whole periods (:func:`beat_groups`, counted back from
+    the last period; at least ``GROUPS`` groups), the window being the last half of the groups.
+    It is settled if its T is known to ``tol`` and does not drift: the standard error of the
+    window's T from the scatter of its groups (batch means) is at most ``tol T``, and the T of
+    the window's two halves differ by at most ``tol T`` plus twice the standard error of their
+    difference. The first ``L`` that passes settles the run. A periodic run settles on the
+    per-period test exactly as without the grouping; a growth or a decay that has not finished
+    shows in every grouping as a drift larger than the scatter. ``discard_blocks`` overrides
+    ``k0`` (per-period test only).
 
     Parameters
     ----------
@@ -153,34 +164,101 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     discard_blocks : int, optional
         Manual start of the window.
     min_window : int
-        Fewest blocks of a settled window.
+        Fewest blocks of a settled window (per-period test).
+    with_group : bool
+        Also return ``L``, the number of periods per group the run settled on (1: the
+        per-period test; 0: not settled).
 
     Returns
     -------
     k0 : int
     settled : bool
+    L : int
+        Only with ``with_group``.
     """
     T = np.asarray(T_blocks, dtype=float)
     P = T.size
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.abs(np.diff(T)) / np.abs(T[1:])
-    bad = ~(rel <= tol)  # NaN counts as bad
-    # k0 = 1 + index of the last bad change + 1
-    idx = np.nonzero(bad)[0]
-    k_auto = 1 if idx.size == 0 else int(idx[-1]) + 2
-    settled = (P - k_auto) >= min_window
     if discard_blocks is not None:
+        bad = _bad_changes(T, tol)
         k0 = min(max(0, int(discard_blocks)), P - 1)
         tail_bad = bad[max(k0 - 1, 0):] if k0 > 0 else bad
         settled = (P - k0) >= 1 and not bool(np.any(tail_bad))
-        return k0, bool(settled)
+        return (k0, bool(settled), 1 if settled else 0) if with_group else (k0, bool(settled))
+    k0, settled = _first_steady(T, tol, min_window)
+    L_ok = 1 if settled else 0
     if not settled:
-        k_auto = max(0, P - max(min_window, P // 2))
-    return k_auto, bool(settled)
+        k0 = max(0, P - max(min_window, P // 2))
+        for L, start, groups in beat_groups(T, GROUPS):
+            if _groups_steady(groups, tol):
+                k0, settled, L_ok = start + (groups.size // 2) * L, True, L
+                break
+    return (k0, settled, L_ok) if with_group else (k0, settled)
+
+
+#: Fewest whole groups of :func:`beat_groups` a grouped steady-state test (:func:`steady_window`)
+#: looks at: its window is the last half of them, each half of the window at least 8 groups (with
+#: fewer the scatter of the groups, which sets the allowance for the drift, is itself too uncertain).
+GROUPS = 32
+
+
+def beat_groups(T_blocks: np.ndarray, fewest: int):
+    """The RMS of ``T_blocks`` over groups of ``L = 2, 4, 8 ...`` blocks, counted back from the last.
+
+    Yields ``(L, start, groups)`` while at least ``fewest`` whole groups fit: ``start`` is the
+    block where the first group begins (the blocks before it, fewer than ``L``, are left out)
+    and ``groups[j]`` the RMS of blocks ``start + j L ... start + (j + 1) L - 1`` (the T over
+    those periods when the bogie's mean-square velocity is the same in every period, as in a
+    sine run).
+
+    Parameters
+    ----------
+    T_blocks : numpy.ndarray
+        Per-block transmissibility.
+    fewest : int
+        Fewest whole groups.
+    """
+    T = np.asarray(T_blocks, dtype=float)
+    L = 2
+    while T.size // L >= fewest:
+        n = T.size // L
+        start = T.size - n * L
+        yield L, start, np.sqrt(np.mean(T[start:].reshape(n, L) ** 2, axis=1))
+        L *= 2
+
+
+def _groups_steady(groups: np.ndarray, tol: float) -> bool:
+    """The grouped test of :func:`steady_window` on the last half of ``groups``."""
+    w = np.asarray(groups, float)[groups.size // 2:] ** 2  # mean squares of the window's groups
+    if w.size < GROUPS // 2 or not np.all(np.isfinite(w)):
+        return False
+    T = math.sqrt(float(np.mean(w)))
+    if not T > 0:
+        return False
+    h = w.size // 2
+    a, b = w[-2 * h:-h], w[-h:]
+    # dT = d(T^2) / (2 T): standard errors of the window's T and of the halves' difference
+    se = 0.5 * float(np.std(w, ddof=1)) / math.sqrt(w.size) / T
+    se_d = 0.5 * math.sqrt(float(np.var(a, ddof=1) + np.var(b, ddof=1)) / h) / T
+    drift = abs(math.sqrt(float(np.mean(b))) - math.sqrt(float(np.mean(a))))
+    return bool(se <= tol * T and drift <= tol * T + 2.0 * se_d)
+
+
+def _bad_changes(T: np.ndarray, tol: float) -> np.ndarray:
+    """Whether each change ``T_k - T_{k-1}`` exceeds ``tol T_k`` (NaN counts as bad)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(np.diff(T)) / np.abs(T[1:])
+    return ~(rel <= tol)
+
+
+def _first_steady(T: np.ndarray, tol: float, min_window: int) -> tuple[int, bool]:
+    """The per-block test of :func:`steady_window`: first block after the last bad change, settled."""
+    idx = np.nonzero(_bad_changes(T, tol))[0]
+    k = 1 if idx.size == 0 else int(idx[-1]) + 2
+    return k, bool(T.size - k >= min_window)
 
 
 def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = None, tol: float = 1e-3, *,
-                  discard_blocks: int | None = None) -> tuple[int, bool]:
+                  discard_blocks: int | None = None, with_group: bool = False):
     """The steady-state window of a run: :func:`steady_window` of the platform, and of the payload too.
 
     With a compliant mount the payload's per-block RMS velocity ratio must have settled as
@@ -200,17 +278,22 @@ def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = No
         Relative change that counts as steady.
     discard_blocks : int, optional
         Manual start of the window.
+    with_group : bool
+        Also return the periods per group the run settled on (:func:`steady_window`; the
+        larger of the platform's and the payload's).
 
     Returns
     -------
     k0 : int
     settled : bool
+    L : int
+        Only with ``with_group``.
     """
-    k0, settled = steady_window(T_blocks, tol, discard_blocks=discard_blocks)
+    k0, settled, L = steady_window(T_blocks, tol, discard_blocks=discard_blocks, with_group=True)
     if T_payload_blocks is not None and not np.array_equal(T_payload_blocks, T_blocks):
-        k0p, settled_p = steady_window(T_payload_blocks, tol, discard_blocks=discard_blocks)
-        k0, settled = max(k0, k0p), settled and settled_p
-    return k0, bool(settled)
+        k0p, settled_p, Lp = steady_window(T_payload_blocks, tol, discard_blocks=discard_blocks, with_group=True)
+        k0, settled, L = max(k0, k0p), settled and settled_p, max(L, Lp) if settled and settled_p else 0
+    return (k0, bool(settled), L) if with_group else (k0, bool(settled))
 
 
 def summarize(acc: np.ndarray, scal: np.ndarray, nper: int, h: float, tol: float,

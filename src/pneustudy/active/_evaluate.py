@@ -14,12 +14,14 @@ import numpy as np
 
 from .. import laws
 from .._validate import check_array, check_nonneg, check_positive
-from .._grid import AUTO_EXTEND, MIN_WINDOW, rig_error, settle_window, status_of, transient_time
+from .._grid import (AUTO_EXTEND, MAX_AUTO_DURATION, MIN_WINDOW, rig_error, settle_window, status_of,
+                     transient_time)
 from .._packing import pack_actuator
 from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
 from ._plants import RHO_ANR, Plant
+from ._linear_loop import closed_loop_poles
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -31,7 +33,9 @@ EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "satu
 #: simulator's test, :func:`pneustudy._grid.steady_window`, with a wider tolerance): the sensor
 #: noise and the beat between the excitation period and the 1 kHz control samples move a
 #: controlled run's per-period T by up to about 1 % (measured for the built-ins at 3-40 Hz,
-#: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4.
+#: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4. A run whose per-period T moves
+#: more (the feed-forward on a set with bearing friction sticks and slips: its per-period T
+#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error.
 CLOSED_LOOP_TOL = 0.05
 
 
@@ -191,10 +195,13 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
         (:func:`pneustudy._grid.transient_time`, 7 e-folds of
         :func:`pneustudy.protocol.mode_decay_rates`); the per-period T is then tested by the
         simulator's steady-state window (:func:`pneustudy._grid.settle_window`, tolerance
-        ``CLOSED_LOOP_TOL``; steady over at least the default measuring window, and its
-        two halves within that tolerance); a run that fails is run again for twice as long, up to
-        ``2**AUTO_EXTEND`` times, as the simulator continues its runs, and is reported with
-        ``status = 'not settled'`` if it never passes. The window starts at the later of the
+        ``CLOSED_LOOP_TOL``; a periodic run steady over at least the default measuring window,
+        and its two halves within that tolerance; a steady state that is not periodic, such as
+        a stick-slip cycle of the bearing or a beat, on the RMS over groups of whole periods,
+        :func:`pneustudy._grid.steady_window`); a run that fails is run again for twice as long,
+        ``AUTO_EXTEND`` times and on while the run stays within ``MAX_AUTO_DURATION``, as the
+        simulator continues its runs, and is reported with ``status = 'not settled'`` if it
+        never passes. The window starts at the later of the
         settling time and the start of the steady window. Giving ``settle`` or ``duration``
         turns the automatic choice off (``status`` is then ``'ok'``).
     seed : int
@@ -232,12 +239,54 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     duration = settle + m_def if duration is None else check_positive("duration", duration, unit="s")
     if duration <= settle:
         raise ValueError(f"duration: {duration:g} s must exceed settle = {settle:g} s")
-    for attempt in range(AUTO_EXTEND + 1 if auto else 1):
+    # a loop whose linearisation has a pole on or outside the unit circle has no steady state of
+    # its own (what it reaches is set by the saturation, or it rings at the amplitude the start
+    # gave it): run once, for the effort columns, and report it not settled
+    no_steady = auto and not linear_loop_decays(plant, ctl)
+    attempt = 0
+    while True:
         res, settled = _run(plant, ctl, exc, settle, duration, seed, noise, name, auto, friction_on)
-        if settled or not auto:
+        attempt += 1
+        # the simulator's extension: twice the periods, AUTO_EXTEND times, and on up to its longest
+        # automatic duration (a steady state that is not periodic needs many periods to be judged)
+        if settled or not auto or no_steady or (attempt > AUTO_EXTEND and 2.0 * duration > MAX_AUTO_DURATION):
             break
-        duration = 2.0 * duration  # the simulator's extension: twice the periods
+        duration = 2.0 * duration
+    if no_steady:
+        res.summary["status"] = "not settled"
     return res
+
+
+#: Largest pole radius (z-plane) of a linear closed loop that counts as decaying
+#: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
+#: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
+POLE_RADIUS_MAX = 1.0 - 1e-9
+
+
+def linear_loop_decays(plant: Plant, controller: Any) -> bool:
+    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
+
+    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
+    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller or callable
+
+    Returns
+    -------
+    bool
+        False if a pole of :func:`pneustudy.active.closed_loop_poles` has radius above
+        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
+    """
+    if not callable(getattr(controller, "linear_system", None)):
+        return True
+    try:
+        poles = closed_loop_poles(plant, controller)
+    except ValueError:  # no linear form (an MPC's constrained law, the delay)
+        return True
+    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
 
 
 def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) -> np.ndarray:
@@ -368,13 +417,15 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
     Tk = period_ratios(t, V0, vi, f)
-    k0, settled = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL)
-    # the closed loop's tolerance is wider, so the test asks more: steady for at least the
-    # default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
-    # its two halves within the tolerance: a slow growth passes the period-to-period test)
+    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL,
+                                       with_group=True)
+    # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
+    # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
+    # its two halves within the tolerance: a slow growth passes the period-to-period test); the
+    # grouped test (a steady state that is not periodic) has its own drift test
     n_win = max(MIN_WINDOW, int(round(default_times(f)[1] * f)))
     settled = settled and Tk.size - k0 >= n_win
-    if settled:
+    if settled and group == 1:
         tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
         h = tail.size // 2
         first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))

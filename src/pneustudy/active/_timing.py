@@ -26,7 +26,7 @@ TIMING_COLUMNS = ["controller", "actuator", "freq_hz", "T_pct", "failures", "wal
 class Timed:
     """A controller wrapped to time each call (wall clock and thread CPU time).
 
-    Forwards ``reset``, ``prepare`` (if the controller has it), ``name`` and ``failures``;
+    Forwards ``reset``, ``prepare`` and ``linear_system`` (if the controller has them), ``name`` and ``failures``;
     ``solve_times`` is the controller's own list if it keeps one, else the call times.
 
     Parameters
@@ -43,6 +43,9 @@ class Timed:
         prep = getattr(ctl, "prepare", None)
         if callable(prep):
             self.prepare = prep
+        lin = getattr(ctl, "linear_system", None)
+        if callable(lin):  # the closed loop's steady-state judgement reads the linear loop's poles
+            self.linear_system = lin
 
     def reset(self) -> None:
         """Reset the controller and forget the times."""
