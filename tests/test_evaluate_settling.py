@@ -18,7 +18,7 @@ import pytest
 
 from pneustudy import _grid, active, cli
 from pneustudy.active._controllers import LinearController
-from pneustudy.active._evaluate import linear_loop_decays
+from pneustudy.active._linear_loop import linear_loop_decays
 
 TOL = 0.05  # the closed loop's tolerance (CLOSED_LOOP_TOL)
 

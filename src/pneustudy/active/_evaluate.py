@@ -21,7 +21,7 @@ from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
 from ._plants import RHO_ANR, Plant
-from ._linear_loop import closed_loop_poles
+from ._linear_loop import linear_loop_decays
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -257,38 +257,6 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     return res
 
 
-#: Largest pole radius (z-plane) of a linear closed loop that counts as decaying
-#: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
-#: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
-POLE_RADIUS_MAX = 1.0 - 1e-9
-
-
-def linear_loop_decays(plant: Plant, controller: Any) -> bool:
-    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
-
-    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
-    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
-
-    Parameters
-    ----------
-    plant : Plant
-    controller : controller or callable
-
-    Returns
-    -------
-    bool
-        False if a pole of :func:`pneustudy.active.closed_loop_poles` has radius above
-        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
-    """
-    if not callable(getattr(controller, "linear_system", None)):
-        return True
-    try:
-        poles = closed_loop_poles(plant, controller)
-    except ValueError:  # no linear form (an MPC's constrained law, the delay)
-        return True
-    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
-
-
 def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) -> np.ndarray:
     """RMS velocity ratio of each whole excitation period of a sampled run.
 
@@ -417,8 +385,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
     Tk = period_ratios(t, V0, vi, f)
-    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL,
-                                       with_group=True)
+    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL, with_group=True)
     # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
     # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
     # its two halves within the tolerance: a slow growth passes the period-to-period test); the

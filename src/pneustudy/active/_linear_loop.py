@@ -1,7 +1,7 @@
 """The linear closed loop: a plant's linear design model with a linear controller (private module).
 
 :func:`linear_loop` builds the discrete closed loop of the linearised plant (truth filter,
-delay) and a controller's ``linear_system()``; :func:`closed_loop_poles` and
+delay) and a controller's ``linear_system()``; :func:`closed_loop_poles`, :func:`linear_loop_decays` and
 :func:`linear_transmissibility` analyse it. Controller design (H-infinity's verification)
 uses these; the nonlinear evaluation is :mod:`pneustudy.active._evaluate`.
 """
@@ -97,6 +97,38 @@ def closed_loop_poles(plant: Plant, controller: Any) -> np.ndarray:
     """
     A = linear_loop(plant, controller)[0]
     return np.linalg.eigvals(A)
+
+
+#: Largest pole radius (z-plane) of a linear closed loop that counts as decaying
+#: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
+#: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
+POLE_RADIUS_MAX = 1.0 - 1e-9
+
+
+def linear_loop_decays(plant: Plant, controller: Any) -> bool:
+    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
+
+    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
+    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : controller or callable
+
+    Returns
+    -------
+    bool
+        False if a pole of :func:`closed_loop_poles` has radius above
+        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
+    """
+    if not callable(getattr(controller, "linear_system", None)):
+        return True
+    try:
+        poles = closed_loop_poles(plant, controller)
+    except ValueError:  # no linear form (an MPC's constrained law, the delay)
+        return True
+    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
 
 
 def linear_transmissibility(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float) -> np.ndarray:
