@@ -1,0 +1,93 @@
+"""Validated, unit-explicit parameter sets with provenance.
+
+A :class:`ParameterSet` bundles five frozen dataclasses (:class:`Geometry`, :class:`Gas`,
+:class:`Rubber`, :class:`Rig`, :class:`Excitation`) whose fields are plain SI floats, plus a
+:class:`Provenance` record for every field: where the value comes from (``paper``,
+``assumed`` or ``calibrated``), a one-line note, and the unit and value it was given in.
+
+Named sets live in ``data/params/NAME.toml``; each entry reads ::
+
+    [geometry]
+    L1 = { value = 23, unit = "mm", provenance = "paper", note = "Table 1" }
+
+Every value is range-checked when a section is built; a bad value raises ``ValueError``
+naming the field (``section.field``), the value and the allowed range.
+
+Examples
+--------
+>>> from pneustudy import params
+>>> p = params.load("baseline")
+>>> round(p.geometry.D1, 3)
+0.08
+>>> p2 = p.with_values({"rig.payload": 30.0, "gas.pressure_abs": 1.6e5})
+>>> p2.rig.payload
+30.0
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+#: The default parameter set of the whole toolbox: :func:`load`, :func:`pneustudy.simulate.sweep`,
+#: :func:`pneustudy.calibrate.fit`, the active plants, the studies and the CLI start from it when
+#: no set is given. ``adopted`` is the model the selection rule of the chapter "Reconciling Table 2"
+#: adopts (its ``[meta]`` names the candidate); ``baseline`` (the paper's one-mass model) is always
+#: named explicitly.
+DEFAULT_SET = "adopted"
+
+
+
+def _data_dir() -> Path:
+    """The study's data folder: the package resource ``pneustudy/data`` of an installed wheel
+    (``setup.py`` copies ``data/`` into it), else ``data/`` of the source tree (editable install)."""
+    packaged = resources.files("pneustudy") / "data"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[3] / "data"
+
+
+#: Folder holding the study's data: inside the installed package (found with ``importlib.resources``),
+#: or ``data/`` of the repository for an editable install.
+#:
+#: :meta hide-value:
+DATA_DIR = _data_dir()
+#: Folder holding the named parameter sets shipped with the study (``data/params``).
+#:
+#: :meta hide-value:
+PARAMS_DIR = DATA_DIR / "params"
+#: Folder holding the named families of parameter sets (``data/params/families``).
+#:
+#: :meta hide-value:
+FAMILIES_DIR = PARAMS_DIR / "families"
+
+from . import _families, _spec
+from ._families import Family, Member, families, family_from_dict, load_family
+from ._sections import SECTION_CLASSES, Excitation, Gas, Geometry, Rig, Rubber
+from ._sets import ParameterSet, available, from_dict, load, load_file, to_toml
+from ._spec import INF, PROVENANCES, FieldSpec, Provenance
+
+#: Orders ``a`` of the rubber's fractional term the toolbox computes: ``[0.01, 1.99]``. The
+#: kernels are accurate on all of ``(0, 2)`` (Grunwald-Letnikov weights exact, exponential-sum
+#: tail within 1e-2 relative, Oustaloup fit within 1.3e-2), but the term's damping vanishes
+#: like ``sin(pi a / 2)`` at a pure spring (``a -> 0``) and ``sin(pi a)`` at a pure mass
+#: (``a -> 2``), and its transients decay algebraically: closer to 0 or 2 the simulator does
+#: not reach the steady state. Measured (nonlinear vs linear T, 1-200 Hz, baseline and
+#: adopted sets, b x 0.2/1/5): within 0.6 % for ``a`` in [0.01, 1.998] with the sets' friction
+#: and up to 1.998 without it; at 1.999 up to 14 % (adopted, 1 Hz), at 1.99999 up to 63 %,
+#: at 0.001 without friction up to 41 %. The Table 2 fits use [0.05, 1.95].
+ALPHA_MIN, ALPHA_MAX = _spec.ALPHA_MIN, _spec.ALPHA_MAX
+#: Field specifications by section; the single source of ranges and units.
+SPECS = _spec.SPECS
+#: Keys of one ``[[member]]`` entry of a family file: required, then optional.
+MEMBER_KEYS, MEMBER_OPTIONAL = _families.MEMBER_KEYS, _families.MEMBER_OPTIONAL
+
+__all__ = ["ALPHA_MAX", "ALPHA_MIN", "DATA_DIR", "DEFAULT_SET", "Excitation", "FAMILIES_DIR", "Family",
+           "FieldSpec", "Gas", "Geometry", "INF", "MEMBER_KEYS", "MEMBER_OPTIONAL", "Member", "PARAMS_DIR",
+           "PROVENANCES", "ParameterSet", "Provenance", "Rig", "Rubber", "SECTION_CLASSES", "SPECS", "available",
+           "families", "family_from_dict", "from_dict", "load", "load_family", "load_file", "to_toml"]
+
+for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
+    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
+        _obj.__module__ = __name__
+del _obj
