@@ -76,10 +76,10 @@ def test_active_plant_under_passive_control_equals_the_simulator(name):
         worst.append((min(rel / 0.01, pts / 0.1), rel, pts, m, pb, f))
         assert rel <= 0.01 or pts <= 0.1, (name, m, pb, f, Ts, Ta)
     assert worst  # at least some points ran
-    if known:
-        pytest.xfail("; ".join(known))
     print(name, "worst (fraction of the limit, rel, points, kg, bar, Hz):", max(worst), "largest rel:",
           max(worst, key=lambda w: w[1]))
+    if known:
+        pytest.xfail("; ".join(known))
 
 
 def test_same_end_stop_guard_as_the_simulator():

@@ -103,13 +103,22 @@ def closed_loop_poles(plant: Plant, controller: Any) -> np.ndarray:
 #: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
 #: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
 POLE_RADIUS_MAX = 1.0 - 1e-9
+#: Pole radius above which a mode of the linear closed loop grows (:func:`linear_loop_decays`).
+POLE_RADIUS_UNSTABLE = 1.0 + 1e-6
 
 
 def linear_loop_decays(plant: Plant, controller: Any) -> bool:
-    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
+    """Whether every mode of the linear closed loop that the run can excite decays.
 
-    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
-    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
+    A pole outside the unit circle by more than ``POLE_RADIUS_UNSTABLE - 1`` always counts (a
+    growing mode; its reachability is not tested, for a stiff loop its left eigenvector is too
+    ill-conditioned to tell). A pole on the circle (radius above ``POLE_RADIUS_MAX``) counts if
+    its mode is reachable from the bogie acceleration or from the controller's measurements
+    (their noise enters through the controller); a mode no input reaches keeps its rest value
+    (the valve chamber's gas mass under the passive controller: a pole at exactly 1 that
+    nothing drives). True also when the loop cannot be formed (a
+    controller without ``linear_system()``, a delay the linear loop does not model): the
+    nonlinear run's steady-state test then judges alone.
 
     Parameters
     ----------
@@ -119,16 +128,33 @@ def linear_loop_decays(plant: Plant, controller: Any) -> bool:
     Returns
     -------
     bool
-        False if a pole of :func:`closed_loop_poles` has radius above
-        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
+        False if a pole of :func:`closed_loop_poles` has radius above ``POLE_RADIUS_UNSTABLE``
+        (an unstable loop) or a reachable one above ``POLE_RADIUS_MAX`` (an undamped loop).
     """
+    import scipy.linalg
+
     if not callable(getattr(controller, "linear_system", None)):
         return True
     try:
-        poles = closed_loop_poles(plant, controller)
+        A, G, _, _ = linear_loop(plant, controller)
+        _, Bc, _, Dc = controller_matrices(controller)
     except ValueError:  # no linear form (an MPC's constrained law, the delay)
         return True
-    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
+    m = design_model(plant, order=plant.truth_order, band=plant.truth_band, leak_hz=1e-3)
+    inputs = np.zeros((A.shape[0], 5))  # the bogie acceleration, the four measured channels
+    inputs[:, 0] = G
+    inputs[:m.nx, 1:] = np.outer(m.B[:, 0], Dc[0])
+    inputs[m.nx:, 1:] = Bc
+    lam, W = scipy.linalg.eig(A, left=True, right=False)
+    scale = np.linalg.norm(inputs, axis=0)
+    scale[scale == 0] = 1.0
+    if np.any(np.abs(lam) > POLE_RADIUS_UNSTABLE):
+        return False
+    for i in np.nonzero(np.abs(lam) > POLE_RADIUS_MAX)[0]:
+        w = W[:, i] / np.linalg.norm(W[:, i])
+        if np.max(np.abs(w.conj() @ inputs) / scale) > 1e-9:
+            return False
+    return True
 
 
 def linear_transmissibility(plant: Plant, controller: Any, freqs_hz: Sequence[float] | float) -> np.ndarray:
