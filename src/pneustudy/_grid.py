@@ -137,7 +137,7 @@ def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = 
 
 
 def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
-                  min_window: int = MIN_WINDOW, with_group: bool = False):
+                  min_window: int = MIN_WINDOW, with_group: bool = False, atol: float = 0.0):
     """First block of the steady-state window and whether the run settled.
 
     ``T_blocks``: per-period (per-block) transmissibility. Automatic: the window starts at the
@@ -148,9 +148,9 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     RMS over groups of ``L = 2, 4, 8 ...`` whole periods (:func:`beat_groups`, counted back from
     the last period; at least ``GROUPS`` groups), the window being the last half of the groups.
     It is settled if its T is known to ``tol`` and does not drift: the standard error of the
-    window's T from the scatter of its groups (batch means) is at most ``tol T``, and the T of
-    the window's two halves differ by at most ``tol T`` plus twice the standard error of their
-    difference. The first ``L`` that passes settles the run. A periodic run settles on the
+    window's T from the scatter of its groups (batch means) is at most ``max(tol T, atol)``, and
+    the T of the window's two halves differ by at most that plus twice the standard error of
+    their difference. The first ``L`` that passes settles the run. A periodic run settles on the
     per-period test exactly as without the grouping; a growth or a decay that has not finished
     shows in every grouping as a drift larger than the scatter. ``discard_blocks`` overrides
     ``k0`` (per-period test only).
@@ -168,6 +168,8 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     with_group : bool
         Also return ``L``, the number of periods per group the run settled on (1: the
         per-period test; 0: not settled).
+    atol : float
+        Absolute resolution of T (a ratio) of the grouped test (default 0: relative only).
 
     Returns
     -------
@@ -189,7 +191,7 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     if not settled:
         k0 = max(0, P - max(min_window, P // 2))
         for L, start, groups in beat_groups(T, GROUPS):
-            if _groups_steady(groups, tol):
+            if _groups_steady(groups, tol, atol):
                 k0, settled, L_ok = start + (groups.size // 2) * L, True, L
                 break
     return (k0, settled, L_ok) if with_group else (k0, settled)
@@ -226,7 +228,7 @@ def beat_groups(T_blocks: np.ndarray, fewest: int):
         L *= 2
 
 
-def _groups_steady(groups: np.ndarray, tol: float) -> bool:
+def _groups_steady(groups: np.ndarray, tol: float, atol: float = 0.0) -> bool:
     """The grouped test of :func:`steady_window` on the last half of ``groups``."""
     w = np.asarray(groups, float)[groups.size // 2:] ** 2  # mean squares of the window's groups
     if w.size < GROUPS // 2 or not np.all(np.isfinite(w)):
@@ -240,7 +242,8 @@ def _groups_steady(groups: np.ndarray, tol: float) -> bool:
     se = 0.5 * float(np.std(w, ddof=1)) / math.sqrt(w.size) / T
     se_d = 0.5 * math.sqrt(float(np.var(a, ddof=1) + np.var(b, ddof=1)) / h) / T
     drift = abs(math.sqrt(float(np.mean(b))) - math.sqrt(float(np.mean(a))))
-    return bool(se <= tol * T and drift <= tol * T + 2.0 * se_d)
+    allowed = max(tol * T, atol)
+    return bool(se <= allowed and drift <= allowed + 2.0 * se_d)
 
 
 def _bad_changes(T: np.ndarray, tol: float) -> np.ndarray:
@@ -258,7 +261,7 @@ def _first_steady(T: np.ndarray, tol: float, min_window: int) -> tuple[int, bool
 
 
 def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = None, tol: float = 1e-3, *,
-                  discard_blocks: int | None = None, with_group: bool = False):
+                  discard_blocks: int | None = None, with_group: bool = False, atol: float = 0.0):
     """The steady-state window of a run: :func:`steady_window` of the platform, and of the payload too.
 
     With a compliant mount the payload's per-block RMS velocity ratio must have settled as
@@ -281,6 +284,8 @@ def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = No
     with_group : bool
         Also return the periods per group the run settled on (:func:`steady_window`; the
         larger of the platform's and the payload's).
+    atol : float
+        Absolute resolution of T of the grouped test (:func:`steady_window`).
 
     Returns
     -------
@@ -289,9 +294,10 @@ def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = No
     L : int
         Only with ``with_group``.
     """
-    k0, settled, L = steady_window(T_blocks, tol, discard_blocks=discard_blocks, with_group=True)
+    k0, settled, L = steady_window(T_blocks, tol, discard_blocks=discard_blocks, with_group=True, atol=atol)
     if T_payload_blocks is not None and not np.array_equal(T_payload_blocks, T_blocks):
-        k0p, settled_p, Lp = steady_window(T_payload_blocks, tol, discard_blocks=discard_blocks, with_group=True)
+        k0p, settled_p, Lp = steady_window(T_payload_blocks, tol, discard_blocks=discard_blocks, with_group=True,
+                                           atol=atol)
         k0, settled, L = max(k0, k0p), settled and settled_p, max(L, Lp) if settled and settled_p else 0
     return (k0, bool(settled), L) if with_group else (k0, bool(settled))
 

@@ -35,8 +35,12 @@ EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "satu
 #: controlled run's per-period T by up to about 1 % (measured for the built-ins at 3-40 Hz,
 #: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4. A run whose per-period T moves
 #: more (the feed-forward on a set with bearing friction sticks and slips: its per-period T
-#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error.
+#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error,
+#: or to ``CLOSED_LOOP_ATOL``.
 CLOSED_LOOP_TOL = 0.05
+#: Absolute resolution of a closed-loop T (ratio) judged on groups of periods: 0.1 point, the
+#: resolution at which the evaluation and the simulator count as one number (1 % or 0.1 point).
+CLOSED_LOOP_ATOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -385,7 +389,8 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
     Tk = period_ratios(t, V0, vi, f)
-    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL, with_group=True)
+    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL,
+                                       with_group=True, atol=CLOSED_LOOP_ATOL)
     # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
     # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
     # its two halves within the tolerance: a slow growth passes the period-to-period test); the
@@ -394,8 +399,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     settled = settled and Tk.size - k0 >= n_win
     if settled and group == 1:
         tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
-        h = tail.size // 2
-        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
+        first, second = (np.sqrt(np.mean(half ** 2)) for half in (tail[:tail.size // 2], tail[tail.size // 2:]))
         settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
     if auto and settled and k0 / f > settle * (1 + 1e-9):
         settle = k0 / f  # the steady window starts after the settling time: measure from there
