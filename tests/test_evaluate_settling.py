@@ -154,3 +154,16 @@ def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys):
     assert df.status.tolist() == ["not settled"] * 2 and df.T_pct.isna().all()
     assert "2 of 2 points have no T" in err
     assert cli.main(argv + ["--strict"]) == 1
+
+
+def test_the_absolute_resolution_settles_a_small_scattered_T():
+    """A stick-slip-like cycle around T = 0.8 % (per-period mean squares log-normal, sigma 1.5)
+    over 160 periods: its T is not known to 5 % (the relative test fails) but to 0.1 point
+    (atol = 1e-3, the closed loop's), and the window's T is then within 0.1 point of the law's RMS."""
+    rng = np.random.default_rng(5)
+    sigma, scale = 1.5, 0.008 / math.exp(1.5**2 / 4)
+    T = scale * np.sqrt(rng.lognormal(0.0, sigma, 160))
+    assert not _grid.steady_window(T, TOL)[1]
+    k0, settled = _grid.steady_window(T, TOL, atol=1e-3)
+    assert settled
+    assert math.sqrt(np.mean(T[k0:] ** 2)) == pytest.approx(0.008, abs=1e-3)
