@@ -36,8 +36,11 @@ API_MD = ROOT / "book" / "api.md"
 #: Private modules whose helpers are used across the package; checked like public ones.
 PRIVATE_CHECKED = ("pneustudy._validate", "pneustudy._files", "pneustudy._mathjax", "pneustudy.commands._common",
                    "pneustudy._grid", "pneustudy._packing", "pneustudy._batch", "pneustudy._executor",
-                   "pneustudy._stepper", "pneustudy.studies._t2_candidates", "pneustudy.studies._t2_checks",
-                   "pneustudy.studies._t2_fitting", "pneustudy.studies._t2_frame", "pneustudy.studies._t2_plot")
+                   "pneustudy._stepper", "pneustudy._fit", "pneustudy.studies.table2._registry",
+                   "pneustudy.studies.table2._checks", "pneustudy.studies.table2._fitting",
+                   "pneustudy.studies.table2._frame", "pneustudy.studies.table2._plot",
+                   "pneustudy.studies.table2._stats", "pneustudy.studies.table2._store",
+                   "pneustudy.studies.table2._family")
 
 #: ``"module:qualname"`` or ``"module:qualname(param)"`` -> reason it is exempt.
 EXCEPTIONS: dict[str, str] = {}

@@ -249,6 +249,8 @@ def argvs(draw):
             continue
         if action.dest in ("debug", "recompute"):  # --recompute reruns every candidate fit (about 30 min)
             continue
+        if action.dest in ("adopt", "record_outcome"):  # write data/params (tests/test_table2_cli.py, in a copy)
+            continue
         if action.required:
             use = plausible or draw(st.integers(0, 9)) < 9
         else:

@@ -309,8 +309,10 @@ def test_screen_keeps_loo_lofo_and_marks_them_stale(tmp_path, monkeypatch):
     store, meta = tmp_path / "c.csv", tmp_path / "c.json"
     shutil.copy(selection.STORE, store)
     shutil.copy(selection.STORE_META, meta)
-    monkeypatch.setattr(selection, "STORE", store)
-    monkeypatch.setattr(selection, "STORE_META", meta)
+    from pneustudy.studies.table2 import _store  # where the stored table's paths are read
+
+    monkeypatch.setattr(_store, "STORE", store)
+    monkeypatch.setattr(_store, "STORE_META", meta)
     before = selection.candidates_table()[0].set_index("candidate").loc["paper"]
     old = json.loads(meta.read_text())["candidates"]["paper"]
     df = selection.screen_store(["paper"], progress=False).set_index("candidate")

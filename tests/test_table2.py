@@ -7,6 +7,7 @@ from data/paper through pneustudy.paperdata.
 from __future__ import annotations
 
 import io
+from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pandas as pd
@@ -213,3 +214,106 @@ def test_no_one_mass_spring_beats_the_pair_bound():
               for m in (10.0, 50.0)]
         assert max(abs(Tr[0] / T10 - 1), abs(Tr[1] / T50 - 1)) >= r.bound_pct / 100 - 1e-9
     assert (pb.bound_pct > 10).all()     # the chapter's finding: no pair both within 10 % in steady state
+
+
+# --------------------------------------------------------------------------------------------
+# the package's shape: one registry, physics in mechanisms, no study writes a parameter set
+# --------------------------------------------------------------------------------------------
+
+def test_one_registry_the_others_are_views_of_it():
+    from pneustudy import mechanisms
+    from pneustudy.studies import readings, selection
+
+    reg = t2.REGISTRY
+    assert set(reg) == set(t2.CANDIDATES) | set(t2.new_candidates()) | set(t2.READINGS)
+    for view in (t2.CANDIDATES, selection.all_candidates(), readings.READINGS, t2.new_candidates()):
+        assert all(view[k] is reg[k] for k in view)
+    assert list(selection.all_candidates()) == [k for k, c in reg.items() if c.group != "reading" and not c.slow]
+    assert {c.group for c in reg.values()} == set(t2.GROUPS)
+    # every candidate predicts through the physics layer (or the simulator's own model)
+    for c in reg.values():
+        mod = getattr(c.model.predict, "__module__", "")
+        assert mod in ("pneustudy.mechanisms",), (c.key, mod)
+    assert calibrate.predict_linear is mechanisms.predict_linear
+    assert calibrate.row_excitation is mechanisms.row_excitation
+
+
+def test_no_study_writes_a_parameter_set():
+    """Nothing under pneustudy.studies writes into data/params: no calibrate.save, no PARAMS_DIR,
+    no [meta] rewriting; the command does (pneustudy table2 --adopt / --record-outcome)."""
+    import ast
+    from pathlib import Path
+
+    import pneustudy.studies
+
+    def names(node):
+        return {n.attr if isinstance(n, ast.Attribute) else n.id for n in ast.walk(node)
+                if isinstance(n, (ast.Attribute, ast.Name))}
+
+    writes = {"write_atomic", "write_text", "write_bytes", "to_csv", "dump"}
+    found = []
+    for f in Path(pneustudy.studies.__file__).parent.rglob("*.py"):
+        for fn in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            used = names(fn)
+            attrs = {n.attr for n in ast.walk(fn) if isinstance(n, ast.Attribute)}
+            if "save" in attrs or {"save_paper", "append_meta"} & used or ("PARAMS_DIR" in used and writes & used):
+                found.append(f"{f.name}:{fn.lineno} {fn.name}")
+    assert not found, found
+
+
+@pytest.fixture
+def params_copy(tmp_path, monkeypatch):
+    """data/params copied into tmp_path and used in its place (the command writes there)."""
+    import shutil
+
+    from pneustudy import params
+
+    dst = tmp_path / "params"
+    shutil.copytree(params.PARAMS_DIR, dst)
+    monkeypatch.setattr(params, "PARAMS_DIR", dst)
+    monkeypatch.setattr(params, "FAMILIES_DIR", dst / "families")
+    return dst
+
+
+def test_adopt_writes_the_candidates_set_and_its_row(params_copy):
+    from pneustudy.studies import selection
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        rc = cli.main(["table2", "--adopt", "paper", "--name", "cand_paper", "--format", "csv"])
+    assert rc == 0, err.getvalue()
+    meta = calibrate.read_meta("cand_paper")
+    row = selection.candidates_table()[0].set_index("candidate").loc["paper"]
+    assert meta["candidate"] == "paper" and meta["protocol"] == "steady" and meta["model"] == "linear"
+    assert float(meta["loo_max_err_pct"]) == pytest.approx(float(row["loo_max_err_pct"]), abs=1e-4)
+    printed = pd.read_csv(io.StringIO(out.getvalue()))
+    assert np.allclose(printed["model_pct"], t2.table2_frame("cand_paper")["model_pct"], rtol=1e-6)
+    # the refit reproduces the stored row's in-sample fit (same procedure and starts)
+    assert int(meta["in_sample_within20"]) == int(row["in_sample_within20"])
+
+
+def test_adopt_refuses_bad_input_and_writes_nothing(params_copy):
+    before = sorted(p.name for p in params_copy.iterdir())
+    for argv in (["table2", "--adopt", "liftoff", "--name", "x1"],          # not runnable by the toolbox
+                 ["table2", "--adopt", "paper", "--name", "9bad"],           # not a set name
+                 ["table2", "--adopt", "paper", "--candidates"],             # two modes
+                 ["table2", "--name", "x2"]):                                # --name alone
+        err = io.StringIO()
+        with redirect_stderr(err), redirect_stdout(io.StringIO()):
+            assert cli.main(argv) == 2, argv
+        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+    assert sorted(p.name for p in params_copy.iterdir()) == before
+
+
+def test_record_outcome_writes_the_rules_result(params_copy):
+    from pneustudy.studies import selection
+
+    tab = selection.candidates_table()[0]
+    with redirect_stderr(io.StringIO()), redirect_stdout(io.StringIO()):
+        assert cli.main(["table2", "--record-outcome", "--format", "csv"]) == 0
+    meta = calibrate.read_meta("adopted")
+    winner = selection.adoption_rule(tab)
+    assert meta["selection"] == (winner if winner is not None else "none")
+    assert meta["outcome"] == selection.outcome(tab)

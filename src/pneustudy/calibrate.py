@@ -16,9 +16,9 @@ for over- and under-prediction (``r = 0.182`` is +20 %, ``r = -0.223`` is -20 %)
 
 Optimiser
 ---------
-:func:`scipy.optimize.least_squares` (trust-region reflective) inside box bounds, in internal
-coordinates: ``log10`` of the parameters that span decades (``b``, thickness, stiffnesses),
-the plain value otherwise. Start 0 is the base set's value (clipped into the bounds); starts
+:func:`scipy.optimize.least_squares` (trust-region reflective; its steps are :mod:`pneustudy._fit`)
+inside box bounds, in internal coordinates: ``log10`` of the parameters that span decades (``b``,
+thickness, stiffnesses), the plain value otherwise. Start 0 is the base set's value (clipped into the bounds); starts
 1..N-1 are uniform in the internal box from ``numpy.random.default_rng(seed)``, so a fit is
 deterministic. The best start wins; all starts are reported.
 
@@ -34,12 +34,6 @@ Uncertainty
 
 :func:`save` writes the fitted set to ``data/params/NAME.toml`` with provenance ``calibrated``
 and the fit's residuals in ``[meta]``; :func:`read_meta` reads them back.
-
-Examples
---------
->>> from pneustudy import calibrate
->>> res = calibrate.fit("exp", ["rubber.alpha", "rubber.b"], starts=2)   # doctest: +SKIP
->>> res.table()                                                         # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -54,48 +48,20 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from . import linear, paperdata, params as _params, simulate
-from .io import write_atomic
+from . import paperdata, params as _params
+from ._fit import (PHYSICAL_BOUNDS, Free, assemble, best_of_starts, bootstrap_samples, information_criteria,
+                   jacobian_uncertainty, parse_free, start_points)
 from ._validate import check_range
+from .io import write_atomic
+from .mechanisms import AMPLITUDE_PRINTED, predict_linear, predict_nonlinear, row_excitation
 from .params import ParameterSet
 
-__all__ = [
-    "Extra",
-    "ModelSpec",
-    "FitResult",
-    "LINEAR",
-    "NONLINEAR",
-    "AMPLITUDE_PRINTED",
-    "row_excitation",
-    "PHYSICAL_BOUNDS",
-    "resolve_base",
-    "target_rows",
-    "predict_pct",
-    "fit",
-    "bootstrap",
-    "save",
-    "read_meta",
-]
+__all__ = ["Extra", "ModelSpec", "FitResult", "LINEAR", "NONLINEAR", "AMPLITUDE_PRINTED", "row_excitation",
+           "PHYSICAL_BOUNDS", "parse_free", "predict_linear", "resolve_base", "target_rows", "predict_pct", "fit",
+           "bootstrap", "check_set_name", "save", "read_meta"]
 
 #: Function evaluations allowed to each bootstrap refit (it starts at the optimum).
 BOOT_NFEV = 200
-
-#: Physical bounds (SI) and scaling (``True``: fit ``log10``) of the parameters a fit may free.
-PHYSICAL_BOUNDS: dict[str, tuple[float, float, bool]] = {
-    "rubber.alpha": (0.05, 1.95, False),
-    "rubber.b": (1e-2, 1e5, True),
-    "rubber.thickness": (0.05e-3, 20e-3, True),
-    "rubber.E": (0.1e6, 100e6, True),
-    "rubber.h0": (0.0, 0.056, False),
-    "rig.platform_mass": (0.0, 500.0, False),
-    "rig.friction": (0.0, 1.0, False),
-    "rig.support_stiffness": (1.0, 1e7, True),
-    "rig.mount_stiffness": (1e2, 1e8, True),
-    "rig.mount_damping_ratio": (0.0, 1.0, False),
-    "gas.polytropic_index": (1.0, 1.67, False),
-    "geometry.eps2": (0.2, 0.9, False),
-    "geometry.lm": (0.0, 0.023, False),
-}
 
 
 @dataclass(frozen=True)
@@ -148,91 +114,6 @@ class ModelSpec:
     description: str = ""
 
 
-def _groups(rows: pd.DataFrame):
-    """Row indices grouped by operating point ``(mass_kg, pressure_bar)``."""
-    keys = list(zip(rows["mass_kg"].astype(float), rows["pressure_bar"].astype(float)))
-    out: dict[tuple[float, float], list[int]] = {}
-    for i, key in enumerate(keys):
-        out.setdefault(key, []).append(i)
-    return out
-
-
-def predict_linear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """Steady-state linear ``|T|`` of ``pset`` at Table 2 rows (the :data:`LINEAR` model's predictor).
-
-    Parameters
-    ----------
-    pset : ParameterSet
-        The model (each row's payload and pressure are set on it).
-    extras : mapping
-        Extra fitted quantities of the model (none for the linear model).
-    rows : pandas.DataFrame
-        Rows with ``freq_hz``, ``mass_kg``, ``pressure_bar``.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``|T|`` (ratio) per row.
-    """
-    f = rows["freq_hz"].to_numpy(float)
-    T = np.empty(len(rows))
-    for (m, pb), idx in _groups(rows).items():
-        p = pset.operating_point(mass_kg=m, pressure_bar=pb)
-        T[idx] = linear.transmissibility(p, f[idx])
-    return T
-
-
-#: Printed displacement amplitude of the exciter (Section 5.1), m.
-AMPLITUDE_PRINTED = 5e-3
-
-_VMAX_BY_F: dict[float, float] = {}
-
-
-def _measured_vmax() -> dict[float, float]:
-    if not _VMAX_BY_F:
-        ex = paperdata.experiments()
-        _VMAX_BY_F.update({float(f): float(v) for f, v in
-                           ex.groupby("freq_hz")["source_peak_velocity_m_s"].first().items()})
-    return _VMAX_BY_F
-
-
-def row_excitation(p: ParameterSet, freq_hz: float) -> ParameterSet:
-    """The bogie drive of a Table 2 row: the measured source peak velocity at 40/100 Hz, else 5 mm.
-
-    At the frequencies where the paper quotes the exciter's measured peak velocity
-    (:func:`pneustudy.paperdata.experiments`, Section 5.2: 40 and 100 Hz) the row is driven at
-    that velocity; elsewhere (3, 7, 10 Hz) at the printed 5 mm amplitude (Section 5.1).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Operating point.
-    freq_hz : float
-        Row frequency (Hz).
-
-    Returns
-    -------
-    ParameterSet
-    """
-    vmax = _measured_vmax()
-    key = float(freq_hz)
-    if key in vmax:
-        return p.with_values({"excitation.amplitude": 0.0, "excitation.peak_velocity": vmax[key]},
-                             source="paper", note="measured source peak velocity (Section 5.2)")
-    return p.with_values({"excitation.amplitude": AMPLITUDE_PRINTED, "excitation.peak_velocity": 0.0},
-                         source="paper", note="printed 5 mm amplitude (Section 5.1)")
-
-
-def _predict_nonlinear(pset: ParameterSet, extras: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """Eq 28 from the nonlinear simulator, each row driven as :func:`row_excitation` says."""
-    T = np.empty(len(rows))
-    for i, r in enumerate(rows.itertuples(index=False)):
-        p = row_excitation(pset.operating_point(mass_kg=float(r.mass_kg), pressure_bar=float(r.pressure_bar)),
-                           float(r.freq_hz))
-        T[i] = simulate.simulate(p, float(r.freq_hz), timeseries=False).summary["T_pct"] / 100.0
-    return T
-
-
 #: The paper's model linearised: exact fractional frequency response (:mod:`pneustudy.linear`).
 LINEAR = ModelSpec("linear", predict_linear, {},
                    "linearised rig, k_eff = n(k_g + k_x) + k_s + n b (j w)^a, mass payload + platform "
@@ -242,7 +123,7 @@ LINEAR = ModelSpec("linear", predict_linear, {},
 #: (:func:`row_excitation`: the measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz); slow.
 #: The one nonlinear model of the calibration and of the Table 2 study
 #: (:data:`pneustudy.studies.table2.NONLINEAR` is this object).
-NONLINEAR = ModelSpec("nonlinear", _predict_nonlinear, {},
+NONLINEAR = ModelSpec("nonlinear", predict_nonlinear, {},
                       "nonlinear rig simulated in time (Eq 18-25, 28); 40/100 Hz rows driven by the measured "
                       "source peak velocity, 3/7/10 Hz rows by the printed 5 mm")
 
@@ -363,81 +244,6 @@ def _extras_values(spec: ModelSpec, extras: Mapping[str, float] | None) -> dict[
     return vals
 
 
-@dataclass(frozen=True)
-class _Free:
-    key: str
-    is_extra: bool
-    lo: float
-    hi: float
-    log: bool
-    unit: str
-
-    def to_u(self, x: float) -> float:
-        return math.log10(x) if self.log else x
-
-    def to_x(self, u: float) -> float:
-        return 10.0**u if self.log else u
-
-
-def parse_free(spec: ModelSpec, free: Sequence[str],
-               bounds: Mapping[str, tuple[float, float]] | None) -> list[_Free]:
-    """Validated free parameters of a fit with their bounds (what :func:`fit` refines).
-
-    Parameters
-    ----------
-    spec : ModelSpec
-        The model (its extras may be free too).
-    free : sequence of str
-        Dotted parameter keys (or the model's extras) to fit.
-    bounds : mapping, optional
-        ``{key: (lo, hi)}`` overriding the default bounds.
-
-    Returns
-    -------
-    list
-        One entry per free parameter (key, bounds, scale).
-    """
-    if isinstance(free, str):
-        free = [free]
-    free = list(free)
-    if not free:
-        raise ValueError("free: give at least one parameter to fit")
-    if len(set(free)) != len(free):
-        raise ValueError(f"free: duplicate parameter in {free}")
-    bounds = dict(bounds or {})
-    for k in bounds:
-        if k not in free:
-            raise ValueError(f"bounds: {k!r} is not a free parameter; free: {', '.join(free)}")
-    out = []
-    for key in free:
-        if key in spec.extras:
-            e = spec.extras[key]
-            lo, hi, log, unit, is_extra = e.lo, e.hi, e.log, e.unit, True
-        elif key in PHYSICAL_BOUNDS:
-            lo, hi, log = PHYSICAL_BOUNDS[key]
-            section, name = key.split(".")
-            unit, is_extra = _params.SPECS[section][name].unit, False
-        else:
-            allowed = sorted(PHYSICAL_BOUNDS) + sorted(spec.extras)
-            raise ValueError(f"free: {key!r} is not a parameter that can be fitted with model "
-                             f"{spec.name!r}; allowed: {', '.join(allowed)}")
-        if key in bounds:
-            try:
-                blo, bhi = (float(v) for v in bounds[key])
-            except (TypeError, ValueError):
-                raise ValueError(f"bounds: {key!r} must be a pair (lo, hi), got {bounds[key]!r}") from None
-            if not (math.isfinite(blo) and math.isfinite(bhi)) or blo >= bhi:
-                raise ValueError(f"bounds: {key!r} = ({blo:g}, {bhi:g}) is inverted or empty; need lo < hi")
-            if blo < lo or bhi > hi:
-                raise ValueError(f"bounds: {key!r} = ({blo:g}, {bhi:g}) leaves the physical range "
-                                 f"[{lo:g}, {hi:g}] {unit}")
-            lo, hi = blo, bhi
-        if log and lo <= 0:
-            log = False
-        out.append(_Free(key, is_extra, lo, hi, log, unit))
-    return out
-
-
 @dataclass
 class FitResult:
     """Outcome of :func:`fit`.
@@ -553,27 +359,6 @@ class FitResult:
                 "within_10": self.count_within(10)}
 
 
-def _assemble(base: ParameterSet, spec: ModelSpec, frees: list[_Free], x: np.ndarray,
-              fixed_extras: Mapping[str, float], note: str) -> tuple[ParameterSet, dict[str, float]]:
-    extras = dict(fixed_extras)
-    pvals = {}
-    for fr, xi in zip(frees, x):
-        if fr.is_extra:
-            extras[fr.key] = float(xi)
-        else:
-            pvals[fr.key] = float(xi)
-    pset = base.with_values(pvals, source="calibrated", note=note) if pvals else base
-    return pset, extras
-
-
-def _aic(n: int, k: int, rss: float) -> tuple[float, float, float]:
-    rss = max(rss, 1e-300)
-    base = n * math.log(rss / n)
-    aic = base + 2 * k
-    aicc = aic + 2 * k * (k + 1) / (n - k - 1) if n - k - 1 > 0 else math.nan
-    return aic, aicc, base + k * math.log(n)
-
-
 def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha", "rubber.b", "rubber.thickness"),
         bounds: Mapping[str, tuple[float, float]] | None = None, model: str | ModelSpec = "linear", *,
         starts: int = 8, seed: int = 0, base: ParameterSet | str | None = None,
@@ -631,96 +416,53 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
     tname = target if isinstance(target, str) else "custom"
     note = note or f"fitted ({spec.name} model, log-ratio least squares) to Table 2 {tname} rows"
     y = rows["target_pct"].to_numpy(float) / 100.0
-
     ulo = np.array([f.to_u(f.lo) for f in frees])
     uhi = np.array([f.to_u(f.hi) for f in frees])
 
     def residual(u: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
-        x = [f.to_x(ui) for f, ui in zip(frees, u)]
-        pset, ex = _assemble(base_p, spec, frees, np.asarray(x), fixed, note)
+        pset, ex = assemble(base_p, frees, [f.to_x(ui) for f, ui in zip(frees, u)], fixed, note)
         sub = rows if idx is None else rows.iloc[idx].reset_index(drop=True)
         T = np.asarray(spec.predict(pset, ex, sub), float)
-        yy = y if idx is None else y[idx]
         with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.log(T / yy)
+            r = np.log(T / (y if idx is None else y[idx]))
         return np.where(np.isfinite(r), r, 50.0)
 
-    from scipy.optimize import least_squares  # scipy.optimize: about 0.3 s of start-up, only when fitting
-
-    rng = np.random.default_rng(seed)
-    u0s = []
-    start0 = []
-    for f in frees:
-        if f.is_extra:
-            v = fixed[f.key]
-        else:
-            v = base_p.get(f.key)
-        v = min(max(v, f.lo), f.hi)
-        start0.append(f.to_u(v))
-    u0s.append(np.clip(np.array(start0), ulo, uhi))
-    for _ in range(starts - 1):
-        u0s.append(ulo + (uhi - ulo) * rng.uniform(size=len(frees)))
-    results = []
-    for i, u0 in enumerate(u0s):
-        # keep the start strictly inside the box (trf needs an interior point)
-        u0 = np.clip(u0, ulo + 1e-9 * (uhi - ulo), uhi - 1e-9 * (uhi - ulo))
-        try:
-            r = least_squares(residual, u0, bounds=(ulo, uhi), method="trf", max_nfev=max_nfev,
-                              x_scale="jac")
-            results.append((float(r.cost), i, r))
-        except (ValueError, RuntimeError, ArithmeticError):
-            continue
-    if not results:
-        raise RuntimeError("fit: every start failed")
-    results.sort(key=lambda t: (t[0], t[1]))
+    results = best_of_starts(residual, start_points(frees, base_p, fixed, starts, seed), ulo, uhi, max_nfev)
     best = results[0][2]
+    res = _result(spec, tname, rows, frees, base_p, fixed, note, best, results)
+    if bootstrap:
+        res.boot = pd.DataFrame(bootstrap_samples(residual, best.x, ulo, uhi, frees, res.n, bootstrap, seed,
+                                                  min(max_nfev, BOOT_NFEV)), columns=res.free)
+    return res
+
+
+def _result(spec: ModelSpec, tname: str, rows: pd.DataFrame, frees: list[Free], base_p: ParameterSet,
+            fixed: Mapping[str, float], note: str, best: Any, results: list) -> FitResult:
+    """The :class:`FitResult` of the best start ``best`` (a ``least_squares`` result)."""
     u = best.x
     x = np.array([f.to_x(ui) for f, ui in zip(frees, u)])
-    pset, ex = _assemble(base_p, spec, frees, x, fixed, note)
+    pset, ex = assemble(base_p, frees, x, fixed, note)
+    y = rows["target_pct"].to_numpy(float) / 100.0
     T = np.asarray(spec.predict(pset, ex, rows), float)
     r = np.log(T / y)
     n, k = len(rows), len(frees)
     rss = float(np.sum(r**2))
-    aic, aicc, bic = _aic(n, k, rss)
-    J = np.asarray(best.jac, float)
-    s2 = rss / (n - k) if n > k else math.nan
-    cov_u = s2 * np.linalg.pinv(J.T @ J)
+    aic, aicc, bic = information_criteria(n, k, rss)
+    cov_u, corr, stderr = jacobian_uncertainty(frees, x, best.jac, rss, n)
     names = [f.key for f in frees]
-    sd_u = np.sqrt(np.clip(np.diag(cov_u), 0, None))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = cov_u / np.outer(sd_u, sd_u)
-    stderr = {}
-    for f, xi, s in zip(frees, x, sd_u):
-        stderr[f.key] = float(xi * math.log(10) * s) if f.log else float(s)
-    span = uhi - ulo
-    at_bound = [f.key for f, ui, lo_, hi_, sp in zip(frees, u, ulo, uhi, span)
-                if min(ui - lo_, hi_ - ui) <= 1e-6 * sp]
+    span = [f.to_u(f.hi) - f.to_u(f.lo) for f in frees]
+    at_bound = [f.key for f, ui, sp in zip(frees, u, span) if min(ui - f.to_u(f.lo), f.to_u(f.hi) - ui) <= 1e-6 * sp]
     out_rows = rows.copy()
     out_rows["model_pct"] = 100.0 * T
     out_rows["err_pct"] = 100.0 * (T / y - 1.0)
     out_rows["log_resid"] = r
     start_tab = pd.DataFrame([{"start": i, "cost": c, **{nm: f.to_x(v) for nm, f, v in zip(names, frees, rr.x)}}
                               for c, i, rr in results])
-    res = FitResult(pset=pset, values=dict(zip(names, map(float, x))), extras=dict(ex), free=names,
-                    model=spec, target=tname, rows=out_rows, cost=0.5 * rss, rss=rss, n=n, k=k,
-                    aic=aic, aicc=aicc, bic=bic, stderr=stderr,
-                    cov=pd.DataFrame(cov_u, index=names, columns=names),
-                    corr=pd.DataFrame(corr, index=names, columns=names), at_bound=at_bound,
-                    starts=start_tab)
-    if bootstrap:
-        boot_rng = np.random.default_rng(seed + 1)
-        samples = []
-        for _ in range(bootstrap):
-            idx = boot_rng.integers(0, n, size=n)
-            try:
-                rb = least_squares(lambda uu: residual(uu, idx), np.clip(u, ulo + 1e-9 * span, uhi - 1e-9 * span),
-                                   bounds=(ulo, uhi), method="trf", max_nfev=min(max_nfev, BOOT_NFEV),
-                                   x_scale="jac")
-            except (ValueError, RuntimeError, ArithmeticError):
-                continue
-            samples.append({nm: f.to_x(v) for nm, f, v in zip(names, frees, rb.x)})
-        res.boot = pd.DataFrame(samples, columns=names)
-    return res
+    return FitResult(pset=pset, values=dict(zip(names, map(float, x))), extras=dict(ex), free=names,
+                     model=spec, target=tname, rows=out_rows, cost=0.5 * rss, rss=rss, n=n, k=k,
+                     aic=aic, aicc=aicc, bic=bic, stderr=stderr,
+                     cov=pd.DataFrame(cov_u, index=names, columns=names),
+                     corr=pd.DataFrame(corr, index=names, columns=names), at_bound=at_bound, starts=start_tab)
 
 
 def bootstrap(result: FitResult, n: int = 50, seed: int = 0) -> pd.DataFrame:
@@ -751,6 +493,21 @@ def bootstrap(result: FitResult, n: int = 50, seed: int = 0) -> pd.DataFrame:
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,63}$")
 
 
+def check_set_name(name: str) -> str:
+    """``name`` if :func:`save` may write it: a letter then letters, digits, ``_`` or ``-``; not ``baseline``.
+
+    Parameters
+    ----------
+    name : str
+        Set name.
+    """
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise ValueError(f"name: {name!r} is not allowed; allowed: a letter then letters, digits, '_' or '-'")
+    if name == "baseline":
+        raise ValueError("name: 'baseline' is reserved; choose another set name")
+    return name
+
+
 def save(result: FitResult, name: str, note: str | None = None, description: str | None = None,
          *, overwrite: bool = True) -> Path:
     """Write the fitted set to ``data/params/NAME.toml`` (provenance ``calibrated``).
@@ -777,10 +534,7 @@ def save(result: FitResult, name: str, note: str | None = None, description: str
     pathlib.Path
         The file written (atomically).
     """
-    if not isinstance(name, str) or not _NAME_RE.match(name):
-        raise ValueError(f"name: {name!r} is not allowed; allowed: a letter then letters, digits, '_' or '-'")
-    if name == "baseline":
-        raise ValueError("name: 'baseline' is reserved; choose another set name")
+    check_set_name(name)
     path = _params.PARAMS_DIR / f"{name}.toml"
     if path.exists() and not overwrite:
         raise ValueError(f"name: set {name!r} exists; pass overwrite=True to replace it")

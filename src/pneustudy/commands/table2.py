@@ -1,15 +1,26 @@
-"""``pneustudy table2``: Table 2 regenerated beside the paper's columns, or the candidates table.
+"""``pneustudy table2``: Table 2 regenerated beside the paper's columns, the candidates table, and the sets it writes.
 
 ``pneustudy table2 [--set NAME] [--model linear|nonlinear] [--protocol steady|paper]``
 regenerates the 11 rows; ``pneustudy table2 --candidates [--recompute]`` prints one row per
-candidate model of the selection (:mod:`pneustudy.studies.selection`) and says on stderr
-whether it read the stored result or recomputed it.
+candidate model of the selection (:mod:`pneustudy.studies.table2`) and says on stderr
+whether it read the stored result or recomputed it; ``--readings [--recompute]`` the readings
+of the paper's model against its simulated column.
+
+Writing a parameter set is this command's job, not the study's: ``--adopt KEY [--name NAME]``
+refits a candidate and writes ``data/params/NAME.toml`` (:func:`adopt_candidate`),
+``--record-outcome [--name NAME]`` writes the rule's outcome into that set's ``[meta]``
+(:func:`record_outcome`), and ``--readings --recompute`` writes the best reading as
+``data/params/paper.toml`` (:func:`save_paper`).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Mapping
 
 from ._common import arguments, family_or_set, given, prepare_out, source_name, with_member
 
@@ -25,8 +36,17 @@ DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pr
                "in_sample_within20, loo_within20, loo_max_err_pct, lofo_within20, lofo_max_err_pct, at_bound, "
                "profile_ok, gates_ok, adopted), read from "
                "data/candidates/ unless --recompute is given (minutes). --family NAME gives the 11 rows once per "
-               "member of the family, with a member column first.")
+               "member of the family, with a member column first. --adopt KEY refits candidate KEY and writes "
+               "data/params/NAME.toml (--name, default adopted) and prints its Table 2; --record-outcome writes the "
+               "rule's outcome into that set's [meta]; --readings prints the readings of the paper's model against "
+               "its simulated column (with --recompute: refitted, stored, and the best written as "
+               "data/params/paper.toml).")
 TABULAR = True
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+    from .. import calibrate
 
 
 def _own(p: argparse.ArgumentParser) -> None:
@@ -45,9 +65,79 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", default=None, metavar="KEYS",
                    help="with --recompute: recompute only these candidates (comma-separated keys) and merge them "
                         "into the stored table; the stored provenance lists the rows left stale")
+    p.add_argument("--adopt", default=None, metavar="KEY",
+                   help="refit the runnable candidate KEY and write it as data/params/NAME.toml (see --name); "
+                        "prints the new set's Table 2")
+    p.add_argument("--record-outcome", action="store_true",
+                   help="write the selection rule's outcome into the [meta] of data/params/NAME.toml (see --name)")
+    p.add_argument("--name", default="adopted", metavar="NAME",
+                   help="with --adopt / --record-outcome: the set written (a letter, then letters, digits, _ or -)")
+    p.add_argument("--readings", action="store_true",
+                   help="print the readings of the paper's model against its simulated column (with --recompute: "
+                        "refit them, store the table and write the best as data/params/paper.toml)")
 
 
 add_arguments = arguments("source", "family", _own, "output")
+
+
+_WRITERS = ("candidates", "adopt", "record_outcome", "readings")
+
+
+def _check_modes(args: argparse.Namespace) -> str | None:
+    """The one mode given (``candidates``, ``adopt``, ``record_outcome``, ``readings``) or None; refuses mixtures."""
+    on = [m for m in _WRITERS if getattr(args, m, None) not in (None, False)]
+    if len(on) > 1:
+        raise ValueError(f"--{on[1].replace('_', '-')}: not with --{on[0].replace('_', '-')}; give one of "
+                         "--candidates, --adopt, --record-outcome, --readings")
+    mode = on[0] if on else None
+    if getattr(args, "recompute", False) and mode not in ("candidates", "readings"):
+        raise ValueError("--recompute: only with --candidates or --readings")
+    if getattr(args, "only", None) is not None and not (mode == "candidates" and getattr(args, "recompute", False)):
+        raise ValueError("--only: only with --candidates --recompute")
+    if given(args, "name") and mode not in ("adopt", "record_outcome"):
+        raise ValueError("--name: only with --adopt or --record-outcome")
+    if mode is not None:
+        if getattr(args, "family", None) is not None:
+            raise ValueError(f"--family: not with --{mode.replace('_', '-')}; drop --family")
+        if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
+            raise ValueError(f"--{mode.replace('_', '-')}: the candidates carry their own model and protocol; "
+                             "drop --model/--protocol")
+        for opt in ("--set", "--params"):
+            if given(args, opt.lstrip("-")):
+                raise ValueError(f"{opt}: not used with --{mode.replace('_', '-')} (the study's candidate models, "
+                                 "whatever the set); remove it")
+    return mode
+
+
+def _candidates(args: argparse.Namespace):
+    from ..studies import table2 as t2
+
+    kw = {}
+    if getattr(args, "only", None) is not None:
+        allowed = list(t2.all_candidates())
+        keys = [k.strip() for k in args.only.split(",") if k.strip()]
+        bad = [k for k in keys if k not in allowed]
+        if not keys or bad:
+            raise ValueError(f"--only: {(bad or [args.only])[0][:40]!r} is not a candidate; allowed: "
+                             + ", ".join(allowed))
+        kw["keys"] = keys
+    df, status = t2.candidates_table(recompute=bool(getattr(args, "recompute", False)), **kw)
+    print(status, file=sys.stderr)
+    return df[t2.CLI_COLUMNS]
+
+
+def _readings(args: argparse.Namespace):
+    from ..studies import readings
+
+    if not getattr(args, "recompute", False):
+        df, status = readings.readings_table()
+    else:
+        df, fits = readings.recompute_readings()
+        best = str(df.iloc[0]["reading"])
+        path = save_paper(fits[best], best)
+        status = f"readings: recomputed ({len(df)} readings); the best, {best!r}, written to {Path(path).name}"
+    print(status, file=sys.stderr)
+    return df
 
 
 def run(args: argparse.Namespace):
@@ -61,40 +151,31 @@ def run(args: argparse.Namespace):
     Returns
     -------
     pandas.DataFrame
-        Table 2 (:data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows) or, with
-        ``--candidates``, :data:`pneustudy.studies.selection.CLI_COLUMNS`, one row per candidate;
+        Table 2 (:data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows; with ``--adopt``, of the
+        set written), with ``--readings`` the readings table, with ``--record-outcome`` one row
+        (``set``, ``outcome``) or, with ``--candidates``, :data:`pneustudy.studies.table2.CLI_COLUMNS`,
+        one row per candidate;
         with ``--family``, a ``member`` column first and the 11 rows once per member (each
         member's set brings its own model).
     """
     prepare_out(args)
-    if getattr(args, "recompute", False) and not getattr(args, "candidates", False):
-        raise ValueError("--recompute: only with --candidates")
-    if getattr(args, "only", None) is not None and not getattr(args, "recompute", False):
-        raise ValueError("--only: only with --candidates --recompute")
-    if getattr(args, "candidates", False):
-        from ..studies import selection
+    mode = _check_modes(args)
+    if mode == "candidates":
+        return _candidates(args)
+    if mode == "readings":
+        return _readings(args)
+    if mode == "adopt":
+        from ..studies import table2 as t2
 
-        if getattr(args, "family", None) is not None:
-            raise ValueError("--family: the candidates table covers every candidate; drop --family with --candidates")
-        if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
-            raise ValueError("--candidates: the candidates carry their own model and protocol; "
-                             "drop --model/--protocol")
-        for opt in ("--set", "--params"):
-            if given(args, opt.lstrip("-")):
-                raise ValueError(f"{opt}: not used with --candidates (one table of the study's candidate "
-                                 "models, whatever the set); remove it")
-        kw = {}
-        if getattr(args, "only", None) is not None:
-            allowed = list(selection.all_candidates())
-            keys = [k.strip() for k in args.only.split(",") if k.strip()]
-            bad = [k for k in keys if k not in allowed]
-            if not keys or bad:
-                raise ValueError(f"--only: {(bad or [args.only])[0][:40]!r} is not a candidate; allowed: "
-                                 + ", ".join(allowed))
-            kw["keys"] = keys
-        df, status = selection.candidates_table(recompute=bool(getattr(args, "recompute", False)), **kw)
-        print(status, file=sys.stderr)
-        return df[selection.CLI_COLUMNS]
+        adopt_candidate(args.adopt, args.name)
+        print(f"table2: candidate {args.adopt!r} written to data/params/{args.name}.toml", file=sys.stderr)
+        return t2.table2_frame(args.name)
+    if mode == "record_outcome":
+        import pandas as pd
+
+        said = record_outcome(args.name)
+        print(f"table2: outcome written to data/params/{args.name}.toml", file=sys.stderr)
+        return pd.DataFrame([{"set": args.name, "outcome": said}])
     from .. import params
     from ..studies import table2
 
@@ -104,3 +185,182 @@ def run(args: argparse.Namespace):
     family_or_set(args)  # refuses --set/--params beside --family
     fam = params.load_family(args.family)
     return with_member([(member, table2.table2_frame(set_name, **kw)) for member, set_name in fam.set_names().items()])
+
+
+def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = None, seed: int = 0,
+                    table: pd.DataFrame | None = None) -> calibrate.FitResult:
+    """Refit candidate ``key`` (its own procedure) and save it as ``data/params/NAME.toml`` (``--adopt KEY``).
+
+    The saved set is a plain rig (``[meta] model = "linear"``; a loss-factor parameter is turned
+    into ``rubber.b``), with ``[meta]`` keys ``candidate``, ``protocol`` (the one it was fitted
+    under), the rule, and the candidate's row of the selection (LOO and LOFO worst errors,
+    rows within 20 %), so that every consumer runs the same rig.
+
+    Parameters
+    ----------
+    key : str
+        A runnable candidate (:data:`pneustudy.studies.table2.RUNNABLE`).
+    name : str
+        Set name (default ``'adopted'``).
+    starts : int, optional
+        Starts of the fit (default: the stored table's setting, else 4).
+    seed : int
+    table : pandas.DataFrame, optional
+        The candidates table whose row is recorded (default the stored one).
+
+    Returns
+    -------
+    pneustudy.calibrate.FitResult
+        The refit (its ``pset`` is the saved set).
+    """
+    import dataclasses
+
+    from .. import calibrate
+    from ..mechanisms import with_eta
+    from ..studies import table2 as t2
+
+    calibrate.check_set_name(name)
+    if key not in t2.RUNNABLE:
+        raise ValueError(f"key: {key!r} is not runnable by the toolbox; allowed: {', '.join(t2.RUNNABLE)}")
+    if table is None:
+        table = t2.candidates_table()[0]
+    if starts is None:
+        starts = int(json.loads(t2.STORE_META.read_text())["settings"]["starts"]) if t2.STORE_META.exists() else 3
+    c = t2.all_candidates()[key]
+    res = t2.fit_candidate(c, "exp", starts=max(starts, c.min_starts), seed=seed)
+    pset = res.pset
+    fixed = {k: v for k, v in t2.FIXED.items() if k not in c.free and (k in c.model.extras or k in c.start)}
+    if "rubber_eta100" in res.extras:
+        pset = with_eta(pset, res.extras)
+        if "rubber_eta100" in fixed:
+            pset = pset.with_values({"rubber.b": pset.rubber.b}, source="assumed", note=(
+                f"from the assumed loss factor {res.extras['rubber_eta100']:g} at 100 Hz and the calibrated "
+                f"k_x (rubber.thickness), Eq 15 solved for b ({fixed['rubber_eta100'][1]})"))
+    for k, (v, reason) in fixed.items():
+        if k in c.start:
+            pset = pset.with_values({k: v}, source="assumed", note=reason)
+    if key in t2.MEASUREMENT_MODELS:
+        model = c.model
+    else:
+        model = calibrate.LINEAR
+        res = dataclasses.replace(res, extras={})
+    res = dataclasses.replace(res, pset=pset, model=model)
+    row = table.set_index("candidate").loc[key]
+    path = calibrate.save(res, name, description=(
+        f"adopted for Table 2 by the selection rule (smallest leave-one-out worst error among the candidates "
+        f"passing every gate): candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
+        f"'{c.protocol}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
+    append_meta(path, {
+        "selection": key, "candidate": key, "protocol": c.protocol,
+        "rule": "smallest loo_max_err_pct among candidates passing every gate (studies.table2.adoption_rule)",
+        "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}", "loo_within20": f"{int(row['loo_within20'])}",
+        "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
+        "in_sample_within20": f"{int(row['in_sample_within20'])}"})
+    return res
+
+
+def record_outcome(name: str = "adopted", table: pd.DataFrame | None = None) -> str:
+    """Write the rule's current outcome into a saved candidate set's ``[meta]`` (``--record-outcome``).
+
+    Replaces ``selection`` (the adopted candidate, or ``none``), ``rule``, ``outcome`` (the
+    sentence of :func:`pneustudy.studies.table2.outcome`) and the set's own row of the table (``loo_*``, ``lofo_*``,
+    ``in_sample_within20``, ``n_starts``, ``at_bound``, ``profile_ok``); the fitted values are
+    left as they are. When the rule adopts another candidate or none, the description says so.
+
+    Parameters
+    ----------
+    name : str
+        Set name in ``data/params`` whose ``[meta] candidate`` is a row of the table.
+    table : pandas.DataFrame, optional
+        The candidates table (default the stored one).
+
+    Returns
+    -------
+    str
+        The outcome sentence.
+    """
+    from .. import calibrate, params as _params
+    from ..io import write_atomic
+    from ..studies import table2 as t2
+
+    if table is None:
+        table = t2.candidates_table()[0]
+    path = _params.PARAMS_DIR / f"{name}.toml"
+    meta = calibrate.read_meta(name)
+    key = meta.get("candidate")
+    if not key or key not in set(table["candidate"]):
+        raise ValueError(f"name: set {name!r} names no candidate of the table ([meta] candidate = {key!r})")
+    winner = t2.adoption_rule(table)
+    row = table.set_index("candidate").loc[key]
+    said = t2.outcome(table)
+    new = {"selection": winner if winner is not None else "none", "rule": t2.RULE_TEXT, "outcome": said,
+           "n_starts": f"{int(row['n_starts'])}", "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}",
+           "loo_within20": f"{int(row['loo_within20'])}", "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
+           "lofo_within20": f"{int(row['lofo_within20'])}",
+           "in_sample_within20": f"{int(row['in_sample_within20'])}",
+           "at_bound": row["at_bound"] if isinstance(row["at_bound"], str) else "",
+           "profile_ok": "" if row["profile_ok"] is None or (isinstance(row["profile_ok"], float)
+                                                            and math.isnan(row["profile_ok"])) else str(row["profile_ok"])}
+    if winner != key:
+        c = t2.all_candidates()[key]
+        new["description"] = (f"candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
+                              f"'{c.protocol}' protocol (log-ratio least squares); not adopted by the selection "
+                              f"rule as it stands ({said[0].lower() + said[1:].rstrip('.')}); see the chapter 'Reconciling Table 2'")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    start = lines.index("[meta]")
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("[")), len(lines))
+    keep = [ln for ln in lines[start + 1:end] if ln.split("=", 1)[0].strip() not in new]
+    q = {k: v.replace("\\", "\\\\").replace('"', '\\"') for k, v in new.items()}
+    body = [f'{k} = "{v}"' for k, v in q.items()] + keep
+    write_atomic(path, "\n".join(lines[:start + 1] + body + lines[end:]) + "\n")
+    return said
+
+
+def save_paper(result: calibrate.FitResult, reading: str) -> object:
+    """Write a reading's fit as ``data/params/paper.toml`` (provenance ``calibrated`` vs the sim column; ``--readings --recompute``).
+
+    Parameters
+    ----------
+    result : pneustudy.calibrate.FitResult
+        Output of :func:`pneustudy.studies.readings.fit_reading`.
+    reading : str
+        Its key; recorded in ``[meta]`` with the protocol, friction and source.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from .. import calibrate, protocol
+    from ..studies import readings
+
+    rd = readings.READINGS[reading]
+    note = (f"fitted to Table 2's simulated column only (reading '{reading}': {rd.title}; log-ratio least squares, "
+            "studies.readings)")
+    pset = result.pset
+    if rd.source == "amplitude":
+        pset = protocol.paper_source(pset)
+    result.pset = pset
+    path = calibrate.save(result, readings.PAPER_SET, note=note, description=(
+        f"the paper's model (one moving mass m0, Eq 18-25), reading '{reading}' ({rd.title}), unstated rubber "
+        "and friction values calibrated against Table 2's simulated column only"))
+    append_meta(path, {"reading": reading, "protocol": rd.protocol, "friction_on": rd.friction_on,
+                        "source": rd.source})
+    return path
+
+
+def append_meta(path: Path, extra: Mapping[str, str]) -> None:
+    """Insert string keys into the ``[meta]`` table of a saved set, right after ``[meta]``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+    extra : mapping of str to str
+    """
+    from ..io import write_atomic
+
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    i = lines.index("[meta]") + 1
+    for k, v in extra.items():
+        lines.insert(i, f'{k} = "{v}"')
+        i += 1
+    write_atomic(path, "\n".join(lines) + "\n")

@@ -41,172 +41,37 @@ The readings (:data:`READINGS`):
 Readings with friction on the moving mass instead of ``m0`` coincide with these, because the
 paper's moving mass *is* ``m0``.
 
-:func:`fit_reading` fits one; :func:`compare_readings` all; :func:`save_paper` writes the best
-one to ``data/params/paper.toml`` with provenance ``calibrated`` against the simulated
+:func:`fit_reading` fits one; :func:`compare_readings` all; :func:`readings_table` reads or
+recomputes the stored comparison. The readings are entries of the one registry of the Table 2
+study (group ``reading`` of :data:`pneustudy.studies.table2.REGISTRY`, their physics
+:mod:`pneustudy.mechanisms`). The command ``pneustudy table2 --readings --recompute`` writes the
+best one to ``data/params/paper.toml`` with provenance ``calibrated`` against the simulated
 column, its reading and protocol recorded in ``[meta]``.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Sequence
 
-import numpy as np
 import pandas as pd
 
-from .. import calibrate, linear, mechanisms, protocol
-from ..calibrate import ModelSpec
+from .. import calibrate
+from ..mechanisms import time_integral_poles, time_integral_ss  # noqa: F401 (the readings' own physics)
 from ..params import DATA_DIR, ParameterSet
-from ._t2_candidates import AMPLITUDE_PRINTED, predict_linear
-from ._t2_frame import table2_frame
-from ._t2_protocol import append_meta, nonlinear_predictor, op_groups, predict_linear_paper_rational
+from .table2 import READING_RUBBER as RUBBER
+from .table2 import READINGS, Candidate, table2_frame
 
-__all__ = ["Reading", "READINGS", "PAPER_SET", "fit_reading", "compare_readings", "save_paper",
-           "predict_reading", "time_integral_ss", "time_integral_poles", "add_readings"]
+__all__ = ["Reading", "READINGS", "PAPER_SET", "RUBBER", "BOUNDS", "fit_reading", "compare_readings",
+           "recompute_readings", "predict_reading", "time_integral_ss", "time_integral_poles", "add_readings",
+           "readings_table", "STORE"]
 
+#: A reading is a candidate of the Table 2 registry (group ``reading``).
+Reading = Candidate
 #: Name of the saved set.
 PAPER_SET = "paper"
-#: Rubber parameters every reading fits (E fixed at the assumed 2 MPa: only E x thickness enters).
-RUBBER = ("rubber.alpha", "rubber.b", "rubber.thickness")
-#: Fitting ranges of the readings (SI): the paper does not bound its own choices, so the
-#: physical bounds of :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`, thickness 0.05-20 mm.
+#: Fitting ranges of the readings with friction (SI): the paper does not bound its own choices, so the
+#: physical bounds of :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`, friction coefficient 0-1.
 BOUNDS = {"rig.friction": (0.0, 1.0)}
-
-
-def _steady_fric_rel(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    T = np.empty(len(rows))
-    for p, idx, w in op_groups(pset, rows):
-        T[idx] = mechanisms.relative_friction_transmissibility(p, w / (2 * math.pi), pset.rig.friction,
-                                                               np.full_like(w, AMPLITUDE_PRINTED))
-    return T
-
-
-def time_integral_ss(p: ParameterSet, *, order: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """State space ``(A, B, C, D)`` of the time-integral reading ``T = K_t / (K_t + m s^2)``.
-
-    ``K_t(s) = (k + n b s^a) / s`` (module doc), ``s^a = s^floor(a) s^r`` with ``s^r`` by
-    Oustaloup's filter on :data:`pneustudy.linear.DEFAULT_BAND`
-    (:func:`pneustudy.fractional.oustaloup`); one moving mass ``m = rig.moving_mass``.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Operating point (the paper's one-mass rig).
-    order : int
-        Oustaloup order.
-
-    Returns
-    -------
-    (numpy.ndarray, numpy.ndarray, numpy.ndarray, float)
-        ``A (n, n)``, ``B (n,)``, ``C (n,)``, ``D``.
-    """
-    import control
-
-    from .. import fractional, spring
-
-    if p.rig.has_mount:
-        raise ValueError("p: the time-integral reading is the paper's one-mass rig; allowed: a set without a mount")
-    k = spring.static_stiffness(p)
-    a, nb, m = p.rubber.alpha, p.rig.n_springs * p.rubber.b, p.rig.moving_mass
-    s = control.tf("s")
-    ai = math.floor(a)
-    Sa = s**ai if ai > 0 else control.tf([1.0], [1.0])
-    if a - ai > 1e-12:
-        Sa = Sa * fractional.oustaloup(a - ai, *linear.DEFAULT_BAND, order=order)
-    Kt = k + nb * Sa
-    G = control.ss(control.minreal(Kt / (Kt + m * s**3), verbose=False))
-    return np.asarray(G.A), np.asarray(G.B)[:, 0], np.asarray(G.C)[0], float(np.asarray(G.D)[0, 0])
-
-
-def time_integral_poles(p: ParameterSet) -> np.ndarray:
-    """Poles of the time-integral reading (rational model); some have ``Re > 0`` (module doc).
-
-    Parameters
-    ----------
-    p : ParameterSet
-
-    Returns
-    -------
-    numpy.ndarray
-        Complex poles (1/s), the largest real part first.
-    """
-    lam = np.linalg.eigvals(time_integral_ss(p)[0])
-    return lam[np.argsort(-lam.real)]
-
-
-def _time_integral_1s(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    T = np.empty(len(rows))
-    for p, idx, w in op_groups(pset, rows):
-        A, B, C, D = time_integral_ss(p)
-        T[idx] = protocol.transient_ratio_ss(A, B, C, D, w / (2 * math.pi))
-    return T
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One reading of the paper's model: how its transmissibility is computed and what is free.
-
-    Parameters
-    ----------
-    key : str
-    title : str
-    model : ModelSpec
-    free : tuple of str
-    protocol : {'steady', 'paper'}
-    friction_on : str
-        ``'none'``, ``'absolute'`` or ``'relative'``.
-    source : str
-        ``'amplitude'`` (5 mm) or ``'velocity'`` (quoted peak velocities).
-    slow : bool
-        Uses the nonlinear simulator (about 0.1 s per evaluation of the 11 rows).
-    bounds : mapping
-        Fitting ranges narrower than the physical bounds, ``{key: (lo, hi)}`` (SI).
-    """
-
-    key: str
-    title: str
-    model: ModelSpec
-    free: tuple[str, ...]
-    protocol: str
-    friction_on: str
-    source: str
-    slow: bool = False
-    bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
-
-
-def _readings() -> dict[str, Reading]:
-    lin = ModelSpec("paper_steady", predict_linear, {}, "linearised paper model, steady state")
-    fr = RUBBER + ("rig.friction",)
-    return {
-        "steady": Reading("steady", "linear, steady state", lin, RUBBER, "steady", "none", "amplitude"),
-        "1s": Reading("1s", "linear, 1 s from rest", ModelSpec("paper_1s", predict_linear_paper_rational, {}, "linear, 1 s from rest"),
-                      RUBBER, "paper", "none", "amplitude"),
-        "steady_fric_rel": Reading(
-            "steady_fric_rel", "relative friction (describing function), steady state, 5 mm",
-            ModelSpec("paper_steady_fric_rel", _steady_fric_rel, {}, "describing function, 5 mm"), fr, "steady",
-            "relative", "amplitude", bounds=BOUNDS),
-        "1s_fric_abs": Reading(
-            "1s_fric_abs", "nonlinear, 1 s, friction on the platform velocity (Eq 19), 5 mm",
-            ModelSpec("paper_1s_fric_abs", nonlinear_predictor("absolute", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
-            "absolute", "amplitude", slow=True, bounds=BOUNDS),
-        "1s_fric_rel": Reading(
-            "1s_fric_rel", "nonlinear, 1 s, friction on the relative velocity, 5 mm",
-            ModelSpec("paper_1s_fric_rel", nonlinear_predictor("relative", "amplitude"), {}, "nonlinear, 1 s"), fr, "paper",
-            "relative", "amplitude", slow=True, bounds=BOUNDS),
-        "1s_fric_rel_vq": Reading(
-            "1s_fric_rel_vq", "nonlinear, 1 s, relative friction, quoted source velocities",
-            ModelSpec("paper_1s_fric_rel_vq", nonlinear_predictor("relative", "velocity"), {}, "nonlinear, 1 s"), fr, "paper",
-            "relative", "velocity", slow=True, bounds=BOUNDS),
-        "1s_time_integral": Reading(
-            "1s_time_integral", "Eq 21-22 integrated over time (unstable rig), 1 s from rest",
-            ModelSpec("paper_1s_time_integral", _time_integral_1s, {}, "K_t = (k + n b s^a)/s, 1 s from rest"),
-            RUBBER, "paper", "none", "amplitude"),
-    }
-
-
-#: The readings, by key.
-READINGS: dict[str, Reading] = _readings()
 
 
 def _base() -> ParameterSet:
@@ -235,9 +100,7 @@ def fit_reading(key: str, *, starts: int = 4, seed: int = 0, max_nfev: int | Non
         raise ValueError(f"reading: {key!r} is unknown; allowed: {', '.join(READINGS)}")
     r = READINGS[key]
     nfev = (150 if r.slow else 2000) if max_nfev is None else max_nfev
-    base = _base()
-    if "rig.friction" in r.free:
-        base = base.with_values({"rig.friction": 0.05}, note="start of the reading fits")
+    base = _base().with_values(dict(r.start), note="start of the reading fits") if r.start else _base()
     return calibrate.fit("sim", list(r.free), dict(r.bounds), r.model, starts=starts, seed=seed, base=base,
                          max_nfev=nfev, note=f"fitted to Table 2 simulated column (reading {key})")
 
@@ -272,35 +135,6 @@ def compare_readings(keys: Sequence[str] | None = None, **kw) -> tuple[pd.DataFr
                      "aicc": res.aicc, "values": ", ".join(f"{kk}={v:.4g}" for kk, v in res.values.items())})
     df = pd.DataFrame(rows).sort_values(["within_10", "aicc"], ascending=[False, True], kind="stable")
     return df.reset_index(drop=True), fits
-
-
-def save_paper(result: calibrate.FitResult, reading: str) -> object:
-    """Write a reading's fit as ``data/params/paper.toml`` (provenance ``calibrated`` vs the sim column).
-
-    Parameters
-    ----------
-    result : pneustudy.calibrate.FitResult
-        Output of :func:`fit_reading`.
-    reading : str
-        Its key; recorded in ``[meta]`` with the protocol, friction and source.
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    rd = READINGS[reading]
-    note = (f"fitted to Table 2's simulated column only (reading '{reading}': {rd.title}; log-ratio least squares, "
-            "studies.readings)")
-    pset = result.pset
-    if rd.source == "amplitude":
-        pset = protocol.paper_source(pset)
-    result.pset = pset
-    path = calibrate.save(result, PAPER_SET, note=note, description=(
-        f"the paper's model (one moving mass m0, Eq 18-25), reading '{reading}' ({rd.title}), unstated rubber "
-        "and friction values calibrated against Table 2's simulated column only"))
-    append_meta(path, {"reading": reading, "protocol": rd.protocol, "friction_on": rd.friction_on,
-                        "source": rd.source})
-    return path
 
 
 def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
@@ -357,19 +191,44 @@ def add_readings(keys: Sequence[str], **kw) -> pd.DataFrame:
 STORE = DATA_DIR / "candidates" / "paper_readings.csv"
 
 
+def recompute_readings(*, save: bool = True, **kw) -> tuple[pd.DataFrame, dict[str, calibrate.FitResult]]:
+    """Fit every reading (minutes: the nonlinear ones run the simulator about 600 times each) and store the table.
+
+    Parameters
+    ----------
+    save : bool
+        Write :data:`STORE` (the parameter set of the best reading is the command's to write).
+    **kw
+        Passed to :func:`compare_readings` (default ``starts=4``).
+
+    Returns
+    -------
+    (pandas.DataFrame, dict)
+        The table (best first, ``model_pct`` per row as JSON, ``starts``) and the fits by key.
+    """
+    import json
+
+    from ..io import write_atomic
+
+    kw.setdefault("starts", 4)
+    df, fits = compare_readings(**kw)
+    df["model_pct"] = [json.dumps([round(float(v), 6) for v in fits[k].rows["model_pct"]]) for k in df["reading"]]
+    df["starts"] = kw["starts"]
+    if save:
+        STORE.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
+    return df, fits
+
+
 def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple[pd.DataFrame, str]:
     """The readings compared against the simulated column, read from :data:`STORE` or recomputed.
-
-    With ``recompute`` every reading is fitted (minutes: the nonlinear ones run the simulator
-    about 600 times each), the table stored, and the best reading saved as
-    ``data/params/paper.toml`` (:func:`save_paper`) when ``save`` is true.
 
     Parameters
     ----------
     recompute : bool
-        Refit instead of reading the stored table.
+        Refit instead of reading the stored table (:func:`recompute_readings`).
     save : bool
-        With ``recompute``, write :data:`STORE` and ``paper.toml``.
+        With ``recompute``, write :data:`STORE`.
     **kw
         Passed to :func:`compare_readings` (``starts``, ``seed``).
 
@@ -379,21 +238,9 @@ def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple
         The table (one row per reading, best first, with ``model_pct`` per row as JSON) and
         one line saying whether it was read or recomputed.
     """
-    import json
-
-    from ..io import write_atomic
-
     if not recompute:
         if not STORE.exists():
             raise ValueError(f"readings: no stored result {STORE}; run readings_table(recompute=True)")
         return pd.read_csv(STORE), f"readings: read from data/candidates/{STORE.name}"
-    kw.setdefault("starts", 4)
-    df, fits = compare_readings(**kw)
-    df["model_pct"] = [json.dumps([round(float(v), 6) for v in fits[k].rows["model_pct"]]) for k in df["reading"]]
-    df["starts"] = kw["starts"]
-    if save:
-        STORE.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(STORE, df.to_csv(index=False, float_format="%.10g"))
-        best = str(df.iloc[0]["reading"])
-        save_paper(fits[best], best)
+    df, _ = recompute_readings(save=save, **kw)
     return df, f"readings: recomputed ({len(df)} readings)"

@@ -1,4 +1,4 @@
-"""Table 2 study: its three inconsistencies with a spring-mass isolator; private.
+"""Table 2 study: its three inconsistencies with a spring-mass isolator, under either protocol; private.
 
 Re-exported by :mod:`pneustudy.studies.table2`.
 """
@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import differential_evolution, minimize
 
-from .. import calibrate, paperdata
-from ..params import ParameterSet
+from ... import calibrate, paperdata, protocol
+from ...params import ParameterSet
 
 
 def mass_ratio_check(pset: ParameterSet | str = "baseline") -> pd.DataFrame:
@@ -184,3 +184,71 @@ def one_mass_pair_bound(column: str = "sim") -> pd.DataFrame:
                     "ratio_50_10": Tt[1] / Tt[0], "a_kg": a, "b_kg": b, "model_T10_pct": 100 * Tm[0],
                     "model_T50_pct": 100 * Tm[1], "bound_pct": 100 * float(err(a, b))})
     return pd.DataFrame(out)
+
+
+def sdof_transient_pct(f_n_hz: float, zeta: float, freq_hz, duration: float | None = None) -> np.ndarray:
+    """T (%) of a viscous single resonance under the paper protocol (1 s from rest).
+
+    ``T(s) = (2 zeta w_n s + w_n^2) / (s^2 + 2 zeta w_n s + w_n^2)``, closed form
+    (:func:`pneustudy.protocol.transient_ratio_ss`).
+
+    Parameters
+    ----------
+    f_n_hz, zeta : float
+        Undamped natural frequency (Hz) and damping ratio.
+    freq_hz : array_like
+        Excitation frequencies (Hz).
+    duration : float, optional
+        Record (s), default 1 s.
+    """
+    from scipy import signal
+
+    wn = 2 * math.pi * f_n_hz
+    A, B, C, D = signal.tf2ss([2 * zeta * wn, wn**2], [1.0, 2 * zeta * wn, wn**2])
+    return 100 * protocol.transient_ratio_ss(A, B[:, 0], C[0], float(D[0, 0]), freq_hz, duration)
+
+
+def low_frequency_bound_paper(column: str = "exp", seed: int = 0) -> pd.DataFrame:
+    """The bound of inconsistency 3 retested under the paper protocol (1 s from rest).
+
+    The best viscous single resonance (``f_n``, ``zeta``) for the three 10 kg / 1.2 bar rows
+    at 3, 7, 10 Hz, minimising the largest relative error, by differential evolution (seeded)
+    and a Nelder-Mead polish, each T computed with :func:`sdof_transient_pct`.
+
+    Parameters
+    ----------
+    column : {'exp', 'sim'}
+    seed : int
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row: ``f_n_hz``, ``zeta``, the model T and errors per frequency, ``max_abs_err_pct``.
+    """
+    if column not in ("exp", "sim"):
+        raise ValueError(f"column: {column!r} is not allowed; allowed: 'exp', 'sim'")
+    t2 = paperdata.table2()
+    low = t2[t2["freq_hz"] < 40].sort_values("freq_hz")
+    f = low["freq_hz"].to_numpy(float)
+    Tt = low[f"{column}_pct"].to_numpy(float)
+
+    def obj(th):
+        fn, z = th
+        if not (0.5 <= fn <= 20 and 0.0 <= z <= 3.0):
+            return 1e9
+        e = np.max(np.abs(sdof_transient_pct(fn, z, f) / Tt - 1))
+        return float(e) if np.isfinite(e) else 1e9
+
+    de = differential_evolution(obj, [(0.5, 20.0), (0.0, 3.0)], seed=seed, tol=1e-8, maxiter=200, popsize=15,
+                                polish=False)
+    nm = minimize(obj, de.x, method="Nelder-Mead", options=dict(xatol=1e-8, fatol=1e-10, maxiter=4000))
+    th = nm.x if nm.fun <= de.fun else de.x
+    T = sdof_transient_pct(th[0], th[1], f)
+    row: dict[str, Any] = {"column": column, "protocol": "paper", "spring": "viscous k + j w c",
+                           "f_n_hz": th[0], "zeta": th[1]}
+    for fi, ti, ei in zip(f, T, 100 * (T / Tt - 1)):
+        row[f"T_{fi:g}Hz_pct"] = ti
+        row[f"err_{fi:g}Hz_pct"] = ei
+    row["max_abs_err_pct"] = float(100 * np.max(np.abs(T / Tt - 1)))
+    return pd.DataFrame([row])
+

@@ -1,4 +1,4 @@
-"""Table 2 study: the table regenerated for any parameter set and model; private.
+"""Table 2 study: the table regenerated for any parameter set, model and protocol; private.
 
 Re-exported by :mod:`pneustudy.studies.table2`.
 """
@@ -9,11 +9,10 @@ from typing import Mapping
 
 import pandas as pd
 
-from .. import calibrate, paperdata, params as _params
-from ..calibrate import ModelSpec
-from ..params import ParameterSet
-from ._t2_candidates import CANDIDATES, NONLINEAR
-from ._t2_protocol import nonlinear_predictor, protocol_model
+from ... import calibrate, mechanisms, paperdata, params as _params, protocol
+from ...calibrate import NONLINEAR, ModelSpec
+from ...params import ParameterSet
+from ._registry import CANDIDATES, all_candidates
 
 
 #: Columns of the regenerated Table 2.
@@ -27,7 +26,7 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
     if "reading" in meta:  # a set of studies.readings: the paper's model, read one way
         fo = meta.get("friction_on", "none")
         if fo in ("absolute", "relative"):
-            return ModelSpec(f"reading_{meta['reading']}", nonlinear_predictor(fo, meta.get("source", "amplitude"),
+            return ModelSpec(f"reading_{meta['reading']}", mechanisms.nonlinear_predictor(fo, meta.get("source", "amplitude"),
                                                                                 "steady"), {},
                              "nonlinear rig, steady state, the reading's friction and source"), {}
         return "linear", {}
@@ -39,8 +38,6 @@ def _model_of(name: str) -> tuple[ModelSpec | str, dict[str, float]]:
         return NONLINEAR, extras
     if mname == "linear":
         return mname, extras
-    from .selection import all_candidates  # the selection's candidates (a set adopted from one of them)
-
     cands = all_candidates()
     if mname in cands:
         return cands[mname].model, extras
@@ -124,3 +121,60 @@ def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: 
     out["err_vs_sim_pct"] = 100.0 * (out["model_pct"] - out["paper_sim_pct"]) / out["paper_sim_pct"]
     out["err_vs_exp_pct"] = 100.0 * (out["model_pct"] - out["paper_exp_pct"]) / out["paper_exp_pct"]
     return out[TABLE2_COLUMNS].reset_index(drop=True)
+
+
+#: Candidate models that are the loss-factor rig plus the measurement floor, by name: the
+#: steady-state and the paper-protocol predictor (:func:`protocol_model` swaps them).
+FLOOR_LF_MODELS = ("floor_nr", "floor_nr_1s", "floor_lf_1s")
+
+
+def protocol_model(model, protocol_name: str, meta: Mapping | None = None):
+    """The model that computes a set's Table 2 rows under ``protocol_name``.
+
+    A loss-factor rig seen through the measurement floor (:data:`FLOOR_LF_MODELS`) becomes its
+    rig under ``protocol_name`` with the same floor. Otherwise ``steady`` returns ``model``
+    unchanged, and ``paper`` (from rest, 1 s, Eq 28 over the record,
+    5 mm): the linear rig becomes its exact 1 s transient (:func:`pneustudy.protocol.transmissibility`);
+    the nonlinear one, or a set whose ``[meta] friction_on`` is ``absolute``/``relative``
+    (the readings), the simulator with :func:`pneustudy.protocol.simulate_options` and the
+    stated 5 mm source (a reading's own source, ``[meta] source``, if it has one).
+
+    Parameters
+    ----------
+    model : str or ModelSpec
+        ``'linear'``, ``'nonlinear'`` or a ModelSpec.
+    protocol_name : {'steady', 'paper'}
+    meta : mapping, optional
+        The set's ``[meta]``.
+
+    Returns
+    -------
+    str or ModelSpec
+
+    Raises
+    ------
+    ValueError
+        A candidate model that is not the rig itself (a floor, a describing function) has no
+        defined 1 s reading.
+    """
+    protocol.check_protocol(protocol_name)
+    meta = dict(meta or {})
+    name = model if isinstance(model, str) else getattr(model, "name", "")
+    if isinstance(model, ModelSpec) and name in FLOOR_LF_MODELS:  # the rig under either protocol, then the floor
+        pred = mechanisms.predict_floor_lf_paper if protocol_name == "paper" else mechanisms.predict_floor_lf
+        return ModelSpec(f"{name}_{protocol_name}", pred, model.extras,
+                         f"loss-factor rig ({protocol_name} protocol) seen through the measurement floor")
+    if protocol_name == "steady":
+        return model
+    fo = str(meta.get("friction_on", ""))
+    if name == "nonlinear" or fo in ("absolute", "relative"):
+        fo = fo if fo in ("absolute", "relative") else "absolute"
+        src = str(meta.get("source", "amplitude")) if "reading" in meta else "amplitude"
+        return ModelSpec(f"nonlinear_paper_{fo}", mechanisms.nonlinear_predictor(fo, src), {},
+                         "nonlinear rig, paper protocol (1 s from rest; 5 mm, or a reading's quoted velocities)")
+    if isinstance(model, ModelSpec) and "rubber_eta100" in model.extras:
+        return ModelSpec(f"{name}_paper", mechanisms.predict_lf_paper, model.extras, "two-mass rig, 1 s from rest")
+    if name in ("linear", "paper", "two_mass", "two_mass_phys", "paper_steady") or name.endswith("_1s"):
+        return ModelSpec("linear_paper", mechanisms.predict_linear_paper, {}, "linear rig, paper protocol (1 s from rest)")
+    raise ValueError(f"protocol: 'paper' is not defined for model {name!r} (not the rig itself); "
+                     "allowed with --model linear or nonlinear")

@@ -1,6 +1,6 @@
 """Reconciling Table 2: its inconsistencies, candidate explanations, and the regenerated table.
 
-Table 2 of the paper lists 11 transmission rates (simulated and experimental). This module
+Table 2 of the paper lists 11 transmission rates (simulated and experimental). This package
 
 * quantifies the three inconsistencies of Table 2 with a spring-mass isolator
   (:func:`mass_ratio_check`, :func:`alpha_needed`, :func:`low_frequency_bound`), and the
@@ -50,11 +50,14 @@ Candidates (all keep Table 1 geometry and the gas model; all fit the rubber's ``
     ``rubber.h0`` and the bearing friction ``rig.friction``; slow (minutes), so
     :func:`compare` leaves it out unless asked for.
 
-The new model ingredients (coupling fraction, floor, parallel dashpot, relative friction) are
-:mod:`pneustudy.mechanisms`, not :mod:`pneustudy.linear`, whose ``T`` is mass, stiffness and
-the payload mount only. The study is split by concept: the candidate registry and predictors,
-the consistency checks, the fits (with :func:`adopt`), the regenerated table and the plot;
-every name is importable from here.
+The physics of every candidate is :mod:`pneustudy.mechanisms`, not :mod:`pneustudy.linear`,
+whose ``T`` is mass, stiffness and the payload mount only. The package is split by concept:
+the one registry of candidates and readings (``_registry``), the consistency checks
+(``_checks``), the fits (``_fitting``), the statistics of the model selection (``_stats``: LOO,
+LOFO, gates, profile, the rule and its ties), the stored candidates table (``_store``), the
+regenerated table (``_frame``), the family of hypotheses (``_family``) and the plot (``_plot``);
+every public name is importable from here. Writing a parameter set is the command's job
+(``pneustudy table2 --adopt KEY``, :mod:`pneustudy.commands.table2`).
 
 The nonlinear Table 2 (:data:`NONLINEAR`, ``table2_frame(..., model="nonlinear")``) drives
 each row as the experiments chapter does: the measured source peak velocity at 40 and
@@ -64,38 +67,40 @@ each row as the experiments chapter does: the measured source peak velocity at 4
 
 from __future__ import annotations
 
-from ._t2_candidates import (AMPLITUDE_PRINTED, BASE_BOUNDS, BASE_FREE, CANDIDATES, NONLINEAR, PLAUSIBLE, Candidate,
-                             candidate, row_excitation, source_vmax)
-from ._t2_family import family_summary
-from ._t2_checks import alpha_needed, low_frequency_bound, mass_ratio_check, one_mass_pair_bound
-from ._t2_fitting import ADOPTED, adopt, compare, fit_candidate, h0_profile, plausibility
-from ._t2_frame import TABLE2_COLUMNS, set_model, table2_frame
-from ._t2_plot import parity_plot
+from ...mechanisms import AMPLITUDE_PRINTED, row_excitation, source_vmax
+from ...calibrate import NONLINEAR
+from ._checks import (alpha_needed, low_frequency_bound, low_frequency_bound_paper, mass_ratio_check,
+                      one_mass_pair_bound, sdof_transient_pct)
+from ._family import describe_set, family_summary, floor_size, protocol_assumption
+from ._fitting import ADOPTED, compare, fit_candidate, h0_profile, plausibility
+from ._frame import FLOOR_LF_MODELS, TABLE2_COLUMNS, protocol_model, set_model, table2_frame
+from ._plot import parity_plot
+from ._registry import (BASE_BOUNDS, BASE_FREE, CANDIDATES, FIXED, GROUPS, HYPOTHESES, MEASUREMENT_MODELS, NR_ALPHA,
+                        NR_ETA100, NR_STARTS, PAD_ZETA, PAPER_UNKNOWNS, PLAUSIBLE, RANGES, READING_RUBBER, READINGS,
+                        REGISTRY, RUNNABLE, Candidate, all_candidates, candidate, new_candidates)
+from ._stats import (AT_BOUND_REL, BOOT_DRAWS, LOSS_BAND_HZ, LOSS_FACTOR_MAX, PROFILE_RISE, REFIT_NFEV, RULE_TEXT,
+                     STARTS, TIE_PCT, Evaluation, adoption_rule, at_bound, evaluate, gates, lofo, loo,
+                     loss_factor_max, outcome, profile, protocol_of, ranking, score)
+from ._store import (CLI_COLUMNS, GATES_VERSION, STORE, STORE_META, candidates_table, compute_table,
+                     recompute_command, screen_store, stale_keys, update_store)
 
 __all__ = [
-    "set_model",
-    "Candidate",
-    "CANDIDATES",
-    "NONLINEAR",
-    "PLAUSIBLE",
-    "TABLE2_COLUMNS",
-    "ADOPTED",
-    "AMPLITUDE_PRINTED",
-    "BASE_BOUNDS",
-    "BASE_FREE",
-    "mass_ratio_check",
-    "alpha_needed",
-    "low_frequency_bound",
-    "one_mass_pair_bound",
-    "family_summary",
-    "fit_candidate",
-    "compare",
-    "h0_profile",
-    "plausibility",
-    "table2_frame",
-    "parity_plot",
-    "source_vmax",
-    "candidate",
-    "row_excitation",
-    "adopt",
+    # the table and its checks
+    "TABLE2_COLUMNS", "table2_frame", "set_model", "protocol_model", "FLOOR_LF_MODELS", "parity_plot",
+    "mass_ratio_check", "alpha_needed", "low_frequency_bound", "low_frequency_bound_paper", "sdof_transient_pct",
+    "one_mass_pair_bound", "AMPLITUDE_PRINTED", "NONLINEAR", "row_excitation", "source_vmax",
+    # the registry
+    "REGISTRY", "GROUPS", "Candidate", "CANDIDATES", "READINGS", "READING_RUBBER", "all_candidates", "new_candidates", "candidate",
+    "BASE_FREE", "BASE_BOUNDS", "PLAUSIBLE", "RANGES", "PAPER_UNKNOWNS", "HYPOTHESES", "RUNNABLE",
+    "MEASUREMENT_MODELS", "FIXED", "NR_ETA100", "NR_ALPHA", "PAD_ZETA", "NR_STARTS",
+    # fits and the selection
+    "ADOPTED", "fit_candidate", "compare", "h0_profile", "plausibility", "LOSS_FACTOR_MAX", "LOSS_BAND_HZ",
+    "BOOT_DRAWS", "REFIT_NFEV", "PROFILE_RISE", "AT_BOUND_REL", "STARTS", "TIE_PCT", "RULE_TEXT", "loss_factor_max",
+    "profile", "at_bound", "gates", "loo", "lofo", "score", "ranking", "adoption_rule", "outcome", "Evaluation",
+    "evaluate", "protocol_of",
+    # the stored table
+    "STORE", "STORE_META", "CLI_COLUMNS", "GATES_VERSION", "recompute_command", "compute_table", "update_store",
+    "screen_store", "candidates_table", "stale_keys",
+    # the family of hypotheses
+    "family_summary", "floor_size", "protocol_assumption", "describe_set",
 ]

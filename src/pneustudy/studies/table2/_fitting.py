@@ -1,4 +1,4 @@
-"""Table 2 study: fitting and comparing the candidates, the h0 profile, and adopting one; private.
+"""Table 2 study: fitting and comparing the candidates, and the h0 profile; private.
 
 Re-exported by :mod:`pneustudy.studies.table2`.
 """
@@ -10,9 +10,10 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from .. import calibrate, paperdata, params as _params, simulate
-from ..params import ParameterSet
-from ._t2_candidates import CANDIDATES, PLAUSIBLE, Candidate, candidate, row_excitation
+from ... import calibrate, paperdata, params as _params, simulate
+from ...mechanisms import row_excitation
+from ...params import ParameterSet
+from ._registry import CANDIDATES, PLAUSIBLE, Candidate, candidate
 
 
 def fit_candidate(key: str | Candidate, target: str | pd.DataFrame = "exp", *, starts: int = 6, seed: int = 0,
@@ -147,28 +148,5 @@ def h0_profile(h0_m: Sequence[float], pset: ParameterSet | str = _params.DEFAULT
     return pd.DataFrame(out)
 
 
-#: Candidate the study adopts (see the chapter "Reconciling Table 2").
+#: Candidate of the first comparison whose fit is the set ``two_mass_phys`` (see the chapter "Reconciling Table 2").
 ADOPTED = "two_mass_phys"
-
-
-def adopt(name: str = "adopted", *, starts: int = 8, seed: int = 0) -> calibrate.FitResult:
-    """Fit the adopted candidate (:data:`ADOPTED`) to the experimental column and save it.
-
-    Parameters
-    ----------
-    name : str
-        Set name written to ``data/params/NAME.toml`` (default ``'adopted'``).
-    starts, seed : int
-        Starts of the fit and their seed.
-
-    Returns
-    -------
-    pneustudy.calibrate.FitResult
-        The fit that was saved.
-    """
-    res = fit_candidate(ADOPTED, "exp", starts=starts, seed=seed)
-    calibrate.save(res, name, description=(
-        "adopted for Table 2: payload on a compliant mount (rig.mount_*) on a light platform (two-mass), "
-        "rubber fractional Kelvin-Voigt, fitted within plausible bounds to the 11 experimental rows "
-        "(linear model, log-ratio least squares); see the chapter 'Reconciling Table 2'"))
-    return res
