@@ -317,3 +317,15 @@ def test_record_outcome_writes_the_rules_result(params_copy):
     winner = selection.adoption_rule(tab)
     assert meta["selection"] == (winner if winner is not None else "none")
     assert meta["outcome"] == selection.outcome(tab)
+
+
+def test_readings_option_prints_the_stored_readings():
+    from pneustudy.studies import readings
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        assert cli.main(["table2", "--readings", "--format", "csv"]) == 0
+    got = pd.read_csv(io.StringIO(out.getvalue()))
+    stored = readings.readings_table()[0]
+    assert list(got["reading"]) == list(stored["reading"]) and set(got["reading"]) == set(readings.READINGS)
+    assert "read from data/candidates/" in err.getvalue()
