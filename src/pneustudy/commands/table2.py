@@ -192,9 +192,9 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     """Refit candidate ``key`` (its own procedure) and save it as ``data/params/NAME.toml`` (``--adopt KEY``).
 
     The saved set is a plain rig (``[meta] model = "linear"``; a loss-factor parameter is turned
-    into ``rubber.b``), with ``[meta]`` keys ``candidate``, ``protocol`` (the one it was fitted
-    under), the rule, and the candidate's row of the selection (LOO and LOFO worst errors,
-    rows within 20 %), so that every consumer runs the same rig.
+    into ``rubber.b``; a model of the measurement is kept), with ``[meta]`` keys ``candidate``,
+    ``protocol`` (the one it was fitted under) and what :func:`record_outcome` writes (the rule,
+    its outcome, the candidate's row of the selection), so that every consumer runs the same rig.
 
     Parameters
     ----------
@@ -203,7 +203,7 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     name : str
         Set name (default ``'adopted'``).
     starts : int, optional
-        Starts of the fit (default: the stored table's setting, else 4).
+        Starts of the fit (default: the stored table's setting, else 3).
     seed : int
     table : pandas.DataFrame, optional
         The candidates table whose row is recorded (default the stored one).
@@ -245,17 +245,11 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
         model = calibrate.LINEAR
         res = dataclasses.replace(res, extras={})
     res = dataclasses.replace(res, pset=pset, model=model)
-    row = table.set_index("candidate").loc[key]
     path = calibrate.save(res, name, description=(
-        f"adopted for Table 2 by the selection rule (smallest leave-one-out worst error among the candidates "
-        f"passing every gate): candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
-        f"'{c.protocol}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
-    append_meta(path, {
-        "selection": key, "candidate": key, "protocol": c.protocol,
-        "rule": "smallest loo_max_err_pct among candidates passing every gate (studies.table2.adoption_rule)",
-        "loo_max_err_pct": f"{row['loo_max_err_pct']:.4f}", "loo_within20": f"{int(row['loo_within20'])}",
-        "lofo_max_err_pct": f"{row['lofo_max_err_pct']:.4f}",
-        "in_sample_within20": f"{int(row['in_sample_within20'])}"})
+        f"adopted for Table 2 by the selection rule: candidate '{key}' ({c.title}), fitted to the 11 experimental "
+        f"rows under the '{c.protocol}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
+    append_meta(path, {"candidate": key, "protocol": c.protocol})
+    record_outcome(name, table)  # the rule's outcome, the candidate's row; the description if the rule adopts another
     return res
 
 
