@@ -87,6 +87,20 @@ def _coefficients(p: ParameterSet) -> tuple[float, float, float, float]:
     return (p.rig.moving_mass, spring.static_stiffness(p), p.rubber.b * p.rig.n_springs, p.rubber.alpha)
 
 
+def _rig_coefficients(p, gas: bool = True) -> tuple[float, float, float, float, tuple | None]:
+    """``(m, k, b_n, a, mount)`` of :func:`plant_model` from a parameter set or a resolved rig."""
+    if isinstance(p, ParameterSet):
+        m, k, b, a = _coefficients(p)
+        if not gas:
+            k -= p.rig.n_springs * float(spring.gas_stiffness(p.geometry, p.gas))
+        return m, k, b, a, _mount(p)
+    if not all(hasattr(p, f) for f in ("m_plat", "k_gas", "k_rubber", "nb", "has_mount")):
+        raise ValueError(f"p: expected a ParameterSet or a RigModel, got {type(p).__name__}")
+    k = p.k_rubber + p.k_support + (p.k_gas if gas else 0.0)
+    mt = (p.m_platform, p.m0, p.k_mount, p.c_mount) if p.has_mount else None
+    return p.m_total, k, p.nb, p.alpha, mt
+
+
 def _mount(p: ParameterSet) -> tuple[float, float, float, float] | None:
     """``(M_p, m, k_c, c_c)`` of a compliant mount, or None for the one-mass model."""
     rig = p.rig
@@ -471,16 +485,16 @@ def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
 def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
                 w_high: float | None = None,
                 approx: Literal["oustaloup", "matsuda"] = "oustaloup",
-                balance: bool = False) -> control.StateSpace:
+                balance: bool = False, gas: bool = True) -> control.StateSpace:
     """Rational state-space plant with base velocity and actuator force inputs.
 
-    ``m v' = k z + b_n D^a z + F``, ``z' = v_b - v``, with ``D^a z`` replaced by the rational
-    filter (``G(s) z`` for ``a < 1``; ``G(s) z'`` with ``z' = v_b - v`` for ``1 < a < 2``,
+    ``m v' = -k z - b_n D^a z + F``, ``z' = v - v_b``, with ``D^a z`` replaced by the rational
+    filter (``G(s) z`` for ``a < 1``; ``G(s) z'`` with ``z' = v - v_b`` for ``1 < a < 2``,
     ``G ~ s^(a-1)``; exactly ``z'`` for ``a = 1``; none for ``b = 0``).
 
     Inputs ``['v_b', 'F']``: base (bogie) velocity (m/s) and an actuator force on the
     platform (N, upwards). States ``['z', 'v', 'xi0', ...]``: spring deflection
-    ``z = x_b - x`` (m), platform velocity ``v`` (m/s) and the filter's cascade states
+    ``z = x - x_b`` (m, the rig's convention, :mod:`pneustudy.rig`), platform velocity ``v`` (m/s) and the filter's cascade states
     (section by section, slowest pole first, scaled so that each section's input and output
     gains are equal). Outputs ``['v', 'acc', 'z']``: platform velocity (m/s), platform
     acceleration (m/s^2) and spring deflection (m). ``v / v_b`` is the transmissibility
@@ -509,6 +523,14 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         The baseline's ``cond(A)`` drops from about 4e8 to 1e7 (the spread of its poles);
         the scaled states are named ``'z_s'``, ``'v_s'``, ... and ``S`` is exposed as the
         attribute ``state_scaling`` of the result.
+    gas : bool
+        With the sealed chambers' gas stiffness in ``k`` (default). ``False`` leaves it out: an
+        actuator that makes the chamber pressure a state (the valve of
+        :mod:`pneustudy.actuators`) carries it in its own block.
+
+    ``p`` may also be a resolved rig (:class:`pneustudy.rig.RigModel`: the active plants' rig,
+    whose fields may differ from a parameter set's); its ``m_plat``, ``k_gas``, ``k_rubber``,
+    ``k_support``, ``nb``, ``alpha`` and mount are used.
 
     Returns
     -------
@@ -516,8 +538,7 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     """
     import control  # heavy (about 1 s of start-up): only the python-control models need it
 
-    m, k, b, a = _coefficients(p)
-    mt = _mount(p)
+    m, k, b, a, mt = _rig_coefficients(p, gas)
     if mt is not None:
         if mt[0] <= 0:
             raise ValueError("p: rig.platform_mass must be > 0 for a rational model with a compliant mount "
@@ -533,9 +554,9 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     n = 2 + nf + (2 if mt is not None else 0)
     A = np.zeros((n, n))
     B = np.zeros((n, 2))
-    # rows: z, v, xi; e = filter input: z (a < 1) or z' = v_b - v (a >= 1)
-    A[0, 1] = -1.0
-    B[0, 0] = 1.0
+    # rows: z, v, xi; e = filter input: z (a < 1) or z' = v - v_b (a >= 1)
+    A[0, 1] = 1.0
+    B[0, 0] = -1.0
     # D^a z = Cf xi + Df e
     if kint == 0:
         e_state = np.zeros(n)
@@ -543,8 +564,8 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         e_in = np.zeros(2)
     else:
         e_state = np.zeros(n)
-        e_state[1] = -1.0
-        e_in = np.array([1.0, 0.0])
+        e_state[1] = 1.0
+        e_in = np.array([-1.0, 0.0])
     fs = slice(2, 2 + nf)
     A[fs, :] = Bf @ e_state[None, :]
     A[fs, fs] += Af
@@ -553,9 +574,9 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     frac_state[fs] = Cf[0]
     frac_state += Df[0, 0] * e_state
     frac_in = Df[0, 0] * e_in
-    acc_state = (b * frac_state) / m
-    acc_state[0] += k / m
-    acc_in = (b * frac_in) / m + np.array([0.0, 1.0 / m])
+    acc_state = -(b * frac_state) / m
+    acc_state[0] -= k / m
+    acc_in = -(b * frac_in) / m + np.array([0.0, 1.0 / m])
     outputs = ["v", "acc", "z"]
     states = ["z", "v"] + [f"xi{i}" for i in range(nf)]
     if mt is not None:

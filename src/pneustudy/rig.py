@@ -22,6 +22,9 @@ Conventions (one per quantity)
   from the *unloaded* mount (at rest ``q = -m0 g / k_c``, :attr:`RigModel.q_static`), in the
   simulator, the stepper and the active plants alike; the linear and design models use its
   deviation from the static sag.
+* **Deflection** ``z = X0 - Xi`` (platform minus bogie, up positive), in the simulator, the
+  linear models (:func:`pneustudy.linear.plant_model`), the actuators' linear blocks
+  (:mod:`pneustudy.actuators`) and the active design models alike; ``w = z'``.
 * **Friction** (Eq 19): Coulomb, ``2 f m0 g``, set-valued (true stick-slip) in every time
   stepping of the rig, on the absolute platform velocity unless ``friction_on="relative"``;
   ``friction_model="tanh"`` is an explicit alternative, never a silent default. Linear and
@@ -313,6 +316,52 @@ class RigModel:
     def as_dict(self) -> dict:
         """The fields as a plain dict."""
         return asdict(self)
+
+    @property
+    def k_gas(self) -> float:
+        """Linearised gas stiffness of the ``n`` sealed chambers at ``z = 0`` (N/m), Eq 11 corrected."""
+        return float(-self.n * laws.gas_force_dz(self.P_eq, self.V_eq, self.lam, self.V_slope, self.A_ef))
+
+    @property
+    def k_rubber(self) -> float:
+        """Linearised elastic rubber stiffness of the ``n`` connectors at ``z = 0`` (N/m), Eq 17 (0 below ``h0``)."""
+        return float(-self.n * laws.rubber_elastic_dz(self.L2, self.C_rub, self.c2_rub, self.h0))
+
+    @property
+    def gas_gain(self) -> float:
+        """``lambda R T / V_eq`` with supply air at ``T_SUPPLY``: pressure rate per unit mass flow (Pa/kg)."""
+        return self.lam * R_AIR * T_SUPPLY / self.V_eq
+
+    def dynamic_stiffness(self, s: complex) -> complex:
+        """Linearised stiffness ``k_gas + k_rubber + k_support + n b s^alpha`` (N/m) at ``s`` (rad/s), Eq 12, 27.
+
+        Parameters
+        ----------
+        s : complex
+        """
+        return self.k_gas + self.k_rubber + self.k_support + self.nb * s**self.alpha
+
+    def sealed_at(self, p0: float) -> "RigModel":
+        """This rig with the chamber sealed at the pressure ``p0`` (Pa, absolute) at ``z = 0``.
+
+        Parameters
+        ----------
+        p0 : float
+        """
+        from dataclasses import replace
+
+        return replace(self, P_eq=float(p0))
+
+    def spring_deviation(self, z: float) -> float:
+        """Gas and elastic rubber force of the ``n`` springs at ``z`` minus that at ``z = 0`` (N).
+
+        Parameters
+        ----------
+        z : float
+            Deflection (m).
+        """
+        Fg, Fr, _ = spring_force(self, np.array([z, 0.0]))
+        return float(Fg[0] - Fg[1] + Fr[0] - Fr[1])
 
     @property
     def stiffness(self) -> float:

@@ -61,8 +61,9 @@ from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, Bo
 from ._evaluate import (CLOSED_LOOP_TOL, COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare,
                         default_times, period_ratios, robustness, scan_row)
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
-from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, DesignModel, Plant, Sensors, cascade_filter,
-                      design_model, force_plant, make_plant, valve_capacity, valve_plant)
+from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, Plant, Sensors, force_plant, make_plant, valve_capacity,
+                      valve_plant)
+from ._design_model import DesignModel, cascade_filter, design_model
 from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_response, loop_transfer,
                       margins_from_response, score, stability_margins)
 from ._ocp import OpenLoopOCP, ocp_periodic

@@ -32,7 +32,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._linear_loop import controller_matrices
-from ._plants import Plant, design_model
+from ._design_model import design_model
+from ._plants import Plant
 
 __all__ = ["gain_range", "fixed_modes", "loop_transfer", "loop_response", "margins_from_response", "stability_margins", "score", "SCORE_AGAINST", "SCORE_FREQS"]
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._plants import RHO_ANR, Plant
+from ._plants import Plant
 
 #: Controllers :func:`export_controller` accepts.
 EXPORTABLE = ("mpc", "rti")
@@ -40,20 +40,7 @@ _QRQP_OPTS = {"print_iter": False, "print_header": False, "print_info": False,
 
 def _bounds(plant: Plant, p, ca):
     """``(lo, hi)`` of :meth:`Controller.command_bounds` as casadi expressions."""
-    lim = plant.limit
-    if plant.actuator != "valve":
-        return -lim, lim
-    b = plant.b_valve
-
-    def psi(r):
-        r = ca.fmin(ca.fmax(r, 0.0), 1.0)
-        x = ca.fmin(ca.fmax((r - b) / (1.0 - b), 0.0), 1.0)
-        return ca.sqrt(1.0 - x * x)
-
-    k = plant.C_valve * RHO_ANR
-    q_in = ca.if_else(p < plant.p_supply, k * plant.p_supply * psi(p / plant.p_supply), 0.0)
-    q_out = ca.if_else(p > plant.p_atm, k * p * psi(plant.p_atm / ca.fmax(p, 1.0)), 0.0)
-    return -ca.fmin(lim, 0.9 * q_out), ca.fmin(lim, 0.9 * q_in)
+    return plant.actuator.command_bounds_casadi(plant.rig, p, ca)
 
 
 def _estimate(ctl, y, mem, ca):
@@ -108,8 +95,6 @@ def _rti_law(ctl, x, ai, lo, hi, u_prev, plan, ca):
     w0 = ca.if_else(has > 0.5, w_plan, w_init)
     lbv = ca.vertcat(ca.repmat(lo / lim, N, 1), ca.DM(ctl._lbv[N:]))
     ubv = ca.vertcat(ca.repmat(hi / lim, N, 1), ca.DM(ctl._ubv[N:]))
-    if ctl.plant.actuator != "valve":
-        lbv, ubv = ca.DM(ctl._lbv), ca.DM(ctl._ubv)
     S = rti_solver(ctl.rti_nlp, ctl.rti_hess, "qrqp", ca, name="rti_sqp")
     sol = S(x0=w0, p=ca.vertcat(x, ai), lbx=lbv, ubx=ubv, lbg=ca.DM(ctl._lbg_r), ubg=ca.DM(ctl._ubg_r))
     wv = sol["x"]
@@ -279,7 +264,6 @@ def _describe(ctl) -> dict:
 
     plant = ctl.plant
     rti = isinstance(ctl, RTI)
-    valve = plant.actuator == "valve"
     if rti:
         what = (f"The Kalman update of the design model, then one Gauss-Newton SQP iteration "
                 f"(casadi sqpmethod, qrqp) of the nonlinear MPC over {ctl.horizon} samples from "
@@ -292,15 +276,10 @@ def _describe(ctl) -> dict:
                 f"{ctl.horizon} samples (casadi qrqp; the bogie acceleration predicted as "
                 f"ai {ctl.ai_decay:g}^j), then the first command clipped to what the actuator can "
                 f"deliver. A non-finite result holds the previous command.")
-    if valve:
-        limits = (f"+-{plant.limit * 1e3:g} g/s and the ISO 6358 flow the valve can pass at the "
-                  f"measured pressure (supply {plant.p_supply / 1e5:g} bar, exhaust to ambient)")
-    else:
-        limits = f"+-{plant.limit:g} N (slew {plant.rate_max:g} N/s)"
+    limits = plant.actuator.describe_limits()
     return dict(
         title=f"pneustudy {ctl.name.upper()} controller step ({plant.actuator} actuator)",
-        output="mass-flow command to the proportional valve" if valve else "force command to the voice coil",
-        unit="kg/s" if valve else "N", limits=limits, what=what,
+        output=plant.actuator.command_text, unit=plant.actuator.unit, limits=limits, what=what,
         plan=f" and the shifted plan ({2 * ctl.horizon + 1} values)" if rti else "",
     )
 
@@ -343,7 +322,7 @@ def export_controller(ctl, out_dir: str | os.PathLike, *, stem: str | None = Non
         raise ValueError(f"--out: {str(out)!r} exists and is not a folder")
     plant = ctl.plant
     fields = dict(stem=stem, STEM=stem.upper(), guard=f"{stem.upper()}_H", name=ctl.name, nmem=nmem,
-                  Ts=plant.Ts, fs=1.0 / plant.Ts, actuator=plant.actuator, mass=plant.mass_kg,
+                  Ts=plant.Ts, fs=1.0 / plant.Ts, actuator=plant.actuator.name, mass=plant.mass_kg,
                   pressure=plant.pressure_bar, pset=(meta or {}).get("set", "?"), version=__version__,
                   casadi=ca.__version__, nx=ctl.model.nx, states=", ".join(ctl.model.names),
                   sz_arg=step.sz_arg(), sz_res=step.sz_res(), sz_iw=step.sz_iw(), sz_w=step.sz_w(),

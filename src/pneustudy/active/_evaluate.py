@@ -19,7 +19,7 @@ from .._packing import pack_actuator
 from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
-from ._plants import RHO_ANR, Plant
+from ._plants import Plant
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -323,7 +323,6 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     a0 = 0.0
     call_times = np.empty(N)
     perf = time.perf_counter
-    valve = plant.actuator == "valve"
     bad = 0
     for k in range(N):
         meas = Measurement(a0 + na[k], ai[k] + nai[k], Z[k] + nz[k], P[k] + npr[k],
@@ -355,14 +354,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
         VP[k + 1] = out[8] if mount else out[1]
     xi = exc.xi(t)
     vi = exc.vi(t)
-    if valve:
-        flow = np.asarray(laws.delivered_flow(MD, P, plant.p_supply, plant.p_atm, plant.C_valve, RHO_ANR,
-                                              plant.b_valve), dtype=float)
-        V = plant.V_con + plant.V_slope * (plant.L2 + Z)
-        force = plant.n * plant.A_ef * (P - laws.polytropic_pressure(plant.P_eq, plant.V_eq, V, plant.lam))
-    else:
-        flow = np.zeros(N + 1)
-        force = UA
+    flow, force = plant.actuator.trace_flow_force(plant.rig, Z, P, UA, MD)
     if not mount:
         VP = V0
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
@@ -389,13 +381,10 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     lim = plant.limit
     sat = np.mean(np.abs(U[w]) >= lim * (1 - 1e-9)) * 100.0
     viol = int(np.sum(np.abs(Z) > plant.stroke))
-    if valve:
-        viol += int(np.sum((P <= plant.p_atm) | (P >= plant.p_supply)))
-    else:
-        viol += int(np.sum(np.abs(UA) > plant.f_max * (1 + 1e-9)))
+    viol += sum(plant.actuator.limit_hits(plant.rig, UA, P).values())
     summary = {
         "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
-        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator,
+        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator.name,
         "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
         "peak_stroke_mm": 1e3 * float(np.max(np.abs(Z[w]))),
         "solve_ms_median": 1e3 * float(np.median(times)),
@@ -483,7 +472,7 @@ def scan_row(plant: Plant, controller: Any, excitation: Sine | float, *, with_re
         row = {c: math.nan for c in COLUMNS + EXTRA_COLUMNS}
         row.update({"freq_hz": exc.freq_hz, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
                     "controller": options.get("name") or getattr(ctl, "name", "controller"),
-                    "actuator": plant.actuator, "status": status_of(err), "error": str(err)})
+                    "actuator": plant.actuator.name, "status": status_of(err), "error": str(err)})
         return (row, None) if with_result else row
     if row["status"] != "ok":
         row["T_pct"] = math.nan

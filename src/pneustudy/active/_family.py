@@ -252,11 +252,7 @@ def limit_report(plant: Plant, ts) -> tuple[int, str]:
         ``"stroke"``, ``"force"``, ``"pressure"`` joined by ``+``, or ``""``.
     """
     hits = {"stroke": int(np.sum(np.abs(ts["z"].to_numpy()) > plant.stroke))}
-    if plant.actuator == "force":
-        hits["force"] = int(np.sum(np.abs(ts["force_n"].to_numpy()) > plant.f_max * (1 + 1e-9)))
-    else:
-        p = ts["p_abs"].to_numpy()
-        hits["pressure"] = int(np.sum((p <= plant.p_atm) | (p >= plant.p_supply)))
+    hits.update(plant.actuator.limit_hits(plant.rig, ts["force_n"].to_numpy(), ts["p_abs"].to_numpy()))
     return sum(hits.values()), "+".join(k for k, v in hits.items() if v)
 
 
@@ -298,7 +294,7 @@ def run_point(task: dict) -> dict:
     ctl = controller_in_worker(task["spec"])
     row = {"member": task["member"], "mismatch": task["mismatch"], **task["changes"], "freq_hz": task["freq"],
            "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar, "controller": task["name"],
-           "actuator": plant.actuator}
+           "actuator": plant.actuator.name}
     try:
         s_def, m_def = default_times(task["freq"])
         settle = max(s_def, task["settle"])

@@ -9,7 +9,8 @@ from scipy.linalg import schur, solve_sylvester
 
 from ._controllers import LinearController, compose_force_law
 from ._linear_loop import closed_loop_poles
-from ._plants import Plant, design_model
+from ._design_model import design_model
+from ._plants import Plant
 
 #: Default weights (force actuator; see :func:`hinf`), rigid mount (the baseline set).
 HINF_WEIGHTS = {
@@ -62,9 +63,10 @@ def hinf_plant(plant: Plant, *, order: int = 1, leak_hz: float = 0.3):
     keep = [i for i in range(nc) if m.names[i] != "vi"]
     A = Ac[np.ix_(keep, keep)].copy()
     B = Bc[keep].reshape(-1, 1)
-    if plant.actuator == "valve":
-        i = keep.index(m.names.index("dP"))
-        A[i, i] -= 1.0
+    for name in plant.actuator.states:  # a pure integrator of the actuator (the valve's pressure) leaks at 1/s
+        i = keep.index(m.names.index(name))
+        if A[i, i] == 0.0:
+            A[i, i] -= 1.0
     C = m.out["a0"][keep].reshape(1, -1)
     G_acc = control.ss(A, B, C, 0.0)
     wl = 2 * math.pi * leak_hz
@@ -221,14 +223,14 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     """
     import control
 
-    if plant.actuator != "force":
+    if not plant.actuator.sealed:
         # the former valve design (this force law through the pressure servo) transmitted
         # about 280 % at 3 Hz on the linear loop; hinfsyn rejects the valve's own plant (the
         # pressure integrator puts poles and zeros on the imaginary axis): no valve H-infinity
         raise ValueError("plant: hinf is designed for the force actuator only; allowed actuator "
                          "'force' (for the valve: 'ff', 'mpc', 'nmpc' or 'lqr')")
     table = HINF_WEIGHTS_MOUNT if plant.has_mount else HINF_WEIGHTS
-    w = dict(table[plant.actuator], **(weights or {}))
+    w = dict(table[plant.actuator.family], **(weights or {}))
     design_plant = plant
     if not w["u_max"] > 0 or not math.isfinite(w["u_max"]):
         raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "

@@ -14,7 +14,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from .._validate import check_array
-from ._plants import Plant, design_model
+from ._design_model import design_model
+from ._plants import Plant
 
 
 def controller_matrices(controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -8,7 +8,8 @@ import time
 import numpy as np
 
 from ._controllers import ObserverController, lqr_gain
-from ._plants import Plant, design_model
+from ._design_model import design_model
+from ._plants import Plant
 
 #: casadi ``conic`` plugins that solve this QP (measured: see benchmarks/bench_mpc.py).
 QP_PLUGINS = ("daqp", "osqp", "qpoases")
@@ -85,7 +86,7 @@ class LinearMPC(ObserverController):
                  *, stroke_frac: float = 0.9, order: int = 2, kf: dict | None = None,
                  feedforward: bool = True, ai_decay: float = 0.9, disturbance: str | None = None) -> None:
         if disturbance is None:
-            disturbance = "harmonic" if plant.actuator == "force" else "decay"
+            disturbance = "harmonic" if plant.actuator.sealed else "decay"
         if disturbance not in ("harmonic", "decay"):
             raise ValueError(f"disturbance: {disturbance!r} is not allowed; allowed 'harmonic', 'decay'")
         self.disturbance = disturbance
@@ -102,7 +103,7 @@ class LinearMPC(ObserverController):
         self.horizon = N = int(horizon)
         self.plugin = plugin
         self.feedforward = feedforward
-        self.weights = dict(MPC_WEIGHTS[plant.actuator], **(weights or {}))
+        self.weights = dict(MPC_WEIGHTS[plant.actuator.family], **(weights or {}))
         K, S, Q = lqr_gain(model, **self.weights)
         # terminal cost on the plant states only: the Riccati cost of the bogie velocity
         # assumes a velocity that only leaks away, not a vibration
@@ -164,8 +165,8 @@ class LinearMPC(ObserverController):
         Hq[N, N] = 2.0 * rho * plant.stroke**2
         self._g_lin_e = rho * plant.stroke  # linear penalty on e (scaled e = e_m / stroke)
         rows, lo, hi = [], [], []
-        self._rate = plant.actuator == "force"
-        du = plant.rate_max * plant.Ts / su
+        self._rate = math.isfinite(plant.actuator.slew_limit)
+        du = plant.actuator.slew_limit * plant.Ts / su
         if self._rate:
             for j in range(N):
                 a = np.zeros(nv)
@@ -272,7 +273,7 @@ class LinearMPC(ObserverController):
         d = self.qp_data(x, self._ai_now)
         lbx, ubx = self._lbx, self._ubx
         b = getattr(self, "_bounds", None)
-        if b is not None and self.plant.actuator == "valve":
+        if b is not None:  # the bounds at the measured pressure (fixed for a force: +-1)
             lbx, ubx = lbx.copy(), ubx.copy()
             lbx[: self.horizon] = b[0] / self._su
             ubx[: self.horizon] = b[1] / self._su

@@ -10,7 +10,8 @@ import numpy as np
 
 from .. import laws
 from ._controllers import ObserverController, lqr_gain, state_scaling
-from ._plants import Plant, design_model
+from ._design_model import design_model
+from ._plants import Plant
 
 NMPC_BAND = (1.0, 2000.0)
 #: Prediction models of :class:`NMPC` and :class:`~pneustudy.active.RTI`: ``"design"`` (the
@@ -49,80 +50,46 @@ def nmpc_step(plant: Plant, model, ca):
     iv, ivi = names.index("v0"), names.index("vi")
     Ac, _, Gc = model.cont
     nc = Ac.shape[0]
-    valve = plant.actuator == "valve"
-    iact = names.index("dP" if valve else "ua")
+    act, rig = plant.actuator, plant.rig
+    idx = {nm: i for i, nm in enumerate(names)}
     Ts = plant.Ts
-    m, n, A = plant.m, plant.n, plant.A_ef
-    c2, h0, C = plant.c2_rub, plant.h0, plant.C_rub
-    Fr_eq = float(laws.rubber_elastic_force(plant.L2, C, c2, h0))
+    m = plant.m
     # the linear platform row without its elastic spring and actuator terms: the fractional
     # damping (filter states, z' or z) and the mount force, which stay linear
-    k_lin = plant.k_rubber + plant.k_support + (0.0 if valve else plant.k_gas)
+    k_lin = rig.k_rubber + rig.k_support + (rig.k_gas if act.sealed else 0.0)
     a0_rest = np.array(Ac[iv], float)
     a0_rest[0] += k_lin / m
-    a0_rest[iact] = 0.0
-    lin_rows = [i for i in range(nc) if i not in (iv, iact) and names[i] not in ("md",)]
+    a0_rest[idx[act.force_state]] = 0.0
+    lin_rows = [i for i in range(nc) if i != iv and names[i] not in act.states]
 
-    def f_sym(xc, ua_t, md_drive):
+    def f_sym(xc, drive):
         z = xc[0]
-        v0 = xc[iv]
-        w = v0 - xc[ivi]
-        H = plant.L2 + z
-        V = plant.V_con + plant.V_slope * H
-        Fr = laws.rubber_elastic_force(H, C, c2, h0) - Fr_eq  # the rig's law, on casadi symbols
+        w = xc[iv] - xc[ivi]
+        V = rig.V_con + rig.V_slope * (rig.L2 + z)
+        Fr = rig.n * (laws.rubber_elastic_force(rig.L2 + z, rig.C_rub, rig.c2_rub, rig.h0)
+                      - float(laws.rubber_elastic_force(rig.L2, rig.C_rub, rig.c2_rub, rig.h0)))
         xs = xc[:nc]
-        if valve:
-            Fact = n * A * xc[iact]
-            Fg = 0.0
-        else:
-            Fg = n * laws.gas_force(laws.polytropic_pressure(plant.P_eq, plant.V_eq, V, plant.lam), plant.P_eq, A)
-            Fact = ua_t
-        a0 = (n * Fr + Fg - plant.k_support * z + Fact) / m + ca.dot(ca.DM(a0_rest), xs)
+        F_act, d_act = act.casadi_rhs(rig, xc, idx, w, V, drive)
         d = [None] * nx
         for i in lin_rows:  # z, mount, filter states, bogie velocity: linear
             d[i] = ca.dot(ca.DM(Ac[i]), xs) + (ai if Gc[i] else 0.0)
-        d[iv] = a0
-        if valve:
-            imd = names.index("md")
-            d[iact] = plant.lam / V * (plant.gas_gain * plant.V_eq / plant.lam * xc[imd]
-                                       - (plant.P_eq + xc[iact]) * plant.V_slope * w)
-            d[imd] = (md_drive - xc[imd]) / plant.tau_valve
-        else:
-            d[iact] = 0.0
+        d[iv] = (Fr - rig.k_support * z + F_act) / m + ca.dot(ca.DM(a0_rest), xs)
+        for i, di in d_act.items():
+            d[i] = di
         if "uprev" in names:
             d[names.index("uprev")] = 0.0
         return ca.vertcat(*d)
 
-    def f(xc, ua_t, md_drive):
+    def f(xc, drive):
         # pneustudy.laws are numpy expressions; on casadi symbols numpy dispatches to casadi
         # (casadi's legacy numpy mode, which it announces once with a FutureWarning)
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="(?s).*numpy function was called on a casadi value",
                                     category=FutureWarning)
-            return f_sym(xc, ua_t, md_drive)
+            return f_sym(xc, drive)
 
     up = x[names.index("uprev")] if "uprev" in names else u
-    if valve:
-        ua0 = 0.0
-        k1 = f(x, 0, up)
-        k2 = f(x + Ts / 2 * k1, 0, up)
-        k3 = f(x + Ts / 2 * k2, 0, up)
-        k4 = f(x + Ts * k3, 0, up)
-        xn = x + Ts / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    else:
-        iua = names.index("ua")
-        ua0 = x[iua]
-        tau = plant.tau_force
-
-        def ua_at(t):
-            return up + (ua0 - up) * math.exp(-t / tau)
-
-        k1 = f(x, ua_at(0.0), 0)
-        k2 = f(x + Ts / 2 * k1, ua_at(Ts / 2), 0)
-        k3 = f(x + Ts / 2 * k2, ua_at(Ts / 2), 0)
-        k4 = f(x + Ts * k3, ua_at(Ts), 0)
-        xn = x + Ts / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        xn[iua] = ua_at(Ts)
+    xn = act.casadi_step(f, x, up, Ts, idx)
     if "uprev" in names:
         xn[names.index("uprev")] = u
     return ca.Function("F", [x, u, ai], [xn])
@@ -190,7 +157,7 @@ class NMPC(ObserverController):
         model = design_model(plant, order=1, band=NMPC_BAND)
         super().__init__(plant, model, kf)
         self.horizon = N = int(horizon)
-        self.weights = dict(NMPC_WEIGHTS[plant.actuator], **(weights or {}))
+        self.weights = dict(NMPC_WEIGHTS[plant.actuator.family], **(weights or {}))
         self.ai_decay, self.stroke_frac = float(ai_decay), float(stroke_frac)
         self.slack_weight, self.max_iter = float(slack_weight), int(max_iter)
         if kind == "rig":
@@ -226,8 +193,8 @@ class NMPC(ObserverController):
         J = 0
         g = [(X[:, 0] - x0) / scd]
         zmax = stroke_frac * plant.stroke
-        valve = plant.actuator == "valve"
-        idp = model.index("dP") if valve else None
+        floor = not plant.actuator.sealed  # the actuator drives the pressure: keep it above ambient
+        idp = model.index(plant.actuator.force_state)
         p_margin = 5.0e3  # Pa above ambient
         stroke_rows = []
         for j in range(N):
@@ -238,13 +205,13 @@ class NMPC(ObserverController):
             # soft stroke bound: |z| <= zmax (1 + slack), slack >= 0 at a steep price
             stroke_rows.append(X[0, j + 1] / zmax - Ez[j])
             stroke_rows.append(X[0, j + 1] / zmax + Ez[j])
-            if valve:  # soft floor on the chamber pressure: p >= p_atm + p_margin (same slack)
+            if floor:  # soft floor on the chamber pressure: p >= p_atm + p_margin (same slack)
                 stroke_rows.append((plant.P_eq + X[idp, j + 1] - plant.p_atm) / p_margin + Ez[j])
         J += ca.mtimes([X[:, N].T, ca.DM(S), X[:, N]])
         # price of the slack: a unit of slack costs 1e3 times the q_v cost of 1 m/s
         J += slack_weight * self.weights["q_v"] * (ca.sumsqr(Ez) + ca.sum1(Ez))
         rate_rows = []
-        if plant.actuator == "force":
+        if math.isfinite(plant.actuator.slew_limit):
             up = X[model.index("uprev"), 0] / su if "uprev" in model.names else 0
             rate_rows.append(U[0] - up)
             for j in range(1, N):
@@ -280,9 +247,9 @@ class NMPC(ObserverController):
         ubw[iu:iu + N] = 1.0
         lbw[iu + N:] = 0.0
         self._lbw, self._ubw = lbw, ubw
-        du = plant.rate_max * plant.Ts / su
-        lbs = np.tile([-np.inf, -1.0] + ([1.0] if valve else []), N)
-        ubs = np.tile([1.0, np.inf] + ([np.inf] if valve else []), N)
+        du = plant.actuator.slew_limit * plant.Ts / su
+        lbs = np.tile([-np.inf, -1.0] + ([1.0] if floor else []), N)
+        ubs = np.tile([1.0, np.inf] + ([np.inf] if floor else []), N)
         self._lbg = np.concatenate([np.zeros(self._ng_eq), lbs, -du * np.ones(self._n_rate)])
         self._ubg = np.concatenate([np.zeros(self._ng_eq), ubs, du * np.ones(self._n_rate)])
         self._nx, self._nw = nx, nw
@@ -425,7 +392,7 @@ class NMPC(ObserverController):
             args = dict(x0=w0, lam_x0=self._lam_x, lam_g0=self._lam_g)
         lbw, ubw = self._lbw, self._ubw
         b = getattr(self, "_bounds", None)
-        if b is not None and self.plant.actuator == "valve":
+        if b is not None:  # the bounds at the measured pressure (fixed for a force: +-1)
             lbw, ubw = lbw.copy(), ubw.copy()
             lbw[iu:iu + N] = b[0] / self.plant.limit
             ubw[iu:iu + N] = b[1] / self.plant.limit

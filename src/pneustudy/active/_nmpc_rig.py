@@ -64,7 +64,7 @@ def rig_problem(ctl, arrays: dict, ca) -> dict:
     U, Ez = v[:N], v[N:]
     wts = ctl.weights
     iv, iz = names.index("v"), names.index("W0")
-    valve = plant.actuator == "valve"
+    floor = not plant.actuator.sealed  # the actuator drives the pressure: keep it above ambient
     iP = names.index("P")
     zmax = ctl.stroke_frac * plant.stroke
     p_margin = 5.0e3
@@ -82,14 +82,14 @@ def rig_problem(ctl, arrays: dict, ca) -> dict:
         res.append(math.sqrt(wts["q_v"]) * x[iv])
         res.append(math.sqrt(wts["r"]) * U[j] * su)
         stroke_rows += [x[iz] / zmax - Ez[j], x[iz] / zmax + Ez[j]]
-        if valve:
+        if floor:
             stroke_rows.append((x[iP] - plant.p_atm) / p_margin + Ez[j])
     price = ctl.slack_weight * wts["q_v"]
     res.append(math.sqrt(price) * Ez)
     R = ca.vertcat(*res)
     J = ca.sumsqr(R) + price * ca.sum1(Ez)
     rate_rows = []
-    if plant.actuator == "force":
+    if math.isfinite(plant.actuator.slew_limit):
         rate_rows.append(U[0] - u_last / su)
         for j in range(1, N):
             rate_rows.append(U[j] - U[j - 1])
@@ -104,9 +104,9 @@ def rig_problem(ctl, arrays: dict, ca) -> dict:
                             ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])  # IPOPT takes the upper half
     lbv = np.concatenate([-np.ones(N), np.zeros(N)])
     ubv = np.concatenate([np.ones(N), np.inf * np.ones(N)])
-    lbs = np.tile([-np.inf, -1.0] + ([1.0] if valve else []), N)
-    ubs = np.tile([1.0, np.inf] + ([np.inf] if valve else []), N)
-    du = plant.rate_max * plant.Ts / su
+    lbs = np.tile([-np.inf, -1.0] + ([1.0] if floor else []), N)
+    ubs = np.tile([1.0, np.inf] + ([np.inf] if floor else []), N)
+    du = plant.actuator.slew_limit * plant.Ts / su
     nrate = len(rate_rows)
     return {"nlp": {"x": v, "p": P, "f": J, "g": g}, "hess": hess, "hess_triu": hess_triu, "names": names, "np": npar, "F": F,
             "lbv": lbv, "ubv": ubv, "lbg": np.concatenate([lbs, -du * np.ones(nrate)]),

@@ -20,12 +20,8 @@ def _response(plant: Plant, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     ``Z_c = k_c + c_c s`` (0 for a rigid mount, whose payload is in ``m``).
     """
     s = 1j * omega
-    k = plant.k_gas + plant.k_rubber + plant.k_support
-    keff = k + plant.n * plant.b * s**plant.alpha
-    if plant.actuator == "force":
-        H = 1.0 / (plant.tau_force * s + 1.0)
-    else:
-        H = plant.n * plant.A_ef * plant.gas_gain / (s * (plant.tau_valve * s + 1.0))
+    keff = plant.rig.dynamic_stiffness(s)
+    H = plant.actuator.response(plant.rig, s)
     D = plant.m * s * s + keff
     if plant.has_mount:
         Zc = plant.k_mount + plant.c_mount * s
@@ -115,8 +111,8 @@ def ocp_periodic(plant: Plant, freq_hz: float, amplitude: float = 5e-3, *, harmo
     S = np.sin(np.outer(tj, kk * w))
     rows = [np.hstack([C, S])]
     lo, hi = [-np.ones(points)], [np.ones(points)]
-    if plant.actuator == "force":
-        rows.append(np.hstack([-S * kk * w, C * kk * w]) * lim / plant.rate_max)
+    if math.isfinite(plant.actuator.slew_limit):
+        rows.append(np.hstack([-S * kk * w, C * kk * w]) * lim / plant.actuator.slew_limit)
         lo.append(-np.ones(points))
         hi.append(np.ones(points))
     # z(t) = Re(sum Z_k e^{j k w t}) = sum Re(Z_free) cos - Im(Z_free) sin + lim(...)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .._validate import check_positive, check_range
 from ._controllers import BogieFeedforward, Measurement
-from ._plants import R_AIR, T_SUPPLY, Plant
+from ._plants import Plant
 
 
 class RobustFeedforward(BogieFeedforward):
@@ -108,9 +108,11 @@ class RobustFeedforward(BogieFeedforward):
         self._m_plat = pl.m_total - pl.mass_kg
         self._nA = pl.n * pl.A_ef
         self._f_df = 4.0 / math.pi * pl.F_fric
-        # valve: flow per metre of mean height error that closes a position loop at z_hold_hz
-        # (at constant pressure dz/dt = R T mdot / (p A_ef n)); the pressure hold alone lets it drift
-        self._kz = 2 * math.pi * self.z_hold_hz * pl.P_eq * pl.n * pl.A_ef / (R_AIR * T_SUPPLY)
+        # an actuator that drives the pressure (the valve): flow per metre of mean height error that
+        # closes a position loop at z_hold_hz (at constant pressure dz/dt = R T mdot / (p A_ef n));
+        # the pressure hold alone lets it drift. A force in parallel needs none.
+        self._kz = 0.0 if pl.actuator.sealed else (2 * math.pi * self.z_hold_hz * pl.P_eq * pl.n * pl.A_ef
+                                                   / pl.actuator.RT)
         self._alz = math.exp(-2 * math.pi * 2 * max(self.z_hold_hz, 1e-3) * pl.Ts)
 
     # -- model ------------------------------------------------------------------------------
@@ -133,7 +135,7 @@ class RobustFeedforward(BogieFeedforward):
         omega : float
             Angular frequency (rad/s).
         """
-        return cmath.exp(-1j * omega * self._tau) / (1 + 1j * omega * self.plant.tau_force)
+        return cmath.exp(-1j * omega * self._tau) * self.plant.actuator.response(self.plant.rig, 1j * omega)
 
     def stiffness(self, omega: float, p0: float | None = None) -> complex:
         """``k_gas(p0)`` plus the blended non-gas impedance at ``omega`` (N/m).
@@ -196,7 +198,7 @@ class RobustFeedforward(BogieFeedforward):
 
     def __call__(self, t: float, meas: Measurement) -> float:
         u = super().__call__(t, meas)
-        if self.plant.actuator == "valve" and self._kz > 0:
+        if self._kz > 0:
             self._zf = self._alz * self._zf + (1 - self._alz) * meas.z
             lo, hi = self.command_bounds(meas)
             u = min(hi, max(lo, u - self._kz * self._zf))
@@ -239,7 +241,9 @@ class RobustFeedforward(BogieFeedforward):
                 return u
             if not was:
                 self._set_notch(w)
-            H = self.actuator_response(w) if self.plant.actuator == "force" else 0.0
+            # the command's own force on the platform: a force in parallel with the spring (a flow
+            # acts through the pressure, which the measured force already holds)
+            H = self.actuator_response(w) if self.plant.actuator.sealed else 0.0
             if abs(Z) > 0:
                 # the bearing's Coulomb friction on the platform, by its describing function
                 V0 = 1j * w * (Z - Ai / (w * w))

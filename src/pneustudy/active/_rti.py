@@ -187,7 +187,7 @@ class RTI(NMPC):
         w0 = self.initial_guess() if self._w0 is None else self._w0
         lbv, ubv = self._lbv, self._ubv
         b = getattr(self, "_bounds", None)
-        if b is not None and self.plant.actuator == "valve":
+        if b is not None:  # the bounds at the measured pressure (fixed for a force: +-1)
             lbv, ubv = lbv.copy(), ubv.copy()
             lbv[:N] = b[0] / self.plant.limit
             ubv[:N] = b[1] / self.plant.limit

@@ -114,6 +114,6 @@ def timing_table(plant: Plant, controllers: Sequence[str] | dict, freqs_hz: Sequ
         timed = Timed(ctl)
         for f in freqs_hz:
             s = closed_loop(plant, timed, Sine(float(f)), seed=seed, name=name).attrs["summary"]
-            rows.append({"controller": name, "actuator": plant.actuator, "freq_hz": float(f),
+            rows.append({"controller": name, "actuator": plant.actuator.name, "freq_hz": float(f),
                          "T_pct": s["T_pct"], "failures": s["failures"], **timed.stats()})
     return pd.DataFrame(rows)[TIMING_COLUMNS]

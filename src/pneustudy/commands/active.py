@@ -180,15 +180,18 @@ def run(args: argparse.Namespace):
 
     base, m, pressure, f = inputs(args, limit=MAX_FREQS)
     limits = {}
+    from .. import actuators
+
+    options = actuators.get(args.actuator).options
     if args.f_max is not None:
-        if args.actuator != "force":
-            raise ValueError(f"--f-max: only for --actuator force, not {args.actuator}")
+        if "f_max" not in options:
+            raise ValueError(f"--f-max: only for an actuator with f_max (force), not {args.actuator}")
         if not (args.f_max > 0 and args.f_max <= 1e5):
             raise ValueError(f"--f-max: {args.f_max:g} N is out of range; allowed (0, 1e5] N")
         limits["f_max"] = args.f_max
     if args.mdot_max is not None:
-        if args.actuator != "valve":
-            raise ValueError(f"--mdot-max: only for --actuator valve, not {args.actuator}")
+        if "mdot_max" not in options:
+            raise ValueError(f"--mdot-max: only for an actuator with mdot_max (valve), not {args.actuator}")
         if not (args.mdot_max > 0 and args.mdot_max <= 1000):
             raise ValueError(f"--mdot-max: {args.mdot_max:g} g/s is out of range; allowed (0, 1000] g/s")
         limits["mdot_max"] = args.mdot_max * 1e-3

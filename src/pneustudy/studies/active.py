@@ -27,13 +27,15 @@ from typing import Sequence
 
 import numpy as np
 
-from .. import active, params
+from .. import active, actuators, params
 
 #: Parameter set of the comparison: the plant the controllers were designed and tuned on (module doc).
 CONTROL_SET = "two_mass_phys"
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
+#: The comparison's controllers by the actuator's family (:attr:`pneustudy.actuators.Actuator.family`).
+CONTROLLERS_BY_FAMILY = {"force": FORCE_CONTROLLERS, "valve": VALVE_CONTROLLERS}
 #: Frequencies of the comparison (Hz).
 FREQS = (1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0)
 #: Operating point of the comparison: payload (kg), absolute pressure (bar).
@@ -105,7 +107,7 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
     import pandas as pd
 
     if controllers is None:
-        controllers = FORCE_CONTROLLERS if actuator == "force" else VALVE_CONTROLLERS
+        controllers = CONTROLLERS_BY_FAMILY[actuators.get(actuator).family]
     plant = active.make_plant(actuator, mass_kg, pressure_bar, params=CONTROL_SET if params is None else params)
     rows = []
     for name in controllers:

@@ -284,7 +284,8 @@ def goals(table) -> dict:
         ``{goal: list of (member, mismatch, freq_hz, value) that miss it}``.
     """
     r = table[table["controller"] == "robust"]
-    f, v = r[r["actuator"] == "force"], r[r["actuator"] == "valve"]
+    by = {name: g for name, g in r.groupby("actuator")}
+    f, v = by.get("force", r.iloc[:0]), by.get("valve", r.iloc[:0])
 
     def miss(df, cond):
         bad = df[cond(df)]

@@ -7,7 +7,7 @@ from typing import Any, Callable, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from .._plants import Plant, valve_capacity
+from .._plants import Plant
 
 class Measurement(NamedTuple):
     """One sample of the rig's sensors (SI, noisy).
@@ -100,11 +100,7 @@ class Controller:
         ----------
         meas : Measurement
         """
-        lim = self.plant.limit
-        if self.plant.actuator != "valve":
-            return -lim, lim
-        q_in, q_out = valve_capacity(self.plant, meas.p)
-        return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
+        return self.plant.command_bounds(meas.p)
 
 
 class FunctionController(Controller):

@@ -5,14 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._plants import DesignModel, Plant
+from .._design_model import DesignModel
+from .._plants import Plant
 from .._riccati import solve_dare
 
-def meas_rows(model: DesignModel, actuator: str) -> tuple[np.ndarray, list[int]]:
-    """Observer output matrix for ``[a0, z, (p)]`` and the indices into ``y = [a0, ai, z, dp]``."""
+def meas_rows(model: DesignModel, actuator) -> tuple[np.ndarray, list[int]]:
+    """Observer output matrix for ``[a0, z, (p)]`` and the indices into ``y = [a0, ai, z, dp]``.
+
+    The pressure is a measurement of its own when the actuator drives it (not ``sealed``); a
+    sealed chamber's pressure is a function of ``z``.
+    """
     rows = [model.out["a0"], model.out["z"]]
     idx = [0, 2]
-    if actuator == "valve":
+    if not actuator.sealed:
         rows.append(model.out["p"])
         idx.append(3)
     return np.vstack(rows), idx
@@ -50,7 +55,7 @@ def kalman_filter(plant: Plant, model: DesignModel, *, q_v: float = 1.0, q_frac:
     """
     C, idx = meas_rows(model, plant.actuator)
     s = plant.sensors
-    rn = [s.acc_noise**2, s.z_noise**2] + ([s.p_noise**2] if plant.actuator == "valve" else [])
+    rn = [s.acc_noise**2, s.z_noise**2] + ([s.p_noise**2] if len(idx) > 2 else [])
     nx = model.nx
     Ts = model.Ts
     qn = np.full(nx, 1e-16)

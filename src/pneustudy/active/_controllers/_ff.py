@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from ... import laws
 from ..._validate import check_positive, check_range
 from .._plants import Plant
 from ._base import Controller, LinearController, Measurement
@@ -101,7 +100,7 @@ class BogieFeedforward(Controller):
         if isinstance(feedback, str):
             if feedback != "default":
                 raise ValueError(f"feedback: {feedback!r} is not allowed; allowed a LinearController or None")
-            if plant.actuator == "force":
+            if plant.actuator.sealed:  # a force in parallel: skyhook; a flow: hold the pressure
                 feedback = skyhook(plant, FF_SKYHOOK["c"], leak_hz=FF_SKYHOOK["leak_hz"])
             else:
                 feedback = pressure_hold(plant, FF_PRESSURE_HOLD_HZ)
@@ -113,7 +112,7 @@ class BogieFeedforward(Controller):
         self.lp_hz = check_positive("lp_hz", lp_hz, unit="Hz")
         self.lp_ratio = check_positive("lp_ratio", lp_ratio)
         if f_range is None:
-            f_range = (0.3, 150.0 if plant.actuator == "force" else 1.5 / (2 * math.pi * plant.tau_valve))
+            f_range = (0.3, 150.0 if plant.actuator.sealed else 1.5 / (2 * math.pi * plant.actuator.tau))
         lo, hi = (float(v) for v in f_range)
         if not 0 < lo < hi:
             raise ValueError(f"f_range: {f_range!r} is out of range; allowed 0 < low < high (Hz)")
@@ -124,12 +123,18 @@ class BogieFeedforward(Controller):
         self._alp = math.exp(-2 * math.pi * self.lp_hz * Ts)
         self._tau = (plant.sensors.delay_steps + 0.5) * Ts
         self.tracker = HarmonicTracker(Ts, self.leak_hz, self.f_range)
+        self._rig_p0 = None
         self.reset()
 
     # -- model ------------------------------------------------------------------------------
+    def _rig_at(self, p0: float):
+        """The plant's rig sealed at the static pressure ``p0`` (cached for the last ``p0``)."""
+        if self._rig_p0 is None or self._rig_p0[0] != p0:
+            self._rig_p0 = (p0, self.plant.rig.sealed_at(p0))
+        return self._rig_p0[1]
+
     def _k_static(self, p0: float) -> float:
-        pl = self.plant
-        return pl.k_gas * p0 / pl.P_eq + pl.k_rubber + pl.k_support
+        return self._rig_at(p0).dynamic_stiffness(0.0).real
 
     def stiffness(self, omega: float, p0: float | None = None) -> complex:
         """Dynamic stiffness ``K(jw) = k + n b (jw)^a`` (N/m) at static pressure ``p0`` (Pa).
@@ -141,21 +146,12 @@ class BogieFeedforward(Controller):
         p0 : float, optional
             Static chamber pressure (Pa, absolute); default the design plant's.
         """
-        pl = self.plant
-        k = self._k_static(pl.P_eq if p0 is None else p0)
-        return k + pl.n * pl.b * (1j * omega) ** pl.alpha
+        return self._rig_at(self.plant.P_eq if p0 is None else p0).dynamic_stiffness(1j * omega)
 
     def _nonlinear_rest(self, z: float, p0: float) -> float:
         """Spring force minus its linearisation at ``z`` (N): what ``linearise`` cancels."""
-        pl = self.plant
-        H = pl.L2 + z
-        V = pl.V_con + pl.V_slope * H
-        Fg = pl.n * laws.gas_force(laws.polytropic_pressure(p0, pl.V_eq, V, pl.lam), p0, pl.A_ef)
-        c2, h0 = pl.c2_rub, pl.h0
-        Fr = 0.0
-        if H > h0 and pl.L2 > h0:
-            Fr = pl.n * float(laws.rubber_elastic_force(H, pl.C_rub, c2, h0) - laws.rubber_elastic_force(pl.L2, pl.C_rub, c2, h0))
-        return Fg + Fr + (self._k_static(p0) - pl.k_support) * z
+        rig = self._rig_at(p0)
+        return rig.spring_deviation(z) + (rig.k_gas + rig.k_rubber) * z
 
     def actuator_inverse(self, omega: float) -> complex:
         """Command per newtons of force on the platform at ``omega``: the inverse actuator.
@@ -169,10 +165,7 @@ class BogieFeedforward(Controller):
         omega : float
             Angular frequency (rad/s).
         """
-        pl = self.plant
-        if pl.actuator == "force":
-            return 1 + 1j * omega * pl.tau_force
-        return 1j * omega * (1 + 1j * omega * pl.tau_valve) / (pl.n * pl.A_ef * pl.gas_gain)
+        return self.plant.actuator.inverse(self.plant.rig, omega)
 
     def gains(self, omega: float, p0: float) -> tuple[float, float]:
         """``(g1, g2)`` of ``u_ff = g1 a_i_f + g2 w v_i`` at ``omega`` (rad/s), static pressure ``p0``.
@@ -251,10 +244,8 @@ class BogieFeedforward(Controller):
         pl = self.plant
         if self._p0 is None:
             self._p0 = meas.p
-            self._ff_limit = pl.limit
-            if pl.actuator == "valve":  # the narrow side of the valve at the static pressure
-                lo, hi = self.command_bounds(meas)
-                self._ff_limit = min(-lo, hi)
+            lo, hi = self.command_bounds(meas)  # the narrow side at the static pressure
+            self._ff_limit = min(-lo, hi)
         u = float(self.feedback(t, meas)) if self.feedback is not None else 0.0
         u = self._notch(u)
         self._aif = self._alp * self._aif + (1 - self._alp) * meas.ai
@@ -271,7 +262,7 @@ class BogieFeedforward(Controller):
             lim = self.budget * self._ff_limit
             W = 1.0 if amp <= lim else lim / amp
             u += W * uff
-        if self.linearise and pl.actuator == "force":
+        if self.linearise and pl.actuator.sealed:
             u -= self._nonlinear_rest(meas.z, self._p0)
         lo, hi = self.command_bounds(meas)
         return lo if u < lo else (hi if u > hi else u)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .._plants import R_AIR, T_SUPPLY, Plant
+from .._plants import Plant
 from ._base import LinearController
 
 def leaky_integrator(Ts: float, leak_hz: float) -> tuple[float, float]:
@@ -27,8 +27,9 @@ def pressure_servo(plant: Plant, bandwidth_hz: float, zdot_hz: float):
     """
     Ts = plant.Ts
     wp = 2 * math.pi * bandwidth_hz
-    kp = plant.V_eq / (plant.lam * R_AIR * T_SUPPLY) * wp
-    kv = plant.P_eq * plant.V_slope / (R_AIR * T_SUPPLY)
+    gain = plant.gas_gain  # lambda R T / V_eq (the rig's)
+    kp = wp / gain
+    kv = plant.lam * plant.P_eq * plant.V_slope / plant.V_eq / gain
     # filtered derivative: zf+ = a zf + (1-a) z ; z'_f = (z - zf) * (1 - a) / Ts ... use a
     # first-order "dirty derivative": d = wd (z - zf), zf+ = zf + Ts wd (z - zf) (stable for wd Ts < 2)
     wd = 2 * math.pi * zdot_hz
@@ -41,8 +42,8 @@ def pressure_servo(plant: Plant, bandwidth_hz: float, zdot_hz: float):
 
 def compose_force_law(plant: Plant, A1, B1, C1, D1, name: str, servo_hz: float = 25.0,
                        zdot_hz: float = 80.0) -> LinearController:
-    """A force law ``y -> F*`` directly (force plant) or through the pressure servo (valve)."""
-    if plant.actuator == "force":
+    """A force law ``y -> F*`` directly (an actuator that is a force) or through the pressure servo (a flow)."""
+    if plant.actuator.sealed:
         return LinearController(plant, A1, B1, C1, D1, name=name)
     As, Bs, Cs, Ds = pressure_servo(plant, servo_hz, zdot_hz)
     n1, n2 = A1.shape[0], As.shape[0]

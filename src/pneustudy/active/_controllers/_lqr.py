@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._plants import DesignModel, Plant, design_model
+from .._design_model import DesignModel, design_model
+from .._plants import Plant
 from ._base import Controller, Measurement
 from ._design import kalman_filter, lqr_gain
 
@@ -145,8 +146,9 @@ class LQR(ObserverController):
                  guard: dict | None = LQR_VALVE_GUARD) -> None:
         model = design_model(plant, order=order)
         super().__init__(plant, model, kf)
-        self.guard = None if guard is None else dict(LQR_VALVE_GUARD, **guard)
-        self.weights = dict(LQR_WEIGHTS[plant.actuator], **(weights or {}))
+        # the guard closes the flow towards the chamber's limits: only an actuator that drives the pressure has them
+        self.guard = None if guard is None or plant.actuator.sealed else dict(LQR_VALVE_GUARD, **guard)
+        self.weights = dict(LQR_WEIGHTS[plant.actuator.family], **(weights or {}))
         self.K, self.S, self.Q = lqr_gain(model, **self.weights)
         self.K = self.K[0]
         if not feedforward:
@@ -173,7 +175,7 @@ class LQR(ObserverController):
         """
         lo, hi = super().command_bounds(meas)
         g = self.guard
-        if self.plant.actuator != "valve" or g is None:
+        if g is None:
             return lo, hi
         zc = self.plant.stroke - g["z_margin"]
         g_out = min(1.0, max(0.0, (meas.p - self.plant.p_atm - g["p_margin"]) / g["p_width"]))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..._validate import check_positive
-from .._plants import R_AIR, T_SUPPLY, Plant
+from .._plants import Plant
 from ._base import LinearController
 
 class Passive(LinearController):
@@ -38,9 +38,9 @@ def pressure_hold(plant: Plant, bandwidth_hz: float = 0.5) -> LinearController:
     bandwidth_hz : float
         ``f_p`` (Hz).
     """
-    if plant.actuator != "valve":
-        raise ValueError("plant: pressure_hold needs the valve actuator; allowed actuator 'valve'")
-    kp = plant.V_eq / (plant.lam * R_AIR * T_SUPPLY) * 2 * math.pi * check_positive(
-        "bandwidth_hz", bandwidth_hz, unit="Hz")
+    if plant.actuator.sealed:
+        raise ValueError(f"plant: pressure_hold needs an actuator that drives the chamber pressure (the valve), "
+                         f"not {plant.actuator.name!r}")
+    kp = 2 * math.pi * check_positive("bandwidth_hz", bandwidth_hz, unit="Hz") / plant.gas_gain
     return LinearController(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)),
                             np.array([[0.0, 0.0, 0.0, -kp]]), name="pressure_hold")

@@ -40,7 +40,7 @@ def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: floa
     servo_hz : float
         Valve only: pressure servo bandwidth (Hz).
     """
-    force = plant.actuator == "force"
+    force = plant.actuator.sealed  # a force in parallel with the spring (else through the pressure servo)
     light = force and plant.has_mount
     kp = ((1800.0 if light else 6000.0) if force else 1000.0) if kp is None else check_nonneg("kp", kp)
     ki = ((1.2e4 if light else 2e4) if force else 4000.0) if ki is None else check_nonneg("ki", ki)

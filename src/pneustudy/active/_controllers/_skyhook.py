@@ -34,7 +34,7 @@ def skyhook(plant: Plant, c: float | None = None, *, leak_hz: float = 0.3, servo
         Valve only: bandwidth of the pressure servo (Hz).
     """
     if c is None:
-        c = (1500.0 if plant.has_mount else 7000.0) if plant.actuator == "force" else 1200.0
+        c = (1500.0 if plant.has_mount else 7000.0) if plant.actuator.sealed else 1200.0
     else:
         c = check_nonneg("c", c, unit="N*s/m")
     a, b = leaky_integrator(plant.Ts, check_positive("leak_hz", leak_hz, unit="Hz"))
