@@ -1,10 +1,11 @@
 """The design model by interconnection (rig block of pneustudy.linear + the actuator's block) equals
 the hand-indexed linearisation it replaced (kept here as the reference, :func:`_reference`).
 
-The two realise the fractional filter differently (pneustudy.linear scales each cascade section),
-so the states differ by a similarity; what must agree are the transfer functions from the command
-``u`` and the bogie acceleration ``ai`` to every output row (``a0, z, p, v0, vi, w, force``, and
-``vp, ap`` with a mount) and the discrete poles. Tolerance: 1e-7 relative, entry by entry, on the
+The states are the same up to their order (the mount's two states follow the filter's), so the
+matrices agree entry by entry after the permutation by name (1e-12 relative to the largest entry;
+measured at most 2e-15), and so do the transfer functions from the command ``u`` and the bogie
+acceleration ``ai`` to every output row (``a0, z, p, v0, vi, w, force``, and ``vp, ap`` with a
+mount) and the discrete poles. Tolerance: 1e-7 relative, entry by entry, on the
 responses at 1, 3, 10, 40, 100 and 300 Hz (measured at most 1.0e-8, on the valve's ``u -> z`` at
 300 Hz where the response is small), 1e-9 absolute on the discrete poles (measured 1.5e-13).
 """
@@ -139,3 +140,7 @@ def test_design_model_equals_the_hand_indexed_one(name, actuator):
         po = np.sort_complex(np.linalg.eigvals(old["A"]))
         assert np.max(np.abs(pn - po)) < 1e-9, (name, actuator, m, pb)
         assert new.names[new.npx - 1] == old["names"][old["npx"] - 1]
+        perm = [new.names.index(n) for n in old["names"]]
+        for got, ref in ((new.A[np.ix_(perm, perm)], old["A"]), (new.B[perm], old["B"]), (new.G[perm], old["G"]),
+                         *((new.out[k][perm], old["out"][k]) for k in old["out"])):
+            assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref)), (name, actuator, m, pb)

@@ -164,7 +164,7 @@ def test_plant_model_channels():
     T = linear.transmissibility_complex(p, f)
     assert H[0, 0] == pytest.approx(T, rel=0.01)
     assert H[1, 0] == pytest.approx(s * H[0, 0], rel=1e-9)
-    assert H[2, 0] == pytest.approx((1 - H[0, 0]) / s, rel=1e-9)
+    assert H[2, 0] == pytest.approx((H[0, 0] - 1) / s, rel=1e-9)  # z = x - x_b (the rig's sign)
     K = linear.k_eff(p, 2 * math.pi * f)
     assert H[0, 1] == pytest.approx(s / (m * s**2 + K), rel=0.01)
 

@@ -449,13 +449,14 @@ def _approx_zpk(a: float, order: int, w_low: float | None, w_high: float | None,
     raise ValueError(f"approx: {approx!r} is not allowed; allowed 'oustaloup', 'matsuda'")
 
 
-def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
+def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float, scaled: bool = True
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Well-scaled cascade realisation of ``gain prod (s - z_i)/(s - p_i)`` (real roots).
 
     Section ``i``: ``xi_i' = p_i xi_i + beta_i u_i``, ``y_i = gamma_i xi_i + u_i`` with
     ``beta_i gamma_i = p_i - z_i`` split symmetrically, ``u_1 = gain * e``, ``u_{i+1} = y_i``.
-    The state matrix is lower triangular with the (real) poles on its diagonal.
+    The state matrix is lower triangular with the (real) poles on its diagonal. With
+    ``scaled=False``, ``beta_i = 1`` and ``gamma_i = p_i - z_i`` (the unit-input cascade).
     """
     n = len(poles)
     if n == 0:
@@ -468,8 +469,8 @@ def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
     order_idx = np.argsort(poles)[::-1]  # slow sections first
     z, pl = zeros[order_idx], poles[order_idx]
     d = pl - z
-    beta = np.sqrt(np.abs(d))
-    gamma = np.sign(d) * beta
+    beta = np.sqrt(np.abs(d)) if scaled else np.ones_like(d)
+    gamma = np.sign(d) * beta if scaled else d
     A = np.zeros((n, n))
     B = np.zeros((n, 1))
     C = np.zeros((1, n))
@@ -485,7 +486,7 @@ def _filter_ss(zeros: np.ndarray, poles: np.ndarray, gain: float
 def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
                 w_high: float | None = None,
                 approx: Literal["oustaloup", "matsuda"] = "oustaloup",
-                balance: bool = False, gas: bool = True) -> control.StateSpace:
+                balance: bool = False, gas: bool = True, scaled_filter: bool = True) -> control.StateSpace:
     """Rational state-space plant with base velocity and actuator force inputs.
 
     ``m v' = -k z - b_n D^a z + F``, ``z' = v - v_b``, with ``D^a z`` replaced by the rational
@@ -527,6 +528,10 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         With the sealed chambers' gas stiffness in ``k`` (default). ``False`` leaves it out: an
         actuator that makes the chamber pressure a state (the valve of
         :mod:`pneustudy.actuators`) carries it in its own block.
+    scaled_filter : bool
+        The filter's cascade sections scaled to equal input and output gains (default);
+        ``False``: each section driven with gain 1, its output gain ``p_i - z_i`` (the
+        states of the active design models, whose Kalman and Riccati scalings are set for them).
 
     ``p`` may also be a resolved rig (:class:`pneustudy.rig.RigModel`: the active plants' rig,
     whose fields may differ from a parameter set's); its ``m_plat``, ``k_gas``, ``k_rubber``,
@@ -549,7 +554,7 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
         kint = 0
     else:
         zf, pf, gf, kint = _approx_zpk(a, order, w_low, w_high, approx)
-        Af, Bf, Cf, Df = _filter_ss(zf, pf, gf)
+        Af, Bf, Cf, Df = _filter_ss(zf, pf, gf, scaled_filter)
     nf = Af.shape[0]
     n = 2 + nf + (2 if mt is not None else 0)
     A = np.zeros((n, n))

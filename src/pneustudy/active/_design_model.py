@@ -155,7 +155,8 @@ def _continuous(plant: Plant, order: int, band: tuple[float, float], leak_hz: fl
     import control
 
     act = plant.actuator
-    rig = linear.plant_model(plant.rig, order=order, w_low=band[0], w_high=band[1], gas=act.sealed)
+    rig = linear.plant_model(plant.rig, order=order, w_low=band[0], w_high=band[1], gas=act.sealed,
+                             scaled_filter=False)
     rig = control.ss(rig.A, rig.B, rig.C, rig.D, inputs=rig.input_labels, outputs=rig.output_labels,
                      states=rig.state_labels, name="rig")
     block = act.linear_block(plant.rig)
