@@ -238,3 +238,9 @@ def private_attribute_uses(mods: dict[str, Path]) -> list[str]:
 def test_no_module_uses_a_private_name_of_another_by_attribute():
     found = private_attribute_uses(_modules())
     assert not found, "\n".join(found)
+
+
+def test_actuators_sit_between_the_rig_and_active():
+    """The actuator objects (pneustudy.actuators) are above the rig they are add-ons of and below active."""
+    layers = readme_layers()
+    assert layers["rig"] < layers["actuators"] < layers["active"]
