@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "architecture.md"
 
 #: Sections that must carry a worked example (a test fails when one loses its last block).
-REQUIRED = ("A new family member", "A new command", "A new mechanism")
+REQUIRED = ("A new family member", "A new command", "A new mechanism", "A new actuator", "A new controller")
 
 _LEAD = re.compile(r"^(?:#{1,6}\s+(?P<h>.+?)\s*$|\*\*(?P<b>[^*]+?)[.:]?\*\*)")
 _FILE = re.compile(r"^# file: src/(?P<path>pneustudy(?:/\w+)*/\w+\.py)\s*$")
@@ -92,7 +92,8 @@ def test_worked_example_runs(title, tmp_path, monkeypatch):
                 extended.append((package.__path__, str(target.parent)))
                 importlib.invalidate_caches()
                 continue
-            exec(compile(code, f"{DOC.name}[{title}, block {i + 1}]", "exec"), namespace)
+            # dont_inherit: the example runs without this file's __future__ annotations (as a user would)
+            exec(compile(code, f"{DOC.name}[{title}, block {i + 1}]", "exec", dont_inherit=True), namespace)
     finally:
         for path, entry in extended:
             path.remove(entry)

@@ -67,7 +67,10 @@ from ._design_model import DesignModel, cascade_filter, design_model
 from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_response, loop_transfer,
                       margins_from_response, score, stability_margins)
 from ._ocp import OpenLoopOCP, ocp_periodic
-from ._registry import CONTROLLERS, make_controller
+from ._mpc import MPCSettings
+from ._nmpc import NMPCSettings
+from ._rti import RTISettings
+from ._registry import CONTROLLERS, controller_names, make_controller, register_controller, unregister_controller
 from ._robust import RobustFeedforward
 from ._floor import (BANDS_HZ, FLOOR_COLUMNS, FLOOR_MEASURE_S, FLOOR_SENSORS, FLOOR_SETTLE_S, FloorMotion,
                      band_edges, band_velocities, floor_table, spectrum, vc_class, vibration_criteria,
@@ -86,7 +89,7 @@ __all__ = [
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",
     "default_times", "ocp_periodic", "robustness", "scan_row", "period_ratios", "CLOSED_LOOP_TOL",
     "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
-    "linear_transmissibility", "lqr_gain", "make_controller", "make_plant", "pid", "skyhook",
+    "linear_transmissibility", "lqr_gain", "make_controller", "MPCSettings", "NMPCSettings", "RTISettings", "controller_names", "register_controller", "unregister_controller", "make_plant", "pid", "skyhook",
     "pressure_hold", "valve_capacity", "valve_plant",
     "SCORE_AGAINST", "SCORE_FREQS", "fixed_modes", "gain_range", "loop_response", "loop_transfer",
     "margins_from_response", "score", "stability_margins",

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from ._controllers import ObserverController, lqr_gain
+from ._controllers import ObserverController, lqr_gain, with_settings
 from ._design_model import design_model
 from ._plants import Plant
 
@@ -26,6 +27,96 @@ MPC_WEIGHTS = {
     "force": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-9),
     "valve": dict(q_v=1.0, q_a=0.0, q_z=0.0, r=1e-2),
 }
+
+
+def _prediction(model, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``X_j = Phi_j x0 + Gam_j U + Lseq_j a`` (j = 1..N) of the design model, ``a`` the bogie accelerations."""
+    A, B, G = model.A, model.B[:, 0], model.G[:, 0]
+    n = model.nx
+    Phi = np.zeros((N, n, n))
+    Gam = np.zeros((N, n, N))
+    Lseq = np.zeros((N, n, N))
+    Aj = np.eye(n)
+    for j in range(N):
+        Aj = A @ Aj
+        Phi[j] = Aj
+    for j in range(N):
+        prev_G = Gam[j - 1] if j else np.zeros((n, N))
+        prev_L = Lseq[j - 1] if j else np.zeros((n, N))
+        Gam[j] = A @ prev_G
+        Gam[j][:, j] += B
+        Lseq[j] = A @ prev_L
+        Lseq[j][:, j] += G
+    return Phi, Gam, Lseq
+
+
+def _condensed_cost(Phi, Gam, Lseq, Q, S, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``H, Fx, Fd`` of the condensed cost ``U' H U + 2 U' (Fx x0 + Fd a)`` (stage ``Q``, terminal ``S``)."""
+    N = Phi.shape[0]
+    n = Phi.shape[1]
+    W = [Q] * (N - 1) + [S]
+    H = r * np.eye(N)
+    Fx = np.zeros((N, n))
+    Fd = np.zeros((N, N))
+    for j in range(N):
+        H += Gam[j].T @ W[j] @ Gam[j]
+        Fx += Gam[j].T @ W[j] @ Phi[j]
+        Fd += Gam[j].T @ W[j] @ Lseq[j]
+    return 0.5 * (H + H.T), Fx, Fd
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Settings of :class:`LinearMPC` (``LinearMPC(plant, MPCSettings(horizon=20))`` or ``horizon=20``).
+
+    Attributes
+    ----------
+    horizon : int
+        ``N`` steps of ``Ts``, 1..400.
+    plugin : {'daqp', 'osqp', 'qpoases'}
+        casadi ``conic`` plugin.
+    weights : dict, optional
+        ``q_v, q_a, q_z, r``; default ``MPC_WEIGHTS`` of the actuator's family.
+    stroke_frac : float
+        Fraction of the stroke used as the soft bound, in ``(0, 1]``.
+    order : int
+        Oustaloup order of the design model.
+    kf : dict, optional
+        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
+    feedforward : bool
+        Use the measured bogie acceleration over the horizon.
+    ai_decay : float
+        ``rho`` of the decaying prediction ``ai rho^j``, in ``[0, 1]``.
+    disturbance : {'harmonic', 'decay'}, optional
+        Default: ``'harmonic'`` for a force actuator (``sealed``), ``'decay'`` for one that
+        drives the pressure.
+    """
+
+    horizon: int = 30
+    plugin: str = "daqp"
+    weights: dict | None = None
+    stroke_frac: float = 0.9
+    order: int = 2
+    kf: dict | None = None
+    feedforward: bool = True
+    ai_decay: float = 0.9
+    disturbance: str | None = None
+
+    def __post_init__(self) -> None:
+        h = self.horizon
+        if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+            raise ValueError(f"horizon: {h!r} is out of range; allowed an integer >= 1")
+        if h > 400:
+            raise ValueError(f"horizon: {h} is out of range; allowed 1..400")
+        object.__setattr__(self, "horizon", int(h))
+        if self.plugin not in QP_PLUGINS:
+            raise ValueError(f"plugin: {self.plugin!r} is not allowed; allowed: {', '.join(QP_PLUGINS)}")
+        if not 0 < self.stroke_frac <= 1:
+            raise ValueError(f"stroke_frac: {self.stroke_frac!r} is out of range; allowed (0, 1]")
+        if not 0 <= self.ai_decay <= 1:
+            raise ValueError(f"ai_decay: {self.ai_decay!r} is out of range; allowed [0, 1]")
+        if self.disturbance not in (None, "harmonic", "decay"):
+            raise ValueError(f"disturbance: {self.disturbance!r} is not allowed; allowed 'harmonic', 'decay'")
 
 
 class LinearMPC(ObserverController):
@@ -48,27 +139,20 @@ class LinearMPC(ObserverController):
     Parameters
     ----------
     plant : Plant
-    horizon : int
-        ``N >= 1`` steps of ``Ts``.
-    plugin : {'daqp', 'osqp', 'qpoases'}
-        casadi ``conic`` plugin.
-    weights : dict, optional
-        ``q_v, q_a, q_z, r``; default ``MPC_WEIGHTS``.
-    stroke_frac : float
-        Fraction of the plant's stroke used as the soft bound, in ``(0, 1]``.
-    order : int
-        Oustaloup order of the design model.
-    kf : dict, optional
-        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
-    feedforward : bool
-        Use the measured bogie acceleration over the horizon (default True).
-    ai_decay : float
-        Predicted bogie acceleration ``ai rho^j`` over the horizon, ``rho`` in ``[0, 1]``
-        (1: held; the default 0.9 trusts it for about 10 ms); with ``disturbance='harmonic'``
-        only until the frequency is known.
-    disturbance : {'harmonic', 'decay'}, optional
-        Prediction of the bogie acceleration over the horizon; default ``'harmonic'`` for the
-        force actuator, ``'decay'`` for the valve (with the harmonic prediction the valve
+    settings : MPCSettings, optional
+        Default ``MPCSettings()``.
+    **overrides
+        Fields of :class:`MPCSettings` (``horizon``, ``plugin``, ``weights``, ``stroke_frac``,
+        ``order``, ``kf``, ``feedforward``, ``ai_decay``, ``disturbance``), e.g. ``horizon=20``.
+
+    Notes
+    -----
+    ``ai_decay``: the predicted bogie acceleration ``ai rho^j`` over the horizon, ``rho`` in
+    ``[0, 1]`` (1: held; the default 0.9 trusts it for about 10 ms); with
+    ``disturbance='harmonic'`` only until the frequency is known.
+
+    ``disturbance``: the prediction of the bogie acceleration over the horizon; default
+    ``'harmonic'`` for the force actuator, ``'decay'`` for the valve (with the harmonic prediction the valve
         MPC crossed its limits at 40 Hz: 111 samples). ``'decay'``: ``ai rho^j``.
         A held or decaying acceleration integrates, in the model's bogie-velocity state, to
         a bogie that leaves at constant velocity: the relative displacement and the spring
@@ -82,28 +166,17 @@ class LinearMPC(ObserverController):
 
     name = "mpc"
 
-    def __init__(self, plant: Plant, horizon: int = 30, plugin: str = "daqp", weights: dict | None = None,
-                 *, stroke_frac: float = 0.9, order: int = 2, kf: dict | None = None,
-                 feedforward: bool = True, ai_decay: float = 0.9, disturbance: str | None = None) -> None:
-        if disturbance is None:
-            disturbance = "harmonic" if plant.actuator.sealed else "decay"
-        if disturbance not in ("harmonic", "decay"):
-            raise ValueError(f"disturbance: {disturbance!r} is not allowed; allowed 'harmonic', 'decay'")
-        self.disturbance = disturbance
-        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
-            raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
-        if horizon > 400:
-            raise ValueError(f"horizon: {horizon} is out of range; allowed 1..400")
-        if plugin not in QP_PLUGINS:
-            raise ValueError(f"plugin: {plugin!r} is not allowed; allowed: {', '.join(QP_PLUGINS)}")
-        if not 0 < stroke_frac <= 1:
-            raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
-        model = design_model(plant, order=order)
-        super().__init__(plant, model, kf)
-        self.horizon = N = int(horizon)
-        self.plugin = plugin
-        self.feedforward = feedforward
-        self.weights = dict(MPC_WEIGHTS[plant.actuator.family], **(weights or {}))
+    Settings = MPCSettings
+
+    def __init__(self, plant: Plant, settings: MPCSettings | None = None, **overrides) -> None:
+        self.settings = st = with_settings(MPCSettings, settings, overrides)
+        self.disturbance = st.disturbance or ("harmonic" if plant.actuator.sealed else "decay")
+        model = design_model(plant, order=st.order)
+        super().__init__(plant, model, st.kf)
+        self.horizon = N = st.horizon
+        self.plugin = st.plugin
+        self.feedforward = st.feedforward
+        self.weights = dict(MPC_WEIGHTS[plant.actuator.family], **(st.weights or {}))
         K, S, Q = lqr_gain(model, **self.weights)
         # terminal cost on the plant states only: the Riccati cost of the bogie velocity
         # assumes a velocity that only leaks away, not a vibration
@@ -111,38 +184,10 @@ class LinearMPC(ObserverController):
         S = S.copy()
         S[ivi, :] = 0.0
         S[:, ivi] = 0.0
-        if not 0 <= ai_decay <= 1:
-            raise ValueError(f"ai_decay: {ai_decay!r} is out of range; allowed [0, 1]")
-        self.ai_decay = ai_decay
-        r = self.weights["r"]
-        A, B, G = model.A, model.B[:, 0], model.G[:, 0]
-        n = model.nx
-        # prediction X_j = Phi_j x0 + Gam_j U + Lseq_j a, j = 1..N, a the predicted bogie
-        # accelerations over the horizon
-        Phi = np.zeros((N, n, n))
-        Gam = np.zeros((N, n, N))
-        Lseq = np.zeros((N, n, N))
-        Aj = np.eye(n)
-        for j in range(N):
-            Aj = A @ Aj
-            Phi[j] = Aj
-        for j in range(N):
-            prev_G = Gam[j - 1] if j else np.zeros((n, N))
-            prev_L = Lseq[j - 1] if j else np.zeros((n, N))
-            Gam[j] = A @ prev_G
-            Gam[j][:, j] += B
-            Lseq[j] = A @ prev_L
-            Lseq[j][:, j] += G
-        W = [Q] * (N - 1) + [S]
-        H = r * np.eye(N)
-        Fx = np.zeros((N, n))
-        Fd = np.zeros((N, N))
-        for j in range(N):
-            H += Gam[j].T @ W[j] @ Gam[j]
-            Fx += Gam[j].T @ W[j] @ Phi[j]
-            Fd += Gam[j].T @ W[j] @ Lseq[j]
-        H = 0.5 * (H + H.T)
-        self._decay = ai_decay ** np.arange(N)
+        self.ai_decay = st.ai_decay
+        Phi, Gam, Lseq = _prediction(model, N)
+        H, Fx, Fd = _condensed_cost(Phi, Gam, Lseq, Q, S, self.weights["r"])
+        self._decay = st.ai_decay ** np.arange(N)
         Fa = Fd @ self._decay
         self._Fx, self._Fd, self._Fa = Fx, Fd, Fa
         from ._controllers import HarmonicTracker
@@ -154,7 +199,13 @@ class LinearMPC(ObserverController):
         # unconstrained law (for the linear analysis): u0 = -kx x0 - ka ai
         Hinv = np.linalg.inv(H)
         self.K = (Hinv @ Fx)[0]
-        self.k_ai = float((Hinv @ Fa)[0]) if feedforward else 0.0
+        self.k_ai = float((Hinv @ Fa)[0]) if st.feedforward else 0.0
+        self._build_qp(H, Phi, Gam, Lseq)
+        self.reset()
+
+    def _build_qp(self, H: np.ndarray, Phi: np.ndarray, Gam: np.ndarray, Lseq: np.ndarray) -> None:
+        """The QP in ``[U, e]`` (command scaled by the limit): its Hessian, constraint rows and solver."""
+        plant, model, N = self.plant, self.model, self.horizon
         # decision [U, e]; scale u by the limit for conditioning
         lim = plant.limit
         self._su = su = lim
@@ -182,7 +233,7 @@ class LinearMPC(ObserverController):
         # 5th step only let a 100 Hz motion peak between the checks (16.9 mm > 15 mm)
         zc = sorted(set(range(min(N, 10))) | set(range(4, N, 5)) | {N - 1})
         self._zc = zc
-        self._zmax = stroke_frac * plant.stroke
+        self._zmax = self.settings.stroke_frac * plant.stroke
         for j in zc:  # z_j - e <= zmax, z_j + e >= -zmax (e scaled by stroke)
             gz = Gam[j][iz] * su
             rows.append(np.concatenate([gz, [-plant.stroke]]))
@@ -200,12 +251,11 @@ class LinearMPC(ObserverController):
         As = ca.DM(self._Aq)
         self._H = Hs
         self._A = As
-        opts = dict(_PLUGIN_OPTS[plugin])
+        opts = dict(_PLUGIN_OPTS[self.plugin])
         opts["error_on_fail"] = False
-        self.solver = ca.conic("mpc", plugin, {"h": Hs.sparsity(), "a": As.sparsity()}, opts)
+        self.solver = ca.conic("mpc", self.plugin, {"h": Hs.sparsity(), "a": As.sparsity()}, opts)
         self._lbx = np.concatenate([-np.ones(N), [0.0]])
         self._ubx = np.concatenate([np.ones(N), [np.inf]])
-        self.reset()
 
     def reset(self) -> None:
         """Zero the estimate, the warm start and the statistics."""

@@ -5,11 +5,12 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import laws
-from ._controllers import ObserverController, lqr_gain, state_scaling
+from ._controllers import ObserverController, lqr_gain, state_scaling, with_settings
 from ._design_model import design_model
 from ._plants import Plant
 
@@ -95,6 +96,66 @@ def nmpc_step(plant: Plant, model, ca):
     return ca.Function("F", [x, u, ai], [xn])
 
 
+def _rollout_function(F, nx: int, N: int, su: float, ai_decay: float, ca):
+    """Forward simulation of a command sequence (the warm start's states made to satisfy the
+    dynamics from the new estimate: a shifted plan alone does not)."""
+    xr = ca.SX.sym("xr", nx)
+    Ur = ca.SX.sym("Ur", N)
+    ar = ca.SX.sym("ar")
+    cols = [xr]
+    for j in range(N):
+        cols.append(F(cols[-1], Ur[j] * su, ar * ai_decay**j))
+    return ca.Function("rollout", [xr, Ur, ar], [ca.horzcat(*cols)])
+
+
+@dataclass(frozen=True)
+class NMPCSettings:
+    """Settings of :class:`NMPC` (``NMPC(plant, NMPCSettings(horizon=8))`` or ``horizon=8``).
+
+    Attributes
+    ----------
+    horizon : int
+        ``N >= 1`` samples.
+    weights : dict, optional
+        ``q_v, q_a, q_z, r``; default ``NMPC_WEIGHTS`` of the actuator's family.
+    ai_decay : float
+        Predicted bogie acceleration ``ai rho^j``, ``rho`` in ``[0, 1]``.
+    stroke_frac : float
+        Fraction of the stroke used as the bound, in ``(0, 1]``.
+    max_iter : int
+        IPOPT iteration limit per solve.
+    kf : dict, optional
+        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
+    slack_weight : float
+        Price of the stroke/pressure slack, relative to ``q_v`` (> 0).
+    model : {'design', 'rig'}
+        Prediction model.
+    """
+
+    horizon: int = 12
+    weights: dict | None = None
+    ai_decay: float = 0.9
+    stroke_frac: float = 0.9
+    max_iter: int = 15
+    kf: dict | None = None
+    slack_weight: float = 1e3
+    model: str = "design"
+
+    def __post_init__(self) -> None:
+        if self.model not in NMPC_MODELS:
+            raise ValueError(f"model: {self.model!r} is not allowed; allowed: {', '.join(NMPC_MODELS)}")
+        h = self.horizon
+        if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+            raise ValueError(f"horizon: {h!r} is out of range; allowed an integer >= 1")
+        object.__setattr__(self, "horizon", int(h))
+        if not 0 <= self.ai_decay <= 1:
+            raise ValueError(f"ai_decay: {self.ai_decay!r} is out of range; allowed [0, 1]")
+        if not self.slack_weight > 0:
+            raise ValueError(f"slack_weight: {self.slack_weight!r} is out of range; allowed > 0")
+        if not 0 < self.stroke_frac <= 1:
+            raise ValueError(f"stroke_frac: {self.stroke_frac!r} is out of range; allowed (0, 1]")
+
+
 class NMPC(ObserverController):
     """Nonlinear MPC on the nonlinear design plant, IPOPT, multiple shooting, warm-started.
 
@@ -110,23 +171,17 @@ class NMPC(ObserverController):
     Parameters
     ----------
     plant : Plant
-    horizon : int
-        ``N >= 1`` samples.
-    weights : dict, optional
-        ``q_v, q_a, q_z, r``; default ``NMPC_WEIGHTS``.
-    ai_decay : float
-        Predicted bogie acceleration ``ai rho^j``.
-    stroke_frac : float
-        Fraction of the stroke used as the bound.
-    max_iter : int
-        IPOPT iteration limit per solve; an iterate that reaches it but satisfies the
-        dynamics is used and counted in ``suboptimal`` (a real-time compromise).
-    kf : dict, optional
-        Keyword arguments of :func:`pneustudy.active.kalman_filter`.
-    slack_weight : float
-        Price of the stroke/pressure slack, relative to ``q_v``.
-    model : {'design', 'rig'}
-        Prediction model. ``"design"`` (default): the reduced design plant above, on the
+    settings : NMPCSettings, optional
+        Default ``NMPCSettings()``.
+    **overrides
+        Fields of :class:`NMPCSettings` (``horizon``, ``weights``, ``ai_decay``,
+        ``stroke_frac``, ``max_iter``, ``kf``, ``slack_weight``, ``model``), e.g. ``horizon=8``.
+
+    Notes
+    -----
+    ``max_iter``: an iterate that reaches it but satisfies the dynamics is used and counted
+    in ``suboptimal`` (a real-time compromise).
+    ``model``: the prediction model. ``"design"`` (default): the reduced design plant above, on the
         Kalman estimate. ``"rig"``: the exact plant step as a casadi expression
         (:mod:`pneustudy.casadi_rig`, equal to the closed loop's compiled step to 1e-9),
         condensed to single shooting, on the plant's own state read at each sample
@@ -138,28 +193,19 @@ class NMPC(ObserverController):
 
     name = "nmpc"
 
-    def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *,
-                 ai_decay: float = 0.9, stroke_frac: float = 0.9, max_iter: int = 15,
-                 kf: dict | None = None, slack_weight: float = 1e3, model: str = "design") -> None:
+    Settings = NMPCSettings
+
+    def __init__(self, plant: Plant, settings: NMPCSettings | None = None, **overrides) -> None:
         import casadi as ca
 
-        if model not in NMPC_MODELS:
-            raise ValueError(f"model: {model!r} is not allowed; allowed: {', '.join(NMPC_MODELS)}")
-        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
-            raise ValueError(f"horizon: {horizon!r} is out of range; allowed an integer >= 1")
-        if not 0 <= ai_decay <= 1:
-            raise ValueError(f"ai_decay: {ai_decay!r} is out of range; allowed [0, 1]")
-        if not slack_weight > 0:
-            raise ValueError(f"slack_weight: {slack_weight!r} is out of range; allowed > 0")
-        if not 0 < stroke_frac <= 1:
-            raise ValueError(f"stroke_frac: {stroke_frac!r} is out of range; allowed (0, 1]")
-        self.prediction_model = kind = model
+        self.settings = st = with_settings(self.Settings, settings, overrides)
+        self.prediction_model = kind = st.model
         model = design_model(plant, order=1, band=NMPC_BAND)
-        super().__init__(plant, model, kf)
-        self.horizon = N = int(horizon)
-        self.weights = dict(NMPC_WEIGHTS[plant.actuator.family], **(weights or {}))
-        self.ai_decay, self.stroke_frac = float(ai_decay), float(stroke_frac)
-        self.slack_weight, self.max_iter = float(slack_weight), int(max_iter)
+        super().__init__(plant, model, st.kf)
+        self.horizon = st.horizon
+        self.weights = dict(NMPC_WEIGHTS[plant.actuator.family], **(st.weights or {}))
+        self.ai_decay, self.stroke_frac = float(st.ai_decay), float(st.stroke_frac)
+        self.slack_weight, self.max_iter = float(st.slack_weight), int(st.max_iter)
         if kind == "rig":
             self._rig = None
             self._bound = None
@@ -171,11 +217,17 @@ class NMPC(ObserverController):
         S[ivi, :] = 0.0
         S[:, ivi] = 0.0
         self.K_lqr = K[0]
-        F = nmpc_step(plant, model, ca)
-        self.F = F
+        self.F = nmpc_step(plant, model, ca)
+        self._build_nlp(S, ca)
+        self._ai_now = 0.0
+        self.reset()
+
+    def _build_nlp(self, S: np.ndarray, ca) -> None:
+        """The multiple-shooting NLP, its IPOPT solver, the bounds and the rollout Function."""
+        plant, model, N, F = self.plant, self.model, self.horizon, self.F
+        ai_decay, slack_weight = self.ai_decay, self.slack_weight
         nx = model.nx
-        lim = plant.limit
-        su = lim
+        su = plant.limit
         # decision variables scaled to order one (states by their typical magnitudes, the
         # command by the limit, the dynamics residuals by the state scale): the raw problem
         # mixes 1e-3 m with 1e4 Pa and took IPOPT past its iteration limit
@@ -192,7 +244,7 @@ class NMPC(ObserverController):
         r = self.weights["r"]
         J = 0
         g = [(X[:, 0] - x0) / scd]
-        zmax = stroke_frac * plant.stroke
+        zmax = self.stroke_frac * plant.stroke
         floor = not plant.actuator.sealed  # the actuator drives the pressure: keep it above ambient
         idp = model.index(plant.actuator.force_state)
         p_margin = 5.0e3  # Pa above ambient
@@ -221,19 +273,11 @@ class NMPC(ObserverController):
         self._n_stroke = len(stroke_rows)
         self._n_rate = len(rate_rows)
         w = ca.vertcat(ca.reshape(Xs, -1, 1), U, Ez)
-        # forward simulation of a command sequence: the warm start's states are made to
-        # satisfy the dynamics from the new estimate (a shifted plan alone does not)
-        xr = ca.SX.sym("xr", nx)
-        Ur = ca.SX.sym("Ur", N)
-        ar = ca.SX.sym("ar")
-        cols = [xr]
-        for j in range(N):
-            cols.append(F(cols[-1], Ur[j] * su, ar * ai_decay**j))
-        self._rollout = ca.Function("rollout", [xr, Ur, ar], [ca.horzcat(*cols)])
+        self._rollout = _rollout_function(F, nx, N, su, ai_decay, ca)
         nlp = {"x": w, "f": J, "g": gg, "p": P}
         self.nlp = nlp  # the NLP itself (the real-time iteration in _rti solves it too)
         opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
-                "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
+                "ipopt.max_iter": self.max_iter, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
                 "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
@@ -253,8 +297,6 @@ class NMPC(ObserverController):
         self._lbg = np.concatenate([np.zeros(self._ng_eq), lbs, -du * np.ones(self._n_rate)])
         self._ubg = np.concatenate([np.zeros(self._ng_eq), ubs, du * np.ones(self._n_rate)])
         self._nx, self._nw = nx, nw
-        self._ai_now = 0.0
-        self.reset()
 
     def reset(self) -> None:
         """Zero the estimate, the warm start and the statistics."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from ._controllers import LQR, BogieFeedforward, Passive, pid, skyhook
@@ -13,17 +14,57 @@ from ._plants import Plant
 from ._rti import RTI
 from ._robust import RobustFeedforward
 
-#: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``).
-CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp", "robust")
+#: The built-in controllers: name -> constructor ``ctor(plant, **options)``.
+_BUILDERS: dict[str, Any] = {"passive": Passive, "skyhook": skyhook, "pid": pid, "lqr": LQR, "hinf": hinf,
+                             "ff": BogieFeedforward, "mpc": LinearMPC, "nmpc": NMPC, "rti": RTI,
+                             "ocp": OpenLoopOCP, "robust": RobustFeedforward}
+#: Names accepted by :func:`make_controller` (and ``pneustudy active --controller``), at import;
+#: :func:`controller_names` includes those added later by :func:`register_controller`.
+CONTROLLERS = tuple(_BUILDERS)
 
 
-def make_controller(name: str, plant: Plant, **options: Any):
-    """Build a built-in controller designed for ``plant``.
+def controller_names() -> tuple[str, ...]:
+    """Names of the registered controllers (built-in and added)."""
+    return tuple(_BUILDERS)
+
+
+def register_controller(name: str, ctor: Any) -> None:
+    """Make ``ctor(plant, **options)`` buildable by :func:`make_controller` as ``name``.
 
     Parameters
     ----------
     name : str
-        One of ``CONTROLLERS``.
+        A new name (letters, digits, ``_``).
+    ctor : callable
+        A Controller class or a function of ``(plant, **options)`` returning one.
+    """
+    if not (isinstance(name, str) and name.isidentifier()) or name in _BUILDERS:
+        raise ValueError(f"name: {name!r} is not allowed; allowed a new identifier (not {', '.join(_BUILDERS)})")
+    if not callable(ctor):
+        raise ValueError(f"ctor: expected a callable, got {type(ctor).__name__}")
+    _BUILDERS[name] = ctor
+
+
+def unregister_controller(name: str) -> None:
+    """Remove a controller added by :func:`register_controller` (the built-ins stay).
+
+    Parameters
+    ----------
+    name : str
+    """
+    if name in CONTROLLERS or name not in _BUILDERS:
+        raise ValueError(f"name: {name!r} is not an added controller; allowed: "
+                         f"{', '.join(n for n in _BUILDERS if n not in CONTROLLERS) or 'none'}")
+    del _BUILDERS[name]
+
+
+def make_controller(name: str, plant: Plant, **options: Any):
+    """Build a registered controller designed for ``plant``.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`controller_names` (the built-ins are ``CONTROLLERS``).
     plant : Plant
         The design plant (operating point, actuator, limits, sensors).
     **options
@@ -35,45 +76,19 @@ def make_controller(name: str, plant: Plant, **options: Any):
     -------
     Controller
     """
-    if name not in CONTROLLERS:
-        raise ValueError(f"controller: {name!r} is unknown; allowed: {', '.join(CONTROLLERS)}")
+    if name not in _BUILDERS:
+        raise ValueError(f"controller: {name!r} is unknown; allowed: {', '.join(_BUILDERS)}")
     if not isinstance(plant, Plant):
         raise ValueError(f"plant: expected a Plant, got {type(plant).__name__}")
     _check_options(name, options)
-    if name == "passive":
-        return Passive(plant, **options)
-    if name == "skyhook":
-        return skyhook(plant, **options)
-    if name == "pid":
-        return pid(plant, **options)
-    if name == "lqr":
-        return LQR(plant, **options)
-    if name == "ff":
-        return BogieFeedforward(plant, **options)
-    if name == "hinf":
-        return hinf(plant, **options)
-    if name == "mpc":
-        return LinearMPC(plant, **options)
-    if name == "nmpc":
-        return NMPC(plant, **options)
-    if name == "rti":
-        return RTI(plant, **options)
-    if name == "robust":
-        return RobustFeedforward(plant, **options)
-    return OpenLoopOCP(plant, **options)
-
-
-def _constructor(name: str):
-    return {"passive": Passive, "skyhook": skyhook, "pid": pid, "lqr": LQR, "ff": BogieFeedforward, "hinf": hinf,
-            "mpc": LinearMPC, "nmpc": NMPC, "rti": RTI,
-            "robust": RobustFeedforward}.get(name, OpenLoopOCP)
+    return _BUILDERS[name](plant, **options)
 
 
 def _check_options(name: str, options: dict) -> None:
     """Refuse an option the controller's constructor does not take, listing the ones it does."""
     import inspect
 
-    ctor = _constructor(name)
+    ctor = _BUILDERS[name]
     allowed: list[str] = []
     for klass in (ctor.__mro__ if inspect.isclass(ctor) else (ctor,)):
         fn = klass.__init__ if inspect.isclass(ctor) else klass
@@ -91,6 +106,9 @@ def _check_options(name: str, options: dict) -> None:
             break
     else:
         return
+    settings = getattr(ctor, "Settings", None)  # a settings dataclass: its fields are options too
+    if settings is not None and dataclasses.is_dataclass(settings):
+        allowed += [f.name for f in dataclasses.fields(settings) if f.name not in allowed]
     bad = sorted(set(options) - set(allowed))
     if bad:
         raise ValueError(f"{bad[0]}: unknown option of controller {name!r}; allowed: {', '.join(allowed) or 'none'}")

@@ -16,10 +16,12 @@ plugin: daqp (default, fastest here) or qrqp (the one casadi can generate C code
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from ._nmpc import NMPC
+from ._controllers import with_settings
+from ._nmpc import NMPC, NMPCSettings
 from ._plants import Plant
 
 #: QP plugins the RTI accepts (qrqp is the one casadi generates self-contained C code for).
@@ -102,6 +104,35 @@ def rti_solver(nlp: dict, hess, qp: str, ca, name: str = "rti", jit: bool = Fals
     return ca.nlpsol(name, "sqpmethod", nlp, opts)
 
 
+@dataclass(frozen=True)
+class RTISettings(NMPCSettings):
+    """Settings of :class:`RTI`: the NMPC's (:class:`~pneustudy.active.NMPCSettings`) and these.
+
+    Attributes
+    ----------
+    qp : {'daqp', 'qrqp'}
+        casadi ``conic`` plugin of the SQP step.
+    jit : bool
+        Compile the derivative functions with the system C compiler (casadi code generation)
+        at construction. Measured under load: the iteration's CPU time drops from about 0.27
+        to 0.17 ms for about 7 s of compilation per design; off by default (the step already
+        meets 1 ms without it).
+    max_iter : int
+        1 (one SQP iteration per sample); no other value is allowed.
+    """
+
+    max_iter: int = 1
+    qp: str = "daqp"
+    jit: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.max_iter != 1:
+            raise ValueError(f"max_iter: {self.max_iter!r} is not allowed for the RTI; allowed 1")
+        if self.qp not in RTI_QP:
+            raise ValueError(f"qp: {self.qp!r} is not allowed; allowed: {', '.join(RTI_QP)}")
+
+
 class RTI(NMPC):
     """Real-time-iteration NMPC: the NMPC's problem, one SQP iteration per sample, warm-started.
 
@@ -115,39 +146,25 @@ class RTI(NMPC):
     Parameters
     ----------
     plant : Plant
-    horizon : int
-        ``N >= 1`` samples (default 12, as the NMPC).
-    weights : dict, optional
-        As the NMPC.
-    qp : {'daqp', 'qrqp'}
-        casadi ``conic`` plugin of the SQP step.
-    ai_decay, stroke_frac, slack_weight, kf
-        As the NMPC.
-    jit : bool
-        Compile the derivative functions with the system C compiler (casadi code generation)
-        at construction. Measured under load: the iteration's CPU time drops from about 0.27
-        to 0.17 ms for about 7 s of compilation per design; off by default (the step already
-        meets 1 ms without it).
-    model : {'design', 'rig'}
-        Prediction model, as the NMPC's; with ``"rig"`` the condensed problem of the exact
-        plant step (built when the closed loop binds the controller) takes the one
-        Gauss-Newton iteration per sample.
+    settings : RTISettings, optional
+        Default ``RTISettings()``.
+    **overrides
+        Fields of :class:`RTISettings`: those of :class:`~pneustudy.active.NMPCSettings`
+        (``max_iter`` is 1: one iteration per sample) and ``qp``, ``jit``.
     """
 
     name = "rti"
 
-    def __init__(self, plant: Plant, horizon: int = 12, weights: dict | None = None, *, qp: str = "daqp",
-                 ai_decay: float = 0.9, stroke_frac: float = 0.9, kf: dict | None = None,
-                 slack_weight: float = 1e3, jit: bool = False, model: str = "design") -> None:
+    Settings = RTISettings
+
+    def __init__(self, plant: Plant, settings: RTISettings | None = None, **overrides) -> None:
         import casadi as ca
 
-        if qp not in RTI_QP:
-            raise ValueError(f"qp: {qp!r} is not allowed; allowed: {', '.join(RTI_QP)}")
-        self.qp = qp
-        self._jit = bool(jit)
-        super().__init__(plant, horizon, weights, ai_decay=ai_decay, stroke_frac=stroke_frac,
-                         max_iter=1, kf=kf, slack_weight=slack_weight, model=model)
-        self.ai_decay = float(ai_decay)
+        st = with_settings(RTISettings, settings, overrides)
+        self.qp = st.qp
+        self._jit = bool(st.jit)
+        super().__init__(plant, st)
+        qp, jit = st.qp, st.jit
         if self.prediction_model == "rig":
             return
         self.rti_nlp, self.rti_hess = rti_nlp(self, ca)

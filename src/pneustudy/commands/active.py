@@ -46,9 +46,9 @@ class _Registry:
     the controllers."""
 
     def _names(self) -> tuple[str, ...]:
-        from ..active import CONTROLLERS
+        from ..active import controller_names
 
-        return tuple(CONTROLLERS)
+        return controller_names()
 
     def __contains__(self, name: object) -> bool:
         return name in self._names()

@@ -13,7 +13,8 @@ The MPC, NMPC, RTI, open-loop OCP and H-infinity controllers live beside this pa
 ``pneustudy.active``; every controller is made by name through ``pneustudy.active.make_controller``.
 """
 
-from ._base import Controller, ControllerProtocol, FunctionController, LinearController, Measurement, as_controller
+from ._base import (Controller, ControllerProtocol, FunctionController, LinearController, Measurement, as_controller,
+                    with_settings)
 from ._design import kalman_filter, lqr_gain, meas_rows, state_scaling
 from ._ff import FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, BogieFeedforward
 from ._force_law import compose_force_law, leaky_integrator, pressure_servo
@@ -28,5 +29,5 @@ __all__ = [
     "FunctionController", "HarmonicTracker", "LQR", "LQR_VALVE_GUARD", "LQR_WEIGHTS", "LinearController",
     "Measurement", "ObserverController", "Passive", "as_controller", "compose_force_law", "kalman_filter",
     "leaky_integrator", "lqr_gain", "meas_rows", "pid", "pressure_hold", "pressure_servo", "skyhook",
-    "state_scaling",
+    "state_scaling", "with_settings",
 ]

@@ -9,6 +9,32 @@ import numpy as np
 
 from .._plants import Plant
 
+
+def with_settings(cls: type, settings: Any = None, overrides: dict | None = None):
+    """A controller's settings: the dataclass ``cls`` from ``settings`` (or its defaults) with ``overrides``.
+
+    The dataclass validates itself (its ``__post_init__``, rerun by the replacement).
+
+    Parameters
+    ----------
+    cls : type
+        The settings dataclass (e.g. :class:`pneustudy.active.MPCSettings`).
+    settings : cls instance, optional
+    overrides : dict, optional
+        Keyword overrides of its fields.
+    """
+    import dataclasses
+
+    if settings is None:
+        settings = cls()
+    elif not isinstance(settings, cls):
+        raise ValueError(f"settings: expected a {cls.__name__}, got {type(settings).__name__}")
+    names = [f.name for f in dataclasses.fields(cls)]
+    bad = sorted(set(overrides or {}) - set(names))
+    if bad:
+        raise ValueError(f"{bad[0]}: unknown setting of {cls.__name__}; allowed: {', '.join(names)}")
+    return dataclasses.replace(settings, **(overrides or {})) if overrides else settings
+
 class Measurement(NamedTuple):
     """One sample of the rig's sensors (SI, noisy).
 
