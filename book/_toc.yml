@@ -41,6 +41,7 @@ parts:
           - file: api/rig
           - file: api/simulate
           - file: api/casadi_rig
+          - file: api/actuators
           - file: api/linear
           - file: api/protocol
           - file: api/mechanisms

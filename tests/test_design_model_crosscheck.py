@@ -27,7 +27,7 @@ def _reference(plant, *, order=2, band=(1.0, 6.0e3), delay=None, leak_hz=0.1):
     if delay not in (0, 1):
         raise ValueError(f"delay: {delay!r} is not allowed for design models; allowed 0, 1")
     Ts = plant.Ts
-    zf, pf, gf = _plants._filter_zpk(plant.alpha, order, band)
+    zf, pf, gf = _plants.filter_zpk(plant.alpha, order, band)
     Af, Bf, Cf, Df = _design_model._cascade(zf, pf, gf)
     nf = len(pf)
     valve = not plant.actuator.sealed

@@ -280,6 +280,11 @@ class Force(_ForceAddOn, Actuator):
 
     The force follows the command through a current loop (first order, ``tau``), limited to
     ``|u| <= f_max`` and ``|u'| <= rate_max`` (fields of :class:`pneustudy.rig.ForceActuator`).
+
+    Attributes
+    ----------
+    f_max, rate_max, tau : float
+        Force limit (N), slew-rate limit (N/s), current-loop time constant (s).
     """
 
     name: ClassVar[str] = "force"
@@ -321,12 +326,24 @@ class Force(_ForceAddOn, Actuator):
         return A, B, C, D
 
     def casadi_rhs(self, rig: RigModel, x, idx: dict, w, V, drive):
-        """The nonlinear sealed gas force plus the actuator force ``drive`` (its state is stepped exactly)."""
+        """The nonlinear sealed gas force plus the actuator force ``drive`` (its state is stepped exactly).
+
+        Parameters
+        ----------
+        rig, x, idx, w, V, drive
+            As :meth:`Actuator.casadi_rhs`.
+        """
         Fg = rig.n * laws.gas_force(laws.polytropic_pressure(rig.P_eq, rig.V_eq, V, rig.lam), rig.P_eq, rig.A_ef)
         return Fg + drive, {idx["ua"]: 0.0}
 
     def casadi_step(self, f, x, up, Ts: float, idx: dict):
-        """RK4 with the current loop's force exact (``ua(t) = up + (ua - up) e^(-t/tau)``)."""
+        """RK4 with the current loop's force exact (``ua(t) = up + (ua - up) e^(-t/tau)``).
+
+        Parameters
+        ----------
+        f, x, up, Ts, idx
+            As :meth:`Actuator.casadi_step`.
+        """
         iua = idx["ua"]
         ua0 = x[iua]
 
@@ -342,11 +359,23 @@ class Force(_ForceAddOn, Actuator):
         return xn
 
     def trace_flow_force(self, rig: RigModel, z, p, ua, md) -> tuple[np.ndarray, np.ndarray]:
-        """No flow; the force is the current loop's state ``ua``."""
+        """No flow; the force is the current loop's state ``ua``.
+
+        Parameters
+        ----------
+        rig, z, p, ua, md
+            As :meth:`Actuator.trace_flow_force`.
+        """
         return np.zeros(len(ua)), ua
 
     def limit_hits(self, rig: RigModel, force, p) -> dict[str, int]:
-        """Samples with ``|force| > f_max``."""
+        """Samples with ``|force| > f_max``.
+
+        Parameters
+        ----------
+        rig, force, p
+            As :meth:`Actuator.limit_hits`.
+        """
         return {"force": int(np.sum(np.abs(np.asarray(force)) > self.f_max * (1 + 1e-9)))}
 
     def describe_limits(self) -> str:
@@ -361,6 +390,12 @@ class Valve(_ValveAddOn, Actuator):
     The commanded mass flow is clipped to ``mdot_max``, follows the spool lag ``tau`` and is
     limited by the ISO 6358 flow from ``p_supply`` in or to the ambient out (fields of
     :class:`pneustudy.rig.Valve`).
+
+    Attributes
+    ----------
+    mdot_max, tau, C_valve, b_valve, p_supply, RT, rho_anr : float
+        As :class:`pneustudy.rig.Valve`: flow limit (kg/s), spool lag (s), sonic conductance
+        (m^3/(s Pa)), critical ratio, supply (Pa, abs), ``R T`` (J/kg), ANR density (kg/m^3).
     """
 
     name: ClassVar[str] = "valve"
@@ -382,23 +417,47 @@ class Valve(_ValveAddOn, Actuator):
         check_range("p_supply", self.p_supply, 0, 1e7, lo_open=True, unit="Pa (absolute)")
 
     def check(self, rig: RigModel) -> None:
-        """The supply must exceed the chamber's static pressure."""
+        """The supply must exceed the chamber's static pressure.
+
+        Parameters
+        ----------
+        rig
+            As :meth:`Actuator.check`.
+        """
         check_range("p_supply", self.p_supply, rig.P_eq, 1e7, lo_open=True, unit="Pa (absolute)")
 
     def capacity(self, rig: RigModel, p: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """ISO 6358 flow of the fully open valve into and out of the chamber (:func:`pneustudy.laws.valve_capacity`)."""
+        """ISO 6358 flow of the fully open valve into and out of the chamber (:func:`pneustudy.laws.valve_capacity`).
+
+        Parameters
+        ----------
+        rig, p
+            As :meth:`Actuator.capacity`.
+        """
         P = np.asarray(p, dtype=float)
         q_in, q_out = laws.valve_capacity(P, self.p_supply, rig.p_atm, self.C_valve, self.rho_anr, self.b_valve)
         return np.asarray(q_in, dtype=float), np.asarray(q_out, dtype=float)
 
     def command_bounds(self, rig: RigModel, p: float) -> tuple[float, float]:
-        """``mdot_max`` and 90 % of the flow the valve can pass at ``p``."""
+        """``mdot_max`` and 90 % of the flow the valve can pass at ``p``.
+
+        Parameters
+        ----------
+        rig, p
+            As :meth:`Actuator.command_bounds`.
+        """
         q_in, q_out = self.capacity(rig, p)
         lim = self.limit
         return -min(lim, 0.9 * float(q_out)), min(lim, 0.9 * float(q_in))
 
     def command_bounds_casadi(self, rig: RigModel, p, ca):
-        """:meth:`command_bounds` on a casadi pressure symbol."""
+        """:meth:`command_bounds` on a casadi pressure symbol.
+
+        Parameters
+        ----------
+        rig, p, ca
+            As :meth:`Actuator.command_bounds_casadi`.
+        """
         b = self.b_valve
 
         def psi(r):
@@ -413,11 +472,23 @@ class Valve(_ValveAddOn, Actuator):
         return -ca.fmin(lim, 0.9 * q_out), ca.fmin(lim, 0.9 * q_in)
 
     def gas_gain(self, rig: RigModel) -> float:
-        """``lambda R T / V_eq``: pressure rate per unit mass flow of its supply air at equilibrium (Pa/kg)."""
+        """``lambda R T / V_eq``: pressure rate per unit mass flow of its supply air at equilibrium (Pa/kg).
+
+        Parameters
+        ----------
+        rig
+            As :meth:`Actuator.gas_gain`.
+        """
         return rig.lam * self.RT / rig.V_eq
 
     def response(self, rig: RigModel, s: complex) -> complex:
-        """Flow through the spool lag into the chamber: ``n A_ef (lambda R T / V_eq) / (s (1 + s tau))``."""
+        """Flow through the spool lag into the chamber: ``n A_ef (lambda R T / V_eq) / (s (1 + s tau))``.
+
+        Parameters
+        ----------
+        rig, s
+            As :meth:`Actuator.response`.
+        """
         return rig.n * rig.A_ef * self.gas_gain(rig) / (s * (self.tau * s + 1.0))
 
     def _abcd(self, rig: RigModel):
@@ -429,14 +500,26 @@ class Valve(_ValveAddOn, Actuator):
         return A, B, C, D
 
     def casadi_rhs(self, rig: RigModel, x, idx: dict, w, V, drive):
-        """The pressure state's force; the polytropic energy balance and the spool driven by ``drive``."""
+        """The pressure state's force; the polytropic energy balance and the spool driven by ``drive``.
+
+        Parameters
+        ----------
+        rig, x, idx, w, V, drive
+            As :meth:`Actuator.casadi_rhs`.
+        """
         idp, imd = idx["dP"], idx["md"]
         gain = self.gas_gain(rig)
         dP = rig.lam / V * (gain * rig.V_eq / rig.lam * x[imd] - (rig.P_eq + x[idp]) * rig.V_slope * w)
         return rig.n * rig.A_ef * x[idp], {idp: dP, imd: (drive - x[imd]) / self.tau}
 
     def trace_flow_force(self, rig: RigModel, z, p, ua, md) -> tuple[np.ndarray, np.ndarray]:
-        """The spool flow limited by the ISO 6358 capacity; the force of the pressure above the sealed law."""
+        """The spool flow limited by the ISO 6358 capacity; the force of the pressure above the sealed law.
+
+        Parameters
+        ----------
+        rig, z, p, ua, md
+            As :meth:`Actuator.trace_flow_force`.
+        """
         flow = np.asarray(laws.delivered_flow(md, p, self.p_supply, rig.p_atm, self.C_valve, self.rho_anr,
                                               self.b_valve), dtype=float)
         V = rig.V_con + rig.V_slope * (rig.L2 + z)
@@ -444,7 +527,13 @@ class Valve(_ValveAddOn, Actuator):
         return flow, force
 
     def limit_hits(self, rig: RigModel, force, p) -> dict[str, int]:
-        """Samples with the chamber at or below ambient or at or above the supply."""
+        """Samples with the chamber at or below ambient or at or above the supply.
+
+        Parameters
+        ----------
+        rig, force, p
+            As :meth:`Actuator.limit_hits`.
+        """
         p = np.asarray(p)
         return {"pressure": int(np.sum((p <= rig.p_atm) | (p >= self.p_supply)))}
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import linear
 from .._validate import check_positive
-from ._plants import Plant, _filter_zpk
+from ._plants import Plant, filter_zpk
 
 #: Design-model names of the states of :func:`pneustudy.linear.plant_model`.
 _RIG_STATE = {"z": "z", "v": "v0", "q": "q", "v_p": "vp"}
@@ -121,7 +121,7 @@ def design_model(plant: Plant, *, order: int = 2, band: tuple[float, float] = (1
     if delay not in (0, 1):
         raise ValueError(f"delay: {delay!r} is not allowed for design models; allowed 0, 1")
     check_positive("leak_hz", leak_hz, unit="Hz")
-    _filter_zpk(plant.alpha, order, band)  # the band's and order's checks
+    filter_zpk(plant.alpha, order, band)  # the band's and order's checks
     sysc, names, npx = _continuous(plant, order, band, leak_hz)
     Ac, Bc, Gc = sysc.A, sysc.B[:, 0], sysc.B[:, 1]
     nc = Ac.shape[0]
@@ -205,6 +205,6 @@ def cascade_filter(plant: Plant, *, order: int | None = None, band: tuple[float,
     order, band : optional
         Default: the plant's truth order and band.
     """
-    zf, pf, gf = _filter_zpk(plant.alpha, plant.truth_order if order is None else order,
+    zf, pf, gf = filter_zpk(plant.alpha, plant.truth_order if order is None else order,
                              plant.truth_band if band is None else band)
     return _cascade(zf, pf, gf)

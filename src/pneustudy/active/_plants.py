@@ -305,7 +305,7 @@ class Plant:
             Real, negative (rad/s).
         gain : float
         """
-        return _filter_zpk(self.alpha, self.truth_order, self.truth_band)
+        return filter_zpk(self.alpha, self.truth_order, self.truth_band)
 
     def actuator_model(self) -> Actuator:
         """The actuator add-on of the rig (``plant.rig.actuator``)."""
@@ -339,10 +339,19 @@ class Plant:
         }
 
 
-def _filter_zpk(alpha: float, order: int, band: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, float]:
+def filter_zpk(alpha: float, order: int, band: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, float]:
     """Oustaloup zpk of ``s^(a-1)`` (``1 <= a < 2``, driven by ``z'``) or ``s^a`` (``a < 1``, on ``z``).
 
     ``a = 1`` gives no zeros or poles and gain 1: a dashpot on ``z'``.
+
+    Parameters
+    ----------
+    alpha : float
+        Fractional order, in ``(0, 2)``.
+    order : int
+        Oustaloup order.
+    band : tuple of float
+        Band (rad/s).
     """
     if not 0.0 < alpha < 2.0:
         raise ValueError(f"alpha: {alpha:g} is out of range for the active plants; allowed (0, 2)")
@@ -406,33 +415,15 @@ def make_plant(actuator: "str | Actuator | type" = "force", mass_kg: float = 10.
 
 def force_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,
                 **limits) -> Plant:
-    """The rig with a force actuator (voice coil) in parallel with the spring; see :func:`make_plant`.
-
-    Parameters
-    ----------
-    mass_kg, pressure_bar : float
-        Payload (kg) and absolute pressure (bar).
-    params : ParameterSet or str, optional
-        Default :data:`pneustudy.params.DEFAULT_SET` (see :func:`make_plant`).
-    **limits
-        Plant fields, e.g. ``f_max=100.0`` (N), ``rate_max=5e4`` (N/s).
-    """
+    """``make_plant(actuators.Force, mass_kg, pressure_bar, params=params, **limits)``: a voice coil
+    in parallel with the spring (limits e.g. ``f_max=100.0`` N, ``rate_max=5e4`` N/s)."""
     return make_plant(actuators.Force, mass_kg, pressure_bar, params=params, **limits)
 
 
 def valve_plant(mass_kg: float = 10.0, pressure_bar: float = 1.2, *, params: ParameterSet | str | None = None,
                 **limits) -> Plant:
-    """The rig with a proportional flow valve on the chamber; see :func:`make_plant`.
-
-    Parameters
-    ----------
-    mass_kg, pressure_bar : float
-        Payload (kg) and absolute pressure (bar).
-    params : ParameterSet or str, optional
-        Default :data:`pneustudy.params.DEFAULT_SET` (see :func:`make_plant`).
-    **limits
-        Plant fields, e.g. ``mdot_max=3e-3`` (kg/s), ``tau_valve=5e-3`` (s).
-    """
+    """``make_plant(actuators.Valve, mass_kg, pressure_bar, params=params, **limits)``: a proportional
+    flow valve on the chamber (limits e.g. ``mdot_max=3e-3`` kg/s, ``tau_valve=5e-3`` s)."""
     return make_plant(actuators.Valve, mass_kg, pressure_bar, params=params, **limits)
 
 
