@@ -154,6 +154,10 @@ class PageResult:
     notes: list[str] = field(default_factory=list)
     screenshot: Path | None = None
     seconds: float = 0.0
+    #: for ``--report``: page height (px, browser only), number of figures, smallest figure text (px)
+    height: int | None = None
+    n_figures: int = 0
+    min_text_px: float | None = None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -395,15 +399,14 @@ def figure_text_px(pt: float, dpi: float, natural_px: float, shown_px: float) ->
     return pt / 72.0 * dpi * (shown_px / natural_px)
 
 
-def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None) -> list[str]:
-    """Figures of the page's output cells whose smallest text is below :data:`MIN_FIGURE_TEXT_PX`.
+def figure_text_sizes(page: Path, soup, shown: dict[str, float] | None = None) -> list[tuple[str, float | None, str]]:
+    """``(name, smallest text px or None, how)`` of every PNG figure of the page's output cells.
 
     ``shown`` maps an image's ``src`` to the width (CSS px) the browser showed it at; without
-    it an image is shown at min(natural width, ``width`` attribute, :data:`COLUMN_PX`). A PNG
-    figure that does not record its smallest font size (a figure made outside pyplot, or a
-    kernel that did not read book/matplotlibrc) fails too: its text cannot be measured.
+    it an image is shown at min(natural width, ``width`` attribute, :data:`COLUMN_PX`). ``None``
+    is a figure that does not record its smallest font size; ``nan`` a figure without text.
     """
-    problems = []
+    out = []
     for i, img in enumerate(soup.select("div.cell_output img"), 1):
         src = (img.get("src") or "").strip()
         data = _image_bytes(page, src) if src else None
@@ -415,10 +418,10 @@ def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None
         try:
             pt, dpi = float(text[TEXT_SIZE_KEY]), float(text[DPI_KEY])
         except (KeyError, ValueError):
-            problems.append(f"figure text size unknown: {name} does not record its smallest font size "
-                            f"(made outside pyplot, or the kernel did not read book/matplotlibrc)")
+            out.append((name, None, ""))
             continue
         if not natural or pt != pt:  # no text at all
+            out.append((name, float("nan"), ""))
             continue
         if shown and src in shown:
             width, how = float(shown[src]), "measured"
@@ -426,11 +429,26 @@ def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None
             attr = re.match(r"\s*(\d+(?:\.\d+)?)\s*(?:px)?\s*$", str(img.get("width") or ""))
             width = min(float(natural), float(attr.group(1)) if attr else float("inf"), float(COLUMN_PX))
             how = "column estimate"
-        px = figure_text_px(pt, dpi, natural, width)
-        if px < MIN_FIGURE_TEXT_PX - 1e-9:
+        out.append((name, figure_text_px(pt, dpi, natural, width),
+                    f"{pt:g} pt at {dpi:g} dpi, {natural} px wide shown {width:.0f} px ({how})"))
+    return out
+
+
+def figure_text_problems(page: Path, soup, shown: dict[str, float] | None = None) -> list[str]:
+    """Figures of the page's output cells whose smallest text is below :data:`MIN_FIGURE_TEXT_PX`.
+
+    See :func:`figure_text_sizes`. A PNG figure that does not record its smallest font size (a
+    figure made outside pyplot, or a kernel that did not read book/matplotlibrc) fails too: its
+    text cannot be measured.
+    """
+    problems = []
+    for name, px, how in figure_text_sizes(page, soup, shown):
+        if px is None:
+            problems.append(f"figure text size unknown: {name} does not record its smallest font size "
+                            f"(made outside pyplot, or the kernel did not read book/matplotlibrc)")
+        elif px == px and px < MIN_FIGURE_TEXT_PX - 1e-9:
             problems.append(f"figure text too small: {name}: smallest text {px:.1f} px at {WIDTH} px "
-                            f"(at least {MIN_FIGURE_TEXT_PX:g}): {pt:g} pt at {dpi:g} dpi, {natural} px wide "
-                            f"shown {width:.0f} px ({how})")
+                            f"(at least {MIN_FIGURE_TEXT_PX:g}): {how}")
     return problems
 
 
@@ -1090,6 +1108,7 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
     if roots is None:
         roots = [str(ROOT), str(html_dir.resolve().parent)]
     res.problems, res.notes = static_check(page, html_dir=html_dir, roots=roots)
+    shown: dict[str, float] = {}
     if pool is not None and shots is not None:
         shot = shots / (rel[:-len(".html")].replace("/", "__") + ".png")
         try:
@@ -1102,6 +1121,7 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
             if not measured.get("text", "").strip():
                 res.problems.append("browser: the page shows no text")
             shown = {i["src"]: i["w"] for i in measured.get("imgs", []) if i.get("src") and i.get("w")}
+            res.height = int(measured.get("height", 0)) or None
             if shown:  # the measured widths replace the column estimate
                 res.problems = [p for p in res.problems if not p.startswith("figure text too small")]
                 html = page.read_text(encoding="utf-8", errors="replace")
@@ -1123,8 +1143,32 @@ def check_page(html_dir: Path, page: Path, shots: Path | None, pool: BrowserPool
                 res.screenshot = shot
             else:
                 res.problems.append("browser: no screenshot written")
+    soup = _soup(page.read_text(encoding="utf-8", errors="replace"))
+    res.n_figures = len(soup.select("div.cell_output img"))
+    sizes = [px for _, px, _ in figure_text_sizes(page, soup, shown or None) if px is not None and px == px]
+    res.min_text_px = min(sizes) if sizes else None
     res.seconds = time.monotonic() - t0
     return res
+
+
+def report_table(results: list[PageResult], allowed: list[tuple[str, str, str]] | None = None) -> str:
+    """A markdown table, one row a page: height at 1280 px, figures, smallest figure text, and
+    the numbers its prose still types on purpose (entries of ``typed_numbers_allowed.txt``,
+    counted by reason)."""
+    allowed = read_typed_allowed() if allowed is None else allowed
+    rows = ["| page | height (px) | figures | smallest figure text (px) | typed numbers left (reason: count) |",
+            "|---|---:|---:|---:|---|"]
+    for r in sorted(results, key=lambda r: r.page):
+        md = r.page[:-len(".html")] + ".md"
+        why: dict[str, int] = {}
+        for page, _, reason in allowed:
+            if page == md:
+                short = reason.split(":")[0].split(";")[0].strip() or "(no reason)"
+                why[short] = why.get(short, 0) + 1
+        typed = "; ".join(f"{k}: {v}" for k, v in sorted(why.items(), key=lambda kv: -kv[1])) or "none"
+        rows.append(f"| {r.page} | {r.height if r.height else '-'} | {r.n_figures} | "
+                    f"{'-' if r.min_text_px is None else f'{r.min_text_px:.1f}'} | {typed} |")
+    return "\n".join(rows)
 
 
 # --------------------------------------------------------------------------- known problems
@@ -1213,6 +1257,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--known", default=str(KNOWN_FILE),
                     help="file of known problems reported without failing (default tools/check_book_known.txt; "
                          "'' for none)")
+    ap.add_argument("--report", default=None, metavar="FILE",
+                    help="also write a markdown table per page (height, figures, smallest figure text, "
+                         "typed numbers left by reason) to FILE ('-' for standard output)")
     args = ap.parse_args(argv)
 
     try:
@@ -1291,6 +1338,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{k}: {pre}")
     if n_known:
         print(f"check-book: {n_known} known problem(s) reported, not failed (listed in {Path(args.known).name})")
+    if args.report:
+        table = report_table(results)
+        if args.report == "-":
+            print(table)
+        else:
+            Path(args.report).write_text(table + "\n", encoding="utf-8")
     elapsed = time.monotonic() - t0
     where = f"; whole-page screenshots in {shots}" if shots else " (static checks only, no browser)"
     print(f"check-book: {len(results)} page(s) checked in {elapsed:.0f} s{where}")

@@ -18,7 +18,7 @@ from ..params import ParameterSet
 
 __all__ = ["optimal_springs", "stroke_tradeoff", "fig12_band", "table2_band", "sobol_map",
            "fit_bounds", "calibrated", "parameter_intervals", "family_band",
-           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "plot_sobol",
+           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "parity_limits", "plain_name", "plot_sobol",
            "plot_family_band"]
 
 
@@ -431,15 +431,19 @@ def plot_band(df: pd.DataFrame):
     return _laid_out(fig)
 
 
-def plot_parity(df: pd.DataFrame):
+def plot_parity(df: pd.DataFrame, set_name: str | None = None):
     """Table 2 parity plot: the measurement model with its prediction band (bars) and the
     band of the fitted curve (thick bars); the rig alone as grey points when given.
+
+    The log axes span every positive value drawn (points and bar ends), so no row is cut off.
 
     Parameters
     ----------
     df : pandas.DataFrame
         One row per Table 2 point with ``exp_pct``, ``model_pct``, ``lo_pct`` and ``hi_pct``
         (and optionally ``fit_lo_pct``, ``fit_hi_pct``, ``rig_pct``; :func:`table2_band`).
+    set_name : str, optional
+        The parameter set the model columns come from, named in the title.
     """
     fig, ax = _subplots(figsize=(5.4, 5.2))
     ax.errorbar(df.exp_pct, df.model_pct, yerr=[df.model_pct - df.lo_pct, df.hi_pct - df.model_pct],
@@ -449,13 +453,46 @@ def plot_parity(df: pd.DataFrame):
                     fmt="none", elinewidth=4, alpha=0.5, color="tab:blue", label="95 % band of the fitted curve")
     if "rig_pct" in df.columns:
         ax.plot(df.exp_pct, df.rig_pct, "x", color="0.5", label="rig alone (no measurement model)")
-    lo = 0.5 * min(df.exp_pct.min(), df.lo_pct.min(), df.get("rig_pct", df.lo_pct).min())
-    hi = 2.0 * max(df.exp_pct.max(), df.hi_pct.max())
-    lim = [max(lo, 1e-2), hi]
+    lim = parity_limits(df)
     ax.loglog(lim, lim, color="0.5", lw=0.8, label="parity")
     ax.set(xlim=lim, ylim=lim, xlabel="Table 2, experiment (%)", ylabel="model (%)")
+    if set_name:
+        ax.set_title(f"set {set_name}", fontsize=10)
     ax.legend(fontsize=8)
     return _laid_out(fig)
+
+
+#: What a parameter of the sensitivity ranges is, in words (:func:`plain_name`).
+PLAIN_NAMES = {
+    "rubber.E*rubber.thickness": "the stiffness of the rubber connector's wall",
+    "rubber.alpha": "the fractional order of the rubber",
+    "rubber.b": "the damping coefficient of the rubber",
+    "gas.polytropic_index": "the polytropic index of the gas",
+    "rig.friction": "the friction of the bearings",
+    "rubber.h0": "the activation length of the connector",
+    "rig.platform_mass": "the mass of the platform",
+    "geometry.lm": "how far the floating part reaches into the chamber",
+    "rig.mount_stiffness": "the stiffness of the payload mount",
+    "rig.mount_damping_ratio": "the damping of the payload mount",
+}
+
+
+def plain_name(key: str) -> str:
+    """A parameter key in words (``'rubber.alpha'`` -> *the fractional order of the rubber*);
+    a key without words is returned as it is."""
+    return PLAIN_NAMES.get(key, key)
+
+
+def parity_limits(df: pd.DataFrame) -> list[float]:
+    """Limits of a log parity plot that hold every positive finite value of the drawn columns,
+    with a factor 1.5 of margin on each side."""
+    cols = [c for c in ("exp_pct", "model_pct", "lo_pct", "hi_pct", "fit_lo_pct", "fit_hi_pct", "rig_pct")
+            if c in df.columns]
+    v = df[cols].to_numpy(dtype=float).ravel()
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        raise ValueError("df: no positive finite value to plot on log axes")
+    return [float(v.min()) / 1.5, float(v.max()) * 1.5]
 
 
 def plot_family_band(df: pd.DataFrame):

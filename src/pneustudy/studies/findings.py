@@ -48,7 +48,8 @@ from .. import linear, paperdata
 from ..params import ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
-           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
+           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS",
+           "answer", "headlines"]
 
 #: The four verdicts, in the order the page counts them.
 VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
@@ -461,6 +462,39 @@ def summary(df: pd.DataFrame) -> pd.Series:
     return df["verdict"].value_counts().reindex(list(VERDICTS), fill_value=0)
 
 
+def _n(k: int, one: str, many: str) -> str:
+    return f"{k} {one if k == 1 else many}"
+
+
+def answer(df: pd.DataFrame) -> str:
+    """The findings in two short sentences of plain words (the page's answer box), from the counts."""
+    n = summary(df)
+    held, differ, contra, untested = (int(n[v]) for v in VERDICTS)
+    first = (f"Of the paper's {len(df)} claims, {_n(held, 'holds', 'hold')} with the study's model and "
+             f"{_n(differ, 'does', 'do')} not.")
+    second = ", ".join(x for x in (f"the paper's own numbers contradict {contra}" if contra else "",
+                                   f"{untested} cannot be tested here" if untested else "") if x)
+    return first + (f" Of the rest, {second.replace(', ', ' and ', 1)}." if second else "")
+
+
+_PLAIN = {"reproduced": "the claim holds", "differs": "the claim does not hold",
+          "contradicted by the paper itself": "the paper's own numbers contradict the claim",
+          "not testable": "the study cannot test the claim"}
+
+
+def headlines(df: pd.DataFrame) -> list[str]:
+    """One plain sentence per claim of the paper's abstract (the ``where`` of the row starts with
+    *Abstract*): the claim, what the study computes for it, the verdict in words."""
+    from ..units import fmt_sig
+
+    out = []
+    for r in df[df["where"].str.startswith("Abstract")].itertuples():
+        unit = "" if r.unit == "-" else r.unit
+        ours = "no value" if not np.isfinite(r.ours) else fmt_sig(r.ours, unit)
+        out.append(f"The paper says {r.claim}; the study's model gives {ours}, so {_PLAIN[r.verdict]}.")
+    return out
+
+
 #: Colours of the verdicts in :func:`plot_findings`.
 VERDICT_COLORS = {"reproduced": "#2a9d55", "differs": "#e07b00", "contradicted by the paper itself": "#b03060",
                   "not testable": "#8c8c8c"}
@@ -546,7 +580,7 @@ def to_html(df: pd.DataFrame, part: str = "claims") -> str:
             f"<thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>")
 
 
-def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
+def plot_findings(df: pd.DataFrame, ax: Any = None, set_name: str | None = None) -> Any:
     """Ours / paper per claim on a log axis, coloured by verdict, with the ``approx`` tolerance band.
 
     Parameters
@@ -554,6 +588,8 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
     df : pandas.DataFrame
         :func:`findings` output.
     ax : matplotlib Axes, optional
+    set_name : str, optional
+        The parameter set ``df`` was computed with, named in the title.
 
     Returns
     -------
@@ -606,6 +642,7 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
     ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.95)
     ax.grid(True, axis="x", which="both", alpha=0.3)
     counts = summary(df)
-    ax.set_title("The paper's claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=10)
+    ax.set_title((f"set {set_name}: " if set_name else "") + "the paper's claims: "
+                 + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=10)
     fig.tight_layout()
     return fig
