@@ -17,6 +17,7 @@ parts:
       - file: experiments
       - file: calibration
       - file: table2
+      - file: table2_appendix
   - caption: Beyond the paper
     chapters:
       - file: beyond

@@ -31,6 +31,8 @@ Usage::
   ("first pass", "second-pass"), branches, commits and hex commit hashes, rebases, "used to"
   as a past habit ("it used to hurt"; "the set used to compute" is fine), "now predicts",
   "previously";
+* **a value is rounded to zero**: "0.0", "0.00" ... in the prose outside tables and code (a
+  nonzero value printed with too few decimals; :func:`pneustudy.units.fmt_sig` never does it);
 * **a figure's text is too small**: the smallest text of every PNG figure of an output cell is
   at least :data:`MIN_FIGURE_TEXT_PX` (9 px) as shown at 1280 px. The figure records its
   smallest font size (pt) and dpi in PNG text chunks (:func:`pneustudy.plotting.record_text_sizes`,
@@ -201,6 +203,25 @@ def _prose_text(soup, drop_math: bool) -> str:
     for tag in body.select(sel):
         tag.decompose()
     return body.get_text(" ")
+
+
+#: A zero printed with decimals ("0.0", "0.00 %"): a nonzero value rounded away (units.fmt_sig never
+#: prints one; a true zero prints "0").
+ROUNDED_ZERO_RE = re.compile(r"(?<![\w.,\d])[-+−]?0[.,]0+(?![\d.,]*\d)(?![\w])")
+
+
+def rounded_zero_problems(soup) -> list[str]:
+    """A nonzero value rounded to "0.0" / "0.00" in the prose of the page (tables and code aside)."""
+    body = _soup(str(_body(soup)))
+    for tag in body.select("table, pre, code, kbd, samp, script, style, .highlight, mjx-container, "
+                           "mjx-assistive-mml, .MathJax, .math, [data-check-hidden]"):
+        tag.decompose()
+    text = body.get_text(" ")
+    hits = list(ROUNDED_ZERO_RE.finditer(text))
+    if not hits:
+        return []
+    return [f"a value rounded to zero in the prose ({len(hits)} place(s); print it with units.fmt_sig): "
+            f"{_short(text, hits[0])!r}"]
 
 
 def raw_tex_problems(soup, drop_math: bool) -> list[str]:
@@ -643,6 +664,7 @@ def static_check(page: Path, html: str | None = None, *, html_dir: Path | None =
     problems += figure_problems(soup, nb)
     problems += figure_text_problems(page, soup)
     problems += dump_problems(soup)
+    problems += rounded_zero_problems(soup)
     if roots is None:
         roots = [str(ROOT)] + ([str(html_dir.resolve().parent)] if html_dir is not None else [])
     # the two checks below remove parts of the tree: last, in this order

@@ -2,7 +2,7 @@
 
 :func:`findings` runs the studies of the book (:mod:`~pneustudy.studies.simulations`,
 :mod:`~pneustudy.studies.experiments`, :mod:`~pneustudy.studies.table2`, :mod:`pneustudy.linear`)
-on a parameter set (default: the study's adopted one) and returns one row per claim of the
+on a parameter set (default: the book's, :data:`pneustudy.params.DEFAULT_SET`) and returns one row per claim of the
 paper: the abstract, each simulation, each experiment, Table 2 and the conclusions. The
 paper's value of every row is read from ``data/paper`` (:mod:`pneustudy.paperdata`); what a
 claim means as a test (a value, a bound, a choice) and where the book shows it are code.
@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 
 from .. import linear, paperdata
-from ..params import ParameterSet
+from ..params import DEFAULT_SET, ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
            "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS",
@@ -238,8 +238,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set; default the study's adopted set (whatever ``data/params/adopted.toml``
-        holds).
+        Parameter set; default :data:`pneustudy.params.DEFAULT_SET`, the book's set.
     progress : callable, optional
         Called with the name of each study before it runs.
 
@@ -267,7 +266,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     m0 = pk["model"].iloc[0]
     pk = pk[pk["model"] == m0]
     say("table 2")
-    t2 = exps.table2(params if isinstance(params, str) else ("adopted" if params is None else pset),
+    t2 = exps.table2(params if isinstance(params, str) else (DEFAULT_SET if params is None else pset),
                      model="nonlinear" if m0 == "nonlinear" else "linear")
     T2 = paperdata.table2()
     q10 = pset.operating_point(mass_kg=_val("exp.lowfreq_mass"), pressure_bar=_val("exp.lowfreq_pressure"))
@@ -297,7 +296,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         "err20", _sources(*keys), f"all error rates between simulation and experiment are below {_val(keys[0]):g} %",
         f"largest |ours - experiment| / experiment over Table 2's 11 rows ({m0})", "%", _val(keys[0]),
         float(t2["err_vs_exp_pct"].abs().max()), "at_most", 0.0,
-        "table2.html#the-set-in-the-nonlinear-simulator", ", ".join(keys),
+        "table2_appendix.html#the-set-in-the-nonlinear-simulator", ", ".join(keys),
         paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2",
         "the error definition is not given; |sim - exp| / exp assumed"))
 
@@ -410,7 +409,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         f"for low-frequency vibrations such as {_val('s52.loses_effect'):g} Hz the spring loses effectiveness",
         f"T at {_val('s52.loses_effect'):g} Hz, 10 kg, 1.2 bar ({m0}); losing effect means T >= "
         f"{_val('sim2.t_effective'):g} %", "%", _val("sim2.t_effective"), float(t3["model_pct"].iloc[0]),
-        "at_least", 0.0, "table2.html#the-set-in-the-nonlinear-simulator",
+        "at_least", 0.0, "table2_appendix.html#the-set-in-the-nonlinear-simulator",
         "s52.loses_effect, sim2.t_effective"))
 
     # ---- Table 2, by frequency group, against the experimental column
@@ -424,7 +423,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
             f"Table 2, {fhz:g} Hz: measured T " + ", ".join(f"{v:g}" for v in g["paper_exp_pct"]) + " %",
             ("T of the row farthest from the experiment" if n > 1 else "T") +
             f" ({w['mass_kg']:g} kg, {w['pressure_bar']:g} bar; {m0})", "%", float(w["paper_exp_pct"]),
-            float(w["model_pct"]), "approx", tol, "table2.html#the-set-in-the-nonlinear-simulator",
+            float(w["model_pct"]), "approx", tol, "table2_appendix.html#the-set-in-the-nonlinear-simulator",
             "table2.csv", note=f"{n} row(s)"))
 
     # ---- conclusions that the study cannot test
