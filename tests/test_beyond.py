@@ -1,6 +1,7 @@
 """studies.beyond: the chapter's figures carry labelled axes with units; frames have their columns."""
 
 import matplotlib
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -54,3 +55,18 @@ def test_family_band_figure_and_envelope():
 def test_sobol_map_drops_mount_for_rigid_set():
     res = beyond.sobol_map("baseline", [40.0], 4, model="linear", progress=False)
     assert not any(r.key.startswith("rig.mount") for r in res.ranges)
+
+
+def test_parity_limits_hold_every_drawn_value():
+    """The log axes of the parity plot span every positive value drawn, however small (no row hidden)."""
+    df = pd.DataFrame({"exp_pct": [23.6, 12.6, 276.8], "model_pct": [0.2, 0.03, 200.0],
+                       "lo_pct": [-1.0, 0.01, 150.0], "hi_pct": [0.5, 0.1, 400.0], "rig_pct": [0.003, np.nan, 190.0]})
+    lo, hi = beyond.parity_limits(df)
+    v = df.to_numpy(float).ravel()
+    v = v[np.isfinite(v) & (v > 0)]
+    assert lo < v.min() and hi > v.max()
+    assert lo == pytest.approx(0.003 / 1.5) and hi == pytest.approx(400.0 * 1.5)
+    with pytest.raises(ValueError, match="df"):
+        beyond.parity_limits(df.assign(**{c: -1.0 for c in df.columns}))
+    assert beyond.plain_name("rubber.alpha") == "the fractional order of the rubber"
+    assert beyond.plain_name("x.y") == "x.y"

@@ -682,3 +682,38 @@ def test_fmt_sig_keeps_significant_figures_and_never_prints_zero_for_a_value():
     df = round_sig(pd.DataFrame({"T (%)": [0.000456, 12.345, 0.0], "case": ["a", "b", "c"]}))
     assert list(df["T (%)"]) == [0.000456, 12.3, 0.0] and list(df["case"]) == ["a", "b", "c"]
     assert round_sig(0.0012345, 2) == 0.0012
+
+
+def test_value_rounded_to_zero_fails(built, tmp_path):
+    """'0.0 %' or '0.00 m/s' in the prose is a nonzero value rounded away; '0', '0.05' and a table cell are not."""
+    for text in ("T = 0.0 % at 500 Hz", "0.00 m/s on average", "a factor -0.0 dB"):
+        probs = static(mutated(built, tmp_path / re.sub(r"\W", "_", text), edit_html=lambda h, t=text: h.replace(
+            "Prose with math", f"{t}; prose with math")))
+        assert any(p.startswith("a value rounded to zero in the prose") for p in probs), (text, probs)
+    for text in ("T = 0 % at 500 Hz", "a loss factor of 0.05", "version 10.0", "from 0.001 to 1"):
+        probs = static(mutated(built, tmp_path / ("ok" + re.sub(r"\W", "_", text)), edit_html=lambda h, t=text:
+                               h.replace("Prose with math", f"{t}; prose with math")))
+        assert not any(p.startswith("a value rounded to zero") for p in probs), (text, probs)
+    cell = static(mutated(built, tmp_path / "cell", edit_html=lambda h: h.replace("<td>1.2", "<td>0.00", 1)))
+    assert not any(p.startswith("a value rounded to zero") for p in cell), cell
+
+
+def test_report_table_has_one_row_per_page_with_its_measures(built, tmp_path):
+    """--report: height, figures, smallest figure text and the allow-list entries of each page, by reason."""
+    html = built / "html"
+    res = cb.check_page(html, html / "page.html", None, None)
+    assert res.n_figures == 1 and res.min_text_px is not None and res.min_text_px >= cb.MIN_FIGURE_TEXT_PX
+    res.height = 1234
+    allowed = [("page.md", "a 5 mm source", "design input: the excitation"),
+               ("page.md", "the 3 starts", "design input: the method"),
+               ("other.md", "x 2", "a bound")]
+    table = cb.report_table([res], allowed).splitlines()
+    assert table[0].startswith("| page | height (px) | figures | smallest figure text (px)")
+    assert len(table) == 3
+    row = table[2]
+    assert row.startswith("| page.html | 1234 | 1 | ") and "design input: 2" in row and "a bound" not in row, row
+    assert f"{res.min_text_px:.1f}" in row
+    out = tmp_path / "report.md"
+    assert cb.main([str(html), "--static-only", "--report", str(out), "--known", "",
+                    "--toc", str(tmp_path / "no_toc.yml")]) == 0
+    assert "| page.html | - | 1 |" in out.read_text()

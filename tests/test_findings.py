@@ -117,3 +117,24 @@ def test_html_and_figure(df):
     assert len(fig.axes) == 1
     import matplotlib.pyplot as plt
     plt.close(fig)
+
+
+def test_answer_and_headlines_follow_the_verdicts():
+    """The answer box's two sentences and the intro's headlines are made from the verdicts, for any counts."""
+    rows = [("Abstract; Section 5.2", "T is around 20 % under 40 Hz vibration", "%", 0.817, "differs"),
+            ("Abstract", "the spring is effective beyond 7 Hz", "Hz", 5.97, "reproduced"),
+            ("Section 5.1", "a", "-", 1.0, "reproduced"),
+            ("Section 5.1", "b", "-", 1.0, "contradicted by the paper itself"),
+            ("Section 6", "c", "-", float("nan"), "not testable")]
+    df = pd.DataFrame(rows, columns=["where", "claim", "unit", "ours", "verdict"])
+    text = F.answer(df)
+    assert text.count(". ") + text.endswith(".") == 2, text
+    assert "Of the paper's 5 claims, 2 hold" in text and "1 does not" in text
+    assert "contradict 1" in text and "1 cannot be tested" in text
+    assert "(" not in text and "`" not in text
+    heads = F.headlines(df)
+    assert len(heads) == 2
+    assert "0.817 %" in heads[0] and "does not hold" in heads[0]
+    assert "5.97 Hz" in heads[1] and "the claim holds" in heads[1]
+    only = F.answer(df[df.verdict == "reproduced"])
+    assert only == "Of the paper's 2 claims, 2 hold with the study's model.", only

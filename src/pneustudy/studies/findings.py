@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 
 from .. import linear, paperdata
-from ..params import DEFAULT_SET, ParameterSet
+from ..params import ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
            "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS",
@@ -68,6 +68,12 @@ RULE = ("A claim is *not testable* when the study computes no value for it; *con
 #: Columns of :func:`findings`.
 COLUMNS = ["id", "where", "claim", "quantity", "unit", "paper", "ours", "test", "tol", "implied",
            "implied_test", "implied_from", "verdict", "link", "keys", "note"]
+
+
+def _default_set() -> str:
+    from .. import params as _params  # read at each call: a rerun may point it elsewhere
+
+    return _params.DEFAULT_SET
 
 
 def tolerance() -> float:
@@ -266,7 +272,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     m0 = pk["model"].iloc[0]
     pk = pk[pk["model"] == m0]
     say("table 2")
-    t2 = exps.table2(params if isinstance(params, str) else (DEFAULT_SET if params is None else pset),
+    t2 = exps.table2(params if isinstance(params, str) else (_default_set() if params is None else pset),
                      model="nonlinear" if m0 == "nonlinear" else "linear")
     T2 = paperdata.table2()
     q10 = pset.operating_point(mass_kg=_val("exp.lowfreq_mass"), pressure_bar=_val("exp.lowfreq_pressure"))
@@ -462,18 +468,18 @@ def summary(df: pd.DataFrame) -> pd.Series:
 
 
 def _n(k: int, one: str, many: str) -> str:
-    return f"{k} {one if k == 1 else many}"
+    return "none " + one if k == 0 else f"{k} {one if k == 1 else many}"
 
 
 def answer(df: pd.DataFrame) -> str:
     """The findings in two short sentences of plain words (the page's answer box), from the counts."""
     n = summary(df)
     held, differ, contra, untested = (int(n[v]) for v in VERDICTS)
-    first = (f"Of the paper's {len(df)} claims, {_n(held, 'holds', 'hold')} with the study's model and "
-             f"{_n(differ, 'does', 'do')} not.")
-    second = ", ".join(x for x in (f"the paper's own numbers contradict {contra}" if contra else "",
-                                   f"{untested} cannot be tested here" if untested else "") if x)
-    return first + (f" Of the rest, {second.replace(', ', ' and ', 1)}." if second else "")
+    first = (f"Of the paper's {len(df)} claims, {_n(held, 'holds', 'hold')} with the study's model"
+             + (f" and {_n(differ, 'does', 'do')} not." if differ else "."))
+    rest = [x for x in (f"the paper's own numbers contradict {contra}" if contra else "",
+                        f"{untested} cannot be tested here" if untested else "") if x]
+    return first + (f" Of the rest, {' and '.join(rest)}." if rest else "")
 
 
 _PLAIN = {"reproduced": "the claim holds", "differs": "the claim does not hold",
