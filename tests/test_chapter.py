@@ -85,8 +85,19 @@ def test_invalid_params_refused_before_anything_runs(capsys, tmp_path, monkeypat
 
 
 def test_chapter_without_parameters_refuses_set(capsys, tmp_path):
-    rc, out, err = _run_cli(["chapter", "run", "intro", "--set", "baseline", "--out", str(tmp_path / "o")], capsys)
+    rc, out, err = _run_cli(["chapter", "run", "references", "--set", "baseline", "--out", str(tmp_path / "o")], capsys)
     assert rc == 2 and "takes no parameter set" in err
+
+
+def test_a_chapter_on_the_default_set_follows_params_default_set(monkeypatch):
+    """`param_set(params.DEFAULT_SET)` in a chapter: the book's set is whatever DEFAULT_SET names."""
+    from pneustudy import params
+
+    assert "param_set(params.DEFAULT_SET)" in chapter.chapter_source("findings").read_text()
+    assert chapter.book_set("findings") == params.DEFAULT_SET
+    monkeypatch.setattr(params, "DEFAULT_SET", "baseline")
+    assert chapter.book_set("findings") == "baseline"
+    assert chapter.book_set("references") is None
 
 
 def test_out_folder_of_someone_else_refused(capsys, tmp_path):

@@ -112,6 +112,7 @@ def _shown_path(path: Path) -> str:
 BOOK_DIR = Path(__file__).resolve().parents[2] / "book"
 
 _PARAM_SET_CALL = r"param_set\(\s*[\"']([^\"']+)[\"']\s*\)"
+_DEFAULT_SET_CALL = r"param_set\(\s*(?:params\.|_params\.)?DEFAULT_SET\s*\)"
 
 
 class ChapterError(RuntimeError):
@@ -169,8 +170,15 @@ def book_set(name: str) -> str | None:
     """
     import re
 
-    found = re.findall(_PARAM_SET_CALL, chapter_source(name).read_text(encoding="utf-8"))
-    return found[0] if found else None
+    text = chapter_source(name).read_text(encoding="utf-8")
+    found = re.findall(_PARAM_SET_CALL, text)
+    if found:
+        return found[0]
+    if re.search(_DEFAULT_SET_CALL, text):  # param_set(params.DEFAULT_SET): the book's default set
+        from . import params as _params
+
+        return _params.DEFAULT_SET
+    return None
 
 
 def resolve_params(name: str, params: str | os.PathLike | None) -> tuple[str | None, str | None]:

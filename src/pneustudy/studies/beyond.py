@@ -18,7 +18,7 @@ from ..params import ParameterSet
 
 __all__ = ["optimal_springs", "stroke_tradeoff", "fig12_band", "table2_band", "sobol_map",
            "fit_bounds", "calibrated", "parameter_intervals", "family_band",
-           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "parity_limits", "plain_name", "plot_sobol",
+           "plot_sections", "plot_curves", "plot_tradeoff", "plot_band", "plot_parity", "parity_limits", "plain_name", "name_set", "plot_sobol",
            "plot_family_band"]
 
 
@@ -320,6 +320,12 @@ def _laid_out(fig):
     """``fig`` after ``tight_layout``: what every ``plot_*`` here returns."""
     fig.tight_layout()
     return fig
+
+
+def name_set(fig, name: str):
+    """``fig`` with the parameter set it shows named above its panels (laid out again)."""
+    fig.suptitle(f"parameter set {name}", fontsize=10)
+    return _laid_out(fig)
 
 
 def plot_sections(designs: Sequence[tuple[str, dict]]):
