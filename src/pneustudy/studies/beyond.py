@@ -323,7 +323,15 @@ def _laid_out(fig):
 
 
 def name_set(fig, name: str):
-    """``fig`` with the parameter set it shows named above its panels (laid out again)."""
+    """``fig`` with the parameter set it shows named above its panels (laid out again).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure of this module.
+    name : str
+        The set's name.
+    """
     fig.suptitle(f"parameter set {name}", fontsize=10)
     return _laid_out(fig)
 
@@ -485,13 +493,30 @@ PLAIN_NAMES = {
 
 def plain_name(key: str) -> str:
     """A parameter key in words (``'rubber.alpha'`` -> *the fractional order of the rubber*);
-    a key without words is returned as it is."""
+    a key without words is returned as it is.
+
+    Parameters
+    ----------
+    key : str
+        A key of the sensitivity ranges (``data/sensitivity/ranges.toml``).
+    """
     return PLAIN_NAMES.get(key, key)
 
 
 def parity_limits(df: pd.DataFrame) -> list[float]:
     """Limits of a log parity plot that hold every positive finite value of the drawn columns,
-    with a factor 1.5 of margin on each side."""
+    with a factor 1.5 of margin on each side.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        As :func:`plot_parity` takes it.
+
+    Returns
+    -------
+    list of float
+        ``[low, high]`` (%).
+    """
     cols = [c for c in ("exp_pct", "model_pct", "lo_pct", "hi_pct", "fit_lo_pct", "fit_hi_pct", "rig_pct")
             if c in df.columns]
     v = df[cols].to_numpy(dtype=float).ravel()
