@@ -42,10 +42,14 @@ PROVENANCES = ("paper", "assumed", "calibrated")
 
 #: The default parameter set of the whole toolbox: :func:`load`, :func:`pneustudy.simulate.sweep`,
 #: :func:`pneustudy.calibrate.fit`, the active plants, the studies and the CLI start from it when
-#: no set is given. ``adopted`` is the model the selection rule of the chapter "Reconciling Table 2"
-#: adopts (its ``[meta]`` names the candidate); ``baseline`` (the paper's one-mass model) is always
-#: named explicitly.
-DEFAULT_SET = "adopted"
+#: no set is given. It is ``paper``, the paper's own one-mass model (Eq 18-25) with its unstated
+#: rubber values calibrated against Table 2's simulated column: no candidate explanation of the
+#: experimental column passes every gate of the chapter "Reconciling Table 2" (``[meta] selection
+#: = "none"`` of ``adopted.toml``), the reproduction chapters (Fig 9-13) need the paper's model as
+#: their main curve, and ``tools/default_survey.py`` finds it the one candidate that runs every
+#: command on the paper's grid (10-50 kg, 1.2-2.0 bar, 1-200 Hz) without an unflagged failure.
+#: The experiment's explanations are the family ``experiment`` (:func:`load_family`).
+DEFAULT_SET = "paper"
 
 
 

@@ -12,10 +12,10 @@ fixed noise seed); ``comparison.sha256`` records the parameter file it was compu
 (:func:`is_current`), and the chapter recomputes the table when that file has changed.
 Timings are wall clock on the machine that generated the file.
 
-The comparison runs on :data:`CONTROL_SET` (``two_mass_phys``), the plant the controllers were
-designed and tuned on, named explicitly: the set adopted for Table 2 is a lightly damped
-one-mass rig (chapter *Reconciling Table 2*) on which the tuned designs are not the same
-designs, and the study does not retune them.
+The comparison runs on :data:`CONTROL_SET`, the toolbox's default set
+(:data:`pneustudy.params.DEFAULT_SET`): every built-in controller is designed from the plant it
+is given, so no set is singled out for the controllers; the chapter shows the same designs on
+every member of the family ``experiment`` (:mod:`pneustudy.studies.robust`).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import numpy as np
 
 from .. import active, params
 
-#: Parameter set of the comparison: the plant the controllers were designed and tuned on (module doc).
-CONTROL_SET = "two_mass_phys"
+#: Parameter set of the comparison: the toolbox's default set (module doc).
+CONTROL_SET = params.DEFAULT_SET
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
