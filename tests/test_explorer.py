@@ -78,7 +78,7 @@ def test_html_is_local(data):
 
 # --- the browser check (tools/check_explorer.py) on good and mutated pages
 
-def _site(tmp_path, data, plotly=True, src=E.PLOTLY_JS):
+def _site(tmp_path, data, plotly=True, src=E.PLOTLY_JS, body=None):
     html_dir = tmp_path / "html"
     (html_dir / "_static").mkdir(parents=True)
     if plotly:
@@ -86,7 +86,7 @@ def _site(tmp_path, data, plotly=True, src=E.PLOTLY_JS):
         shutil.copyfile(Path(pl.__file__).parent / "package_data" / "plotly.min.js", html_dir / "_static" / "plotly.min.js")
     page = html_dir / "explorer.html"
     page.write_text("<html><head><meta charset='utf-8'></head><body>"
-                    + E.explorer_html(data, plotly_src=src) + "</body></html>")
+                    + (E.explorer_html(data, plotly_src=src) if body is None else body) + "</body></html>")
     (html_dir / "index.html").write_text("<html></html>")
     return html_dir, page
 
@@ -162,3 +162,44 @@ def test_calibration_band_only_where_the_fitted_parameters_are_calibrated(pset):
     want = [n for n, idx in enumerate(np.ndindex(*d["shape"][:-1]))
             if all(i == s0 for a, i, s0 in zip(sl, idx, starts) if a["key"] in fitted)]
     assert d["band"]["index"] == want and d["band_label"] == "uncertainty band"
+
+
+@pytest.fixture(scope="module")
+def members(data):
+    """Two members with different sliders: the set itself and two_mass_phys (it has a mount slider)."""
+    return {"a": data, "mount": E.explorer_data(params.load("two_mass_phys"), freq_hz=FREQ)}
+
+
+def test_family_html_one_pane_per_member_plotly_once(members):
+    import re
+    html = E.family_explorer_html(members, start="mount")
+    assert re.findall(r'<script[^>]*src="([^"]+)"', html) == ["_static/plotly.min.js"]
+    assert re.findall(r'class="pneu-family-pane" data-member="([^"]+)"', html) == ["a", "mount"]
+    assert html.count('class="pneu-explorer"') == 2 and 'data-member="mount"' in html.split(">")[0]
+    assert re.findall(r'<option value="([^"]+)"( selected)?', html) == [("a", ""), ("mount", " selected")]
+    # each pane keeps its own sliders: the mount member has one more
+    panes = html.split('class="pneu-family-pane"')[1:]
+    assert [p.count('type="range"') for p in panes] == [len(members["a"]["sliders"]), len(members["mount"]["sliders"])]
+    assert len(members["mount"]["sliders"]) == len(members["a"]["sliders"]) + 1
+    with pytest.raises(ValueError, match="start"):
+        E.family_explorer_html(members, start="nonesuch")
+    with pytest.raises(ValueError, match="members"):
+        E.family_explorer_html({})
+
+
+def test_dom_check_family_switch():
+    one = ('<div id="x-{i}" class="pneu-explorer" data-drawn="1" data-selftest="ok"><svg class="main-svg">'
+           '<path class="js-line" d="M0,1L2,3L4,5"></path></svg></div>')
+    good = '<div id="x" class="pneu-family" data-member="a" data-switch="ok">' + one.format(i=0) + one.format(i=1) + "</div>"
+    assert CE.dom_check(good) == []
+    assert any("member selector" in e for e in CE.dom_check(good.replace('data-switch="ok"', 'data-switch="failed"')))
+    bad = good.replace('id="x-1" class="pneu-explorer" data-drawn="1"', 'id="x-1" class="pneu-explorer"')
+    assert any("did not draw the explorer (x-1)" in e for e in CE.dom_check(bad))
+
+
+@pytest.mark.skipif(CE.find_chromium() is None, reason="no Chromium")
+def test_family_switch_in_chromium(tmp_path, members):
+    html_dir, page = _site(tmp_path, None, body=E.family_explorer_html(members))
+    dom = CE.render(CE.find_chromium(), page)
+    assert CE.dom_check(dom) == []
+    assert 'data-switch="ok"' in dom

@@ -13,8 +13,11 @@ For every built page holding an explorer (``<div class="pneu-explorer">``, from
   ``--max-mb`` MB;
 * in headless Chromium with the network off (every host name resolves to nothing), the page
   opened as ``page.html#selftest``: plotly drew the figure (``data-drawn="1"``, an SVG plot
-  with a drawn curve) and every slider changes the curve (``data-selftest="ok"``). A page
-  that times out is retried once.
+  with a drawn curve) and every slider changes the curve (``data-selftest="ok"``), on every
+  explorer of the page; where the explorers are the members of a family
+  (:func:`pneustudy.studies.explorer.family_explorer_html`), every option of the member
+  selector shows its member and only it (``data-switch="ok"``). A page that times out is
+  retried once.
 
 For the findings page (``findings.html``) it checks that every link of the findings table
 resolves: the target page exists and has an element with the anchor's id.
@@ -105,14 +108,19 @@ def dom_check(dom: str) -> list[str]:
         The DOM Chromium dumped after the page ran.
     """
     errors = []
-    m = re.search(r"<div[^>]*class=\"pneu-explorer\"[^>]*>", dom)
-    if not m:
+    tags = re.findall(r"<div[^>]*class=\"pneu-explorer\"[^>]*>", dom)
+    if not tags:
         return ["no explorer in the rendered page"]
-    tag = m.group(0)
-    if 'data-drawn="1"' not in tag:
-        errors.append("plotly did not draw the explorer (no data-drawn; is plotly.min.js loaded?)")
-    if 'data-selftest="ok"' not in tag:
-        errors.append("moving a slider did not change the curve (data-selftest not ok)")
+    for tag in tags:
+        name = re.search(r'id="([^"]*)"', tag)
+        who = f" ({name.group(1)})" if name and len(tags) > 1 else ""
+        if 'data-drawn="1"' not in tag:
+            errors.append(f"plotly did not draw the explorer{who} (no data-drawn; is plotly.min.js loaded?)")
+        if 'data-selftest="ok"' not in tag:
+            errors.append(f"moving a slider did not change the curve{who} (data-selftest not ok)")
+    for tag in re.findall(r"<div[^>]*class=\"pneu-family\"[^>]*>", dom):
+        if 'data-switch="ok"' not in tag:
+            errors.append("the member selector did not show each member alone (data-switch not ok)")
     if 'class="main-svg"' not in dom:
         errors.append("no plotly SVG in the page")
     if not re.search(r"class=\"js-line\"[^>]*d=\"M[0-9.]", dom) and not re.search(r"d=\"M[0-9.]+,[0-9.]+L[^\"]{40,}\"[^>]*class=\"js-line\"", dom):

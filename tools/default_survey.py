@@ -205,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-claims", action="store_true", help="skip the Fig 9-13 claims column")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rows: list[dict] = []
     summary: list[dict] = []
     for name in args.sets.split(","):
@@ -234,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
                 print()
                 for _, r in notes.iterrows():
                     print(f"{r['set']} / {r['command']}: {r['note']}")
-    log(f"survey: {time.perf_counter() - t0:.0f} s")
+    log(f"survey: {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU")
     return 0
 
 

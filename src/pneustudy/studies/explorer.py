@@ -29,6 +29,12 @@ Uncertainty bands
     around the curve where it exists. :func:`calibration_band` is the band the book draws: the 95 % band of the
     set's calibration (:func:`pneustudy.uncertainty.band`), only where every fitted
     parameter is at its calibrated value.
+
+Family members
+    :func:`family_explorer_html` puts one explorer per member of a family of sets (for example
+    ``params.load_family("experiment")``) on the page behind a member selector: each member
+    keeps its own sliders (a member with a payload mount has the mount slider), its own curve
+    and band; the selector shows one member at a time.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ import base64
 import html as _html
 import json
 import math
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -45,7 +51,7 @@ from .. import linear, paperdata
 from ..params import ParameterSet
 
 __all__ = ["LOG_MIN", "LOG_MAX", "FREQ_HZ", "slider_axes", "explorer_data", "calibration_band", "encode",
-           "decode", "figure", "explorer_html", "PLOTLY_JS"]
+           "decode", "figure", "explorer_html", "family_explorer_html", "PLOTLY_JS"]
 
 #: Range of the quantised ``log10 T``.
 LOG_MIN, LOG_MAX = -4.0, 3.5   # up to T = 3162 (a lightly damped resonance)
@@ -391,7 +397,8 @@ def explorer_html(data: dict[str, Any], *, div_id: str = "pneu-explorer", plotly
         Id of the outer ``<div>``; the page sets ``data-drawn="1"`` on it once plotly has drawn,
         and, opened with ``#selftest``, ``data-selftest="ok"`` if every slider changes the curve.
     plotly_src : str
-        URL of ``plotly.min.js`` relative to the page (a local file: the book works offline).
+        URL of ``plotly.min.js`` relative to the page (a local file: the book works offline);
+        empty: no script tag (the page loads plotly once, as :func:`family_explorer_html` does).
 
     Returns
     -------
@@ -408,8 +415,85 @@ def explorer_html(data: dict[str, Any], *, div_id: str = "pneu-explorer", plotly
     fig = figure(data)
     js = _JS % {"data": json.dumps(data, separators=(",", ":")), "fig": fig.to_json(), "id": div_id}
     return (f'<div id="{div_id}" class="pneu-explorer">'
-            f'<script src="{_html.escape(plotly_src)}"></script>'
-            f'<div class="pneu-explorer-sliders">{"".join(rows)}</div>'
+            + (f'<script src="{_html.escape(plotly_src)}"></script>' if plotly_src else "")
+            + f'<div class="pneu-explorer-sliders">{"".join(rows)}</div>'
             f'<div class="pneu-explorer-plot" style="width:100%;height:480px"></div>'
             f'<p class="pneu-explorer-readout" style="font-family:monospace;font-size:0.85em"></p>'
             f"<script>{js}</script></div>")
+
+
+_FAMILY_JS = r"""
+(function () {
+  var root = document.getElementById("%(id)s"), sel = root.querySelector("select");
+  var panes = [].slice.call(root.querySelectorAll(".pneu-family-pane"));
+  function show(name) {
+    panes.forEach(function (p) {
+      var on = p.getAttribute("data-member") === name, plot = p.querySelector(".pneu-explorer-plot");
+      p.style.display = on ? "" : "none";
+      if (on && window.Plotly && plot && plot.data) Plotly.Plots.resize(plot);
+    });
+    root.setAttribute("data-member", name);
+  }
+  sel.addEventListener("change", function () { show(sel.value); });
+  var tries = 0;
+  (function wait() {  // every member's explorer draws while visible, then one is shown
+    var drawn = panes.every(function (p) { return p.querySelector(".pneu-explorer").getAttribute("data-drawn") === "1"; });
+    if (!drawn && tries++ < 300) { setTimeout(wait, 50); return; }
+    show(sel.value);
+    if (location.hash === "#selftest") {  // the browser check: each option shows its member alone
+      var ok = drawn, v0 = sel.value;
+      [].forEach.call(sel.options, function (o) {
+        sel.value = o.value; sel.dispatchEvent(new Event("change"));
+        var vis = panes.filter(function (p) { return p.style.display !== "none"; });
+        if (vis.length !== 1 || vis[0].getAttribute("data-member") !== o.value) ok = false;
+      });
+      sel.value = v0; sel.dispatchEvent(new Event("change"));
+      root.setAttribute("data-switch", ok ? "ok" : "failed");
+    }
+  })();
+})();
+"""
+
+
+def family_explorer_html(members: Mapping[str, dict[str, Any]], *, start: str | None = None,
+                         labels: Mapping[str, str] | None = None, div_id: str = "pneu-family",
+                         plotly_src: str = PLOTLY_JS) -> str:
+    """One explorer per family member behind a member selector, as one HTML fragment.
+
+    Parameters
+    ----------
+    members : mapping
+        ``{member name: explorer_data(...) output}``, in the selector's order.
+    start : str, optional
+        The member shown first (default the first).
+    labels : mapping, optional
+        ``{member name: text of its option}`` (default the member name and its set).
+    div_id : str
+        Id of the outer ``<div class="pneu-family">``; the members' explorers get
+        ``{div_id}-0``, ``{div_id}-1``, ... Opened with ``#selftest``, the page sets
+        ``data-switch="ok"`` on it if every option shows its member and only it.
+    plotly_src : str
+        URL of ``plotly.min.js`` relative to the page, loaded once.
+
+    Returns
+    -------
+    str
+    """
+    if not members:
+        raise ValueError("members: no members; allowed a non-empty mapping of member name -> explorer data")
+    names = list(members)
+    start = names[0] if start is None else start
+    if start not in members:
+        raise ValueError(f"start: {start!r} is not a member; allowed: {', '.join(names)}")
+    text = {n: (labels or {}).get(n, f"{n} (set {members[n].get('set', n)})") for n in names}
+    opts = "".join(f'<option value="{_html.escape(n)}"{" selected" if n == start else ""}>{_html.escape(text[n])}</option>'
+                   for n in names)
+    panes = "".join(f'<div class="pneu-family-pane" data-member="{_html.escape(n)}">'
+                    f'{explorer_html(members[n], div_id=f"{div_id}-{i}", plotly_src="")}</div>'
+                    for i, n in enumerate(names))
+    return (f'<div id="{div_id}" class="pneu-family" data-member="{_html.escape(start)}">'
+            f'<script src="{_html.escape(plotly_src)}"></script>'
+            f'<label style="display:flex;gap:0.6em;align-items:center;margin:0.3em 0">'
+            f'<span style="width:17em">family member</span>'
+            f'<select aria-label="family member">{opts}</select></label>'
+            f"{panes}<script>{_FAMILY_JS % {'id': div_id}}</script></div>")
