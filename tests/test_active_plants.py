@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pneustudy import active, linear
+from pneustudy import active, linear, params
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def fplant():
 
 @pytest.fixture(scope="module")
 def mplant():
-    """The first-pass set: payload on a compliant mount on a light platform."""
+    """The mount member's set: payload on a compliant mount on a light platform."""
     return active.force_plant(10.0, 1.2, params="two_mass_phys")
 
 
@@ -26,8 +26,8 @@ def bplant():
     return active.force_plant(10.0, 1.2, params="baseline")
 
 
-def test_default_set_is_adopted(fplant, mplant):
-    assert fplant.params.name == "adopted"
+def test_default_set_is_the_toolbox_default(fplant, mplant):
+    assert fplant.params.name == params.DEFAULT_SET
     assert fplant.alpha == pytest.approx(fplant.params.rubber.alpha)
     assert fplant.m_total == pytest.approx(fplant.params.rig.moving_mass)
     if not fplant.has_mount:                       # a rigid payload moves with the platform

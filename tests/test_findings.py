@@ -117,3 +117,31 @@ def test_html_and_figure(df):
     assert len(fig.axes) == 1
     import matplotlib.pyplot as plt
     plt.close(fig)
+
+
+def test_family_findings_one_column_pair_per_member(monkeypatch):
+    """The rows about the experiment, every member's value beside the others (findings stubbed per set)."""
+    from pneustudy import params as P
+
+    fam = P.load_family("experiment")
+    seen = []
+
+    def fake(set_name):
+        seen.append(set_name)
+        k = len(seen)
+        return pd.DataFrame({"id": ["T40", "sim1", "lf"], "claim": ["c"] * 3, "quantity": ["q"] * 3, "unit": ["%"] * 3,
+                             "paper": [20.0, 10.0, 7.0], "ours": [float(k), 10.0 * k, 100.0 * k],
+                             "verdict": ["differs", "reproduced", "reproduced"],
+                             "link": ["experiments.html#a", "sim1.html#b", "linear.html#c"],
+                             "keys": ["abstract.t_40hz", "sim1.t_max", "exp.lowfreq_mass"]})
+
+    monkeypatch.setattr(F, "findings", fake)
+    df = F.family_findings("experiment")
+    assert seen == [i.set_name for i in fam.info.values()]
+    assert list(df["id"]) == ["T40", "lf"]            # sim1 is neither on an experiment page nor cites s52/exp
+    for k, m in enumerate(fam.info, start=1):
+        assert df[f"ours_{m}"].tolist() == [float(k), 100.0 * k]
+        assert df[f"verdict_{m}"].tolist() == ["differs", "reproduced"]
+    assert len(F.family_findings("experiment", rows="all")) == 3
+    with pytest.raises(ValueError, match="rows"):
+        F.family_findings("experiment", rows="some")

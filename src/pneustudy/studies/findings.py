@@ -2,7 +2,7 @@
 
 :func:`findings` runs the studies of the book (:mod:`~pneustudy.studies.simulations`,
 :mod:`~pneustudy.studies.experiments`, :mod:`~pneustudy.studies.table2`, :mod:`pneustudy.linear`)
-on a parameter set (default: the study's adopted one) and returns one row per claim of the
+on a parameter set (default: the toolbox's default set, ``params.DEFAULT_SET``) and returns one row per claim of the
 paper: the abstract, each simulation, each experiment, Table 2 and the conclusions. The
 paper's value of every row is read from ``data/paper`` (:mod:`pneustudy.paperdata`); what a
 claim means as a test (a value, a bound, a choice) and where the book shows it are code.
@@ -48,7 +48,7 @@ from .. import linear, paperdata
 from ..params import ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
-           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
+           "family_findings", "EXPERIMENT_PAGES", "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
 
 #: The four verdicts, in the order the page counts them.
 VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
@@ -237,8 +237,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set; default the study's adopted set (whatever ``data/params/adopted.toml``
-        holds).
+        Parameter set; default the toolbox's default set (:data:`pneustudy.params.DEFAULT_SET`).
     progress : callable, optional
         Called with the name of each study before it runs.
 
@@ -266,7 +265,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     m0 = pk["model"].iloc[0]
     pk = pk[pk["model"] == m0]
     say("table 2")
-    t2 = exps.table2(params if isinstance(params, str) else ("adopted" if params is None else pset),
+    t2 = exps.table2(params if isinstance(params, str) else (sims.DEFAULT_SET if params is None else pset),
                      model="nonlinear" if m0 == "nonlinear" else "linear")
     T2 = paperdata.table2()
     q10 = pset.operating_point(mass_kg=_val("exp.lowfreq_mass"), pressure_bar=_val("exp.lowfreq_pressure"))
@@ -448,6 +447,51 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     df = pd.DataFrame([r.__dict__ for r in rows])
     df["verdict"] = [verdict(r) for _, r in df.iterrows()]
     return df[COLUMNS].reset_index(drop=True)
+
+
+#: Pages whose claims are about the experiment (Section 5.2, Table 2): the rows
+#: :func:`family_findings` gives for every member of a family.
+EXPERIMENT_PAGES = ("experiments.html", "table2.html")
+
+
+def family_findings(family: str = "experiment", *, rows: str = "experiment",
+                    progress: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """The findings rows about the experiment, with every member's value and verdict beside each other.
+
+    Parameters
+    ----------
+    family : str
+        A family in ``data/params/families`` (:func:`pneustudy.params.load_family`).
+    rows : {'experiment', 'all'}
+        ``experiment``: the claims whose ``link`` is on one of :data:`EXPERIMENT_PAGES` or whose
+        ``keys`` cite Section 5.2 (``s52.``) or the experiments (``exp.``); ``all``: every claim.
+    progress : callable, optional
+        Called with each member's name before its :func:`findings` run (about 15 s each).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per claim: ``id, claim, quantity, unit, paper, link`` and, per member ``M``,
+        ``ours_M`` and ``verdict_M`` (:func:`findings` on the member's set).
+    """
+    from .. import params as _params
+
+    if rows not in ("experiment", "all"):
+        raise ValueError(f"rows: {rows!r} is not allowed; allowed 'experiment', 'all'")
+    fam = _params.load_family(family)
+    say = progress or (lambda name: None)
+    out = None
+    for member, info in fam.info.items():
+        say(member)
+        df = findings(info.set_name)
+        if rows == "experiment":
+            about = (df["link"].str.split("#").str[0].isin(EXPERIMENT_PAGES)
+                     | df["keys"].str.contains(r"(?:^|[ ,])(?:s52|exp)\.", regex=True))
+            df = df[about]
+        part = df[["id", "ours", "verdict"]].rename(columns={"ours": f"ours_{member}", "verdict": f"verdict_{member}"})
+        out = (df[["id", "claim", "quantity", "unit", "paper", "link"]].merge(part, on="id") if out is None
+               else out.merge(part, on="id", how="outer"))
+    return out.reset_index(drop=True)
 
 
 def summary(df: pd.DataFrame) -> pd.Series:
