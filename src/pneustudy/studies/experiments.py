@@ -50,7 +50,7 @@ def experiments(params: str | ParameterSet | None = None, *, models: Sequence[st
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default ``adopted``, :data:`pneustudy.studies.simulations.DEFAULT_SET`);
+        Parameter set (default :data:`pneustudy.studies.simulations.DEFAULT_SET`);
         payload and pressure are set per case.
     models : sequence of str, optional
         Default: every available model; traces come from the first.
@@ -121,7 +121,7 @@ def table2(params: str | ParameterSet | None = None, **kwargs: Any) -> pd.DataFr
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set or the name of a saved one (default ``'adopted'``, the callee's).
+        Parameter set or the name of a saved one (default the callee's, :data:`pneustudy.params.DEFAULT_SET`).
     **kwargs
         Passed on to ``table2_frame`` (``model='nonlinear'`` for the simulator).
 

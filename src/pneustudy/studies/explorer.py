@@ -69,7 +69,7 @@ def slider_axes(pset: ParameterSet) -> list[dict[str, Any]]:
     Parameters
     ----------
     pset : ParameterSet
-        The centre of the grid (the adopted set on the book's page).
+        The centre of the grid (on the book's page, the default set and the other members of the family ``experiment``).
 
     Returns
     -------

@@ -230,7 +230,7 @@ def reproduce(out: str | os.PathLike, params: str | ParameterSet | None = None, 
     out : path
         Output folder (created if absent; see :func:`check_out_dir`).
     params : str or ParameterSet, optional
-        Parameter set (default ``adopted``, :data:`pneustudy.studies.simulations.DEFAULT_SET`).
+        Parameter set (default :data:`pneustudy.studies.simulations.DEFAULT_SET`).
     quick : bool
         Fast mode (see the module docstring): the same files, less in them.
     progress : bool, optional

@@ -120,8 +120,8 @@ def available_models() -> tuple[str, ...]:
     return MODELS
 
 
-#: The parameter set the studies use by default: the study's adopted set (chapter
-#: "Reconciling Table 2": payload on a compliant mount on a light platform).
+#: The parameter set the studies use by default: the toolbox's default set
+#: (:data:`pneustudy.params.DEFAULT_SET`, the paper's own model ``paper``).
 DEFAULT_SET = _params.DEFAULT_SET
 
 
@@ -382,7 +382,7 @@ def sim1(params: str | ParameterSet | None = None, *, eps2: Sequence[float] = EP
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default :data:`DEFAULT_SET`, ``adopted``); payload, pressure, eps2 and excitation are
+        Parameter set (default :data:`DEFAULT_SET`); payload, pressure, eps2 and excitation are
         replaced by the paper's settings.
     eps2 : sequence of float
         Connector ratios to sweep (default :data:`EPS2_GRID`; the paper's is not given).
@@ -479,7 +479,7 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default :data:`DEFAULT_SET`, ``adopted``).
+        Parameter set (default :data:`DEFAULT_SET`).
     models : sequence of str, optional
         Default: every available model.
     excitation : {'amplitude', 'peak_velocity'}
@@ -567,7 +567,7 @@ def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set (default :data:`DEFAULT_SET`, ``adopted``).
+        Parameter set (default :data:`DEFAULT_SET`).
     model : {'nonlinear', 'linear'}, optional
         Default: the nonlinear simulator when available. The linear grid is always added
         as frame ``grid_linear``.
