@@ -83,8 +83,13 @@ def test_limit_report_names_the_limit():
 
 
 def test_robust_holds_where_ff_loses_its_lead():
-    """A 20 % stiffer rubber: ff's residual is about T_passive |dK/K| (issue 21); robust identifies K."""
-    plant = active.force_plant(10, 1.2)
+    """A 20 % stiffer rubber: ff's residual is about T_passive |dK/K| (issue 21); robust identifies K.
+
+    On the flanking member's rig (set ``adopted``: rubber order 0.5, a spring force the 100 N coil
+    can cancel at 3 Hz), where the actuator is not the limit; the default set ``paper`` (order
+    1.74) has no +20 % order corner (it would leave (0, 2)) and its spring at 3 Hz needs more
+    than the coil gives."""
+    plant = active.force_plant(10, 1.2, params="adopted")
     corner = dict((lab, s) for lab, _, s in active.mismatch_points(plant.params, 0.2))["E+20% b+20% a+20%"]
     true = active.force_plant(10, 1.2, params=corner)
     T = {}
