@@ -1,7 +1,7 @@
 """Three chapters rerun with a second parameter set: every computed claim stays true (slow: minutes).
 
 `pneustudy chapter run NAME --set baseline` executes a chapter with the paper's baseline set
-instead of the book's adopted one. The chapters' sentences that state a result (a trend, a
+instead of the book's own (the default set, `paper`). The chapters' sentences that state a result (a trend, a
 best value, more / less than the paper) are made by code, so on the rerun they must agree with
 the rerun's own numbers: this test reads the answer and the computed paragraphs from the
 executed notebook and checks each claim against the numbers the same notebook shows. It runs
@@ -67,7 +67,7 @@ def test_reruns_name_their_set_and_pass_the_static_checks(reruns):
     for name, (dest, nb) in reruns.items():
         answer = _glued(nb)["answer"]
         assert f"`{SECOND}`" in answer, (name, answer)
-        assert "adopted" not in answer, (name, answer)
+        assert "`paper`" not in answer, (name, answer)
         html = cb.resolve_html_dir(dest)
         probs, _ = cb.static_check(html / f"{name}.html", html_dir=html)
         assert probs == [], (name, probs)
@@ -87,7 +87,7 @@ def test_sim1_trend_and_best_value_follow_the_rerun(reruns):
     assert best and abs(float(best.group(1)) - float(t.idxmin())) < 1e-9, (t.idxmin(), g["answer"])
     assert f"transmissibility {trend}" in g["best_md"], g["best_md"]
     # the contrast set is the other one, and its sentence names it
-    assert any("Set `adopted`" in m for m in _shown(nb)), "the contrast paragraph names the other set"
+    assert any("Set `paper`" in m for m in _shown(nb)), "the contrast paragraph names the other set"
 
 
 def test_sim2_comparisons_follow_the_rerun(reruns):
