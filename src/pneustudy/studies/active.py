@@ -12,10 +12,12 @@ fixed noise seed); ``comparison.sha256`` records the parameter file it was compu
 (:func:`is_current`), and the chapter recomputes the table when that file has changed.
 Timings are wall clock on the machine that generated the file.
 
-The comparison runs on :data:`CONTROL_SET`, the toolbox's default set
-(:data:`pneustudy.params.DEFAULT_SET`): every built-in controller is designed from the plant it
-is given, so no set is singled out for the controllers; the chapter shows the same designs on
-every member of the family ``experiment`` (:mod:`pneustudy.studies.robust`).
+The comparison runs on :data:`CONTROL_SET`, the set the stored table was computed on:
+``two_mass_phys``, the set of the family member ``mount`` (the payload on a compliant mount).
+Every built-in controller is designed from the plant it is given, so the same call with
+``params=`` gives the table on any set (minutes); the chapter shows the designs on every member
+of the family ``experiment`` (:mod:`pneustudy.studies.robust`), and the toolbox's default set
+(:data:`pneustudy.params.DEFAULT_SET`) is one of them.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ import numpy as np
 
 from .. import active, params
 
-#: Parameter set of the comparison: the toolbox's default set (module doc).
-CONTROL_SET = params.DEFAULT_SET
+#: Parameter set of the stored comparison table (module doc).
+CONTROL_SET = "two_mass_phys"
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")

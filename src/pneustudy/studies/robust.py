@@ -148,7 +148,7 @@ def stiffness_error(plant, scale: float, freq_hz: float = CURVE_HZ) -> float:
 
 def ff_mismatch_curve(scales: Sequence[float] = SCALES, freq_hz: float = CURVE_HZ,
                       controllers: Sequence[str] = ("ff", "robust"), *, settle: float = active.FAMILY_SETTLE_S):
-    """T at ``freq_hz`` of controllers designed on the nominal set, with the rubber's ``E`` and ``b`` scaled.
+    """T at ``freq_hz`` of controllers designed on the nominal member of :data:`FAMILY`, with the rubber's ``E`` and ``b`` scaled.
 
     Parameters
     ----------
@@ -170,7 +170,8 @@ def ff_mismatch_curve(scales: Sequence[float] = SCALES, freq_hz: float = CURVE_H
     import pandas as pd
 
     m, p = OPERATING_POINT
-    design = active.force_plant(m, p)
+    members, nominal = active.family_sets(FAMILY)
+    design = active.force_plant(m, p, params=members[nominal])   # the family's design member, as the family table
     s_def, m_def = active.default_times(freq_hz)
     st = max(s_def, settle)
     rows = []
