@@ -35,8 +35,8 @@ from pathlib import Path
 #: rubber values calibrated against Table 2's simulated column: no candidate explanation of the
 #: experimental column passes every gate of the chapter "Reconciling Table 2" (``[meta] selection
 #: = "none"`` of ``adopted.toml``), the reproduction chapters (Fig 9-13) need the paper's model as
-#: their main curve, and ``tools/default_survey.py`` finds it the one candidate that runs every
-#: command on the paper's grid (10-50 kg, 1.2-2.0 bar, 1-200 Hz) without an unflagged failure.
+#: their main curve, and ``tools/default_survey.py`` runs every command on it over the paper's
+#: grid (10-50 kg, 1.2-2.0 bar, 1-200 Hz) without an unflagged failure.
 #: The experiment's explanations are the family ``experiment`` (:func:`load_family`).
 DEFAULT_SET = "paper"
 
