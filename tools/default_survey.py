@@ -16,7 +16,8 @@ command, the points that
   constraints fail, or a command refused with exit status 2 and its one-line message;
 * fail **unflagged**: an exception, an exit status other than 0 and 2, a row with status ``ok``
   and an empty, NaN or negative T; for ``design`` an optimum worse than the paper's spring on
-  the band (the optimiser returned a design it was meant to improve on) or a nonlinear check
+  the band where both meet the constraints (the optimiser returned a design it was meant to
+  improve on) or a nonlinear check
   that is NaN or differs from the linear optimum by more than 25 %.
 
 The commands and what keeps the survey cheap:
@@ -114,15 +115,18 @@ def judge_sensitivity(frame: pd.DataFrame) -> tuple[int, int, int, str]:
 
 def judge_design(frame: pd.DataFrame) -> tuple[int, int, int, str]:
     n = len(frame)
-    flagged = int((~frame["constraints_ok"].astype(str).str.lower().eq("true")).sum())
-    worse = frame["band_T_opt_pct"] > frame["band_T_paper_pct"]
+    ok = frame["constraints_ok"].astype(str).str.lower().eq("true")
+    flagged = int((~ok).sum())
+    paper_ok = frame["paper_feasible"].astype(str).str.lower().eq("true")
+    # worse than the paper's spring where both meet the constraints: a design it was meant to improve on
+    worse = ok & paper_ok & (frame["band_T_opt_pct"] > frame["band_T_paper_pct"])
     nl = frame["band_T_opt_nonlinear_pct"]
     nl_bad = ~nl.map(_finite_nonneg) | ((nl / frame["band_T_opt_pct"] - 1).abs() > DESIGN_MISMATCH)
     unflagged = int((worse | nl_bad).sum())
     notes = []
-    for _, r in frame.iterrows():
-        tag = ""
-        if r["band_T_opt_pct"] > r["band_T_paper_pct"]:
+    for i, r in frame.iterrows():
+        tag = "" if ok[i] else " constraints not met"
+        if worse[i]:
             tag += " worse than the paper's spring"
         if not _finite_nonneg(r["band_T_opt_nonlinear_pct"]) or \
                 abs(r["band_T_opt_nonlinear_pct"] / r["band_T_opt_pct"] - 1) > DESIGN_MISMATCH:
