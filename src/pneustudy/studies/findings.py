@@ -51,7 +51,7 @@ from ._findings_show import (VERDICT_COLORS, VERDICTS, answer, headlines, plot_f
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
            "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS",
-           "answer", "headlines"]
+           "answer", "headlines", "family_findings", "EXPERIMENT_PAGES"]
 
 
 #: The tests a claim can be (see the module docstring).
@@ -454,3 +454,6 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     df = pd.DataFrame([r.__dict__ for r in rows])
     df["verdict"] = [verdict(r) for _, r in df.iterrows()]
     return df[COLUMNS].reset_index(drop=True)
+
+
+from ._findings_family import EXPERIMENT_PAGES, family_findings  # noqa: E402  (uses findings above)
