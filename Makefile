@@ -40,15 +40,25 @@ setup: $(STAMP) | venv-owner
 $(MATHJAX): $(STAMP)
 	$(PY) -m pneustudy._mathjax book/_mathjax_static/mathjax
 
-## test: set up, run the whole test suite, the short portability check, the strict book build,
-## then the browser check
-test: unit portability-short book check-book-if-possible
+## test: set up, run the whole test suite (fast and slow tests together), the short portability
+## check, the strict book build, then the browser check
+test: unit-all portability-short book check-book-if-possible
 
-## unit: the whole test suite on two workers (pytest-xdist); UNIT_WORKERS=0 runs it in one process,
-## UNIT_ARGS="-m 'not slow'" skips the tests marked slow (make test runs them all)
+## unit: the fast suite (every test not marked slow in tests/conftest.py) on two workers
+## (pytest-xdist), the quick loop; UNIT_WORKERS=0 runs it in one process, UNIT_ARGS adds pytest
+## options (e.g. UNIT_ARGS=tests/test_linear.py)
+## unit-all: every test, the slow ones too (make test runs it); unit-slow: the slow ones only
 UNIT_WORKERS ?= 2
+UNIT_PYTEST = MPLBACKEND=Agg $(PY) -m pytest $(if $(filter 0,$(UNIT_WORKERS)),,-n $(UNIT_WORKERS))
+.PHONY: unit-all unit-slow
 unit: $(STAMP) | venv-owner
-	MPLBACKEND=Agg $(PY) -m pytest $(if $(filter 0,$(UNIT_WORKERS)),,-n $(UNIT_WORKERS)) $(UNIT_ARGS)
+	$(UNIT_PYTEST) -m "not slow" $(UNIT_ARGS)
+
+unit-all: $(STAMP) | venv-owner
+	$(UNIT_PYTEST) $(UNIT_ARGS)
+
+unit-slow: $(STAMP) | venv-owner
+	$(UNIT_PYTEST) -m slow $(UNIT_ARGS)
 
 ## book: set up and build the HTML book, executing every chapter (a failing cell fails)
 book: $(STAMP) $(MATHJAX) | venv-owner

@@ -1,6 +1,15 @@
-"""Test-session set-up: figures are drawn headless (Agg), whatever the caller's environment."""
+"""Test-session set-up: figures are drawn headless (Agg), whatever the caller's environment.
 
+``PNEUSTUDY_TEST_CPU=FILE`` records the CPU time of every test (set-up, call and tear-down, this
+process's user+system time plus that of its finished children) and its wall time, a JSON line per test
+appended to a file per xdist worker (``FILE.gw0``, ``FILE.gw1``, ...; ``FILE`` without workers);
+``benchmarks/bench_suite.py --summarise FILE.*`` sums them.
+"""
+
+import json
 import os
+import resource
+import time
 
 os.environ["MPLBACKEND"] = "Agg"  # before any test imports matplotlib.pyplot
 
@@ -35,3 +44,28 @@ def pytest_collection_modifyitems(config, items):
         key = f"{item.path.name}::{item.originalname}"
         if key in SLOW_TESTS:
             item.add_marker(pytest.mark.slow)
+
+
+
+_CPU_FILE = os.environ.get("PNEUSTUDY_TEST_CPU")
+
+
+def _cpu_now() -> float:
+    """This process's CPU seconds plus those of its waited-for children (user + system)."""
+    child = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + child.ru_utime + child.ru_stime
+
+
+if _CPU_FILE:
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(item, nextitem):
+        """Time one test's set-up, call and tear-down (CPU and wall) for ``PNEUSTUDY_TEST_CPU``:
+        one JSON line per test, appended as it ends (a run cut short keeps what it measured)."""
+        cpu0, wall0 = _cpu_now(), time.perf_counter()
+        yield
+        worker = os.environ.get("PYTEST_XDIST_WORKER")
+        rec = {"test": item.nodeid, "cpu_s": round(_cpu_now() - cpu0, 3),
+               "wall_s": round(time.perf_counter() - wall0, 3), "slow": item.get_closest_marker("slow") is not None}
+        with open(f"{_CPU_FILE}.{worker}" if worker else _CPU_FILE, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(rec) + "\n")

@@ -102,7 +102,9 @@ def test_phase_margin_of_a_leading_crossover_is_positive():
     assert m["f_gain_crossover_hz"] == pytest.approx(wc / (2 * np.pi), rel=1e-4)
     assert m["phase_margin_deg"] == pytest.approx(180 - arg, abs=0.01) and m["phase_margin_deg"] > 0
     assert m["phase_margin_lead"] is True
-    _, pm, *_ = control.stability_margins(control.frd(L, w, smooth=True), returnall=True)
+    # python-control on every 100th point of the same response (its spline resolves the crossover
+    # to 1e-8 deg from 1000 points; on all 100000 its smoothing costs 30 s)
+    _, pm, *_ = control.stability_margins(control.frd(L[::100], w[::100], smooth=True), returnall=True)
     assert np.min(np.abs(pm)) == pytest.approx(m["phase_margin_deg"], abs=0.05) and np.all(pm < 0)
 
 

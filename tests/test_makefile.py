@@ -64,7 +64,7 @@ def test_venv_running_another_checkouts_code_refused(tmp_path):
 
 def test_every_venv_target_checks_first():
     text = (ROOT / "Makefile").read_text()
-    for target in ("setup", "unit", "book", "bench", "chapter", "lab", "fuzz"):
+    for target in ("setup", "unit", "unit-all", "unit-slow", "book", "bench", "chapter", "lab", "fuzz"):
         line = next(ln for ln in text.splitlines() if ln.startswith(f"{target}:"))
         assert "| venv-owner" in line, line
     assert "$(STAMP): environment.txt pyproject.toml | venv-owner" in text
