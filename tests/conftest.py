@@ -39,10 +39,11 @@ SLOW_TESTS = (
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark the tests of :data:`SLOW_TESTS` (by file and function name) ``slow``."""
+    """Mark the tests of :data:`SLOW_TESTS` ``slow``: by file, by file and function name (every
+    parameter), or by file, function and parameter id."""
     for item in items:
-        key = f"{item.path.name}::{item.originalname}"
-        if key in SLOW_TESTS:
+        keys = (item.path.name, f"{item.path.name}::{item.originalname}", f"{item.path.name}::{item.name}")
+        if any(k in SLOW_TESTS for k in keys):
             item.add_marker(pytest.mark.slow)
 
 

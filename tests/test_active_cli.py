@@ -95,7 +95,9 @@ def test_ctrl_c_during_ipopt_exit_130_no_output(tmp_path):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     cmd = [sys.executable, "-c", "import sys; from pneustudy import cli; sys.exit(cli.main())", "active", "--controller", "nmpc", "--freq", "1,1,1",
            "--mass", "10", "--pressure", "1.2", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    # the default SIGINT of a terminal's process (a suite started in the background passes it on ignored)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(8.0)  # start-up and the design take 3-5 s; three 1 Hz runs take minutes
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(signal.SIGINT)

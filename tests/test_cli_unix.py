@@ -174,7 +174,7 @@ def test_ctrl_c_exits_130_without_partial_output(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "pneustudy.cli", "sweep", "--freq", "1:200:0.5", "--mass", "10:50:2.5",
                              "--pressure", "1.2:2:0.1", "--model", "nonlinear", "--yes", "--out", str(out)],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_foreground())
     time.sleep(5.0)
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, err = proc.communicate(timeout=60)
@@ -252,10 +252,24 @@ def test_connector_wider_than_bore_refused_by_api_and_cli(tmp_path, capsys):
     assert code == 2 and "geometry.D2" in err and "allowed" in err and err.count("\n") == 1
 
 
-def _cli_process(argv, cwd, **kw):
+def _foreground(then=None):
+    """A ``preexec_fn`` giving the child a terminal's default SIGINT: a suite started in the
+    background of a script (``pytest ... &``) passes SIGINT on ignored, and a Ctrl-C test would
+    then wait on a run that never stops; ``then`` runs after it."""
+
+    def pre():
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        if then is not None:
+            then()
+
+    return pre
+
+
+def _cli_process(argv, cwd, preexec_fn=None, **kw):
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
     return subprocess.Popen([sys.executable, "-m", "pneustudy.cli", *argv], stderr=subprocess.PIPE,
-                            stdout=subprocess.PIPE, text=True, env=env, cwd=cwd, start_new_session=True, **kw)
+                            stdout=subprocess.PIPE, text=True, env=env, cwd=cwd, start_new_session=True,
+                            preexec_fn=_foreground(preexec_fn), **kw)
 
 
 def test_sigterm_during_reproduce_leaves_no_partial_folder(tmp_path):

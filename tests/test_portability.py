@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import subprocess
 import sys
 from pathlib import Path
 
@@ -43,14 +44,29 @@ def test_kernel_env_forces_the_kernel():
     assert env["OPENBLAS_CORETYPE"] == "Sandybridge" and env["MPLBACKEND"] == "Agg"
 
 
-def test_every_slow_test_name_exists():
-    """tests/conftest.py marks tests slow by name: each name must still be a test function."""
+def test_every_slow_test_name_exists(request):
+    """tests/conftest.py marks tests slow by name: each file, function and parameter id must
+    still be a test of the suite (a parameter id among the collected tests: this session's when
+    it collected the file, else a collection of that test alone)."""
     import ast
 
     from conftest import SLOW_TESTS
 
+    assert len(set(SLOW_TESTS)) == len(SLOW_TESTS), "a test is listed twice"
     for key in SLOW_TESTS:
-        fname, func = key.split("::")
+        fname, _, rest = key.partition("::")
+        assert (ROOT / "tests" / fname).is_file(), key
+        if not rest:
+            continue
+        func, _, param = rest.partition("[")
         tree = ast.parse((ROOT / "tests" / fname).read_text(encoding="utf-8"))
         names = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
         assert func in names, key
+        if param:
+            collected = {f"{it.path.name}::{it.name}" for it in request.session.items if it.path.name == fname}
+            if collected:
+                assert key in collected, key
+                continue
+            r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
+                                f"tests/{key}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+            assert r.returncode == 0 and f"tests/{key}" in r.stdout, (key, r.stdout[-500:], r.stderr[-500:])
