@@ -19,22 +19,58 @@ matplotlib.use("Agg", force=True)
 
 import pytest  # noqa: E402
 
-#: Tests that take more than about 20 s on a quiet two-core machine (measured with --durations):
-#: marked ``slow`` here, in one place, so ``pytest -m 'not slow'`` gives a quick loop; make test
-#: runs them all. A name that no longer matches any test is reported (tests/test_portability.py).
+#: Tests marked ``slow``, in this one place: each takes more than about 5 s of CPU on its own
+#: (``benchmarks/bench_suite.py`` measures every test's CPU time), so that ``make unit``
+#: (``pytest -m 'not slow'``) is a quick loop; ``make test`` runs them all. A key is a file, a
+#: file and a function (every parameter) or a file, a function and a parameter id; a key that no
+#: longer names a test fails tests/test_portability.py.
 SLOW_TESTS = (
+    # the chapters rerun with a second set (minutes)
+    "test_second_set.py",
+    # the active plant against the simulator, per set, each settled past its slowest mode
     "test_crosscheck.py::test_active_plant_under_passive_control_equals_the_simulator",
+    # Table 2 fits and refits
     "test_selection.py::test_the_adopted_sets_candidate_refits_to_its_stored_row",
+    "test_selection.py::test_a_refit_reproduces_the_stored_row",
+    "test_selection.py::test_sdof_under_the_paper_protocol_reaches_the_low_rows",
+    "test_selection.py::test_screen_keeps_loo_lofo_and_marks_them_stale",
+    "test_selection.py::test_refit_of_the_paper_reading_reproduces_paper_toml",
+    "test_table2.py::test_inconsistency_low_frequency_bound",
+    "test_table2.py::test_two_mass_wide_fits_all_rows_but_is_implausible",
+    # design optimisations
+    "test_design.py::test_family_worst_member",
+    "test_design.py::test_infeasible_names_the_constraint_and_amount",
+    "test_design.py::test_no_damper_no_design_meets_the_peak",
+    "test_design.py::test_the_paper_is_kept_when_nothing_beats_it",
+    "test_design.py::test_cli_design_columns",
+    # closed loops with MPC, NMPC, RTI, H-infinity and the feed-forward
+    "test_active_controllers.py::test_nmpc_40hz_few_fallbacks_no_violations",
+    "test_active_controllers.py::test_hinf_unverified_shift_rejected",
+    "test_active_controllers.py::test_hinf_adopted_beats_skyhook_at_3hz",
+    "test_active_controllers.py::test_hinf_poles_stable_force",
+    "test_active_controllers.py::test_adopted_valve_mpc_T3",
+    "test_active_controllers.py::test_valve_lqr_10s_no_limit_violations",
+    "test_active_export.py::test_compiled_export_matches_python",
+    "test_active_ff.py::test_force_ff_robust_full_grid",
+    "test_active_ff.py::test_mpc_longer_horizon_does_not_hurt",
+    "test_active_ff.py::test_valve_ff_never_loses_to_passive",
+    "test_active_rti.py::test_rti_T3_within_25pct_of_nmpc",
+    "test_active_rti.py::test_timing_table_columns_and_order",
+    "test_active_assess.py::test_score_ranks_against_the_builtins",
+    "test_active_cli.py::test_output_byte_identical_without_timing[rti]",
+    "test_active_cli.py::test_timing_columns",
+    "test_active_cli.py::test_columns_json",
+    # whole commands and chapters in a child process
     "test_fuzz_cli.py::test_cli_fuzz",
+    "test_reproduce.py::test_reproduce_quick_writes_every_indexed_file",
+    "test_cli_unix.py::test_reproduce_trace_files_carry_units",
+    "test_cli_unix.py::test_ctrl_c_during_chapter_run_exits_130_one_line",
+    "test_chapter.py::test_rerun_sim3_with_baseline_has_figures_and_states_the_set",
+    "test_check_book.py::test_browser_on_mutated_pages",
+    # parallel executors (process pools, a dask cluster)
     "test_sensitivity.py::test_dask_worker_that_dies_is_retried_and_result_unchanged",
     "test_sensitivity.py::test_dask_two_worker_local_cluster_equals_serial",
     "test_sensitivity.py::test_process_pool_equals_serial",
-    "test_reproduce.py::test_reproduce_quick_writes_every_indexed_file",
-    "test_cli_unix.py::test_reproduce_trace_files_carry_units",
-    "test_table2.py::test_inconsistency_low_frequency_bound",
-    "test_active_controllers.py::test_nmpc_40hz_few_fallbacks_no_violations",
-    "test_active_export.py::test_compiled_export_matches_python",
-    "test_active_controllers.py::test_hinf_unverified_shift_rejected",
 )
 
 

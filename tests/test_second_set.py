@@ -5,7 +5,7 @@ instead of the book's adopted one. The chapters' sentences that state a result (
 best value, more / less than the paper) are made by code, so on the rerun they must agree with
 the rerun's own numbers: this test reads the answer and the computed paragraphs from the
 executed notebook and checks each claim against the numbers the same notebook shows. It runs
-in `make test` (the unit suite); ``-m "not slow"`` leaves it out.
+in `make test` (every test); it is marked slow (tests/conftest.py), so `make unit` leaves it out.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SECOND = "baseline"
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
+pytestmark = pytest.mark.timeout(900)  # slow: listed in tests/conftest.py
 
 _spec = importlib.util.spec_from_file_location("check_book", ROOT / "tools" / "check_book.py")
 cb = importlib.util.module_from_spec(_spec)
