@@ -141,12 +141,21 @@ def test_skyhook_on_a_1e_9_kg_payload_reports_no_T(capsys):
     assert "2 of 2 points have no T (2 not settled" in err
 
 
+#: The paper set at 1e-9 kg: the moving mass is the payload alone, its mode (no decay rate found by
+#: protocol.mode_decay_rates) is far beyond what the step resolves, and the per-period T drifts by
+#: about 7e-5 per period (1.7326 to 1.7314 over 20 periods at 20 Hz), inside the simulator's 1e-3
+#: test: the simulator reports 172.8 % and 173.2 % at 3 and 20 Hz as settled.
+PAPER_1E_9 = "paper set, 1e-9 kg: an unresolved moving-mass mode drifts below the simulator's 1e-3 per-period test"
+
+
 @pytest.mark.timeout(600)
-def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys):
+@pytest.mark.parametrize("name", ["adopted", pytest.param("paper", marks=pytest.mark.xfail(reason=PAPER_1E_9,
+                                                                                           strict=True))])
+def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys, name):
     """``transmissibility --mass 1e-9 --model nonlinear`` (it reported 139 % with exit 0): rows
     with T empty and status 'not settled', counted on stderr; with --strict exit 1."""
-    argv = ["transmissibility", "--mass", "1e-9", "--pressure", "1.2", "--freq", "3,20", "--model", "nonlinear",
-            "--format", "csv"]
+    argv = ["transmissibility", "--set", name, "--mass", "1e-9", "--pressure", "1.2", "--freq", "3,20",
+            "--model", "nonlinear", "--format", "csv"]
     code = cli.main(argv)
     out, err = capsys.readouterr()
     assert code == 0
