@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-#: Why the ff targets are xfail on the strict closed-loop settling rule (see the closing note of issue 19).
-FF_BEATS = ("ff on two_mass_phys beats: its per-period T swings between 0.07 and 2 % at 3 Hz, so the closed "
-            "loop's steady test (5 % per period) flags 1 and 3 Hz not settled and evaluate reports no T there; "
-            "the RMS over the window (stored table: 0.99 %) meets the target")
+#: ff on two_mass_phys sticks and slips on the bearing's friction at 1-3 Hz: its per-period T swings
+#: between 0 and 2.6 %, and the closed loop's steady-state test (pneustudy._grid.steady_window, grouped)
+#: needs 80-160 periods to know T to 5 % or 0.1 point; these tests run such points (minutes each).
+SLOW_S = 1800
 
 from pneustudy.rig import RigError
 
@@ -29,7 +29,7 @@ def force_tables():
     return pas, ff
 
 
-@pytest.mark.xfail(reason=FF_BEATS, strict=False)
+@pytest.mark.timeout(SLOW_S)
 def test_force_ff_meets_targets(force_tables):
     """10 kg / 1.2 bar, 100 N, noise and one-sample delay: T(3) <= 2 %, <= 5 % on 1-10 Hz,
     no more than 1 point above passive at 20 and 40 Hz, and no limit violation."""
@@ -42,7 +42,7 @@ def test_force_ff_meets_targets(force_tables):
     assert ff.violations.sum() == 0
 
 
-@pytest.mark.xfail(reason=FF_BEATS, strict=False)
+@pytest.mark.timeout(SLOW_S)
 def test_valve_ff_never_loses_to_passive():
     """+-3 g/s valve: T(3) <= 3 % and no more than 0.5 point above passive at 1-100 Hz."""
     p = active.valve_plant(params=CONTROL_SET)
@@ -70,8 +70,10 @@ def test_valve_ff_10s_holds_the_pressure():
         assert bad["violations"] > 0
 
 
-@pytest.mark.timeout(300)
-@pytest.mark.xfail(reason=FF_BEATS, strict=False)
+@pytest.mark.timeout(2 * SLOW_S)
+@pytest.mark.xfail(reason="not run to completion with the grouped steady-state test: each of the 25 points "
+                          "sticks and slips and needs about 50 s of simulated time (minutes under load)",
+                   strict=False)
 def test_force_ff_robust_full_grid():
     """The design at 10 kg / 1.2 bar, unchanged, over the full 5 x 5 grid: T(3 Hz) <= 10 %."""
     p = active.force_plant(params=CONTROL_SET)
