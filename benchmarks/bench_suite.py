@@ -8,7 +8,7 @@ the suite's wall time, the CPU of the fast and the slow tests, each worker's sha
 heaviest tests. The wall time means something only on a quiet machine (nothing else running);
 the CPU times hold under load too. The goal: the fast suite within 200 s on two cores.
 
-Run: ``.venv/bin/python benchmarks/bench_suite.py [--marks EXPR] [--workers N] [--top N]``;
+Run: ``.venv/bin/python benchmarks/bench_suite.py [--marks EXPR] [--workers N] [--top N] [TESTS...]``;
 ``--all`` runs every test (slow ones too); ``--summarise FILE...`` only sums files written
 before (``PNEUSTUDY_TEST_CPU=FILE pytest ...`` writes ``FILE.gw0``, ``FILE.gw1``, ...).
 """
@@ -31,7 +31,8 @@ def load(files: list[str]) -> dict[str, dict]:
     """Test id -> ``{"cpu_s", "wall_s", "slow", "worker"}`` from the per-worker files (JSON lines)."""
     out: dict[str, dict] = {}
     for f in files:
-        worker = Path(f).suffix.lstrip(".") or "main"
+        suffix = Path(f).suffix.lstrip(".")
+        worker = suffix if suffix.startswith("gw") else "main"
         for line in Path(f).read_text(encoding="utf-8").splitlines():
             if line.strip():
                 rec = json.loads(line)
@@ -62,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="pytest-xdist workers (default 2)")
     ap.add_argument("--top", type=int, default=25, help="heaviest tests listed (default 25)")
     ap.add_argument("--summarise", nargs="+", metavar="FILE", help="only sum these per-worker files")
+    ap.add_argument("tests", nargs="*", help="test files or ids to run (default: the whole suite, tests/)")
     args = ap.parse_args(argv)
     if args.summarise:
         print(summary(load(args.summarise), args.top))
@@ -72,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
         cmd += ["-n", str(args.workers)] if args.workers > 0 else []
         cmd += [] if args.all else ["-m", args.marks]
+        cmd += args.tests
         t0 = time.perf_counter()
         rc = subprocess.run(cmd, cwd=ROOT, env=env).returncode
         wall = time.perf_counter() - t0
