@@ -52,6 +52,8 @@ SLOW_TESTS = (
     "test_active_controllers.py::test_valve_lqr_10s_no_limit_violations",
     "test_active_export.py::test_compiled_export_matches_python",
     "test_active_ff.py::test_force_ff_robust_full_grid",
+    "test_active_ff.py::test_force_ff_meets_targets",
+    "test_active_family.py::test_evaluate_family_rows_and_passive_reference",
     "test_active_ff.py::test_mpc_longer_horizon_does_not_hurt",
     "test_active_ff.py::test_valve_ff_never_loses_to_passive",
     "test_active_rti.py::test_rti_T3_within_25pct_of_nmpc",
