@@ -29,6 +29,7 @@ SLOW_TESTS = (
     "test_second_set.py",
     # the active plant against the simulator, per set, each settled past its slowest mode
     "test_crosscheck.py::test_active_plant_under_passive_control_equals_the_simulator",
+    "test_scan_status.py::test_evaluate_passive_equals_the_simulator[adopted]",
     # Table 2 fits and refits
     "test_selection.py::test_the_adopted_sets_candidate_refits_to_its_stored_row",
     "test_selection.py::test_a_refit_reproduces_the_stored_row",
