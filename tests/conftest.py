@@ -25,9 +25,6 @@ import pytest  # noqa: E402
 #: file and a function (every parameter) or a file, a function and a parameter id; a key that no
 #: longer names a test fails tests/test_portability.py.
 SLOW_TESTS = (
-    "test_active_ff.py::test_force_ff_meets_targets",
-    "test_active_ff.py::test_valve_ff_never_loses_to_passive",
-    "test_active_ff.py::test_force_ff_robust_full_grid",
     # the chapters rerun with a second set (minutes)
     "test_second_set.py",
     # the active plant against the simulator, per set, each settled past its slowest mode
