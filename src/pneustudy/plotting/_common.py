@@ -215,7 +215,7 @@ def save_figure(fig: Figure, path: str | os.PathLike, **kwargs) -> Path:
     -------
     pathlib.Path
     """
-    from .io import atomic_path
+    from ..io import atomic_path
 
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower()
