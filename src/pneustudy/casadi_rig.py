@@ -148,6 +148,71 @@ def step_function(prm: np.ndarray, act: np.ndarray, w: np.ndarray, r: np.ndarray
     xi_s = ca.SX.sym("xi", nsub)
     vi_s = ca.SX.sym("vi", nsub)
 
+    one_step = _implicit_step(g, h, w, r, d)
+    from ._kernel import mount_pre  # its Python source on casadi symbols (numba is not called)
+
+    prm_list = [float(v_) for v_ in prm]
+    hh = 0.5 * h
+    rr = ca.DM(r)
+
+    X, v, Fn, P = x[ix["X"]], x[ix["v"]], x[ix["Fn"]], x[ix["P"]]
+    W = x[ix["W0"]:ix["W0"] + K]
+    Y = x[ix["Y0"]:ix["Y0"] + L] if L else ca.SX(0, 1)
+    ua = x[ix["ua"]] if kind == 1 else None
+    md = x[ix["md"]] if kind == 2 else None
+    Pref = x[ix["Pref"]] if kind == 2 else g["P_eq"]
+    if mount:
+        q, vp, Fm = x[ix["q"]], x[ix["vp"]], x[ix["Fm"]]
+    else:
+        q = vp = Fm = 0.0
+    m0 = g["m0"]
+    out = None
+    a0 = ap = 0.0
+    with warnings.catch_warnings():
+        # pneustudy.laws are numpy expressions; on casadi symbols numpy dispatches to casadi
+        # (casadi's legacy numpy mode, which it announces once with a FutureWarning)
+        warnings.filterwarnings("ignore", message="(?s).*numpy function was called on a casadi value",
+                                category=FutureWarning)
+        for j in range(nsub):
+            u, ua, md, Pref, Fn, P = _actuator(kind, a, g, h, cmd, ua, md, Pref, Fn, P, W[0])
+            v_prev = v
+            vp_prev = vp if mount else v
+            if mount:   # the payload's trapezoidal step, eliminated: the compiled step's own arithmetic
+                c1, dm, A0, Cm, Mr, R0, rn = mount_pre.py_func(prm_list, h, v, q, vp, Fm)
+            else:
+                c1 = dm = 0.0
+            X, v, z1, Fn, Fc, Fg, Frub, P = one_step(X, v, Fn, W, Y, Pref, xi_s[j], vi_s[j], u, c1, dm)
+            if mount:
+                r1 = (R0 - m0 * v) / Mr
+                q = q + hh * (rn + r1)
+                vp = v + r1
+                Fm = A0 - Cm * r1
+            old = W[K - 1]
+            W = ca.vertcat(z1, W[:K - 1]) if K > 1 else z1
+            if L:
+                Y = rr * Y + old
+            a0 = (v - v_prev) / h
+            ap = ((vp if mount else v) - vp_prev) / h
+            out = (X, v, z1, Fg, Frub, Fc, P)
+    parts = [X, v, Fn, P]
+    if kind == 1:
+        parts.append(ua)
+    elif kind == 2:
+        parts += [md, Pref]
+    if mount:
+        parts += [q, vp, Fm]
+    parts += [W] + ([Y] if L else [])
+    xn = ca.vertcat(*parts)
+    y = ca.vertcat(*out, q if mount else 0.0, vp if mount else out[1], a0, ap)
+    return ca.Function(name, [x, cmd, xi_s, vi_s], [xn, y], ["x", "cmd", "xi", "vi"], ["x_next", "y"])
+
+
+def _implicit_step(g: dict, h: float, w: np.ndarray, r: np.ndarray, d: np.ndarray):
+    """The compiled step's implicit solve on casadi symbols: ``one_step(X, v, Fn, W, Y, Pref, xi1,
+    vi1, u, c1, dm) -> (X1, v1, z1, Fs1, Fc, Fg, Frub, P)`` for the packed rig ``g`` (by name)."""
+    import casadi as ca
+
+    L = r.size
     hh = 0.5 * h
     m = g["m_plat"]
     Bh = g["nb"] * h ** (-g["alpha"])
@@ -161,7 +226,6 @@ def step_function(prm: np.ndarray, act: np.ndarray, w: np.ndarray, r: np.ndarray
     relative = g["relative_friction"] > 0.5
     wh = ca.DM(w[1:])
     dd = ca.DM(d)
-    rr = ca.DM(r)
 
     def spring(z, Pref):
         """(Fg, Fr, dS, P) at z: the laws of pneustudy.laws, n springs."""
@@ -212,82 +276,36 @@ def step_function(prm: np.ndarray, act: np.ndarray, w: np.ndarray, r: np.ndarray
         Fs1, Fg1, Frub1, _, P1, z1 = smooth(v1)
         return z1 + xi1, v1, z1, Fs1, Fc, Fg1, Frub1, P1
 
-    X, v, Fn, P = x[ix["X"]], x[ix["v"]], x[ix["Fn"]], x[ix["P"]]
-    W = x[ix["W0"]:ix["W0"] + K]
-    Y = x[ix["Y0"]:ix["Y0"] + L] if L else ca.SX(0, 1)
-    ua = x[ix["ua"]] if kind == 1 else None
-    md = x[ix["md"]] if kind == 2 else None
-    Pref = x[ix["Pref"]] if kind == 2 else g["P_eq"]
-    if mount:
-        q, vp, Fm = x[ix["q"]], x[ix["vp"]], x[ix["Fm"]]
-    else:
-        q = vp = Fm = 0.0
-    m0, kc, cc = g["m0"], g["k_mount"], g["c_mount"]
-    out = None
-    a0 = ap = 0.0
-    with warnings.catch_warnings():
-        # pneustudy.laws are numpy expressions; on casadi symbols numpy dispatches to casadi
-        # (casadi's legacy numpy mode, which it announces once with a FutureWarning)
-        warnings.filterwarnings("ignore", message="(?s).*numpy function was called on a casadi value",
-                                category=FutureWarning)
-        for j in range(nsub):
-            u = 0.0
-            if kind == 1:
-                c = ca.fmin(ca.fmax(cmd, -a["force_f_max"]), a["force_f_max"])
-                ua1 = c + (ua - c) * math.exp(-h / a["force_tau"])
-                dmax = a["force_rate_max"] * h
-                ua1 = ca.fmin(ca.fmax(ua1, ua - dmax), ua + dmax)
-                u = 0.5 * (ua + ua1)
-                ua = ua1
-            elif kind == 2:
-                c = ca.fmin(ca.fmax(cmd, -a["valve_mdot_max"]), a["valve_mdot_max"])
-                md1 = c + (md - c) * math.exp(-h / a["valve_tau"])
-                V = g["V_con"] + g["V_slope"] * (g["L2"] + W[0])
-                mdel = laws.delivered_flow(0.5 * (md + md1), P, a["valve_p_supply"], g["p_atm"],
-                                           a["valve_C_valve"], a["valve_rho_anr"], a["valve_b_valve"])
-                lam = g["lam"]
-                Pref = Pref + h * lam * a["valve_RT"] * mdel / V * (V / g["V_eq"]) ** lam
-                P1 = laws.polytropic_pressure(Pref, g["V_eq"], V, lam)
-                Fn = Fn + n * g["A_ef"] * (P1 - P)
-                P = P1
-                md = md1
-            v_prev = v
-            vp_prev = vp if mount else v
-            if mount:
-                # the payload's trapezoidal step, eliminated (pneustudy._kernel._mount_pre)
-                rn = vp - v
-                A0 = -kc * (q + hh * rn)
-                Cm = kc * hh + cc
-                Mr = m0 + hh * Cm
-                R0 = hh * (Fm + A0) - h * m0 * g["g"] + m0 * vp
-                c1 = hh * (-Fm - A0 + Cm * R0 / Mr)
-                dm = hh * Cm * m0 / Mr
-            else:
-                c1 = dm = 0.0
-            X, v, z1, Fn, Fc, Fg, Frub, P = one_step(X, v, Fn, W, Y, Pref, xi_s[j], vi_s[j], u, c1, dm)
-            if mount:
-                r1 = (R0 - m0 * v) / Mr
-                q = q + hh * (rn + r1)
-                vp = v + r1
-                Fm = A0 - Cm * r1
-            old = W[K - 1]
-            W = ca.vertcat(z1, W[:K - 1]) if K > 1 else z1
-            if L:
-                Y = rr * Y + old
-            a0 = (v - v_prev) / h
-            ap = ((vp if mount else v) - vp_prev) / h
-            out = (X, v, z1, Fg, Frub, Fc, P)
-    parts = [X, v, Fn, P]
+    return one_step
+
+
+def _actuator(kind: int, a: dict, g: dict, h: float, cmd, ua, md, Pref, Fn, P, z):
+    """One step of the add-on on casadi symbols: the force actuator's lag and rate limit (kind 1)
+    or the valve's flow into the chamber at ``z`` (kind 2). Returns (u, ua, md, Pref, Fn, P)."""
+    import casadi as ca
+
+    n = g["n"]
+    u = 0.0
     if kind == 1:
-        parts.append(ua)
+        c = ca.fmin(ca.fmax(cmd, -a["force_f_max"]), a["force_f_max"])
+        ua1 = c + (ua - c) * math.exp(-h / a["force_tau"])
+        dmax = a["force_rate_max"] * h
+        ua1 = ca.fmin(ca.fmax(ua1, ua - dmax), ua + dmax)
+        u = 0.5 * (ua + ua1)
+        ua = ua1
     elif kind == 2:
-        parts += [md, Pref]
-    if mount:
-        parts += [q, vp, Fm]
-    parts += [W] + ([Y] if L else [])
-    xn = ca.vertcat(*parts)
-    y = ca.vertcat(*out, q if mount else 0.0, vp if mount else out[1], a0, ap)
-    return ca.Function(name, [x, cmd, xi_s, vi_s], [xn, y], ["x", "cmd", "xi", "vi"], ["x_next", "y"])
+        c = ca.fmin(ca.fmax(cmd, -a["valve_mdot_max"]), a["valve_mdot_max"])
+        md1 = c + (md - c) * math.exp(-h / a["valve_tau"])
+        V = g["V_con"] + g["V_slope"] * (g["L2"] + z)
+        mdel = laws.delivered_flow(0.5 * (md + md1), P, a["valve_p_supply"], g["p_atm"],
+                                   a["valve_C_valve"], a["valve_rho_anr"], a["valve_b_valve"])
+        lam = g["lam"]
+        Pref = Pref + h * lam * a["valve_RT"] * mdel / V * (V / g["V_eq"]) ** lam
+        P1 = laws.polytropic_pressure(Pref, g["V_eq"], V, lam)
+        Fn = Fn + n * g["A_ef"] * (P1 - P)
+        P = P1
+        md = md1
+    return u, ua, md, Pref, Fn, P
 
 
 def kernel_inputs(plant, *, horizon: int = 10**7) -> dict[str, Any]:
