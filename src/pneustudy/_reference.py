@@ -112,55 +112,10 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
             dg = m + dm + hh * (hh * (kstat - dS) + model.c_inlet)
             return g, dg, Fs, Fg, Frub, P, dS
 
-        g, dg, Fs, Fg, Frub, P, dS = G(vref)
-        if not math.isfinite(Fs):
-            return ts, BAD_VOLUME, n + 1
-        target = 0.0
-        if Ff > 0 and not tanh_model:
-            if abs(g) <= h * Ff:  # stick
-                v, Fc = vref, g / h
-                zv = base + hh * v
-                st = check(zv, v, P)
-                if st != OK:
-                    return ts, st, n + 1
-                Xn, vn, Fn = zv + xi1, v, Fs
-                z[n + 1] = zv
-                store(n + 1, (Xn, vn, zv, Fg, Frub, Fc, P), v)
-                continue
-            target = h * Ff if g > 0 else -h * Ff
-        v = vn if (tanh_model and Ff > 0) else vref - (g - target) / dg
-        lo, hi = -math.inf, math.inf
-        converged = False
-        for _ in range(60):
-            g, dg, Fs, Fg, Frub, P, dS = G(v)
-            if not math.isfinite(Fs):
-                return ts, BAD_VOLUME, n + 1
-            phi = g - target
-            Fc = target / h
-            dFc = 0.0
-            if tanh_model and Ff > 0:
-                Fc = laws.friction_smooth(Ff, v - vref, model.v_smooth)
-                dFc = laws.friction_smooth_dv(Ff, v - vref, model.v_smooth)
-                phi -= h * Fc
-                dg -= h * dFc
-            dv = -phi / dg
-            if abs(dv) <= NEWTON_TOL * (abs(v) + 1e-3):
-                # last Newton step, smooth force updated to first order in it
-                Fs += (hh * (dS - kstat) - model.c_inlet) * dv
-                Fc += dFc * dv
-                v += dv
-                converged = True
-                break
-            if phi > 0:
-                hi = min(hi, v)
-            else:
-                lo = max(lo, v)
-            vnew = v + dv
-            if (vnew <= lo or vnew >= hi) and math.isfinite(lo) and math.isfinite(hi):
-                vnew = 0.5 * (lo + hi)
-            v = vnew
-        if not converged:
-            return ts, NO_CONVERGENCE, n + 1
+        st, v, Fs, Fg, Frub, Fc, P = _solve(G, vref, vn, h, Ff, tanh_model, model.v_smooth, kstat,
+                                            model.c_inlet)
+        if st != OK:
+            return ts, st, n + 1
         zv = base + hh * v
         st = check(zv, v, P)
         if st != OK:
@@ -171,3 +126,47 @@ def run_reference(model: RigModel, h: float, nsteps: int, w: np.ndarray, xi: np.
         if mount and not (math.isfinite(qn) and math.isfinite(vpn)):
             return ts, NONFINITE, n + 1
     return ts, OK, nsteps
+
+
+def _solve(G, vref: float, vn: float, h: float, Ff: float, tanh_model: bool, v_smooth: float, kstat: float,
+           c_inlet: float):
+    """The platform's new velocity: the stick test of the set-valued friction, else the
+    safeguarded Newton iteration on ``G(v) = h Fc`` (``G`` returns the residual, its slope and
+    the smooth forces at ``v``; ``h/2 (dS - kstat) - c_inlet`` is the smooth force's slope in
+    ``v``). Returns (status, v, Fs, Fg, Frub, Fc, P)."""
+    hh = 0.5 * h
+    g, dg, Fs, Fg, Frub, P, dS = G(vref)
+    if not math.isfinite(Fs):
+        return BAD_VOLUME, vref, Fs, Fg, Frub, 0.0, P
+    target = 0.0
+    if Ff > 0 and not tanh_model:
+        if abs(g) <= h * Ff:  # stick
+            return OK, vref, Fs, Fg, Frub, g / h, P
+        target = h * Ff if g > 0 else -h * Ff
+    v = vn if (tanh_model and Ff > 0) else vref - (g - target) / dg
+    lo, hi = -math.inf, math.inf
+    for _ in range(60):
+        g, dg, Fs, Fg, Frub, P, dS = G(v)
+        if not math.isfinite(Fs):
+            return BAD_VOLUME, v, Fs, Fg, Frub, 0.0, P
+        phi = g - target
+        Fc = target / h
+        dFc = 0.0
+        if tanh_model and Ff > 0:
+            Fc = laws.friction_smooth(Ff, v - vref, v_smooth)
+            dFc = laws.friction_smooth_dv(Ff, v - vref, v_smooth)
+            phi -= h * Fc
+            dg -= h * dFc
+        dv = -phi / dg
+        if abs(dv) <= NEWTON_TOL * (abs(v) + 1e-3):
+            # last Newton step, smooth force updated to first order in it
+            return OK, v + dv, Fs + (hh * (dS - kstat) - c_inlet) * dv, Fg, Frub, Fc + dFc * dv, P
+        if phi > 0:
+            hi = min(hi, v)
+        else:
+            lo = max(lo, v)
+        vnew = v + dv
+        if (vnew <= lo or vnew >= hi) and math.isfinite(lo) and math.isfinite(hi):
+            vnew = 0.5 * (lo + hi)
+        v = vnew
+    return NO_CONVERGENCE, v, Fs, Fg, Frub, 0.0, P
