@@ -62,16 +62,34 @@ Examples
 >>> res.band_T, res.T_peak, res.constraints_ok, res.paper_breaks   # doctest: +SKIP
 """
 
-
 from __future__ import annotations
 
-from . import _constraints, _problem, _report
-from ._constraints import (CONSTRAINTS_FILE, Constraints, band_grid, load_constraints, peak_grid,
+from .._api import adopt
+
+#: The decision variables, SI: m, m, m, m, -, m, Pa (absolute), N/m, N s/m.
+VARIABLES = ("D1", "D2", "L1", "L2", "eps2", "lm", "pressure_abs", "k_support", "c_support")
+#: Number of points of the band grid (log-spaced, both ends included).
+N_BAND = 40
+#: Number of points of the resonance-peak grid (log-spaced over ``[peak_f_min, peak_f_max]``).
+N_PEAK = 300
+#: Extra peak-grid points per member, placed around the design's exact peak by :func:`optimise`.
+N_LOCAL = 25
+#: Columns of :func:`results_frame` (and of ``pneustudy design``).
+COLUMNS = ["mass_kg", "band_T_paper_pct", "paper_feasible", "paper_breaks", "band_T_opt_pct",
+           "band_T_opt_nonlinear_pct", "T_peak_pct", "D1_mm", "D2_mm", "L1_mm", "L2_mm", "eps2", "lm_mm",
+           "pressure_bar", "k_support_N_mm", "c_support_Ns_m", "constraints_ok"]
+#: Extra columns of :func:`results_frame` with ``details=True``.
+DETAIL_COLUMNS = ["improvement", "T_peak_paper_pct", "sag_paper_mm", "f_peak_hz", "support_share", "sag_mm",
+                  "binding"]
+
+# the constants above come first: the submodules import them from the package
+from . import _constraints  # noqa: E402
+from ._constraints import (CONSTRAINTS_FILE, Constraints, band_grid, load_constraints, peak_grid,  # noqa: E402
                            reference_design)
-from ._evaluate import (band_transmissibility, design_params, evaluate_constraints, linear_transmissibility,
-                        paper_design, peak_transmissibility, transmissibility)
-from ._optimise import DesignInfeasible, DesignResult, optimise
-from ._report import confirm, results_frame
+from ._evaluate import (band_transmissibility, design_params, evaluate_constraints,  # noqa: E402
+                        linear_transmissibility, paper_design, peak_transmissibility, transmissibility)
+from ._optimise import DesignInfeasible, DesignResult, optimise  # noqa: E402
+from ._report import confirm, results_frame  # noqa: E402
 
 __all__ = ["Constraints", "DesignResult", "DesignInfeasible", "VARIABLES", "CONSTRAINTS_FILE",
            "load_constraints", "band_grid", "peak_grid", "reference_design", "design_params",
@@ -79,24 +97,8 @@ __all__ = ["Constraints", "DesignResult", "DesignInfeasible", "VARIABLES", "CONS
            "evaluate_constraints", "optimise", "confirm", "paper_design", "results_frame", "COLUMNS",
            "DETAIL_COLUMNS", "N_BAND", "N_PEAK"]
 
-#: The decision variables, SI: m, m, m, m, -, m, Pa (absolute), N/m, N s/m.
-VARIABLES = _constraints.VARIABLES
-#: Number of points of the band grid (log-spaced, both ends included).
-N_BAND = _constraints.N_BAND
-#: Number of points of the resonance-peak grid (log-spaced over ``[peak_f_min, peak_f_max]``).
-N_PEAK = _constraints.N_PEAK
-#: Extra peak-grid points per member, placed around the design's exact peak by :func:`optimise`.
-N_LOCAL = _problem.N_LOCAL
-#: Columns of :func:`results_frame` (and of ``pneustudy design``).
-COLUMNS = _report.COLUMNS
-#: Extra columns of :func:`results_frame` with ``details=True``.
-DETAIL_COLUMNS = _report.DETAIL_COLUMNS
-
 # the fields of the constraints file and the bounds of the variables, under their former names
 _CFIELDS = _constraints.CFIELDS
 _box = _constraints.box
 
-for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
-    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
-        _obj.__module__ = __name__
-del _obj
+adopt(globals())

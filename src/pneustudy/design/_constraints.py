@@ -13,10 +13,9 @@ from .. import units
 from .._files import check_keys, read_toml
 from .._validate import check_positive, check_range
 from ..params import DATA_DIR, ParameterSet
+from . import N_BAND, N_PEAK, VARIABLES
 
 
-#: The decision variables, SI: m, m, m, m, -, m, Pa (absolute), N/m, N s/m.
-VARIABLES = ("D1", "D2", "L1", "L2", "eps2", "lm", "pressure_abs", "k_support", "c_support")
 NV = len(VARIABLES)
 #: Display unit and factor from SI of each variable.
 DISPLAY = {"D1": ("mm", 1e3), "D2": ("mm", 1e3), "L1": ("mm", 1e3), "L2": ("mm", 1e3),
@@ -34,13 +33,6 @@ CFIELDS = {
     "support_damping_max": "N*s/m", "peak_max": "%", "peak_f_min": "Hz", "peak_f_max": "Hz",
     "rubber_damping": "-",
 }
-
-#: Number of points of the band grid (log-spaced, both ends included).
-N_BAND = 40
-#: Number of points of the resonance-peak grid (log-spaced over ``[peak_f_min, peak_f_max]``).
-N_PEAK = 300
-
-#: Columns of :func:`results_frame` (and of ``pneustudy design``).
 
 
 @dataclass(frozen=True)

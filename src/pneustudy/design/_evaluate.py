@@ -189,7 +189,6 @@ def peak_transmissibility(base: ParameterSet, design: Mapping[str, float], mass_
     return best
 
 
-#: Extra peak-grid points per member, placed around the design's exact peak by :func:`optimise`.
 def evaluate_constraints(base, design: Mapping[str, float], mass_kg: float, cons: Constraints | None = None):
     """Every constraint of a design: value of ``g >= 0`` in its own unit, and whether it holds.
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import laws, units
 from ..params import ParameterSet
+from . import N_LOCAL
 from ._constraints import NV, SCALE, Constraints, band_grid, peak_grid
 
 
@@ -190,7 +191,6 @@ def cached(mounts: tuple[bool, ...], n_grid: int, n_peak: int, cons: Constraints
 # numeric helpers
 # --------------------------------------------------------------------------------------------
 
-N_LOCAL = 25
 
 
 def param_vector(members, mass_kg, cons, band, n_grid, n_peak, local=None) -> np.ndarray:

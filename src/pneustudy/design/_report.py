@@ -7,19 +7,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ._constraints import VARIABLES, N_BAND, band_grid
+from . import COLUMNS, DETAIL_COLUMNS, N_BAND, VARIABLES
+from ._constraints import band_grid
 from ._evaluate import design_params, linear_transmissibility, paper_design
 from ._optimise import DesignResult
-
-
-#: Columns of :func:`results_frame` (and of ``pneustudy design``).
-COLUMNS = ["mass_kg", "band_T_paper_pct", "paper_feasible", "paper_breaks", "band_T_opt_pct",
-           "band_T_opt_nonlinear_pct", "T_peak_pct", "D1_mm", "D2_mm", "L1_mm", "L2_mm", "eps2", "lm_mm",
-           "pressure_bar", "k_support_N_mm", "c_support_Ns_m", "constraints_ok"]
-#: Extra columns of :func:`results_frame` with ``details=True``.
-DETAIL_COLUMNS = ["improvement", "T_peak_paper_pct", "sag_paper_mm", "f_peak_hz", "support_share", "sag_mm",
-                  "binding"]
-
 
 
 def confirm(results: Sequence[DesignResult], *, n_grid: int = N_BAND, executor=None, progress: bool = False,
