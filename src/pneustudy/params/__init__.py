@@ -61,11 +61,10 @@ PARAMS_DIR = DATA_DIR / "params"
 #: :meta hide-value:
 FAMILIES_DIR = PARAMS_DIR / "families"
 
-from . import _families, _spec
-from ._families import Family, Member, families, family_from_dict, load_family
-from ._sections import SECTION_CLASSES, Excitation, Gas, Geometry, Rig, Rubber
-from ._sets import ParameterSet, available, from_dict, load, load_file, to_toml
-from ._spec import INF, PROVENANCES, FieldSpec, Provenance
+from .. import units  # noqa: E402
+from .._api import adopt  # noqa: E402
+from ._spec import INF, PROVENANCES, FieldSpec, Provenance  # noqa: E402
+from ._spec import field_spec as _spec  # noqa: E402
 
 #: Orders ``a`` of the rubber's fractional term the toolbox computes: ``[0.01, 1.99]``. The
 #: kernels are accurate on all of ``(0, 2)`` (Grunwald-Letnikov weights exact, exponential-sum
@@ -76,18 +75,61 @@ from ._spec import INF, PROVENANCES, FieldSpec, Provenance
 #: adopted sets, b x 0.2/1/5): within 0.6 % for ``a`` in [0.01, 1.998] with the sets' friction
 #: and up to 1.998 without it; at 1.999 up to 14 % (adopted, 1 Hz), at 1.99999 up to 63 %,
 #: at 0.001 without friction up to 41 %. The Table 2 fits use [0.05, 1.95].
-ALPHA_MIN, ALPHA_MAX = _spec.ALPHA_MIN, _spec.ALPHA_MAX
+ALPHA_MIN, ALPHA_MAX = 0.01, 1.99
+
 #: Field specifications by section; the single source of ranges and units.
-SPECS = _spec.SPECS
+SPECS: dict[str, dict[str, FieldSpec]] = {
+    "geometry": {
+        "L1": _spec("m", 0, 1, "step length of the air chamber", lo_open=True, display="mm"),
+        "L2": _spec("m", 0, 1, "length of the air spring cavity", lo_open=True, display="mm"),
+        "D1": _spec("m", 0, 1, "outer diameter of the rubber connector", lo_open=True, display="mm"),
+        "D2": _spec("m", 0, 1, "inner diameter of the fixed bogie", lo_open=True, display="mm"),
+        "eps2": _spec("-", 0, 1, "d_m / D1, inner/outer connector diameter", lo_open=True, hi_open=True),
+        "lm": _spec("m", 0, 1, "floating displacement inside the chamber", display="mm"),
+    },
+    "gas": {
+        "polytropic_index": _spec("-", 1.0, 1.67, "polytropic index lambda (1 isothermal, 1.4 adiabatic)"),
+        "pressure_abs": _spec("Pa", units.P_ATM, 20e5, "chamber pressure at equilibrium, absolute",
+                              lo_open=True, display="bar"),
+        "p_atm": _spec("Pa", 0.5e5, 1.2e5, "ambient pressure P0, absolute", display="bar"),
+    },
+    "rubber": {
+        "E": _spec("Pa", 0, 1e9, "Young's modulus of the rubber", lo_open=True, display="MPa"),
+        "thickness": _spec("m", 0, 0.05, "rubber wall thickness delta", lo_open=True, display="mm"),
+        "alpha": _spec("-", ALPHA_MIN, ALPHA_MAX, "fractional order a of the Kelvin-Voigt element"),
+        "b": _spec("N*s^a/m", 0, INF, "fractional damping coefficient b"),
+        "h0": _spec("m", 0, 1, "activation length of the rubber elastic stiffness", display="mm"),
+    },
+    "rig": {
+        "payload": _spec("kg", 0, 1000, "payload mass m0 on the platform"),
+        "platform_mass": _spec("kg", 0, 1000, "moving mass of the platform itself"),
+        "friction": _spec("-", 0, 1, "friction coefficient f of one linear bearing (Eq 19)"),
+        "support_stiffness": _spec("N/m", 0, INF, "stiffness of a parallel path bogie-platform"),
+        "n_springs": _spec("-", 1, 2, "number of pneumatic springs in parallel (1 or 2)"),
+        "mount_stiffness": _spec("N/m", 0, INF, "stiffness of the payload's mount on the platform (0: rigid, "
+                                 "the payload moves with the platform)"),
+        "mount_damping_ratio": _spec("-", 0, 2, "damping ratio of the payload on its mount, "
+                                     "c_c / (2 sqrt(k_c m0))"),
+    },
+    "excitation": {
+        "frequency": _spec("Hz", 0, 1e5, "excitation frequency", lo_open=True),
+        "amplitude": _spec("m", 0, 1, "displacement amplitude of the bogie (0: use peak_velocity)", display="mm"),
+        "peak_velocity": _spec("m/s", 0, 100, "peak bogie velocity (0: use amplitude)"),
+    },
+}
+
 #: Keys of one ``[[member]]`` entry of a family file: required, then optional.
-MEMBER_KEYS, MEMBER_OPTIONAL = _families.MEMBER_KEYS, _families.MEMBER_OPTIONAL
+MEMBER_KEYS = ("name", "set", "provenance", "explains", "misses", "falsified_by")
+MEMBER_OPTIONAL = ("candidate", "protocol")
+
+# the constants above come first: the submodules import them from the package
+from ._sections import SECTION_CLASSES, Excitation, Gas, Geometry, Rig, Rubber  # noqa: E402
+from ._sets import ParameterSet, available, from_dict, load, load_file, to_toml  # noqa: E402
+from ._families import Family, Member, families, family_from_dict, load_family  # noqa: E402
 
 __all__ = ["ALPHA_MAX", "ALPHA_MIN", "DATA_DIR", "DEFAULT_SET", "Excitation", "FAMILIES_DIR", "Family",
            "FieldSpec", "Gas", "Geometry", "INF", "MEMBER_KEYS", "MEMBER_OPTIONAL", "Member", "PARAMS_DIR",
            "PROVENANCES", "ParameterSet", "Provenance", "Rig", "Rubber", "SECTION_CLASSES", "SPECS", "available",
            "families", "family_from_dict", "from_dict", "load", "load_family", "load_file", "to_toml"]
 
-for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
-    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
-        _obj.__module__ = __name__
-del _obj
+adopt(globals())

@@ -8,13 +8,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .._files import read_toml
+from . import MEMBER_KEYS, MEMBER_OPTIONAL
 from ._sets import ParameterSet, load, where
 
 
 
-#: Keys of one ``[[member]]`` entry of a family file: required, then optional.
-MEMBER_KEYS = ("name", "set", "provenance", "explains", "misses", "falsified_by")
-MEMBER_OPTIONAL = ("candidate", "protocol")
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from .. import units
 from .._validate import check_range
-from ._spec import SPECS
+from . import SPECS
 
 
 

@@ -11,7 +11,8 @@ from .. import units
 from .._files import check_keys, read_toml
 from .._validate import check_range
 from ._sections import SECTION_CLASSES, Excitation, Gas, Geometry, Rig, Rubber
-from ._spec import PROVENANCES, SPECS, Provenance
+from . import SPECS
+from ._spec import PROVENANCES, Provenance
 
 
 
