@@ -81,42 +81,52 @@ Examples
 
 from __future__ import annotations
 
-from . import _ranges
-from ._analysis import SobolResult, censor, family_members, sobol
-from ._executors import check_address, executor
-from ._ranges import Range, load_ranges, resolve
-from ._sampling import check_samples, evaluate, sample
+from typing import Callable
+
+from .._api import adopt
+from ..params import DATA_DIR, ParameterSet
+
+RANGES_FILE = DATA_DIR / "sensitivity" / "ranges.toml"
+#: Columns of :attr:`SobolResult.indices`.
+COLUMNS = ["freq_hz", "parameter", "S1", "S1_conf", "ST", "ST_conf", "n_runs", "n_endstop", "n_unsettled",
+           "ST_endstop"]
+EXECUTORS = ("serial", "process", "dask")
+#: Largest number of base samples :func:`sobol` accepts without ``allow_large=True``.
+MAX_SAMPLES = 1024
+#: Status codes of a run in :attr:`SobolResult.status`.
+STATUS = {0: "settled", 1: "unsettled", 2: "endstop"}
+#: Aimed compiled work of one task (s): long enough that shipping it costs little, short
+#: enough that two workers end together and Ctrl-C does not wait long.
+TASK_SECONDS = 0.1
+#: Cost of one nominal step of the rig (s) for sizing the tasks, the auto-extension of the
+#: unsettled runs included (measured on the default ranges: a point at 3, 10, 20, 40 and 100 Hz,
+#: about 33 000 nominal steps, costs 10-40 ms of compiled work depending on the machine's load);
+#: its accuracy only shifts the task length.
+STEP_SECONDS = 3.0e-7
+#: Run options :func:`evaluate` passes on to the simulator (those of :func:`pneustudy.simulate.sweep`).
+RUN_OPTIONS = frozenset({"duration", "dt", "steps_per_period", "tol", "discard", "start", "friction_on",
+                         "friction_model", "v_smooth", "inlet_damping", "stroke", "scheme", "memory", "auto_extend"})
+#: Above this share of end-stop samples at a frequency its censored indices say little (module doc).
+MAX_ENDSTOP_SHARE = 0.25
+
+#: The parts of the rig a range can belong to: field -> (part, whether a set has it, what
+#: the set says when it does not).
+PARTS: dict[str, tuple[str, Callable[[ParameterSet], bool], str]] = {
+    "rig.mount_stiffness": ("compliant payload mount", lambda p: p.rig.has_mount, "rig.mount_stiffness = 0"),
+    "rig.mount_damping_ratio": ("compliant payload mount", lambda p: p.rig.has_mount, "rig.mount_stiffness = 0"),
+    "rig.support_stiffness": ("parallel support path", lambda p: p.rig.support_stiffness > 0,
+                              "rig.support_stiffness = 0"),
+    "rig.friction": ("bearing friction", lambda p: p.rig.friction > 0, "rig.friction = 0"),
+}
+
+# the constants above come first: the submodules import them from the package
+from ._analysis import SobolResult, censor, family_members, sobol  # noqa: E402
+from ._executors import check_address, executor  # noqa: E402
+from ._ranges import Range, load_ranges, resolve  # noqa: E402
+from ._sampling import check_samples, evaluate, sample  # noqa: E402
 
 __all__ = ["Range", "SobolResult", "RANGES_FILE", "COLUMNS", "EXECUTORS", "MAX_SAMPLES", "PARTS", "STATUS",
            "TASK_SECONDS", "MAX_ENDSTOP_SHARE", "load_ranges", "resolve", "sample", "evaluate", "sobol",
            "executor", "family_members", "censor"]
 
-RANGES_FILE = _ranges.RANGES_FILE
-#: Columns of :attr:`SobolResult.indices`.
-COLUMNS = _ranges.COLUMNS
-EXECUTORS = _ranges.EXECUTORS
-#: Largest number of base samples :func:`sobol` accepts without ``allow_large=True``.
-MAX_SAMPLES = _ranges.MAX_SAMPLES
-#: Status codes of a run in :attr:`SobolResult.status`.
-STATUS = _ranges.STATUS
-#: Aimed compiled work of one task (s): long enough that shipping it costs little, short
-#: enough that two workers end together and Ctrl-C does not wait long.
-TASK_SECONDS = _ranges.TASK_SECONDS
-#: Cost of one nominal step of the rig (s) for sizing the tasks, the auto-extension of the
-#: unsettled runs included (measured on the default ranges: a point at 3, 10, 20, 40 and 100 Hz,
-#: about 33 000 nominal steps, costs 10-40 ms of compiled work depending on the machine's load);
-#: its accuracy only shifts the task length.
-STEP_SECONDS = _ranges.STEP_SECONDS
-#: Run options :func:`evaluate` passes on to the simulator (those of :func:`pneustudy.simulate.sweep`).
-RUN_OPTIONS = _ranges.RUN_OPTIONS
-#: Above this share of end-stop samples at a frequency its censored indices say little (module doc).
-MAX_ENDSTOP_SHARE = _ranges.MAX_ENDSTOP_SHARE
-
-#: The parts of the rig a range can belong to: field -> (part, whether a set has it, what
-#: the set says when it does not).
-PARTS = _ranges.PARTS
-
-for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
-    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
-        _obj.__module__ = __name__
-del _obj
+adopt(globals())

@@ -12,7 +12,8 @@ import numpy as np
 
 from .._validate import check_range
 from ..params import ParameterSet
-from ._ranges import COLUMNS, Range, load_ranges, resolve
+from . import COLUMNS
+from ._ranges import Range, load_ranges, resolve
 from ._sampling import evaluate, problem, sample
 
 

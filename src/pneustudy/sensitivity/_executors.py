@@ -8,7 +8,7 @@ from typing import Iterator, Literal
 
 import numpy as np
 
-from ._ranges import EXECUTORS
+from . import EXECUTORS
 
 
 

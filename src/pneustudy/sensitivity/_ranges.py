@@ -12,29 +12,8 @@ import numpy as np
 from .. import units
 from .._files import check_keys, read_toml
 from .._validate import check_range
-from ..params import DATA_DIR, SPECS, ParameterSet
-
-
-# the constants of the analysis (each documented in pneustudy.sensitivity)
-RANGES_FILE = DATA_DIR / "sensitivity" / "ranges.toml"
-COLUMNS = ["freq_hz", "parameter", "S1", "S1_conf", "ST", "ST_conf", "n_runs", "n_endstop", "n_unsettled",
-           "ST_endstop"]
-EXECUTORS = ("serial", "process", "dask")
-MAX_SAMPLES = 1024
-STATUS = {0: "settled", 1: "unsettled", 2: "endstop"}
-TASK_SECONDS = 0.1
-STEP_SECONDS = 3.0e-7
-RUN_OPTIONS = frozenset({"duration", "dt", "steps_per_period", "tol", "discard", "start", "friction_on",
-                         "friction_model", "v_smooth", "inlet_damping", "stroke", "scheme", "memory", "auto_extend"})
-MAX_ENDSTOP_SHARE = 0.25
-
-PARTS: dict[str, tuple[str, Callable[[ParameterSet], bool], str]] = {
-    "rig.mount_stiffness": ("compliant payload mount", lambda p: p.rig.has_mount, "rig.mount_stiffness = 0"),
-    "rig.mount_damping_ratio": ("compliant payload mount", lambda p: p.rig.has_mount, "rig.mount_stiffness = 0"),
-    "rig.support_stiffness": ("parallel support path", lambda p: p.rig.support_stiffness > 0,
-                              "rig.support_stiffness = 0"),
-    "rig.friction": ("bearing friction", lambda p: p.rig.friction > 0, "rig.friction = 0"),
-}
+from ..params import SPECS, ParameterSet
+from . import PARTS, RANGES_FILE
 
 
 @dataclass(frozen=True)

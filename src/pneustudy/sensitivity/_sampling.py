@@ -10,7 +10,8 @@ from typing import Any, Literal, Mapping, Sequence
 import numpy as np
 
 from ..params import ParameterSet
-from ._ranges import MAX_SAMPLES, RUN_OPTIONS, STEP_SECONDS, TASK_SECONDS, Range
+from . import MAX_SAMPLES, RUN_OPTIONS, STEP_SECONDS, TASK_SECONDS
+from ._ranges import Range
 
 
 def problem(ranges: Sequence[Range]) -> dict[str, Any]:
