@@ -100,36 +100,37 @@ one asked for and ``status`` is ``'ok'``). The active closed loop
 
 from __future__ import annotations
 
-from . import _settings
-from ._run import simulate
-from ._settings import SimulationResult, SimulationSettings
-from ._sweep import sweep, warm_up
-from .._grid import (  # noqa: F401  (MIN_WINDOW, STATUS, SOE_DX, AUTO_EXTEND, MEMORY: re-exported names)
+from .._api import adopt
+
+TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs"]
+#: Extra time-series columns with a compliant mount: mount deflection (m) and payload velocity (m/s).
+TS_MOUNT_COLUMNS = ["q", "vp"]
+SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_payload_peak_mps", "v_source_rms_mps",
+                   "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
+                   "settled", "window_start_s", "window_end_s", "duration_s", "dt_s", "status"]
+SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
+
+#: Most steps one task of :func:`sweep` runs by default, counting the auto-extension: a
+#: fraction of a second of compiled work, what a Ctrl-C waits for.
+CHUNK_STEPS = 1_000_000
+
+# the constants come first: the submodules import them from the package
+from ._settings import SimulationResult, SimulationSettings  # noqa: E402
+
+#: The defaults of :class:`SimulationSettings`.
+DEFAULT_SETTINGS = SimulationSettings()
+
+from .._grid import (  # noqa: E402,F401  (MIN_WINDOW, STATUS, AUTO_EXTEND, MEMORY: re-exported names)
                      AUTO_EXTEND, DT_MAX, MEMORY, MIN_PERIODS, MIN_WINDOW, STATUS, STEPS_PER_PERIOD, steady_window,
                      time_grid)
-from .._stepper import RigStepper
-from ..fractional import SOE_DX, soe_tail, step_weights  # noqa: F401
+from .._stepper import RigStepper  # noqa: E402
+from ..fractional import SOE_DX, soe_tail, step_weights  # noqa: E402,F401
+from ._run import simulate  # noqa: E402
+from ._sweep import sweep, warm_up  # noqa: E402
 
 __all__ = ["simulate", "sweep", "RigStepper", "SimulationResult", "SimulationSettings", "DEFAULT_SETTINGS",
            "step_weights", "soe_tail",
            "steady_window", "time_grid", "warm_up", "STEPS_PER_PERIOD", "DT_MAX", "MIN_PERIODS",
            "SUMMARY_COLUMNS", "SWEEP_COLUMNS", "TS_COLUMNS", "TS_MOUNT_COLUMNS"]
 
-#: Columns of :attr:`SimulationResult.timeseries`.
-TS_COLUMNS = _settings.TS_COLUMNS
-#: Extra time-series columns with a compliant mount: mount deflection (m) and payload velocity (m/s).
-TS_MOUNT_COLUMNS = _settings.TS_MOUNT_COLUMNS
-#: Keys of :attr:`SimulationResult.summary` besides ``T_pct`` and the operating point.
-SUMMARY_COLUMNS = _settings.SUMMARY_COLUMNS
-#: Columns of :func:`sweep` (plus override columns and ``error``).
-SWEEP_COLUMNS = _settings.SWEEP_COLUMNS
-#: Most steps one task of :func:`sweep` runs by default, counting the auto-extension: a
-#: fraction of a second of compiled work, what a Ctrl-C waits for.
-CHUNK_STEPS = _settings.CHUNK_STEPS
-#: The defaults of :class:`SimulationSettings`.
-DEFAULT_SETTINGS = _settings.DEFAULT_SETTINGS
-
-for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
-    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
-        _obj.__module__ = __name__
-del _obj
+adopt(globals())

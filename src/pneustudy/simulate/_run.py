@@ -15,7 +15,8 @@ from .._validate import check_nonneg, check_positive, check_range
 from ..fractional import exact_weights, soe_tail, step_weights
 from ..params import ParameterSet
 from ..rig import RigModel
-from ._settings import DEFAULT_SETTINGS, SimulationResult, SimulationSettings, excitation_arrays
+from . import DEFAULT_SETTINGS
+from ._settings import SimulationResult, SimulationSettings, excitation_arrays
 
 
 

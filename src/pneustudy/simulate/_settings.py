@@ -12,16 +12,6 @@ from .._grid import AUTO_EXTEND, MEMORY
 from .._validate import check_positive
 from ..rig import RigModel
 
-# the column lists and defaults (each documented in pneustudy.simulate)
-TS_COLUMNS = ["t", "Xi", "X0", "vi", "v0", "z", "F_gas", "F_rubber", "F_friction", "pressure_abs"]
-TS_MOUNT_COLUMNS = ["q", "vp"]
-SUMMARY_COLUMNS = ["v_source_peak_mps", "v_platform_peak_mps", "v_payload_peak_mps", "v_source_rms_mps",
-                   "v_platform_rms_mps", "pressure_peak_bar", "pressure_min_bar", "stroke_mm",
-                   "settled", "window_start_s", "window_end_s", "duration_s", "dt_s", "status"]
-SWEEP_COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "eps2", "model", "T_pct"] + SUMMARY_COLUMNS
-
-
-
 @dataclass
 class SimulationResult:
     """Output of :func:`simulate`.
@@ -162,8 +152,3 @@ class SimulationSettings:
             raise TypeError(f"simulate() got an unexpected keyword argument {bad[0]!r}; "
                             f"allowed: {', '.join(names)} (SimulationSettings) or the keywords of simulate")
         return replace(self, **options) if options else self
-
-
-CHUNK_STEPS = 1_000_000
-
-DEFAULT_SETTINGS = SimulationSettings()

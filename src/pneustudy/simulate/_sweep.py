@@ -16,7 +16,8 @@ from .._executor import execute
 from .._grid import AUTO_EXTEND, time_grid
 from .._validate import check_positive, check_range
 from ..params import ParameterSet
-from ._settings import CHUNK_STEPS, DEFAULT_SETTINGS, SWEEP_COLUMNS, SimulationSettings
+from . import CHUNK_STEPS, DEFAULT_SETTINGS, SWEEP_COLUMNS
+from ._settings import SimulationSettings
 
 
 
