@@ -11,29 +11,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-
-MODEL_STYLE = {
-    "nonlinear": {"color": "C0", "ls": "-"},
-    "linear": {"color": "C1", "ls": "--"},
-}
-SOURCE_STYLE = {"color": "0.55", "lw": 0.8}
-PAPER_STYLE = {"marker": "*", "s": 140, "color": "crimson", "edgecolor": "k", "zorder": 5}
+from . import DPI_KEY, MAX_LINE_POINTS, TEXT_SIZE_KEY
 
 _UNIT = re.compile(r"\(.+\)|\[.+\]")
-MAGNIFY_BELOW = 0.08
-
-LABELS = {
-    "t": "time t (s)",
-    "vi": "source velocity $\\dot X_i$ (m/s)",
-    "v0": "platform velocity $\\dot X_0$ (m/s)",
-    "v": "velocity (m/s)",
-    "T_pct": "transmissibility T (%)",
-    "v0_peak_m_s": "peak platform velocity (m/s)",
-    "freq_hz": "excitation frequency f (Hz)",
-    "mass_kg": "payload $m_0$ (kg)",
-    "pressure_bar": "chamber pressure, absolute (bar)",
-    "eps2": "connector ratio $\\varepsilon_2 = d_m/D_1$ (-)",
-}
 
 
 def unlabelled_axes(fig: Figure) -> list[str]:
@@ -70,9 +50,6 @@ def unlabelled_axes(fig: Figure) -> list[str]:
             if not lab or not _UNIT.search(lab):
                 bad.append(f"{name}: {axis}")
     return bad
-
-
-MAX_LINE_POINTS = 3000
 
 
 def thin(d: pd.DataFrame, max_points: int | None = None) -> pd.DataFrame:
@@ -117,12 +94,7 @@ def wrap(text: str, width: int) -> str:
 
 
 # --------------------------------------------------------------------------------------------
-#: PNG text keys under which :func:`record_text_sizes` stores the smallest font size (pt) of a
-#: figure and the dots per inch it was drawn at; tools/check_book.py reads them to compute the
-#: size of the smallest text as the reader sees it (px at the page's width).
-TEXT_SIZE_KEY = "pneustudy:min_text_pt"
-DPI_KEY = "pneustudy:dpi"
-
+# the smallest text of a figure, and the writer
 
 def smallest_text_pt(fig: Figure) -> float:
     """Font size (pt) of the smallest visible, non-empty text of ``fig`` (NaN when it has none).

@@ -7,7 +7,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ._common import LABELS, MODEL_STYLE, PAPER_STYLE, SOURCE_STYLE, dissolve, num, plain_log_ticks, thin, wrap
+from . import LABELS, MODEL_STYLE, PAPER_STYLE, SOURCE_STYLE
+from ._common import dissolve, num, plain_log_ticks, thin, wrap
 
 
 # --------------------------------------------------------------------------------------------

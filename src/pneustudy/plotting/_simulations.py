@@ -10,7 +10,8 @@ import pandas as pd
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from ._common import LABELS, MAGNIFY_BELOW, MODEL_STYLE, PAPER_STYLE, SOURCE_STYLE, dissolve, edges, plain_log_ticks, thin
+from . import LABELS, MAGNIFY_BELOW, MODEL_STYLE, PAPER_STYLE, SOURCE_STYLE
+from ._common import dissolve, edges, plain_log_ticks, thin
 
 
 
@@ -85,12 +86,7 @@ def fig10_vs_eps2(summary: pd.DataFrame, *, models: Sequence[str] | None = None)
             ax.plot(d["eps2"], d[col], marker="o", label=m, **st)
             k = int(np.argmin(d[col].to_numpy()))
             ax.plot(d["eps2"].iloc[k], d[col].iloc[k], "o", ms=12, mfc="none", mec=st.get("color", "k"))
-    axes[0].set_title("(a) peak platform velocity")
-    axes[1].set_title("(b) transmissibility (Eq 28)")
-    axes[0].set_xlabel(LABELS["eps2"])
-    axes[1].set_xlabel(LABELS["eps2"])
-    axes[0].set_ylabel(LABELS["v0_peak_m_s"])
-    axes[1].set_ylabel(LABELS["T_pct"])
+    _velocity_and_T(axes, "eps2")
     for ax in axes:
         ax.axvline(0.5, color="0.7", lw=0.8, ls=":")
         ax.axvline(0.6, color="0.7", lw=0.8, ls=":")
@@ -194,12 +190,7 @@ def fig12_frequency(scan: pd.DataFrame, *, crossings: dict[str, float] | None = 
             axes[0].axhline(paper["v_plateau_m_s"], color="crimson", lw=1, ls="-.",
                             label=f"paper: ~{paper['v_plateau_m_s']:g} m/s beyond 20 Hz")
     axes[0].set_yscale("log")
-    axes[0].set_title("(a) peak platform velocity")
-    axes[1].set_title("(b) transmissibility (Eq 28)")
-    axes[0].set_xlabel(LABELS["freq_hz"])
-    axes[1].set_xlabel(LABELS["freq_hz"])
-    axes[0].set_ylabel(LABELS["v0_peak_m_s"])
-    axes[1].set_ylabel(LABELS["T_pct"])
+    _velocity_and_T(axes, "freq_hz")
     for ax in axes:
         ax.legend(fontsize=8)
     return fig
@@ -285,3 +276,13 @@ def fig13_grid(grid: pd.DataFrame, *, marks: pd.DataFrame | None = None, t100_pc
         plain_log_ticks(cbar.ax.xaxis)
     return fig
 
+
+
+def _velocity_and_T(axes, x: str) -> None:
+    """Titles and axis labels of the two panels of Fig 10 and Fig 12: (a) the peak platform
+    velocity and (b) the transmissibility, over ``LABELS[x]``."""
+    axes[0].set_title("(a) peak platform velocity")
+    axes[1].set_title("(b) transmissibility (Eq 28)")
+    for ax, y in zip(axes, ("v0_peak_m_s", "T_pct")):
+        ax.set_xlabel(LABELS[x])
+        ax.set_ylabel(LABELS[y])
