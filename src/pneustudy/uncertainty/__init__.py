@@ -66,25 +66,24 @@ Examples
 >>> lo, T, hi = uncertainty.band(p, [3, 40, 100], 0.95, cal=cal)               # doctest: +SKIP
 """
 
-
 from __future__ import annotations
 
-from . import _calibration
-from ._bands import Bootstrap, band, bootstrap, family_band, intervals, measured_at
-from ._calibration import Calibration, calibration, rig_at, sigma_log_T
+from .._api import adopt
+
+#: Central-difference step in the internal coordinates (log10 units or plain SI / value scale).
+STEP = 1e-5
+#: Bounds (SI) of the measurement model's extras in the bootstrap refits, unless the caller
+#: gives the fit's own: loss factor, floor at 40 Hz (ratio), floor exponent.
+EXTRA_BOUNDS = {"rubber_eta100": (0.0, 1.0), "floor_t40": (0.0, 1.0), "floor_beta": (0.0, 3.0)}
+#: Methods of :func:`band`.
+METHODS = ("auto", "delta", "bootstrap")
+
+
+# the constants above come first: the submodules import them from the package
+from ._bands import Bootstrap, band, bootstrap, family_band, intervals, measured_at  # noqa: E402
+from ._calibration import Calibration, calibration, rig_at, sigma_log_T  # noqa: E402
 
 __all__ = ["Calibration", "Bootstrap", "calibration", "bootstrap", "intervals", "band", "family_band",
            "sigma_log_T", "rig_at", "measured_at", "STEP", "EXTRA_BOUNDS", "METHODS"]
 
-#: Central-difference step in the internal coordinates (log10 units or plain SI / value scale).
-STEP = _calibration.STEP
-#: Bounds (SI) of the measurement model's extras in the bootstrap refits, unless the caller
-#: gives the fit's own: loss factor, floor at 40 Hz (ratio), floor exponent.
-EXTRA_BOUNDS = _calibration.EXTRA_BOUNDS
-#: Methods of :func:`band`.
-METHODS = _calibration.METHODS
-
-for _obj in list(globals().values()):   # the public API is documented (and pickled) as this package's
-    if getattr(_obj, "__module__", "").startswith(__name__ + "."):
-        _obj.__module__ = __name__
-del _obj
+adopt(globals())

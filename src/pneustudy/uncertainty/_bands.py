@@ -9,7 +9,8 @@ import numpy as np
 
 from .._validate import check_range
 from ..params import ParameterSet
-from ._calibration import METHODS, Calibration, calibration, extras_at, fit_rows_T, residual_fn, rig_at, sigma_log_T
+from . import METHODS
+from ._calibration import Calibration, calibration, extras_at, fit_rows_T, residual_fn, rig_at, sigma_log_T
 
 
 

@@ -10,13 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from ..params import ParameterSet
-
-
-# the constants of the analysis (each documented in pneustudy.uncertainty)
-STEP = 1e-5
-EXTRA_BOUNDS = {"rubber_eta100": (0.0, 1.0), "floor_t40": (0.0, 1.0), "floor_beta": (0.0, 3.0)}
-METHODS = ("auto", "delta", "bootstrap")
-
+from . import EXTRA_BOUNDS, STEP
 
 
 @dataclass(frozen=True)
