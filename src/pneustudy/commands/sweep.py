@@ -25,21 +25,18 @@ TABULAR = True
 
 
 def _own(p: argparse.ArgumentParser) -> None:
-    """``--eps2``, ``--model``, ``--protocol``, ``--timing``."""
+    """``--eps2``, ``--model``, ``--timing``."""
     p.add_argument("--eps2", default=None, metavar="SPEC",
                    help="d_m/D1 ratio(s) in (0, 1) (default: the parameter set's value)")
     p.add_argument("--model", default="nonlinear", choices=["linear", "nonlinear"],
                    help="nonlinear: time-domain simulation (default); linear: exact frequency "
                         "response of the linearised rig")
-    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
-                   help="steady: T over a settled window (default); paper: from rest, 1 s, Eq 28 over the whole "
-                        "record, 5 mm source (Section 5.1)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sweep: N runs in X.XXX s' (compute time) as the last line on stderr")
     add_strict(p)
 
 
-add_arguments = arguments("grid", "freq", _own, "source", "family", "output")
+add_arguments = arguments("grid", "freq", _own, "protocol", "source", "family", "output")
 
 
 def run(args: argparse.Namespace):

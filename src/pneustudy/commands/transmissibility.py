@@ -14,7 +14,7 @@ COLUMNS = ["freq_hz", "mass_kg", "pressure_bar", "model", "T_pct"]
 
 
 def _own(p: argparse.ArgumentParser) -> None:
-    """``--model``, ``--uncertainty``, ``--protocol``."""
+    """``--model``, ``--uncertainty``."""
     p.add_argument("--model", default="linear", choices=["linear", "nonlinear"],
                    help="linear: exact fractional frequency response of the linearised rig; "
                         "nonlinear: time-domain simulation of Eq 18-25 (pneustudy.simulate)")
@@ -22,13 +22,10 @@ def _own(p: argparse.ArgumentParser) -> None:
                    help="add T_lo_pct, T_hi_pct: the two-sided LEVEL band, LEVEL in (0, 1) (e.g. 0.95), propagated from the "
                         "set's calibration covariance (pneustudy.uncertainty, delta method on the linear model; "
                         "with --model nonlinear its relative band around the nonlinear T)")
-    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
-                   help="steady: transient discarded (default); paper: from rest, 1 s, Eq 28 over the whole "
-                        "record, 5 mm source (Section 5.1)")
     add_strict(p)
 
 
-add_arguments = arguments("point", "freq", _own, "source", "family", "output")
+add_arguments = arguments("point", "freq", _own, "protocol", "source", "family", "output")
 
 
 def run(args: argparse.Namespace):

@@ -7,8 +7,9 @@ import sys
 from typing import Callable, NamedTuple
 
 from ._options import (add_actuator, add_family, add_freq, add_operating_point, add_output, add_param_source,
+                       add_protocol,
                        check_grid_size, freqs_hz, load_params, masses, prepare_out, pressures)
-from ._values import MAX_POINTS
+from . import MAX_POINTS
 
 
 
@@ -18,6 +19,7 @@ SHARED: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "masses": lambda p: add_operating_point(p, spec=True, pressure=False),  # --mass SPEC alone
     "freq": add_freq,                                           # --freq, --freq-unit, --yes
     "actuator": add_actuator,                                   # --actuator force|valve
+    "protocol": add_protocol,                                   # --protocol steady|paper
     "source": add_param_source,                                 # --set NAME | --params FILE
     "family": add_family,                                       # --family NAME (family_or_set)
     "output": add_output,                                       # --format, --out FILE

@@ -9,7 +9,8 @@ import numpy as np
 from ... import params as _params, units
 from ...io import FORMATS, check_not_input, check_out_path
 
-from ._values import FREQ_MAX_HZ, MAX_POINTS, parse_spec
+from . import FREQ_MAX_HZ, MAX_POINTS
+from ._values import parse_spec
 
 
 
@@ -191,6 +192,19 @@ def add_actuator(p: argparse.ArgumentParser) -> None:
     """
     p.add_argument("--actuator", default="force", choices=("force", "valve"),
                    help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
+
+
+def add_protocol(p: argparse.ArgumentParser) -> None:
+    """Add ``--protocol steady|paper`` (default steady) to ``p``: how a run reads Eq 28.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
+                   help="steady: the transient discarded, T over a settled window (default); paper: from rest, 1 s, "
+                        "Eq 28 over the whole record, 5 mm source (Section 5.1)")
 
 
 def add_freq(p: argparse.ArgumentParser, limit: int = MAX_POINTS) -> None:

@@ -10,12 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ...io import shorten as _short
-
-
-MAX_POINTS = 20000
-MAX_HORIZON = 400
-FREQ_MAX_HZ = 1e5
-
+from . import MAX_POINTS
 
 
 def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = math.inf,
