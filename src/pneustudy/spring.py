@@ -172,10 +172,16 @@ def rubber_stiffness(geom: Geometry, rubber: Rubber, H: ArrayLike | None = None,
     """
     H = geom.L2 if H is None else H
     H = np.asarray(H, dtype=float)
-    C = laws.rubber_constant(rubber.E, rubber.thickness, geom.eps2, geom.dm)
-    k = C * H / (H**2 + laws.rubber_c2(geom.D1, geom.dm))
+    C, c2 = _connector(geom, rubber)
+    k = C * H / (H**2 + c2)
     out = -k if paper_form else k
     return float(out) if out.ndim == 0 else out
+
+
+def _connector(geom: Geometry, rubber: Rubber) -> tuple[float, float]:
+    """The constants ``C = E delta pi (1/eps2 - 1) d_m / log(1/eps2)`` and ``c^2 = ((D1 - d_m)/2)^2``
+    of the connector's stiffness ``k_x(h) = C h / (h^2 + c^2)`` (Eq 17, :mod:`pneustudy.laws`)."""
+    return laws.rubber_constant(rubber.E, rubber.thickness, geom.eps2, geom.dm), laws.rubber_c2(geom.D1, geom.dm)
 
 
 def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayLike:
@@ -196,8 +202,8 @@ def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayL
         Floating height (m).
     """
     H = np.asarray(H, dtype=float)
-    C = laws.rubber_constant(rubber.E, rubber.thickness, geom.eps2, geom.dm)
-    out = np.asarray(laws.rubber_elastic_force(H, C, laws.rubber_c2(geom.D1, geom.dm), rubber.h0))
+    C, c2 = _connector(geom, rubber)
+    out = np.asarray(laws.rubber_elastic_force(H, C, c2, rubber.h0))
     return float(out) if out.ndim == 0 else out
 
 
