@@ -118,10 +118,8 @@ def from_si(value: float, unit: str) -> float:
 
     Parameters
     ----------
-    value : float
-        The number in SI.
-    unit : str
-        Target unit (see :func:`si_unit`); ``ValueError`` if unknown.
+    value, unit : float, str
+        The number in SI and the target unit, as in :func:`to_si`.
     """
     si_unit(unit)
     return float(value) / _FACTORS[unit][1]
@@ -170,6 +168,12 @@ def pa_to_bar(p_pa: float) -> float:
 _SUP = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
 
 
+def _check_sig(sig: int) -> None:
+    """Refuse a number of significant figures outside 1 to 15."""
+    if not 1 <= int(sig) <= 15:
+        raise ValueError(f"sig: {sig!r} is outside the allowed range 1 to 15")
+
+
 def fmt_sig(value: float, unit: str = "", sig: int = 3) -> str:
     """``value`` with ``sig`` significant figures and its unit: the one number formatter of the book.
 
@@ -196,8 +200,7 @@ def fmt_sig(value: float, unit: str = "", sig: int = 3) -> str:
     ValueError
         When ``sig`` is outside 1 to 15.
     """
-    if not 1 <= int(sig) <= 15:
-        raise ValueError(f"sig: {sig!r} is outside the allowed range 1 to 15")
+    _check_sig(sig)
     sig = int(sig)
     suffix = "" if unit in ("", "-", None) else f" {unit}"
     if value is None or not math.isfinite(float(value)):
@@ -236,17 +239,11 @@ def round_sig(values, sig: int = 3):
 
     Returns
     -------
-    Same type as ``values``.
-
-    Raises
-    ------
-    ValueError
-        When ``sig`` is outside 1 to 15.
+    Same type as ``values``; a ``sig`` outside 1 to 15 raises ``ValueError`` as in :func:`fmt_sig`.
     """
     import numpy as np
 
-    if not 1 <= int(sig) <= 15:
-        raise ValueError(f"sig: {sig!r} is outside the allowed range 1 to 15")
+    _check_sig(sig)
 
     def one(a):
         a = np.asarray(a, dtype=float)
