@@ -85,21 +85,13 @@ def read_text(path: str | os.PathLike, option: str, what: str = "a CSV") -> str:
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The file.
-    option : str
-        Name that starts every message (``spectrum``; the CLI shows ``--spectrum``).
-    what : str
-        What the file holds, for the messages.
+    path, option, what
+        As in :func:`read_toml` (``option`` e.g. ``spectrum``; the CLI shows ``--spectrum``).
 
     Returns
     -------
     str
-
-    Raises
-    ------
-    ValueError
-        One line naming ``option`` and what is wrong.
+        The text; a bad file raises ``ValueError`` as :func:`read_toml` does.
     """
     return _read_utf8(path, option, what, (f"{what} file",) * 3, MAX_TEXT_BYTES)[0]
 

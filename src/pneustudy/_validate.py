@@ -85,12 +85,8 @@ def check_positive(name: str, value: Any, unit: str = "") -> float:
 
     Parameters
     ----------
-    name : str
-        Argument name that starts the error message.
-    value : object
-        The value to check (a finite real number).
-    unit : str
-        Unit shown in the message.
+    name, value, unit
+        As in :func:`check_range`.
     """
     return check_range(name, value, 0.0, lo_open=True, unit=unit)
 

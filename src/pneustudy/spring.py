@@ -194,10 +194,8 @@ def rubber_elastic_force(geom: Geometry, rubber: Rubber, H: ArrayLike) -> ArrayL
 
     Parameters
     ----------
-    geom : Geometry
-        Chamber and connector geometry.
-    rubber : Rubber
-        Rubber connector properties.
+    geom, rubber : Geometry, Rubber
+        As in :func:`rubber_stiffness`.
     H : float or numpy.ndarray
         Floating height (m).
     """
@@ -318,10 +316,8 @@ def natural_frequency(p: ParameterSet, *, paper_form: bool = False) -> float:
 
     Parameters
     ----------
-    p : ParameterSet
-        Spring, rig and operating point.
-    paper_form : bool
-        Use the printed equation (see the module doc) instead of the corrected one.
+    p, paper_form
+        As in :func:`static_stiffness`.
     """
     return math.sqrt(static_stiffness(p, paper_form=paper_form) / p.rig.moving_mass) / (2.0 * math.pi)
 
