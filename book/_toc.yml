@@ -17,6 +17,7 @@ parts:
       - file: experiments
       - file: calibration
       - file: table2
+      - file: table2_appendix
   - caption: Beyond the paper
     chapters:
       - file: beyond
@@ -41,6 +42,7 @@ parts:
           - file: api/rig
           - file: api/simulate
           - file: api/casadi_rig
+          - file: api/actuators
           - file: api/linear
           - file: api/protocol
           - file: api/mechanisms
