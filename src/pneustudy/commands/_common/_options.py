@@ -190,7 +190,7 @@ def add_actuator(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The command's sub-parser.
     """
-    from .. import actuators
+    from ... import actuators
 
     p.add_argument("--actuator", default="force", choices=actuators.names(),
                    help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
