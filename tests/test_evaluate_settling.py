@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pneustudy import _grid, active, cli
+from pneustudy import _grid, active, cli, params
 from pneustudy.active._controllers import LinearController
 from pneustudy.active._linear_loop import linear_loop_decays
 
@@ -141,16 +141,8 @@ def test_skyhook_on_a_1e_9_kg_payload_reports_no_T(capsys):
     assert "2 of 2 points have no T (2 not settled" in err
 
 
-#: The paper set at 1e-9 kg: the moving mass is the payload alone, its mode (no decay rate found by
-#: protocol.mode_decay_rates) is far beyond what the step resolves, and the per-period T drifts by
-#: about 7e-5 per period (1.7326 to 1.7314 over 20 periods at 20 Hz), inside the simulator's 1e-3
-#: test: the simulator reports 172.8 % and 173.2 % at 3 and 20 Hz as settled.
-PAPER_1E_9 = "paper set, 1e-9 kg: an unresolved moving-mass mode drifts below the simulator's 1e-3 per-period test"
-
-
 @pytest.mark.timeout(600)
-@pytest.mark.parametrize("name", ["adopted", pytest.param("paper", marks=pytest.mark.xfail(reason=PAPER_1E_9,
-                                                                                           strict=True))])
+@pytest.mark.parametrize("name", ["adopted", "paper"])
 def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys, name):
     """``transmissibility --mass 1e-9 --model nonlinear`` (it reported 139 % with exit 0): rows
     with T empty and status 'not settled', counted on stderr; with --strict exit 1."""
@@ -163,6 +155,38 @@ def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys, name):
     assert df.status.tolist() == ["not settled"] * 2 and df.T_pct.isna().all()
     assert "2 of 2 points have no T" in err
     assert cli.main(argv + ["--strict"]) == 1
+
+
+def test_undamped_modes_of_one_mass_and_of_a_mount():
+    """protocol.undamped_modes: k/m for one mass; with a mount the two roots of the two-mass
+    characteristic equation, whose product is k k_c / (M_p m) and sum (k + k_c)/M_p + k_c/m."""
+    from pneustudy import protocol, spring
+
+    p = params.load("paper").operating_point(mass_kg=10, pressure_bar=1.2)
+    w = protocol.undamped_modes(p)
+    assert w.tolist() == pytest.approx([math.sqrt(spring.static_stiffness(p) / p.rig.moving_mass)], rel=1e-12)
+    q = params.load("two_mass_phys").operating_point(mass_kg=10, pressure_bar=1.2)
+    k, r = spring.static_stiffness(q), q.rig
+    w1, w2 = protocol.undamped_modes(q) ** 2
+    assert w1 * w2 == pytest.approx(k * r.mount_stiffness / (r.platform_mass * r.payload), rel=1e-9)
+    assert w1 + w2 == pytest.approx((k + r.mount_stiffness) / r.platform_mass + r.mount_stiffness / r.payload,
+                                    rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["paper", "adopted", "baseline", "two_mass_phys"])
+def test_every_set_is_resolved_on_the_papers_grid(name):
+    """No run of the paper's grid (10-50 kg, 1.2-2 bar, 1-200 Hz) is flagged for an unresolved
+    mode: the fastest mode's omega * dt stays below pi, the bound, with a margin."""
+    from pneustudy.simulate import DEFAULT_SETTINGS
+
+    for m in (10.0, 50.0):
+        for pr in (1.2, 2.0):
+            p = params.load(name).operating_point(mass_kg=m, pressure_bar=pr)
+            for f in (1.0, 3.0, 40.0, 200.0):
+                h = _grid.time_grid(f, None, None, steps_per_period=DEFAULT_SETTINGS.steps_per_period)[0]
+                assert _grid.unresolved_mode_hz(p, h) is None, (name, m, pr, f)
+    light = params.load(name).operating_point(mass_kg=1e-9, pressure_bar=1.2)
+    assert _grid.unresolved_mode_hz(light, 1e-4) is not None
 
 
 def test_the_absolute_resolution_settles_a_small_scattered_T():

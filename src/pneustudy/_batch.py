@@ -9,7 +9,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import linear, params as _params, units
-from ._grid import AUTO_EXTEND, MEMORY, decay_duration, rig_error, status_of, summarize, time_grid
+from ._grid import (AUTO_EXTEND, MEMORY, decay_duration, rig_error, status_of, summarize, time_grid, unresolved_message,
+                    unresolved_mode_hz)
 from ._packing import model_kwargs, pack_rig
 from .fractional import exact_weights, soe_tail
 from .params import ParameterSet
@@ -61,9 +62,13 @@ def run_chunk(specs: Sequence[tuple[ParameterSet, float, dict]], opts: Mapping[s
                 raise err
             rows.append({**head, "T_pct": math.nan, "status": status_of(code), "error": str(err)})
             continue
+        f_mode = unresolved_mode_hz(p, s["dt_s"])
+        if f_mode is not None:  # the step misses the fastest mode: its T is the step's artefact
+            s = {**s, "settled": False, "status": "not settled"}
         row = {**head, **s}
         if s["status"] != "ok":  # no steady window: no T to report
-            msg = (f"simulate: not settled{where}: the per-period T still changed by more than "
+            msg = (unresolved_message(f_mode, s["dt_s"], where) if f_mode is not None else
+                   f"simulate: not settled{where}: the per-period T still changed by more than "
                    f"tol = {float(opts.get('tol', 1e-3)):g} after {s['duration_s']:.6g} s")
             if on_error == "raise":
                 raise RuntimeError(msg)

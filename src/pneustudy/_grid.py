@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from . import units
+from . import protocol as _protocol, units
 from ._validate import check_positive, check_range
 from .rig import RigError
 
@@ -404,3 +404,28 @@ def rig_error(status: int, step: int, h: float, extra: str = "") -> RigError:
                    f"(step {step}){extra}")
     err.status = int(status)
     return err
+
+
+def unresolved_mode_hz(p: Any, h: float) -> float | None:
+    """The rig's fastest undamped mode (Hz) if the time step ``h`` (s) does not resolve it
+    (``omega h`` above :data:`pneustudy.protocol.MAX_OMEGA_DT`), else None: a run on such a step
+    reports no T (status ``'not settled'``), however steady its per-period T.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The operating point.
+    h : float
+        Time step (s).
+    """
+    modes = _protocol.undamped_modes(p)
+    if modes.size == 0 or not math.isfinite(h) or modes[-1] * h <= _protocol.MAX_OMEGA_DT:
+        return None
+    return float(modes[-1] / (2 * math.pi))
+
+
+def unresolved_message(f_mode: float, h: float, where: str = "") -> str:
+    """The one-line reason a run reports no T when its step misses the fastest mode."""
+    return (f"simulate: not settled{where}: the time step {h:.3g} s does not resolve the rig's fastest mode "
+            f"({f_mode:.4g} Hz, omega dt = {2 * math.pi * f_mode * h:.3g} > pi): a payload or mass this light "
+            "needs a smaller dt")

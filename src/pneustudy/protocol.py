@@ -48,7 +48,7 @@ from ._validate import check_array, check_positive
 from .params import ParameterSet
 
 __all__ = ["PROTOCOLS", "SETTLE_S", "check_protocol", "paper_duration", "paper_amplitude",
-           "paper_source", "simulate_options", "rig_transfer", "mode_decay_rates", "transient_ratio", "transient_ratio_ss",
+           "paper_source", "simulate_options", "rig_transfer", "undamped_modes", "mode_decay_rates", "MAX_OMEGA_DT", "transient_ratio", "transient_ratio_ss",
            "transmissibility"]
 
 #: The two readings of Eq 28.
@@ -141,6 +141,43 @@ def rig_transfer(p: ParameterSet, s: np.ndarray) -> np.ndarray:
     return linear.body_transfer(K, p.rig, s)
 
 
+#: The largest ``omega * dt`` of the rig's fastest undamped mode that a time step resolves: pi, two
+#: steps per period of the mode (its Nyquist frequency). The trapezoidal rule keeps such a mode
+#: stable but maps it to ``(2 / dt) atan(omega dt / 2)``, below the Nyquist frequency whatever
+#: ``omega``: beyond the bound the mode is the step's artefact. A run whose step exceeds it (a
+#: payload of micrograms, say) reports no T (:func:`pneustudy.simulate.simulate`).
+MAX_OMEGA_DT = math.pi
+
+
+def undamped_modes(p: ParameterSet) -> np.ndarray:
+    """Undamped angular frequencies (rad/s) of the linearised rig, ascending.
+
+    One mass: ``w^2 = k / m`` with ``k`` the static stiffness; with a compliant mount the two
+    roots of ``(k + k_c - M_p w^2)(k_c - m w^2) = k_c^2``. The starting points of
+    :func:`mode_decay_rates`, and the modes a simulation's time step must resolve
+    (:data:`MAX_OMEGA_DT`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+
+    Returns
+    -------
+    numpy.ndarray
+        One frequency per mode with a positive ``w^2``.
+    """
+    k = spring.static_stiffness(p)
+    rig = p.rig
+    if not rig.has_mount:
+        w2 = [k / rig.moving_mass]
+    else:
+        Mp, m, kc = rig.platform_mass, rig.payload, rig.mount_stiffness
+        A2, B2, C2 = Mp * m, -(Mp * kc + m * (k + kc)), k * kc
+        r = math.sqrt(max(B2 * B2 - 4 * A2 * C2, 0.0))
+        w2 = [(-B2 - r) / (2 * A2), (-B2 + r) / (2 * A2)]
+    return np.sort(np.array([math.sqrt(x) for x in w2 if x > 0], dtype=float))
+
+
 def mode_decay_rates(p: ParameterSet) -> np.ndarray:
     """Decay rates ``-Re s`` (1/s) of the linearised rig's oscillatory modes.
 
@@ -161,22 +198,12 @@ def mode_decay_rates(p: ParameterSet) -> np.ndarray:
     numpy.ndarray
         One rate per mode found, ascending (empty if none).
     """
-    k = spring.static_stiffness(p)
-    rig = p.rig
-
     def inv_T(s: complex) -> complex:
         with np.errstate(all="ignore"):
             return complex(1.0 / rig_transfer(p, np.array([s]))[0])
 
-    if not rig.has_mount:
-        w2 = [k / rig.moving_mass]
-    else:
-        Mp, m, kc = rig.platform_mass, rig.payload, rig.mount_stiffness
-        A2, B2, C2 = Mp * m, -(Mp * kc + m * (k + kc)), k * kc
-        r = math.sqrt(max(B2 * B2 - 4 * A2 * C2, 0.0))
-        w2 = [(-B2 - r) / (2 * A2), (-B2 + r) / (2 * A2)]
     rates = []
-    for w0 in (math.sqrt(x) for x in w2 if x > 0):
+    for w0 in undamped_modes(p):
         s = complex(-0.01 * w0, w0)
         ok = False
         last = math.inf

@@ -8,7 +8,7 @@ from typing import Any, Literal, Sequence
 import numpy as np
 
 from .. import protocol as _protocol, units
-from .._grid import AUTO_EXTEND, decay_duration, rig_error, summarize, time_grid
+from .._grid import AUTO_EXTEND, decay_duration, rig_error, summarize, time_grid, unresolved_mode_hz
 from .._packing import pack_rig
 from .._reference import run_reference
 from .._validate import check_nonneg, check_positive, check_range
@@ -114,10 +114,20 @@ def simulate(p: ParameterSet, freq_hz: float | None = None, duration: float | No
                 break
             nP *= 2
             nsteps = nper * nP
+    summary = _resolved(summary, p, h)
     head = {"freq_hz": f, "mass_kg": p.rig.payload, "pressure_bar": p.gas.pressure_abs / units.BAR,
             "eps2": p.geometry.eps2, "model": "nonlinear"}
     frame = _frame(model, ts, t, xi, vi) if timeseries else None
     return SimulationResult(frame, {**head, **summary}, model, Tk)
+
+
+def _resolved(summary: dict[str, Any], p: ParameterSet, h: float) -> dict[str, Any]:
+    """``summary``, flagged not settled (no T) when the step ``h`` does not resolve the rig's
+    fastest undamped mode (``omega h`` above :data:`pneustudy.protocol.MAX_OMEGA_DT`): its T
+    would be the step's artefact, however steady."""
+    if unresolved_mode_hz(p, h) is None:
+        return summary
+    return {**summary, "settled": False, "status": "not settled"}
 
 
 def _paper_protocol(p: ParameterSet, st: SimulationSettings, duration: float | None, excitation):
