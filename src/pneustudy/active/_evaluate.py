@@ -12,7 +12,6 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .. import laws
 from .._validate import check_array, check_nonneg, check_positive
 from .._grid import (AUTO_EXTEND, MAX_AUTO_DURATION, MIN_WINDOW, rig_error, settle_window, status_of,
                      transient_time)
@@ -20,8 +19,8 @@ from .._packing import pack_actuator
 from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
-from ._plants import RHO_ANR, Plant
-from ._linear_loop import closed_loop_poles
+from ._plants import Plant
+from ._linear_loop import linear_loop_decays
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -35,8 +34,12 @@ EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "satu
 #: controlled run's per-period T by up to about 1 % (measured for the built-ins at 3-40 Hz,
 #: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4. A run whose per-period T moves
 #: more (the feed-forward on a set with bearing friction sticks and slips: its per-period T
-#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error.
+#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error,
+#: or to ``CLOSED_LOOP_ATOL``.
 CLOSED_LOOP_TOL = 0.05
+#: Absolute resolution of a closed-loop T (ratio) judged on groups of periods: 0.1 point, the
+#: resolution at which the evaluation and the simulator count as one number (1 % or 0.1 point).
+CLOSED_LOOP_ATOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -257,38 +260,6 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     return res
 
 
-#: Largest pole radius (z-plane) of a linear closed loop that counts as decaying
-#: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
-#: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
-POLE_RADIUS_MAX = 1.0 - 1e-9
-
-
-def linear_loop_decays(plant: Plant, controller: Any) -> bool:
-    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
-
-    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
-    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
-
-    Parameters
-    ----------
-    plant : Plant
-    controller : controller or callable
-
-    Returns
-    -------
-    bool
-        False if a pole of :func:`pneustudy.active.closed_loop_poles` has radius above
-        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
-    """
-    if not callable(getattr(controller, "linear_system", None)):
-        return True
-    try:
-        poles = closed_loop_poles(plant, controller)
-    except ValueError:  # no linear form (an MPC's constrained law, the delay)
-        return True
-    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
-
-
 def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) -> np.ndarray:
     """RMS velocity ratio of each whole excitation period of a sampled run.
 
@@ -372,7 +343,6 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     a0 = 0.0
     call_times = np.empty(N)
     perf = time.perf_counter
-    valve = plant.actuator == "valve"
     bad = 0
     for k in range(N):
         meas = Measurement(a0 + na[k], ai[k] + nai[k], Z[k] + nz[k], P[k] + npr[k],
@@ -404,21 +374,14 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
         VP[k + 1] = out[8] if mount else out[1]
     xi = exc.xi(t)
     vi = exc.vi(t)
-    if valve:
-        flow = np.asarray(laws.delivered_flow(MD, P, plant.p_supply, plant.p_atm, plant.C_valve, RHO_ANR,
-                                              plant.b_valve), dtype=float)
-        V = plant.V_con + plant.V_slope * (plant.L2 + Z)
-        force = plant.n * plant.A_ef * (P - laws.polytropic_pressure(plant.P_eq, plant.V_eq, V, plant.lam))
-    else:
-        flow = np.zeros(N + 1)
-        force = UA
+    flow, force = plant.actuator.trace_flow_force(plant.rig, Z, P, UA, MD)
     if not mount:
         VP = V0
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
     Tk = period_ratios(t, V0, vi, f)
     k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL,
-                                       with_group=True)
+                                       with_group=True, atol=CLOSED_LOOP_ATOL)
     # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
     # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
     # its two halves within the tolerance: a slow growth passes the period-to-period test); the
@@ -427,8 +390,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     settled = settled and Tk.size - k0 >= n_win
     if settled and group == 1:
         tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
-        h = tail.size // 2
-        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
+        first, second = (np.sqrt(np.mean(half ** 2)) for half in (tail[:tail.size // 2], tail[tail.size // 2:]))
         settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
     if auto and settled and k0 / f > settle * (1 + 1e-9):
         settle = k0 / f  # the steady window starts after the settling time: measure from there
@@ -440,13 +402,10 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     lim = plant.limit
     sat = np.mean(np.abs(U[w]) >= lim * (1 - 1e-9)) * 100.0
     viol = int(np.sum(np.abs(Z) > plant.stroke))
-    if valve:
-        viol += int(np.sum((P <= plant.p_atm) | (P >= plant.p_supply)))
-    else:
-        viol += int(np.sum(np.abs(UA) > plant.f_max * (1 + 1e-9)))
+    viol += sum(plant.actuator.limit_hits(plant.rig, UA, P).values())
     summary = {
         "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
-        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator,
+        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator.name,
         "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
         "peak_stroke_mm": 1e3 * float(np.max(np.abs(Z[w]))),
         "solve_ms_median": 1e3 * float(np.median(times)),
@@ -534,7 +493,7 @@ def scan_row(plant: Plant, controller: Any, excitation: Sine | float, *, with_re
         row = {c: math.nan for c in COLUMNS + EXTRA_COLUMNS}
         row.update({"freq_hz": exc.freq_hz, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
                     "controller": options.get("name") or getattr(ctl, "name", "controller"),
-                    "actuator": plant.actuator, "status": status_of(err), "error": str(err)})
+                    "actuator": plant.actuator.name, "status": status_of(err), "error": str(err)})
         return (row, None) if with_result else row
     if row["status"] != "ok":
         row["T_pct"] = math.nan
