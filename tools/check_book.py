@@ -1185,7 +1185,13 @@ def report_table(results: list[PageResult], allowed: list[tuple[str, str, str]] 
         why: dict[str, int] = {}
         for page, _, reason in allowed:
             if page == md:
-                short = reason.split(":")[0].split(";")[0].strip() or "(no reason)"
+                depth, cut = 0, len(reason)
+                for i, ch in enumerate(reason):  # the reason up to its first ':' or ';' outside brackets
+                    depth += (ch == "(") - (ch == ")")
+                    if depth == 0 and ch in ":;":
+                        cut = i
+                        break
+                short = reason[:cut].strip() or "(no reason)"
                 why[short] = why.get(short, 0) + 1
         typed = "; ".join(f"{k}: {v}" for k, v in sorted(why.items(), key=lambda kv: -kv[1])) or "none"
         rows.append(f"| {r.page} | {r.height if r.height else '-'} | {r.n_figures} | "

@@ -332,8 +332,15 @@ def name_set(fig, name: str):
     name : str
         The set's name.
     """
+    import warnings
+
     fig.suptitle(f"parameter set {name}", fontsize=10)
-    return _laid_out(fig)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fig.tight_layout()
+    if caught:  # axes tight_layout cannot place (a colour bar, equal aspect): leave room for the title
+        fig.subplots_adjust(top=0.88)
+    return fig
 
 
 def plot_sections(designs: Sequence[tuple[str, dict]]):
