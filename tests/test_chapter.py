@@ -49,7 +49,8 @@ def test_chapters_take_their_set_through_param_set():
     """Every chapter that loads a parameter set by name does it through ``param_set``, so a
     rerun reaches it (chapters about choosing the set may keep literal contrasts too)."""
     uses = {p.stem: p.read_text(encoding="utf-8") for p in BOOK.glob("*.md")}
-    with_mechanism = {n for n, t in uses.items() if re.search(r"param_set\(\s*[\"']\w+[\"']\s*\)", t)}
+    with_mechanism = {n for n, t in uses.items() if re.search(r"param_set\(\s*[\"']\w+[\"']\s*\)", t)
+                      or re.search(chapter._DEFAULT_SET_CALL, t)}
     for n in ("model", "linear", "sim1", "sim2", "sim3", "experiments", "active", "own_controller", "errata"):
         assert n in with_mechanism, n
 
