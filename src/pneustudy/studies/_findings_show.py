@@ -222,7 +222,7 @@ def plot_findings(df: pd.DataFrame, ax: Any = None, set_name: str | None = None)
     ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.95)
     ax.grid(True, axis="x", which="both", alpha=0.3)
     counts = summary(df)
-    ax.set_title((f"set {set_name}: " if set_name else "") + "the paper's claims: "
+    ax.set_title((f"parameter set {set_name}\n" if set_name else "") + "The paper's claims: "
                  + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=10)
     fig.tight_layout()
     return fig
