@@ -458,7 +458,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
 
 #: Pages whose claims are about the experiment (Section 5.2, Table 2): the rows
 #: :func:`family_findings` gives for every member of a family.
-EXPERIMENT_PAGES = ("experiments.html", "table2.html")
+EXPERIMENT_PAGES = ("experiments.html", "table2.html", "table2_appendix.html")
 
 
 def family_findings(family: str = "experiment", *, rows: str = "experiment",
