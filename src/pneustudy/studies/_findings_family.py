@@ -1,4 +1,8 @@
-"""The findings rows about the experiment for every member of a family (:func:`family_findings`)."""
+"""The findings rows about the experiment for every member of a family (:func:`member_table`).
+
+:func:`pneustudy.studies.findings.family_findings` calls :func:`member_table` with its own
+``findings``; this module imports nothing of it (no import cycle).
+"""
 
 from __future__ import annotations
 
@@ -6,19 +10,22 @@ from typing import Callable
 
 import pandas as pd
 
-__all__ = ["EXPERIMENT_PAGES", "family_findings"]
+__all__ = ["EXPERIMENT_PAGES", "member_table"]
 
 #: Pages whose claims are about the experiment (Section 5.2, Table 2): the rows
-#: :func:`family_findings` gives for every member of a family.
+#: :func:`member_table` gives for every member of a family.
 EXPERIMENT_PAGES = ("experiments.html", "table2.html")
 
 
-def family_findings(family: str = "experiment", *, rows: str = "experiment",
-                    progress: Callable[[str], None] | None = None) -> pd.DataFrame:
+def member_table(run: Callable[[str], pd.DataFrame], family: str = "experiment", *, rows: str = "experiment",
+                 progress: Callable[[str], None] | None = None) -> pd.DataFrame:
     """The findings rows about the experiment, with every member's value and verdict beside each other.
 
     Parameters
     ----------
+    run : callable
+        ``run(set_name)`` returns the findings table of one set
+        (:func:`pneustudy.studies.findings.findings`).
     family : str
         A family in ``data/params/families`` (:func:`pneustudy.params.load_family`).
     rows : {'experiment', 'all'}
@@ -34,7 +41,6 @@ def family_findings(family: str = "experiment", *, rows: str = "experiment",
         ``ours_M`` and ``verdict_M`` (:func:`pneustudy.studies.findings.findings` on the member's set).
     """
     from .. import params as _params
-    from . import findings as _f
 
     if rows not in ("experiment", "all"):
         raise ValueError(f"rows: {rows!r} is not allowed; allowed 'experiment', 'all'")
@@ -43,7 +49,7 @@ def family_findings(family: str = "experiment", *, rows: str = "experiment",
     out = None
     for member, info in fam.info.items():
         say(member)
-        df = _f.findings(info.set_name)
+        df = run(info.set_name)
         if rows == "experiment":
             about = (df["link"].str.split("#").str[0].isin(EXPERIMENT_PAGES)
                      | df["keys"].str.contains(r"(?:^|[ ,])(?:s52|exp)\.", regex=True))

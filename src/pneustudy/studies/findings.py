@@ -48,7 +48,7 @@ from .. import linear, paperdata
 from ..params import ParameterSet
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
-           "family_findings", "EXPERIMENT_PAGES", "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
+           "family_findings", "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
 
 #: The four verdicts, in the order the page counts them.
 VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
@@ -610,4 +610,21 @@ def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
     return fig
 
 
-from ._findings_family import EXPERIMENT_PAGES, family_findings  # noqa: E402  (uses findings above)
+
+def family_findings(family: str = "experiment", *, rows: str = "experiment",
+                    progress: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """The claims about the experiment with every member's ``ours`` and ``verdict`` side by side.
+
+    Parameters
+    ----------
+    family, rows, progress
+        As :func:`pneustudy.studies._findings_family.member_table` (``rows``: ``experiment`` or ``all``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``id, claim, quantity, unit, paper, link`` and ``ours_M``, ``verdict_M`` per member ``M``.
+    """
+    from ._findings_family import member_table
+
+    return member_table(findings, family, rows=rows, progress=progress)
