@@ -4,7 +4,8 @@
     PYTHONPATH=src python tools/default_survey.py --sets paper   # one set
     PYTHONPATH=src python tools/default_survey.py --format csv   # machine-readable
 
-For each candidate set (``paper``, ``flanking``, ``two_mass_phys``, ``baseline`` by default) the
+For each candidate set (``paper``, ``adopted`` (the family member ``flanking``), ``two_mass_phys``,
+``baseline`` by default) the
 survey runs the ``pneustudy`` commands in-process (``pneustudy.cli.main``, exactly as the console
 script does) on a coarse version of the paper's grid: payload 10, 30, 50 kg x absolute pressure
 1.2, 1.6, 2.0 bar x 1-200 Hz (1, 2, 3, 5, 7, 10, 20, 40, 70, 100, 200). It counts, per set and
@@ -53,7 +54,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-SETS = ("paper", "flanking", "two_mass_phys", "baseline")
+SETS = ("paper", "adopted", "two_mass_phys", "baseline")   # adopted: the set of the family member flanking
 MASSES = (10, 30, 50)
 PRESSURES = (1.2, 1.6, 2.0)
 FREQS = "1,2,3,5,7,10,20,40,70,100,200"
