@@ -1,6 +1,6 @@
 """Which parameter set can be the default: every command on every candidate, on the paper's grid.
 
-    PYTHONPATH=src python tools/default_survey.py                # the table (about 5-10 min)
+    PYTHONPATH=src python tools/default_survey.py                # the table (minutes; see below)
     PYTHONPATH=src python tools/default_survey.py --sets paper   # one set
     PYTHONPATH=src python tools/default_survey.py --format csv   # machine-readable
 
@@ -35,6 +35,11 @@ The commands and what keeps the survey cheap:
   simulator (a small sample: the indices are not converged, only the runs are counted);
 * ``design``: one run, payloads 10, 30, 50 kg, one IPOPT start, checked by the nonlinear
   simulator.
+
+Cost: about 35-40 s of CPU per set for ``paper``, ``two_mass_phys`` and ``baseline``; the
+lightly damped ``adopted`` rig settles for minutes of simulated time per closed-loop point, so
+its ``active`` rows take most of the survey (``--sets`` leaves it out). The ``seconds`` column is
+wall time.
 
 The last column, ``claims``, is the number of the paper's Fig 9-13 simulation claims the set
 holds (:func:`pneustudy.studies.claims.paper_claims`), since the reproduction chapters show the
