@@ -18,7 +18,7 @@ import pytest
 
 from pneustudy import _grid, active, cli
 from pneustudy.active._controllers import LinearController
-from pneustudy.active._evaluate import linear_loop_decays
+from pneustudy.active._linear_loop import linear_loop_decays
 
 TOL = 0.05  # the closed loop's tolerance (CLOSED_LOOP_TOL)
 
@@ -141,12 +141,21 @@ def test_skyhook_on_a_1e_9_kg_payload_reports_no_T(capsys):
     assert "2 of 2 points have no T (2 not settled" in err
 
 
+#: The paper set at 1e-9 kg: the moving mass is the payload alone, its mode (no decay rate found by
+#: protocol.mode_decay_rates) is far beyond what the step resolves, and the per-period T drifts by
+#: about 7e-5 per period (1.7326 to 1.7314 over 20 periods at 20 Hz), inside the simulator's 1e-3
+#: test: the simulator reports 172.8 % and 173.2 % at 3 and 20 Hz as settled.
+PAPER_1E_9 = "paper set, 1e-9 kg: an unresolved moving-mass mode drifts below the simulator's 1e-3 per-period test"
+
+
 @pytest.mark.timeout(600)
-def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys):
+@pytest.mark.parametrize("name", ["adopted", pytest.param("paper", marks=pytest.mark.xfail(reason=PAPER_1E_9,
+                                                                                           strict=True))])
+def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys, name):
     """``transmissibility --mass 1e-9 --model nonlinear`` (it reported 139 % with exit 0): rows
     with T empty and status 'not settled', counted on stderr; with --strict exit 1."""
-    argv = ["transmissibility", "--mass", "1e-9", "--pressure", "1.2", "--freq", "3,20", "--model", "nonlinear",
-            "--format", "csv"]
+    argv = ["transmissibility", "--set", name, "--mass", "1e-9", "--pressure", "1.2", "--freq", "3,20",
+            "--model", "nonlinear", "--format", "csv"]
     code = cli.main(argv)
     out, err = capsys.readouterr()
     assert code == 0
@@ -154,3 +163,16 @@ def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys):
     assert df.status.tolist() == ["not settled"] * 2 and df.T_pct.isna().all()
     assert "2 of 2 points have no T" in err
     assert cli.main(argv + ["--strict"]) == 1
+
+
+def test_the_absolute_resolution_settles_a_small_scattered_T():
+    """A stick-slip-like cycle around T = 0.8 % (per-period mean squares log-normal, sigma 1.5)
+    over 160 periods: its T is not known to 5 % (the relative test fails) but to 0.1 point
+    (atol = 1e-3, the closed loop's), and the window's T is then within 0.1 point of the law's RMS."""
+    rng = np.random.default_rng(5)
+    sigma, scale = 1.5, 0.008 / math.exp(1.5**2 / 4)
+    T = scale * np.sqrt(rng.lognormal(0.0, sigma, 160))
+    assert not _grid.steady_window(T, TOL)[1]
+    k0, settled = _grid.steady_window(T, TOL, atol=1e-3)
+    assert settled
+    assert math.sqrt(np.mean(T[k0:] ** 2)) == pytest.approx(0.008, abs=1e-3)
