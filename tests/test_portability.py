@@ -46,8 +46,8 @@ def test_kernel_env_forces_the_kernel():
 
 def test_every_slow_test_name_exists(request):
     """tests/conftest.py marks tests slow by name: each file, function and parameter id must
-    still be a test of the suite (a parameter id among the collected tests: this session's when
-    it collected the file, else a collection of that test alone)."""
+    still be a test of the suite (a parameter id among this session's selected tests, else found by
+    a collection of that test alone)."""
     import ast
 
     from conftest import SLOW_TESTS
@@ -63,9 +63,10 @@ def test_every_slow_test_name_exists(request):
         names = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
         assert func in names, key
         if param:
+            # this session's items hold only the selected tests (``-m 'not slow'`` deselects the
+            # listed ones): a key not among them is collected alone
             collected = {f"{it.path.name}::{it.name}" for it in request.session.items if it.path.name == fname}
-            if collected:
-                assert key in collected, key
+            if key in collected:
                 continue
             r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
                                 f"tests/{key}"], cwd=ROOT, capture_output=True, text=True, timeout=300)

@@ -425,7 +425,17 @@ def unresolved_mode_hz(p: Any, h: float) -> float | None:
 
 
 def unresolved_message(f_mode: float, h: float, where: str = "") -> str:
-    """The one-line reason a run reports no T when its step misses the fastest mode."""
+    """The one-line reason a run reports no T when its step misses the fastest mode.
+
+    Parameters
+    ----------
+    f_mode : float
+        The mode's frequency (Hz), from :func:`unresolved_mode_hz`.
+    h : float
+        Time step (s).
+    where : str, optional
+        The point, e.g. ``" at 3 Hz, 1e-09 kg, 1.2 bar"``.
+    """
     return (f"simulate: not settled{where}: the time step {h:.3g} s does not resolve the rig's fastest mode "
             f"({f_mode:.4g} Hz, omega dt = {2 * math.pi * f_mode * h:.3g} > pi): a payload or mass this light "
             "needs a smaller dt")
