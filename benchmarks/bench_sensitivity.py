@@ -87,7 +87,7 @@ def main() -> None:
     ap.add_argument("--set", default=params.DEFAULT_SET)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--loop-points", type=int, default=32, help="points of the plain simulate loop")
-    ap.add_argument("--settle", default="flag", choices=["flag", "decay"])
+    ap.add_argument("--settle", default="decay", choices=["flag", "decay"])
     ap.add_argument("--skip", default="", help="comma-separated executors to skip (serial, process, dask, loop)")
     args = ap.parse_args()
     freqs = [float(x) for x in args.freq.split(",")]

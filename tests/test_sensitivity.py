@@ -275,20 +275,25 @@ def test_cli_family_runs_each_member(capsys, tmp_path):
     assert "nonesuch" in err and err.count("\n") == 1 and not o.exists()
 
 
-def test_flagging_matches_the_simulators_last_resort_closely():
-    """settle='flag' keeps an unsettled run's T after the auto-extension instead of rerunning it
-    up to 300 s: on a small design at 10 Hz (where most unsettled runs are) T agrees with
-    settle='decay' within 2 % and the indices within their confidence half-widths."""
-    from pneustudy import params
+def test_decay_is_the_default_and_judges_every_sample_as_the_simulator_does():
+    """settle='decay' (the default) runs an unsettled sample again until the rig's slowest mode
+    has decayed: on the default set at 40 Hz, where most samples are lightly damped and still
+    ring after the auto-extension, no sample stays unsettled, a sample's T equals
+    simulate.simulate's, and settle='flag' keeps a different (transient) T for the flagged ones."""
+    from pneustudy import params, simulate
 
-    base = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    base = params.load().operating_point(mass_kg=10, pressure_bar=1.2)
     rs, _ = sensitivity.resolve(sensitivity.load_ranges(), base, strict=False)
     X = sensitivity.sample(rs, 4)
-    Tf, Sf = sensitivity.evaluate(base, rs, X, [10.0], progress=False)
-    Td, Sd = sensitivity.evaluate(base, rs, X, [10.0], progress=False, settle="decay")
-    ok = Sf[:, 0] != 2
+    Tf, Sf = sensitivity.evaluate(base, rs, X, [40.0], progress=False, settle="flag")
+    Td, Sd = sensitivity.evaluate(base, rs, X, [40.0], progress=False)
     assert (Sf[:, 0] == 1).any()          # the design has flagged runs: the comparison means something
+    assert not (Sd[:, 0] == 1).any()
     assert np.array_equal(Sf[:, 0] == 2, Sd[:, 0] == 2)
-    assert np.max(np.abs(Tf[ok, 0] / Td[ok, 0] - 1)) < 0.02
+    i = int(np.flatnonzero(Sf[:, 0] == 1)[0])
+    keys = [r.field for r in rs]
+    V = np.column_stack([r.field_values(X[:, j], base) for j, r in enumerate(rs)])
+    pt = base.with_values(dict(zip(keys, map(float, V[i]))), note="sample")
+    assert Td[i, 0] == pytest.approx(simulate.simulate(pt, 40.0, timeseries=False).summary["T_pct"], rel=1e-9)
     with pytest.raises(ValueError, match="settle"):
         sensitivity.evaluate(base, rs, X, [10.0], progress=False, settle="never")

@@ -41,6 +41,10 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--family", default=None, metavar="NAMES",
                    help="run on each member: set names separated by commas (a 'member' column first; "
                         "instead of --set/--params)")
+    p.add_argument("--settle", default="decay", choices=["decay", "flag"],
+                   help="a sample not settled after the auto-extension: run again until the rig's slowest mode has "
+                        "decayed (decay, default, as the simulator does) or kept with the T of its last periods and "
+                        "counted in n_unsettled (flag: faster)")
     p.add_argument("--seed", default=0, type=seed, help="seed of the sampling and the bootstrap, an integer in [0, 2**32) (default 0)")
     p.add_argument("--timing", action="store_true",
                    help="print 'sensitivity: N runs in X.XXX s' (compute time) as the last line on stderr")
@@ -97,7 +101,7 @@ def run(args: argparse.Namespace):
         t0 = time.perf_counter()
         for name, mb in members:
             res = sensitivity.sobol(f, m, pressure, args.samples, params=mb, ranges=ranges,
-                                    model=args.model, executor=ex, seed=args.seed, progress=True,
+                                    model=args.model, executor=ex, seed=args.seed, progress=True, settle=args.settle,
                                     allow_large=args.yes)
             runs += res.T_pct.size
             frames.append(res.indices if name is None else res.indices.assign(member=name))

@@ -53,11 +53,14 @@ sample, 0 otherwise), NaN when no sample reached one. With more than :data:`MAX_
 of a frequency's samples at an end stop the censored output is mostly the cap and its indices
 say little; :func:`sobol` still returns them and the count says so.
 
-``settle='flag'`` (default) keeps an unsettled run after the auto-extension; the simulator's
-own last resort (running again for as long as the rig's slowest linear mode needs to decay,
-up to 300 s; ``settle='decay'``) made the whole analysis about 3.3 times slower and changed
-``T`` of the flagged runs by at most 0.5 % (measured on the default ranges and set, 16 base
-samples at 3, 10, 20, 40 and 100 Hz; a test checks 2 % at 10 Hz).
+``settle='decay'`` (default) is the simulator's own last resort: a run that has not settled
+after the auto-extension is run again for as long as the rig's slowest linear mode needs to
+decay (up to 300 s), so every sample is judged as :func:`pneustudy.simulate.simulate` judges
+it. ``settle='flag'`` keeps such a run as it is, flagged, with the T of its last periods:
+faster, but where the samples are lightly damped (their free transient still rings under the
+forced response) that T is the transient's, not the steady state's (a test measures the
+difference on the default set). ``benchmarks/bench_sensitivity.py --settle flag|decay`` gives
+the cost of each.
 
 Execution
 ---------

@@ -118,7 +118,7 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
           params: ParameterSet | str = "adopted", ranges: Sequence[Range] | str | Path | None = None,
           model: Literal["nonlinear", "linear"] = "nonlinear", executor: Executor | None = None,
           batch: int | None = None, seed: int = 0, progress: bool = True, allow_large: bool = False,
-          conf_level: float = 0.95, num_resamples: int = 100, settle: Literal["flag", "decay"] = "flag",
+          conf_level: float = 0.95, num_resamples: int = 100, settle: Literal["flag", "decay"] = "decay",
           strict: bool | None = None, **options: Any) -> SobolResult:
     """First-order and total Sobol indices of ``T`` at each frequency (module doc).
 
@@ -155,7 +155,8 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
     num_resamples : int
         Bootstrap resamples.
     settle : {'flag', 'decay'}
-        What happens to a run that has not settled after the auto-extension (:func:`evaluate`).
+        What happens to a run that has not settled after the auto-extension (:func:`evaluate`;
+        default ``decay``, the simulator's rule).
     strict : bool, optional
         Refuse a range for a part the set does not have (:func:`resolve`); default: refuse for
         given ranges, leave out for the default file.

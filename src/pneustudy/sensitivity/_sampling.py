@@ -88,7 +88,7 @@ def _steps_per_point(freqs: Sequence[float], options: Mapping[str, Any]) -> floa
 
 def evaluate(base: ParameterSet, ranges: Sequence[Range], X: np.ndarray, freq_hz: Sequence[float], *,
              model: Literal["nonlinear", "linear"] = "nonlinear", executor: Executor | None = None,
-             batch: int | None = None, progress: bool = True, settle: Literal["flag", "decay"] = "flag",
+             batch: int | None = None, progress: bool = True, settle: Literal["flag", "decay"] = "decay",
              **options: Any) -> tuple[np.ndarray, np.ndarray]:
     """Simulate ``T`` (%) at every point of ``X`` and every frequency, with each run's status.
 
@@ -113,8 +113,9 @@ def evaluate(base: ParameterSet, ranges: Sequence[Range], X: np.ndarray, freq_hz
     progress : bool
         Progress bar on stderr (only when it is a terminal).
     settle : {'flag', 'decay'}
-        An unsettled run after the auto-extension is flagged (default), or run again for as
-        long as the rig's slowest mode needs (module doc).
+        An unsettled run after the auto-extension is run again for as long as the rig's slowest
+        mode needs (``decay``, default, the simulator's own rule), or kept as it is, flagged, with
+        the T of its last periods (``flag``: faster, and wrong where the samples ring; module doc).
     **options
         Run options of :func:`pneustudy.simulate.sweep` (``dt``, ``friction_model``, ...).
 
