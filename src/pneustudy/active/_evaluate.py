@@ -324,6 +324,67 @@ def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) 
         return np.sqrt(cum(v) / cum(vi))
 
 
+def _sensor_noise(s, N: int, seed: int, noise: bool) -> tuple[np.ndarray, ...]:
+    """White noise of the platform and bogie accelerometers, the displacement and pressure sensors
+    and the payload accelerometer over ``N`` samples (zeros without noise)."""
+    if not noise:
+        z = np.zeros(N)
+        return z, z, z, z, z
+    rng = np.random.default_rng(seed)
+    na, nai = rng.normal(0, s.acc_noise, N), rng.normal(0, s.acc_noise, N)
+    nz, npr = rng.normal(0, s.z_noise, N), rng.normal(0, s.p_noise, N)
+    return na, nai, nz, npr, rng.normal(0, s.acc_noise, N)
+
+
+def _steady(t: np.ndarray, V0: np.ndarray, VP: np.ndarray | None, vi: np.ndarray, f: float, settle: float,
+            auto: bool) -> tuple[float, bool]:
+    """The simulator's steady window of the per-period transmissibility: ``(settle, settled)``."""
+    Tk = period_ratios(t, V0, vi, f)
+    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if VP is not None else None,
+                                       CLOSED_LOOP_TOL, with_group=True)
+    # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
+    # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
+    # its two halves within the tolerance: a slow growth passes the period-to-period test); the
+    # grouped test (a steady state that is not periodic) has its own drift test
+    n_win = max(MIN_WINDOW, int(round(default_times(f)[1] * f)))
+    settled = settled and Tk.size - k0 >= n_win
+    if settled and group == 1:
+        tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
+        h = tail.size // 2
+        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
+        settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
+    if auto and settled and k0 / f > settle * (1 + 1e-9):
+        settle = k0 / f  # the steady window starts after the settling time: measure from there
+    return settle, settled
+
+
+def _summary(plant: Plant, ctl: Any, name: str | None, f: float, w: slice, T: float, tr: dict,
+             call_times: np.ndarray, bad: int, settle: float, duration: float, status: str) -> dict:
+    """The summary row of one run: T, effort, solve times, limits, violations (``tr``: the traces)."""
+    U, Z, UA, P, force, flow = (tr[k] for k in ("U", "Z", "UA", "P", "force", "flow"))
+    st = list(getattr(ctl, "solve_times", []) or [])
+    times = np.array(st) if st else call_times
+    lim = plant.limit
+    sat = np.mean(np.abs(U[w]) >= lim * (1 - 1e-9)) * 100.0
+    viol = int(np.sum(np.abs(Z) > plant.stroke))
+    viol += sum(plant.actuator.limit_hits(plant.rig, UA, P).values())
+    summary = {
+        "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
+        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator.name,
+        "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
+        "peak_stroke_mm": 1e3 * float(np.max(np.abs(Z[w]))),
+        "solve_ms_median": 1e3 * float(np.median(times)),
+        "rms_force_n": float(np.sqrt(np.mean(force[w] ** 2))),
+        "peak_flow_g_s": 1e3 * float(np.max(np.abs(flow[w]))),
+        "p_min_bar": float(np.min(P[w])) / 1e5, "p_max_bar": float(np.max(P[w])) / 1e5,
+        "saturated_pct": float(sat), "solve_ms_p95": 1e3 * float(np.percentile(times, 95)),
+        "failures": int(getattr(ctl, "failures", 0) or 0) + bad, "violations": viol,
+        "settle_s": settle, "measure_s": duration - settle,
+    }
+    summary["status"] = status
+    return summary
+
+
 def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed: int, noise: bool,
          name: str | None, auto: bool, friction_on: str = "absolute"):
     """One closed-loop run of ``duration`` s and whether it settled (the simulator's steady window
@@ -346,14 +407,8 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     xi_s, vi_s = exc.xi(t_s), exc.vi(t_s)
     t = np.arange(N + 1) * Ts
     ai = exc.ai(t)
-    rng = np.random.default_rng(seed)
     s = plant.sensors
-    if noise:
-        na, nai = rng.normal(0, s.acc_noise, N), rng.normal(0, s.acc_noise, N)
-        nz, npr = rng.normal(0, s.z_noise, N), rng.normal(0, s.p_noise, N)
-        nap = rng.normal(0, s.acc_noise, N)
-    else:
-        na = nai = nz = npr = nap = np.zeros(N)
+    na, nai, nz, npr, nap = _sensor_noise(s, N, seed, noise)
     mount = plant.has_mount
     Z, V0, P, UA, MD, U, VP = (np.empty(N + 1) for _ in range(7))
     Z[0], V0[0], P[0], UA[0], MD[0] = out[2], out[1], out[6], xa[0], xa[1]
@@ -407,45 +462,12 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
         VP = V0
     df = pd.DataFrame({"t": t, "xi": xi, "vi": vi, "z": Z, "v0": V0, "x0": Z + xi, "u_cmd": U,
                        "force_n": force, "flow_kg_s": flow, "p_abs": P, "vp": VP})
-    Tk = period_ratios(t, V0, vi, f)
-    k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if mount else None, CLOSED_LOOP_TOL,
-                                       with_group=True)
-    # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
-    # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
-    # its two halves within the tolerance: a slow growth passes the period-to-period test); the
-    # grouped test (a steady state that is not periodic) has its own drift test
-    n_win = max(MIN_WINDOW, int(round(default_times(f)[1] * f)))
-    settled = settled and Tk.size - k0 >= n_win
-    if settled and group == 1:
-        tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
-        h = tail.size // 2
-        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
-        settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
-    if auto and settled and k0 / f > settle * (1 + 1e-9):
-        settle = k0 / f  # the steady window starts after the settling time: measure from there
+    settle, settled = _steady(t, V0, VP if mount else None, vi, f, settle, auto)
     i0 = int(round(settle / Ts))
     w = slice(i0 + 1, N + 1)
     T = math.sqrt(np.mean(V0[w] ** 2) / np.mean(vi[w] ** 2))
-    st = list(getattr(ctl, "solve_times", []) or [])
-    times = np.array(st) if st else call_times
-    lim = plant.limit
-    sat = np.mean(np.abs(U[w]) >= lim * (1 - 1e-9)) * 100.0
-    viol = int(np.sum(np.abs(Z) > plant.stroke))
-    viol += sum(plant.actuator.limit_hits(plant.rig, UA, P).values())
-    summary = {
-        "freq_hz": f, "mass_kg": plant.mass_kg, "pressure_bar": plant.pressure_bar,
-        "controller": name or getattr(ctl, "name", "controller"), "actuator": plant.actuator.name,
-        "T_pct": 100.0 * T, "peak_force_n": float(np.max(np.abs(force[w]))),
-        "peak_stroke_mm": 1e3 * float(np.max(np.abs(Z[w]))),
-        "solve_ms_median": 1e3 * float(np.median(times)),
-        "rms_force_n": float(np.sqrt(np.mean(force[w] ** 2))),
-        "peak_flow_g_s": 1e3 * float(np.max(np.abs(flow[w]))),
-        "p_min_bar": float(np.min(P[w])) / 1e5, "p_max_bar": float(np.max(P[w])) / 1e5,
-        "saturated_pct": float(sat), "solve_ms_p95": 1e3 * float(np.percentile(times, 95)),
-        "failures": int(getattr(ctl, "failures", 0) or 0) + bad, "violations": viol,
-        "settle_s": settle, "measure_s": duration - settle,
-    }
-    summary["status"] = "ok" if settled or not auto else "not settled"
+    summary = _summary(plant, ctl, name, f, w, T, dict(U=U, Z=Z, UA=UA, P=P, force=force, flow=flow),
+                       call_times, bad, settle, duration, "ok" if settled or not auto else "not settled")
     df.attrs["summary"] = summary
     return ClosedLoopResult(df, summary, plant), settled
 
