@@ -212,14 +212,11 @@ class Actuator:
         Parameters
         ----------
         rig : RigModel
-        x : casadi expression
-            The design state.
+        x, w, V, drive : casadi expressions
+            The design state, ``z'`` (m/s), the chamber volume (m^3) and what
+            :meth:`casadi_step` drives the actuator with.
         idx : dict
             State name to index.
-        w, V : casadi expressions
-            ``z'`` (m/s) and the chamber volume (m^3).
-        drive : casadi expression
-            What :meth:`casadi_step` drives the actuator with.
 
         Returns
         -------
@@ -233,12 +230,8 @@ class Actuator:
 
         Parameters
         ----------
-        f : callable
-            ``f(x, drive)``.
-        x, up : casadi expressions
-        Ts : float
-        idx : dict
-            State name to index.
+        f, x, up, Ts, idx
+            ``f(x, drive)``, the state and command (casadi), the sample (s), state name to index.
         """
         k1 = f(x, up)
         k2 = f(x + Ts / 2 * k1, up)
@@ -496,8 +489,7 @@ class Valve(_ValveAddOn, Actuator):
         A = np.array([[0.0, self.gas_gain(rig)], [0.0, -1.0 / self.tau]])
         B = np.array([[0.0, 0.0, -rig.lam * rig.P_eq * rig.V_slope / rig.V_eq], [1.0 / self.tau, 0.0, 0.0]])
         C = np.array([[rig.n * rig.A_ef, 0.0], [1.0, 0.0]])
-        D = np.zeros((2, 3))
-        return A, B, C, D
+        return A, B, C, np.zeros((2, 3))
 
     def casadi_rhs(self, rig: RigModel, x, idx: dict, w, V, drive):
         """The pressure state's force; the polytropic energy balance and the spool driven by ``drive``.
