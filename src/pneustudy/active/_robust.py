@@ -124,8 +124,8 @@ class RobustFeedforward(BogieFeedforward):
         omega : float
             Angular frequency (rad/s).
         """
-        pl = self.plant
-        return pl.k_rubber + pl.k_support + pl.n * pl.b * (1j * omega) ** pl.alpha
+        rig = self.plant.rig
+        return rig.dynamic_stiffness(1j * omega) - rig.k_gas
 
     def actuator_response(self, omega: float) -> complex:
         """Force on the platform per newton commanded at ``omega``: delay, hold and current loop.
@@ -145,8 +145,7 @@ class RobustFeedforward(BogieFeedforward):
         omega, p0
             As :meth:`BogieFeedforward.stiffness`.
         """
-        pl = self.plant
-        kg = pl.k_gas * (pl.P_eq if p0 is None else p0) / pl.P_eq
+        kg = self._rig_at(self.plant.P_eq if p0 is None else p0).k_gas
         Km = self.model_rubber(omega)
         w_id = getattr(self, "_w_id", math.nan)
         if self._n_id > 0 and math.isfinite(w_id) and abs(omega - w_id) <= self.retune * w_id:
