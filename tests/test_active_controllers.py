@@ -23,7 +23,7 @@ def test_closed_loop_poles_stable(plant, name):
     ctl = active.make_controller(name, plant)
     poles = active.closed_loop_poles(plant, ctl)
     rmax = float(np.max(np.abs(poles)))
-    if name == "passive" and plant.actuator == "valve":
+    if name == "passive" and plant.actuator.name == "valve":
         # the shut valve conserves the air mass: one eigenvalue at exactly 1 (dP + c z = const)
         assert rmax < 1.0 + 1e-9
         assert np.sum(np.abs(poles) > 1 - 1e-9) <= 1
@@ -70,7 +70,7 @@ def test_limits_respected_nonlinear(plant, name):
     s = df.attrs["summary"]
     assert s["violations"] == 0
     assert np.max(np.abs(df.z)) <= plant.stroke
-    if plant.actuator == "force":
+    if plant.actuator.name == "force":
         assert np.max(np.abs(df.force_n)) <= plant.f_max * (1 + 1e-9)
         rate = np.max(np.abs(np.diff(df.force_n))) / plant.Ts
         assert rate <= plant.rate_max * (1 + 1e-6)
