@@ -5,9 +5,9 @@ The states are the same up to their order (the mount's two states follow the fil
 matrices agree entry by entry after the permutation by name (1e-12 relative to the largest entry;
 measured at most 2e-15), and so do the transfer functions from the command ``u`` and the bogie
 acceleration ``ai`` to every output row (``a0, z, p, v0, vi, w, force``, and ``vp, ap`` with a
-mount) and the discrete poles. Tolerance: 1e-7 relative, entry by entry, on the
-responses at 1, 3, 10, 40, 100 and 300 Hz (measured at most 1.0e-8, on the valve's ``u -> z`` at
-300 Hz where the response is small), 1e-9 absolute on the discrete poles (measured 1.5e-13).
+mount) and the discrete poles. Tolerance: 1e-9 relative, entry by entry, on the
+responses at 1, 3, 10, 40, 100 and 300 Hz (measured at most 1e-11), 1e-9 absolute on the discrete
+poles (measured 4e-14).
 """
 
 import math
@@ -135,7 +135,7 @@ def test_design_model_equals_the_hand_indexed_one(name, actuator):
         Hn = _responses(*new.cont, new.out, freqs)
         Ho = _responses(*old["cont"], old["out"], freqs)
         for key, h in Ho.items():
-            assert np.all(np.abs(Hn[key] - h) <= 1e-7 * np.abs(h) + 1e-300), (name, actuator, m, pb, key)
+            assert np.all(np.abs(Hn[key] - h) <= 1e-9 * np.abs(h) + 1e-300), (name, actuator, m, pb, key)
         pn = np.sort_complex(np.linalg.eigvals(new.A))
         po = np.sort_complex(np.linalg.eigvals(old["A"]))
         assert np.max(np.abs(pn - po)) < 1e-9, (name, actuator, m, pb)
