@@ -12,10 +12,12 @@ fixed noise seed); ``comparison.sha256`` records the parameter file it was compu
 (:func:`is_current`), and the chapter recomputes the table when that file has changed.
 Timings are wall clock on the machine that generated the file.
 
-The comparison runs on :data:`CONTROL_SET` (``two_mass_phys``), the plant the controllers were
-designed and tuned on, named explicitly: the set adopted for Table 2 is a lightly damped
-one-mass rig (chapter *Reconciling Table 2*) on which the tuned designs are not the same
-designs, and the study does not retune them.
+The comparison runs on :data:`CONTROL_SET`, the set the stored table was computed on:
+``two_mass_phys``, the set of the family member ``mount`` (the payload on a compliant mount).
+Every built-in controller is designed from the plant it is given, so the same call with
+``params=`` gives the table on any set (minutes); the chapter shows the designs on every member
+of the family ``experiment`` (:mod:`pneustudy.studies.robust`), and the toolbox's default set
+(:data:`pneustudy.params.DEFAULT_SET`) is one of them.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 
 from .. import active, actuators, params
 
-#: Parameter set of the comparison: the plant the controllers were designed and tuned on (module doc).
+#: Parameter set of the stored comparison table (module doc).
 CONTROL_SET = "two_mass_phys"
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")

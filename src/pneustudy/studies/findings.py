@@ -2,7 +2,7 @@
 
 :func:`findings` runs the studies of the book (:mod:`~pneustudy.studies.simulations`,
 :mod:`~pneustudy.studies.experiments`, :mod:`~pneustudy.studies.table2`, :mod:`pneustudy.linear`)
-on a parameter set (default: the study's adopted one) and returns one row per claim of the
+on a parameter set (default: the book's, :data:`pneustudy.params.DEFAULT_SET`) and returns one row per claim of the
 paper: the abstract, each simulation, each experiment, Table 2 and the conclusions. The
 paper's value of every row is read from ``data/paper`` (:mod:`pneustudy.paperdata`); what a
 claim means as a test (a value, a bound, a choice) and where the book shows it are code.
@@ -39,19 +39,20 @@ import re
 import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
 
 from .. import linear, paperdata
 from ..params import ParameterSet
+from ._findings_show import (VERDICT_COLORS, VERDICTS, answer, headlines, plot_findings, short_where, summary,
+                             to_html)
 
 __all__ = ["VERDICTS", "TESTS", "RULE", "COLUMNS", "tolerance", "passes", "verdict", "findings",
-           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS"]
+           "section_anchors", "slug", "plot_findings", "summary", "to_html", "short_where", "VERDICT_COLORS",
+           "answer", "headlines", "family_findings", "EXPERIMENT_PAGES"]
 
-#: The four verdicts, in the order the page counts them.
-VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not testable")
 
 #: The tests a claim can be (see the module docstring).
 TESTS = ("approx", "at_most", "at_least", "equal")
@@ -67,6 +68,12 @@ RULE = ("A claim is *not testable* when the study computes no value for it; *con
 #: Columns of :func:`findings`.
 COLUMNS = ["id", "where", "claim", "quantity", "unit", "paper", "ours", "test", "tol", "implied",
            "implied_test", "implied_from", "verdict", "link", "keys", "note"]
+
+
+def _default_set() -> str:
+    from .. import params as _params  # read at each call: a rerun may point it elsewhere
+
+    return _params.DEFAULT_SET
 
 
 def tolerance() -> float:
@@ -237,8 +244,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     Parameters
     ----------
     params : str or ParameterSet, optional
-        Parameter set; default the study's adopted set (whatever ``data/params/adopted.toml``
-        holds).
+        Parameter set; default :data:`pneustudy.params.DEFAULT_SET`, the book's set.
     progress : callable, optional
         Called with the name of each study before it runs.
 
@@ -266,7 +272,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     m0 = pk["model"].iloc[0]
     pk = pk[pk["model"] == m0]
     say("table 2")
-    t2 = exps.table2(params if isinstance(params, str) else ("adopted" if params is None else pset),
+    t2 = exps.table2(params if isinstance(params, str) else (_default_set() if params is None else pset),
                      model="nonlinear" if m0 == "nonlinear" else "linear")
     T2 = paperdata.table2()
     q10 = pset.operating_point(mass_kg=_val("exp.lowfreq_mass"), pressure_bar=_val("exp.lowfreq_pressure"))
@@ -296,7 +302,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         "err20", _sources(*keys), f"all error rates between simulation and experiment are below {_val(keys[0]):g} %",
         f"largest |ours - experiment| / experiment over Table 2's 11 rows ({m0})", "%", _val(keys[0]),
         float(t2["err_vs_exp_pct"].abs().max()), "at_most", 0.0,
-        "table2.html#the-set-in-the-nonlinear-simulator", ", ".join(keys),
+        "table2_appendix.html#the-set-in-the-nonlinear-simulator", ", ".join(keys),
         paper_err, "at_least", "the paper's own largest |sim - exp| / exp in Table 2",
         "the error definition is not given; |sim - exp| / exp assumed"))
 
@@ -409,7 +415,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
         f"for low-frequency vibrations such as {_val('s52.loses_effect'):g} Hz the spring loses effectiveness",
         f"T at {_val('s52.loses_effect'):g} Hz, 10 kg, 1.2 bar ({m0}); losing effect means T >= "
         f"{_val('sim2.t_effective'):g} %", "%", _val("sim2.t_effective"), float(t3["model_pct"].iloc[0]),
-        "at_least", 0.0, "table2.html#the-set-in-the-nonlinear-simulator",
+        "at_least", 0.0, "table2_appendix.html#the-set-in-the-nonlinear-simulator",
         "s52.loses_effect, sim2.t_effective"))
 
     # ---- Table 2, by frequency group, against the experimental column
@@ -423,7 +429,7 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
             f"Table 2, {fhz:g} Hz: measured T " + ", ".join(f"{v:g}" for v in g["paper_exp_pct"]) + " %",
             ("T of the row farthest from the experiment" if n > 1 else "T") +
             f" ({w['mass_kg']:g} kg, {w['pressure_bar']:g} bar; {m0})", "%", float(w["paper_exp_pct"]),
-            float(w["model_pct"]), "approx", tol, "table2.html#the-set-in-the-nonlinear-simulator",
+            float(w["model_pct"]), "approx", tol, "table2_appendix.html#the-set-in-the-nonlinear-simulator",
             "table2.csv", note=f"{n} row(s)"))
 
     # ---- conclusions that the study cannot test
@@ -450,162 +456,46 @@ def findings(params: str | ParameterSet | None = None, *, progress: Callable[[st
     return df[COLUMNS].reset_index(drop=True)
 
 
-def summary(df: pd.DataFrame) -> pd.Series:
-    """Number of claims per verdict, in :data:`VERDICTS` order (zeros kept).
+#: Pages whose claims are about the experiment (Section 5.2, Table 2): the rows
+#: :func:`family_findings` gives for every member of a family.
+EXPERIMENT_PAGES = ("experiments.html", "table2.html")
+
+
+def family_findings(family: str = "experiment", *, rows: str = "experiment",
+                    progress: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """The findings rows about the experiment, with every member's value and verdict beside each other.
 
     Parameters
     ----------
-    df : pandas.DataFrame
-        :func:`findings` output.
-    """
-    return df["verdict"].value_counts().reindex(list(VERDICTS), fill_value=0)
-
-
-#: Colours of the verdicts in :func:`plot_findings`.
-VERDICT_COLORS = {"reproduced": "#2a9d55", "differs": "#e07b00", "contradicted by the paper itself": "#b03060",
-                  "not testable": "#8c8c8c"}
-
-
-def _fmt(v: float, unit: str) -> str:
-    if v is None or not np.isfinite(v):
-        return "-"
-    u = "" if unit == "-" else (" %" if unit == "%" else f" {unit}")
-    return f"{v:.3g}{u}"
-
-
-_TEST_WORDS = {"approx": "within {tol:.0f} %", "at_most": "at most", "at_least": "at least", "equal": "equal (+/- {tol:g})"}
-
-
-def short_where(where: str) -> str:
-    """The paper's places of a claim in short form (``Section 5.1, simulation 1 (Fig 9-10)`` -> ``Sec 5.1 sim 1``).
-
-    Parameters
-    ----------
-    where : str
-        The ``where`` column of :func:`findings`.
-    """
-    out = []
-    for part in where.split("; "):
-        p = re.sub(r"Section (\d)", r"Sec \1", part)
-        p = p.replace(" (Conclusions)", "").replace("findings ", "").replace(", simulation ", " sim ")
-        p = p.replace("conclusions of the simulations ", "concl. ").replace(" paragraph", "")
-        p = re.sub(r" \(Fig [^)]*\)", "", p)
-        p = p.replace(", (", " (")
-        p = re.sub(r", Fig \d+\w?$", "", p)
-        if p not in out:
-            out.append(p)
-    return "; ".join(out)
-
-
-def to_html(df: pd.DataFrame, part: str = "claims") -> str:
-    """The findings as HTML tables for the book.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        :func:`findings` output.
-    part : {'claims', 'tests'}
-        ``claims``: number, claim and place, paper, ours, verdict, link (the answer);
-        ``tests``: number, what we compare, the test, what the paper's own numbers give.
+    family : str
+        A family in ``data/params/families`` (:func:`pneustudy.params.load_family`).
+    rows : {'experiment', 'all'}
+        ``experiment``: the claims whose ``link`` is on one of :data:`EXPERIMENT_PAGES` or whose
+        ``keys`` cite Section 5.2 (``s52.``) or the experiments (``exp.``); ``all``: every claim.
+    progress : callable, optional
+        Called with each member's name before its :func:`pneustudy.studies.findings.findings` run (about 15 s each).
 
     Returns
     -------
-    str
-        A ``<table class="findings">`` (or ``findings-tests``); each verdict cell carries the
-        class ``verdict-<word>``.
+    pandas.DataFrame
+        One row per claim: ``id, claim, quantity, unit, paper, link`` and, per member ``M``,
+        ``ours_M`` and ``verdict_M`` (:func:`pneustudy.studies.findings.findings` on the member's set).
     """
-    import html
+    from .. import params as _params
 
-    if part not in ("claims", "tests"):
-        raise ValueError(f"part: {part!r} is not allowed; allowed: claims, tests")
-    rows = []
-    for n, (_, r) in enumerate(df.iterrows(), start=1):
-        if part == "claims":
-            v = r["verdict"]
-            page = r["link"].partition("#")[0].replace(".html", "")
-            rows.append(
-                f"<tr><td>{n}</td>"
-                f"<td>{html.escape(r['claim'])} <small>({html.escape(short_where(r['where']))})</small></td>"
-                f"<td>{_fmt(r['paper'], r['unit'])}</td><td>{_fmt(r['ours'], r['unit'])}</td>"
-                f"<td class=\"verdict-{v.split()[0]}\" style=\"color:{VERDICT_COLORS[v]};font-weight:bold\">{v}</td>"
-                f"<td><a href=\"{html.escape(r['link'])}\">{html.escape(page)}</a></td></tr>")
-        else:
-            tol = 100 * r["tol"] if r["test"] == "approx" else r["tol"]
-            test = _TEST_WORDS[r["test"]].format(tol=tol)
-            imp = (f"{_fmt(r['implied'], r['unit'])}: {html.escape(r['implied_from'])}"
-                   if np.isfinite(r["implied"]) else "")
-            rows.append(f"<tr><td>{n}</td><td>{html.escape(r['quantity'])}</td><td>{html.escape(test)}</td>"
-                        f"<td>{imp}</td></tr>")
-    if part == "claims":
-        head = "<tr><th>#</th><th>claim (where)</th><th>paper</th><th>ours</th><th>verdict</th><th>shown in</th></tr>"
-        cls = "findings"
-    else:
-        head = "<tr><th>#</th><th>what we compare</th><th>test</th><th>the paper's own other numbers</th></tr>"
-        cls = "findings-tests"
-    return (f'<table class="{cls}" style="font-size:0.8em;width:100%">'
-            f"<thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>")
-
-
-def plot_findings(df: pd.DataFrame, ax: Any = None) -> Any:
-    """Ours / paper per claim on a log axis, coloured by verdict, with the ``approx`` tolerance band.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        :func:`findings` output.
-    ax : matplotlib Axes, optional
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import textwrap
-
-    import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
-
-    d = df.iloc[::-1].reset_index(drop=True)
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(8.5, 0.3 * len(d) + 1.2))
-    else:
-        fig = ax.figure
-    tol = float(df.loc[df["test"] == "approx", "tol"].iloc[0]) if (df["test"] == "approx").any() else 0.2
-    ax.axvspan(1 - tol, 1 + tol, color="0.9", zorder=0)
-    ax.axvline(1.0, color="0.5", lw=0.8)
-    ratio = d["ours"] / d["paper"]
-    lo, hi = 1.0, 1.0
-    for i, r in d.iterrows():
-        col = VERDICT_COLORS[r["verdict"]]
-        if np.isfinite(ratio[i]):
-            x = float(ratio[i])
-            lo, hi = min(lo, x), max(hi, x)
-            ax.plot([1, x], [i, i], color=col, lw=1, alpha=0.6)
-            ax.plot(x, i, "o", color=col, ms=6)
-        if np.isfinite(r["implied"]):
-            x = float(r["implied"] / r["paper"])
-            lo, hi = min(lo, x), max(hi, x)
-            ax.plot(x, i, "D", mfc="none", mec=VERDICT_COLORS["contradicted by the paper itself"], ms=6)
-    lo, hi = lo / 1.5, hi * 1.5
-    for i, r in d.iterrows():
-        if not np.isfinite(ratio[i]):
-            ax.text(1.0, i, "  not testable", va="center", fontsize=8, color=VERDICT_COLORS["not testable"])
-    ax.set_xscale("log")
-    ax.set_xlim(lo, hi)
-    ax.set_yticks(range(len(d)))
-    # numbered as the rows of the findings table (the paper's order), so a shortened claim is found there
-    ax.set_yticklabels([f"{len(d) - i}. " + textwrap.shorten(r["claim"], 48, placeholder="...")
-                        for i, r in d.iterrows()], fontsize=8.5)
-    ax.set_ylim(-0.7, len(d) - 0.3)
-    ax.set_xlabel("ours / paper (-), log scale (for a bound: ours / bound)")
-    handles = [Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in VERDICT_COLORS.items()
-               if v != "not testable"]
-    handles.append(Line2D([], [], marker="D", ls="", mfc="none",
-                          mec=VERDICT_COLORS["contradicted by the paper itself"],
-                          label="the paper's own other numbers / paper"))
-    handles.append(plt.Rectangle((0, 0), 1, 1, color="0.9", label=f"within {100 * tol:.0f} % of the paper"))
-    ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.95)
-    ax.grid(True, axis="x", which="both", alpha=0.3)
-    counts = summary(df)
-    ax.set_title("The paper's claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()), fontsize=10)
-    fig.tight_layout()
-    return fig
+    if rows not in ("experiment", "all"):
+        raise ValueError(f"rows: {rows!r} is not allowed; allowed 'experiment', 'all'")
+    fam = _params.load_family(family)
+    say = progress or (lambda name: None)
+    out = None
+    for member, info in fam.info.items():
+        say(member)
+        df = findings(info.set_name)
+        if rows == "experiment":
+            about = (df["link"].str.split("#").str[0].isin(EXPERIMENT_PAGES)
+                     | df["keys"].str.contains(r"(?:^|[ ,])(?:s52|exp)\.", regex=True))
+            df = df[about]
+        part = df[["id", "ours", "verdict"]].rename(columns={"ours": f"ours_{member}", "verdict": f"verdict_{member}"})
+        out = (df[["id", "claim", "quantity", "unit", "paper", "link"]].merge(part, on="id") if out is None
+               else out.merge(part, on="id", how="outer"))
+    return out.reset_index(drop=True)
