@@ -89,6 +89,7 @@ saying what happened and when.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 from typing import Literal
@@ -360,8 +361,13 @@ class RigModel:
         z : float
             Deflection (m).
         """
-        Fg, Fr, _ = spring_force(self, np.array([z, 0.0]))
-        return float(Fg[0] - Fg[1] + Fr[0] - Fr[1])
+        Fg, Fr, _, _ = spring_force_scalar(float(z), *self._spring_args())
+        return float(Fg + Fr - self._rest_force)
+
+    @functools.cached_property
+    def _rest_force(self) -> float:
+        Fg0, Fr0, _, _ = spring_force_scalar(0.0, *self._spring_args())
+        return Fg0 + Fr0
 
     @property
     def stiffness(self) -> float:

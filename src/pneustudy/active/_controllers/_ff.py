@@ -130,7 +130,8 @@ class BogieFeedforward(Controller):
     def _rig_at(self, p0: float):
         """The plant's rig sealed at the static pressure ``p0`` (cached for the last ``p0``)."""
         if self._rig_p0 is None or self._rig_p0[0] != p0:
-            self._rig_p0 = (p0, self.plant.rig.sealed_at(p0))
+            rig = self.plant.rig.sealed_at(p0)
+            self._rig_p0 = (p0, rig, rig.k_gas + rig.k_rubber)
         return self._rig_p0[1]
 
     def _k_static(self, p0: float) -> float:
@@ -151,7 +152,7 @@ class BogieFeedforward(Controller):
     def _nonlinear_rest(self, z: float, p0: float) -> float:
         """Spring force minus its linearisation at ``z`` (N): what ``linearise`` cancels."""
         rig = self._rig_at(p0)
-        return rig.spring_deviation(z) + (rig.k_gas + rig.k_rubber) * z
+        return rig.spring_deviation(z) + self._rig_p0[2] * z  # minus its linearisation k_gas + k_rubber
 
     def actuator_inverse(self, omega: float) -> complex:
         """Command per newtons of force on the platform at ``omega``: the inverse actuator.
