@@ -1,10 +1,11 @@
 """Which parameter set can be the default: every command on every candidate, on the paper's grid.
 
-    PYTHONPATH=src python tools/default_survey.py                # the table (about 5-10 min)
+    PYTHONPATH=src python tools/default_survey.py                # the table (minutes; see below)
     PYTHONPATH=src python tools/default_survey.py --sets paper   # one set
     PYTHONPATH=src python tools/default_survey.py --format csv   # machine-readable
 
-For each candidate set (``paper``, ``flanking``, ``two_mass_phys``, ``baseline`` by default) the
+For each candidate set (``paper``, ``adopted`` (the family member ``flanking``), ``two_mass_phys``,
+``baseline`` by default) the
 survey runs the ``pneustudy`` commands in-process (``pneustudy.cli.main``, exactly as the console
 script does) on a coarse version of the paper's grid: payload 10, 30, 50 kg x absolute pressure
 1.2, 1.6, 2.0 bar x 1-200 Hz (1, 2, 3, 5, 7, 10, 20, 40, 70, 100, 200). It counts, per set and
@@ -35,6 +36,11 @@ The commands and what keeps the survey cheap:
 * ``design``: one run, payloads 10, 30, 50 kg, one IPOPT start, checked by the nonlinear
   simulator.
 
+Cost: about 35-40 s of CPU per set for ``paper``, ``two_mass_phys`` and ``baseline``; the
+lightly damped ``adopted`` rig settles for minutes of simulated time per closed-loop point, so
+its ``active`` rows take most of the survey (``--sets`` leaves it out). The ``seconds`` column is
+wall time.
+
 The last column, ``claims``, is the number of the paper's Fig 9-13 simulation claims the set
 holds (:func:`pneustudy.studies.claims.paper_claims`), since the reproduction chapters show the
 default set's curve beside those claims.
@@ -53,7 +59,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-SETS = ("paper", "flanking", "two_mass_phys", "baseline")
+SETS = ("paper", "adopted", "two_mass_phys", "baseline")   # adopted: the set of the family member flanking
 MASSES = (10, 30, 50)
 PRESSURES = (1.2, 1.6, 2.0)
 FREQS = "1,2,3,5,7,10,20,40,70,100,200"

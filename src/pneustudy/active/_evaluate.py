@@ -20,7 +20,7 @@ from .._stepper import RigStepper
 from . import _kernel
 from ._controllers import Measurement, as_controller
 from ._plants import Plant
-from ._linear_loop import closed_loop_poles
+from ._linear_loop import linear_loop_decays
 from ._registry import make_controller
 
 #: Columns of :func:`evaluate` (and of the ``pneustudy active`` command), in order.
@@ -34,8 +34,12 @@ EXTRA_COLUMNS = ["rms_force_n", "peak_flow_g_s", "p_min_bar", "p_max_bar", "satu
 #: controlled run's per-period T by up to about 1 % (measured for the built-ins at 3-40 Hz,
 #: 10 kg / 1.2 bar); the passive loop's moves by less than 1e-4. A run whose per-period T moves
 #: more (the feed-forward on a set with bearing friction sticks and slips: its per-period T
-#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error.
+#: swings by a factor of 20) is judged on groups of periods: its T to this relative standard error,
+#: or to ``CLOSED_LOOP_ATOL``.
 CLOSED_LOOP_TOL = 0.05
+#: Absolute resolution of a closed-loop T (ratio) judged on groups of periods: 0.1 point, the
+#: resolution at which the evaluation and the simulator count as one number (1 % or 0.1 point).
+CLOSED_LOOP_ATOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -256,38 +260,6 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
     return res
 
 
-#: Largest pole radius (z-plane) of a linear closed loop that counts as decaying
-#: (:func:`linear_loop_decays`); the plant's slowest built-in pole, the bogie-velocity leak of
-#: the design model, is at ``1 - 6e-6`` for 1 kHz sampling.
-POLE_RADIUS_MAX = 1.0 - 1e-9
-
-
-def linear_loop_decays(plant: Plant, controller: Any) -> bool:
-    """Whether the linear closed loop of ``plant`` and ``controller`` has every pole inside the unit circle.
-
-    True also when the loop cannot be formed (a controller without ``linear_system()``, a delay
-    the linear loop does not model): the nonlinear run's steady-state test then judges alone.
-
-    Parameters
-    ----------
-    plant : Plant
-    controller : controller or callable
-
-    Returns
-    -------
-    bool
-        False if a pole of :func:`pneustudy.active.closed_loop_poles` has radius above
-        ``POLE_RADIUS_MAX`` (an unstable or an undamped loop).
-    """
-    if not callable(getattr(controller, "linear_system", None)):
-        return True
-    try:
-        poles = closed_loop_poles(plant, controller)
-    except ValueError:  # no linear form (an MPC's constrained law, the delay)
-        return True
-    return bool(np.all(np.abs(poles) <= POLE_RADIUS_MAX))
-
-
 def period_ratios(t: np.ndarray, v: np.ndarray, vi: np.ndarray, freq_hz: float) -> np.ndarray:
     """RMS velocity ratio of each whole excitation period of a sampled run.
 
@@ -341,7 +313,7 @@ def _steady(t: np.ndarray, V0: np.ndarray, VP: np.ndarray | None, vi: np.ndarray
     """The simulator's steady window of the per-period transmissibility: ``(settle, settled)``."""
     Tk = period_ratios(t, V0, vi, f)
     k0, settled, group = settle_window(Tk, period_ratios(t, VP, vi, f) if VP is not None else None,
-                                       CLOSED_LOOP_TOL, with_group=True)
+                                       CLOSED_LOOP_TOL, with_group=True, atol=CLOSED_LOOP_ATOL)
     # the closed loop's tolerance is wider, so the per-period test asks more: steady for at least
     # the default measuring window (not only MIN_WINDOW periods), and no drift across it (the T of
     # its two halves within the tolerance: a slow growth passes the period-to-period test); the
@@ -350,8 +322,7 @@ def _steady(t: np.ndarray, V0: np.ndarray, VP: np.ndarray | None, vi: np.ndarray
     settled = settled and Tk.size - k0 >= n_win
     if settled and group == 1:
         tail = Tk[max(k0, Tk.size - max(n_win, (Tk.size - k0) // 2)):]
-        h = tail.size // 2
-        first, second = np.sqrt(np.mean(tail[:h] ** 2)), np.sqrt(np.mean(tail[h:] ** 2))
+        first, second = (np.sqrt(np.mean(half ** 2)) for half in (tail[:tail.size // 2], tail[tail.size // 2:]))
         settled = bool(abs(second - first) <= CLOSED_LOOP_TOL * abs(second))
     if auto and settled and k0 / f > settle * (1 + 1e-9):
         settle = k0 / f  # the steady window starts after the settling time: measure from there

@@ -1,228 +1,17 @@
-"""Argument helpers shared by the CLI commands: value specs, parameter sets, output options.
-
-A command declares the shared options it takes in one line,
-``add_arguments = arguments("point", "freq", _own, "source", "output")`` (names of
-:data:`SHARED` and the command's own adder functions, in ``--help`` order), and reads them
-back in ``run`` with one call, ``inp = inputs(args)`` (:func:`inputs`: ``--out`` checked, the
-parameter set loaded, ``--mass``/``--pressure``/``--freq`` parsed and range-checked).
-"""
+"""The shared options of the commands: parameter source, family, output, operating point, actuator, frequencies, and reading them back."""
 
 from __future__ import annotations
 
 import argparse
-import math
-import re
-import sys
-from typing import Callable, NamedTuple
 
 import numpy as np
 
-from .. import params as _params, units
-from ..io import FORMATS, check_not_input, check_out_path
-from ..io import shorten as _short
+from ... import params as _params, units
+from ...io import FORMATS, check_not_input, check_out_path
 
-#: Largest number of grid points a command accepts without ``--yes``.
-MAX_POINTS = 20000
-#: Longest ``--horizon`` (samples) a command accepts: the linear MPC's own limit, for every
-#: predictive controller (an NMPC or RTI horizon of 10^5 builds an NLP for minutes).
-MAX_HORIZON = 400
-#: Highest excitation frequency a command accepts (Hz), whatever ``--freq-unit``.
-FREQ_MAX_HZ = 1e5
+from . import FREQ_MAX_HZ, MAX_POINTS
+from ._values import parse_spec
 
-
-def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = math.inf,
-               lo_open: bool = False, unit: str = "") -> np.ndarray:
-    """Parse ``40``, ``3,7,10`` or ``start:stop:step`` (inclusive) into a sorted-as-given array.
-
-    Every value is range-checked; the error names ``option``.
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-    option : str
-        Option name that starts the error message, e.g. ``"--freq"``.
-    lo, hi : float
-        Allowed range of every value (``hi`` inclusive).
-    lo_open : bool
-        Exclude ``lo`` itself.
-    unit : str
-        Unit shown in the message.
-
-    Examples
-    --------
-    >>> parse_spec("1:3:1", "--freq").tolist()
-    [1.0, 2.0, 3.0]
-    """
-    text = str(text).strip()
-    u = f" {unit}" if unit else ""
-    if not text:
-        raise ValueError(f"{option}: empty value; expected N, N,N,... or start:stop:step")
-    try:
-        if ":" in text:
-            parts = [float(x) for x in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-            if not all(math.isfinite(v) for v in parts):
-                raise ValueError
-            if step <= 0:
-                raise ValueError(f"{option}: step {step:g} must be > 0 in start:stop:step")
-            if stop < start:
-                raise ValueError(f"{option}: range {_short(text)} is inverted (stop < start); expected start <= stop")
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if n > 10 * MAX_POINTS:
-                raise ValueError(f"{option}: range {_short(text)} has {n} points; allowed at most {10 * MAX_POINTS}")
-            values = start + step * np.arange(n)
-        else:
-            values = np.array([float(x) for x in text.split(",")])
-    except ValueError as exc:
-        if str(exc).startswith(option):
-            raise
-        raise ValueError(f"{option}: cannot parse {_short(text)}; expected N, N,N,... or start:stop:step") from None
-    values = np.round(values, 12)
-    for v in values:
-        bad = (not math.isfinite(v)) or (v <= lo if lo_open else v < lo) or v > hi
-        if bad:
-            left = "(" if lo_open else "["
-            raise ValueError(f"{option}: {v:g}{u} is out of range; allowed {left}{lo:g}, {hi:g}]{u}")
-    return values
-
-
-def integer(lo: int | None = None, hi: int | None = None, *, allowed: str | None = None,
-            unit: str = "") -> Callable[[str], int]:
-    """An argparse ``type`` for an integer option: decimal ASCII digits with an optional sign,
-    in ``[lo, hi]``; anything else (``1e3``, ``2.0``, ``0x10``, ``1_000``, other scripts'
-    digits) is refused with a message that states the allowed range (the CLI names the option).
-
-    Parameters
-    ----------
-    lo, hi : int, optional
-        Inclusive bounds (None: unbounded on that side).
-    allowed : str, optional
-        The range as the message states it, e.g. ``"an integer in [0, 2**32)"``; default from
-        ``lo`` and ``hi``.
-    unit : str
-        Unit shown after the value.
-
-    Returns
-    -------
-    callable
-        ``parse(text) -> int``, raising :class:`argparse.ArgumentTypeError`.
-
-    Examples
-    --------
-    >>> integer(0, 2**32 - 1)("7")
-    7
-    """
-    if allowed is None:
-        if lo is not None and hi is not None:
-            allowed = f"an integer in [{lo}, {hi}]"
-        elif lo is not None:
-            allowed = f"an integer >= {lo}"
-        elif hi is not None:
-            allowed = f"an integer <= {hi}"
-        else:
-            allowed = "an integer"
-    u = f" {unit}" if unit else ""
-
-    def parse(text: str) -> int:
-        t = str(text).strip()
-        if not re.fullmatch(r"[+-]?[0-9]+", t, flags=re.ASCII):
-            raise argparse.ArgumentTypeError(f"{_short(str(text))} is not an integer; allowed {allowed}{u}")
-        if len(t.lstrip("+-")) > 30:  # beyond any bound here (and int() of 4301+ digits raises)
-            raise argparse.ArgumentTypeError(f"{_short(t)} is out of range; allowed {allowed}{u}")
-        v = int(t)
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise argparse.ArgumentTypeError(f"{v}{u} is out of range; allowed {allowed}{u}")
-        return v
-
-    parse.__name__ = "integer"
-    parse.integer_range = (lo, hi)  # type: ignore[attr-defined]
-    return parse
-
-
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
-                     re.ASCII | re.IGNORECASE)
-
-
-def number(allowed: str = "a number") -> Callable[[str], float]:
-    """An argparse ``type`` for a real option: a decimal number in ASCII (``nan`` and ``inf``
-    pass, for the command's range check to name); ``0x10``, ``1_000``, other scripts' digits
-    or a word are refused with a message that states ``allowed``.
-
-    Parameters
-    ----------
-    allowed : str
-        The allowed values as the message states them, e.g. ``"(0, 1e5] N"``.
-
-    Returns
-    -------
-    callable
-        ``parse(text) -> float``, raising :class:`argparse.ArgumentTypeError`.
-
-    Examples
-    --------
-    >>> number("(0, 1)")("0.95")
-    0.95
-    """
-    def parse(text: str) -> float:
-        t = str(text).strip()
-        if not _NUMBER.fullmatch(t):
-            raise argparse.ArgumentTypeError(f"{_short(str(text))} is not a number; allowed {allowed}")
-        return float(t)
-
-    parse.__name__ = "number"
-    return parse
-
-
-#: The allowed range an option's ``--help`` states, e.g. ``in (0, 1e5]`` or ``>= 1``.
-_HELP_RANGE = re.compile(r"[\[(]\s*-?[\w.*+-]+\s*,\s*[\w.*+-]+\s*[\])](?:\s*[a-zA-Z/%]+\b)?|[<>]=\s*[\w.]+")
-
-
-def strict_types(parser: argparse.ArgumentParser) -> None:
-    """Give every option of ``parser`` declared with ``type=int`` or ``type=float`` the strict
-    parsers :func:`integer` and :func:`number`, whose messages state the range its ``--help``
-    gives (the command still checks the range itself).
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        A command's sub-parser.
-    """
-    for action in parser._actions:
-        if action.type not in (int, float):
-            continue
-        m = _HELP_RANGE.search(action.help or "")
-        shown = m.group(0).strip() if m else None
-        if action.type is int:
-            action.type = integer(allowed=f"an integer {shown}" if shown else None)
-        else:
-            action.type = number(shown or "a number")
-
-
-_seed = integer(0, 2**32 - 1, allowed="an integer in [0, 2**32)")
-
-
-def seed(text: str) -> int:
-    """The argparse ``type`` of ``--seed``: a NumPy seed, an integer in ``[0, 2**32)``.
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-
-    Returns
-    -------
-    int
-        The seed; :class:`argparse.ArgumentTypeError` for anything else (``1e23``, ``2**32``, ``-1``).
-
-    Examples
-    --------
-    >>> seed("7")
-    7
-    """
-    return _seed(text)
 
 
 def add_param_source(p: argparse.ArgumentParser, default: str | None = None, *, unset: str | None = None) -> None:
@@ -261,7 +50,7 @@ class _Given(argparse._StoreAction):
 
 
 def _available() -> list[str]:
-    from .. import params
+    from ... import params
 
     return params.available()
 
@@ -274,7 +63,7 @@ def load_params(args: argparse.Namespace):
     args : argparse.Namespace
         Parsed command-line arguments.
     """
-    from .. import params
+    from ... import params
 
     if getattr(args, "params", None) is not None:
         return params.load_file(args.params)
@@ -401,10 +190,23 @@ def add_actuator(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The command's sub-parser.
     """
-    from .. import actuators
+    from ... import actuators
 
     p.add_argument("--actuator", default="force", choices=actuators.names(),
                    help="force: 100 N voice coil in parallel; valve: +-3 g/s proportional flow valve")
+
+
+def add_protocol(p: argparse.ArgumentParser) -> None:
+    """Add ``--protocol steady|paper`` (default steady) to ``p``: how a run reads Eq 28.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's sub-parser.
+    """
+    p.add_argument("--protocol", default="steady", choices=["steady", "paper"],
+                   help="steady: the transient discarded, T over a settled window (default); paper: from rest, 1 s, "
+                        "Eq 28 over the whole record, 5 mm source (Section 5.1)")
 
 
 def add_freq(p: argparse.ArgumentParser, limit: int = MAX_POINTS) -> None:
@@ -590,132 +392,3 @@ def source_name(args: argparse.Namespace) -> str | None:
     """
     return args.params if getattr(args, "params", None) is not None else getattr(args, "set", None)
 
-
-#: Shared option groups a command declares by name in :func:`arguments`.
-SHARED: dict[str, Callable[[argparse.ArgumentParser], None]] = {
-    "point": add_operating_point,                               # one --mass, one --pressure
-    "grid": lambda p: add_operating_point(p, spec=True),        # --mass SPEC, --pressure SPEC
-    "masses": lambda p: add_operating_point(p, spec=True, pressure=False),  # --mass SPEC alone
-    "freq": add_freq,                                           # --freq, --freq-unit, --yes
-    "actuator": add_actuator,                                   # --actuator force|valve
-    "source": add_param_source,                                 # --set NAME | --params FILE
-    "family": add_family,                                       # --family NAME (family_or_set)
-    "output": add_output,                                       # --format, --out FILE
-}
-
-
-def arguments(*parts: str | Callable[[argparse.ArgumentParser], None]) -> Callable[[argparse.ArgumentParser], None]:
-    """A command's ``add_arguments(p)``: shared groups and its own adders, in ``--help`` order.
-
-    Parameters
-    ----------
-    *parts : str or callable
-        Names of :data:`SHARED` groups, or functions ``f(p)`` that add the command's own
-        options; ``--help`` lists the options in this order.
-
-    Returns
-    -------
-    callable
-        ``add_arguments(p)`` for :func:`pneustudy.cli.build_parser`.
-
-    Examples
-    --------
-    >>> add = arguments("point", "freq", "source", "output")
-    >>> p = argparse.ArgumentParser()
-    >>> add(p)
-    >>> sorted(a.dest for a in p._actions if a.dest in ("mass", "freq", "set", "out"))
-    ['freq', 'mass', 'out', 'set']
-    """
-    adders = []
-    for part in parts:
-        if isinstance(part, str):
-            if part not in SHARED:
-                raise ValueError(f"parts: unknown option group {part!r}; allowed: {', '.join(SHARED)}")
-            adders.append(SHARED[part])
-        elif callable(part):
-            adders.append(part)
-        else:
-            raise ValueError(f"parts: expected a group name or a function, got {type(part).__name__}")
-
-    def add_arguments(p: argparse.ArgumentParser) -> None:
-        for add in adders:
-            add(p)
-
-    probe = argparse.ArgumentParser(add_help=False)
-    add_arguments(probe)
-    listed = ", ".join(f"``{a.option_strings[0] if a.option_strings else a.metavar or a.dest}``"
-                       for a in probe._actions)
-    add_arguments.__doc__ = (f"Add this command's options to its sub-parser: {listed}.\n\n"
-                             "Parameters\n----------\np : argparse.ArgumentParser\n    The command's sub-parser.\n")
-    # documented (API reference, docstring test) as the declaring command's own function
-    add_arguments.__module__ = sys._getframe(1).f_globals.get("__name__", __name__)
-    return add_arguments
-
-
-class Inputs(NamedTuple):
-    """The shared inputs of a command, parsed and range-checked by :func:`inputs`.
-
-    Attributes
-    ----------
-    params : pneustudy.params.ParameterSet
-        The set chosen by ``--set`` / ``--params``.
-    mass : float or numpy.ndarray or None
-        ``--mass`` in kg: one value (``point="one"``), an array (``"grid"``), or None.
-    pressure : float or numpy.ndarray or None
-        ``--pressure`` in bar, absolute, likewise.
-    freq : numpy.ndarray or None
-        ``--freq`` in Hz, or None without ``freq``.
-    """
-
-    params: object
-    mass: object
-    pressure: object
-    freq: object
-
-
-def inputs(args: argparse.Namespace, *, point: str | None = "one", freq: bool = True, limit: int | None = MAX_POINTS,
-           hint: str = "") -> Inputs:
-    """Check ``--out``, load the parameter set and parse the operating point and ``--freq``.
-
-    In this order, so a command with several bad options names the same one first:
-    ``--out``, ``--set``/``--params``, ``--mass``, ``--pressure``, ``--freq``, the grid size.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        Parsed command-line arguments.
-    point : {"one", "grid", None}
-        ``"one"``: exactly one ``--mass`` and one ``--pressure``; ``"grid"``: value specs;
-        None: the command has neither.
-    freq : bool
-        Parse ``--freq`` (with ``--freq-unit``).
-    limit : int or None
-        Most frequencies accepted without ``--yes`` (:func:`check_grid_size`); None: no check
-        here (the command checks its whole grid itself).
-    hint : str
-        Appended to the "give one ..." messages of ``point="one"``, e.g. where grids go.
-
-    Returns
-    -------
-    Inputs
-        ``(params, mass, pressure, freq)``.
-    """
-    if point not in ("one", "grid", None):
-        raise ValueError(f"point: {point!r} is not allowed; allowed 'one', 'grid' or None")
-    prepare_out(args)
-    base = load_params(args)
-    m = p = f = None
-    if point is not None:
-        m = masses(args)
-        p = pressures(args, base.gas.p_atm / 1e5)
-        if point == "one":
-            if len(m) != 1:
-                raise ValueError("--mass: give one payload in kg" + hint)
-            if len(p) != 1:
-                raise ValueError("--pressure: give one absolute pressure in bar" + hint)
-            m, p = float(m[0]), float(p[0])
-    if freq:
-        f = freqs_hz(args)
-        if limit is not None:
-            check_grid_size(len(f), args, limit=limit)
-    return Inputs(base, m, p, f)
