@@ -160,6 +160,7 @@ def undamped_modes(p: ParameterSet) -> np.ndarray:
     Parameters
     ----------
     p : ParameterSet
+        The operating point: its moving masses, mount and static stiffness.
 
     Returns
     -------
