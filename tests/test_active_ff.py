@@ -71,9 +71,6 @@ def test_valve_ff_10s_holds_the_pressure():
 
 
 @pytest.mark.timeout(2 * SLOW_S)
-@pytest.mark.xfail(reason="not run to completion with the grouped steady-state test: each of the 25 points "
-                          "sticks and slips and needs about 50 s of simulated time (minutes under load)",
-                   strict=False)
 def test_force_ff_robust_full_grid():
     """The design at 10 kg / 1.2 bar, unchanged, over the full 5 x 5 grid: T(3 Hz) <= 10 %."""
     p = active.force_plant(params=CONTROL_SET)

@@ -1,6 +1,7 @@
 """pneustudy.design: casadi physics == linear model, optimality, constraints at the optimum, the
 paper's spring as a reference only where feasible, families, CLI."""
 
+import re
 import math
 
 import numpy as np
@@ -208,7 +209,11 @@ def test_cli_design_columns(capsys):
     assert head.split(",") == design.COLUMNS
     vals = dict(zip(head.split(","), row.split(",")))
     assert vals["constraints_ok"] == "True" and vals["paper_feasible"] == "False"
-    assert vals["paper_breaks"].startswith("resonance peak by")
+    # the paper's spring is infeasible: every broken constraint is named with its excess, the
+    # resonance peak among them (which others break depends on the set)
+    breaks = vals["paper_breaks"].split("; ")
+    assert all(re.fullmatch(r".+ by [-+0-9.e]+ \S+", b) for b in breaks), breaks
+    assert any(b.startswith("resonance peak by") for b in breaks), breaks
     T_opt, T_nl = float(vals["band_T_opt_pct"]), float(vals["band_T_opt_nonlinear_pct"])
     assert abs(T_nl / T_opt - 1) < 0.05 and float(vals["T_peak_pct"]) <= 300.0 + 1e-3
 
