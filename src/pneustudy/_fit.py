@@ -104,7 +104,7 @@ def parse_free(spec: Any, free: Sequence[str], bounds: Mapping[str, tuple[float,
     free : sequence of str
         Dotted parameter keys (or the model's extras) to fit.
     bounds : mapping, optional
-        ``{key: (lo, hi)}`` narrowing the physical bounds (:data:`PHYSICAL_BOUNDS`, or the extra's own).
+        ``{key: (lo, hi)}`` narrowing the physical bounds (``PHYSICAL_BOUNDS``, or the extra's own).
 
     Returns
     -------

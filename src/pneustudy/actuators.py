@@ -470,7 +470,7 @@ class Valve(_ValveAddOn, Actuator):
         Parameters
         ----------
         rig
-            As :meth:`Actuator.gas_gain`.
+            As ``Actuator.gas_gain``.
         """
         return rig.lam * self.RT / rig.V_eq
 

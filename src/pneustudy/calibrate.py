@@ -120,7 +120,7 @@ LINEAR = ModelSpec("linear", predict_linear, {},
                    "(or the payload on its compliant mount)")
 #: The nonlinear rig of Eq 18-25 (with the payload mount if the set has one) integrated in
 #: time (:func:`pneustudy.simulate.simulate`), each row driven as in Table 2
-#: (:func:`row_excitation`: the measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz); slow.
+#: (``row_excitation``: the measured source velocity at 40/100 Hz, 5 mm at 3/7/10 Hz); slow.
 #: The one nonlinear model of the calibration and of the Table 2 study
 #: (:data:`pneustudy.studies.table2.NONLINEAR` is this object).
 NONLINEAR = ModelSpec("nonlinear", predict_nonlinear, {},
@@ -371,7 +371,7 @@ def fit(target: str | pd.DataFrame = "exp", free: Sequence[str] = ("rubber.alpha
     target : {'exp', 'sim'} or pandas.DataFrame
         Experimental or simulated column of Table 2, or rows (see :func:`target_rows`).
     free : sequence of str
-        Parameters to fit: keys of :data:`PHYSICAL_BOUNDS` (``'rubber.alpha'``, ...) and/or
+        Parameters to fit: keys of ``PHYSICAL_BOUNDS`` (``'rubber.alpha'``, ...) and/or
         names of the model's :attr:`ModelSpec.extras`.
     bounds : mapping, optional
         ``{key: (lo, hi)}`` (SI) narrowing the physical bounds of some free parameters.

@@ -12,7 +12,7 @@ The **row predictors** (``predict_*``, :func:`nonlinear_predictor`) have the sig
 :attr:`pneustudy.calibrate.ModelSpec.predict`, ``(pset, extras, rows) -> |T|`` per row of a frame
 with ``freq_hz``, ``mass_kg``, ``pressure_bar``; the candidates of :mod:`pneustudy.studies.table2`
 are these functions with their free parameters. Each row is driven as Table 2 is
-(:func:`row_excitation`, :func:`source_amplitude`: the quoted source peak velocity at 40/100 Hz,
+(``row_excitation``, :func:`source_amplitude`: the quoted source peak velocity at 40/100 Hz,
 the printed 5 mm elsewhere).
 """
 from __future__ import annotations
@@ -413,7 +413,7 @@ def predict_linear(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFra
 
 @_rows_doc
 def predict_nonlinear(pset: ParameterSet, ex: Mapping[str, float], rows: pd.DataFrame) -> np.ndarray:
-    """Eq 28 from the nonlinear simulator, each row driven as :func:`row_excitation` says."""
+    """Eq 28 from the nonlinear simulator, each row driven as ``row_excitation`` says."""
     from . import simulate
 
     T = np.empty(len(rows))

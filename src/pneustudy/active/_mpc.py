@@ -67,7 +67,7 @@ def _condensed_cost(Phi, Gam, Lseq, Q, S, r: float) -> tuple[np.ndarray, np.ndar
 
 @dataclass(frozen=True)
 class MPCSettings:
-    """Settings of :class:`LinearMPC` (``LinearMPC(plant, MPCSettings(horizon=20))`` or ``horizon=20``).
+    """Settings of ``LinearMPC`` (``LinearMPC(plant, MPCSettings(horizon=20))`` or ``horizon=20``).
 
     Attributes
     ----------

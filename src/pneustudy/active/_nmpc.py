@@ -15,7 +15,7 @@ from ._design_model import design_model
 from ._plants import Plant
 
 NMPC_BAND = (1.0, 2000.0)
-#: Prediction models of :class:`NMPC` and :class:`~pneustudy.active.RTI`: ``"design"`` (the
+#: Prediction models of ``NMPC`` and :class:`~pneustudy.active.RTI`: ``"design"`` (the
 #: reduced design plant of :func:`nmpc_step`, observer-based, real time) and ``"rig"`` (the
 #: exact plant step, :mod:`pneustudy.casadi_rig`, exact state feedback; far from real time).
 NMPC_MODELS = ("design", "rig")
@@ -110,7 +110,7 @@ def _rollout_function(F, nx: int, N: int, su: float, ai_decay: float, ca):
 
 @dataclass(frozen=True)
 class NMPCSettings:
-    """Settings of :class:`NMPC` (``NMPC(plant, NMPCSettings(horizon=8))`` or ``horizon=8``).
+    """Settings of ``NMPC`` (``NMPC(plant, NMPCSettings(horizon=8))`` or ``horizon=8``).
 
     Attributes
     ----------

@@ -106,7 +106,7 @@ def rti_solver(nlp: dict, hess, qp: str, ca, name: str = "rti", jit: bool = Fals
 
 @dataclass(frozen=True)
 class RTISettings(NMPCSettings):
-    """Settings of :class:`RTI`: the NMPC's (:class:`~pneustudy.active.NMPCSettings`) and these.
+    """Settings of ``RTI``: the NMPC's (:class:`~pneustudy.active.NMPCSettings`) and these.
 
     Attributes
     ----------

@@ -10,7 +10,7 @@ Writing a parameter set is this command's job, not the study's: ``--adopt KEY [-
 refits a candidate and writes ``data/params/NAME.toml`` (:func:`adopt_candidate`),
 ``--record-outcome [--name NAME]`` writes the rule's outcome into that set's ``[meta]``
 (:func:`record_outcome`), and ``--readings --recompute`` writes the best reading as
-``data/params/paper.toml`` (:func:`save_paper`).
+``data/params/paper.toml`` (``save_paper``).
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ def run(args: argparse.Namespace):
     pandas.DataFrame
         Table 2 (:data:`pneustudy.studies.table2.TABLE2_COLUMNS`, 11 rows; with ``--adopt``, of the
         set written), with ``--readings`` the readings table, with ``--record-outcome`` one row
-        (``set``, ``outcome``) or, with ``--candidates``, :data:`pneustudy.studies.table2.CLI_COLUMNS`,
+        (``set``, ``outcome``) or, with ``--candidates``, ``pneustudy.studies.table2.CLI_COLUMNS``,
         one row per candidate;
         with ``--family``, a ``member`` column first and the 11 rows once per member (each
         member's set brings its own model).
@@ -199,7 +199,7 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     Parameters
     ----------
     key : str
-        A runnable candidate (:data:`pneustudy.studies.table2.RUNNABLE`).
+        A runnable candidate (``pneustudy.studies.table2.RUNNABLE``).
     name : str
         Set name (default ``'adopted'``).
     starts : int, optional

@@ -20,7 +20,7 @@ VERDICTS = ("reproduced", "differs", "contradicted by the paper itself", "not te
 
 
 def summary(df: pd.DataFrame) -> pd.Series:
-    """Number of claims per verdict, in :data:`VERDICTS` order (zeros kept).
+    """Number of claims per verdict, in ``VERDICTS`` order (zeros kept).
 
     Parameters
     ----------

@@ -36,7 +36,7 @@ CONTROL_SET = "two_mass_phys"
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
-#: The comparison's controllers by the actuator's family (:attr:`pneustudy.actuators.Actuator.family`).
+#: The comparison's controllers by the actuator's family (``pneustudy.actuators.Actuator.family``).
 CONTROLLERS_BY_FAMILY = {"force": FORCE_CONTROLLERS, "valve": VALVE_CONTROLLERS}
 #: Frequencies of the comparison (Hz).
 FREQS = (1.0, 3.0, 7.0, 10.0, 20.0, 40.0, 100.0)

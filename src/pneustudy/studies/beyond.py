@@ -28,7 +28,7 @@ def _base(p: ParameterSet | str) -> ParameterSet:
 
 def fit_bounds(p: ParameterSet | str) -> dict | None:
     """The bounds the set's fit had: those of the Table 2 candidate its ``[meta]`` names
-    (:func:`pneustudy.studies.selection.all_candidates`), or None.
+    (``pneustudy.studies.selection.all_candidates``), or None.
 
     Parameters
     ----------

@@ -16,7 +16,7 @@ whether the claim holds. The criteria are fixed here, not tuned:
   every cell (the trend), or when the largest over the smallest peak velocity of the
   40-100 Hz cells is below 1.5 (the spread).
 
-A set saved by :func:`pneustudy.studies.readings.save_paper` brings its friction reading
+A set saved by ``pneustudy.studies.readings.save_paper`` brings its friction reading
 (``[meta] friction_on``); every other set uses Eq 19 on the platform velocity.
 """
 

@@ -120,7 +120,7 @@ def verdict(row: Any) -> str:
     Returns
     -------
     str
-        One of :data:`VERDICTS`.
+        One of ``VERDICTS``.
     """
     ours = row["ours"]
     if ours is None or (isinstance(ours, float) and math.isnan(ours)):

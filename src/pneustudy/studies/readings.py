@@ -8,7 +8,7 @@ order ``a``, coefficient ``b`` and wall thickness, and the bearing friction ``f`
 reading has friction), with the rig exactly as printed: one moving mass, the payload
 (``platform_mass = 0``, Eq 25), no mount.
 
-The readings (:data:`READINGS`):
+The readings (``READINGS``):
 
 ``steady``
     The linearised model, transient discarded (the study's default protocol).
@@ -34,7 +34,7 @@ The readings (:data:`READINGS`):
     paper's kind of rubber the rig is unstable (baseline rubber, ``a`` = 1.45: poles at
     +5.4 +- 10.2j 1/s; at ``a`` = 1 the ``s^2`` term is missing, and ``a`` = 0.5 was unstable too in
     the cases tried); with ``a`` between 1.5 and 1.95 and a large ``b`` (2038 N s^a/m, the fit's) it
-    is stable, barely damped (:func:`time_integral_poles` gives the poles of any set). The reading has no steady
+    is stable, barely damped (``time_integral_poles`` gives the poles of any set). The reading has no steady
     state in general, so only the 1 s record from rest is computed, exactly from the rational
     (Oustaloup) state space, growing transient included (:func:`pneustudy.protocol.transient_ratio_ss`).
 
@@ -43,7 +43,7 @@ paper's moving mass *is* ``m0``.
 
 :func:`fit_reading` fits one; :func:`compare_readings` all; :func:`readings_table` reads or
 recomputes the stored comparison. The readings are entries of the one registry of the Table 2
-study (group ``reading`` of :data:`pneustudy.studies.table2.REGISTRY`, their physics
+study (group ``reading`` of ``pneustudy.studies.table2.REGISTRY``, their physics
 :mod:`pneustudy.mechanisms`). The command ``pneustudy table2 --readings --recompute`` writes the
 best one to ``data/params/paper.toml`` with provenance ``calibrated`` against the simulated
 column, its reading and protocol recorded in ``[meta]``.
@@ -70,7 +70,7 @@ Reading = Candidate
 #: Name of the saved set.
 PAPER_SET = "paper"
 #: Fitting ranges of the readings with friction (SI): the paper does not bound its own choices, so the
-#: physical bounds of :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`, friction coefficient 0-1.
+#: physical bounds of ``pneustudy.calibrate.PHYSICAL_BOUNDS``, friction coefficient 0-1.
 BOUNDS = {"rig.friction": (0.0, 1.0)}
 
 
@@ -86,7 +86,7 @@ def fit_reading(key: str, *, starts: int = 4, seed: int = 0, max_nfev: int | Non
     Parameters
     ----------
     key : str
-        Key of :data:`READINGS`.
+        Key of ``READINGS``.
     starts, seed : int
         Starts and their seed.
     max_nfev : int, optional
@@ -143,7 +143,7 @@ def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
     Parameters
     ----------
     name : str
-        A set saved by :func:`save_paper` (default ``'paper'``).
+        A set saved by ``save_paper`` (default ``'paper'``).
 
     Returns
     -------
@@ -158,12 +158,12 @@ def predict_reading(name: str = PAPER_SET) -> pd.DataFrame:
 
 
 def add_readings(keys: Sequence[str], **kw) -> pd.DataFrame:
-    """Fit readings missing from :data:`STORE` and add their rows (the others are kept as stored).
+    """Fit readings missing from ``STORE`` and add their rows (the others are kept as stored).
 
     Parameters
     ----------
     keys : sequence of str
-        Readings of :data:`READINGS`.
+        Readings of ``READINGS``.
     **kw
         Passed to :func:`compare_readings` (default ``starts=4``).
 
@@ -197,7 +197,7 @@ def recompute_readings(*, save: bool = True, **kw) -> tuple[pd.DataFrame, dict[s
     Parameters
     ----------
     save : bool
-        Write :data:`STORE` (the parameter set of the best reading is the command's to write).
+        Write ``STORE`` (the parameter set of the best reading is the command's to write).
     **kw
         Passed to :func:`compare_readings` (default ``starts=4``).
 
@@ -221,14 +221,14 @@ def recompute_readings(*, save: bool = True, **kw) -> tuple[pd.DataFrame, dict[s
 
 
 def readings_table(recompute: bool = False, *, save: bool = True, **kw) -> tuple[pd.DataFrame, str]:
-    """The readings compared against the simulated column, read from :data:`STORE` or recomputed.
+    """The readings compared against the simulated column, read from ``STORE`` or recomputed.
 
     Parameters
     ----------
     recompute : bool
         Refit instead of reading the stored table (:func:`recompute_readings`).
     save : bool
-        With ``recompute``, write :data:`STORE`.
+        With ``recompute``, write ``STORE``.
     **kw
         Passed to :func:`compare_readings` (``starts``, ``seed``).
 

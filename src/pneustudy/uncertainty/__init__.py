@@ -6,7 +6,7 @@ payload, pressure, target T) and the residuals. :func:`calibration` reads that r
 time** and rebuilds the fit's Jacobian covariance at the set's values, exactly as
 :func:`pneustudy.calibrate.fit` defines it: residuals ``r_i = ln(T_model,i / T_target,i)`` of
 the linear model (:func:`pneustudy.linear.transmissibility`), internal coordinates ``u``
-(``log10`` of the parameters that span decades, :data:`pneustudy.calibrate.PHYSICAL_BOUNDS`),
+(``log10`` of the parameters that span decades, ``pneustudy.calibrate.PHYSICAL_BOUNDS``),
 ``Sigma_u = s^2 (J^T J)^+`` with ``s^2 = RSS / (n - k)``. The residuals recomputed from the
 set must match the stored ones (else the file's record is stale and an error says so), so a
 set fitted anew brings its own covariance with it.

@@ -42,7 +42,7 @@ class Calibration:
         ``'steady'`` or ``'paper'``: how the fit computed the rows.
     bounds : dict
         ``{free: (lo, hi)}`` (SI) the fit was bounded by: the caller's (the candidate's), else
-        :data:`pneustudy.calibrate.PHYSICAL_BOUNDS` and :data:`EXTRA_BOUNDS`.
+        ``pneustudy.calibrate.PHYSICAL_BOUNDS`` and :data:`EXTRA_BOUNDS`.
     pset : ParameterSet or None
         The calibrated set.
     """
@@ -170,7 +170,7 @@ def calibration(pset: ParameterSet | str | Path, bounds: dict | None = None) -> 
     bounds : dict, optional
         ``{free: (lo, hi)}`` (SI): the bounds the fit had (a candidate's, narrower than the
         physical ones); the others come from the record's ``bound_<key> = [lo, hi]`` if it has
-        them, else :data:`pneustudy.calibrate.PHYSICAL_BOUNDS` and :data:`EXTRA_BOUNDS`. They decide :attr:`Calibration.at_bound` and bound the
+        them, else ``pneustudy.calibrate.PHYSICAL_BOUNDS`` and :data:`EXTRA_BOUNDS`. They decide :attr:`Calibration.at_bound` and bound the
         bootstrap refits.
 
     Raises

@@ -131,7 +131,7 @@ FLOOR_LF_MODELS = ("floor_nr", "floor_nr_1s", "floor_lf_1s")
 def protocol_model(model, protocol_name: str, meta: Mapping | None = None):
     """The model that computes a set's Table 2 rows under ``protocol_name``.
 
-    A loss-factor rig seen through the measurement floor (:data:`FLOOR_LF_MODELS`) becomes its
+    A loss-factor rig seen through the measurement floor (``FLOOR_LF_MODELS``) becomes its
     rig under ``protocol_name`` with the same floor. Otherwise ``steady`` returns ``model``
     unchanged, and ``paper`` (from rest, 1 s, Eq 28 over the record,
     5 mm): the linear rig becomes its exact 1 s transient (:func:`pneustudy.protocol.transmissibility`);

@@ -1,10 +1,10 @@
 """Table 2 study: the one registry of candidate explanations and readings, with what their parameters may be; private.
 
-Every model of Table 2 the study fits is one :class:`Candidate` in :data:`REGISTRY`, in one of
+Every model of Table 2 the study fits is one :class:`Candidate` in ``REGISTRY``, in one of
 three groups: ``compare`` (the first comparison, :func:`~pneustudy.studies.table2.compare`),
 ``selection`` (added for the model selection) and ``reading`` (the paper's own model read one
 way, fitted to the simulated column by :mod:`pneustudy.studies.readings`). :data:`CANDIDATES`,
-:func:`all_candidates` and :data:`READINGS` are views of it. The physics of every candidate (its
+:func:`all_candidates` and ``READINGS`` are views of it. The physics of every candidate (its
 predictor) is :mod:`pneustudy.mechanisms`.
 """
 
@@ -19,7 +19,7 @@ from ...calibrate import NONLINEAR, Extra, ModelSpec
 #: The rubber parameters every candidate fits.
 BASE_FREE = ("rubber.alpha", "rubber.b", "rubber.thickness")
 
-#: Bounds of the fits narrower than :data:`pneustudy.calibrate.PHYSICAL_BOUNDS` (SI): a rubber
+#: Bounds of the fits narrower than ``pneustudy.calibrate.PHYSICAL_BOUNDS`` (SI): a rubber
 #: wall between 0.5 and 10 mm (with the assumed E = 2 MPa).
 BASE_BOUNDS = {"rubber.thickness": (0.5e-3, 10e-3)}
 
@@ -108,7 +108,7 @@ FIXED: dict[str, tuple[float, str]] = {
     "rig.mount_damping_ratio": (PAD_ZETA, "a natural-rubber pad: damping ratio eta / 2 = 0.05, not fitted"),
 }
 
-#: Groups of :data:`REGISTRY`.
+#: Groups of ``REGISTRY``.
 GROUPS = ("compare", "selection", "reading")
 
 
@@ -138,7 +138,7 @@ class Candidate:
         Fewest starts of its fit and of every refit (LOO, LOFO) in the selection; 0 keeps the
         selection's setting.
     group : {'compare', 'selection', 'reading'}
-        Its group in :data:`REGISTRY`.
+        Its group in ``REGISTRY``.
     protocol : {'steady', 'paper'}
         How T is read (default: ``'paper'`` for a key ending in ``_1s``, else ``'steady'``).
     runnable : bool
@@ -392,7 +392,7 @@ def candidate(key: str | Candidate) -> Candidate:
     Parameters
     ----------
     key : str or Candidate
-        Key of a candidate of :data:`REGISTRY` (not a reading).
+        Key of a candidate of ``REGISTRY`` (not a reading).
 
     Returns
     -------

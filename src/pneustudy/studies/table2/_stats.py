@@ -26,7 +26,7 @@ Every candidate of :func:`~pneustudy.studies.table2.all_candidates` is fitted to
       (:data:`HYPOTHESES`);
   ``identifiable``
       each free parameter that is off its fitting bounds has a Jacobian standard error below
-      its value; a parameter at a bound (within :data:`AT_BOUND_REL` of its fitting range,
+      its value; a parameter at a bound (within ``AT_BOUND_REL`` of its fitting range,
       in the fitting coordinates: the Jacobian there says nothing about the other side) or
       with a larger standard error needs a bounded profile likelihood instead: refitted with
       the parameter fixed on a grid over its fitting range, ``n/2 ln(RSS/n)`` rises by at
@@ -38,13 +38,13 @@ Every candidate of :func:`~pneustudy.studies.table2.all_candidates` is fitted to
       and controllers can use the adopted set; a model of the measurement on top of it (a
       sensor floor, the source sensor's drive path) is allowed (:data:`RUNNABLE`).
 
-Every candidate gets the same effort: :data:`STARTS` starts for its full-data fit and for every
+Every candidate gets the same effort: ``STARTS`` starts for its full-data fit and for every
 LOO and LOFO refit (the table's ``n_starts``).
 
 **The adoption rule** (:func:`adoption_rule`): among the candidates that pass every gate, the
 score is the worse of the two out-of-sample worst errors, ``max(loo_max_err_pct,
 lofo_max_err_pct)`` (:func:`score`); the candidate with the smallest score is adopted if no
-other passing candidate scores within :data:`TIE_PCT` of it. Scores within that tolerance are
+other passing candidate scores within ``TIE_PCT`` of it. Scores within that tolerance are
 a tie (:func:`ranking` reports it) and no single candidate is adopted; if none passes, nothing
 is adopted. :func:`outcome` states the result in one sentence.
 
@@ -105,7 +105,7 @@ def loss_factor_max(result: calibrate.FitResult, freq_hz: Sequence[float] | None
     result : pneustudy.calibrate.FitResult
         A candidate's fit (a fitted ``rubber_eta100`` sets ``b``; a Zener rubber has ``b = 0``).
     freq_hz : sequence of float, optional
-        Frequencies (Hz); default :data:`LOSS_BAND_HZ`.
+        Frequencies (Hz); default ``LOSS_BAND_HZ``.
     """
     p, ex = result.pset, result.extras
     if "rubber_eta100" in ex:
@@ -180,7 +180,7 @@ def _fixed(result: calibrate.FitResult, key: str, value: float) -> tuple[Paramet
 def at_bound(cand: Candidate, values: Mapping[str, float]) -> list[str]:
     """Free parameters of ``cand`` whose fitted value sits at a fitting bound.
 
-    At a bound means within :data:`AT_BOUND_REL` of the fitting range from ``lo`` or ``hi``,
+    At a bound means within ``AT_BOUND_REL`` of the fitting range from ``lo`` or ``hi``,
     in the fitting coordinates (log10 for a log-scaled parameter).
 
     Parameters
@@ -377,7 +377,7 @@ def ranking(table: pd.DataFrame, tie_pct: float = TIE_PCT) -> pd.DataFrame:
         Columns ``candidate``, ``gates_ok``, ``loo_max_err_pct`` (and ``lofo_max_err_pct``),
         ``n_params``, ``aicc``.
     tie_pct : float
-        Tie tolerance (percentage points of the score), default :data:`TIE_PCT`.
+        Tie tolerance (percentage points of the score), default ``TIE_PCT``.
 
     Returns
     -------
@@ -498,7 +498,7 @@ def evaluate(key: str, cand: Candidate | None = None, *, starts: int = STARTS, s
     cand : Candidate, optional
         The candidate (default looked up by ``key``).
     starts, seed : int
-        Starts of the full-data fit and of every refit (default :data:`STARTS`; at least the
+        Starts of the full-data fit and of every refit (default ``STARTS``; at least the
         candidate's ``min_starts``), and their seed.
     bootstrap : int
         Bootstrap draws (0: none), run for candidates that pass every gate (or all, with

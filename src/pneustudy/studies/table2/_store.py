@@ -1,9 +1,9 @@
 """Table 2 study: the stored candidates table (CSV cache and its provenance) and its recomputation; private.
 
 The full computation takes minutes (every candidate refitted 11 + 5 + 200 times): its result
-is :data:`STORE` (CSV), with the command that regenerates it, the settings, and per candidate
+is ``STORE`` (CSV), with the command that regenerates it, the settings, and per candidate
 when, at which commit, with how many starts and under which gates it was computed in
-:data:`STORE_META`. :func:`candidates_table` reads it, or recomputes with ``recompute=True``;
+``STORE_META``. :func:`candidates_table` reads it, or recomputes with ``recompute=True``;
 :func:`update_store` recomputes some candidates and merges them, :func:`screen_store` refits and
 re-gates some while keeping their stored LOO and LOFO. Re-exported by
 :mod:`pneustudy.studies.table2` and :mod:`pneustudy.studies.selection`.
@@ -25,7 +25,7 @@ from ._stats import (AT_BOUND_REL, BOOT_DRAWS, REFIT_NFEV, RULE_TEXT, STARTS, TI
 
 #: Stored result of :func:`compute_table` (CSV, one row per candidate).
 STORE = DATA_DIR / "candidates" / "table2_candidates.csv"
-#: Provenance of :data:`STORE` (JSON: the command that regenerates it, settings, git commit, time).
+#: Provenance of ``STORE`` (JSON: the command that regenerates it, settings, git commit, time).
 STORE_META = DATA_DIR / "candidates" / "table2_candidates.json"
 
 #: Columns of ``pneustudy table2 --candidates`` (fixed).
@@ -35,7 +35,7 @@ CLI_COLUMNS = ["candidate", "n_params", "n_starts", "loo_lofo_starts", "rss", "a
 
 
 def recompute_command(keys: Sequence[str] | None = None) -> str:
-    """The command that regenerates :data:`STORE` (all candidates, or only ``keys``).
+    """The command that regenerates ``STORE`` (all candidates, or only ``keys``).
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def compute_table(keys: Sequence[str] | None = None, *, starts: int = STARTS, se
     Returns
     -------
     pandas.DataFrame
-        One row per candidate in the order of ``keys``, :data:`CLI_COLUMNS` first, then the
+        One row per candidate in the order of ``keys``, ``CLI_COLUMNS`` first, then the
         gate details, LOFO, fitted values, standard errors, bootstrap percentiles and per-row
         errors (JSON), and the compute time.
     """
@@ -217,7 +217,7 @@ def _stored_rows(old_meta: Mapping[str, Any]) -> tuple[dict[str, dict], dict[str
 
 
 def stale_keys() -> list[str]:
-    """The stored rows computed with fewer starts or older gates (:data:`STORE_META`'s ``stale``).
+    """The stored rows computed with fewer starts or older gates (``STORE_META``'s ``stale``).
 
     Returns
     -------
@@ -233,9 +233,9 @@ def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, pr
     out-of-sample errors, so this decides the rule's outcome for a fraction of the cost of
     :func:`update_store` (one fit and the profiles instead of 17 refits). Each row gets the
     new fit's values, RSS, information criteria and gates, ``n_starts`` = ``starts``; its LOO
-    and LOFO columns are kept from the stored row, and :data:`STORE_META` records, per
+    and LOFO columns are kept from the stored row, and ``STORE_META`` records, per
     candidate, with how many starts those were computed (``loo_lofo_starts``): a row whose
-    LOO and LOFO used fewer starts than :data:`STARTS` stays listed as stale. The store is
+    LOO and LOFO used fewer starts than ``STARTS`` stays listed as stale. The store is
     written after every candidate.
 
     Parameters
@@ -301,13 +301,13 @@ def screen_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, pr
 
 def update_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, bootstrap: int = BOOT_DRAWS,
                  n_jobs: int = 2, progress: bool = True, cache: str | None = None) -> pd.DataFrame:
-    """Recompute the candidates ``keys`` and merge them into :data:`STORE`; reapply the rule.
+    """Recompute the candidates ``keys`` and merge them into ``STORE``; reapply the rule.
 
     The other stored rows are kept as they were computed, with ``n_starts`` and ``at_bound``
     added from their own settings and values (a row with a parameter at a bound and no profile
-    test fails the identifiability gate); :data:`STORE_META` records, per candidate, when, at
+    test fails the identifiability gate); ``STORE_META`` records, per candidate, when, at
     which commit, with how many starts and under which gates it was computed, and lists the
-    stale ones (fewer starts than :data:`STARTS`, or older gates).
+    stale ones (fewer starts than ``STARTS``, or older gates).
 
     Parameters
     ----------
@@ -343,14 +343,14 @@ def update_store(keys: Sequence[str], *, starts: int = STARTS, seed: int = 0, bo
 
 
 def candidates_table(recompute: bool = False, *, store: bool = True, **kw) -> tuple[pd.DataFrame, str]:
-    """The candidates table, read from :data:`STORE` or recomputed.
+    """The candidates table, read from ``STORE`` or recomputed.
 
     Parameters
     ----------
     recompute : bool
         Run :func:`compute_table` (minutes) instead of reading the stored result.
     store : bool
-        With ``recompute``, write the result to :data:`STORE` (and its provenance).
+        With ``recompute``, write the result to ``STORE`` (and its provenance).
     **kw
         Passed to :func:`compute_table`.
 
