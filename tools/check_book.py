@@ -213,8 +213,9 @@ ROUNDED_ZERO_RE = re.compile(r"(?<![\w.,\d])[-+−]?0[.,]0+(?![\d.,]*\d)(?![\w])
 def rounded_zero_problems(soup) -> list[str]:
     """A nonzero value rounded to "0.0" / "0.00" in the prose of the page (tables and code aside)."""
     body = _soup(str(_body(soup)))
+    # API signatures and attribute values (dt.sig, em.property) are code: a default of 0.0 is no rounding
     for tag in body.select("table, pre, code, kbd, samp, script, style, .highlight, mjx-container, "
-                           "mjx-assistive-mml, .MathJax, .math, [data-check-hidden]"):
+                           "mjx-assistive-mml, .MathJax, .math, [data-check-hidden], dt.sig, .sig, em.property"):
         tag.decompose()
     text = body.get_text(" ")
     hits = list(ROUNDED_ZERO_RE.finditer(text))

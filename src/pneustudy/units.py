@@ -227,8 +227,8 @@ def fmt_sig(value: float, unit: str = "", sig: int = 3) -> str:
 def round_sig(values, sig: int = 3):
     """``values`` (a number, array, Series or DataFrame) rounded to ``sig`` significant figures.
 
-    Unlike ``round(n)``, a small value that is not zero keeps its leading digits (0.0004 stays
-    0.0004, not 0.0); non-numeric columns of a DataFrame are returned unchanged.
+    Unlike ``round(n)``, a small value that is not zero keeps its leading digits (``0.0004`` stays
+    ``0.0004``, not ``0.0``); non-numeric columns of a DataFrame are returned unchanged.
 
     Parameters
     ----------

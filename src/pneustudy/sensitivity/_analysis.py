@@ -109,9 +109,16 @@ def _indices(prob: dict[str, Any], Y: np.ndarray, *, conf_level: float, num_resa
         # no output (every sample at an end stop) or no spread: no index is defined
         nan = np.full(k, np.nan) if not np.all(np.isfinite(Y)) else np.zeros(k)
         return {"S1": nan, "S1_conf": nan, "ST": nan, "ST_conf": nan}
-    return sobol_analyze.analyze(prob, Y, calc_second_order=False, num_resamples=num_resamples,
-                                 conf_level=conf_level, print_to_console=False,
-                                 seed=seed + 1)   # SALib ignores a seed of 0 (unseeded bootstrap)
+    import warnings
+
+    with warnings.catch_warnings():
+        # a bootstrap resample of censored samples (all at T_cap) can be constant: SALib then
+        # gives that resample the index 0 and warns once per resample; the count of end-stop
+        # samples is reported beside the indices (n_endstop, ST_endstop)
+        warnings.filterwarnings("ignore", message="Constant values encountered", category=UserWarning)
+        return sobol_analyze.analyze(prob, Y, calc_second_order=False, num_resamples=num_resamples,
+                                     conf_level=conf_level, print_to_console=False,
+                                     seed=seed + 1)   # SALib ignores a seed of 0 (unseeded bootstrap)
 
 
 def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float, n: int = 256, *,
