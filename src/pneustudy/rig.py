@@ -217,12 +217,12 @@ class RigModel:
 
     @property
     def relative_friction(self) -> float:
-        """1.0 when friction acts on ``z'`` (``friction_on='relative'``), else 0.0 (packed flag)."""
+        """``1.0`` when friction acts on ``z'`` (``friction_on='relative'``), else ``0.0`` (packed flag)."""
         return 1.0 if self.friction_on == "relative" else 0.0
 
     @property
     def tanh_friction(self) -> float:
-        """1.0 for the smoothed friction (``friction_model='tanh'``), else 0.0 (packed flag)."""
+        """``1.0`` for the smoothed friction (``friction_model='tanh'``), else ``0.0`` (packed flag)."""
         return 1.0 if self.friction_model == "tanh" else 0.0
 
     @property
