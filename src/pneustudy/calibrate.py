@@ -590,8 +590,7 @@ def read_meta(name_or_path: str | Path) -> dict[str, Any]:
     if path.suffix != ".toml":
         path = _params.PARAMS_DIR / f"{name_or_path}.toml"
         if not path.exists():
-            raise ValueError(f"set: unknown parameter set {str(name_or_path)!r}; "
-                             f"available: {', '.join(_params.available())}")
+            raise ValueError(_params.unknown_set_message(str(name_or_path)))
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, tomllib.TOMLDecodeError) as exc:

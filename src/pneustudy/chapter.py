@@ -3,7 +3,7 @@
 **The mechanism.** A chapter reads its parameter set through :func:`param_set`, once::
 
     from pneustudy.chapter import param_set
-    PARAM_SET = param_set("adopted")     # the book's set; `pneustudy chapter run` overrides it
+    PARAM_SET = param_set("flanking")    # the book's set; `pneustudy chapter run` overrides it
 
 In the book's own build :func:`param_set` returns its argument (the book's set). When the
 environment variable :data:`ENV_VAR` (``PNEUSTUDY_CHAPTER_PARAMS``) holds a set name or a TOML

@@ -24,7 +24,7 @@ the exact transfer function, evaluated by FFT on the damped contour ``s = sigma 
 at most ``exp(sigma)``, about 4: a shorter padding needs a larger ``sigma`` and amplifies it
 more). The fractional power ``s^a`` is evaluated exactly (principal branch), no rational
 approximation. Measured against the nonlinear simulator run with the same protocol on the
-frictionless baseline and adopted sets at 3-100 Hz: within 0.3 %.
+frictionless sets baseline and flanking at 3-100 Hz: within 0.3 %.
 
 Examples
 --------

@@ -61,8 +61,8 @@ The platform equation (Eq 18, 25), with ``m = rig.moving_mass`` and ``n = rig.n_
   zero velocity while the other forces stay within ``2 f m0 g``); ``"tanh"`` smooths it as
   ``-2 f m0 g tanh(v / v_smooth)``.
 * ``c_in``: optional linear inlet damping (Eq 24), default 0 as in the paper.
-* **Compliant mount** (``rig.mount_stiffness = k_c > 0``, the study's adopted two-mass
-  model): the payload ``m0`` is a second body on a mount of stiffness ``k_c`` and viscous
+* **Compliant mount** (``rig.mount_stiffness = k_c > 0``, the two-mass model of
+  the family member ``mount``, set ``two_mass_phys``): the payload ``m0`` is a second body on a mount of stiffness ``k_c`` and viscous
   coefficient ``c_c = 2 zeta_c sqrt(k_c m0)`` on the platform, whose own mass
   ``M_p = rig.platform_mass`` (> 0) replaces ``m`` in Eq 25, and the sensor is on the
   platform. With ``q`` the payload displacement relative to the platform, measured from the

@@ -28,9 +28,9 @@ from ._plants import Plant, make_plant
 
 #: Families known before :func:`pneustudy.params.load_family` exists: name -> member set
 #: names, the nominal (design) member first. ``experiment``: the sets that explain the
-#: experimental Table 2 in different ways (the adopted measurement-floor set, the payload on a
+#: experimental Table 2 in different ways (the flanking member's measurement-floor set, the payload on a
 #: compliant mount, the paper's own model). Used only when ``params.load_family`` is absent.
-PROVISIONAL_FAMILIES = {"experiment": ("adopted", "two_mass_phys", "paper")}
+PROVISIONAL_FAMILIES = {"experiment": ("flanking", "two_mass_phys", "paper")}
 
 #: The rubber fields the mismatch moves, and the short names of their columns.
 MISMATCH_FIELDS = {"rubber.E": "dE", "rubber.b": "db", "rubber.alpha": "dalpha"}

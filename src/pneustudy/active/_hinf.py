@@ -17,7 +17,7 @@ HINF_WEIGHTS = {
     "force": dict(M1=2.0, fb_hz=15.0, A1=0.2, flo_hz=0.5, u_max=3.0e4, ft_hz=250.0, M3=1.2,
                   fu_hz=0.0, u_hf=1.0, eps=0.0),
 }
-#: Default weights with a compliant payload mount (the adopted set): the light platform and
+#: Default weights with a compliant payload mount (set two_mass_phys): the light platform and
 #: the delay cap the crossover near 100 Hz, the 5 mm bogie motion caps the force per unit of
 #: platform velocity above ~40 Hz (W2 rises there), and the design plant is shifted left by
 #: ``eps`` rad/s (its accelerometer double zero near s = 0 and the lightly damped mount

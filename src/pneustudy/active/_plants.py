@@ -22,7 +22,7 @@ spring). The actuator is either
   critical ratio ``b_valve``) from the supply ``p_supply`` into the chamber or from the
   chamber to the ambient exhaust; ``u = 0``.
 
-With a compliant payload mount (``rig.mount_stiffness = k_c > 0``, the adopted set) ``m`` is
+With a compliant payload mount (``rig.mount_stiffness = k_c > 0``, set ``two_mass_phys``) ``m`` is
 the platform's own mass ``M_p`` (it carries the sensors, the spring and the actuator) and the
 payload ``m0`` is a second body on the mount: ``F_m = k_c q + c_c (v_p - X0')`` with ``q``
 the mount deflection from its static sag and ``v_p`` the payload velocity,
@@ -379,8 +379,8 @@ def make_plant(actuator: "str | Actuator | type" = "force", mass_kg: float = 10.
         Equilibrium chamber pressure (bar, absolute), above ambient.
     params : ParameterSet or str, optional
         A parameter set or the name of one in ``data/params``; default :data:`pneustudy.params.DEFAULT_SET`
-        (``"adopted"``), the passive set the study adopted (two-mass rig, ``alpha ~ 0.91``); ``"baseline"`` is the
-        rigid one-mass set with ``alpha = 1.45``.
+        (``"paper"``, the paper's own one-mass model); ``"two_mass_phys"`` is the two-mass rig of the family
+        member ``mount`` (``alpha ~ 0.91``), ``"baseline"`` the rigid one-mass set with ``alpha = 1.45``.
     **limits
         The actuator's options (``f_max``, ``rate_max``, ``tau_force``; ``mdot_max``,
         ``tau_valve``, ``C_valve``, ``b_valve``, ``p_supply``), ``stroke``, ``sensors``,

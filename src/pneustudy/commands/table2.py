@@ -7,9 +7,11 @@ whether it read the stored result or recomputed it; ``--readings [--recompute]``
 of the paper's model against its simulated column.
 
 Writing a parameter set is this command's job, not the study's: ``--adopt KEY [--name NAME]``
-refits a candidate and writes ``data/params/NAME.toml`` (:func:`adopt_candidate`),
+refits a candidate and writes ``data/params/NAME.toml`` (:func:`adopt_candidate`; ``NAME``
+defaults to ``KEY`` and an existing set is overwritten only when ``--name`` names it),
 ``--record-outcome [--name NAME]`` writes the rule's outcome into that set's ``[meta]``
-(:func:`record_outcome`), and ``--readings --recompute`` writes the best reading as
+(:func:`record_outcome`; default the set of the nominal member of the family
+:data:`OUTCOME_FAMILY`), and ``--readings --recompute`` writes the best reading as
 ``data/params/paper.toml`` (``save_paper``).
 """
 
@@ -22,25 +24,30 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Mapping
 
+from .. import params as _params
 from ._common import arguments, family_or_set, given, prepare_out, source_name, with_member
 
 NAME = "table2"
+#: The family whose nominal member's set ``--record-outcome`` writes when no ``--name`` is given.
+OUTCOME_FAMILY = "experiment"
 HELP = "Table 2 regenerated: paper simulated/experimental T (%) beside the model, with errors"
 DESCRIPTION = ("Table 2 of the paper (11 rows) with columns freq_hz, mass_kg, pressure_bar (absolute), "
                "paper_sim_pct, paper_exp_pct (read from data/paper/table2.csv), model_pct and the "
                "relative errors err_vs_sim_pct, err_vs_exp_pct = (model - paper)/paper in %. A saved set "
-               "brings its model (recorded in its [meta]); default: the adopted set. --protocol paper "
-               "computes T as the paper states it (from rest, 1 s, Eq 28 over the whole record, 5 mm source). "
+               f"brings its model (recorded in its [meta]); default: the set {_params.DEFAULT_SET}. "
+               "--protocol paper computes T as the paper states it (from rest, 1 s, Eq 28 over the whole record, "
+               "5 mm source). "
                "--candidates prints the model-selection table instead (candidate, n_params, n_starts, "
                "loo_lofo_starts, rss, aicc, bic, "
                "in_sample_within20, loo_within20, loo_max_err_pct, lofo_within20, lofo_max_err_pct, at_bound, "
                "profile_ok, gates_ok, adopted), read from "
                "data/candidates/ unless --recompute is given (minutes). --family NAME gives the 11 rows once per "
                "member of the family, with a member column first. --adopt KEY refits candidate KEY and writes "
-               "data/params/NAME.toml (--name, default adopted) and prints its Table 2; --record-outcome writes the "
-               "rule's outcome into that set's [meta]; --readings prints the readings of the paper's model against "
-               "its simulated column (with --recompute: refitted, stored, and the best written as "
-               "data/params/paper.toml).")
+               "data/params/NAME.toml (--name, default KEY; a set that exists is overwritten only when --name "
+               "names it) and prints its Table 2; --record-outcome writes the rule's outcome into the [meta] of "
+               f"the set --name (default: the set of the nominal member of the family {OUTCOME_FAMILY}); "
+               "--readings prints the readings of the paper's model against its simulated column (with "
+               "--recompute: refitted, stored, and the best written as data/params/paper.toml).")
 TABULAR = True
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -70,8 +77,10 @@ def _own(p: argparse.ArgumentParser) -> None:
                         "prints the new set's Table 2")
     p.add_argument("--record-outcome", action="store_true",
                    help="write the selection rule's outcome into the [meta] of data/params/NAME.toml (see --name)")
-    p.add_argument("--name", default="adopted", metavar="NAME",
-                   help="with --adopt / --record-outcome: the set written (a letter, then letters, digits, _ or -)")
+    p.add_argument("--name", default=None, metavar="NAME",
+                   help="with --adopt / --record-outcome: the set written (a letter, then letters, digits, _ or -); "
+                        "default with --adopt KEY: KEY, refused if that set exists (give --name to overwrite it); "
+                        f"with --record-outcome: the set of the nominal member of the family {OUTCOME_FAMILY}")
     p.add_argument("--readings", action="store_true",
                    help="print the readings of the paper's model against its simulated column (with --recompute: "
                         "refit them, store the table and write the best as data/params/paper.toml)")
@@ -167,15 +176,17 @@ def run(args: argparse.Namespace):
     if mode == "adopt":
         from ..studies import table2 as t2
 
+        name = args.name if args.name is not None else args.adopt
         adopt_candidate(args.adopt, args.name)
-        print(f"table2: candidate {args.adopt!r} written to data/params/{args.name}.toml", file=sys.stderr)
-        return t2.table2_frame(args.name)
+        print(f"table2: candidate {args.adopt!r} written to data/params/{name}.toml", file=sys.stderr)
+        return t2.table2_frame(name)
     if mode == "record_outcome":
         import pandas as pd
 
-        said = record_outcome(args.name)
-        print(f"table2: outcome written to data/params/{args.name}.toml", file=sys.stderr)
-        return pd.DataFrame([{"set": args.name, "outcome": said}])
+        name = args.name if args.name is not None else outcome_set()
+        said = record_outcome(name)
+        print(f"table2: outcome written to data/params/{name}.toml", file=sys.stderr)
+        return pd.DataFrame([{"set": name, "outcome": said}])
     from .. import params
     from ..studies import table2
 
@@ -187,7 +198,7 @@ def run(args: argparse.Namespace):
     return with_member([(member, table2.table2_frame(set_name, **kw)) for member, set_name in fam.set_names().items()])
 
 
-def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = None, seed: int = 0,
+def adopt_candidate(key: str, name: str | None = None, *, starts: int | None = None, seed: int = 0,
                     table: pd.DataFrame | None = None) -> calibrate.FitResult:
     """Refit candidate ``key`` (its own procedure) and save it as ``data/params/NAME.toml`` (``--adopt KEY``).
 
@@ -200,8 +211,9 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     ----------
     key : str
         A runnable candidate (``pneustudy.studies.table2.RUNNABLE``).
-    name : str
-        Set name (default ``'adopted'``).
+    name : str, optional
+        Set name; default ``key``, refused (``ValueError``) if that set exists, so that only a
+        name given on purpose overwrites a set (a family member's, say).
     starts : int, optional
         Starts of the fit (default: the stored table's setting, else 3).
     seed : int
@@ -219,9 +231,15 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
     from ..mechanisms import with_eta
     from ..studies import table2 as t2
 
-    calibrate.check_set_name(name)
     if key not in t2.RUNNABLE:
         raise ValueError(f"key: {key!r} is not runnable by the toolbox; allowed: {', '.join(t2.RUNNABLE)}")
+    if name is None:
+        name = key
+        if (_params.PARAMS_DIR / f"{name}.toml").exists():
+            whose = _membership(name)
+            raise ValueError(f"name: set {name!r} exists in data/params" + (f" ({whose})" if whose else "")
+                             + f"; give it as the name (--name {name}) to overwrite it, or another name")
+    calibrate.check_set_name(name)
     if table is None:
         table = t2.candidates_table()[0]
     if starts is None:
@@ -246,25 +264,51 @@ def adopt_candidate(key: str, name: str = "adopted", *, starts: int | None = Non
         res = dataclasses.replace(res, extras={})
     res = dataclasses.replace(res, pset=pset, model=model)
     path = calibrate.save(res, name, description=(
-        f"adopted for Table 2 by the selection rule: candidate '{key}' ({c.title}), fitted to the 11 experimental "
-        f"rows under the '{c.protocol}' protocol (log-ratio least squares); see the chapter 'Reconciling Table 2'"))
+        f"candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the '{c.protocol}' protocol "
+        "(log-ratio least squares); see the chapter 'Reconciling Table 2'"))
     append_meta(path, {"candidate": key, "protocol": c.protocol})
-    record_outcome(name, table)  # the rule's outcome, the candidate's row; the description if the rule adopts another
+    record_outcome(name, table)  # the rule's outcome, the candidate's row and the description that says both
     return res
 
 
-def record_outcome(name: str = "adopted", table: pd.DataFrame | None = None) -> str:
+def outcome_set() -> str:
+    """The set ``--record-outcome`` writes without ``--name``: that of the nominal member of :data:`OUTCOME_FAMILY`.
+
+    Returns
+    -------
+    str
+        A set name in ``data/params`` (``flanking`` as shipped).
+    """
+    fam = _params.load_family(OUTCOME_FAMILY)
+    return fam.info[fam.nominal].set_name
+
+
+def _membership(name: str) -> str:
+    """``"member 'm' of the family 'f'"`` for each family member whose set is ``name``, joined; ``""`` if none."""
+    found = []
+    for f in _params.families():
+        try:
+            fam = _params.load_family(f)
+        except ValueError:  # a family that does not load names no set here
+            continue
+        found += [f"member {m!r} of the family {f!r}" for m, s in fam.set_names().items() if s == name]
+    return ", ".join(found)
+
+
+def record_outcome(name: str | None = None, table: pd.DataFrame | None = None) -> str:
     """Write the rule's current outcome into a saved candidate set's ``[meta]`` (``--record-outcome``).
 
-    Replaces ``selection`` (the adopted candidate, or ``none``), ``rule``, ``outcome`` (the
-    sentence of :func:`pneustudy.studies.table2.outcome`) and the set's own row of the table (``loo_*``, ``lofo_*``,
-    ``in_sample_within20``, ``n_starts``, ``at_bound``, ``profile_ok``); the fitted values are
-    left as they are. When the rule adopts another candidate or none, the description says so.
+    Replaces ``selection`` (the candidate the rule adopts, or ``none``), ``rule``, ``outcome`` (the
+    sentence of :func:`pneustudy.studies.table2.outcome`), the set's own row of the table (``loo_*``, ``lofo_*``,
+    ``in_sample_within20``, ``n_starts``, ``at_bound``, ``profile_ok``) and ``description``
+    (the candidate, the family member the set is, if any, and whether the rule adopts it); the
+    fitted values are left as they are.
 
     Parameters
     ----------
-    name : str
-        Set name in ``data/params`` whose ``[meta] candidate`` is a row of the table.
+    name : str, optional
+        Set name in ``data/params`` whose ``[meta] candidate`` is a row of the table; default
+        :func:`outcome_set`.
     table : pandas.DataFrame, optional
         The candidates table (default the stored one).
 
@@ -273,10 +317,12 @@ def record_outcome(name: str = "adopted", table: pd.DataFrame | None = None) -> 
     str
         The outcome sentence.
     """
-    from .. import calibrate, params as _params
+    from .. import calibrate
     from ..io import write_atomic
     from ..studies import table2 as t2
 
+    if name is None:
+        name = outcome_set()
     if table is None:
         table = t2.candidates_table()[0]
     path = _params.PARAMS_DIR / f"{name}.toml"
@@ -295,11 +341,14 @@ def record_outcome(name: str = "adopted", table: pd.DataFrame | None = None) -> 
            "at_bound": row["at_bound"] if isinstance(row["at_bound"], str) else "",
            "profile_ok": "" if row["profile_ok"] is None or (isinstance(row["profile_ok"], float)
                                                             and math.isnan(row["profile_ok"])) else str(row["profile_ok"])}
-    if winner != key:
-        c = t2.all_candidates()[key]
-        new["description"] = (f"candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
-                              f"'{c.protocol}' protocol (log-ratio least squares); not adopted by the selection "
-                              f"rule as it stands ({said[0].lower() + said[1:].rstrip('.')}); see the chapter 'Reconciling Table 2'")
+    c = t2.all_candidates()[key]
+    whose = _membership(name)
+    new["description"] = ((f"{whose}: " if whose else "")
+                          + f"candidate '{key}' ({c.title}), fitted to the 11 experimental rows under the "
+                          f"'{c.protocol}' protocol (log-ratio least squares); "
+                          + ("adopted" if winner == key else "not adopted")
+                          + f" by the selection rule as it stands ({said[0].lower() + said[1:].rstrip('.')}); "
+                          "see the chapter 'Reconciling Table 2'")
     lines = path.read_text(encoding="utf-8").splitlines()
     start = lines.index("[meta]")
     end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("[")), len(lines))

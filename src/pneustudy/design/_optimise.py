@@ -138,7 +138,7 @@ def _solver(F, opts):
 
 
 def optimise(mass_kg: float, band: tuple[float, float] = (5.0, 100.0), *,
-             base: ParameterSet | str | Sequence[ParameterSet | str] = "adopted",
+             base: ParameterSet | str | Sequence[ParameterSet | str] = "flanking",
              cons: Constraints | None = None, starts: int = 6, seed: int = 0, n_grid: int = N_BAND,
              ipopt_options: Mapping[str, Any] | None = None) -> DesignResult:
     """Minimise the band-averaged transmissibility at one payload (module doc).
@@ -150,7 +150,7 @@ def optimise(mass_kg: float, band: tuple[float, float] = (5.0, 100.0), *,
     band : (float, float)
         Band (Hz), within [0.5, 200].
     base : ParameterSet, str or sequence of them
-        Reference set: rubber, gas, rig and the reference spring (default ``'adopted'``); a
+        Reference set: rubber, gas, rig and the reference spring (default ``'flanking'``); a
         sequence is a family: every member's constraints hold and the worst member's band
         average is minimised (the box follows the first member's spring).
     cons : Constraints, optional

@@ -34,12 +34,16 @@ from pathlib import Path
 #: no set is given. It is ``paper``, the paper's own one-mass model (Eq 18-25) with its unstated
 #: rubber values calibrated against Table 2's simulated column: no candidate explanation of the
 #: experimental column passes every gate of the chapter "Reconciling Table 2" (``[meta] selection
-#: = "none"`` of ``adopted.toml``), the reproduction chapters (Fig 9-13) need the paper's model as
+#: = "none"`` of ``flanking.toml``), the reproduction chapters (Fig 9-13) need the paper's model as
 #: their main curve, and ``tools/default_survey.py`` runs every command on it over the paper's
 #: grid (10-50 kg, 1.2-2.0 bar, 1-200 Hz) without an unflagged failure.
 #: The experiment's explanations are the family ``experiment`` (:func:`load_family`).
 DEFAULT_SET = "paper"
 
+#: Former names of shipped parameter sets -> their names. A former name is not a set: loading
+#: it fails with the unknown-set message and a hint to the set's name
+#: (:func:`unknown_set_message`).
+RENAMED_SETS = {"adopted": "flanking"}
 
 
 def _data_dir() -> Path:
@@ -75,9 +79,9 @@ from ._spec import field_spec as _spec  # noqa: E402
 #: tail within 1e-2 relative, Oustaloup fit within 1.3e-2), but the term's damping vanishes
 #: like ``sin(pi a / 2)`` at a pure spring (``a -> 0``) and ``sin(pi a)`` at a pure mass
 #: (``a -> 2``), and its transients decay algebraically: closer to 0 or 2 the simulator does
-#: not reach the steady state. Measured (nonlinear vs linear T, 1-200 Hz, baseline and
-#: adopted sets, b x 0.2/1/5): within 0.6 % for ``a`` in [0.01, 1.998] with the sets' friction
-#: and up to 1.998 without it; at 1.999 up to 14 % (adopted, 1 Hz), at 1.99999 up to 63 %,
+#: not reach the steady state. Measured (nonlinear vs linear T, 1-200 Hz, sets baseline and
+#: flanking, b x 0.2/1/5): within 0.6 % for ``a`` in [0.01, 1.998] with the sets' friction
+#: and up to 1.998 without it; at 1.999 up to 14 % (flanking, 1 Hz), at 1.99999 up to 63 %,
 #: at 0.001 without friction up to 41 %. The Table 2 fits use [0.05, 1.95].
 ALPHA_MIN, ALPHA_MAX = 0.01, 1.99
 
@@ -128,12 +132,13 @@ MEMBER_OPTIONAL = ("candidate", "protocol")
 
 # the constants above come first: the submodules import them from the package
 from ._sections import SECTION_CLASSES, Excitation, Gas, Geometry, Rig, Rubber  # noqa: E402
-from ._sets import ParameterSet, available, from_dict, load, load_file, to_toml  # noqa: E402
+from ._sets import ParameterSet, available, from_dict, load, load_file, to_toml, unknown_set_message  # noqa: E402
 from ._families import Family, Member, families, family_from_dict, load_family  # noqa: E402
 
 __all__ = ["ALPHA_MAX", "ALPHA_MIN", "DATA_DIR", "DEFAULT_SET", "Excitation", "FAMILIES_DIR", "Family",
            "FieldSpec", "Gas", "Geometry", "INF", "MEMBER_KEYS", "MEMBER_OPTIONAL", "Member", "PARAMS_DIR",
-           "PROVENANCES", "ParameterSet", "Provenance", "Rig", "Rubber", "SECTION_CLASSES", "SPECS", "available",
-           "families", "family_from_dict", "from_dict", "load", "load_family", "load_file", "to_toml"]
+           "PROVENANCES", "ParameterSet", "Provenance", "RENAMED_SETS", "Rig", "Rubber", "SECTION_CLASSES", "SPECS",
+           "available", "families", "family_from_dict", "from_dict", "load", "load_family", "load_file", "to_toml",
+           "unknown_set_message"]
 
 adopt(globals())

@@ -230,9 +230,33 @@ def load(name_or_path: str | Path | None = None) -> ParameterSet:
     if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
         return load_file(name_or_path)
     if text not in available():
-        shown = text if len(text) <= 60 else text[:57] + "..."
-        raise ValueError(f"set: unknown parameter set {shown!r}; available: {', '.join(available())}")
+        raise ValueError(unknown_set_message(text))
     return load_file(where().PARAMS_DIR / f"{text}.toml", option="set")
+
+
+def unknown_set_message(name: str, option: str = "set") -> str:
+    """The one-line message for a name that is not a set in ``data/params``.
+
+    It names the available sets and, for a former name (:data:`~pneustudy.params.RENAMED_SETS`),
+    the set's name: ``set: unknown parameter set 'adopted'; available: ...
+    (the set 'adopted' is named 'flanking')``.
+
+    Parameters
+    ----------
+    name : str
+        The name asked for (shown cut to 60 characters).
+    option : str
+        Word that starts the message (``set``; the CLI's option without its dashes).
+
+    Returns
+    -------
+    str
+    """
+    text = str(name)
+    shown = text if len(text) <= 60 else text[:57] + "..."
+    msg = f"{option}: unknown parameter set {shown!r}; available: {', '.join(available())}"
+    renamed = where().RENAMED_SETS.get(text)
+    return msg + (f" (the set {text!r} is named {renamed!r})" if renamed else "")
 
 
 def load_file(path: str | Path, *, option: str = "params") -> ParameterSet:

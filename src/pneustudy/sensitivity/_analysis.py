@@ -122,7 +122,7 @@ def _indices(prob: dict[str, Any], Y: np.ndarray, *, conf_level: float, num_resa
 
 
 def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float, n: int = 256, *,
-          params: ParameterSet | str = "adopted", ranges: Sequence[Range] | str | Path | None = None,
+          params: ParameterSet | str = "flanking", ranges: Sequence[Range] | str | Path | None = None,
           model: Literal["nonlinear", "linear"] = "nonlinear", executor: Executor | None = None,
           batch: int | None = None, seed: int = 0, progress: bool = True, allow_large: bool = False,
           conf_level: float = 0.95, num_resamples: int = 100, settle: Literal["flag", "decay"] = "decay",
@@ -140,7 +140,7 @@ def sobol(freq_hz: Sequence[float] | float, mass_kg: float, pressure_bar: float,
     n : int
         Base samples, a power of two (``N (k + 2)`` points, each run at every frequency).
     params : ParameterSet or str
-        Set of the values that are not sampled (default ``'adopted'``).
+        Set of the values that are not sampled (default ``'flanking'``).
     ranges : sequence of Range, path or None
         Ranges, or a TOML path for :func:`load_ranges`; default ``RANGES_FILE``,
         ``data/sensitivity/ranges.toml``. Resolved against the set (:func:`resolve`).
@@ -215,7 +215,7 @@ def family_members(spec: str | Sequence[str]) -> list[tuple[str, ParameterSet]]:
     """The members of a family: ``(name, set)`` pairs.
 
     ``spec`` is a family name when :func:`pneustudy.params.load_family` exists and knows it,
-    else a comma-separated list of set names (``"adopted,two_mass_phys"``), or a sequence of
+    else a comma-separated list of set names (``"flanking,two_mass_phys"``), or a sequence of
     names.
 
     Parameters
@@ -249,6 +249,8 @@ def family_members(spec: str | Sequence[str]) -> list[tuple[str, ParameterSet]]:
     known = _params.available()
     bad = [s for s in names if s not in known]
     if bad:
-        raise ValueError(f"family: {bad[0]!r} is not a set; allowed: {', '.join(known)} (comma-separated)")
+        renamed = _params.RENAMED_SETS.get(bad[0])
+        raise ValueError(f"family: {bad[0]!r} is not a set; allowed: {', '.join(known)} (comma-separated)"
+                         + (f" (the set {bad[0]!r} is named {renamed!r})" if renamed else ""))
     return [(s, _params.load(s)) for s in dict.fromkeys(names)]
 

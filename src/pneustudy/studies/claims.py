@@ -59,7 +59,7 @@ def _run(p: ParameterSet, f: float, mass: float, bar: float, friction_on: str) -
         return {"T_pct": math.inf, "v_platform_peak_mps": math.inf}
 
 
-def paper_claims(pset: ParameterSet | str = "adopted") -> pd.DataFrame:
+def paper_claims(pset: ParameterSet | str = "flanking") -> pd.DataFrame:
     """Each Fig 9-13 claim of the paper against the set's nonlinear rig run as the paper did.
 
     Parameters

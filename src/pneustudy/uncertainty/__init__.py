@@ -61,8 +61,8 @@ fitted rows, so it is not offered.)
 Examples
 --------
 >>> from pneustudy import params, uncertainty
->>> cal = uncertainty.calibration("adopted")                                   # doctest: +SKIP
->>> p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)    # doctest: +SKIP
+>>> cal = uncertainty.calibration("flanking")                                  # doctest: +SKIP
+>>> p = params.load("flanking").operating_point(mass_kg=10, pressure_bar=1.2)   # doctest: +SKIP
 >>> lo, T, hi = uncertainty.band(p, [3, 40, 100], 0.95, cal=cal)               # doctest: +SKIP
 """
 

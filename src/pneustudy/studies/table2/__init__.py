@@ -43,7 +43,7 @@ Candidates (all keep Table 1 geometry and the gas model; all fit the rubber's ``
 ``friction_5mm``
     The same with the printed 5 mm amplitude at every frequency (the other amplitude reading).
 ``h0_slack``
-    An amplitude-dependent nonlinearity on top of the adopted set: the rubber's activation
+    An amplitude-dependent nonlinearity on top of the set ``two_mass_phys``: the rubber's activation
     length ``h0`` near ``L2`` makes the connector go slack (no elastic force, Eq 21 as read in
     :mod:`pneustudy.rig`) on large compression strokes, which softens the spring on the
     large-stroke rows only. Fitted with the nonlinear simulator (:data:`NONLINEAR`), free

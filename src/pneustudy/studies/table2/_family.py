@@ -70,7 +70,7 @@ def family_summary(name: str = "experiment", table: pd.DataFrame | None = None, 
     return pd.DataFrame(rows)
 
 
-def floor_size(name: str = "adopted") -> pd.DataFrame:
+def floor_size(name: str = "flanking") -> pd.DataFrame:
     """What a fitted measurement floor must be, in platform motion, at the quoted source velocities.
 
     The floor ``T_fl = floor_t40 (f / 40 Hz)^-floor_beta`` of a saved set's ``[meta]`` is a
@@ -104,7 +104,7 @@ def floor_size(name: str = "adopted") -> pd.DataFrame:
                          "floor_rms_m_s": v, "floor_rms_m_s2": a, "floor_rms_g": a / units.G})
 
 
-def protocol_assumption(name: str = "adopted") -> pd.DataFrame:
+def protocol_assumption(name: str = "flanking") -> pd.DataFrame:
     """A set fitted under the paper protocol, its Table 2 rows under both protocols.
 
     The 1 s from-rest protocol is what the paper states for its simulations; applying it to
@@ -145,7 +145,7 @@ def protocol_assumption(name: str = "adopted") -> pd.DataFrame:
 
 
 
-def describe_set(pset_or_name: ParameterSet | str = "adopted") -> str:
+def describe_set(pset_or_name: ParameterSet | str = "flanking") -> str:
     """One sentence (Markdown) saying what a Table 2 set's rig is, computed from the set.
 
     The rig (one mass, or the payload on a compliant mount on a platform), the rubber (order,
@@ -156,7 +156,7 @@ def describe_set(pset_or_name: ParameterSet | str = "adopted") -> str:
     Parameters
     ----------
     pset_or_name : ParameterSet or str
-        A set, or a set name in ``data/params`` (default ``'adopted'``).
+        A set, or a set name in ``data/params`` (default ``'flanking'``).
 
     Returns
     -------

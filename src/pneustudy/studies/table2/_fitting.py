@@ -125,7 +125,7 @@ def h0_profile(h0_m: Sequence[float], pset: ParameterSet | str = _params.DEFAULT
     h0_m : sequence of float
         Activation lengths (m), each in [0, L2].
     pset : ParameterSet or str
-        Base set (default ``'adopted'``); rows driven as :data:`NONLINEAR`.
+        Base set (default :data:`pneustudy.params.DEFAULT_SET`); rows driven as :data:`NONLINEAR`.
 
     Returns
     -------

@@ -68,7 +68,7 @@ def table2_frame(pset_or_name: ParameterSet | str = _params.DEFAULT_SET, model: 
     Parameters
     ----------
     pset_or_name : ParameterSet or str
-        A parameter set, or the name of one in ``data/params`` (default ``'adopted'``). A saved
+        A parameter set, or the name of one in ``data/params`` (default :data:`pneustudy.params.DEFAULT_SET`). A saved
         set brings its model and extra parameters from its ``[meta]`` (see
         :func:`pneustudy.calibrate.save`); a ParameterSet uses the linear model.
     model : str or ModelSpec, optional

@@ -98,8 +98,8 @@ PAD_ZETA = 0.05
 NR_STARTS = 8
 
 #: Values the ``*_nr*`` candidates fix instead of fitting: key -> (SI value, reason). They
-#: were chosen from the physics before those candidates were fitted; an adopted set records
-#: them with provenance ``assumed`` and this reason.
+#: were chosen from the physics before those candidates were fitted; a set written from such a
+#: candidate records them with provenance ``assumed`` and this reason.
 FIXED: dict[str, tuple[float, str]] = {
     "rubber_eta100": (NR_ETA100, "natural rubber at room temperature has a loss factor of about 0.05-0.15 "
                       "(a rubber isolator's damping ratio about 0.05); 0.1 at 100 Hz, not fitted"),
@@ -146,7 +146,7 @@ class Candidate:
         ``runnable`` gate); a model of the measurement on top (``measurement``) is allowed.
     measurement : bool
         Its model includes a model of the measurement (a floor, a drive path), kept with a set
-        adopted from it.
+        written from it.
     friction_on : str
         A reading's friction: ``'none'``, ``'absolute'`` or ``'relative'``.
     source : str
@@ -360,7 +360,7 @@ READINGS: dict[str, Candidate] = {k: c for k, c in REGISTRY.items() if c.group =
 #: Candidates whose rig is the toolbox's rig, run from a parameter set alone.
 RUNNABLE = tuple(k for k, c in REGISTRY.items() if c.runnable)
 
-#: Runnable candidates whose model includes a model of the measurement (kept with an adopted set).
+#: Runnable candidates whose model includes a model of the measurement (kept with a set written from it).
 MEASUREMENT_MODELS = tuple(k for k, c in REGISTRY.items() if c.measurement)
 
 

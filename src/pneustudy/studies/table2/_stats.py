@@ -35,7 +35,7 @@ Every candidate of :func:`~pneustudy.studies.table2.all_candidates` is fitted to
   ``runnable``
       the rig is the toolbox's rig (:mod:`pneustudy.linear`, :mod:`pneustudy.simulate`,
       :mod:`pneustudy.active` run it from the parameter set alone), so that the chapters
-      and controllers can use the adopted set; a model of the measurement on top of it (a
+      and controllers can run a set fitted with it; a model of the measurement on top of it (a
       sensor floor, the source sensor's drive path) is allowed (:data:`RUNNABLE`).
 
 Every candidate gets the same effort: ``STARTS`` starts for its full-data fit and for every
