@@ -4,7 +4,7 @@
     PYTHONPATH=src python tools/default_survey.py --sets paper   # one set
     PYTHONPATH=src python tools/default_survey.py --format csv   # machine-readable
 
-For each candidate set (``paper``, ``adopted`` (the family member ``flanking``), ``two_mass_phys``,
+For each candidate set (``paper``, ``flanking`` (the family member ``flanking``), ``two_mass_phys``,
 ``baseline`` by default) the
 survey runs the ``pneustudy`` commands in-process (``pneustudy.cli.main``, exactly as the console
 script does) on a coarse version of the paper's grid: payload 10, 30, 50 kg x absolute pressure
@@ -37,7 +37,7 @@ The commands and what keeps the survey cheap:
   simulator.
 
 Cost: about 35-40 s of CPU per set for ``paper``, ``two_mass_phys`` and ``baseline``; the
-lightly damped ``adopted`` rig settles for minutes of simulated time per closed-loop point, so
+lightly damped ``flanking`` rig settles for minutes of simulated time per closed-loop point, so
 its ``active`` rows take most of the survey (``--sets`` leaves it out). The ``seconds`` column is
 wall time.
 
@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-SETS = ("paper", "adopted", "two_mass_phys", "baseline")   # adopted: the set of the family member flanking
+SETS = ("paper", "flanking", "two_mass_phys", "baseline")
 MASSES = (10, 30, 50)
 PRESSURES = (1.2, 1.6, 2.0)
 FREQS = "1,2,3,5,7,10,20,40,70,100,200"

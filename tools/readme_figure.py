@@ -1,4 +1,8 @@
-"""Regenerate docs/overview.png, the README's figure: linear T of the adopted model with Table 2.
+"""Regenerate docs/overview.png, the README's figure: linear T of the set two_mass_phys with Table 2.
+
+The set ``two_mass_phys`` is the family ``experiment``'s member ``mount`` (the payload on a
+compliant mount, a rig that the linear model runs as it is); the member ``flanking``'s rig needs
+its model of the measurement, which the linear model leaves out.
 
 Run: .venv/bin/python tools/readme_figure.py
 """
@@ -13,7 +17,7 @@ import numpy as np
 
 from pneustudy import linear, paperdata, params
 
-p = params.load("adopted")
+p = params.load("two_mass_phys")
 f = np.logspace(0, np.log10(200), 300)
 t2 = paperdata.table2()
 fig, ax = plt.subplots(figsize=(7, 3.6))
@@ -22,7 +26,7 @@ for (m, pb), style in zip([(10, 1.2), (10, 2.0), (50, 1.2), (50, 2.0)], ["-", "-
               label=f"model {m} kg, {pb} bar")
 ax.loglog(t2.freq_hz, t2.exp_pct, "ko", ms=4, label="paper, experiment (Table 2)")
 ax.axhline(100, color="gray", lw=0.7)
-ax.set(xlabel="frequency (Hz)", ylabel="transmissibility T (%)", title="pneustudy: the adopted model vs Table 2")
+ax.set(xlabel="frequency (Hz)", ylabel="transmissibility T (%)", title="pneustudy: set two_mass_phys (member mount), linear, vs Table 2")
 ax.legend(fontsize=7, ncol=2)
 fig.tight_layout()
 out = Path(__file__).resolve().parents[1] / "docs" / "overview.png"
