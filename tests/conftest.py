@@ -29,9 +29,9 @@ SLOW_TESTS = (
     "test_second_set.py",
     # the active plant against the simulator, per set, each settled past its slowest mode
     "test_crosscheck.py::test_active_plant_under_passive_control_equals_the_simulator",
-    "test_scan_status.py::test_evaluate_passive_equals_the_simulator[adopted]",
+    "test_scan_status.py::test_evaluate_passive_equals_the_simulator[flanking]",
     # Table 2 fits and refits
-    "test_selection.py::test_the_adopted_sets_candidate_refits_to_its_stored_row",
+    "test_selection.py::test_the_flanking_sets_candidate_refits_to_its_stored_row",
     "test_selection.py::test_a_refit_reproduces_the_stored_row",
     "test_selection.py::test_sdof_under_the_paper_protocol_reaches_the_low_rows",
     "test_selection.py::test_screen_keeps_loo_lofo_and_marks_them_stale",

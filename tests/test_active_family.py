@@ -12,7 +12,7 @@ import pytest
 
 from pneustudy import active, cli, params
 
-FAM = ["adopted", "paper"]
+FAM = ["flanking", "paper"]
 
 
 def _run(argv):
@@ -24,8 +24,8 @@ def _run(argv):
 
 def test_family_sets_forms():
     members, nominal = active.family_sets(FAM)
-    assert list(members) == FAM and nominal == "adopted"
-    members, nominal = active.family_sets({"x": params.load("paper"), "y": params.load("adopted")})
+    assert list(members) == FAM and nominal == "flanking"
+    members, nominal = active.family_sets({"x": params.load("paper"), "y": params.load("flanking")})
     assert nominal == "x"
     members, nominal = active.family_sets("experiment")
     assert nominal in members and len(members) >= 2
@@ -36,7 +36,7 @@ def test_family_sets_forms():
 
 
 def test_mismatch_corners_move_each_field_by_frac():
-    base = params.load("adopted")
+    base = params.load("flanking")
     pts = active.mismatch_points(base, 0.2)
     assert len(pts) == 8 and len({lab for lab, _, _ in pts}) == 8
     for lab, ch, s in pts:
@@ -85,11 +85,11 @@ def test_limit_report_names_the_limit():
 def test_robust_holds_where_ff_loses_its_lead():
     """A 20 % stiffer rubber: ff's residual is about T_passive |dK/K| (issue 21); robust identifies K.
 
-    On the flanking member's rig (set ``adopted``: rubber order 0.5, a spring force the 100 N coil
+    On the flanking member's rig (set ``flanking``: rubber order 0.5, a spring force the 100 N coil
     can cancel at 3 Hz), where the actuator is not the limit; the default set ``paper`` (order
     1.74) has no +20 % order corner (it would leave (0, 2)) and its spring at 3 Hz needs more
     than the coil gives."""
-    plant = active.force_plant(10, 1.2, params="adopted")
+    plant = active.force_plant(10, 1.2, params="flanking")
     corner = dict((lab, s) for lab, _, s in active.mismatch_points(plant.params, 0.2))["E+20% b+20% a+20%"]
     true = active.force_plant(10, 1.2, params=corner)
     T = {}

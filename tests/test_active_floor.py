@@ -80,7 +80,7 @@ def test_spectrum_file_errors(tmp_path):
 def test_floor_friction_locks_the_platform_at_micrometres():
     """At VC-A amplitudes the bearing's Coulomb friction holds the platform to the floor
     (passive = floor above resonance), while the frictionless spring isolates."""
-    plant = active.force_plant(10, 1.2, params="adopted")
+    plant = active.force_plant(10, 1.2, params="flanking")
     df = active.floor_table(plant, None, "vc-a", measure=4.0, settle=1.0, n_jobs=1)
     hi = df[df["band_hz"] >= 20]
     assert np.allclose(hi["passive_um_s"], hi["floor_um_s"], rtol=0.15)

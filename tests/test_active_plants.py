@@ -69,10 +69,10 @@ def test_passive_baseline_matches_exact_linear_T(bplant, f):
 
 @pytest.mark.parametrize("alpha", [0.6, 1.0, 1.45])
 def test_any_alpha_matches_linear(alpha):
-    """alpha < 1 (s^a on z), alpha = 1 (a dashpot), alpha > 1 (s^(a-1) on z') on the adopted rig."""
+    """alpha < 1 (s^a on z), alpha = 1 (a dashpot), alpha > 1 (s^(a-1) on z') on the flanking rig."""
     from pneustudy import params
 
-    p = params.load("adopted").with_values({"rubber.alpha": alpha})
+    p = params.load("flanking").with_values({"rubber.alpha": alpha})
     pl = active.force_plant(params=p)
     if alpha == 1.0:
         assert len(active.cascade_filter(pl)[2]) == 0  # no filter states: a dashpot

@@ -188,7 +188,7 @@ REPEATED = [
     OK_T + ["--freq", "50"],
     OK_T + ["--mas", "20"],  # an abbreviation of the same option
     OK_T + ["--model", "linear", "--model", "nonlinear"],
-    OK_T + ["--set", "baseline", "--set", "adopted"],
+    OK_T + ["--set", "baseline", "--set", "flanking"],
     ["params", "show", "--format", "csv", "--format", "json"],
     ["reproduce", "--quick", "--quick"],
     ["design", "--mass", "10", "--band", "5:100", "--band", "5:50"],

@@ -13,7 +13,7 @@ from pneustudy.studies import beyond  # noqa: E402
 
 @pytest.fixture(scope="module")
 def base():
-    return params.load("adopted")
+    return params.load("flanking")
 
 
 def test_figures_have_labelled_axes(base):
@@ -46,7 +46,7 @@ def test_table2_band_frame(base):
 
 
 def test_family_band_figure_and_envelope():
-    fam = beyond.family_band([("adopted", "adopted"), ("baseline", "baseline")], n_boot=10, freq_hz=[5.0, 40.0])
+    fam = beyond.family_band([("flanking", "flanking"), ("baseline", "baseline")], n_boot=10, freq_hz=[5.0, 40.0])
     env = fam[fam.member == "envelope"]
     assert len(env) == 2 and (env.T_lo_pct <= env.T_hi_pct).all()
     assert plotting.unlabelled_axes(beyond.plot_family_band(fam)) == []

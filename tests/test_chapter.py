@@ -14,24 +14,24 @@ BOOK = Path(__file__).resolve().parents[1] / "book"
 
 def test_param_set_is_the_book_default_without_override(monkeypatch):
     monkeypatch.delenv(chapter.ENV_VAR, raising=False)
-    assert chapter.param_set("adopted") == "adopted"
+    assert chapter.param_set("flanking") == "flanking"
     monkeypatch.setenv(chapter.ENV_VAR, "  ")
     assert chapter.param_set("baseline") == "baseline"
 
 
 def test_param_set_returns_the_override(monkeypatch, tmp_path):
     monkeypatch.setenv(chapter.ENV_VAR, "baseline")
-    assert chapter.param_set("adopted") == "baseline"
+    assert chapter.param_set("flanking") == "baseline"
     f = tmp_path / "mine.toml"
     monkeypatch.setenv(chapter.ENV_VAR, str(f))
-    assert chapter.param_set("adopted") == str(f)
+    assert chapter.param_set("flanking") == str(f)
 
 
 def test_ran_with_lists_every_differing_value():
-    text = chapter.ran_with("baseline", "adopted")
-    a, b = params.load("adopted"), params.load("baseline")
+    text = chapter.ran_with("baseline", "flanking")
+    a, b = params.load("flanking"), params.load("baseline")
     differing = [f"{s}.{n}" for s in params.SPECS for n in params.SPECS[s] if a.get(f"{s}.{n}") != b.get(f"{s}.{n}")]
-    assert differing, "baseline and adopted should differ"
+    assert differing, "baseline and flanking should differ"
     for key in differing:
         assert f"`{key}`" in text
     same = [f"{s}.{n}" for s in params.SPECS for n in params.SPECS[s] if f"{s}.{n}" not in differing]
@@ -42,7 +42,7 @@ def test_ran_with_lists_every_differing_value():
 
 
 def test_ran_with_same_set_says_so():
-    assert "Every value equals" in chapter.ran_with("adopted", "adopted")
+    assert "Every value equals" in chapter.ran_with("flanking", "flanking")
 
 
 def test_chapters_take_their_set_through_param_set():
@@ -116,8 +116,8 @@ def test_raising_cell_exits_1_naming_the_cell(capsys, tmp_path, monkeypatch):
     (src / "boom.md").write_text(
         "---\njupytext:\n  text_representation:\n    format_name: myst\nkernelspec:\n  name: python3\n"
         "  display_name: Python 3\n---\n\n# Boom\n\n```{code-cell} ipython3\n"
-        "from pneustudy.chapter import param_set\nPARAM_SET = param_set(\"adopted\")\n```\n\n"
-        "```{code-cell} ipython3\nassert PARAM_SET == \"adopted\", f\"ran with {PARAM_SET}\"\n```\n")
+        "from pneustudy.chapter import param_set\nPARAM_SET = param_set(\"flanking\")\n```\n\n"
+        "```{code-cell} ipython3\nassert PARAM_SET == \"flanking\", f\"ran with {PARAM_SET}\"\n```\n")
     monkeypatch.setattr(chapter, "BOOK_DIR", src)
     rc, out, err = _run_cli(["chapter", "run", "boom", "--set", "baseline", "--out", str(tmp_path / "o")], capsys)
     assert rc == 1, err

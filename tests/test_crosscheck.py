@@ -45,7 +45,7 @@ def _active(name, p, m, pb, f):
 #: Known misses, stated in the closing note and reported to the rig's owner (not a tolerance: every
 #: other point of the set is still checked; the test xfails only if one of these points misses).
 KNOWN_MISSES = {
-    ("adopted", 10.0, 2.0, 10.0): "adopted set (floor_nr_1s): 10 kg / 2.0 bar driven at 10 Hz, twice its ~5 Hz "
+    ("flanking", 10.0, 2.0, 10.0): "flanking set (floor_nr_1s): 10 kg / 2.0 bar driven at 10 Hz, twice its ~5 Hz "
                                   "mode, grows a subharmonic at 5 Hz (parametric resonance of the nonlinear "
                                   "spring) from rounding-level seeds: no steady T exists and two bit-different "
                                   "integrators disagree (simulator 47.06 % vs active 161.5 %; the simulator "
@@ -53,7 +53,7 @@ KNOWN_MISSES = {
 }
 
 
-# the lightly damped adopted set settles for 57-205 s of simulated time per point (seven e-folds
+# the lightly damped flanking set settles for 57-205 s of simulated time per point (seven e-folds
 # of its slowest mode, the simulator's rule): 331 s for this set measured on the shared machine
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("name", params.available())
@@ -140,7 +140,7 @@ def test_friction_smooth_dv_is_the_derivative():
 
 
 def test_rig_forces_and_the_spring_use_the_laws():
-    p = params.load("adopted").operating_point(mass_kg=30, pressure_bar=1.6)
+    p = params.load("flanking").operating_point(mass_kg=30, pressure_bar=1.6)
     model = rig.RigModel.from_params(p)
     from pneustudy import spring
 
@@ -164,7 +164,7 @@ def test_kernel_layouts_are_the_generated_ones():
 
 
 def test_packed_values_are_the_fields_by_name():
-    model = rig.RigModel.from_params(params.load("adopted"))
+    model = rig.RigModel.from_params(params.load("flanking"))
     prm = _packing.pack_rig(model)
     assert prm[_kernel.I_M] == model.m_plat and prm[_kernel.I_NB] == model.n * model.b
     assert prm[_kernel.I_KC] == model.k_mount and prm[_kernel.I_H0] == model.h0

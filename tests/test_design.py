@@ -11,8 +11,8 @@ from pneustudy import cli, design, linear, params, spring, units
 
 
 @pytest.fixture(scope="module")
-def adopted():
-    return params.load("adopted")
+def flanking():
+    return params.load("flanking")
 
 
 #: The resonance-peak bound released (a ratio of 1e4): the paper's spring is then feasible.
@@ -27,7 +27,7 @@ def _random_design(rng, base, cons):
     return dict(zip(design.VARIABLES, x))
 
 
-@pytest.mark.parametrize("setname", ["baseline", "adopted", "two_mass_phys"])
+@pytest.mark.parametrize("setname", ["baseline", "flanking", "two_mass_phys"])
 def test_casadi_T_equals_linear_transmissibility(setname):
     """One physics: the casadi expression the optimiser differentiates is linear.k_eff of the
     design's set plus the support damper j w c, through the rig's bodies; without the damper it
@@ -55,11 +55,11 @@ def test_casadi_T_equals_linear_transmissibility(setname):
     assert worst < 1e-9 and worst0 < 1e-9
 
 
-def test_paper_design_reproduces_the_sets_spring_on_support_springs(adopted):
+def test_paper_design_reproduces_the_sets_spring_on_support_springs(flanking):
     cons = design.load_constraints()
-    d = design.paper_design(adopted, 10.0, cons)
-    p = design.design_params(adopted, d, 10.0, cons)
-    assert p.rubber.b == pytest.approx(adopted.rubber.b, rel=1e-12)   # scale factor 1 at the reference
+    d = design.paper_design(flanking, 10.0, cons)
+    p = design.design_params(flanking, d, 10.0, cons)
+    assert p.rubber.b == pytest.approx(flanking.rubber.b, rel=1e-12)   # scale factor 1 at the reference
     assert p.gas.pressure_abs / 1e5 == pytest.approx(1.195, abs=2e-3)  # Section 5.2: 1.2 bar at 10 kg
     assert d["c_support"] == 0.0
     # the softest support springs that carry the preload the spring leaves to them (spring.static_imbalance)
@@ -67,11 +67,11 @@ def test_paper_design_reproduces_the_sets_spring_on_support_springs(adopted):
 
 
 @pytest.fixture(scope="module")
-def opt10(adopted):
-    return design.optimise(10.0, base=adopted, starts=3)
+def opt10(flanking):
+    return design.optimise(10.0, base=flanking, starts=3)
 
 
-def test_optimum_meets_every_constraint_checked_independently(adopted, opt10):
+def test_optimum_meets_every_constraint_checked_independently(flanking, opt10):
     """Constraints at the optimum, each recomputed from the toolbox's own physics."""
     cons, p, d = opt10.cons, opt10.params, opt10.design
     assert opt10.constraints_ok
@@ -90,17 +90,17 @@ def test_optimum_meets_every_constraint_checked_independently(adopted, opt10):
     assert 0.0 <= d["c_support"] <= cons.support_damping_max
 
 
-def test_optimum_beats_random_feasible_designs(adopted, opt10):
+def test_optimum_beats_random_feasible_designs(flanking, opt10):
     cons = opt10.cons
     rng = np.random.default_rng(11)
     n_feasible = 0
     for _ in range(300):
-        d = _random_design(rng, adopted, cons)
-        tab = design.evaluate_constraints(adopted, d, 10.0, cons)
+        d = _random_design(rng, flanking, cons)
+        tab = design.evaluate_constraints(flanking, d, 10.0, cons)
         if not tab["ok"].all():
             continue
         n_feasible += 1
-        assert design.band_transmissibility(adopted, d, 10.0) >= opt10.band_T * (1 - 1e-6)
+        assert design.band_transmissibility(flanking, d, 10.0) >= opt10.band_T * (1 - 1e-6)
     assert n_feasible >= 3
 
 
@@ -119,51 +119,51 @@ def test_nonlinear_confirms_optimum_within_5_percent(opt10):
 
 
 @pytest.mark.parametrize("mass", [10.0, 30.0, 50.0])
-def test_never_worse_than_the_paper_where_it_is_feasible(adopted, mass):
+def test_never_worse_than_the_paper_where_it_is_feasible(flanking, mass):
     """With the peak bound released the paper's spring is feasible; the optimum is at least as good,
     and twice as good where the paper's spring leaves room under the sag limit (10, 30 kg)."""
     cons = design.load_constraints(peak_max=NO_PEAK)
-    r = design.optimise(mass, base=adopted, cons=cons, starts=2)
+    r = design.optimise(mass, base=flanking, cons=cons, starts=2)
     assert r.paper_feasible and r.paper_breaks == ""
     assert r.band_T <= r.band_T_paper * (1 + 1e-9)
     if mass <= 30.0:
         assert r.improvement >= 2.0
 
 
-def test_the_paper_is_kept_when_nothing_beats_it(adopted):
+def test_the_paper_is_kept_when_nothing_beats_it(flanking):
     """A box that holds only the paper's geometry and pressure: the result is the paper's spring."""
     cons = design.load_constraints(peak_max=NO_PEAK, envelope=1e-6)
-    paper = design.paper_design(adopted, 10.0, cons)
+    paper = design.paper_design(flanking, 10.0, cons)
     cons = design.load_constraints(peak_max=NO_PEAK, envelope=1e-6, pressure_min=paper["pressure_abs"],
                                    pressure_max=paper["pressure_abs"] * (1 + 1e-9), eps2_min=0.5 - 1e-9,
                                    eps2_max=0.5 + 1e-9, support_damping_max=0.0,
                                    support_stiffness_max=paper["k_support"] * (1 + 1e-9))
-    r = design.optimise(10.0, base=adopted, cons=cons, starts=1)
+    r = design.optimise(10.0, base=flanking, cons=cons, starts=1)
     assert r.band_T <= r.band_T_paper * (1 + 1e-9)
 
 
-def test_family_worst_member(adopted):
+def test_family_worst_member(flanking):
     """One spring for two sets: both members' constraints hold and the objective is the worse one."""
-    fam = [adopted, params.load("baseline")]
+    fam = [flanking, params.load("baseline")]
     r = design.optimise(20.0, base=fam, starts=2)
     assert r.constraints_ok and len(r.members) == 2
     assert r.band_T == pytest.approx(max(r.band_T_members), rel=1e-12)
     assert any(c.endswith("[baseline]") for c in r.constraints["constraint"])
-    single = design.optimise(20.0, base=adopted, starts=2)
+    single = design.optimise(20.0, base=flanking, starts=2)
     assert r.band_T >= single.band_T * (1 - 1e-6)   # worst member of a family cannot beat one member alone
 
 
-def test_no_damper_no_design_meets_the_peak(adopted):
+def test_no_damper_no_design_meets_the_peak(flanking):
     cons = design.load_constraints(support_damping_max=0.0)
     with pytest.raises(design.DesignInfeasible) as exc:
-        design.optimise(10.0, base=adopted, cons=cons, starts=1)
+        design.optimise(10.0, base=flanking, cons=cons, starts=1)
     assert exc.value.constraint == "resonance peak" and exc.value.unit == "%" and exc.value.violation > 0
 
 
-def test_infeasible_names_the_constraint_and_amount(adopted):
+def test_infeasible_names_the_constraint_and_amount(flanking):
     cons = design.load_constraints(stroke=0.2e-3, peak_max=NO_PEAK)
     with pytest.raises(design.DesignInfeasible) as exc:
-        design.optimise(50.0, base=adopted, cons=cons, starts=2)
+        design.optimise(50.0, base=flanking, cons=cons, starts=2)
     assert exc.value.constraint == "static stroke"
     assert exc.value.violation > 0 and "mm" in str(exc.value)
 
@@ -225,7 +225,7 @@ def test_cli_design_columns(capsys):
     (["design", "--mass", "10", "--band", "5:250"], 2, "--band"),
     (["design", "--mass", "-3"], 2, "--mass"),
     (["design", "--mass", "10", "--peak", "50"], 2, "--peak"),
-    (["design", "--mass", "10", "--family", "adopted,"], 2, "--family"),
+    (["design", "--mass", "10", "--family", "flanking,"], 2, "--family"),
     (["design", "--mass", "50", "--stroke", "0.2", "--peak", "1e6", "--no-check", "--starts", "2"], 1,
      "static stroke"),
 ])

@@ -142,7 +142,7 @@ def test_skyhook_on_a_1e_9_kg_payload_reports_no_T(capsys):
 
 
 @pytest.mark.timeout(600)
-@pytest.mark.parametrize("name", ["adopted", "paper"])
+@pytest.mark.parametrize("name", ["flanking", "paper"])
 def test_nonlinear_transmissibility_of_a_1e_9_kg_payload_has_no_T(capsys, name):
     """``transmissibility --mass 1e-9 --model nonlinear`` (it reported 139 % with exit 0): rows
     with T empty and status 'not settled', counted on stderr; with --strict exit 1."""
@@ -173,7 +173,7 @@ def test_undamped_modes_of_one_mass_and_of_a_mount():
                                     rel=1e-9)
 
 
-@pytest.mark.parametrize("name", ["paper", "adopted", "baseline", "two_mass_phys"])
+@pytest.mark.parametrize("name", ["paper", "flanking", "baseline", "two_mass_phys"])
 def test_every_set_is_resolved_on_the_papers_grid(name):
     """No run of the paper's grid (10-50 kg, 1.2-2 bar, 1-200 Hz) is flagged for an unresolved
     mode: the fastest mode's omega * dt stays below pi, the bound, with a margin."""

@@ -22,7 +22,7 @@ FREQ = np.geomspace(2, 150, 9)
 
 @pytest.fixture(scope="module")
 def pset():
-    return params.load("adopted")
+    return params.load("flanking")
 
 
 @pytest.fixture(scope="module")

@@ -100,7 +100,7 @@ def test_section_anchors_like_docutils(tmp_path):
 
 def test_findings_follow_the_parameter_set():
     """Nothing is hard-coded: another parameter set gives other 'ours' (and the same paper values)."""
-    a = F.findings("adopted")
+    a = F.findings("flanking")
     b = F.findings("baseline")
     fixed = ~a["quantity"].str.contains("farthest")  # the worst-case rows pick their case from ours
     assert (a.loc[fixed, "paper"].to_numpy() == b.loc[fixed, "paper"].to_numpy()).all()

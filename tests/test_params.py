@@ -80,6 +80,43 @@ def test_unknown_set_name():
         params.load("no-such-set")
 
 
+def test_a_former_set_name_fails_with_a_hint_to_its_name(capsys, tmp_path):
+    """``adopted`` is not a set (no candidate is adopted): every way of naming a set refuses it
+    with the unknown-set message and the set's name; ``params list`` shows ``flanking``."""
+    import io
+
+    import pandas as pd
+
+    from pneustudy import calibrate, sensitivity
+
+    assert params.RENAMED_SETS == {"adopted": "flanking"}
+    assert "adopted" not in params.available() and "flanking" in params.available()
+    fam = params.load_family("experiment")
+    assert fam.info["flanking"].set_name == "flanking" and fam.nominal == "flanking"
+    hint = "(the set 'adopted' is named 'flanking')"
+    for call in (lambda: params.load("adopted"), lambda: calibrate.read_meta("adopted"),
+                 lambda: sensitivity.family_members("adopted,paper")):
+        with pytest.raises(ValueError) as exc:
+            call()
+        assert str(exc.value).endswith(hint) and "\n" not in str(exc.value)
+    with pytest.raises(ValueError, match="available: .*flanking") as exc:
+        params.load("adopted")
+    assert str(exc.value).startswith("set: unknown parameter set 'adopted'; available: ")
+    assert "named" not in params.unknown_set_message("nonesuch")      # no hint for a name never used
+    for argv in (["params", "show", "--set", "adopted"],
+                 ["table2", "--set", "adopted"],
+                 ["transmissibility", "--set", "adopted", "--mass", "10", "--pressure", "1.2", "--freq", "40"],
+                 ["chapter", "run", "linear", "--set", "adopted", "--out", str(tmp_path / "ch")]):
+        rc, out, err = _cli(capsys, *argv)
+        assert rc == 2 and err.strip().endswith(hint) and err.count("\n") == 1 and not out, (argv, err)
+    assert not (tmp_path / "ch").exists()
+    rc, out, _ = _cli(capsys, "params", "list", "--format", "csv")
+    lst = pd.read_csv(io.StringIO(out), keep_default_na=False)
+    sets = set(lst[lst["kind"] == "set"]["name"])
+    assert "flanking" in sets and "adopted" not in sets
+    assert "flanking=flanking" in lst[lst["name"] == "experiment"]["members"].iloc[0]
+
+
 def test_operating_point_and_units():
     p = params.load("baseline").operating_point(mass_kg=50, pressure_bar=2.0, eps2=0.6)
     assert p.rig.payload == 50 and p.gas.pressure_abs == pytest.approx(2e5) and p.geometry.eps2 == 0.6

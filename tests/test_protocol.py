@@ -10,7 +10,7 @@ import pytest
 from pneustudy import linear, params, protocol, simulate
 
 
-@pytest.fixture(scope="module", params=[("baseline", 10, 1.2), ("adopted", 10, 1.2), ("adopted", 50, 2.0)])
+@pytest.fixture(scope="module", params=[("baseline", 10, 1.2), ("flanking", 10, 1.2), ("flanking", 50, 2.0)])
 def op(request):
     name, m, pb = request.param
     return params.load(name).operating_point(mass_kg=m, pressure_bar=pb)
@@ -27,12 +27,12 @@ def test_steady_protocol_is_linear_transmissibility(op):
     assert protocol.transmissibility(op, f) == pytest.approx(linear.transmissibility(op, f), rel=1e-15)
 
 
-#: Known misses on the adopted set (floor_nr_1s: a lightly damped 4 Hz mode whose 1 s start-up transient
+#: Known misses on the flanking set (floor_nr_1s: a lightly damped 4 Hz mode whose 1 s start-up transient
 #: is most of the 40-100 Hz record, where T is small): the 'exact' FFT convolution's rectangle rule at the
 #: input's jump at t = 0 is O(dt) off there (at 1/64 of the step it converges to the rational form and the
 #: simulator: 0.01567 vs 0.01566 at 10 kg/1.2 bar/40 Hz); stated in the closing note, fix left to the
 #: protocol's owner. The check still runs and passes if fixed; it xfails only for these sets, with numbers.
-KNOWN_MISS_SETS = ("adopted",)
+KNOWN_MISS_SETS = ("flanking",)
 
 
 def _check(op, got, want, rel, what):
@@ -111,6 +111,6 @@ def test_paper_options_and_source():
     o = protocol.simulate_options("paper")
     assert o["duration"] == 1.0 and o["discard"] == 0.0 and o["auto_extend"] == 0
     assert protocol.simulate_options("steady") == {}
-    p = protocol.paper_source(params.load("adopted").with_values({"excitation.amplitude": 0.0,
+    p = protocol.paper_source(params.load("flanking").with_values({"excitation.amplitude": 0.0,
                                                                   "excitation.peak_velocity": 1.0}))
     assert p.excitation.amplitude == pytest.approx(5e-3) and p.excitation.peak_velocity == 0.0

@@ -79,7 +79,7 @@ def test_default_point_cli_prints_the_simulators_numbers(capsys):
 
 
 def test_shared_decay_rule():
-    p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    p = params.load("flanking").operating_point(mass_kg=10, pressure_bar=1.2)
     t = _grid.transient_time(p)
     assert t > active.default_times(40.0)[0]  # the lightly damped set rings past the old 0.6 s
     assert _grid.decay_duration(p, 40.0) == pytest.approx(t + 1.0)

@@ -191,12 +191,12 @@ def test_first_pass_set_fails_the_loss_factor_gate_and_predicts_worse_than_it_fi
     assert row["in_sample_max_err_pct"] < row["loo_max_err_pct"] < row["lofo_max_err_pct"]
 
 
-def test_adopted_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(stored):
-    """data/params/adopted.toml is the fit of the candidate its [meta] names (fitted values
+def test_flanking_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(stored):
+    """data/params/flanking.toml is the fit of the candidate its [meta] names (fitted values
     calibrated, fixed ones assumed), and its [meta] selection is what the rule gives now: that
     candidate, or 'none' when no single candidate is adopted."""
     winner = selection.adoption_rule(stored)
-    meta = calibrate.read_meta("adopted")
+    meta = calibrate.read_meta("flanking")
     assert meta["selection"] == (winner if winner is not None else "none")
     key = meta["candidate"]
     assert meta["model"] == key and (winner is None or key == winner)
@@ -204,7 +204,7 @@ def test_adopted_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(
     assert meta["protocol"] == selection.protocol_of(key)
     assert float(meta["loo_max_err_pct"]) == pytest.approx(row["loo_max_err_pct"], rel=1e-4)
     assert meta["rss"] == pytest.approx(row["rss"], rel=1e-6)
-    pset = params.load("adopted")
+    pset = params.load("flanking")
     values = json.loads(row["values"])
     cand = selection.all_candidates()[key]
     for k, v in values.items():
@@ -221,10 +221,10 @@ def test_adopted_toml_is_its_candidates_fit_and_says_whether_the_rule_adopts_it(
         assert float(selection.score(stored[stored["candidate"] == key]).iloc[0]) == selection.score(ok).min()
 
 
-def test_the_adopted_sets_candidate_refits_to_its_stored_row(stored):
-    """The candidate of adopted.toml: its fit, LOO, LOFO and gates recomputed from scratch
+def test_the_flanking_sets_candidate_refits_to_its_stored_row(stored):
+    """The candidate of flanking.toml: its fit, LOO, LOFO and gates recomputed from scratch
     (same starts) reproduce its stored row."""
-    key = calibrate.read_meta("adopted")["candidate"]
+    key = calibrate.read_meta("flanking")["candidate"]
     row = stored.set_index("candidate").loc[key]
     r = selection.evaluate(key, bootstrap=0, starts=int(row["n_starts"])).row()
     assert r["rss"] == pytest.approx(row["rss"], rel=1e-6)
@@ -256,8 +256,8 @@ def test_time_integral_reading_is_unstable_at_the_baseline_rubber():
 
 
 def test_floor_size_is_the_floor_times_the_quoted_source_velocity():
-    meta = calibrate.read_meta("adopted")
-    fl = selection.floor_size("adopted").set_index("freq_hz")
+    meta = calibrate.read_meta("flanking")
+    fl = selection.floor_size("flanking").set_index("freq_hz")
     src = paperdata_experiments_source()
     t40, beta = float(meta["extra_floor_t40"]), float(meta["extra_floor_beta"])
     for f, r in fl.iterrows():
@@ -277,8 +277,8 @@ def paperdata_experiments_source():
 
 
 def test_protocol_assumption_rows_are_the_set_as_fitted_and_its_steady_twin():
-    pa = selection.protocol_assumption("adopted")
-    assert pa["paper_pct"].to_numpy() == pytest.approx(t2.table2_frame("adopted")["model_pct"].to_numpy(), rel=1e-9)
+    pa = selection.protocol_assumption("flanking")
+    assert pa["paper_pct"].to_numpy() == pytest.approx(t2.table2_frame("flanking")["model_pct"].to_numpy(), rel=1e-9)
     hi = pa[pa.freq_hz >= 40]                      # far above the resonance the transient is gone in 1 s
     assert hi["steady_pct"].to_numpy() == pytest.approx(hi["paper_pct"].to_numpy(), rel=0.01)
     lo = pa[pa.freq_hz < 40]

@@ -36,7 +36,7 @@ def test_bad_ranges_are_refused(tmp_path, entry, needle):
 def test_samples_must_be_a_power_of_two():
     from pneustudy import params
 
-    rs, _ = sensitivity.resolve(sensitivity.load_ranges(), params.load("adopted"), strict=False)
+    rs, _ = sensitivity.resolve(sensitivity.load_ranges(), params.load("flanking"), strict=False)
     for n in (0, 3, 100, 1.5):
         with pytest.raises(ValueError, match="power of two"):
             sensitivity.sample(rs, n)
@@ -170,12 +170,12 @@ def test_cli_unreachable_scheduler_exit_1_within_10_s(tmp_path, capsys):
 # ---- the ranges follow the set ---------------------------------------------------------------
 
 def test_default_file_leaves_out_the_parts_a_set_lacks():
-    """adopted has no mount (rig.mount_stiffness = 0): its mount ranges are left out and said
+    """flanking has no mount (rig.mount_stiffness = 0): its mount ranges are left out and said
     so; two_mass_phys has one and keeps them; the frictionless paper set drops friction."""
     from pneustudy import params
 
     rs = sensitivity.load_ranges()
-    kept, left = sensitivity.resolve(rs, params.load("adopted"), strict=False)
+    kept, left = sensitivity.resolve(rs, params.load("flanking"), strict=False)
     keys = [r.key for r in kept]
     assert "rig.mount_stiffness" not in keys and "rig.mount_damping_ratio" not in keys
     assert any(s.startswith("rig.mount_stiffness") for s in left)
@@ -194,7 +194,7 @@ def test_user_range_for_an_absent_part_is_refused(tmp_path, capsys):
         sensitivity.sobol([40.0], 10, 1.2, n=4, ranges=f, model="linear", progress=False)
     out = tmp_path / "s.csv"
     code = cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
-                     "--set", "adopted", "--ranges", str(f), "--out", str(out)])
+                     "--set", "flanking", "--ranges", str(f), "--out", str(out)])
     _, err = capsys.readouterr()
     assert code == 2 and err.count("\n") == 1 and "rig.mount_stiffness" in err and "Traceback" not in err
     assert not out.exists()
@@ -206,7 +206,7 @@ def test_product_range_is_sampled_as_the_product():
     of the set's product."""
     from pneustudy import params
 
-    a = params.load("adopted")
+    a = params.load("flanking")
     t = a.rubber.thickness
     b = a.with_values({"rubber.thickness": 3 * t, "rubber.E": a.rubber.E / 3})
     ra = sensitivity.sobol([3.0, 40.0], 10, 1.2, n=8, params=a, model="linear", progress=False)
@@ -259,18 +259,18 @@ def test_end_stops_are_flagged_and_counted_not_dropped():
 
 def test_cli_family_runs_each_member(capsys, tmp_path):
     code = cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
-                     "--model", "linear", "--family", "adopted,two_mass_phys", "--format", "csv"])
+                     "--model", "linear", "--family", "flanking,two_mass_phys", "--format", "csv"])
     out, err = capsys.readouterr()
     assert code == 0, err
     lines = out.splitlines()
     assert lines[0] == "member," + ",".join(sensitivity.COLUMNS)
     members = [ln.split(",")[0] for ln in lines[1:]]
-    assert set(members) == {"adopted", "two_mass_phys"}
+    assert set(members) == {"flanking", "two_mass_phys"}
     mount = [ln for ln in lines[1:] if ",rig.mount_stiffness," in ln]
     assert mount and all(ln.startswith("two_mass_phys,") for ln in mount)
     o = tmp_path / "s.csv"
     assert cli.main(["sensitivity", "--freq", "40", "--mass", "10", "--pressure", "1.2", "--samples", "4",
-                     "--family", "adopted,nonesuch", "--out", str(o)]) == 2
+                     "--family", "flanking,nonesuch", "--out", str(o)]) == 2
     _, err = capsys.readouterr()
     assert "nonesuch" in err and err.count("\n") == 1 and not o.exists()
 

@@ -3,7 +3,7 @@
 Each test states the claim its chapter makes, in the chapter's words, with the chapter's
 tolerance; if the numbers move so that a chapter's sentence stops being true, a test fails.
 Parameter set: two_mass_phys, the first-pass set on which these sentences' numbers were
-established (the chapters now run the adopted set and compute their sentences, with branches for
+established (the chapters now run the flanking set and compute their sentences, with branches for
 a set without a payload mount, so these tests pin the study code on a named set); baseline where
 a chapter shows it as a contrast.
 """
@@ -109,7 +109,7 @@ def test_sim1_trend_sign_follows_the_fractional_order():
     # baseline's a = 1.45 > 1 a negative one, larger than the static stiffness, and T falling
     from pneustudy import linear, spring
 
-    for name, rising in (("adopted", True), ("baseline", False)):
+    for name, rising in (("flanking", True), ("baseline", False)):
         p = sims.load_params(name).operating_point(mass_kg=30, pressure_bar=1.6)
         a, b, w = p.rubber.alpha, p.rubber.b, 2 * math.pi * 20
         storage = b * w**a * math.cos(a * math.pi / 2)

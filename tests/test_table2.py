@@ -1,4 +1,4 @@
-"""Reconciling Table 2: the inconsistencies, the candidates, the adopted set and the CLI.
+"""Reconciling Table 2: the inconsistencies, the candidates, the flanking set and the CLI.
 
 The counts asserted here are the claims of book/table2.md; the paper's numbers are read
 from data/paper through pneustudy.paperdata.
@@ -13,43 +13,43 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pneustudy import calibrate, cli, paperdata
+from pneustudy import calibrate, cli, paperdata, params
 from pneustudy.studies import table2 as t2
 
-#: Claims of the chapter about the adopted set (its Table 2 as fitted: the rig under the paper
+#: Claims of the chapter about the flanking set (its Table 2 as fitted: the rig under the paper
 #: protocol, seen through its measurement floor).
-ADOPTED_WITHIN_20_EXP = 10
-ADOPTED_WITHIN_10_SIM = 4
+FLANKING_WITHIN_20_EXP = 10
+FLANKING_WITHIN_10_SIM = 4
 
 
 @pytest.fixture(scope="module")
-def adopted() -> pd.DataFrame:
-    return t2.table2_frame("adopted")
+def flanking() -> pd.DataFrame:
+    return t2.table2_frame("flanking")
 
 
-def test_adopted_counts(adopted):
+def test_flanking_counts(flanking):
     t = paperdata.table2()
-    err_exp = 100 * (adopted["model_pct"] - t["exp_pct"]) / t["exp_pct"]
-    err_sim = 100 * (adopted["model_pct"] - t["sim_pct"]) / t["sim_pct"]
-    assert int((err_exp.abs() <= 20).sum()) == ADOPTED_WITHIN_20_EXP
-    assert int((err_sim.abs() <= 10).sum()) == ADOPTED_WITHIN_10_SIM
+    err_exp = 100 * (flanking["model_pct"] - t["exp_pct"]) / t["exp_pct"]
+    err_sim = 100 * (flanking["model_pct"] - t["sim_pct"]) / t["sim_pct"]
+    assert int((err_exp.abs() <= 20).sum()) == FLANKING_WITHIN_20_EXP
+    assert int((err_sim.abs() <= 10).sum()) == FLANKING_WITHIN_10_SIM
     # the one row outside 20 %: 10 Hz, over-predicted (the floor adds to the resonance's tail)
-    bad = adopted[err_exp.abs() > 20]
+    bad = flanking[err_exp.abs() > 20]
     assert bad["freq_hz"].tolist() == [10.0] and float(bad["err_vs_exp_pct"].iloc[0]) > 20
-    assert np.allclose(err_exp, adopted["err_vs_exp_pct"]) and np.allclose(err_sim, adopted["err_vs_sim_pct"])
+    assert np.allclose(err_exp, flanking["err_vs_exp_pct"]) and np.allclose(err_sim, flanking["err_vs_sim_pct"])
     # the set was fitted under the paper protocol: asking for it explicitly gives the same rows
-    assert np.allclose(t2.table2_frame("adopted", protocol="paper")["model_pct"], adopted["model_pct"], rtol=1e-9)
+    assert np.allclose(t2.table2_frame("flanking", protocol="paper")["model_pct"], flanking["model_pct"], rtol=1e-9)
 
 
-def test_adopted_is_plausible_and_recorded():
+def test_flanking_is_plausible_and_recorded():
     from pneustudy import params
     from pneustudy.studies import selection
 
-    meta = calibrate.read_meta("adopted")
+    meta = calibrate.read_meta("flanking")
     cand = selection.all_candidates()[meta["model"]]
     winner = selection.adoption_rule(selection.candidates_table()[0])
     assert meta["model"] == meta["candidate"] and meta["selection"] == (winner or "none")
-    p = params.load("adopted")
+    p = params.load("flanking")
     for key in cand.free:
         lo, hi, _ = selection.RANGES[key]
         v = float(meta[f"extra_{key}"]) if key in cand.model.extras else p.get(key)
@@ -58,33 +58,33 @@ def test_adopted_is_plausible_and_recorded():
             assert p.provenance[key].source == "calibrated", key
     assert meta["free"].split(", ") == list(cand.free)
     assert len(meta["residual_pct"]) == 11
-    assert np.allclose(meta["model_pct"], t2.table2_frame("adopted")["model_pct"], rtol=1e-6)
+    assert np.allclose(meta["model_pct"], t2.table2_frame("flanking")["model_pct"], rtol=1e-6)
 
 
-def test_adopted_table_is_its_rig_through_the_floor(adopted):
+def test_flanking_table_is_its_rig_through_the_floor(flanking):
     """The rows are the linear rig's 1 s record (rational form, as fitted) through the floor of [meta]."""
     from pneustudy import linear, mechanisms, params, protocol
 
-    a = params.load("adopted")
-    meta = calibrate.read_meta("adopted")
+    a = params.load("flanking")
+    meta = calibrate.read_meta("flanking")
     rig = np.array([protocol.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
                                               [r.freq_hz], protocol="paper", method="rational")[0]
-                    for r in adopted.itertuples()])
-    T = 100 * mechanisms.measurement_floor(rig, adopted["freq_hz"].to_numpy(float), float(meta["extra_floor_t40"]),
+                    for r in flanking.itertuples()])
+    T = 100 * mechanisms.measurement_floor(rig, flanking["freq_hz"].to_numpy(float), float(meta["extra_floor_t40"]),
                                            float(meta["extra_floor_beta"]))
-    assert adopted["model_pct"].to_numpy() == pytest.approx(T, rel=1e-12)
-    lin = t2.table2_frame("adopted", model="linear")
+    assert flanking["model_pct"].to_numpy() == pytest.approx(T, rel=1e-12)
+    lin = t2.table2_frame("flanking", model="linear")
     T_lin = [100 * linear.transmissibility(a.operating_point(mass_kg=r.mass_kg, pressure_bar=r.pressure_bar),
-                                           [r.freq_hz])[0] for r in adopted.itertuples()]
+                                           [r.freq_hz])[0] for r in flanking.itertuples()]
     assert lin["model_pct"].to_numpy() == pytest.approx(T_lin, rel=1e-14)
 
 
-def test_adopted_rig_alone_nonlinear_against_linear():
+def test_flanking_rig_alone_nonlinear_against_linear():
     """The chapter's claims: the rig alone (no floor), steady state, misses every measured row by more
     than 20 % in either model; the simulator stays within 11 % of the linear rows, the largest gap at
     50 kg / 1.2 bar / 100 Hz where T is 0.04 % and bearing friction matters."""
-    lin = t2.table2_frame("adopted", model="linear")
-    nl = t2.table2_frame("adopted", model="nonlinear")
+    lin = t2.table2_frame("flanking", model="linear")
+    nl = t2.table2_frame("flanking", model="nonlinear")
     assert list(nl.columns) == t2.TABLE2_COLUMNS
     assert int((nl["err_vs_exp_pct"].abs() <= 20).sum()) == 0 and int((lin["err_vs_exp_pct"].abs() <= 20).sum()) == 0
     d = (nl["model_pct"] / lin["model_pct"] - 1).abs() * 100
@@ -106,12 +106,12 @@ def test_h0_slack_candidate_cannot_lift_3hz():
     assert e7[(55.0, 3.0)] < -35                           # ... while 3 Hz stays far off
 
 
-def test_paper_columns_equal_data(adopted):
+def test_paper_columns_equal_data(flanking):
     t = paperdata.table2()
-    assert list(adopted.columns) == t2.TABLE2_COLUMNS
-    assert adopted["paper_sim_pct"].tolist() == t["sim_pct"].tolist()
-    assert adopted["paper_exp_pct"].tolist() == t["exp_pct"].tolist()
-    assert adopted[["freq_hz", "mass_kg", "pressure_bar"]].to_numpy().tolist() == \
+    assert list(flanking.columns) == t2.TABLE2_COLUMNS
+    assert flanking["paper_sim_pct"].tolist() == t["sim_pct"].tolist()
+    assert flanking["paper_exp_pct"].tolist() == t["exp_pct"].tolist()
+    assert flanking[["freq_hz", "mass_kg", "pressure_bar"]].to_numpy().tolist() == \
         t[["freq_hz", "mass_kg", "pressure_bar"]].to_numpy().tolist()
 
 
@@ -159,11 +159,11 @@ def test_two_mass_wide_fits_all_rows_but_is_implausible():
     assert not ok and any("mount_stiffness" in w for w in why)
 
 
-def test_parity_plot_labels(adopted):
+def test_parity_plot_labels(flanking):
     import matplotlib
 
     matplotlib.use("Agg")
-    ax = t2.parity_plot(adopted)
+    ax = t2.parity_plot(flanking)
     assert ax.get_xlabel() == "paper T (%)" and ax.get_ylabel() == "model T (%)"
 
 
@@ -307,16 +307,40 @@ def test_adopt_refuses_bad_input_and_writes_nothing(params_copy):
     assert sorted(p.name for p in params_copy.iterdir()) == before
 
 
+def test_adopt_without_name_writes_the_key_and_never_a_family_members_set(params_copy):
+    """--adopt KEY writes data/params/KEY.toml; a KEY whose set exists (a family member's here)
+    is refused in one line naming the member, and nothing is written; --name overwrites on purpose."""
+    before = {p.name: p.read_bytes() for p in params_copy.rglob("*.toml")}
+    for key, member in (("two_mass_phys", "member 'mount' of the family 'experiment'"),
+                        ("paper", "member 'paper' of the family 'experiment'")):
+        err = io.StringIO()
+        with redirect_stderr(err), redirect_stdout(io.StringIO()):
+            assert cli.main(["table2", "--adopt", key]) == 2
+        line = err.getvalue().strip()
+        assert line.count("\n") == 0 and member in line and f"--name {key}" in line, line
+    assert {p.name: p.read_bytes() for p in params_copy.rglob("*.toml")} == before
+    err = io.StringIO()
+    with redirect_stderr(err), redirect_stdout(io.StringIO()):
+        assert cli.main(["table2", "--adopt", "two_mass", "--format", "csv"]) == 0, err.getvalue()
+    assert "data/params/two_mass.toml" in err.getvalue()
+    assert params.load("two_mass").name == "two_mass" and calibrate.read_meta("two_mass")["candidate"] == "two_mass"
+    assert {p.name: p.read_bytes() for p in params_copy.rglob("*.toml") if p.name != "two_mass.toml"} == before
+
+
 def test_record_outcome_writes_the_rules_result(params_copy):
     from pneustudy.studies import selection
 
     tab = selection.candidates_table()[0]
     with redirect_stderr(io.StringIO()), redirect_stdout(io.StringIO()):
         assert cli.main(["table2", "--record-outcome", "--format", "csv"]) == 0
-    meta = calibrate.read_meta("adopted")
+    meta = calibrate.read_meta("flanking")   # the set of the family experiment's nominal member
+    fam = params.load_family("experiment")
+    assert fam.info[fam.nominal].set_name == "flanking"
     winner = selection.adoption_rule(tab)
     assert meta["selection"] == (winner if winner is not None else "none")
     assert meta["outcome"] == selection.outcome(tab)
+    assert meta["description"].startswith("member 'flanking' of the family 'experiment': candidate 'floor_nr_1s'")
+    assert ("not adopted" in meta["description"]) == (winner != meta["candidate"])
 
 
 def test_readings_option_prints_the_stored_readings():

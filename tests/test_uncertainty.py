@@ -10,12 +10,12 @@ from pneustudy import calibrate, cli, linear, params, uncertainty
 
 @pytest.fixture(scope="module")
 def cal():
-    return uncertainty.calibration("adopted")
+    return uncertainty.calibration("flanking")
 
 
 def test_covariance_reproduces_the_fits_standard_errors(cal):
-    """The stored stderr_* of the adopted fit come from calibrate.fit's Jacobian; rebuilt here."""
-    meta = calibrate.read_meta("adopted")
+    """The stored stderr_* of the flanking fit come from calibrate.fit's Jacobian; rebuilt here."""
+    meta = calibrate.read_meta("flanking")
     for key in cal.free:
         stored = meta[f"stderr_{key.replace('.', '_')}"]
         assert cal.stderr[key] == pytest.approx(stored, rel=2e-3), key
@@ -26,7 +26,7 @@ def test_covariance_reproduces_the_fits_standard_errors(cal):
 def test_delta_method_matches_monte_carlo_for_a_small_covariance(cal):
     """For a covariance scaled down 1e-4 the linearisation is exact to first order: the MC spread of
     ln T equals sigma/100 within sampling error."""
-    p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    p = params.load("flanking").operating_point(mass_kg=10, pressure_bar=1.2)
     f = np.array([5.0, 40.0, 100.0])
     import dataclasses
 
@@ -39,7 +39,7 @@ def test_delta_method_matches_monte_carlo_for_a_small_covariance(cal):
 
 
 def test_band_brackets_the_model_and_widens_with_level(cal):
-    p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    p = params.load("flanking").operating_point(mass_kg=10, pressure_bar=1.2)
     f = [3.0, 10.0, 40.0, 100.0]
     lo68, T, hi68 = uncertainty.band(p, f, 0.68, cal=cal)
     lo95, _, hi95 = uncertainty.band(p, f, 0.95, cal=cal)
@@ -51,8 +51,8 @@ def test_band_brackets_the_model_and_widens_with_level(cal):
 
 
 def test_stale_fit_record_is_refused(tmp_path):
-    text = (params.PARAMS_DIR / "adopted.toml").read_text()
-    p = params.load("adopted")
+    text = (params.PARAMS_DIR / "flanking.toml").read_text()
+    p = params.load("flanking")
     changed = text.replace(f"alpha = {{ value = {p.provenance['rubber.alpha'].given_value!r}",
                            "alpha = { value = 0.8", 1)
     assert changed != text
@@ -95,22 +95,22 @@ def test_cli_uncertainty_bad_input(tmp_path, capsys, argv, needle):
 
 # ---- bootstrap, bounds, the measurement model, families ----------------------------------------
 
-THICKNESS_BOUNDS = {"rubber.thickness": (0.5e-3, 10e-3)}   # the adopted candidate's fit bounds
+THICKNESS_BOUNDS = {"rubber.thickness": (0.5e-3, 10e-3)}   # the flanking candidate's fit bounds
 
 
 @pytest.fixture(scope="module")
 def bounded():
-    cal = uncertainty.calibration("adopted", bounds=THICKNESS_BOUNDS)
+    cal = uncertainty.calibration("flanking", bounds=THICKNESS_BOUNDS)
     return cal, uncertainty.bootstrap(cal, 20, seed=1)
 
 
 def test_parameter_at_a_bound_is_found_and_bootstrap_respects_it(bounded):
-    """The adopted thickness sits on its 0.5 mm bound: at_bound says so, every refit stays inside
+    """The flanking thickness sits on its 0.5 mm bound: at_bound says so, every refit stays inside
     the bounds, and the bootstrap interval starts at the bound (one-sided) while the delta
     method's value +- 1.96 SE would reach below it."""
     cal, boot = bounded
     assert "rubber.thickness" in cal.at_bound
-    assert uncertainty.calibration("adopted").at_bound == ()        # the physical bounds are wider
+    assert uncertainty.calibration("flanking").at_bound == ()        # the physical bounds are wider
     lo, hi = cal.u_bounds()
     assert np.all(boot.U >= lo - 1e-12) and np.all(boot.U <= hi + 1e-12)
     iv = uncertainty.intervals(cal, boot)
@@ -125,8 +125,8 @@ def test_measurement_model_reproduces_the_fit_rows(bounded):
     """measured_at (the fit's protocol and floor) at the set's values gives the model_pct that
     the fit stored in [meta] at each Table 2 row."""
     cal, _ = bounded
-    meta = calibrate.read_meta("adopted")
-    p = params.load("adopted")
+    meta = calibrate.read_meta("flanking")
+    p = params.load("flanking")
     for f, m, pr, want in zip(meta["freq_hz"], meta["mass_kg"], meta["pressure_bar"], meta["model_pct"]):
         q = p.operating_point(mass_kg=m, pressure_bar=pr)
         got = 100 * uncertainty.measured_at(q, cal, cal.u, [f])[0]
@@ -135,7 +135,7 @@ def test_measurement_model_reproduces_the_fit_rows(bounded):
 
 def test_auto_band_uses_the_bootstrap_at_a_bound(bounded):
     cal, boot = bounded
-    p = params.load("adopted").operating_point(mass_kg=10, pressure_bar=1.2)
+    p = params.load("flanking").operating_point(mass_kg=10, pressure_bar=1.2)
     f = [3.0, 10.0, 40.0]
     auto = uncertainty.band(p, f, 0.95, cal=cal, boot=boot)
     bs = uncertainty.band(p, f, 0.95, cal=cal, boot=boot, method="bootstrap")
@@ -152,7 +152,7 @@ def test_auto_band_uses_the_bootstrap_at_a_bound(bounded):
 
 
 def test_family_band_is_the_envelope_of_the_members():
-    members = [("adopted", params.load("adopted")), ("baseline", params.load("baseline"))]
+    members = [("flanking", params.load("flanking")), ("baseline", params.load("baseline"))]
     f = np.array([5.0, 40.0])
     df = uncertainty.family_band(members, f, 10.0, 1.2, 0.9, n_boot=10)
     env = df[df.member == "envelope"].set_index("freq_hz")

@@ -52,7 +52,7 @@ def test_wheel_finds_its_data_from_another_folder(installed):
     code = (
         "import json, pneustudy\n"
         "from pneustudy import params, paperdata\n"
-        "p = params.load('adopted'); b = params.load('baseline'); t2 = paperdata.table2()\n"
+        "p = params.load('flanking'); b = params.load('baseline'); t2 = paperdata.table2()\n"
         "print(json.dumps({'file': pneustudy.__file__, 'data': str(params.DATA_DIR), 'sets': params.available(),\n"
         "                  'rows': len(t2), 'name': p.name, 'default': params.load().name}))\n"
     )
@@ -61,8 +61,8 @@ def test_wheel_finds_its_data_from_another_folder(installed):
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert Path(out["file"]).resolve().is_relative_to(target.resolve())
     assert Path(out["data"]).resolve().is_relative_to(target.resolve())
-    assert {"adopted", "baseline"} <= set(out["sets"])
-    assert out["rows"] == 11 and out["name"] == "adopted"
+    assert {"flanking", "baseline"} <= set(out["sets"])
+    assert out["rows"] == 11 and out["name"] == "flanking"
 
 
 def test_wheel_cli_command_from_another_folder(installed):
