@@ -1,7 +1,7 @@
 """Benchmark: the Sobol analysis (nonlinear simulator) against a plain serial loop of ``simulate.simulate``.
 
 Default: 1024 base samples over the ranges of ``data/sensitivity/ranges.toml`` that apply to the
-default set (8 on ``adopted``: 10240 points) at 3, 10, 20, 40 and 100 Hz, 10 kg / 1.2 bar:
+default set (8 on ``flanking``: 10240 points) at 3, 10, 20, 40 and 100 Hz, 10 kg / 1.2 bar:
 51 200 nonlinear runs per executor. In one run it measures
 
 * the plain loop: ``simulate.simulate(point, f, timeseries=False)`` one run after the other, on
