@@ -73,6 +73,47 @@ def edges(centres: Sequence[float]) -> np.ndarray:
     return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
 
 
+def axes_or_new(ax, figsize: tuple[float, float]):
+    """``ax``, or the axes of a new figure of ``figsize`` (inches) when ``ax`` is ``None``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes or None
+        The caller's axes.
+    figsize : (float, float)
+        Width and height (inches) of the new figure.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=figsize)[1]
+
+
+def parity_axes(ax, lo: float, hi: float, xlabel: str, ylabel: str) -> None:
+    """Set up ``ax`` as the square log-log axes of a parity plot: both axes on ``[lo, hi]``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes of the parity plot.
+    lo, hi : float
+        Limits of both axes (the same unit on both).
+    xlabel, ylabel : str
+        Axis labels (with their unit).
+    """
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+
+
 def plain_log_ticks(axis) -> None:
     """Ticks at 1-2-5 steps written as plain numbers (0.2, 0.5, 1, 2) on a log axis."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter

@@ -8,7 +8,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from . import LABELS, MODEL_STYLE, PAPER_STYLE, SOURCE_STYLE
-from ._common import dissolve, num, plain_log_ticks, thin, wrap
+from ._common import dissolve, num, parity_axes, plain_log_ticks, thin, wrap
 
 
 # --------------------------------------------------------------------------------------------
@@ -100,12 +100,7 @@ def parity(frame: pd.DataFrame, *, model_col: str = "model_pct", band_pct: float
     ax.scatter(x_exp, y, marker="o", color="C0", label="vs paper experiment", zorder=3)
     ax.scatter(x_sim, y, marker="s", facecolor="none", edgecolor="C3", label="vs paper simulation", zorder=3)
     ax.scatter(x_exp, x_sim, marker="x", color="0.4", label="paper: sim vs exp", zorder=2)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlim(lo, hi)
-    ax.set_ylim(lo, hi)
-    ax.set_xlabel("paper transmissibility T (%)")
-    ax.set_ylabel("this study's transmissibility T (%)")
+    parity_axes(ax, lo, hi, "paper transmissibility T (%)", "this study's transmissibility T (%)")
     ax.set_title("Table 2 parity")
     ax.legend(fontsize=7, loc="upper left")
     return fig

@@ -1,7 +1,8 @@
-"""Helpers shared by the study modules: row keys, paper-vs-ours comparison rows, timing; private."""
+"""Helpers shared by the study modules: row keys, paper-vs-ours comparison rows, timing, the ``python -m`` entry; private."""
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from typing import Any, Callable
@@ -87,3 +88,43 @@ class Timer:
         out = fn()
         self.t[name] = self.t.get(name, 0.0) + self._time() - t0
         return out
+
+
+def study_main(module: str, usage: str) -> Callable[[Callable], Callable]:
+    """Decorator of a study module's ``main(argv)``: its docstring, from the module's command line.
+
+    Parameters
+    ----------
+    module : str
+        Dotted name of the module (``python -m`` runs it as ``__main__``).
+    usage : str
+        The options, as the docstring shows them after the module's name.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns ``main`` itself.
+    """
+    def document(main: Callable) -> Callable:
+        main.__doc__ = (f"Command line: ``python -m {module} {usage}``.\n\n"
+                        "    Parameters\n    ----------\n    argv : sequence of str, optional\n"
+                        "        Arguments (default ``sys.argv[1:]``).\n    ")
+        return main
+    return document
+
+
+def study_parser(module: str, module_doc: str | None) -> argparse.ArgumentParser:
+    """The argument parser of ``python -m module``: the module docstring's first line describes it.
+
+    Parameters
+    ----------
+    module : str
+        Dotted name of the module.
+    module_doc : str or None
+        The module's docstring.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    return argparse.ArgumentParser(prog=f"python -m {module}", description=(module_doc or "").split("\n")[0])

@@ -22,7 +22,6 @@ of the family ``experiment`` (:mod:`pneustudy.studies.robust`), and the toolbox'
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 from typing import Sequence
@@ -30,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import active, actuators, params
+from ._common import study_main as _study_main, study_parser as _study_parser
 
 #: Parameter set of the stored comparison table (module doc).
 CONTROL_SET = "two_mass_phys"
@@ -190,15 +190,9 @@ def load_comparison(path: str | Path | None = None):
     return pd.read_csv(p)
 
 
+@_study_main("pneustudy.studies.active", "[--out FILE]")
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ``python -m pneustudy.studies.active [--out FILE]``.
-
-    Parameters
-    ----------
-    argv : sequence of str, optional
-        Arguments (default ``sys.argv[1:]``).
-    """
-    ap = argparse.ArgumentParser(prog="python -m pneustudy.studies.active", description=__doc__.split("\n")[0])
+    ap = _study_parser("pneustudy.studies.active", __doc__)
     ap.add_argument("--out", default=None, help="output CSV (default data/active/comparison.csv)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()

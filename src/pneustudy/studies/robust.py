@@ -21,7 +21,6 @@ A unit test recomputes sample rows of each and compares them (the runs are deter
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import active, params
+from ._common import study_main as _study_main, study_parser as _study_parser
 
 #: The family the chapter runs on.
 FAMILY = "experiment"
@@ -318,10 +318,9 @@ def plot_ff_mismatch(curve, ax=None):
     -------
     matplotlib.axes.Axes
     """
-    import matplotlib.pyplot as plt
+    from ..plotting._common import axes_or_new
 
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 3.8))
+    ax = axes_or_new(ax, (6.4, 3.8))
     for c, g in curve.groupby("controller", sort=False):
         g = g.sort_values("scale")
         ax.plot(100 * g["dK_over_K"], g["T_pct"], "o-" if c == "robust" else "s--", label=c)
@@ -348,10 +347,9 @@ def plot_floor(table, member: str, ax=None):
     -------
     matplotlib.axes.Axes
     """
-    import matplotlib.pyplot as plt
+    from ..plotting._common import axes_or_new
 
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 3.8))
+    ax = axes_or_new(ax, (6.4, 3.8))
     g = table[table["member"] == member]
     first = g[g["controller"] == g["controller"].iloc[0]]
     ax.loglog(first["band_hz"], first["floor_um_s"], "k-", lw=2, label="floor")
@@ -370,15 +368,9 @@ def plot_floor(table, member: str, ax=None):
     return ax
 
 
+@_study_main("pneustudy.studies.robust", "[--only NAME ...] [--jobs N]")
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ``python -m pneustudy.studies.robust [--only NAME ...] [--jobs N]``.
-
-    Parameters
-    ----------
-    argv : sequence of str, optional
-        Arguments (default ``sys.argv[1:]``).
-    """
-    ap = argparse.ArgumentParser(prog="python -m pneustudy.studies.robust", description=__doc__.split("\n")[0])
+    ap = _study_parser("pneustudy.studies.robust", __doc__)
     ap.add_argument("--only", nargs="*", default=None, help="robust_family, floor and/or ff_mismatch")
     ap.add_argument("--jobs", type=int, default=None, help="worker processes")
     args = ap.parse_args(argv)

@@ -29,7 +29,7 @@ def parity_plot(frame: pd.DataFrame, ax: Any = None, *, band_pct: float = 20.0, 
     -------
     matplotlib.axes.Axes
     """
-    import matplotlib.pyplot as plt  # heavy, optional: only for the figure
+    from ...plotting._common import axes_or_new, parity_axes  # heavy, optional: only for the figure
 
     missing = [c for c in ("paper_sim_pct", "paper_exp_pct", "model_pct") if c not in frame.columns]
     if missing:
@@ -37,8 +37,7 @@ def parity_plot(frame: pd.DataFrame, ax: Any = None, *, band_pct: float = 20.0, 
     band = check = float(band_pct)
     if not 0 < check < 100:
         raise ValueError(f"band_pct: {band_pct!r} is out of range; allowed (0, 100)")
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.0, 4.6))
+    ax = axes_or_new(ax, (5.0, 4.6))
     lo, hi = 8.0, 400.0
     x = np.geomspace(lo, hi, 50)
     ax.fill_between(x, x * (1 - band / 100), x * (1 + band / 100), color="0.9", label=f"within {band:g} %")
@@ -46,12 +45,7 @@ def parity_plot(frame: pd.DataFrame, ax: Any = None, *, band_pct: float = 20.0, 
     ax.scatter(frame["paper_exp_pct"], frame["model_pct"], marker="o", color="C0", label="vs experiment", zorder=3)
     ax.scatter(frame["paper_sim_pct"], frame["model_pct"], marker="x", color="C3", label="vs paper simulation",
                zorder=3)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlim(lo, hi)
-    ax.set_ylim(lo, hi)
-    ax.set_xlabel("paper T (%)")
-    ax.set_ylabel("model T (%)")
+    parity_axes(ax, lo, hi, "paper T (%)", "model T (%)")
     if title:
         ax.set_title(title)
     ax.legend(loc="upper left", fontsize=8)
