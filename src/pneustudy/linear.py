@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from . import fractional, spring
+from ._api import fill_doc
 from ._validate import check_array, check_positive
 from .params import ParameterSet
 
@@ -264,6 +265,14 @@ def k_eff(p: ParameterSet, omega) -> np.ndarray:
     return k + b * fractional.fractional_response(a, w)
 
 
+#: The first Parameters entries of :func:`transmissibility_complex` and :func:`transmissibility`.
+_POINT_AND_FREQ = """p : ParameterSet
+    Operating point (payload, pressure) and spring/rubber parameters.
+freq_hz : array_like
+    Frequencies (Hz), ``>= 0``."""
+
+
+@fill_doc(point_and_freq=_POINT_AND_FREQ)
 def transmissibility_complex(p: ParameterSet, freq_hz, output: Literal["platform", "payload"] = "platform"
                              ) -> np.ndarray:
     """Exact complex transmissibility ``T(j w) = k_eff / (k_eff - m w^2)``, ``w = 2 pi f``.
@@ -273,10 +282,7 @@ def transmissibility_complex(p: ParameterSet, freq_hz, output: Literal["platform
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point (payload, pressure) and spring/rubber parameters.
-    freq_hz : array_like
-        Frequencies (Hz), ``>= 0``.
+    %(point_and_freq)s
     output : {'platform', 'payload'}
         Whose motion over the base motion: the platform's (the sensor, Eq 28; default) or the
         payload's. Identical without a mount.
@@ -293,16 +299,14 @@ def transmissibility_complex(p: ParameterSet, freq_hz, output: Literal["platform
     return body_transfer(k_eff(p, w), p.rig, 1j * w, output)
 
 
+@fill_doc(point_and_freq=_POINT_AND_FREQ)
 def transmissibility(p: ParameterSet, freq_hz, output: Literal["platform", "payload"] = "platform"
                      ) -> np.ndarray:
     """Exact transmissibility modulus ``|T(j 2 pi f)|`` (a ratio, not %), Eq 28 for the linear rig.
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point (payload, pressure) and spring/rubber parameters.
-    freq_hz : array_like
-        Frequencies (Hz), ``>= 0``.
+    %(point_and_freq)s
     output : {'platform', 'payload'}
         The platform's (sensor, default) or the payload's motion; see
         :func:`transmissibility_complex`.
@@ -620,6 +624,18 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     return sys
 
 
+#: The Parameters entries of :func:`ss_model` and :func:`tf_model`.
+_RATIONAL_PARAMETERS = """p : ParameterSet
+    Operating point (payload, pressure) and spring/rubber parameters.
+order : int
+    Order of the approximation of ``s^(a - floor(a))``.
+w_low, w_high : float, optional
+    Fitted band (rad/s); default :data:`DEFAULT_BAND`.
+approx : {'oustaloup', 'matsuda'}
+    Rational approximation of the fractional power."""
+
+
+@fill_doc(rational_parameters=_RATIONAL_PARAMETERS)
 def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
              w_high: float | None = None,
              approx: Literal["oustaloup", "matsuda"] = "oustaloup",
@@ -634,14 +650,7 @@ def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point (payload, pressure) and spring/rubber parameters.
-    order : int
-        Order of the approximation of ``s^(a - floor(a))``.
-    w_low, w_high : float, optional
-        Fitted band (rad/s); default :data:`DEFAULT_BAND`.
-    approx : {'oustaloup', 'matsuda'}
-        Rational approximation of the fractional power.
+    %(rational_parameters)s
     balance : bool
         Apply the exact diagonal state scaling (see :func:`plant_model`).
 
@@ -659,6 +668,7 @@ def ss_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
     return sys
 
 
+@fill_doc(rational_parameters=_RATIONAL_PARAMETERS)
 def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
              w_high: float | None = None,
              approx: Literal["oustaloup", "matsuda"] = "oustaloup") -> control.TransferFunction:
@@ -675,14 +685,7 @@ def tf_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
 
     Parameters
     ----------
-    p : ParameterSet
-        Operating point (payload, pressure) and spring/rubber parameters.
-    order : int
-        Order of the approximation of ``s^(a - floor(a))``.
-    w_low, w_high : float, optional
-        Fitted band (rad/s); default :data:`DEFAULT_BAND`.
-    approx : {'oustaloup', 'matsuda'}
-        Rational approximation of the fractional power.
+    %(rational_parameters)s
 
     Returns
     -------

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from .. import linear, paperdata, params as _params
+from .._api import fill_doc as _fill_doc
 from ..params import ParameterSet
 from ._common import Timer as _Timer, comparison_frame as _frame, comparison_row as _row, run_keys as _keys
 
@@ -374,6 +375,16 @@ def resolve_models(models: Sequence[str] | None) -> list[str]:
 # --------------------------------------------------------------------------------------------
 # Simulation 1
 
+#: The ``excitation`` and ``duration`` entries of the Parameters of :func:`sim1`, :func:`sim2`, :func:`sim3`.
+_EXCITATION_DOC = """excitation : {'amplitude', 'peak_velocity'}
+    5 mm (default) or 1.154 m/s peak source velocity."""
+_DURATION_DOC = """duration : float, optional
+    Simulated time (s). Default (``None``): the simulator's, the paper's 1 s extended
+    to at least 20 periods at low frequency and further until T is steady; pass 1.0
+    for the paper's literal setting."""
+
+
+@_fill_doc(excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
 def sim1(params: str | ParameterSet | None = None, *, eps2: Sequence[float] = EPS2_GRID,
          models: Sequence[str] | None = None, excitation: str = "amplitude",
          trace_model: str | None = None, duration: float | None = None) -> Study:
@@ -388,14 +399,10 @@ def sim1(params: str | ParameterSet | None = None, *, eps2: Sequence[float] = EP
         Connector ratios to sweep (default :data:`EPS2_GRID`; the paper's is not given).
     models : sequence of str, optional
         Default: every available model.
-    excitation : {'amplitude', 'peak_velocity'}
-        5 mm (default) or 1.154 m/s peak source velocity.
+    %(excitation)s
     trace_model : str, optional
         Model of the velocity traces (Fig 9a); default the first of ``models``.
-    duration : float, optional
-        Simulated time (s). Default (``None``): the simulator's, the paper's 1 s extended
-        to at least 20 periods at low frequency and further until T is steady; pass 1.0
-        for the paper's literal setting.
+    %(duration)s
 
     Returns
     -------
@@ -470,6 +477,7 @@ def crossing_from_scan(freq_hz: Sequence[float], T_pct: Sequence[float], level_p
     return float(f[k] + (f[k + 1] - f[k]) * (y0 - x) / (y0 - y1))
 
 
+@_fill_doc(excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
 def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | None = None,
          excitation: str = "amplitude", scan_freq_hz: Sequence[float] | None = None,
          trace_freq_hz: Sequence[float] | None = None, trace_model: str | None = None,
@@ -482,18 +490,14 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
         Parameter set (default :data:`DEFAULT_SET`).
     models : sequence of str, optional
         Default: every available model.
-    excitation : {'amplitude', 'peak_velocity'}
-        5 mm (default) or 1.154 m/s peak source velocity.
+    %(excitation)s
     scan_freq_hz : sequence of float, optional
         Frequencies of Fig 12; default the paper's 1-100 Hz in 1 Hz steps.
     trace_freq_hz : sequence of float, optional
         Frequencies of Fig 11; default the paper's 5, 10, 20, 50, 100, 500 Hz.
     trace_model : str, optional
         Model of the traces when only one is wanted; default all of ``models``.
-    duration : float, optional
-        Simulated time (s). Default (``None``): the simulator's, the paper's 1 s extended
-        to at least 20 periods at low frequency and further until T is steady; pass 1.0
-        for the paper's literal setting.
+    %(duration)s
 
     Returns
     -------
@@ -560,6 +564,7 @@ def _grid(s: Mapping[str, float], name: str, scale: float = 1.0) -> np.ndarray:
     return np.round(start + step * np.arange(n), 10)
 
 
+@_fill_doc(excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
 def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
          excitation: str = "amplitude", duration: float | None = None) -> Study:
     """Simulation 3 (Fig 13): the 125-run grid of frequency x payload x pressure, eps2 = 0.5.
@@ -571,12 +576,8 @@ def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
     model : {'nonlinear', 'linear'}, optional
         Default: the nonlinear simulator when available. The linear grid is always added
         as frame ``grid_linear``.
-    excitation : {'amplitude', 'peak_velocity'}
-        5 mm (default) or 1.154 m/s peak source velocity.
-    duration : float, optional
-        Simulated time (s). Default (``None``): the simulator's, the paper's 1 s extended
-        to at least 20 periods at low frequency and further until T is steady; pass 1.0
-        for the paper's literal setting.
+    %(excitation)s
+    %(duration)s
 
     Returns
     -------
