@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import protocol as _protocol, units
+from ._api import fill_doc as _fill_doc
 from ._validate import check_positive, check_range
 from .rig import RigError
 
@@ -136,6 +137,16 @@ def time_grid(freq_hz: float, duration: float | None = None, dt: float | None = 
     return period / nper, nper, nP
 
 
+#: The Returns section of :func:`steady_window` and :func:`settle_window`.
+_WINDOW_RETURNS = """Returns
+-------
+k0 : int
+settled : bool
+L : int
+    Only with ``with_group``."""
+
+
+@_fill_doc(window_returns=_WINDOW_RETURNS)
 def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: int | None = None,
                   min_window: int = MIN_WINDOW, with_group: bool = False, atol: float = 0.0):
     """First block of the steady-state window and whether the run settled.
@@ -171,12 +182,7 @@ def steady_window(T_blocks: np.ndarray, tol: float = 1e-3, *, discard_blocks: in
     atol : float
         Absolute resolution of T (a ratio) of the grouped test (default 0: relative only).
 
-    Returns
-    -------
-    k0 : int
-    settled : bool
-    L : int
-        Only with ``with_group``.
+    %(window_returns)s
     """
     T = np.asarray(T_blocks, dtype=float)
     P = T.size
@@ -260,6 +266,7 @@ def _first_steady(T: np.ndarray, tol: float, min_window: int) -> tuple[int, bool
     return k, bool(T.size - k >= min_window)
 
 
+@_fill_doc(window_returns=_WINDOW_RETURNS)
 def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = None, tol: float = 1e-3, *,
                   discard_blocks: int | None = None, with_group: bool = False, atol: float = 0.0):
     """The steady-state window of a run: :func:`steady_window` of the platform, and of the payload too.
@@ -287,12 +294,7 @@ def settle_window(T_blocks: np.ndarray, T_payload_blocks: np.ndarray | None = No
     atol : float
         Absolute resolution of T of the grouped test (:func:`steady_window`).
 
-    Returns
-    -------
-    k0 : int
-    settled : bool
-    L : int
-        Only with ``with_group``.
+    %(window_returns)s
     """
     k0, settled, L = steady_window(T_blocks, tol, discard_blocks=discard_blocks, with_group=True, atol=atol)
     if T_payload_blocks is not None and not np.array_equal(T_payload_blocks, T_blocks):

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from . import laws, units
+from ._api import fill_doc as _fill_doc
 from ._validate import check_nonneg, check_positive, check_range
 from .params import Gas, Geometry, ParameterSet, Rubber
 
@@ -322,6 +323,16 @@ def natural_frequency(p: ParameterSet, *, paper_form: bool = False) -> float:
     return math.sqrt(static_stiffness(p, paper_form=paper_form) / p.rig.moving_mass) / (2.0 * math.pi)
 
 
+#: The ``p_atm``, ``n_springs``, ``g`` entries of :func:`equilibrium_pressure` and :func:`equilibrium_payload`.
+_AMBIENT_DOC = """p_atm : float
+    Ambient pressure (Pa, absolute).
+n_springs : int
+    Number of springs in parallel.
+g : float
+    Gravitational acceleration (m/s^2)."""
+
+
+@_fill_doc(ambient=_AMBIENT_DOC)
 def equilibrium_pressure(geom: Geometry, mass_kg: float, *, p_atm: float = units.P_ATM,
                          n_springs: int = 1, g: float = units.G) -> float:
     """Absolute pressure (Pa) at which the gas alone carries ``mass_kg``: ``P0 + m g/(n A_ef)``.
@@ -335,18 +346,14 @@ def equilibrium_pressure(geom: Geometry, mass_kg: float, *, p_atm: float = units
         Chamber and connector geometry.
     mass_kg : float
         Carried mass (kg), >= 0.
-    p_atm : float
-        Ambient pressure (Pa, absolute).
-    n_springs : int
-        Number of springs in parallel.
-    g : float
-        Gravitational acceleration (m/s^2).
+    %(ambient)s
     """
     m = check_nonneg("mass_kg", mass_kg, unit="kg")
     check_positive("n_springs", n_springs)
     return p_atm + m * g / (n_springs * geom.A_ef)
 
 
+@_fill_doc(ambient=_AMBIENT_DOC)
 def equilibrium_payload(geom: Geometry, pressure_abs: float, *, p_atm: float = units.P_ATM,
                         n_springs: int = 1, g: float = units.G) -> float:
     """Mass (kg) that the gas alone carries at absolute pressure ``pressure_abs`` (Pa).
@@ -359,12 +366,7 @@ def equilibrium_payload(geom: Geometry, pressure_abs: float, *, p_atm: float = u
         Chamber and connector geometry.
     pressure_abs : float
         Chamber pressure (Pa, absolute), >= ``p_atm``.
-    p_atm : float
-        Ambient pressure (Pa, absolute).
-    n_springs : int
-        Number of springs in parallel.
-    g : float
-        Gravitational acceleration (m/s^2).
+    %(ambient)s
     """
     p = check_range("pressure_abs", pressure_abs, p_atm, unit="Pa (absolute)")
     check_positive("n_springs", n_springs)
