@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from ._api import fill_doc as _fill_doc
 from ._validate import check_positive, check_range
 
 if TYPE_CHECKING:  # python-control is imported lazily: the simulator uses gl_weights alone
@@ -86,12 +87,20 @@ def _check_band(w_low: float, w_high: float) -> tuple[float, float]:
     return lo, hi
 
 
-def _checked_zpk_inputs(alpha, w_low, w_high, order):
-    """Validated ``(alpha, w_low, w_high, order)`` and ``(k, r)``, ``alpha = k + r``, of a zpk fit."""
+def _zpk(alpha, w_low, w_high, order, fractional_part):
+    """The inputs of a zpk fit checked, ``alpha = k + r`` split, and the fit of ``s^r``.
+
+    ``fractional_part(r, w_low, w_high, order)`` gives ``(zeros, poles, gain)`` of the
+    approximation of ``s^r``, ``0 < r < 1``; an integer ``alpha`` needs none (empty zeros
+    and poles, gain 1). Returns ``(zeros, poles, gain, k)``.
+    """
     alpha = _check_alpha(alpha)
     w_low, w_high = _check_band(w_low, w_high)
     order = _check_order(order)
-    return (alpha, w_low, w_high, order, *_split(alpha))
+    k, r = _split(alpha)
+    if r == 0.0:
+        return np.empty(0), np.empty(0), 1.0, k
+    return (*fractional_part(r, w_low, w_high, order), k)
 
 
 def _split(alpha: float) -> tuple[int, float]:
@@ -265,15 +274,16 @@ def oustaloup_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
     --------
     oustaloup : the same as a TransferFunction, with the formulas.
     """
-    alpha, w_low, w_high, order, k, r = _checked_zpk_inputs(alpha, w_low, w_high, order)
-    if r == 0.0:
-        return np.empty(0), np.empty(0), 1.0, k
-    N = order
+    return _zpk(alpha, w_low, w_high, order, _oustaloup_part)
+
+
+def _oustaloup_part(r: float, w_low: float, w_high: float, N: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of Oustaloup's filter for ``s^r``, ``0 < r < 1`` (:func:`oustaloup`)."""
     idx = np.arange(-N, N + 1)
     ratio = w_high / w_low
     wz = w_low * ratio ** ((idx + N + 0.5 * (1.0 - r)) / (2 * N + 1))
     wp = w_low * ratio ** ((idx + N + 0.5 * (1.0 + r)) / (2 * N + 1))
-    return -wz, -wp, w_high**r, k
+    return -wz, -wp, w_high**r
 
 
 def oustaloup(alpha: float, w_low: float, w_high: float, order: int = 5) -> control.TransferFunction:
@@ -305,8 +315,7 @@ def oustaloup(alpha: float, w_low: float, w_high: float, order: int = 5) -> cont
     -------
     control.TransferFunction
     """
-    z, p, g, k = oustaloup_zpk(alpha, w_low, w_high, order)
-    return _tf_from_zpk(z, p, g, k)
+    return _tf_from_zpk(*oustaloup_zpk(alpha, w_low, w_high, order))
 
 
 def _thiele(x: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -323,18 +332,23 @@ def _thiele(x: np.ndarray, f: np.ndarray) -> np.ndarray:
     return a
 
 
+#: The Parameters entries of :func:`matsuda_zpk` and :func:`matsuda`.
+_MATSUDA_PARAMETERS = """alpha : float
+    Order in ``(-2, 2)``.
+w_low, w_high : float
+    Interpolation band (rad/s), ``0 < w_low < w_high``.
+order : int
+    ``N >= 1`` zero/pole pairs (``2N + 1`` nodes)."""
+
+
+@_fill_doc(matsuda_parameters=_MATSUDA_PARAMETERS)
 def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
                 ) -> tuple[np.ndarray, np.ndarray, float, int]:
     """Zeros, poles and gain of the Matsuda approximation.
 
     Parameters
     ----------
-    alpha : float
-        Order in ``(-2, 2)``.
-    w_low, w_high : float
-        Interpolation band (rad/s), ``0 < w_low < w_high``.
-    order : int
-        ``N >= 1`` zero/pole pairs (``2N + 1`` nodes).
+    %(matsuda_parameters)s
 
     Returns
     -------
@@ -345,9 +359,11 @@ def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
     --------
     matsuda : the same as a TransferFunction, with the method.
     """
-    alpha, w_low, w_high, order, k, r = _checked_zpk_inputs(alpha, w_low, w_high, order)
-    if r == 0.0:
-        return np.empty(0), np.empty(0), 1.0, k
+    return _zpk(alpha, w_low, w_high, order, _matsuda_part)
+
+
+def _matsuda_part(r: float, w_low: float, w_high: float, order: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles and gain of Matsuda's approximation of ``s^r``, ``0 < r < 1`` (:func:`matsuda`)."""
     x = np.geomspace(w_low, w_high, 2 * order + 1)
     a = _thiele(x, x**r)
     # evaluate the continued fraction from the bottom as a ratio of polynomials P/Q
@@ -360,9 +376,10 @@ def matsuda_zpk(alpha: float, w_low: float, w_high: float, order: int = 5
     if np.all(np.abs(zeros.imag) <= 1e-9 * np.abs(zeros)) and np.all(np.abs(poles.imag) <= 1e-9 * np.abs(poles)):
         zeros, poles = np.sort(zeros.real), np.sort(poles.real)
     gain = P[0] / Q[0]
-    return zeros, poles, float(gain), k
+    return zeros, poles, float(gain)
 
 
+@_fill_doc(matsuda_parameters=_MATSUDA_PARAMETERS)
 def matsuda(alpha: float, w_low: float, w_high: float, order: int = 5) -> control.TransferFunction:
     """Matsuda's approximation of ``s^alpha``: continued-fraction interpolation of ``omega^r``.
 
@@ -382,19 +399,13 @@ def matsuda(alpha: float, w_low: float, w_high: float, order: int = 5) -> contro
 
     Parameters
     ----------
-    alpha : float
-        Order in ``(-2, 2)``.
-    w_low, w_high : float
-        Interpolation band (rad/s), ``0 < w_low < w_high``.
-    order : int
-        ``N >= 1`` zero/pole pairs (``2N + 1`` nodes).
+    %(matsuda_parameters)s
 
     Returns
     -------
     control.TransferFunction
     """
-    z, p, g, k = matsuda_zpk(alpha, w_low, w_high, order)
-    return _tf_from_zpk(z, p, g, k)
+    return _tf_from_zpk(*matsuda_zpk(alpha, w_low, w_high, order))
 
 
 # --------------------------------------------------------------------------------------------
