@@ -134,6 +134,12 @@ def _table1(ctx: _Ctx) -> None:
             "Table 1", f"Table 1 geometry: the paper's value beside parameter set {ctx.params.name!r}")
 
 
+def _comparison_csv(ctx: _Ctx, s: Any, n: int) -> None:
+    """``simN_vs_paper.csv``: the comparison of simulation ``n`` (study ``s``)."""
+    ctx.csv(f"sim{n}_vs_paper.csv", s.comparison, f"Section 5.1, simulation {n}",
+            f"the paper's quoted numbers for simulation {n} beside ours")
+
+
 def _fig9_10(ctx: _Ctx) -> None:
     from .. import plotting
 
@@ -144,8 +150,7 @@ def _fig9_10(ctx: _Ctx) -> None:
     ctx.fig("fig10_eps2", plotting.fig10_vs_eps2(s["summary"]), "Fig 9b, Fig 10",
             "Simulation 1: peak platform velocity and T against eps2")
     ctx.csv("fig10_eps2.csv", s["summary"], "Fig 9b, Fig 10", "data of Fig 10: one row per eps2 and model")
-    ctx.csv("sim1_vs_paper.csv", s.comparison, "Section 5.1, simulation 1",
-            "the paper's quoted numbers for simulation 1 beside ours")
+    _comparison_csv(ctx, s, 1)
 
 
 def _fig11_12(ctx: _Ctx) -> None:
@@ -163,8 +168,7 @@ def _fig11_12(ctx: _Ctx) -> None:
     ctx.fig("fig12_frequency_scan", plotting.fig12_frequency(scan, crossings=cross, paper=paper), "Fig 12a-b",
             "Simulation 2: peak platform velocity and T against frequency, nonlinear and linear")
     ctx.csv("fig12_scan.csv", scan, "Fig 12a-b", "data of Fig 12: one row per frequency and model")
-    ctx.csv("sim2_vs_paper.csv", s.comparison, "Section 5.1, simulation 2",
-            "the paper's quoted numbers for simulation 2 beside ours")
+    _comparison_csv(ctx, s, 2)
 
 
 def _fig13(ctx: _Ctx) -> None:
@@ -176,8 +180,7 @@ def _fig13(ctx: _Ctx) -> None:
     ctx.fig("fig13_grid", fig, "Fig 13a-b",
             "Simulation 3: peak platform velocity and T over frequency x payload x pressure (125 runs)")
     ctx.csv("fig13_grid.csv", s["grid"], "Fig 13a-b", "data of Fig 13: the 125 runs")
-    ctx.csv("sim3_vs_paper.csv", s.comparison, "Section 5.1, simulation 3",
-            "the paper's quoted numbers for simulation 3 beside ours")
+    _comparison_csv(ctx, s, 3)
 
 
 def _fig14_15(ctx: _Ctx) -> None:
