@@ -138,6 +138,16 @@ def spectrum(name_or_path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return b, v * 1e-6
 
 
+def _derivative_method(n: int, name: str, summary: str):
+    """The method ``name`` of :class:`FloorMotion`: the ``n``-th time derivative of its displacement."""
+    def method(self, t: np.ndarray) -> np.ndarray:
+        return self._derivative(t, n)
+
+    method.__name__, method.__qualname__ = name, f"FloorMotion.{name}"
+    method.__doc__ = f"{summary}\n\n        Parameters\n        ----------\n        t : numpy.ndarray\n        "
+    return method
+
+
 class FloorMotion:
     """Broadband bogie (floor) motion with a given one-third-octave velocity spectrum.
 
@@ -231,37 +241,17 @@ class FloorMotion:
         r2 = np.where(inside, 0.5 * (np.pi / T) ** 2 * np.cos(x), 0.0)
         return r, r1, r2
 
-    def xi(self, t: np.ndarray) -> np.ndarray:
-        """Bogie displacement (m) at times ``t`` (s).
+    def _derivative(self, t: np.ndarray, n: int) -> np.ndarray:
+        """``d^n/dt^n`` (``n`` = 0, 1, 2) of the bogie displacement ``ramp(t) s(t)``, by Leibniz's rule."""
+        s, r = self._sums(t), self._ramp(t)
+        out = r[n] * s[0]
+        for k in range(n - 1, -1, -1):
+            out = out + math.comb(n, k) * r[k] * s[n - k]
+        return out
 
-        Parameters
-        ----------
-        t : numpy.ndarray
-        """
-        s, _, _ = self._sums(t)
-        return self._ramp(t)[0] * s
-
-    def vi(self, t: np.ndarray) -> np.ndarray:
-        """Bogie velocity (m/s).
-
-        Parameters
-        ----------
-        t : numpy.ndarray
-        """
-        s, s1, _ = self._sums(t)
-        r, r1, _ = self._ramp(t)
-        return r1 * s + r * s1
-
-    def ai(self, t: np.ndarray) -> np.ndarray:
-        """Bogie acceleration (m/s^2).
-
-        Parameters
-        ----------
-        t : numpy.ndarray
-        """
-        s, s1, s2 = self._sums(t)
-        r, r1, r2 = self._ramp(t)
-        return r2 * s + 2 * r1 * s1 + r * s2
+    xi = _derivative_method(0, "xi", "Bogie displacement (m) at times ``t`` (s).")
+    vi = _derivative_method(1, "vi", "Bogie velocity (m/s).")
+    ai = _derivative_method(2, "ai", "Bogie acceleration (m/s^2).")
 
 
 def band_velocities(v: np.ndarray, Ts: float, band_hz: Sequence[float] = BANDS_HZ, *, window: str = "hann"
