@@ -123,102 +123,58 @@ def _read(name: str, data_dir: str | Path | None) -> pd.DataFrame:
     return df
 
 
-def table1(data_dir: str | Path | None = None) -> pd.DataFrame:
-    """Table 1 geometry and the eps2 design choice.
+#: What :func:`_read` refuses in a long table (``key, value, unit, ...``) and in a wide one.
+_RAISES_LONG = "Missing file or column, non-numeric or empty value, unknown unit, duplicate key."
+_RAISES_WIDE = "Missing file or column, NaN or non-numeric value, pressure reference not absolute."
 
-    Parameters
-    ----------
-    data_dir : path, optional
-        Folder to read ``table1.csv`` from; default :data:`PAPER_DIR`.
 
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``key, symbol, description, value, unit, source, note, value_si, unit_si``;
-        ``value`` in the paper's unit (mm, -), ``value_si`` in SI (m, -).
+def _loader(name: str, about: str, columns: str, raises: str):
+    """The public loader of ``data/paper/<name>.csv`` (:func:`_read`), with its docstring.
 
-    Raises
-    ------
-    ValueError
-        Missing file or column, non-numeric or empty value, unknown unit, duplicate key.
+    ``about`` is the docstring's summary (and paragraphs), ``columns`` the description of
+    the returned frame, ``raises`` that of the ``ValueError``; all three without indentation.
     """
-    return _read("table1", data_dir)
+    def load(data_dir: str | Path | None = None) -> pd.DataFrame:
+        return _read(name, data_dir)
+
+    def indent(text: str, by: str) -> str:
+        return "\n".join(by + line if line else line for line in text.split("\n"))[len(by):]
+
+    load.__name__ = load.__qualname__ = name
+    load.__doc__ = (f"{indent(about, '    ')}\n\n    Parameters\n    ----------\n    data_dir : path, optional\n"
+                    f"        Folder to read ``{name}.csv`` from; default :data:`PAPER_DIR`.\n\n"
+                    f"    Returns\n    -------\n    pandas.DataFrame\n        {indent(columns, ' ' * 8)}\n\n"
+                    f"    Raises\n    ------\n    ValueError\n        {indent(raises, ' ' * 8)}\n    ")
+    return load
 
 
-def table2(data_dir: str | Path | None = None) -> pd.DataFrame:
-    """Table 2, simulated and experimental transmission rates (11 rows, in the paper's order).
+table1 = _loader("table1", "Table 1 geometry and the eps2 design choice.", """\
+Columns ``key, symbol, description, value, unit, source, note, value_si, unit_si``;
+``value`` in the paper's unit (mm, -), ``value_si`` in SI (m, -).""", _RAISES_LONG)
 
-    ``freq_hz`` is the study's reading; ``row_label_in_paper`` the frequency label the row
-    is printed under (row 8, a 100 Hz row, is printed under "10 Hz"). ``pressure_bar`` is
-    absolute; ``sim_pct`` and ``exp_pct`` are the transmission rates in per cent (Eq 28).
+table2 = _loader("table2", """\
+Table 2, simulated and experimental transmission rates (11 rows, in the paper's order).
 
-    Parameters
-    ----------
-    data_dir : path, optional
-        Folder to read ``table2.csv`` from; default :data:`PAPER_DIR`.
+``freq_hz`` is the study's reading; ``row_label_in_paper`` the frequency label the row
+is printed under (row 8, a 100 Hz row, is printed under "10 Hz"). ``pressure_bar`` is
+absolute; ``sim_pct`` and ``exp_pct`` are the transmission rates in per cent (Eq 28).""", """\
+Columns ``row_in_paper, row_label_in_paper, freq_hz, mass_kg, pressure_bar,
+pressure_ref, sim_pct, exp_pct, source, note``; numeric columns are float.""", _RAISES_WIDE)
 
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``row_in_paper, row_label_in_paper, freq_hz, mass_kg, pressure_bar,
-        pressure_ref, sim_pct, exp_pct, source, note``; numeric columns are float.
+text_numbers = _loader("text_numbers", "Every number quoted in the paper's prose, one per row, with a unique ``key``.", """\
+Columns ``key, value, unit, quantity, source, printed, note, value_si, unit_si``.
+``printed`` is the sentence fragment the number comes from (Greek letters spelled
+out: lambda, eps2).""", _RAISES_LONG)
 
-    Raises
-    ------
-    ValueError
-        Missing file or column, NaN or non-numeric value, pressure reference not absolute.
-    """
-    return _read("table2", data_dir)
+experiments = _loader("experiments", """\
+Fig 14-15: peak velocities and quoted transmission rates of the 8 experiment cases.
 
-
-def text_numbers(data_dir: str | Path | None = None) -> pd.DataFrame:
-    """Every number quoted in the paper's prose, one per row, with a unique ``key``.
-
-    Parameters
-    ----------
-    data_dir : path, optional
-        Folder to read ``text_numbers.csv`` from; default :data:`PAPER_DIR`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``key, value, unit, quantity, source, printed, note, value_si, unit_si``.
-        ``printed`` is the sentence fragment the number comes from (Greek letters spelled
-        out: lambda, eps2).
-
-    Raises
-    ------
-    ValueError
-        Missing file or column, non-numeric or empty value, unknown unit, duplicate key.
-    """
-    return _read("text_numbers", data_dir)
-
-
-def experiments(data_dir: str | Path | None = None) -> pd.DataFrame:
-    """Fig 14-15: peak velocities and quoted transmission rates of the 8 experiment cases.
-
-    ``t_quoted_pct`` is attached to the frequency of the paragraph it stands in (the
-    study's reading); ``t_sentence_freq_printed_hz`` is the frequency the sentence itself
-    names, which is the other one (the paper swaps "40 Hz" and "100 Hz").
-
-    Parameters
-    ----------
-    data_dir : path, optional
-        Folder to read ``experiments.csv`` from; default :data:`PAPER_DIR`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``freq_hz, mass_kg, pressure_bar, pressure_ref, source_peak_velocity_m_s,
-        platform_peak_velocity_m_s, t_quoted_pct, t_sentence_freq_printed_hz, figure, source,
-        note``.
-
-    Raises
-    ------
-    ValueError
-        Missing file or column, NaN or non-numeric value, pressure reference not absolute.
-    """
-    return _read("experiments", data_dir)
+``t_quoted_pct`` is attached to the frequency of the paragraph it stands in (the
+study's reading); ``t_sentence_freq_printed_hz`` is the frequency the sentence itself
+names, which is the other one (the paper swaps "40 Hz" and "100 Hz").""", """\
+Columns ``freq_hz, mass_kg, pressure_bar, pressure_ref, source_peak_velocity_m_s,
+platform_peak_velocity_m_s, t_quoted_pct, t_sentence_freq_printed_hz, figure, source,
+note``.""", _RAISES_WIDE)
 
 
 def quoted(key: str, data_dir: str | Path | None = None) -> float:
