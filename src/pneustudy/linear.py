@@ -74,6 +74,20 @@ __all__ = [
     "tf_model",
 ]
 
+#: Parameters entries that several docstrings share (:func:`pneustudy._api.fill_doc`).
+_POINT_AND_FREQ = """p : ParameterSet
+    Operating point (payload, pressure) and spring/rubber parameters.
+freq_hz : array_like
+    Frequencies (Hz), ``>= 0``."""
+_RATIONAL_PARAMETERS = """p : ParameterSet
+    Operating point (payload, pressure) and spring/rubber parameters.
+order : int
+    Order of the approximation of ``s^(a - floor(a))``.
+w_low, w_high : float, optional
+    Fitted band (rad/s); default :data:`DEFAULT_BAND`.
+approx : {'oustaloup', 'matsuda'}
+    Rational approximation of the fractional power."""
+
 #: Default fitted band (rad/s) of the rational approximation of ``s^a``: 2.5 decades below
 #: 0.5 Hz and above 200 Hz. With ``order = 5`` (11 Oustaloup pairs) the complex relative
 #: error of ``s^r`` over 0.5-200 Hz is below 0.5 % for every ``r`` in (0, 1); a narrower band
@@ -263,13 +277,6 @@ def k_eff(p: ParameterSet, omega) -> np.ndarray:
     _, k, b, a = _coefficients(p)
     w = _freq("omega", omega)
     return k + b * fractional.fractional_response(a, w)
-
-
-#: The first Parameters entries of :func:`transmissibility_complex` and :func:`transmissibility`.
-_POINT_AND_FREQ = """p : ParameterSet
-    Operating point (payload, pressure) and spring/rubber parameters.
-freq_hz : array_like
-    Frequencies (Hz), ``>= 0``."""
 
 
 @fill_doc(point_and_freq=_POINT_AND_FREQ)
@@ -622,17 +629,6 @@ def plant_model(p: ParameterSet, *, order: int = 5, w_low: float | None = None,
                      name="rig_plant")
     sys.state_scaling = scaling
     return sys
-
-
-#: The Parameters entries of :func:`ss_model` and :func:`tf_model`.
-_RATIONAL_PARAMETERS = """p : ParameterSet
-    Operating point (payload, pressure) and spring/rubber parameters.
-order : int
-    Order of the approximation of ``s^(a - floor(a))``.
-w_low, w_high : float, optional
-    Fitted band (rad/s); default :data:`DEFAULT_BAND`.
-approx : {'oustaloup', 'matsuda'}
-    Rational approximation of the fractional power."""
 
 
 @fill_doc(rational_parameters=_RATIONAL_PARAMETERS)

@@ -375,9 +375,9 @@ def resolve_models(models: Sequence[str] | None) -> list[str]:
 # --------------------------------------------------------------------------------------------
 # Simulation 1
 
-#: The ``excitation`` and ``duration`` entries of the Parameters of :func:`sim1`, :func:`sim2`, :func:`sim3`.
-_EXCITATION_DOC = """excitation : {'amplitude', 'peak_velocity'}
-    5 mm (default) or 1.154 m/s peak source velocity."""
+#: Parameters entries of :func:`sim1`, :func:`sim2`, :func:`sim3` (``params``: of the last two).
+_PARAMS_DOC = "params : str or ParameterSet, optional\n    Parameter set (default :data:`DEFAULT_SET`)."
+_EXCITATION_DOC = "excitation : {'amplitude', 'peak_velocity'}\n    5 mm (default) or 1.154 m/s peak source velocity."
 _DURATION_DOC = """duration : float, optional
     Simulated time (s). Default (``None``): the simulator's, the paper's 1 s extended
     to at least 20 periods at low frequency and further until T is steady; pass 1.0
@@ -477,7 +477,7 @@ def crossing_from_scan(freq_hz: Sequence[float], T_pct: Sequence[float], level_p
     return float(f[k] + (f[k + 1] - f[k]) * (y0 - x) / (y0 - y1))
 
 
-@_fill_doc(excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
+@_fill_doc(params=_PARAMS_DOC, excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
 def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | None = None,
          excitation: str = "amplitude", scan_freq_hz: Sequence[float] | None = None,
          trace_freq_hz: Sequence[float] | None = None, trace_model: str | None = None,
@@ -486,8 +486,7 @@ def sim2(params: str | ParameterSet | None = None, *, models: Sequence[str] | No
 
     Parameters
     ----------
-    params : str or ParameterSet, optional
-        Parameter set (default :data:`DEFAULT_SET`).
+    %(params)s
     models : sequence of str, optional
         Default: every available model.
     %(excitation)s
@@ -564,15 +563,14 @@ def _grid(s: Mapping[str, float], name: str, scale: float = 1.0) -> np.ndarray:
     return np.round(start + step * np.arange(n), 10)
 
 
-@_fill_doc(excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
+@_fill_doc(params=_PARAMS_DOC, excitation=_EXCITATION_DOC, duration=_DURATION_DOC)
 def sim3(params: str | ParameterSet | None = None, *, model: str | None = None,
          excitation: str = "amplitude", duration: float | None = None) -> Study:
     """Simulation 3 (Fig 13): the 125-run grid of frequency x payload x pressure, eps2 = 0.5.
 
     Parameters
     ----------
-    params : str or ParameterSet, optional
-        Parameter set (default :data:`DEFAULT_SET`).
+    %(params)s
     model : {'nonlinear', 'linear'}, optional
         Default: the nonlinear simulator when available. The linear grid is always added
         as frame ``grid_linear``.
