@@ -9,6 +9,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..._api import fill_doc as _fill_doc
 from ...io import shorten as _short
 from . import MAX_POINTS
 
@@ -72,6 +73,12 @@ def parse_spec(text: str, option: str, *, lo: float = -math.inf, hi: float = mat
     return values
 
 
+def _parser_returns(kind: str) -> str:
+    """The Returns section of the docstring of :func:`integer` and :func:`number`."""
+    return f"Returns\n-------\ncallable\n    ``parse(text) -> {kind}``, raising :class:`argparse.ArgumentTypeError`."
+
+
+@_fill_doc(returns=_parser_returns("int"))
 def integer(lo: int | None = None, hi: int | None = None, *, allowed: str | None = None,
             unit: str = "") -> Callable[[str], int]:
     """An argparse ``type`` for an integer option: decimal ASCII digits with an optional sign,
@@ -88,10 +95,7 @@ def integer(lo: int | None = None, hi: int | None = None, *, allowed: str | None
     unit : str
         Unit shown after the value.
 
-    Returns
-    -------
-    callable
-        ``parse(text) -> int``, raising :class:`argparse.ArgumentTypeError`.
+    %(returns)s
 
     Examples
     --------
@@ -129,6 +133,7 @@ _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-
                      re.ASCII | re.IGNORECASE)
 
 
+@_fill_doc(returns=_parser_returns("float"))
 def number(allowed: str = "a number") -> Callable[[str], float]:
     """An argparse ``type`` for a real option: a decimal number in ASCII (``nan`` and ``inf``
     pass, for the command's range check to name); ``0x10``, ``1_000``, other scripts' digits
@@ -139,10 +144,7 @@ def number(allowed: str = "a number") -> Callable[[str], float]:
     allowed : str
         The allowed values as the message states them, e.g. ``"(0, 1e5] N"``.
 
-    Returns
-    -------
-    callable
-        ``parse(text) -> float``, raising :class:`argparse.ArgumentTypeError`.
+    %(returns)s
 
     Examples
     --------
