@@ -78,15 +78,43 @@ class RigStepper:
                  initial_displacement: float = 0.0, initial_velocity: float = 0.0,
                  xi0: float = 0.0, vi0: float = 0.0, scheme: Literal["wsgd", "gl"] = "wsgd",
                  memory: int = MEMORY) -> None:
+        model = RigModel.from_params(p, start=start, friction_on=friction_on, friction_model=friction_model,
+                                     v_smooth=v_smooth, inlet_damping=inlet_damping, stroke=stroke)
+        self._setup(model, dt, horizon, initial_displacement, initial_velocity, xi0, vi0, scheme, memory)
+
+    @classmethod
+    def from_model(cls, model: RigModel, dt: float, *, horizon: int = 10**7, initial_displacement: float = 0.0,
+                   initial_velocity: float = 0.0, xi0: float = 0.0, vi0: float = 0.0,
+                   scheme: Literal["wsgd", "gl"] = "wsgd", memory: int = MEMORY) -> "RigStepper":
+        """A stepper of ``model`` as it is (e.g. an active plant's ``plant.rig``, changed fields and all).
+
+        Parameters
+        ----------
+        model : RigModel
+            The resolved rig (its start, friction and stroke options are its own).
+        dt : float
+        horizon, initial_displacement, initial_velocity, xi0, vi0, scheme, memory
+            As the constructor.
+
+        Returns
+        -------
+        RigStepper
+        """
+        if not isinstance(model, RigModel):
+            raise ValueError(f"model: expected a RigModel, got {type(model).__name__}")
+        self = cls.__new__(cls)
+        self._setup(model, dt, horizon, initial_displacement, initial_velocity, xi0, vi0, scheme, memory)
+        return self
+
+    def _setup(self, model: RigModel, dt: float, horizon: int, initial_displacement: float,
+               initial_velocity: float, xi0: float, vi0: float, scheme: str, memory: int) -> None:
         from . import _kernel  # numba: compiling/loading the kernels costs seconds, only when running
 
         self._k = _kernel
         self.dt = check_positive("dt", dt, unit="s")
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 10:
             raise ValueError(f"horizon: expected an integer >= 10, got {horizon!r}")
-        self.model = RigModel.from_params(p, start=start, friction_on=friction_on,
-                                          friction_model=friction_model, v_smooth=v_smooth,
-                                          inlet_damping=inlet_damping, stroke=stroke)
+        self.model = model
         self._prm = pack_rig(self.model)
         self._kstep = _kernel.step  # branches on the mount itself
         self._w = np.array(exact_weights(self.model.alpha, int(memory), scheme))

@@ -55,9 +55,10 @@ True
 from __future__ import annotations
 
 from ._controllers import (FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, LQR, LQR_WEIGHTS, BogieFeedforward, Controller,
-                           ControllerProtocol, FunctionController, HarmonicTracker, LinearController, Measurement,
-                           ObserverController, Passive, as_controller, kalman_filter, lqr_gain, pid,
-                           pressure_hold, skyhook)
+                           ControllerProtocol, FFSettings, FunctionController, HarmonicTracker, LinearController,
+                           LQRSettings, Measurement, ObserverController, Passive, PassiveSettings, PIDSettings,
+                           SkyhookSettings, as_controller, kalman_filter, lqr_gain, pid, pressure_hold, skyhook,
+                           with_settings)
 from ._evaluate import (CLOSED_LOOP_TOL, COLUMNS, EXTRA_COLUMNS, ClosedLoopResult, Sine, closed_loop, compare,
                         default_times, period_ratios, robustness, scan_row)
 from ._linear_loop import closed_loop_poles, linear_loop, linear_transmissibility
@@ -66,12 +67,14 @@ from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, Plant, Sensors, force
 from ._design_model import DesignModel, cascade_filter, design_model
 from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_response, loop_transfer,
                       margins_from_response, score, stability_margins)
-from ._ocp import OpenLoopOCP, ocp_periodic
+from ._hinf import HinfSettings
+from ._ocp import OCPSettings, OpenLoopOCP, ocp_periodic
 from ._mpc import MPCSettings
 from ._nmpc import NMPCSettings
 from ._rti import RTISettings
-from ._registry import CONTROLLERS, controller_names, make_controller, register_controller, unregister_controller
-from ._robust import RobustFeedforward
+from ._registry import (CONTROLLERS, controller_names, controller_settings, make_controller, register_controller,
+                        unregister_controller)
+from ._robust import RobustFeedforward, RobustSettings
 from ._floor import (BANDS_HZ, FLOOR_COLUMNS, FLOOR_MEASURE_S, FLOOR_SENSORS, FLOOR_SETTLE_S, FloorMotion,
                      band_edges, band_velocities, floor_table, spectrum, vc_class, vibration_criteria,
                      worst_band_db)
@@ -89,7 +92,9 @@ __all__ = [
     "OpenLoopOCP", "as_controller", "cascade_filter", "closed_loop", "closed_loop_poles", "compare",
     "default_times", "ocp_periodic", "robustness", "scan_row", "period_ratios", "CLOSED_LOOP_TOL",
     "design_model", "evaluate", "force_plant", "kalman_filter", "linear_loop",
-    "linear_transmissibility", "lqr_gain", "make_controller", "MPCSettings", "NMPCSettings", "RTISettings", "controller_names", "register_controller", "unregister_controller", "make_plant", "pid", "skyhook",
+    "linear_transmissibility", "lqr_gain", "make_controller", "MPCSettings", "NMPCSettings", "RTISettings",
+    "PassiveSettings", "SkyhookSettings", "PIDSettings", "LQRSettings", "HinfSettings", "FFSettings", "RobustSettings",
+    "OCPSettings", "with_settings", "controller_settings", "controller_names", "register_controller", "unregister_controller", "make_plant", "pid", "skyhook",
     "pressure_hold", "valve_capacity", "valve_plant",
     "SCORE_AGAINST", "SCORE_FREQS", "fixed_modes", "gain_range", "loop_response", "loop_transfer",
     "margins_from_response", "score", "stability_margins",

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -366,9 +366,14 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     f = exc.freq_hz
     Ts, nsub, dt = plant.Ts, plant.substeps, plant.dt_sub
     N = int(round(duration / Ts))
-    # the plant is the simulator's rig (pneustudy.rig) stepped by its compiled step, with the
-    # actuator add-on in between (see _kernel)
-    stepper = RigStepper(plant.params, dt, horizon=N * nsub + 10, friction_on=friction_on)
+    # the plant is its rig (plant.rig, as changed by plant.with_) stepped by the simulator's
+    # compiled step, with the actuator add-on in between (see _kernel)
+    from ..rig import FRICTION_ON
+
+    if friction_on not in FRICTION_ON:
+        raise ValueError(f"friction_on: {friction_on!r} is not allowed; allowed: {', '.join(FRICTION_ON)}")
+    rig = plant.rig if plant.rig.friction_on == friction_on else replace(plant.rig, friction_on=friction_on)
+    stepper = RigStepper.from_model(rig, dt, horizon=N * nsub + 10)
     arr = stepper.kernel_arrays()
     prm, out = arr["prm"], arr["out"]
     act = pack_actuator(plant.actuator_model())

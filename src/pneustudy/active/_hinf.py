@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import schur, solve_sylvester
 
-from ._controllers import LinearController, compose_force_law
+from .._validate import check_positive, check_range
+from ._controllers import LinearController, compose_force_law, with_settings
+from ._controllers._base import check_int, check_keys
 from ._linear_loop import closed_loop_poles
 from ._design_model import design_model
 from ._plants import Plant
@@ -170,8 +173,55 @@ def _mixsyn_guarded(G, W1, W2, W3, *, timeout: float):
     return control.ss(*payload), gamma
 
 
-def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: float = 0.3,
-         timeout: float = 60.0) -> LinearController:
+#: Keys of the H-infinity ``weights`` (see :func:`hinf`).
+HINF_WEIGHT_KEYS = tuple(HINF_WEIGHTS["force"])
+
+
+@dataclass(frozen=True)
+class HinfSettings:
+    """Settings of :func:`hinf` (``hinf(plant, settings=HinfSettings(order=2))`` or ``order=2``).
+
+    Attributes
+    ----------
+    weights : dict, optional
+        Overrides of the default weights (``HINF_WEIGHTS``, rigid mount, or
+        ``HINF_WEIGHTS_MOUNT``, compliant mount), keys ``M1, fb_hz, A1, flo_hz, u_max,
+        ft_hz, M3, fu_hz, u_hf, eps`` (see :func:`hinf`): ``u_max`` (N s/m) finite and
+        ``> 0``; ``M1, A1, M3`` and the frequencies ``fb_hz, flo_hz, ft_hz`` (Hz) ``> 0``;
+        ``fu_hz`` (Hz) and ``eps`` (rad/s) ``>= 0``; ``u_hf >= 1``.
+    order : int
+        Oustaloup order of the design plant, 1..50.
+    leak_hz : float
+        Velocity leak (Hz), ``> 0``, as in :func:`hinf_plant`.
+    timeout : float
+        Seconds, ``> 0``, after which the synthesis (run in a child process) is abandoned.
+    """
+
+    weights: dict | None = None
+    order: int = 1
+    leak_hz: float = 0.3
+    timeout: float = 60.0
+
+    def __post_init__(self) -> None:
+        w = check_keys("weights", self.weights, HINF_WEIGHT_KEYS) or {}
+        if "u_max" in w and not (w["u_max"] > 0 and math.isfinite(w["u_max"])):
+            raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "
+                             "keeps D12 full rank)")
+        for key in ("M1", "A1", "fb_hz", "flo_hz", "ft_hz", "M3"):
+            if key in w and not w[key] > 0:
+                raise ValueError(f"weights.{key}: {w[key]!r} must be > 0")
+        for key in ("fu_hz", "eps"):
+            if key in w and not w[key] >= 0:
+                raise ValueError(f"weights.{key}: {w[key]!r} must be >= 0")
+        if "u_hf" in w and not w["u_hf"] >= 1:
+            raise ValueError(f"weights.u_hf: {w['u_hf']!r} must be >= 1")
+        object.__setattr__(self, "order", check_int("order", self.order, 1, 50))
+        object.__setattr__(self, "leak_hz", check_positive("leak_hz", self.leak_hz, unit="Hz"))
+        object.__setattr__(self, "timeout", check_range("timeout", self.timeout, 0, lo_open=True, unit="s"))
+
+
+def hinf(plant: Plant, weights: dict | None = None, *, settings: HinfSettings | None = None,
+         **overrides) -> LinearController:
     """H-infinity mixed-sensitivity velocity feedback (``control.mixsyn``), discretised by Tustin.
 
     Minimises ``|| [W1 S; W2 K S; W3 T] ||_inf`` for the loop ``u = -K v0`` around
@@ -201,14 +251,12 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
     ----------
     plant : Plant
     weights : dict, optional
-        Override ``M1, fb_hz, A1, flo_hz, u_max, ft_hz, M3, fu_hz, u_hf, eps`` of the
-        defaults.
-    order : int
-        Oustaloup order of the design plant.
-    leak_hz : float
-        Velocity leak (Hz), as in :func:`hinf_plant`.
-    timeout : float
-        Seconds after which the synthesis (run in a child process) is abandoned.
+        The field ``weights`` of :class:`HinfSettings`: overrides of ``M1, fb_hz, A1,
+        flo_hz, u_max, ft_hz, M3, fu_hz, u_hf, eps``.
+    settings : HinfSettings, optional
+        Default ``HinfSettings()``.
+    **overrides
+        Fields of :class:`HinfSettings` (``weights``, ``order``, ``leak_hz``, ``timeout``).
 
     Force actuator only: a valve plant raises ValueError (the force law through the
     pressure servo transmitted about 280 % at 3 Hz, and ``hinfsyn`` rejects the valve's
@@ -229,21 +277,14 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
         # pressure integrator puts poles and zeros on the imaginary axis): no valve H-infinity
         raise ValueError("plant: hinf is designed for the force actuator only; allowed actuator "
                          "'force' (for the valve: 'ff', 'mpc', 'nmpc' or 'lqr')")
+    if weights is not None:
+        overrides["weights"] = weights
+    st = with_settings(HinfSettings, settings, overrides)
     table = HINF_WEIGHTS_MOUNT if plant.has_mount else HINF_WEIGHTS
-    w = dict(table[plant.actuator.family], **(weights or {}))
+    w = dict(table[plant.actuator.family], **(st.weights or {}))
     design_plant = plant
-    if not w["u_max"] > 0 or not math.isfinite(w["u_max"]):
-        raise ValueError(f"weights.u_max: {w['u_max']!r} must be finite and > 0 (W2 = 1/u_max "
-                         "keeps D12 full rank)")
-    for key in ("M1", "A1", "fb_hz", "flo_hz", "ft_hz", "M3"):
-        if not w[key] > 0:
-            raise ValueError(f"weights.{key}: {w[key]!r} must be > 0")
-    for key in ("fu_hz", "eps"):
-        if not w[key] >= 0:
-            raise ValueError(f"weights.{key}: {w[key]!r} must be >= 0")
-    if not w["u_hf"] >= 1:
-        raise ValueError(f"weights.u_hf: {w['u_hf']!r} must be >= 1")
-    G = hinf_plant(design_plant, order=order, leak_hz=leak_hz)
+    leak_hz, timeout = st.leak_hz, st.timeout
+    G = hinf_plant(design_plant, order=st.order, leak_hz=leak_hz)
     if w["eps"] > 0:
         # the shift is verified: the controller must stabilise the unshifted linear loop with
         # margin; otherwise halve the shift (eps, eps/2, eps/4, then none)
@@ -259,9 +300,13 @@ def hinf(plant: Plant, weights: dict | None = None, *, order: int = 1, leak_hz: 
         if rmax < 1.0 - POLE_MARGIN or len(candidates) == 1:
             ctl.eps = eps
             ctl.pole_radius = rmax
+            ctl.settings = st
             return ctl
     raise RuntimeError("hinf: no shift of the design plant gives a stable loop on the plant ("
                        + "; ".join(tried) + "); change the weights")
+
+
+hinf.Settings = HinfSettings
 
 
 def _synthesise(plant: Plant, design_plant: Plant, G, w: dict, eps: float, *, leak_hz: float,

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from ._controllers import Controller
+from .._validate import check_nonneg
+from ._controllers import Controller, with_settings
+from ._controllers._base import check_int
 from ._plants import Plant
 
 
@@ -142,6 +145,28 @@ def ocp_periodic(plant: Plant, freq_hz: float, amplitude: float = 5e-3, *, harmo
             "u": u_of_t}
 
 
+@dataclass(frozen=True)
+class OCPSettings:
+    """Settings of :class:`OpenLoopOCP` (``OpenLoopOCP(plant, OCPSettings(harmonics=9))`` or ``harmonics=9``).
+
+    Attributes
+    ----------
+    harmonics : int
+        Harmonics ``K`` of the periodic command, an integer ``>= 1`` (see :func:`ocp_periodic`).
+    r : float, optional
+        Command weight of :func:`ocp_periodic`, ``>= 0`` (in (m/s)^2 per command unit squared,
+        relative to the bogie velocity); default (None) the regulariser ``1e-8 (X w / limit)^2``.
+    """
+
+    harmonics: int = 15
+    r: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, 1))
+        if self.r is not None:
+            object.__setattr__(self, "r", check_nonneg("r", self.r))
+
+
 class OpenLoopOCP(Controller):
     """Replay of :func:`ocp_periodic` on the plant: the lower bound, not a causal controller.
 
@@ -153,20 +178,21 @@ class OpenLoopOCP(Controller):
     Parameters
     ----------
     plant : Plant
-    harmonics : int
-        Harmonics of the command (see :func:`ocp_periodic`).
-    r : float, optional
-        Command weight of :func:`ocp_periodic`.
+    settings : OCPSettings, optional
+        Default ``OCPSettings()``.
+    **overrides
+        Fields of :class:`OCPSettings` (``harmonics``, ``r``).
     """
 
     name = "ocp"
 
-    def __init__(self, plant: Plant, harmonics: int = 15, r: float | None = None) -> None:
+    Settings = OCPSettings
+
+    def __init__(self, plant: Plant, settings: OCPSettings | None = None, **overrides) -> None:
         super().__init__(plant)
-        if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
-            raise ValueError(f"harmonics: {harmonics!r} is out of range; allowed an integer >= 1")
-        self.harmonics = harmonics
-        self.r = r
+        self.settings = st = with_settings(OCPSettings, settings, overrides)
+        self.harmonics = st.harmonics
+        self.r = st.r
         self.solution: dict | None = None
         self.bound_pct = math.nan
         self._f = None

@@ -28,6 +28,23 @@ def controller_names() -> tuple[str, ...]:
     return tuple(_BUILDERS)
 
 
+def controller_settings(name: str):
+    """The settings dataclass of a registered controller (its ``Settings``), or None if it has none.
+
+    Every built-in has one (``controller_settings("skyhook")`` is :class:`SkyhookSettings`);
+    ``make_controller(name, plant, settings=controller_settings(name)(...))`` builds with it.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`controller_names`.
+    """
+    if name not in _BUILDERS:
+        raise ValueError(f"controller: {name!r} is unknown; allowed: {', '.join(_BUILDERS)}")
+    settings = getattr(_BUILDERS[name], "Settings", None)
+    return settings if settings is not None and dataclasses.is_dataclass(settings) else None
+
+
 def register_controller(name: str, ctor: Any) -> None:
     """Make ``ctor(plant, **options)`` buildable by :func:`make_controller` as ``name``.
 
@@ -36,7 +53,9 @@ def register_controller(name: str, ctor: Any) -> None:
     name : str
         A new name (letters, digits, ``_``).
     ctor : callable
-        A Controller class or a function of ``(plant, **options)`` returning one.
+        A Controller class or a function of ``(plant, **options)`` returning one; a settings
+        dataclass as its attribute ``Settings`` makes its fields options (and ``settings=``
+        one of them, if the constructor takes it), as the built-ins do.
     """
     if not (isinstance(name, str) and name.isidentifier()) or name in _BUILDERS:
         raise ValueError(f"name: {name!r} is not allowed; allowed a new identifier (not {', '.join(_BUILDERS)})")
@@ -68,9 +87,11 @@ def make_controller(name: str, plant: Plant, **options: Any):
     plant : Plant
         The design plant (operating point, actuator, limits, sensors).
     **options
-        Passed to the controller's constructor (e.g. ``c=5000`` for skyhook,
-        ``horizon=30`` for MPC, ``plugin='osqp'``). ``hinf`` is designed for the force
-        actuator only (a valve plant raises ValueError).
+        Passed to the controller's constructor: ``settings=`` an instance of its settings
+        dataclass (:func:`controller_settings`, e.g. ``SkyhookSettings(c=5000)``) and/or
+        keyword overrides of its fields (e.g. ``c=5000`` for skyhook, ``horizon=30`` for
+        MPC, ``plugin='osqp'``). ``hinf`` is designed for the force actuator only (a valve
+        plant raises ValueError).
 
     Returns
     -------
@@ -85,10 +106,17 @@ def make_controller(name: str, plant: Plant, **options: Any):
 
 
 def _check_options(name: str, options: dict) -> None:
-    """Refuse an option the controller's constructor does not take, listing the ones it does."""
+    """Refuse an option the controller's constructor does not take, listing the ones it does.
+
+    A controller with a settings dataclass (``ctor.Settings``) takes the named parameters of its
+    constructor and the dataclass's fields; one without, the named parameters of its
+    constructor (of a class: through the ``__init__`` of its parents while they pass
+    ``**kwargs`` on).
+    """
     import inspect
 
     ctor = _BUILDERS[name]
+    settings = controller_settings(name)
     allowed: list[str] = []
     for klass in (ctor.__mro__ if inspect.isclass(ctor) else (ctor,)):
         fn = klass.__init__ if inspect.isclass(ctor) else klass
@@ -100,14 +128,13 @@ def _check_options(name: str, options: dict) -> None:
             return
         ps = [p for n, p in sig.parameters.items() if n not in ("self", "plant")]
         allowed += [p.name for p in ps if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in allowed]
-        if not any(p.kind == p.VAR_KEYWORD for p in ps):
-            break  # no **kwargs: the parents' options do not pass through
+        if settings is not None or not any(p.kind == p.VAR_KEYWORD for p in ps):
+            break  # the settings' fields are the rest; without **kwargs the parents' options do not pass
         if klass is object:
             break
     else:
         return
-    settings = getattr(ctor, "Settings", None)  # a settings dataclass: its fields are options too
-    if settings is not None and dataclasses.is_dataclass(settings):
+    if settings is not None:
         allowed += [f.name for f in dataclasses.fields(settings) if f.name not in allowed]
     bad = sorted(set(options) - set(allowed))
     if bad:

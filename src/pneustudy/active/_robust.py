@@ -21,12 +21,73 @@ from __future__ import annotations
 
 import cmath
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .._validate import check_positive, check_range
 from ._controllers import BogieFeedforward, Measurement
+from ._controllers._ff import FFSettings
 from ._plants import Plant
+
+
+@dataclass(frozen=True)
+class RobustSettings(FFSettings):
+    """Settings of :class:`RobustFeedforward`: those of :class:`~pneustudy.active.FFSettings` and these.
+
+    Attributes
+    ----------
+    budget : float
+        Share of the actuator limit the feed-forward may use, in ``(0, 1]`` (default 0.95,
+        not the feed-forward's 0.8).
+    memory : float
+        Forgetting time of the phasor fit, in periods of the tone, ``> 0``.
+    prior : float
+        Weight of the design model, in periods of data, in ``[0, 1e6]`` (0: the estimate alone).
+    update_every : int
+        Samples between re-solving the gains, an integer ``>= 1``.
+    retune : float
+        Relative frequency change that restarts the estimate, in ``(0, 1)``.
+    v_slip : float
+        Platform velocity amplitude (m/s) above which the friction is taken as sliding, in ``[0, 1]``.
+    z_hold_hz : float
+        Valve: bandwidth (Hz) of the position loop on the low-passed height ``z``, in ``[0, 5]``;
+        unused on the force actuator.
+    tonal_min : float
+        Least share of the bogie acceleration's variance that the tracked tone must explain
+        for the feed-forward and the notch to act, in ``[0, 1]``.
+    tonal_memory : float
+        Periods over which that share is fitted, in ``[0.5, 100]``.
+    tonal_hold : float
+        Time (s) the tone must keep that share before the feed-forward acts, in ``[0, 10]``.
+    """
+
+    budget: float = 0.95
+    memory: float = 0.5
+    prior: float = 0.5
+    update_every: int = 5
+    retune: float = 0.05
+    v_slip: float = 1e-3
+    z_hold_hz: float = 0.2
+    tonal_min: float = 0.85
+    tonal_memory: float = 4.0
+    tonal_hold: float = 0.2
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "tonal_hold", check_range("tonal_hold", self.tonal_hold, 0, 10, unit="s"))
+        put(self, "tonal_min", check_range("tonal_min", self.tonal_min, 0, 1))
+        put(self, "tonal_memory", check_range("tonal_memory", self.tonal_memory, 0.5, 100, unit="periods"))
+        put(self, "z_hold_hz", check_range("z_hold_hz", self.z_hold_hz, 0, 5, unit="Hz"))
+        put(self, "v_slip", check_range("v_slip", self.v_slip, 0, 1, unit="m/s"))
+        put(self, "memory", check_positive("memory", self.memory, unit="periods"))
+        put(self, "prior", check_range("prior", self.prior, 0, 1e6))
+        n = self.update_every
+        if isinstance(n, bool) or int(n) != n or n < 1:
+            raise ValueError(f"update_every: {n!r} is out of range; allowed an integer >= 1")
+        put(self, "update_every", int(n))
+        put(self, "retune", check_range("retune", self.retune, 0, 1, lo_open=True, hi_open=True))
+        super().__post_init__()
 
 
 class RobustFeedforward(BogieFeedforward):
@@ -51,31 +112,14 @@ class RobustFeedforward(BogieFeedforward):
     ----------
     plant : Plant
         The design plant (the nominal member).
-    memory : float
-        Forgetting time of the phasor fit, in periods of the tone (> 0).
-    prior : float
-        Weight of the design model, in periods of data (>= 0; 0: the estimate alone).
-    update_every : int
-        Samples between re-solving the gains (>= 1).
-    retune : float
-        Relative frequency change that restarts the estimate, in (0, 1).
-    v_slip : float
-        Platform velocity amplitude (m/s) above which the friction is taken as sliding, in [0, 1].
-    tonal_min, tonal_memory : float
-        Least share of the bogie acceleration's variance that the tracked tone must explain
-        (fitted over ``tonal_memory`` periods, judged after half a period) for the feed-forward
-        and the notch to act, in [0, 1]; below it (a broadband floor) only the feedback acts.
-    tonal_hold : float
-        Time (s) the tone must keep that share before the feed-forward acts, in [0, 10].
-    z_hold_hz : float
-        Valve: bandwidth (Hz) of a position loop on the low-passed height ``z`` (corner twice
-        that), in [0, 5]; the pressure hold keeps the pressure, not the height, which the
-        feed-forward's rectified pumping moves. Unused on the force actuator.
-    budget : float
-        Share of the actuator limit the feed-forward may use, in (0, 1] (as :class:`BogieFeedforward`).
-    **options
-        Other options of :class:`BogieFeedforward` (``feedback``, ``leak_hz``, ``lp_hz``,
-        ``lp_ratio``, ``f_range``, ``linearise``, ``notch_q``).
+    settings : RobustSettings, optional
+        Default ``RobustSettings()``.
+    **overrides
+        Fields of :class:`RobustSettings` (``memory``, ``prior``, ``update_every``,
+        ``retune``, ``v_slip``, ``tonal_min``, ``tonal_memory``, ``tonal_hold``,
+        ``z_hold_hz``, ``budget``) and of :class:`~pneustudy.active.FFSettings`
+        (``feedback``, ``leak_hz``, ``lp_hz``, ``lp_ratio``, ``f_range``, ``linearise``,
+        ``notch_q``).
 
     Attributes
     ----------
@@ -87,22 +131,20 @@ class RobustFeedforward(BogieFeedforward):
 
     name = "robust"
 
-    def __init__(self, plant: Plant, *, memory: float = 0.5, prior: float = 0.5,
-                 update_every: int = 5, retune: float = 0.05, v_slip: float = 1e-3, budget: float = 0.95,
-                 z_hold_hz: float = 0.2, tonal_min: float = 0.85, tonal_memory: float = 4.0,
-                 tonal_hold: float = 0.2, **options) -> None:
-        self.tonal_hold = check_range("tonal_hold", tonal_hold, 0, 10, unit="s")
-        self.tonal_min = check_range("tonal_min", tonal_min, 0, 1)
-        self.tonal_memory = check_range("tonal_memory", tonal_memory, 0.5, 100, unit="periods")
-        self.z_hold_hz = check_range("z_hold_hz", z_hold_hz, 0, 5, unit="Hz")
-        self.v_slip = check_range("v_slip", v_slip, 0, 1, unit="m/s")
-        self.memory = check_positive("memory", memory, unit="periods")
-        self.prior = check_range("prior", prior, 0, 1e6)
-        if isinstance(update_every, bool) or int(update_every) != update_every or update_every < 1:
-            raise ValueError(f"update_every: {update_every!r} is out of range; allowed an integer >= 1")
-        self.update_every = int(update_every)
-        self.retune = check_range("retune", retune, 0, 1, lo_open=True, hi_open=True)
-        super().__init__(plant, budget=budget, **options)
+    Settings = RobustSettings
+
+    def __init__(self, plant: Plant, settings: RobustSettings | None = None, **overrides) -> None:
+        super().__init__(plant, settings=settings, **overrides)
+        st = self.settings
+        self.tonal_hold = st.tonal_hold
+        self.tonal_min = st.tonal_min
+        self.tonal_memory = st.tonal_memory
+        self.z_hold_hz = st.z_hold_hz
+        self.v_slip = st.v_slip
+        self.memory = st.memory
+        self.prior = st.prior
+        self.update_every = st.update_every
+        self.retune = st.retune
         pl = self.plant
         self._m_pay = pl.mass_kg
         self._m_plat = pl.m_total - pl.mass_kg

@@ -6,26 +6,29 @@
   ``pneustudy.active._riccati.solve_dare``);
 - ``_force_law``: a force law composed with the actuator (directly, or through the valve's
   pressure servo);
-- one module per controller: ``_passive`` (and the valve's pressure hold), ``_skyhook``, ``_pid``,
-  ``_lqr`` (and the observer base of the MPCs), ``_tracker`` (the frequency tracker) and ``_ff``.
+- one module per controller, each with its frozen settings dataclass (the controller takes
+  ``settings=`` or keyword overrides of its fields): ``_passive`` (and the valve's pressure
+  hold), ``_skyhook``, ``_pid``, ``_lqr`` (and the observer base of the MPCs), ``_tracker`` (the
+  frequency tracker) and ``_ff``.
 
 The MPC, NMPC, RTI, open-loop OCP and H-infinity controllers live beside this package in
 ``pneustudy.active``; every controller is made by name through ``pneustudy.active.make_controller``.
 """
 
 from ._base import (Controller, ControllerProtocol, FunctionController, LinearController, Measurement, as_controller,
-                    with_settings)
+                    check_int, check_keys, with_settings)
 from ._design import kalman_filter, lqr_gain, meas_rows, state_scaling
-from ._ff import FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, BogieFeedforward
+from ._ff import FF_PRESSURE_HOLD_HZ, FF_SKYHOOK, BogieFeedforward, FFSettings
 from ._force_law import compose_force_law, leaky_integrator, pressure_servo
-from ._lqr import LQR, LQR_VALVE_GUARD, LQR_WEIGHTS, ObserverController
-from ._passive import Passive, pressure_hold
-from ._pid import pid
-from ._skyhook import skyhook
+from ._lqr import LQR, LQR_VALVE_GUARD, LQR_WEIGHTS, LQRSettings, ObserverController
+from ._passive import Passive, PassiveSettings, pressure_hold
+from ._pid import PIDSettings, pid
+from ._skyhook import SkyhookSettings, skyhook
 from ._tracker import HarmonicTracker
 
 __all__ = [
-    "BogieFeedforward", "Controller", "ControllerProtocol", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK",
+    "BogieFeedforward", "Controller", "ControllerProtocol", "FF_PRESSURE_HOLD_HZ", "FF_SKYHOOK", "FFSettings",
+    "LQRSettings", "PIDSettings", "PassiveSettings", "SkyhookSettings", "check_int", "check_keys",
     "FunctionController", "HarmonicTracker", "LQR", "LQR_VALVE_GUARD", "LQR_WEIGHTS", "LinearController",
     "Measurement", "ObserverController", "Passive", "as_controller", "compose_force_law", "kalman_filter",
     "leaky_integrator", "lqr_gain", "meas_rows", "pid", "pressure_hold", "pressure_servo", "skyhook",

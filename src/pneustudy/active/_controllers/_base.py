@@ -35,6 +35,46 @@ def with_settings(cls: type, settings: Any = None, overrides: dict | None = None
         raise ValueError(f"{bad[0]}: unknown setting of {cls.__name__}; allowed: {', '.join(names)}")
     return dataclasses.replace(settings, **(overrides or {})) if overrides else settings
 
+
+def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """Return ``value`` as an int in ``[lo, hi]`` (``hi`` None: no upper end) or raise naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Field name that starts the error message.
+    value : object
+        An integer (``bool`` is refused).
+    lo : int
+    hi : int, optional
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo or (
+            hi is not None and value > hi):
+        allowed = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+        raise ValueError(f"{name}: {value!r} is out of range; allowed {allowed}")
+    return int(value)
+
+
+def check_keys(name: str, value: Any, allowed: tuple[str, ...]) -> dict | None:
+    """Return ``value`` if it is None or a dict whose keys are among ``allowed``, else raise naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Field name that starts the error message.
+    value : dict or None
+    allowed : tuple of str
+    """
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"{name}: expected a dict or None, got {type(value).__name__}")
+    bad = sorted(set(value) - set(allowed))
+    if bad:
+        raise ValueError(f"{name}: key {bad[0]!r} is not allowed; allowed: {', '.join(allowed)}")
+    return value
+
+
 class Measurement(NamedTuple):
     """One sample of the rig's sensors (SI, noisy).
 

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..._validate import check_positive, check_range
 from .._plants import Plant
-from ._base import Controller, LinearController, Measurement
+from ._base import Controller, LinearController, Measurement, with_settings
 from ._passive import pressure_hold
 from ._skyhook import skyhook
 from ._tracker import HarmonicTracker
@@ -17,6 +18,66 @@ from ._tracker import HarmonicTracker
 FF_SKYHOOK = dict(c=1000.0, leak_hz=0.05)
 #: Default feedback of :class:`BogieFeedforward` on the valve: :func:`pressure_hold` bandwidth (Hz).
 FF_PRESSURE_HOLD_HZ = 0.2
+
+
+@dataclass(frozen=True)
+class FFSettings:
+    """Settings of :class:`BogieFeedforward` (``BogieFeedforward(plant, FFSettings(budget=0.5))`` or ``budget=0.5``).
+
+    Attributes
+    ----------
+    feedback : LinearController, None or 'default'
+        The feedback law that runs alongside; ``'default'``: :func:`skyhook` with
+        ``FF_SKYHOOK`` (force actuator) or :func:`pressure_hold` at ``FF_PRESSURE_HOLD_HZ``
+        (valve); ``None``: feed-forward only.
+    budget : float
+        Share of the actuator limit the feed-forward may use, in ``(0, 1]``.
+    leak_hz : float
+        Leak of the bogie-velocity integrator (Hz), ``> 0``.
+    lp_hz : float
+        Upper bound of the bogie-acceleration low-pass corner (Hz), ``> 0``.
+    lp_ratio : float
+        That corner as a multiple of the estimated frequency, ``> 0``.
+    f_range : tuple of float, optional
+        ``(low, high)`` frequencies (Hz) at which the feed-forward acts, ``0 < low < high``;
+        default (None) 0.3-150 Hz (force) or 0.3 Hz to 1.5 times the spool corner (valve).
+    linearise : bool
+        Cancel the static nonlinearity of the spring.
+    notch_q : float or None
+        Quality factor of the notch on the feedback at the estimated frequency, ``> 0``
+        (``None``: no notch).
+    """
+
+    feedback: LinearController | None | str = "default"
+    budget: float = 0.8
+    leak_hz: float = 0.05
+    lp_hz: float = 150.0
+    lp_ratio: float = 3.0
+    f_range: tuple[float, float] | None = None
+    linearise: bool = True
+    notch_q: float | None = 1.0
+
+    def __post_init__(self) -> None:
+        fb = self.feedback
+        if isinstance(fb, str) and fb != "default":
+            raise ValueError(f"feedback: {fb!r} is not allowed; allowed a LinearController or None")
+        if fb is not None and not isinstance(fb, (str, LinearController)):
+            raise ValueError(f"feedback: expected a LinearController or None, got {type(fb).__name__}")
+        if self.notch_q is not None:
+            object.__setattr__(self, "notch_q", check_positive("notch_q", self.notch_q))
+        object.__setattr__(self, "budget", check_range("budget", self.budget, 0, 1, lo_open=True))
+        object.__setattr__(self, "leak_hz", check_positive("leak_hz", self.leak_hz, unit="Hz"))
+        object.__setattr__(self, "lp_hz", check_positive("lp_hz", self.lp_hz, unit="Hz"))
+        object.__setattr__(self, "lp_ratio", check_positive("lp_ratio", self.lp_ratio))
+        if self.f_range is not None:
+            try:
+                lo, hi = (float(v) for v in self.f_range)
+            except (TypeError, ValueError):
+                raise ValueError(f"f_range: {self.f_range!r} is not allowed; allowed (low, high) in Hz") from None
+            if not 0 < lo < hi:
+                raise ValueError(f"f_range: {self.f_range!r} is out of range; allowed 0 < low < high (Hz)")
+            object.__setattr__(self, "f_range", (lo, hi))
+        object.__setattr__(self, "linearise", bool(self.linearise))
 
 
 class BogieFeedforward(Controller):
@@ -58,30 +119,20 @@ class BogieFeedforward(Controller):
     Parameters
     ----------
     plant : Plant
-        Force plant.
-    feedback : LinearController or None
-        The feedback law that runs alongside (damping of what the feed-forward leaves);
-        default :func:`skyhook` with ``FF_SKYHOOK`` (1000 N s/m, leak 0.05 Hz), which damps
-        what the feed-forward leaves (above all the free vibration that a change of the
-        bogie's mean position starts); it passes through a notch at the estimated
-        frequency, which belongs to the feed-forward. ``None``: feed-forward only.
-    budget : float
-        Share of the force limit the feed-forward may use, in ``(0, 1]``.
-    leak_hz : float
-        Leak of the bogie-velocity integrator (Hz).
-    lp_hz, lp_ratio : float
-        Low-pass on the bogie acceleration against its noise: corner ``lp_ratio`` times the
-        estimated frequency, at most ``lp_hz`` (Hz); its gain and phase are corrected at ``w``.
-    f_range : tuple of float, optional
-        Frequencies (Hz) at which the feed-forward acts; outside it is off. Default 0.3-150 Hz
-        (force) or 0.3 Hz to 1.5 times the spool corner ``1 / (2 pi tau_valve)`` (valve,
-        48 Hz by default): beyond it the flow per newton grows with the square of the
-        frequency and the rectified pressure pumping outweighs what is left to gain.
-    linearise : bool
-        Cancel the static nonlinearity of the spring (default True).
-    notch_q : float or None
-        Quality factor of the notch on the feedback at the estimated frequency (``None``: no
-        notch).
+    feedback : LinearController or None or 'default'
+        The field ``feedback`` of :class:`FFSettings` (``'default'``: the settings' own).
+        The default feedback, :func:`skyhook` with ``FF_SKYHOOK`` (1000 N s/m, leak 0.05
+        Hz), damps what the feed-forward leaves (above all the free vibration that a change
+        of the bogie's mean position starts); it passes through a notch at the estimated
+        frequency, which belongs to the feed-forward.
+    settings : FFSettings, optional
+        Default ``FFSettings()``.
+    **overrides
+        Fields of :class:`FFSettings` (``budget``, ``leak_hz``, ``lp_hz``, ``lp_ratio``,
+        ``f_range``, ``linearise``, ``notch_q``). Beyond 1.5 times the valve's spool corner
+        ``1 / (2 pi tau_valve)`` (48 Hz by default) the flow per newton grows with the square
+        of the frequency and the rectified pressure pumping outweighs what is left to gain:
+        the default ``f_range`` stops there.
 
     Attributes
     ----------
@@ -91,33 +142,31 @@ class BogieFeedforward(Controller):
 
     name = "ff"
 
+    Settings = FFSettings
+
     def __init__(self, plant: Plant, feedback: LinearController | None | str = "default", *,
-                 budget: float = 0.8, leak_hz: float = 0.05, lp_hz: float = 150.0, lp_ratio: float = 3.0,
-                 f_range: tuple[float, float] | None = None, linearise: bool = True,
-                 notch_q: float | None = 1.0) -> None:
+                 settings: FFSettings | None = None, **overrides) -> None:
         super().__init__(plant)
-        self.notch_q = None if notch_q is None else check_positive("notch_q", notch_q)
-        if isinstance(feedback, str):
-            if feedback != "default":
-                raise ValueError(f"feedback: {feedback!r} is not allowed; allowed a LinearController or None")
+        if not (isinstance(feedback, str) and feedback == "default"):
+            overrides["feedback"] = feedback
+        self.settings = st = with_settings(self.Settings, settings, overrides)
+        self.notch_q = st.notch_q
+        feedback = st.feedback
+        if isinstance(feedback, str):  # 'default'
             if plant.actuator.sealed:  # a force in parallel: skyhook; a flow: hold the pressure
                 feedback = skyhook(plant, FF_SKYHOOK["c"], leak_hz=FF_SKYHOOK["leak_hz"])
             else:
                 feedback = pressure_hold(plant, FF_PRESSURE_HOLD_HZ)
-        if feedback is not None and not isinstance(feedback, LinearController):
-            raise ValueError(f"feedback: expected a LinearController or None, got {type(feedback).__name__}")
         self.feedback = feedback
-        self.budget = check_range("budget", budget, 0, 1, lo_open=True)
-        self.leak_hz = check_positive("leak_hz", leak_hz, unit="Hz")
-        self.lp_hz = check_positive("lp_hz", lp_hz, unit="Hz")
-        self.lp_ratio = check_positive("lp_ratio", lp_ratio)
+        self.budget = st.budget
+        self.leak_hz = st.leak_hz
+        self.lp_hz = st.lp_hz
+        self.lp_ratio = st.lp_ratio
+        f_range = st.f_range
         if f_range is None:
             f_range = (0.3, 150.0 if plant.actuator.sealed else 1.5 / (2 * math.pi * plant.actuator.tau))
-        lo, hi = (float(v) for v in f_range)
-        if not 0 < lo < hi:
-            raise ValueError(f"f_range: {f_range!r} is out of range; allowed 0 < low < high (Hz)")
-        self.f_range = (lo, hi)
-        self.linearise = bool(linearise)
+        self.f_range = f_range
+        self.linearise = st.linearise
         Ts = plant.Ts
         self._al = math.exp(-2 * math.pi * self.leak_hz * Ts)
         self._alp = math.exp(-2 * math.pi * self.lp_hz * Ts)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..._validate import check_nonneg, check_positive
 from .._design_model import DesignModel, design_model
 from .._plants import Plant
-from ._base import Controller, Measurement
+from ._base import Controller, Measurement, check_int, check_keys, with_settings
 from ._design import kalman_filter, lqr_gain
 
 class ObserverController(Controller):
@@ -114,6 +116,51 @@ LQR_WEIGHTS = {
 LQR_VALVE_GUARD = dict(p_margin=1.0e4, p_width=1.5e4, z_margin=5.0e-3, z_width=4.0e-3)
 
 
+#: Keys of the LQR (and MPC) ``weights``: the keyword arguments of :func:`lqr_gain`.
+LQR_WEIGHT_KEYS = ("q_v", "q_a", "q_z", "r", "q_extra", "r_du")
+#: Keys of the valve LQR's ``guard``.
+LQR_GUARD_KEYS = tuple(LQR_VALVE_GUARD)
+
+
+@dataclass(frozen=True)
+class LQRSettings:
+    """Settings of :class:`LQR` (``LQR(plant, LQRSettings(order=3))`` or ``order=3``).
+
+    Attributes
+    ----------
+    weights : dict, optional
+        Overrides of ``LQR_WEIGHTS`` of the actuator's family, keys ``q_v, q_a, q_z, r, q_extra,
+        r_du`` of :func:`lqr_gain` (``q_v`` in (m/s)^-2, ``r`` in N^-2 or (kg/s)^-2, each
+        number ``>= 0``; ``q_extra`` a dict ``{output name: weight}``).
+    order : int
+        Oustaloup order of the design model, 1..50.
+    kf : dict, optional
+        Keyword arguments of :func:`kalman_filter` (``q_v``, ``q_frac``, ``q_p``).
+    feedforward : bool
+        Keep the LQR gain on the bogie-velocity state (default False, see the code).
+    guard : dict or None
+        Valve only: limit guard of :meth:`LQR.command_bounds`, keys ``p_margin``, ``p_width``
+        (Pa), ``z_margin``, ``z_width`` (m), each ``>= 0`` (widths ``> 0``); missing keys take
+        ``LQR_VALVE_GUARD``; ``None`` switches it off. Default ``LQR_VALVE_GUARD``.
+    """
+
+    weights: dict | None = None
+    order: int = 2
+    kf: dict | None = None
+    feedforward: bool = False
+    guard: dict | None = field(default_factory=lambda: dict(LQR_VALVE_GUARD))
+
+    def __post_init__(self) -> None:
+        for k, v in (check_keys("weights", self.weights, LQR_WEIGHT_KEYS) or {}).items():
+            if k != "q_extra":
+                check_nonneg(f"weights.{k}", v)
+        object.__setattr__(self, "order", check_int("order", self.order, 1, 50))
+        check_keys("kf", self.kf, ("q_v", "q_frac", "q_p"))
+        for k, v in (check_keys("guard", self.guard, LQR_GUARD_KEYS) or {}).items():
+            unit = "Pa" if k.startswith("p_") else "m"
+            (check_positive if k.endswith("width") else check_nonneg)(f"guard.{k}", v, unit=unit)
+
+
 class LQR(ObserverController):
     """LQR with a Kalman filter, fractional rubber by Oustaloup states.
 
@@ -126,32 +173,32 @@ class LQR(ObserverController):
     ----------
     plant : Plant
     weights : dict, optional
-        ``q_v, q_a, q_z, r`` of :func:`lqr_gain`; default ``LQR_WEIGHTS``.
-    order : int
-        Oustaloup order of the design model.
-    kf : dict, optional
-        Keyword arguments of :func:`kalman_filter`.
-    feedforward : bool
-        Keep the LQR gain on the bogie-velocity state (default False, see the code).
-    guard : dict or None
-        Valve only: limit guard of :meth:`command_bounds`, keys ``p_margin``, ``p_width``
-        (Pa), ``z_margin``, ``z_width`` (m); ``None`` switches it off. Default
-        ``LQR_VALVE_GUARD``.
+        The field ``weights`` of :class:`LQRSettings`.
+    settings : LQRSettings, optional
+        Default ``LQRSettings()``.
+    **overrides
+        Fields of :class:`LQRSettings` (``weights``, ``order``, ``kf``, ``feedforward``,
+        ``guard``).
     """
 
     name = "lqr"
 
-    def __init__(self, plant: Plant, weights: dict | None = None, *, order: int = 2,
-                 kf: dict | None = None, feedforward: bool = False,
-                 guard: dict | None = LQR_VALVE_GUARD) -> None:
-        model = design_model(plant, order=order)
-        super().__init__(plant, model, kf)
+    Settings = LQRSettings
+
+    def __init__(self, plant: Plant, weights: dict | None = None, *, settings: LQRSettings | None = None,
+                 **overrides) -> None:
+        if weights is not None:
+            overrides["weights"] = weights
+        self.settings = st = with_settings(LQRSettings, settings, overrides)
+        model = design_model(plant, order=st.order)
+        super().__init__(plant, model, st.kf)
         # the guard closes the flow towards the chamber's limits: only an actuator that drives the pressure has them
+        guard = st.guard
         self.guard = None if guard is None or plant.actuator.sealed else dict(LQR_VALVE_GUARD, **guard)
-        self.weights = dict(LQR_WEIGHTS[plant.actuator.family], **(weights or {}))
+        self.weights = dict(LQR_WEIGHTS[plant.actuator.family], **(st.weights or {}))
         self.K, self.S, self.Q = lqr_gain(model, **self.weights)
         self.K = self.K[0]
-        if not feedforward:
+        if not st.feedforward:
             # the disturbance state vi is uncontrollable; its "optimal" gain is computed for a
             # bogie velocity that only decays at the leak, i.e. for a different disturbance
             # than a vibration, and pushes the platform along with the bogie: drop it.

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..._validate import check_positive
 from .._plants import Plant
-from ._base import LinearController
+from ._base import LinearController, with_settings
+
+@dataclass(frozen=True)
+class PassiveSettings:
+    """Settings of :class:`Passive`: none (``u = 0`` has no parameter); taken so that every
+    built-in controller is made the same way (``make_controller(name, plant, settings=...)``).
+    """
+
 
 class Passive(LinearController):
     """No actuation: ``u = 0`` (the valve stays shut, the voice coil idle): the passive spring.
@@ -16,11 +24,16 @@ class Passive(LinearController):
     Parameters
     ----------
     plant : Plant
+    settings : PassiveSettings, optional
+        Default ``PassiveSettings()`` (it has no fields).
     """
 
-    def __init__(self, plant: Plant) -> None:
+    Settings = PassiveSettings
+
+    def __init__(self, plant: Plant, settings: PassiveSettings | None = None) -> None:
         super().__init__(plant, np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), np.zeros((1, 4)),
                          name="passive")
+        self.settings = with_settings(PassiveSettings, settings)
 
 
 def pressure_hold(plant: Plant, bandwidth_hz: float = 0.5) -> LinearController:
