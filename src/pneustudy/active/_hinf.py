@@ -220,7 +220,7 @@ class HinfSettings:
         object.__setattr__(self, "timeout", check_range("timeout", self.timeout, 0, lo_open=True, unit="s"))
 
 
-def hinf(plant: Plant, weights: dict | None = None, *, settings: HinfSettings | None = None,
+def hinf(plant: Plant, weights: dict | None = None, /, *, settings: HinfSettings | None = None,
          **overrides) -> LinearController:
     """H-infinity mixed-sensitivity velocity feedback (``control.mixsyn``), discretised by Tustin.
 
@@ -251,8 +251,9 @@ def hinf(plant: Plant, weights: dict | None = None, *, settings: HinfSettings | 
     ----------
     plant : Plant
     weights : dict, optional
-        The field ``weights`` of :class:`HinfSettings`: overrides of ``M1, fb_hz, A1,
-        flo_hz, u_max, ft_hz, M3, fu_hz, u_hf, eps``.
+        ``weights`` by position (None: the settings'; overrides of ``M1, fb_hz, A1, flo_hz,
+        u_max, ft_hz, M3, fu_hz, u_hf, eps``); ``weights=`` is an override of the field of
+        :class:`HinfSettings`, as the other fields.
     settings : HinfSettings, optional
         Default ``HinfSettings()``.
     **overrides

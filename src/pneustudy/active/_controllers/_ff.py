@@ -120,7 +120,8 @@ class BogieFeedforward(Controller):
     ----------
     plant : Plant
     feedback : LinearController or None or 'default'
-        The field ``feedback`` of :class:`FFSettings` (``'default'``: the settings' own).
+        ``feedback`` by position (``'default'``: the settings'); ``feedback=`` is an override
+        of the field of :class:`FFSettings`, as the other fields.
         The default feedback, :func:`skyhook` with ``FF_SKYHOOK`` (1000 N s/m, leak 0.05
         Hz), damps what the feed-forward leaves (above all the free vibration that a change
         of the bogie's mean position starts); it passes through a notch at the estimated
@@ -128,7 +129,7 @@ class BogieFeedforward(Controller):
     settings : FFSettings, optional
         Default ``FFSettings()``.
     **overrides
-        Fields of :class:`FFSettings` (``budget``, ``leak_hz``, ``lp_hz``, ``lp_ratio``,
+        Fields of :class:`FFSettings` (``feedback``, ``budget``, ``leak_hz``, ``lp_hz``, ``lp_ratio``,
         ``f_range``, ``linearise``, ``notch_q``). Beyond 1.5 times the valve's spool corner
         ``1 / (2 pi tau_valve)`` (48 Hz by default) the flow per newton grows with the square
         of the frequency and the rectified pressure pumping outweighs what is left to gain:
@@ -144,7 +145,7 @@ class BogieFeedforward(Controller):
 
     Settings = FFSettings
 
-    def __init__(self, plant: Plant, feedback: LinearController | None | str = "default", *,
+    def __init__(self, plant: Plant, feedback: LinearController | None | str = "default", /, *,
                  settings: FFSettings | None = None, **overrides) -> None:
         super().__init__(plant)
         if not (isinstance(feedback, str) and feedback == "default"):

@@ -173,7 +173,8 @@ class LQR(ObserverController):
     ----------
     plant : Plant
     weights : dict, optional
-        The field ``weights`` of :class:`LQRSettings`.
+        ``weights`` by position (None: the settings'); ``weights=`` is an override of the
+        field of :class:`LQRSettings`, as the other fields.
     settings : LQRSettings, optional
         Default ``LQRSettings()``.
     **overrides
@@ -185,7 +186,7 @@ class LQR(ObserverController):
 
     Settings = LQRSettings
 
-    def __init__(self, plant: Plant, weights: dict | None = None, *, settings: LQRSettings | None = None,
+    def __init__(self, plant: Plant, weights: dict | None = None, /, *, settings: LQRSettings | None = None,
                  **overrides) -> None:
         if weights is not None:
             overrides["weights"] = weights

@@ -55,7 +55,7 @@ class PIDSettings:
 
 
 def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: float | None = None,
-        *, settings: PIDSettings | None = None, **overrides) -> LinearController:
+        /, *, settings: PIDSettings | None = None, **overrides) -> LinearController:
     """PID on the platform's absolute velocity, plus a partial cancellation of the spring stiffness.
 
     ``F = -(kp v0 + ki x0 + kd a0_f) + k_comp z_hp``: proportional on velocity (skyhook
@@ -69,7 +69,8 @@ def pid(plant: Plant, kp: float | None = None, ki: float | None = None, kd: floa
     ----------
     plant : Plant
     kp, ki, kd : float, optional
-        Gains (N s/m, N/m, kg): the fields of :class:`PIDSettings`.
+        Gains (N s/m, N/m, kg) by position (None: the settings'); ``kp=`` ... are overrides of
+        the fields of :class:`PIDSettings`, as the other fields.
     settings : PIDSettings, optional
         Default ``PIDSettings()``.
     **overrides

@@ -37,7 +37,7 @@ class SkyhookSettings:
         object.__setattr__(self, "servo_hz", check_positive("servo_hz", self.servo_hz, unit="Hz"))
 
 
-def skyhook(plant: Plant, c: float | None = None, *, settings: SkyhookSettings | None = None,
+def skyhook(plant: Plant, c: float | None = None, /, *, settings: SkyhookSettings | None = None,
             **overrides) -> LinearController:
     """Skyhook damping ``F = -c v0`` with ``v0`` the leaky integral of the measured acceleration.
 
@@ -54,7 +54,8 @@ def skyhook(plant: Plant, c: float | None = None, *, settings: SkyhookSettings |
     ----------
     plant : Plant
     c : float, optional
-        Skyhook gain (N s/m): the field ``c`` of :class:`SkyhookSettings`.
+        Skyhook gain (N s/m) by position (None: the settings'); ``c=`` is an override of the
+        field ``c`` of :class:`SkyhookSettings`, as the other fields.
     settings : SkyhookSettings, optional
         Default ``SkyhookSettings()``.
     **overrides
