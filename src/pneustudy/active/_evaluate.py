@@ -173,8 +173,9 @@ def closed_loop(plant: Plant, controller: Any, excitation: Sine | float, *, dura
 
     Every control period ``Ts`` the controller gets the noisy :class:`Measurement` and
     returns a command, which the actuator receives ``plant.sensors.delay_steps`` periods
-    later (one by default). The plant is the simulator's rig (:mod:`pneustudy.rig`) stepped by
-    its compiled step (:class:`pneustudy.simulate.RigStepper`) in sub-steps of ``plant.dt_sub``,
+    later (one by default). The plant is its rig (``plant.rig``, with any change made through
+    ``plant.with_``) stepped by the simulator's compiled step
+    (:class:`pneustudy.simulate.RigStepper`) in sub-steps of ``plant.dt_sub``,
     with the actuator add-on (see ``_kernel``); it raises the simulator's
     :class:`~pneustudy.rig.RigError` at an end stop, a non-positive volume or a non-finite state.
 
@@ -356,6 +357,18 @@ def _summary(plant: Plant, ctl: Any, name: str | None, f: float, w: slice, T: fl
     return summary
 
 
+def _plant_stepper(plant: Plant, dt: float, horizon: int, friction_on: str) -> RigStepper:
+    """The simulated plant: the plant's rig (``plant.rig``, as changed by ``plant.with_``) stepped by
+    the simulator's compiled step (the actuator add-on goes in between, see ``_kernel``), its
+    friction on ``friction_on``."""
+    from ..rig import FRICTION_ON
+
+    if friction_on not in FRICTION_ON:
+        raise ValueError(f"friction_on: {friction_on!r} is not allowed; allowed: {', '.join(FRICTION_ON)}")
+    rig = plant.rig if plant.rig.friction_on == friction_on else replace(plant.rig, friction_on=friction_on)
+    return RigStepper.from_model(rig, dt, horizon=horizon)
+
+
 def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed: int, noise: bool,
          name: str | None, auto: bool, friction_on: str = "absolute"):
     """One closed-loop run of ``duration`` s and whether it settled (the simulator's steady window
@@ -366,14 +379,7 @@ def _run(plant: Plant, ctl: Any, exc: Sine, settle: float, duration: float, seed
     f = exc.freq_hz
     Ts, nsub, dt = plant.Ts, plant.substeps, plant.dt_sub
     N = int(round(duration / Ts))
-    # the plant is its rig (plant.rig, as changed by plant.with_) stepped by the simulator's
-    # compiled step, with the actuator add-on in between (see _kernel)
-    from ..rig import FRICTION_ON
-
-    if friction_on not in FRICTION_ON:
-        raise ValueError(f"friction_on: {friction_on!r} is not allowed; allowed: {', '.join(FRICTION_ON)}")
-    rig = plant.rig if plant.rig.friction_on == friction_on else replace(plant.rig, friction_on=friction_on)
-    stepper = RigStepper.from_model(rig, dt, horizon=N * nsub + 10)
+    stepper = _plant_stepper(plant, dt, N * nsub + 10, friction_on)
     arr = stepper.kernel_arrays()
     prm, out = arr["prm"], arr["out"]
     act = pack_actuator(plant.actuator_model())

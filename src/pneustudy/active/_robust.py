@@ -62,13 +62,16 @@ class RobustSettings(FFSettings):
         Time (s) the tone must keep that share before the feed-forward acts, in ``[0, 10]``.
     """
 
-    budget: float = 0.95
+    budget: float = 0.95  # the feed-forward's, with its own default
+    # the identification of the impedance at the tone
     memory: float = 0.5
     prior: float = 0.5
     update_every: int = 5
     retune: float = 0.05
     v_slip: float = 1e-3
+    # the valve's height loop
     z_hold_hz: float = 0.2
+    # when the feed-forward acts: a tonal bogie motion
     tonal_min: float = 0.85
     tonal_memory: float = 4.0
     tonal_hold: float = 0.2
