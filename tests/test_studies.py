@@ -2,10 +2,11 @@
 
 Each test states the claim its chapter makes, in the chapter's words, with the chapter's
 tolerance; if the numbers move so that a chapter's sentence stops being true, a test fails.
-Parameter set: two_mass_phys, the first-pass set on which these sentences' numbers were
-established (the chapters now run the flanking set and compute their sentences, with branches for
-a set without a payload mount, so these tests pin the study code on a named set); baseline where
-a chapter shows it as a contrast.
+Parameter set: two_mass_phys (member mount), a named set whose outcomes are known, so that each
+test can state the chapter's sentence as an expected result (regression anchors of the study code,
+not a set the code was tuned on). The chapters run the default set (params.DEFAULT_SET) and compute
+their sentences from its numbers, with branches for the outcomes that differ (on the paper's set,
+for instance, sim1's "below 10 %" fails); baseline where a chapter shows it as a contrast.
 """
 
 from __future__ import annotations

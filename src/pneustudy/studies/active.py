@@ -12,12 +12,11 @@ fixed noise seed); ``comparison.sha256`` records the parameter file it was compu
 (:func:`is_current`), and the chapter recomputes the table when that file has changed.
 Timings are wall clock on the machine that generated the file.
 
-The comparison runs on :data:`CONTROL_SET`, the set the stored table was computed on:
-``two_mass_phys``, the set of the family member ``mount`` (the payload on a compliant mount).
-Every built-in controller is designed from the plant it is given, so the same call with
-``params=`` gives the table on any set (minutes); the chapter shows the designs on every member
-of the family ``experiment`` (:mod:`pneustudy.studies.robust`), and the toolbox's default set
-(:data:`pneustudy.params.DEFAULT_SET`) is one of them.
+The comparison runs on :data:`CONTROL_SET`, the toolbox's default set
+(:data:`pneustudy.params.DEFAULT_SET`, the paper's own one-mass model). Every built-in controller
+is designed from the plant it is given, so the same call with ``params=`` gives the table on any
+set (minutes); the chapter shows the designs on every member of the family ``experiment``
+(:mod:`pneustudy.studies.robust`), of which the default set is one.
 """
 
 from __future__ import annotations
@@ -31,8 +30,8 @@ import numpy as np
 from .. import active, actuators, params
 from ._common import study_main as _study_main, study_parser as _study_parser
 
-#: Parameter set of the stored comparison table (module doc).
-CONTROL_SET = "two_mass_phys"
+#: Parameter set of the stored comparison table: the default set (module doc).
+CONTROL_SET = params.DEFAULT_SET
 #: Controllers compared on the force actuator and on the valve (``hinf`` is force-only).
 FORCE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "hinf", "ff", "mpc", "nmpc", "rti", "ocp")
 VALVE_CONTROLLERS = ("passive", "skyhook", "pid", "lqr", "ff", "mpc", "nmpc", "rti", "ocp")
@@ -45,7 +44,7 @@ OPERATING_POINT = (10.0, 1.2)
 #: Columns of the stored table.
 TABLE_COLUMNS = ["actuator", "controller", "freq_hz", "T_pct", "peak_force_n", "peak_stroke_mm",
                  "peak_flow_g_s", "p_min_bar", "saturated_pct", "failures", "violations",
-                 "step_ms_median", "step_ms_p99"]
+                 "step_ms_median", "step_ms_p99", "status"]
 
 
 def data_path() -> Path:
@@ -104,7 +103,9 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
     -------
     pandas.DataFrame
         ``TABLE_COLUMNS``, one row per controller and frequency; ``step_ms_*`` is the time of
-        the whole controller call per 1 ms sample (median, 99th percentile).
+        the whole controller call per 1 ms sample (median, 99th percentile). Every point gives
+        a row: one that reaches an end stop or does not settle has ``T_pct`` NaN and says so in
+        ``status`` (:func:`pneustudy.active.scan_row`).
     """
     import pandas as pd
 
@@ -116,8 +117,8 @@ def comparison(actuator: str, controllers: Sequence[str] | None = None, freqs: S
         t0 = time.perf_counter()
         timed = active.Timed(active.make_controller(name, plant))
         for f in freqs:
-            s = dict(active.closed_loop(plant, timed, float(f), seed=seed).attrs["summary"])
-            st = np.asarray(timed.wall) * 1e3
+            s = active.scan_row(plant, timed, float(f), seed=seed)   # an end stop is a row, not an abort
+            st = np.asarray(timed.wall) * 1e3 if len(timed.wall) else np.full(1, np.nan)
             s.update(step_ms_median=float(np.median(st)), step_ms_p99=float(np.percentile(st, 99)))
             rows.append(s)
         if progress:
@@ -280,6 +281,9 @@ def plot_grid(grid, freqs=(1.0, 3.0), *, title: str = "ff designed at 10 kg / 1.
 def worse_than_passive(table, margin: float = 0.5) -> dict:
     """Controllers (other than ``ocp``) more than ``margin`` points above passive at some frequency.
 
+    A point without a T (an end stop, a run that did not settle: ``status`` not ``'ok'``)
+    counts as worse than passive, whose run there gave one.
+
     Parameters
     ----------
     table : pandas.DataFrame
@@ -295,6 +299,27 @@ def worse_than_passive(table, margin: float = 0.5) -> dict:
     out = {}
     for act, g in table.groupby("actuator", sort=False):
         pas = g[g.controller == "passive"].set_index("freq_hz").T_pct
-        bad = g[g.T_pct > g.freq_hz.map(pas) + margin]
+        failed = g.status != "ok" if "status" in g else g.T_pct.isna()
+        bad = g[(g.T_pct > g.freq_hz.map(pas) + margin) | failed]
         out[act] = sorted(set(bad.controller) - {"ocp", "passive"})
     return out
+
+
+def failed_runs(table):
+    """The points of a comparison that gave no T, with their status.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`comparison` rows.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``actuator, controller, freq_hz, status`` of every row whose ``status`` is not ``'ok'``
+        (empty when every run gave a T).
+    """
+    cols = ["actuator", "controller", "freq_hz", "status"]
+    if "status" not in table:
+        return table.iloc[0:0].reindex(columns=cols)
+    return table.loc[table.status != "ok", cols].reset_index(drop=True)

@@ -110,7 +110,9 @@ class BogieFeedforward(Controller):
     ``W(w) = min(1, budget f_max / |u_ff amplitude|)`` hands the high frequencies back to
     the passive spring: where cancelling the whole transmitted force would need more than
     the share ``budget`` of the actuator, the feed-forward cancels that share only (a real
-    gain between 0 and 1 never makes the transmitted force larger). The chamber's gas
+    gain between 0 and 1 never makes the transmitted force larger). For a valve the share is
+    also held to the chamber's headroom: the cancelling pressure swing may use at most
+    ``budget`` of ``P0 - p_atm`` (:meth:`cancelled_share`). The chamber's gas
     stiffness is scheduled on the tared static pressure (``k_gas`` is proportional to it),
     so one design serves the whole pressure range. With ``linearise`` the spring's static
     nonlinearity (the polytropic chamber and the Eq 17 rubber at the measured ``z``, minus
@@ -199,6 +201,46 @@ class BogieFeedforward(Controller):
         """
         return self._rig_at(self.plant.P_eq if p0 is None else p0).dynamic_stiffness(1j * omega)
 
+    def cancelled_share(self, freq_hz: float, amplitude: float = 5e-3) -> float:
+        """The share ``W`` of the transmitted force the feed-forward cancels at a tone.
+
+        ``W = min(1, budget * limit / |K(jw) H_act(jw)^-1| X)``, the rule of the controller
+        (class doc) at the design plant's static pressure, with ``limit`` the narrow side of the
+        deliverable command there (:meth:`pneustudy.active.Plant.command_bounds`). For a valve
+        ``W`` is also at most ``budget (P0 - p_atm) / dP``: the cancelling force ``|K| X`` is a
+        pressure swing ``dP = |K| X / (n A_ef)`` of the chamber, which cannot go below ambient.
+        ``W = 1``: the actuator can supply the whole cancelling force; below 1 the feed-forward
+        leaves about ``(1 - W)`` of the passive transmissibility (the uncancelled force through
+        the spring).
+
+        Parameters
+        ----------
+        freq_hz : float
+            Frequency of the bogie motion (Hz), > 0.
+        amplitude : float
+            Bogie displacement amplitude ``X`` (m), > 0; default 5 mm (the paper's Section 5.1).
+
+        Returns
+        -------
+        float
+            ``W`` in ``(0, 1]``.
+        """
+        check_positive("freq_hz", freq_hz, unit="Hz")
+        check_positive("amplitude", amplitude, unit="m")
+        w = 2 * math.pi * float(freq_hz)
+        lo, hi = self.plant.command_bounds(self.plant.P_eq)
+        need = abs(self.stiffness(w) * self.actuator_inverse(w)) * float(amplitude)
+        W = min(1.0, self.budget * min(-lo, hi) / need)
+        if not self.plant.actuator.sealed:  # the pressure swing must stay above ambient
+            swing = abs(self.stiffness(w)) * float(amplitude) / self._gas_area
+            W = min(W, self.budget * (self.plant.P_eq - self.plant.rig.p_atm) / swing)
+        return W
+
+    @property
+    def _gas_area(self) -> float:
+        """``n A_ef`` (m^2): gas force per pascal of chamber pressure."""
+        return self.plant.rig.n * self.plant.rig.A_ef
+
     def _nonlinear_rest(self, z: float, p0: float) -> float:
         """Spring force minus its linearisation at ``z`` (N): what ``linearise`` cancels."""
         rig = self._rig_at(p0)
@@ -266,6 +308,8 @@ class BogieFeedforward(Controller):
         self.freq_hz = f
         self._g = self.gains(w, self._p0)
         self._G = self.stiffness(w, self._p0) / w**2 * self.actuator_inverse(w)
+        # chamber pressure swing (Pa) per m/s^2 of bogie acceleration that the cancellation needs
+        self._swing = abs(self.stiffness(w, self._p0)) / w**2 / self._gas_area
         self._set_notch(w)
 
     def _set_notch(self, w: float) -> None:
@@ -309,9 +353,15 @@ class BogieFeedforward(Controller):
             g1, g2 = self._g
             uff = g1 * self._aif + g2 * w * v
             # amplitude of the full feed-forward at w (the quadrature pair's envelope)
-            amp = abs(self._G) * math.hypot(self._aif, w * v)
+            env = math.hypot(self._aif, w * v)
+            amp = abs(self._G) * env
             lim = self.budget * self._ff_limit
             W = 1.0 if amp <= lim else lim / amp
+            if not pl.actuator.sealed:  # keep the chamber's swing above ambient (cancelled_share)
+                lim_p = max(0.0, self.budget * (self._p0 - pl.rig.p_atm))
+                swing = self._swing * env
+                if swing > lim_p:
+                    W = min(W, lim_p / swing)
             u += W * uff
         if self.linearise and pl.actuator.sealed:
             u -= self._nonlinear_rest(meas.z, self._p0)
