@@ -88,8 +88,9 @@ def run(args: argparse.Namespace):
         return _open(chapter, args.name, source)
     res = chapter.run(args.name, source, args.out_dir, timeout=args.timeout)
     n_img = sum(1 for _ in (res["out"] / "_images").glob("*")) if (res["out"] / "_images").exists() else 0
+    ran = "the book's own set" if res["set"] is None else f"the parameter set {res['set']}"
     return (f"wrote {res['html']} (the page, {n_img} figure file(s)) and {res['notebook']}\n"
-            f"ran with the parameter set {res['set']}; execute {res['execute_s']:.1f} s, "
+            f"ran with {ran}; execute {res['execute_s']:.1f} s, "
             f"HTML {res['render_s']:.1f} s\n")
 
 
