@@ -207,8 +207,9 @@ class BogieFeedforward(Controller):
         ``W = min(1, budget * limit / |K(jw) H_act(jw)^-1| X)``, the rule of the controller
         (class doc) at the design plant's static pressure, with ``limit`` the narrow side of the
         deliverable command there (:meth:`pneustudy.active.Plant.command_bounds`). For a valve
-        ``W`` is also at most ``budget (P0 - p_atm) / dP``: the cancelling force ``|K| X`` is a
-        pressure swing ``dP = |K| X / (n A_ef)`` of the chamber, which cannot go below ambient.
+        ``W`` is also at most ``budget (P0 - p_atm) / dP``: cancelling the force of the rest of the
+        spring (``K - k_gas``; the chamber's own stiffness comes with the swing) takes a pressure
+        swing ``dP = |K - k_gas| X / (n A_ef)`` of the chamber, which cannot go below ambient.
         ``W = 1``: the actuator can supply the whole cancelling force; below 1 the feed-forward
         leaves about ``(1 - W)`` of the passive transmissibility (the uncancelled force through
         the spring).
@@ -232,14 +233,15 @@ class BogieFeedforward(Controller):
         need = abs(self.stiffness(w) * self.actuator_inverse(w)) * float(amplitude)
         W = min(1.0, self.budget * min(-lo, hi) / need)
         if not self.plant.actuator.sealed:  # the pressure swing must stay above ambient
-            swing = abs(self.stiffness(w)) * float(amplitude) / self._gas_area
+            swing = self._swing_per_m(w, self.plant.P_eq) * float(amplitude)
             W = min(W, self.budget * (self.plant.P_eq - self.plant.rig.p_atm) / swing)
         return W
 
-    @property
-    def _gas_area(self) -> float:
-        """``n A_ef`` (m^2): gas force per pascal of chamber pressure."""
-        return self.plant.rig.n * self.plant.rig.A_ef
+    def _swing_per_m(self, omega: float, p0: float) -> float:
+        """Chamber pressure swing (Pa) per metre of bogie motion that cancels the non-gas spring
+        force ``(K(jw) - k_gas) X`` at static pressure ``p0``: ``|K - k_gas| / (n A_ef)``."""
+        rig = self._rig_at(p0)
+        return abs(self.stiffness(omega, p0) - rig.k_gas) / (rig.n * rig.A_ef)
 
     def _nonlinear_rest(self, z: float, p0: float) -> float:
         """Spring force minus its linearisation at ``z`` (N): what ``linearise`` cancels."""
@@ -309,7 +311,7 @@ class BogieFeedforward(Controller):
         self._g = self.gains(w, self._p0)
         self._G = self.stiffness(w, self._p0) / w**2 * self.actuator_inverse(w)
         # chamber pressure swing (Pa) per m/s^2 of bogie acceleration that the cancellation needs
-        self._swing = abs(self.stiffness(w, self._p0)) / w**2 / self._gas_area
+        self._swing = self._swing_per_m(w, self._p0) / w**2
         self._set_notch(w)
 
     def _set_notch(self, w: float) -> None:
