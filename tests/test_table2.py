@@ -183,11 +183,31 @@ def test_cli_table2_family_gives_every_members_rows(tmp_path):
     out = tmp_path / "fam.csv"
     assert cli.main(["table2", "--family", "experiment", "--format", "csv", "--out", str(out)]) in (0, None)
     df = pd.read_csv(out)
-    assert list(df.columns) == ["member"] + t2.TABLE2_COLUMNS and len(df) == 11 * len(fam)
-    for name, set_name in fam.set_names().items():   # each member's set with its own [meta] model
+    assert list(df.columns) == ["member"] + t2.TABLE2_COLUMNS + ["protocol"] and len(df) == 11 * len(fam)
+    for name, info in fam.info.items():   # each member's set with its own [meta] model, under its protocol
         one = df[df["member"] == name]
-        assert one["model_pct"].to_numpy() == pytest.approx(t2.table2_frame(set_name)["model_pct"].to_numpy(),
-                                                            rel=1e-8)
+        assert set(one["protocol"]) == {info.protocol}
+        ref = t2.table2_frame(info.set_name, protocol=info.protocol)["model_pct"].to_numpy()
+        assert one["model_pct"].to_numpy() == pytest.approx(ref, rel=1e-8)
+    # an explicit --protocol overrides every member's
+    assert cli.main(["table2", "--family", "experiment", "--protocol", "steady", "--format", "csv",
+                     "--out", str(out)]) in (0, None)
+    assert set(pd.read_csv(out)["protocol"]) == {"steady"}
+
+
+def test_cli_table2_default_protocol_is_the_sets_own(tmp_path):
+    """Without --protocol a set is computed under the protocol its [meta] records (paper: the 1 s
+    protocol it was fitted under), a set without one in steady state."""
+    from pneustudy import calibrate, cli
+    from pneustudy.commands.table2 import fitted_protocol
+
+    assert fitted_protocol("paper") == calibrate.read_meta("paper")["protocol"] == "paper"
+    assert fitted_protocol("baseline") == calibrate.read_meta("baseline").get("protocol", "steady")
+    assert fitted_protocol("paper", "steady") == "steady"
+    out = tmp_path / "p.csv"
+    assert cli.main(["table2", "--set", "paper", "--format", "csv", "--out", str(out)]) in (0, None)
+    ref = t2.table2_frame("paper", protocol="paper")["model_pct"].to_numpy()
+    assert pd.read_csv(out)["model_pct"].to_numpy() == pytest.approx(ref, rel=1e-5)
     assert cli.main(["table2", "--family", "experiment", "--candidates"]) == 2
 
 

@@ -61,9 +61,10 @@ def _own(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default=None, choices=("linear", "nonlinear"),
                    help="override the set's model: linear frequency response, or the nonlinear rig simulated "
                         "in time (steady: 40/100 Hz rows at the measured source velocity, 3/7/10 Hz at 5 mm)")
-    p.add_argument("--protocol", default="steady", choices=("steady", "paper"),
-                   help="steady: transient discarded (default); paper: from rest, 1 s, Eq 28 over the whole "
-                        "record, 5 mm source, as Section 5.1 states")
+    p.add_argument("--protocol", default=None, choices=("steady", "paper"),
+                   help="steady: transient discarded; paper: from rest, 1 s, Eq 28 over the whole record, 5 mm "
+                        "source, as Section 5.1 states (default: the protocol the set was fitted under, recorded "
+                        "in its [meta], else steady; with --family each member's protocol)")
     p.add_argument("--candidates", action="store_true",
                    help="print the candidates table of the model selection instead of Table 2")
     p.add_argument("--recompute", action="store_true",
@@ -108,7 +109,7 @@ def _check_modes(args: argparse.Namespace) -> str | None:
     if mode is not None:
         if getattr(args, "family", None) is not None:
             raise ValueError(f"--family: not with --{mode.replace('_', '-')}; drop --family")
-        if getattr(args, "protocol", "steady") != "steady" or getattr(args, "model", None) is not None:
+        if getattr(args, "protocol", None) is not None or getattr(args, "model", None) is not None:
             raise ValueError(f"--{mode.replace('_', '-')}: the candidates carry their own model and protocol; "
                              "drop --model/--protocol")
         for opt in ("--set", "--params"):
@@ -190,12 +191,35 @@ def run(args: argparse.Namespace):
     from .. import params
     from ..studies import table2
 
-    kw = dict(model=getattr(args, "model", None), protocol=getattr(args, "protocol", "steady"))
+    model, given = getattr(args, "model", None), getattr(args, "protocol", None)
     if getattr(args, "family", None) is None:
-        return table2.table2_frame(source_name(args), **kw)
+        name = source_name(args)
+        return table2.table2_frame(name, model=model, protocol=fitted_protocol(name, given))
     family_or_set(args)  # refuses --set/--params beside --family
     fam = params.load_family(args.family)
-    return with_member([(member, table2.table2_frame(set_name, **kw)) for member, set_name in fam.set_names().items()])
+    frames = []
+    for member, info in fam.info.items():
+        proto = given or info.protocol or fitted_protocol(info.set_name, None)
+        frames.append((member, table2.table2_frame(info.set_name, model=model, protocol=proto).assign(protocol=proto)))
+    return with_member(frames)
+
+
+def fitted_protocol(name: str | None, given: str | None = None) -> str:
+    """The protocol Table 2 is computed under: ``given`` (``--protocol``), else the one the set was
+    fitted under (its ``[meta] protocol``), else ``'steady'``.
+
+    Parameters
+    ----------
+    name : str or None
+        Set name or TOML path (None: the default set).
+    given : {'steady', 'paper'}, optional
+    """
+    if given is not None:
+        return given
+    from .. import calibrate, params
+
+    proto = calibrate.read_meta(params.DEFAULT_SET if name is None else name).get("protocol", "steady")
+    return proto if proto in ("steady", "paper") else "steady"
 
 
 def adopt_candidate(key: str, name: str | None = None, *, starts: int | None = None, seed: int = 0,
