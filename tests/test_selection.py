@@ -318,7 +318,10 @@ def test_screen_keeps_loo_lofo_and_marks_them_stale(tmp_path, monkeypatch):
     df = selection.screen_store(["paper"], progress=False).set_index("candidate")
     r = df.loc["paper"]
     assert r["n_starts"] == selection.STARTS and r["loo_err_pct"] == before["loo_err_pct"]
-    assert r["lofo_max_err_pct"] == before["lofo_max_err_pct"] and r["rss"] <= before["rss"] * (1 + 1e-9)
+    # the refit is no worse than the stored fit to within least_squares' own termination (ftol = 1e-8:
+    # it stops once the cost changes by less than that relative amount), which is also how well two
+    # OpenBLAS kernels agree on it (measured: Sandybridge 1.9e-9 above the Haswell-computed store)
+    assert r["lofo_max_err_pct"] == before["lofo_max_err_pct"] and r["rss"] <= before["rss"] * (1 + 1e-8)
     m = json.loads(meta.read_text())
     assert m["candidates"]["paper"]["loo_lofo_starts"] == min(old["n_starts"], old.get("loo_lofo_starts", 99))
     assert ("paper" in m["stale"]) == (m["candidates"]["paper"]["loo_lofo_starts"] < selection.STARTS)

@@ -49,6 +49,8 @@ FULL_TESTS = [
     "tests/test_active_tables.py", "tests/test_active_plants.py", "tests/test_active_ff.py",
     "tests/test_active_rti.py", "tests/test_active_assess.py", "tests/test_calibrate.py",
     "tests/test_uncertainty.py", "tests/test_linear.py",
+    # a refit compared with the stored candidate (found under Sandybridge by a fresh clone's make test)
+    "tests/test_selection.py::test_screen_keeps_loo_lofo_and_marks_them_stale",
 ]
 SHORT_TESTS = [
     "tests/test_riccati.py",
