@@ -13,7 +13,7 @@ step), which is what the MPC reduces to when no constraint is active. The horizo
 in each row. The targets at 1 kHz are a median step <= 0.5 ms (linear MPC) and, for the
 real-time iteration, a median <= 1 ms and a 99th percentile <= 2 ms.
 
-The peer: the NMPC's problem (same design plant step :func:`pneustudy.active._nmpc.nmpc_step`,
+The peer: the NMPC's problem (same design plant step :func:`pneustudy.active._controllers._nmpc.nmpc_step`,
 horizon, weights, terminal Riccati cost, command and rate bounds, soft stroke bound, IPOPT
 with the same options, the same Kalman estimate) set up in do-mpc (``do_mpc.controller.MPC``
 on a discrete model, the predicted bogie acceleration as a time-varying parameter) and run in
@@ -40,7 +40,7 @@ from pneustudy.active import ObserverController, lqr_gain
 
 
 class DoMPC(ObserverController):
-    """The NMPC of :class:`pneustudy.active._nmpc.NMPC` set up in do-mpc (the peer).
+    """The NMPC of :class:`pneustudy.active._controllers._nmpc.NMPC` set up in do-mpc (the peer).
 
     Parameters
     ----------

@@ -143,7 +143,7 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="controller"):
         active.closed_loop(p, lambda t, m: "x", 10.0, duration=0.1, settle=0.0)
     with pytest.raises(ValueError, match="u_max"):
-        from pneustudy.active._hinf import hinf
+        from pneustudy.active._controllers._hinf import hinf
 
         hinf(p, {"u_max": 0.0})
 
@@ -178,7 +178,7 @@ def test_qp_plugins_agree(plugin):
 
 def test_ocp_lower_bound_below_causal():
     p = active.force_plant(params=CONTROL_SET)
-    from pneustudy.active._ocp import ocp_periodic
+    from pneustudy.active._controllers._ocp import ocp_periodic
 
     for f in (3.0, 40.0):
         lb = ocp_periodic(p, f)["T_pct"]
@@ -235,7 +235,7 @@ def test_hinf_adopted_beats_skyhook_at_3hz():
 def test_hinf_unverified_shift_rejected():
     """A shift whose loop is unstable on the real plant is not accepted: the weights that gave
     |p| = 1.0001 (flo_hz 1.5, eps 20) fall back to a smaller shift that is verified stable."""
-    from pneustudy.active._hinf import hinf
+    from pneustudy.active._controllers._hinf import hinf
 
     p = active.force_plant(params=MOUNT)
     with warnings.catch_warnings():

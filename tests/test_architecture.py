@@ -115,7 +115,7 @@ def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
 
 def test_no_import_cycles_even_through_function_level_imports():
     edges, _ = _imports(_modules())
-    assert "pneustudy.active._linear_loop" in edges["pneustudy.active._hinf"]
+    assert "pneustudy.active._linear_loop" in edges["pneustudy.active._controllers._hinf"]
     assert not _cycles(edges), _cycles(edges)
 
 

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from pneustudy.active import _hinf
+from pneustudy.active._controllers import _hinf
 
 
 def _spin(args, queue):  # runs in the child

@@ -67,14 +67,14 @@ from ._plants import (ACTUATORS, R_AIR, RHO_ANR, T_SUPPLY, Plant, Sensors, force
 from ._design_model import DesignModel, cascade_filter, design_model
 from ._assess import (SCORE_AGAINST, SCORE_FREQS, fixed_modes, gain_range, loop_response, loop_transfer,
                       margins_from_response, score, stability_margins)
-from ._hinf import HinfSettings
-from ._ocp import OCPSettings, OpenLoopOCP, ocp_periodic
-from ._mpc import MPCSettings
-from ._nmpc import NMPCSettings
-from ._rti import RTISettings
+from ._controllers._hinf import HinfSettings
+from ._controllers._ocp import OCPSettings, OpenLoopOCP, ocp_periodic
+from ._controllers._mpc import MPCSettings
+from ._controllers._nmpc import NMPCSettings
+from ._controllers._rti import RTISettings
 from ._registry import (CONTROLLERS, controller_names, controller_settings, make_controller, register_controller,
                         unregister_controller)
-from ._robust import RobustFeedforward, RobustSettings
+from ._controllers._robust import RobustFeedforward, RobustSettings
 from ._floor import (BANDS_HZ, FLOOR_COLUMNS, FLOOR_MEASURE_S, FLOOR_SENSORS, FLOOR_SETTLE_S, FloorMotion,
                      band_edges, band_velocities, floor_table, spectrum, vc_class, vibration_criteria,
                      worst_band_db)

@@ -1,8 +1,8 @@
 """Controllers exported as C: the whole control step as one casadi Function (private module).
 
 :func:`step_function` writes the control step of a linear MPC
-(:class:`~pneustudy.active._mpc.LinearMPC`) or of the real-time-iteration NMPC
-(:class:`~pneustudy.active._rti.RTI`) as one casadi ``Function`` ``step(y, mem) -> (u,
+(:class:`~pneustudy.active._controllers._mpc.LinearMPC`) or of the real-time-iteration NMPC
+(:class:`~pneustudy.active._controllers._rti.RTI`) as one casadi ``Function`` ``step(y, mem) -> (u,
 mem_next)``: the Kalman update of :meth:`~pneustudy.active.ObserverController.estimate`
 (with the pressure tare), the actuator's deliverable range
 (:meth:`~pneustudy.active.Controller.command_bounds`, for the valve the ISO 6358
@@ -87,7 +87,7 @@ def _mpc_law(ctl, x, ai, lo, hi, u_prev, ca):
 
 def _rti_law(ctl, x, ai, lo, hi, u_prev, plan, ca):
     """One RTI iteration (sqpmethod + qrqp) from the shifted plan; returns ``(u, plan_next)``."""
-    from ._rti import rti_solver
+    from ._controllers._rti import rti_solver
 
     N, lim = ctl.horizon, ctl.plant.limit
     w_plan, has = plan[: 2 * N], plan[2 * N]
@@ -131,8 +131,8 @@ def step_function(ctl, ca=None, name: str = "step"):
     """
     if ca is None:
         import casadi as ca
-    from ._mpc import LinearMPC
-    from ._rti import RTI
+    from ._controllers._mpc import LinearMPC
+    from ._controllers._rti import RTI
 
     if not isinstance(ctl, (LinearMPC, RTI)):
         raise ValueError(f"controller: {getattr(ctl, 'name', ctl)!r} cannot be exported; allowed: "
@@ -260,7 +260,7 @@ flag{plan}. One array per controller instance; do not modify it between steps.
 
 
 def _describe(ctl) -> dict:
-    from ._rti import RTI
+    from ._controllers._rti import RTI
 
     plant = ctl.plant
     rti = isinstance(ctl, RTI)

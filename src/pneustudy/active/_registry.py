@@ -6,13 +6,13 @@ import dataclasses
 from typing import Any
 
 from ._controllers import LQR, BogieFeedforward, Passive, pid, skyhook
-from ._hinf import hinf
-from ._mpc import LinearMPC
-from ._nmpc import NMPC
-from ._ocp import OpenLoopOCP
+from ._controllers._hinf import hinf
+from ._controllers._mpc import LinearMPC
+from ._controllers._nmpc import NMPC
+from ._controllers._ocp import OpenLoopOCP
 from ._plants import Plant
-from ._rti import RTI
-from ._robust import RobustFeedforward
+from ._controllers._rti import RTI
+from ._controllers._robust import RobustFeedforward
 
 #: The built-in controllers: name -> constructor ``ctor(plant, **options)``.
 _BUILDERS: dict[str, Any] = {"passive": Passive, "skyhook": skyhook, "pid": pid, "lqr": LQR, "hinf": hinf,

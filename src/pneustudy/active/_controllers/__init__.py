@@ -8,11 +8,14 @@
   pressure servo);
 - one module per controller, each with its frozen settings dataclass (the controller takes
   ``settings=`` or keyword overrides of its fields): ``_passive`` (and the valve's pressure
-  hold), ``_skyhook``, ``_pid``, ``_lqr`` (and the observer base of the MPCs), ``_tracker`` (the
-  frequency tracker) and ``_ff``.
+  hold), ``_skyhook``, ``_pid``, ``_lqr`` (and the observer base of the MPCs), ``_hinf``, ``_ff``,
+  ``_robust`` (the feed-forward with the spring identified online), ``_mpc``, ``_nmpc`` (with
+  ``_nmpc_rig``, its problem on the simulator's own rig), ``_rti`` and ``_ocp`` (the open-loop
+  optimum); ``_tracker`` is the frequency tracker.
 
-The MPC, NMPC, RTI, open-loop OCP and H-infinity controllers live beside this package in
-``pneustudy.active``; every controller is made by name through ``pneustudy.active.make_controller``.
+They are imported by ``pneustudy.active`` (not here, so that the MPCs' casadi imports stay out of
+the light controllers); every controller is made by name through ``pneustudy.active.make_controller``,
+whose registry (``pneustudy.active._registry``) is the one list of them.
 """
 
 from ._base import (Controller, ControllerProtocol, FunctionController, LinearController, Measurement, as_controller,

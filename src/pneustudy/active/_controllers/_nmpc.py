@@ -9,10 +9,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import laws
-from ._controllers import ObserverController, lqr_gain, state_scaling, with_settings
-from ._design_model import design_model
-from ._plants import Plant
+from ... import laws
+from . import ObserverController, lqr_gain, state_scaling, with_settings
+from .._design_model import design_model
+from .._plants import Plant
 
 NMPC_BAND = (1.0, 2000.0)
 #: Prediction models of ``NMPC`` and :class:`~pneustudy.active.RTI`: ``"design"`` (the

@@ -1,7 +1,7 @@
 """Real-time-iteration NMPC: one Gauss-Newton SQP iteration per sample (private module).
 
-The NLP is the one :class:`~pneustudy.active._nmpc.NMPC` solves with IPOPT (same plant
-step :func:`~pneustudy.active._nmpc.nmpc_step`, horizon, weights, bounds, soft stroke and
+The NLP is the one :class:`~pneustudy.active._controllers._nmpc.NMPC` solves with IPOPT (same plant
+step :func:`~pneustudy.active._controllers._nmpc.nmpc_step`, horizon, weights, bounds, soft stroke and
 pressure limits, terminal Riccati cost), condensed to single shooting: the states are
 eliminated by the rollout ``X(U)`` from the current estimate, which leaves the ``2 N``
 unknowns ``(U, slack)``. Each sample, casadi's ``sqpmethod`` takes exactly one full step
@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._controllers import with_settings
+from . import with_settings
 from ._nmpc import NMPC, NMPCSettings
-from ._plants import Plant
+from .._plants import Plant
 
 #: QP plugins the RTI accepts (qrqp is the one casadi generates self-contained C code for).
 RTI_QP = ("daqp", "qrqp")

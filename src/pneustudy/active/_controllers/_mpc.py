@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._controllers import ObserverController, lqr_gain, with_settings
-from ._design_model import design_model
-from ._plants import Plant
+from . import ObserverController, lqr_gain, with_settings
+from .._design_model import design_model
+from .._plants import Plant
 
 #: casadi ``conic`` plugins that solve this QP (measured: see benchmarks/bench_mpc.py).
 QP_PLUGINS = ("daqp", "osqp", "qpoases")
@@ -190,7 +190,7 @@ class LinearMPC(ObserverController):
         self._decay = st.ai_decay ** np.arange(N)
         Fa = Fd @ self._decay
         self._Fx, self._Fd, self._Fa = Fx, Fd, Fa
-        from ._controllers import HarmonicTracker
+        from . import HarmonicTracker
 
         # up to 50 Hz (20 samples per period): at 100 Hz the harmonic prediction drove the
         # platform 0.2 mm past the end stop in the start-up transient (the decaying one: no)

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_nonneg
-from ._controllers import Controller, with_settings
-from ._controllers._base import check_int
-from ._plants import Plant
+from ..._validate import check_nonneg
+from . import Controller, with_settings
+from ._base import check_int
+from .._plants import Plant
 
 
 def _response(plant: Plant, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_positive, check_range
-from ._controllers import BogieFeedforward, Measurement
-from ._controllers._ff import FFSettings
-from ._plants import Plant
+from ..._validate import check_positive, check_range
+from . import BogieFeedforward, Measurement
+from ._ff import FFSettings
+from .._plants import Plant
 
 
 @dataclass(frozen=True)

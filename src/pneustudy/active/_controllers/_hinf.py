@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import schur, solve_sylvester
 
-from .._validate import check_positive, check_range
-from ._controllers import LinearController, compose_force_law, with_settings
-from ._controllers._base import check_int, check_keys
-from ._linear_loop import closed_loop_poles
-from ._design_model import design_model
-from ._plants import Plant
+from ..._validate import check_positive, check_range
+from . import LinearController, compose_force_law, with_settings
+from ._base import check_int, check_keys
+from .._linear_loop import closed_loop_poles
+from .._design_model import design_model
+from .._plants import Plant
 
 #: Default weights (force actuator; see :func:`hinf`), rigid mount (the baseline set).
 HINF_WEIGHTS = {

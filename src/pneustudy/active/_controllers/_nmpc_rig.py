@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..casadi_rig import state_from_kernel, state_names, step_function
+from ...casadi_rig import state_from_kernel, state_names, step_function
 
 
 def rig_problem(ctl, arrays: dict, ca) -> dict:
