@@ -179,20 +179,20 @@ HINF_WEIGHT_KEYS = tuple(HINF_WEIGHTS["force"])
 
 @dataclass(frozen=True)
 class HinfSettings:
-    """Settings of :func:`hinf` (``hinf(plant, settings=HinfSettings(order=2))`` or ``order=2``).
+    """Settings of ``hinf`` (``hinf(plant, settings=HinfSettings(order=2))`` or ``order=2``).
 
     Attributes
     ----------
     weights : dict, optional
         Overrides of the default weights (``HINF_WEIGHTS``, rigid mount, or
         ``HINF_WEIGHTS_MOUNT``, compliant mount), keys ``M1, fb_hz, A1, flo_hz, u_max,
-        ft_hz, M3, fu_hz, u_hf, eps`` (see :func:`hinf`): ``u_max`` (N s/m) finite and
+        ft_hz, M3, fu_hz, u_hf, eps`` (see ``hinf``): ``u_max`` (N s/m) finite and
         ``> 0``; ``M1, A1, M3`` and the frequencies ``fb_hz, flo_hz, ft_hz`` (Hz) ``> 0``;
         ``fu_hz`` (Hz) and ``eps`` (rad/s) ``>= 0``; ``u_hf >= 1``.
     order : int
         Oustaloup order of the design plant, 1..50.
     leak_hz : float
-        Velocity leak (Hz), ``> 0``, as in :func:`hinf_plant`.
+        Velocity leak (Hz), ``> 0``, as in ``hinf_plant``.
     timeout : float
         Seconds, ``> 0``, after which the synthesis (run in a child process) is abandoned.
     """
