@@ -229,12 +229,21 @@ class BogieFeedforward(Controller):
         check_positive("freq_hz", freq_hz, unit="Hz")
         check_positive("amplitude", amplitude, unit="m")
         w = 2 * math.pi * float(freq_hz)
-        lo, hi = self.plant.command_bounds(self.plant.P_eq)
+        p0 = self.plant.P_eq
+        lo, hi = self.plant.command_bounds(p0)
         need = abs(self.stiffness(w) * self.actuator_inverse(w)) * float(amplitude)
-        W = min(1.0, self.budget * min(-lo, hi) / need)
-        if not self.plant.actuator.sealed:  # the pressure swing must stay above ambient
-            swing = self._swing_per_m(w, self.plant.P_eq) * float(amplitude)
-            W = min(W, self.budget * (self.plant.P_eq - self.plant.rig.p_atm) / swing)
+        swing = self._swing_per_m(w, p0) * float(amplitude)
+        return self._share(need, min(-lo, hi), swing, p0)
+
+    def _share(self, amp: float, limit: float, swing: float, p0: float) -> float:
+        """``W`` for a command amplitude ``amp`` against the narrow ``limit``, and for a valve a
+        pressure swing ``swing`` (Pa) against the headroom ``p0 - p_atm``; ``budget`` of each."""
+        lim = self.budget * limit
+        W = 1.0 if amp <= lim else lim / amp
+        if not self.plant.actuator.sealed:  # the chamber's swing must stay above ambient
+            lim_p = max(0.0, self.budget * (p0 - self.plant.rig.p_atm))
+            if swing > lim_p:
+                W = min(W, lim_p / swing)
         return W
 
     def _swing_per_m(self, omega: float, p0: float) -> float:
@@ -356,15 +365,7 @@ class BogieFeedforward(Controller):
             uff = g1 * self._aif + g2 * w * v
             # amplitude of the full feed-forward at w (the quadrature pair's envelope)
             env = math.hypot(self._aif, w * v)
-            amp = abs(self._G) * env
-            lim = self.budget * self._ff_limit
-            W = 1.0 if amp <= lim else lim / amp
-            if not pl.actuator.sealed:  # keep the chamber's swing above ambient (cancelled_share)
-                lim_p = max(0.0, self.budget * (self._p0 - pl.rig.p_atm))
-                swing = self._swing * env
-                if swing > lim_p:
-                    W = min(W, lim_p / swing)
-            u += W * uff
+            u += self._share(abs(self._G) * env, self._ff_limit, self._swing * env, self._p0) * uff
         if self.linearise and pl.actuator.sealed:
             u -= self._nonlinear_rest(meas.z, self._p0)
         lo, hi = self.command_bounds(meas)
