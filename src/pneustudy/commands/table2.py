@@ -191,15 +191,15 @@ def run(args: argparse.Namespace):
     from .. import params
     from ..studies import table2
 
-    model, given = getattr(args, "model", None), getattr(args, "protocol", None)
+    model, chosen = getattr(args, "model", None), getattr(args, "protocol", None)
     if getattr(args, "family", None) is None:
         name = source_name(args)
-        return table2.table2_frame(name, model=model, protocol=fitted_protocol(name, given))
+        return table2.table2_frame(name, model=model, protocol=fitted_protocol(name, chosen))
     family_or_set(args)  # refuses --set/--params beside --family
     fam = params.load_family(args.family)
     frames = []
     for member, info in fam.info.items():
-        proto = given or info.protocol or fitted_protocol(info.set_name, None)
+        proto = fitted_protocol(info.set_name, chosen or info.protocol or None)
         frames.append((member, table2.table2_frame(info.set_name, model=model, protocol=proto).assign(protocol=proto)))
     return with_member(frames)
 
